@@ -1,0 +1,157 @@
+// See vdb.h. Inputs (indices in range, finite coordinates, positive voxel
+// size) are validated in Rust before any call reaches this file.
+#include "futurist/cpp/vdb.h"
+
+#include <openvdb/openvdb.h>
+#include <openvdb/tools/ChangeBackground.h>
+#include <openvdb/tools/Composite.h>
+#include <openvdb/tools/LevelSetMeasure.h>
+#include <openvdb/tools/MeshToVolume.h>
+#include <openvdb/tools/VolumeToMesh.h>
+#include <openvdb/tools/Prune.h>
+
+#include <mutex>
+#include <stdexcept>
+#include <string>
+
+namespace futurist {
+
+struct GridImpl {
+  openvdb::FloatGrid::Ptr ptr;
+};
+Grid::Grid() : impl(std::make_unique<GridImpl>()) {}
+Grid::~Grid() = default;
+
+namespace {
+
+void init_once() {
+  static std::once_flag flag;
+  std::call_once(flag, [] { openvdb::initialize(); });
+}
+
+// MeshDataAdapter over the Rust slices: no copy of the triangle soup.
+struct SliceMesh {
+  rust::Slice<const float> pts;
+  rust::Slice<const uint32_t> tris;
+  double inv_voxel;
+  size_t polygonCount() const { return tris.size() / 3; }
+  size_t pointCount() const { return pts.size() / 3; }
+  size_t vertexCount(size_t) const { return 3; }
+  void getIndexSpacePoint(size_t n, size_t v, openvdb::Vec3d& pos) const {
+    const size_t p = size_t(tris[n * 3 + v]) * 3;
+    pos = openvdb::Vec3d(pts[p] * inv_voxel, pts[p + 1] * inv_voxel, pts[p + 2] * inv_voxel);
+  }
+};
+
+openvdb::math::Transform::Ptr make_transform(double voxel_size) {
+  if (!(voxel_size > 0.0)) throw std::invalid_argument("voxel size must be positive");
+  return openvdb::math::Transform::createLinearTransform(voxel_size);
+}
+
+std::unique_ptr<Grid> wrap(openvdb::FloatGrid::Ptr g) {
+  if (!g) throw std::runtime_error("OpenVDB returned no grid");
+  auto out = std::make_unique<Grid>();
+  out->impl->ptr = std::move(g);
+  return out;
+}
+
+}  // namespace
+
+std::unique_ptr<Grid> mesh_to_level_set(rust::Slice<const float> points,
+                                        rust::Slice<const uint32_t> triangles,
+                                        double voxel_size, float half_width) {
+  init_once();
+  auto xform = make_transform(voxel_size);
+  SliceMesh mesh{points, triangles, 1.0 / voxel_size};
+  auto grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(mesh, *xform, half_width, half_width, 0);
+  grid->setGridClass(openvdb::GRID_LEVEL_SET);
+  return wrap(grid);
+}
+
+std::unique_ptr<Grid> mesh_to_shell(rust::Slice<const float> points,
+                                    rust::Slice<const uint32_t> triangles,
+                                    double voxel_size, float half_width,
+                                    float shell_radius) {
+  init_once();
+  auto xform = make_transform(voxel_size);
+  SliceMesh mesh{points, triangles, 1.0 / voxel_size};
+  const float band = half_width + shell_radius / float(voxel_size);
+  auto grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
+      mesh, *xform, band, band, openvdb::tools::UNSIGNED_DISTANCE_FIELD);
+  // |d| - r is the signed distance to the surface thickened by r.
+  const float r = shell_radius;
+  const float background = half_width * float(voxel_size);
+  for (auto it = grid->tree().beginValueOn(); it; ++it) {
+    float v = *it - r;
+    if (v > background) v = background;
+    it.setValue(v);
+  }
+  openvdb::tools::changeBackground(grid->tree(), background);
+  grid->setGridClass(openvdb::GRID_LEVEL_SET);
+  openvdb::tools::pruneLevelSet(grid->tree());
+  return wrap(grid);
+}
+
+std::unique_ptr<Grid> deep_copy(const Grid& grid) { return wrap(grid.impl->ptr->deepCopy()); }
+
+void csg_union(Grid& a, Grid& b) { openvdb::tools::csgUnion(*a.impl->ptr, *b.impl->ptr, true); }
+void csg_difference(Grid& a, Grid& b) { openvdb::tools::csgDifference(*a.impl->ptr, *b.impl->ptr, true); }
+void csg_intersection(Grid& a, Grid& b) { openvdb::tools::csgIntersection(*a.impl->ptr, *b.impl->ptr, true); }
+
+double voxel_size(const Grid& grid) { return grid.impl->ptr->voxelSize()[0]; }
+float half_width(const Grid& grid) {
+  return grid.impl->ptr->background() / float(grid.impl->ptr->voxelSize()[0]);
+}
+uint64_t active_voxel_count(const Grid& grid) { return grid.impl->ptr->activeVoxelCount(); }
+uint64_t memory_usage(const Grid& grid) { return grid.impl->ptr->memUsage(); }
+
+double level_set_volume(const Grid& grid) {
+  if (grid.impl->ptr->activeVoxelCount() == 0) return 0.0;
+  return openvdb::tools::levelSetVolume(*grid.impl->ptr, true);
+}
+double level_set_area(const Grid& grid) {
+  if (grid.impl->ptr->activeVoxelCount() == 0) return 0.0;
+  return openvdb::tools::levelSetArea(*grid.impl->ptr, true);
+}
+
+void volume_to_mesh(const Grid& grid, double isovalue, double adaptivity,
+                    rust::Vec<float>& points, rust::Vec<uint32_t>& triangles,
+                    rust::Vec<uint32_t>& quads) {
+  std::vector<openvdb::Vec3s> pts;
+  std::vector<openvdb::Vec3I> tris;
+  std::vector<openvdb::Vec4I> qs;
+  openvdb::tools::volumeToMesh(*grid.impl->ptr, pts, tris, qs, isovalue, adaptivity, true);
+  points.reserve(pts.size() * 3);
+  for (const auto& p : pts) {
+    points.push_back(p.x());
+    points.push_back(p.y());
+    points.push_back(p.z());
+  }
+  triangles.reserve(tris.size() * 3);
+  for (const auto& t : tris) {
+    triangles.push_back(t.x());
+    triangles.push_back(t.y());
+    triangles.push_back(t.z());
+  }
+  quads.reserve(qs.size() * 4);
+  for (const auto& q : qs) {
+    quads.push_back(q.x());
+    quads.push_back(q.y());
+    quads.push_back(q.z());
+    quads.push_back(q.w());
+  }
+}
+
+void write_vdb(const Grid& grid, rust::Str path, rust::Str name) {
+  init_once();
+  auto copy = grid.impl->ptr->deepCopy();
+  copy->setName(std::string(name));
+  openvdb::io::File file{std::string(path)};
+  openvdb::GridPtrVec grids{copy};
+  file.write(grids);
+  file.close();
+}
+
+rust::String openvdb_version() { return rust::String(openvdb::getLibraryVersionString()); }
+
+}  // namespace futurist

@@ -1,0 +1,43 @@
+// futurist: the thin C++ shim over OpenVDB. Glue only: every algorithm here is
+// OpenVDB's own (openvdb::tools), every function that can throw is declared
+// `Result<T>` on the Rust side so an exception becomes an Err, never an abort.
+#pragma once
+#include <memory>
+#include <cstdint>
+#include "rust/cxx.h"
+
+namespace futurist {
+
+// Opaque narrow-band level set (openvdb::FloatGrid, class LEVEL_SET), pimpl
+// so that this header needs no OpenVDB include.
+struct GridImpl;
+struct Grid {
+  Grid();
+  ~Grid();
+  std::unique_ptr<GridImpl> impl;
+};
+
+std::unique_ptr<Grid> mesh_to_level_set(rust::Slice<const float> points,
+                                        rust::Slice<const uint32_t> triangles,
+                                        double voxel_size, float half_width);
+std::unique_ptr<Grid> mesh_to_shell(rust::Slice<const float> points,
+                                    rust::Slice<const uint32_t> triangles,
+                                    double voxel_size, float half_width,
+                                    float shell_radius);
+std::unique_ptr<Grid> deep_copy(const Grid& grid);
+void csg_union(Grid& a, Grid& b);
+void csg_difference(Grid& a, Grid& b);
+void csg_intersection(Grid& a, Grid& b);
+double voxel_size(const Grid& grid);
+float half_width(const Grid& grid);
+uint64_t active_voxel_count(const Grid& grid);
+uint64_t memory_usage(const Grid& grid);
+double level_set_volume(const Grid& grid);
+double level_set_area(const Grid& grid);
+void volume_to_mesh(const Grid& grid, double isovalue, double adaptivity,
+                    rust::Vec<float>& points, rust::Vec<uint32_t>& triangles,
+                    rust::Vec<uint32_t>& quads);
+void write_vdb(const Grid& grid, rust::Str path, rust::Str name);
+rust::String openvdb_version();
+
+}  // namespace futurist

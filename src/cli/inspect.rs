@@ -1,0 +1,103 @@
+//! `futurist inspect`: what is in a glTF file, as futurist sees it.
+
+use std::path::Path;
+
+use anyhow::Result;
+use futurist::scene::Scene;
+use glam::Vec3;
+
+/// Bounds of all parts over a clip, sampled at 61 times (or the rest pose).
+fn clip_bounds(scene: &Scene, clip: Option<usize>) -> (Vec3, Vec3) {
+    let (a, b) = clip.map_or((0.0, 0.0), |c| (scene.clips[c].start, scene.clips[c].end));
+    let mut lo = Vec3::splat(f32::INFINITY);
+    let mut hi = Vec3::splat(f32::NEG_INFINITY);
+    for k in 0..=60 {
+        let pose = scene.pose(clip, a + (b - a) * k as f32 / 60.0);
+        for p in 0..scene.parts.len() {
+            for v in scene.posed_points(p, &pose) {
+                lo = lo.min(v);
+                hi = hi.max(v);
+            }
+        }
+    }
+    (lo, hi)
+}
+
+pub fn run(input: &Path, json: bool) -> Result<i32> {
+    let scene = futurist::scene::load_path(input)?;
+    let clip = (!scene.clips.is_empty()).then_some(0);
+    let (lo, hi) = if scene.parts.is_empty() { (Vec3::ZERO, Vec3::ZERO) } else { clip_bounds(&scene, clip) };
+    let clips: Vec<_> = scene
+        .clips
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            serde_json::json!({
+                "index": i, "name": c.name, "start": c.start, "end": c.end,
+                "duration": c.duration(), "channels": c.channels.len(),
+            })
+        })
+        .collect();
+    let parts: Vec<_> = scene
+        .parts
+        .iter()
+        .map(|p| {
+            let m = &scene.meshes[p.mesh];
+            let r = &m.repair;
+            let solid = if r.was_closed() { "closed" } else if r.is_solid() { "filled" } else { "shell" };
+            serde_json::json!({
+                "name": p.name, "node": p.node, "mesh": m.name, "triangles": m.triangles.len(),
+                "skinned": p.skin.is_some(), "morph_targets": m.targets.len(),
+                "closed": r.was_closed(), "solid": solid, "repair": r,
+            })
+        })
+        .collect();
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({
+                "input": input.display().to_string(),
+                "clips": clips, "parts": parts,
+                "bounds_m": {"min": lo.to_array(), "max": hi.to_array(), "over_clip": clip},
+                "warnings": scene.warnings,
+            }))?
+        );
+        return Ok(0);
+    }
+    println!("{}", input.display());
+    println!("clips ({}):", scene.clips.len());
+    for (i, c) in scene.clips.iter().enumerate() {
+        println!("  {i:>3}  {:<24} {:>7.3} .. {:>7.3} s  ({:.3} s, {} channels)", c.name, c.start, c.end, c.duration(), c.channels.len());
+    }
+    println!("parts ({}):", scene.parts.len());
+    for (p, j) in scene.parts.iter().zip(&parts) {
+        let m = &scene.meshes[p.mesh];
+        let r = &m.repair;
+        let state = if r.was_closed() {
+            "closed".to_string()
+        } else if r.is_solid() {
+            format!("open: {} boundary edges, {} holes filled", r.boundary_edges, r.holes_filled)
+        } else {
+            format!("open: {} edges cannot be filled, rasterised as a shell", r.open_edges)
+        };
+        println!(
+            "  {:<28} {:>6} triangles{}{}  {state}{}",
+            p.name,
+            m.triangles.len(),
+            if p.skin.is_some() { ", skinned" } else { "" },
+            if m.targets.is_empty() { String::new() } else { format!(", {} morph targets", m.targets.len()) },
+            if r.non_manifold_edges > 0 { format!(", {} non-manifold edges", r.non_manifold_edges) } else { String::new() },
+        );
+        let _ = j;
+    }
+    let size = hi - lo;
+    println!(
+        "bounds over {}: min ({:.3}, {:.3}, {:.3}) max ({:.3}, {:.3}, {:.3}) m, size {:.3} x {:.3} x {:.3} m",
+        clip.map_or("the rest pose".to_string(), |c| format!("clip '{}'", scene.clips[c].name)),
+        lo.x, lo.y, lo.z, hi.x, hi.y, hi.z, size.x, size.y, size.z
+    );
+    for w in &scene.warnings {
+        println!("warning: {w}");
+    }
+    Ok(0)
+}

@@ -1,0 +1,279 @@
+//! Commands: `inspect`, `sculpt`, `check`, `demo`. Exit codes: 0 ok, 1 failure, 2 usage.
+
+mod demo;
+mod inspect;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand, ValueEnum};
+use futurist::compose::Strategy;
+use futurist::mesh::check::{MeshReport, check};
+use futurist::sculpt::{self, Detail, OpenParts, Settings, Technique};
+use futurist::technique::temporal::{self, Steps};
+
+#[derive(Parser)]
+#[command(name = "futurist", version, about = "Sculptures of motion from animated glTF: printable, watertight solids of a remembered movement.")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+    /// Print nothing but errors.
+    #[arg(long, short, global = true)]
+    quiet: bool,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Show clips, parts, bounds and closedness of a glTF file.
+    #[command(after_help = "Example:\n  futurist inspect CesiumMan.glb")]
+    Inspect {
+        /// A .glb or .gltf file.
+        input: PathBuf,
+        /// Machine-readable JSON on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Make a sculpture from an animation.
+    #[command(after_help = "Example:\n  futurist sculpt CesiumMan.glb -o walk.stl --technique temporal --count 12 --size 120 --resolution 400 --report walk.json")]
+    Sculpt(Box<SculptArgs>),
+    /// Check that an STL is printable: closed, manifold, outward, positive volume; count bodies.
+    #[command(after_help = "Example:\n  futurist check walk.stl --json")]
+    Check {
+        /// An STL file.
+        input: PathBuf,
+        /// JSON on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Write example sculptures from built-in animations (no input needed).
+    #[command(after_help = "Example:\n  futurist demo --out demo-out")]
+    Demo {
+        /// Output folder (created if missing).
+        #[arg(long, default_value = "futurist-demo")]
+        out: PathBuf,
+    },
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum TechniqueArg {
+    /// Copies at equal time steps.
+    Temporal,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum OpenArg {
+    /// Fill holes; what cannot be filled becomes a shell.
+    Fill,
+    /// Make every open part a shell of --shell mm.
+    Shell,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum StrategyArg {
+    Combined,
+    PerCopy,
+}
+
+#[derive(clap::Args)]
+struct SculptArgs {
+    /// A .glb or .gltf file.
+    input: PathBuf,
+    /// Output file(s): .stl (binary, mm) or .vdb (level set). Repeatable.
+    #[arg(short, long = "output", required = true)]
+    outputs: Vec<PathBuf>,
+    /// Technique.
+    #[arg(long, value_enum, default_value = "temporal")]
+    technique: TechniqueArg,
+    /// Number of copies (first and last at the ends of the range).
+    #[arg(long, conflicts_with = "every")]
+    count: Option<usize>,
+    /// A copy every SECONDS instead of --count.
+    #[arg(long, value_name = "SECONDS")]
+    every: Option<f32>,
+    /// Clip by name or index (default: the first).
+    #[arg(long)]
+    clip: Option<String>,
+    /// Start time in seconds (default: clip start).
+    #[arg(long)]
+    from: Option<f32>,
+    /// End time in seconds (default: clip end).
+    #[arg(long)]
+    to: Option<f32>,
+    /// Longest side of the result in millimetres.
+    #[arg(long, default_value_t = 100.0, value_name = "MM")]
+    size: f32,
+    /// Voxel edge in millimetres (default 0.25).
+    #[arg(long, value_name = "MM", conflicts_with = "resolution")]
+    voxel: Option<f64>,
+    /// Voxels along the longest side, instead of --voxel.
+    #[arg(long, value_name = "N")]
+    resolution: Option<u32>,
+    /// Refuse jobs that need more narrow-band voxels than this.
+    #[arg(long, default_value_t = sculpt::DEFAULT_MAX_VOXELS)]
+    max_voxels: u64,
+    /// Refuse more copies than this.
+    #[arg(long, default_value_t = 10_000)]
+    max_copies: usize,
+    /// What to do with parts that are not closed.
+    #[arg(long, value_enum, default_value = "fill")]
+    open: OpenArg,
+    /// Wall thickness (mm) of shells made from open parts.
+    #[arg(long, default_value_t = 1.0, value_name = "MM")]
+    shell: f32,
+    /// Mesher adaptivity 0..1 (0 keeps every voxel's detail).
+    #[arg(long, default_value_t = 0.0)]
+    adaptivity: f64,
+    /// Rasterisation strategy (for benchmarking; results are the same solid).
+    #[arg(long, value_enum, default_value = "combined", hide = true)]
+    strategy: StrategyArg,
+    /// Write a JSON report (settings, stamps, mesh facts, timings).
+    #[arg(long, value_name = "FILE.json")]
+    report: Option<PathBuf>,
+}
+
+impl SculptArgs {
+    fn settings(&self) -> Settings {
+        let steps = match (self.count, self.every) {
+            (_, Some(s)) => Steps::Every(s),
+            (Some(n), None) => Steps::Count(n),
+            (None, None) => temporal::Settings::default().steps,
+        };
+        Settings {
+            clip: self.clip.clone(),
+            from: self.from,
+            to: self.to,
+            technique: match self.technique {
+                TechniqueArg::Temporal => Technique::Temporal(temporal::Settings { steps, max_copies: self.max_copies }),
+            },
+            size: self.size,
+            detail: match (self.voxel, self.resolution) {
+                (_, Some(n)) => Detail::Resolution(n),
+                (Some(v), None) => Detail::Voxel(v),
+                (None, None) => Settings::default().detail,
+            },
+            max_voxels: self.max_voxels,
+            open: match self.open {
+                OpenArg::Fill => OpenParts::Fill,
+                OpenArg::Shell => OpenParts::Shell,
+            },
+            shell: self.shell,
+            adaptivity: self.adaptivity,
+            strategy: match self.strategy {
+                StrategyArg::Combined => Strategy::Combined,
+                StrategyArg::PerCopy => Strategy::PerCopy,
+            },
+            ..Settings::default()
+        }
+    }
+}
+
+/// Runs the CLI; returns the process exit code.
+pub fn run() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() { 2 } else { 0 };
+        }
+    };
+    match dispatch(&cli) {
+        Ok(code) => code,
+        Err(e) => {
+            let msg = format!("{e:#}").replace('\n', " ");
+            eprintln!("futurist: error: {msg}");
+            1
+        }
+    }
+}
+
+fn dispatch(cli: &Cli) -> Result<i32> {
+    match &cli.command {
+        Command::Inspect { input, json } => inspect::run(input, *json),
+        Command::Sculpt(args) => sculpt_cmd(args, cli.quiet),
+        Command::Check { input, json } => check_cmd(input, *json),
+        Command::Demo { out } => demo::run(out, cli.quiet),
+    }
+}
+
+pub(crate) fn describe(m: &MeshReport) -> String {
+    format!(
+        "{} triangles, volume {:.1} mm³, {} bod{}{}, bbox {:.1} x {:.1} x {:.1} mm, {}",
+        m.triangles,
+        m.volume,
+        m.bodies,
+        if m.bodies == 1 { "y" } else { "ies" },
+        if m.cavities > 0 { format!(" ({} cavities)", m.cavities) } else { String::new() },
+        m.bbox_max[0] - m.bbox_min[0],
+        m.bbox_max[1] - m.bbox_min[1],
+        m.bbox_max[2] - m.bbox_min[2],
+        match m.failure() {
+            None => "closed, manifold, outward: printable".to_string(),
+            Some(f) => format!("NOT printable: {f}"),
+        }
+    )
+}
+
+/// Validates outputs before any work: known formats, not the input, distinct.
+pub(crate) fn check_outputs(input: &Path, outputs: &[PathBuf]) -> Result<()> {
+    for (i, o) in outputs.iter().enumerate() {
+        sculpt::Format::from_path(o)?;
+        futurist::mesh::export::refuse_overwriting(o, input)?;
+        if outputs[..i].contains(o) {
+            bail!("output {} is given twice", o.display());
+        }
+        if let Some(dir) = o.parent().filter(|d| !d.as_os_str().is_empty())
+            && !dir.is_dir()
+        {
+            bail!("output folder {} does not exist", dir.display());
+        }
+    }
+    Ok(())
+}
+
+fn sculpt_cmd(args: &SculptArgs, quiet: bool) -> Result<i32> {
+    let mut outs = args.outputs.clone();
+    if let Some(r) = &args.report {
+        outs.push(r.clone());
+    }
+    check_outputs(&args.input, &args.outputs)?;
+    if let Some(r) = &args.report {
+        futurist::mesh::export::refuse_overwriting(r, &args.input)?;
+    }
+    let scene = futurist::scene::load_path(&args.input)?;
+    let sculpture = sculpt::sculpt(&scene, &args.settings())?;
+    let rep = &sculpture.report;
+    if !quiet {
+        for w in &rep.warnings {
+            eprintln!("futurist: warning: {w}");
+        }
+    }
+    if let Some(why) = rep.mesh.failure() {
+        bail!("the mesh failed the printability check ({why}); nothing written");
+    }
+    for o in &args.outputs {
+        sculpture.write(o).with_context(|| format!("writing {}", o.display()))?;
+        if !quiet {
+            println!("wrote {}: {}", o.display(), describe(&rep.mesh));
+        }
+    }
+    if let Some(r) = &args.report {
+        let json = serde_json::to_vec_pretty(&serde_json::json!({
+            "input": args.input.display().to_string(),
+            "outputs": args.outputs.iter().map(|o| o.display().to_string()).collect::<Vec<_>>(),
+            "report": rep,
+        }))?;
+        futurist::mesh::export::write_atomic(r, &json)?;
+    }
+    Ok(0)
+}
+
+fn check_cmd(input: &Path, json: bool) -> Result<i32> {
+    let mesh = futurist::mesh::export::read_stl(input)?;
+    let r = check(&mesh);
+    if json {
+        println!("{}", serde_json::to_string_pretty(&r)?);
+    } else {
+        println!("{}: {}", input.display(), describe(&r));
+    }
+    Ok(if r.printable() { 0 } else { 1 })
+}

@@ -1,0 +1,119 @@
+//! Stamps to one level set.
+//!
+//! Each stamp is one part's closed solid posed at one time, already in the
+//! print frame. Closed solids are rasterised together: OpenVDB's
+//! `meshToVolume` decides inside/outside by flood fill, so overlapping,
+//! touching and separate closed shells all come out as their union in one
+//! pass ([`Strategy::Combined`], the default, measured faster than
+//! [`Strategy::PerCopy`], which rasterises each stamp alone and CSG-unions,
+//! kept for comparison in the benchmark). Parts left open after repair are
+//! rasterised as shells of thickness `shell` and unioned in.
+
+use crate::error::{Error, Result};
+use crate::vdb::LevelSet;
+
+/// How stamps are turned into one level set.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Strategy {
+    /// One `meshToVolume` over all stamps' triangles.
+    #[default]
+    Combined,
+    /// One `meshToVolume` per stamp, then `csgUnion`.
+    PerCopy,
+}
+
+/// One posed solid, in print-frame millimetres.
+#[derive(Debug, Clone, Default)]
+pub struct Solid {
+    /// x, y, z per point.
+    pub points: Vec<f32>,
+    /// Triangle indices into `points`.
+    pub triangles: Vec<u32>,
+    /// True when the part is closed; false means rasterise as a shell.
+    pub closed: bool,
+}
+
+/// Settings of the compositor.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Settings {
+    /// Voxel edge in millimetres.
+    pub voxel: f64,
+    /// Narrow-band half width in voxels.
+    pub half_width: f32,
+    /// Wall thickness (mm) for parts that are open.
+    pub shell: f32,
+    /// Rasterisation strategy.
+    pub strategy: Strategy,
+}
+
+fn append(dst: &mut Solid, src: &Solid) {
+    let base = (dst.points.len() / 3) as u32;
+    dst.points.extend_from_slice(&src.points);
+    dst.triangles.extend(src.triangles.iter().map(|i| i + base));
+}
+
+/// Unions all solids into one level set.
+///
+/// # Errors
+/// No solids, or an OpenVDB failure.
+pub fn union_all(solids: &[Solid], s: &Settings) -> Result<LevelSet> {
+    if solids.iter().all(|x| x.triangles.is_empty()) {
+        return Err(Error::Invalid("nothing to sculpt: no triangles in the chosen parts and times".into()));
+    }
+    let radius = (s.shell * 0.5).max(s.voxel as f32);
+    let mut result: Option<LevelSet> = None;
+    let mut add = |ls: LevelSet| -> Result<()> {
+        match result.as_mut() {
+            Some(r) => r.csg_union(ls),
+            None => {
+                result = Some(ls);
+                Ok(())
+            }
+        }
+    };
+    match s.strategy {
+        Strategy::Combined => {
+            let mut closed = Solid::default();
+            let mut open = Solid::default();
+            for x in solids {
+                append(if x.closed { &mut closed } else { &mut open }, x);
+            }
+            if !closed.triangles.is_empty() {
+                add(LevelSet::from_mesh(&closed.points, &closed.triangles, s.voxel, s.half_width)?)?;
+            }
+            if !open.triangles.is_empty() {
+                add(LevelSet::shell_from_mesh(&open.points, &open.triangles, s.voxel, s.half_width, radius)?)?;
+            }
+        }
+        Strategy::PerCopy => {
+            for x in solids.iter().filter(|x| !x.triangles.is_empty()) {
+                add(if x.closed {
+                    LevelSet::from_mesh(&x.points, &x.triangles, s.voxel, s.half_width)?
+                } else {
+                    LevelSet::shell_from_mesh(&x.points, &x.triangles, s.voxel, s.half_width, radius)?
+                })?;
+            }
+        }
+    }
+    result.ok_or_else(|| Error::Invalid("nothing to sculpt".into()))
+}
+
+/// Estimated narrow-band voxels for rasterising `solids`: surface area over
+/// voxel area, times the band's thickness in voxels (both sides), plus 20%.
+pub fn estimate_voxels(solids: &[Solid], s: &Settings) -> u64 {
+    let area: f64 = solids
+        .iter()
+        .map(|x| {
+            x.triangles
+                .chunks_exact(3)
+                .map(|t| {
+                    let p = |i: u32| glam::Vec3::from_slice(&x.points[i as usize * 3..]).as_dvec3();
+                    0.5 * (p(t[1]) - p(t[0])).cross(p(t[2]) - p(t[0])).length()
+                })
+                .sum::<f64>()
+        })
+        .sum();
+    let band = 2.0 * f64::from(s.half_width) + if solids.iter().any(|x| !x.closed) { f64::from(s.shell) / s.voxel } else { 0.0 };
+    (area / (s.voxel * s.voxel) * band * 1.2) as u64
+}

@@ -1,0 +1,7 @@
+//! The `futurist` command line: flags -> settings -> library. Nothing else.
+
+mod cli;
+
+fn main() {
+    std::process::exit(cli::run());
+}

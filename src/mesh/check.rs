@@ -1,0 +1,305 @@
+//! Printability checks every written mesh must pass.
+//!
+//! A mesh is *printable* here when it is closed (every edge has exactly two
+//! faces), 2-manifold (also at vertices: each vertex's faces form one fan),
+//! consistently oriented (every directed edge is met once, in reverse, by its
+//! neighbour), free of degenerate (repeated-index) triangles, and encloses a
+//! positive volume with outward normals. Shells are counted: a shell of
+//! positive volume is a *body*, one of negative volume a *cavity* (a void
+//! inside a body). Not checked here: self-intersection and wall thickness.
+
+use std::collections::HashMap;
+
+use super::TriMesh;
+
+/// What [`check`] found.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct MeshReport {
+    /// Triangles.
+    pub triangles: usize,
+    /// Vertices referenced by triangles.
+    pub vertices: usize,
+    /// Edges with a single face.
+    pub boundary_edges: usize,
+    /// Edges with more than two faces, or met twice in the same direction.
+    pub non_manifold_edges: usize,
+    /// Vertices whose faces form more than one fan.
+    pub non_manifold_vertices: usize,
+    /// Triangles with a repeated vertex index or non-finite coordinates.
+    pub degenerate_triangles: usize,
+    /// Signed volume (model units cubed).
+    pub volume: f64,
+    /// Surface area (model units squared).
+    pub area: f64,
+    /// Connected shells.
+    pub shells: usize,
+    /// Shells of positive volume: separate solid pieces.
+    pub bodies: usize,
+    /// Shells of negative volume (voids), each inside a body's bounds.
+    pub cavities: usize,
+    /// Shells of negative volume not inside any body: inverted geometry.
+    pub inverted_shells: usize,
+    /// Bounding box minimum.
+    pub bbox_min: [f32; 3],
+    /// Bounding box maximum.
+    pub bbox_max: [f32; 3],
+}
+
+impl MeshReport {
+    /// Closed: no boundary edges.
+    pub fn closed(&self) -> bool {
+        self.boundary_edges == 0
+    }
+
+    /// 2-manifold at edges and vertices, no degenerate triangles.
+    pub fn manifold(&self) -> bool {
+        self.non_manifold_edges == 0 && self.non_manifold_vertices == 0 && self.degenerate_triangles == 0
+    }
+
+    /// Outward: positive total volume and no inverted shell.
+    pub fn outward(&self) -> bool {
+        self.volume > 0.0 && self.inverted_shells == 0
+    }
+
+    /// All the above and at least one triangle.
+    pub fn printable(&self) -> bool {
+        self.triangles > 0 && self.closed() && self.manifold() && self.outward()
+    }
+
+    /// The first failed check, in words, or `None` when printable.
+    pub fn failure(&self) -> Option<String> {
+        if self.triangles == 0 {
+            return Some("the mesh is empty (nothing was inside the level set)".into());
+        }
+        if !self.closed() {
+            return Some(format!("{} boundary edges (not closed)", self.boundary_edges));
+        }
+        if self.degenerate_triangles > 0 {
+            return Some(format!("{} degenerate triangles", self.degenerate_triangles));
+        }
+        if self.non_manifold_edges > 0 {
+            return Some(format!("{} non-manifold or inconsistently oriented edges", self.non_manifold_edges));
+        }
+        if self.non_manifold_vertices > 0 {
+            return Some(format!("{} non-manifold vertices", self.non_manifold_vertices));
+        }
+        if !self.outward() {
+            return Some(format!(
+                "not outward-facing (volume {:.3}, {} inverted shells)",
+                self.volume, self.inverted_shells
+            ));
+        }
+        None
+    }
+}
+
+fn find(parent: &mut [u32], mut x: u32) -> u32 {
+    while parent[x as usize] != x {
+        parent[x as usize] = parent[parent[x as usize] as usize];
+        x = parent[x as usize];
+    }
+    x
+}
+
+/// Checks a mesh. Linear time and memory in the triangle count.
+pub fn check(mesh: &TriMesh) -> MeshReport {
+    let n = mesh.positions.len();
+    let tris = &mesh.triangles;
+    let mut degenerate = 0;
+    let mut valid = vec![true; tris.len()];
+    for (i, t) in tris.iter().enumerate() {
+        let bad_index = t.iter().any(|&v| v as usize >= n);
+        let repeated = t[0] == t[1] || t[1] == t[2] || t[0] == t[2];
+        let non_finite = !bad_index && t.iter().any(|&v| mesh.positions[v as usize].iter().any(|c| !c.is_finite()));
+        if bad_index || repeated || non_finite {
+            degenerate += 1;
+            valid[i] = false;
+        }
+    }
+    // Directed edge -> corner (triangle*3 + slot of the edge's start vertex).
+    let key = |a: u32, b: u32| (u64::from(a) << 32) | u64::from(b);
+    let mut directed: HashMap<u64, u32> = HashMap::with_capacity(tris.len() * 3);
+    let mut non_manifold_edges = 0;
+    for (ti, t) in tris.iter().enumerate() {
+        if !valid[ti] {
+            continue;
+        }
+        for s in 0..3 {
+            let (a, b) = (t[s], t[(s + 1) % 3]);
+            if directed.insert(key(a, b), (ti * 3 + s) as u32).is_some() {
+                non_manifold_edges += 1;
+            }
+        }
+    }
+    let mut boundary_edges = 0;
+    for &k in directed.keys() {
+        let (a, b) = ((k >> 32) as u32, k as u32);
+        if !directed.contains_key(&key(b, a)) {
+            boundary_edges += 1;
+        }
+    }
+    // Vertex fans: corner c at v in (v, x, y) steps to the corner whose
+    // outgoing edge is v -> y. Count cycles per vertex.
+    let mut cycles = vec![0u32; n];
+    let mut referenced = vec![false; n];
+    let mut seen = vec![false; tris.len() * 3];
+    for start in 0..tris.len() * 3 {
+        let ti = start / 3;
+        if !valid[ti] || seen[start] {
+            continue;
+        }
+        let v = tris[ti][start % 3];
+        referenced[v as usize] = true;
+        cycles[v as usize] += 1;
+        let mut c = start;
+        loop {
+            seen[c] = true;
+            let t = tris[c / 3];
+            let prev = t[(c % 3 + 2) % 3];
+            match directed.get(&key(v, prev)) {
+                Some(&next) if !seen[next as usize] => c = next as usize,
+                _ => break,
+            }
+        }
+    }
+    let non_manifold_vertices = cycles.iter().filter(|&&c| c > 1).count();
+    // Shells by union-find over vertices.
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    for (ti, t) in tris.iter().enumerate() {
+        if valid[ti] {
+            let r0 = find(&mut parent, t[0]);
+            for &v in &t[1..] {
+                let r = find(&mut parent, v);
+                if r != r0 {
+                    parent[r as usize] = r0;
+                }
+            }
+        }
+    }
+    let mut shell_of: HashMap<u32, usize> = HashMap::new();
+    let mut shell_vol: Vec<f64> = Vec::new();
+    let mut shell_box: Vec<([f32; 3], [f32; 3])> = Vec::new();
+    for (ti, t) in tris.iter().enumerate() {
+        if !valid[ti] {
+            continue;
+        }
+        let root = find(&mut parent, t[0]);
+        let s = *shell_of.entry(root).or_insert_with(|| {
+            shell_vol.push(0.0);
+            shell_box.push(([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]));
+            shell_vol.len() - 1
+        });
+        let [a, b, c] = t.map(|i| mesh.positions[i as usize].map(f64::from));
+        shell_vol[s] += (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+            + a[2] * (b[0] * c[1] - b[1] * c[0]))
+            / 6.0;
+        for &v in t {
+            let p = mesh.positions[v as usize];
+            for k in 0..3 {
+                shell_box[s].0[k] = shell_box[s].0[k].min(p[k]);
+                shell_box[s].1[k] = shell_box[s].1[k].max(p[k]);
+            }
+        }
+    }
+    let bodies: Vec<usize> = (0..shell_vol.len()).filter(|&s| shell_vol[s] > 0.0).collect();
+    let inside_a_body = |s: usize| {
+        bodies.iter().any(|&b| {
+            (0..3).all(|k| shell_box[b].0[k] <= shell_box[s].0[k] && shell_box[s].1[k] <= shell_box[b].1[k])
+        })
+    };
+    let negatives: Vec<usize> = (0..shell_vol.len()).filter(|&s| shell_vol[s] <= 0.0).collect();
+    let cavities = negatives.iter().filter(|&&s| shell_vol[s] < 0.0 && inside_a_body(s)).count();
+    let (bbox_min, bbox_max) = mesh.bounds();
+    MeshReport {
+        triangles: tris.len(),
+        vertices: referenced.iter().filter(|&&r| r).count(),
+        boundary_edges,
+        non_manifold_edges,
+        non_manifold_vertices,
+        degenerate_triangles: degenerate,
+        volume: shell_vol.iter().sum(),
+        area: mesh.area(),
+        shells: shell_vol.len(),
+        bodies: bodies.len(),
+        cavities,
+        inverted_shells: negatives.len() - cavities,
+        bbox_min,
+        bbox_max,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Unit cube, outward, 12 triangles.
+    pub(crate) fn cube(offset: [f32; 3]) -> TriMesh {
+        let mut positions = Vec::new();
+        for i in 0..8u32 {
+            positions.push([
+                (i & 1) as f32 + offset[0],
+                ((i >> 1) & 1) as f32 + offset[1],
+                ((i >> 2) & 1) as f32 + offset[2],
+            ]);
+        }
+        let triangles = vec![
+            [0, 2, 1], [1, 2, 3], // z = 0
+            [4, 5, 6], [5, 7, 6], // z = 1
+            [0, 1, 4], [1, 5, 4], // y = 0
+            [2, 6, 3], [3, 6, 7], // y = 1
+            [0, 4, 2], [2, 4, 6], // x = 0
+            [1, 3, 5], [3, 7, 5], // x = 1
+        ];
+        TriMesh { positions, triangles }
+    }
+
+    #[test]
+    fn cube_is_printable_with_unit_volume() {
+        let r = check(&cube([0.0; 3]));
+        assert!(r.printable(), "{r:?}");
+        assert!((r.volume - 1.0).abs() < 1e-9);
+        assert!((r.area - 6.0).abs() < 1e-9);
+        assert_eq!((r.shells, r.bodies), (1, 1));
+    }
+
+    #[test]
+    fn faults_are_each_reported() {
+        let mut open = cube([0.0; 3]);
+        open.triangles.pop();
+        let r = check(&open);
+        assert!(!r.closed() && r.failure().unwrap().contains("boundary"));
+
+        let mut flipped = cube([0.0; 3]);
+        flipped.triangles.iter_mut().for_each(|t| t.swap(1, 2));
+        let r = check(&flipped);
+        assert!(r.closed() && r.manifold() && !r.outward());
+
+        let mut one_flipped = cube([0.0; 3]);
+        one_flipped.triangles[0].swap(1, 2);
+        assert!(!check(&one_flipped).manifold());
+
+        // Two cubes sharing only vertex 7/0: a non-manifold vertex.
+        let a = cube([0.0; 3]);
+        let mut b = cube([1.0; 3]);
+        let mut m = a.clone();
+        let base = m.positions.len() as u32;
+        b.triangles.iter_mut().for_each(|t| t.iter_mut().for_each(|v| *v = if *v == 0 { 7 } else { *v + base }));
+        m.positions.extend(b.positions);
+        m.triangles.extend(b.triangles);
+        let r = check(&m);
+        assert_eq!(r.non_manifold_vertices, 1, "{r:?}");
+        assert!(!r.printable());
+    }
+
+    #[test]
+    fn shells_bodies_and_cavities() {
+        let mut m = cube([0.0; 3]);
+        let far = cube([5.0, 0.0, 0.0]);
+        let base = m.positions.len() as u32;
+        m.positions.extend(far.positions);
+        m.triangles.extend(far.triangles.iter().map(|t| t.map(|v| v + base)));
+        let r = check(&m);
+        assert_eq!((r.shells, r.bodies, r.cavities), (2, 2, 0));
+        assert!(r.printable());
+    }
+}

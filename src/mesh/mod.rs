@@ -1,0 +1,102 @@
+//! Triangle meshes: what the mesher makes, what the checks inspect and what
+//! the writers write.
+//!
+//! [`TriMesh::from_level_set`] turns OpenVDB's inward-wound quads into outward
+//! triangles; on a closed level set at adaptivity 0 the result is closed and
+//! 2-manifold, and [`check::check`] verifies that instead of assuming it.
+
+pub mod check;
+pub mod export;
+
+use crate::error::Result;
+use crate::vdb::LevelSet;
+
+/// An indexed triangle mesh, counter-clockwise (outward) winding.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct TriMesh {
+    /// Vertex positions.
+    pub positions: Vec<[f32; 3]>,
+    /// Triangles as vertex index triples.
+    pub triangles: Vec<[u32; 3]>,
+}
+
+impl TriMesh {
+    /// Meshes the zero crossing of `ls` and winds it outward.
+    ///
+    /// Each of OpenVDB's quads (which wind inward) is reversed and split along
+    /// its shorter diagonal, which keeps slivers out of flat regions.
+    ///
+    /// # Errors
+    /// An OpenVDB exception, or `adaptivity` outside 0..=1.
+    pub fn from_level_set(ls: &LevelSet, adaptivity: f64) -> Result<Self> {
+        let raw = ls.to_raw_mesh(adaptivity)?;
+        let positions: Vec<[f32; 3]> = raw
+            .points
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .collect();
+        let mut triangles = Vec::with_capacity(raw.triangles.len() / 3 + raw.quads.len() / 2);
+        for t in raw.triangles.chunks_exact(3) {
+            triangles.push([t[2], t[1], t[0]]);
+        }
+        let d2 = |a: u32, b: u32| {
+            let (p, q) = (positions[a as usize], positions[b as usize]);
+            (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) + (p[2] - q[2]).powi(2)
+        };
+        for q in raw.quads.chunks_exact(4) {
+            // Reversed quad: q3 q2 q1 q0.
+            let (a, b, c, d) = (q[3], q[2], q[1], q[0]);
+            if d2(a, c) <= d2(b, d) {
+                triangles.push([a, b, c]);
+                triangles.push([a, c, d]);
+            } else {
+                triangles.push([a, b, d]);
+                triangles.push([b, c, d]);
+            }
+        }
+        Ok(Self {
+            positions,
+            triangles,
+        })
+    }
+
+    /// Axis-aligned bounds `(min, max)`; zeros for an empty mesh.
+    pub fn bounds(&self) -> ([f32; 3], [f32; 3]) {
+        if self.positions.is_empty() {
+            return ([0.0; 3], [0.0; 3]);
+        }
+        let mut lo = [f32::INFINITY; 3];
+        let mut hi = [f32::NEG_INFINITY; 3];
+        for p in &self.positions {
+            for k in 0..3 {
+                lo[k] = lo[k].min(p[k]);
+                hi[k] = hi[k].max(p[k]);
+            }
+        }
+        (lo, hi)
+    }
+
+    /// Signed volume by the divergence theorem (positive for outward winding).
+    pub fn signed_volume(&self) -> f64 {
+        self.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| self.positions[i as usize].map(f64::from));
+                a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+                    + a[2] * (b[0] * c[1] - b[1] * c[0])
+            })
+            .sum::<f64>()
+            / 6.0
+    }
+
+    /// Total surface area.
+    pub fn area(&self) -> f64 {
+        self.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| glam::Vec3::from(self.positions[i as usize]).as_dvec3());
+                0.5 * (b - a).cross(c - a).length()
+            })
+            .sum()
+    }
+}

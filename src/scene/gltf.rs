@@ -1,0 +1,688 @@
+//! glTF 2.0 loading: `.glb`, and `.gltf` with `data:` URIs or external buffers.
+//!
+//! Buffers are resolved here, not by the gltf crate's importer: a relative URI
+//! must stay inside the input's folder (absolute paths, `..` and other schemes
+//! are refused), and accessors are read by our own strict reader, which checks
+//! every byte range, stride, count, index and float. Images are never read.
+
+use std::borrow::Cow;
+use std::collections::HashMap;
+use std::path::{Component, Path, PathBuf};
+
+use base64::Engine as _;
+use glam::{Mat4, Quat, Vec3};
+use gltf::accessor::{DataType, Dimensions};
+use gltf::mesh::Mode;
+
+use super::repair::{close, weld};
+use super::sample::{Channel, Clip, Interpolation, Property};
+use super::{Influence, Mesh, Node, Part, Scene, Skin};
+use crate::error::{Error, Result};
+
+/// Geometry extensions futurist cannot decode; a file that requires one is refused.
+const UNSUPPORTED: [&str; 3] = [
+    "KHR_draco_mesh_compression",
+    "EXT_meshopt_compression",
+    "KHR_mesh_quantization",
+];
+
+fn bad(msg: impl Into<String>) -> Error {
+    Error::Gltf(msg.into())
+}
+
+/// Loads a `.glb` or `.gltf` file. External buffers resolve relative to its folder.
+///
+/// # Errors
+/// Unreadable file, malformed glTF, buffers outside the folder, data out of
+/// range, non-finite values, node cycles, non-increasing key times.
+pub fn load_path(path: &Path) -> Result<Scene> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+    load_slice(&bytes, Some(&dir))
+}
+
+/// Loads glTF from memory. With `base_dir` `None`, only GLB-embedded and
+/// `data:` buffers are allowed.
+///
+/// # Errors
+/// As [`load_path`].
+pub fn load_slice(bytes: &[u8], base_dir: Option<&Path>) -> Result<Scene> {
+    if bytes.starts_with(b"glTF") {
+        check_glb_header(bytes)?;
+    }
+    let doc = gltf::Gltf::from_slice(bytes).map_err(|e| bad(e.to_string()))?;
+    for ext in doc.extensions_required() {
+        if UNSUPPORTED.contains(&ext) {
+            return Err(bad(format!("requires extension {ext}, which futurist cannot decode")));
+        }
+    }
+    let buffers = resolve_buffers(&doc, base_dir)?;
+    Loader { doc: &doc, buffers, warnings: Vec::new() }.scene()
+}
+
+fn check_glb_header(bytes: &[u8]) -> Result<()> {
+    if bytes.len() < 20 {
+        return Err(bad(format!("truncated GLB: {} bytes, the header alone needs 20", bytes.len())));
+    }
+    let declared = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize;
+    if declared > bytes.len() {
+        return Err(bad(format!(
+            "truncated GLB: header declares {declared} bytes, file has {}",
+            bytes.len()
+        )));
+    }
+    Ok(())
+}
+
+fn percent_decode(s: &str) -> Result<String> {
+    let b = s.as_bytes();
+    let mut out = Vec::with_capacity(b.len());
+    let mut i = 0;
+    while i < b.len() {
+        if b[i] == b'%' {
+            let hex = s.get(i + 1..i + 3).ok_or_else(|| bad(format!("bad %-escape in URI {s:?}")))?;
+            out.push(u8::from_str_radix(hex, 16).map_err(|_| bad(format!("bad %-escape in URI {s:?}")))?);
+            i += 3;
+        } else {
+            out.push(b[i]);
+            i += 1;
+        }
+    }
+    String::from_utf8(out).map_err(|_| bad(format!("URI is not UTF-8 after decoding: {s:?}")))
+}
+
+/// A relative URI that stays inside `dir`, or an error saying why not.
+fn safe_relative(dir: &Path, uri: &str) -> Result<PathBuf> {
+    let decoded = percent_decode(uri)?;
+    let scheme = decoded.split_once(':').map(|(s, _)| s);
+    if scheme.is_some_and(|s| !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "+-.".contains(c))) {
+        return Err(bad(format!("buffer URI {uri:?}: only relative paths and data: URIs are allowed")));
+    }
+    let rel = Path::new(&decoded);
+    if decoded.contains('\\') || rel.is_absolute() || rel.components().any(|c| !matches!(c, Component::Normal(_) | Component::CurDir)) {
+        return Err(bad(format!(
+            "buffer URI {uri:?} leaves the input's folder (absolute paths and '..' are refused)"
+        )));
+    }
+    Ok(dir.join(rel))
+}
+
+fn resolve_buffers<'a>(doc: &'a gltf::Gltf, base_dir: Option<&Path>) -> Result<Vec<Cow<'a, [u8]>>> {
+    let mut out = Vec::new();
+    for buf in doc.buffers() {
+        let data: Cow<[u8]> = match buf.source() {
+            gltf::buffer::Source::Bin => Cow::Borrowed(
+                doc.blob
+                    .as_deref()
+                    .ok_or_else(|| bad(format!("buffer {} refers to a GLB BIN chunk the file does not have", buf.index())))?,
+            ),
+            gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
+                let (head, payload) = uri
+                    .split_once(',')
+                    .ok_or_else(|| bad(format!("buffer {}: malformed data: URI", buf.index())))?;
+                if !head.ends_with(";base64") {
+                    return Err(bad(format!("buffer {}: data: URI is not base64", buf.index())));
+                }
+                Cow::Owned(
+                    base64::engine::general_purpose::STANDARD
+                        .decode(payload.trim())
+                        .map_err(|e| bad(format!("buffer {}: bad base64: {e}", buf.index())))?,
+                )
+            }
+            gltf::buffer::Source::Uri(uri) => {
+                let dir = base_dir.ok_or_else(|| {
+                    bad(format!("buffer {} is an external file ({uri:?}) but no folder was given", buf.index()))
+                })?;
+                let path = safe_relative(dir, uri)?;
+                Cow::Owned(std::fs::read(&path).map_err(|e| {
+                    bad(format!("buffer {} ({}): {e}", buf.index(), path.display()))
+                })?)
+            }
+        };
+        if data.len() < buf.length() {
+            return Err(bad(format!(
+                "buffer {} has {} bytes, declares {}",
+                buf.index(),
+                data.len(),
+                buf.length()
+            )));
+        }
+        out.push(data);
+    }
+    Ok(out)
+}
+
+struct Loader<'a> {
+    doc: &'a gltf::Gltf,
+    buffers: Vec<Cow<'a, [u8]>>,
+    warnings: Vec<String>,
+}
+
+fn component_size(t: DataType) -> usize {
+    match t {
+        DataType::I8 | DataType::U8 => 1,
+        DataType::I16 | DataType::U16 => 2,
+        DataType::U32 | DataType::F32 => 4,
+    }
+}
+
+fn read_component(t: DataType, normalized: bool, b: &[u8]) -> f32 {
+    match (t, normalized) {
+        (DataType::F32, _) => f32::from_le_bytes([b[0], b[1], b[2], b[3]]),
+        (DataType::U8, false) => f32::from(b[0]),
+        (DataType::U8, true) => f32::from(b[0]) / 255.0,
+        (DataType::I8, false) => f32::from(b[0] as i8),
+        (DataType::I8, true) => (f32::from(b[0] as i8) / 127.0).max(-1.0),
+        (DataType::U16, false) => f32::from(u16::from_le_bytes([b[0], b[1]])),
+        (DataType::U16, true) => f32::from(u16::from_le_bytes([b[0], b[1]])) / 65535.0,
+        (DataType::I16, false) => f32::from(i16::from_le_bytes([b[0], b[1]])),
+        (DataType::I16, true) => (f32::from(i16::from_le_bytes([b[0], b[1]])) / 32767.0).max(-1.0),
+        (DataType::U32, _) => u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f32,
+    }
+}
+
+impl Loader<'_> {
+    /// The bytes of a buffer view, range-checked.
+    fn view_bytes(&self, view: &gltf::buffer::View) -> Result<&[u8]> {
+        let buf = &self.buffers[view.buffer().index()];
+        let end = view.offset().checked_add(view.length());
+        match end {
+            Some(end) if end <= buf.len() => Ok(&buf[view.offset()..end]),
+            _ => Err(bad(format!(
+                "bufferView {} (offset {}, length {}) runs past buffer {} ({} bytes)",
+                view.index(),
+                view.offset(),
+                view.length(),
+                view.buffer().index(),
+                buf.len()
+            ))),
+        }
+    }
+
+    /// Reads `count` elements of `width` components starting at `offset` in a view.
+    fn read_elements(
+        &self,
+        what: &str,
+        view: &gltf::buffer::View,
+        offset: usize,
+        count: usize,
+        width: usize,
+        t: DataType,
+        normalized: bool,
+        out: &mut Vec<f32>,
+    ) -> Result<()> {
+        let bytes = self.view_bytes(view)?;
+        let csize = component_size(t);
+        let elem = csize * width;
+        let stride = view.stride().unwrap_or(elem);
+        if stride < elem {
+            return Err(bad(format!("{what}: byteStride {stride} is smaller than an element ({elem} bytes)")));
+        }
+        if count == 0 {
+            return Ok(());
+        }
+        let need = offset
+            .checked_add((count - 1).saturating_mul(stride))
+            .and_then(|x| x.checked_add(elem));
+        if need.is_none_or(|n| n > bytes.len()) {
+            return Err(bad(format!(
+                "{what}: {count} elements of {elem} bytes at offset {offset} (stride {stride}) run past bufferView {} ({} bytes)",
+                view.index(),
+                bytes.len()
+            )));
+        }
+        out.reserve(count * width);
+        for i in 0..count {
+            let base = offset + i * stride;
+            for c in 0..width {
+                let at = base + c * csize;
+                out.push(read_component(t, normalized, &bytes[at..at + csize]));
+            }
+        }
+        Ok(())
+    }
+
+    /// All components of an accessor as f32 (`count * width` values), sparse applied.
+    fn floats(&self, acc: &gltf::Accessor, expect: &[Dimensions]) -> Result<(Vec<f32>, usize)> {
+        let what = format!("accessor {}", acc.index());
+        if !expect.contains(&acc.dimensions()) {
+            return Err(bad(format!("{what}: type {:?} where {expect:?} was expected", acc.dimensions())));
+        }
+        let width = acc.dimensions().multiplicity();
+        if matches!(acc.dimensions(), Dimensions::Mat2 | Dimensions::Mat3) {
+            return Err(bad(format!("{what}: MAT2/MAT3 accessors are not used by futurist")));
+        }
+        let count = acc.count();
+        let mut out = Vec::new();
+        match acc.view() {
+            Some(view) => self.read_elements(&what, &view, acc.offset(), count, width, acc.data_type(), acc.normalized(), &mut out)?,
+            None => out.resize(count * width, 0.0),
+        }
+        if out.len() != count * width {
+            return Err(bad(format!("{what}: read {} values, expected {}", out.len(), count * width)));
+        }
+        if let Some(sparse) = acc.sparse() {
+            let n = sparse.count();
+            let idx_view = sparse.indices().view();
+            let idx_type = match sparse.indices().index_type() {
+                gltf::accessor::sparse::IndexType::U8 => DataType::U8,
+                gltf::accessor::sparse::IndexType::U16 => DataType::U16,
+                gltf::accessor::sparse::IndexType::U32 => DataType::U32,
+            };
+            let mut idx = Vec::new();
+            self.read_elements(&what, &idx_view, sparse.indices().offset(), n, 1, idx_type, false, &mut idx)?;
+            let mut vals = Vec::new();
+            self.read_elements(&what, &sparse.values().view(), sparse.values().offset(), n, width, acc.data_type(), acc.normalized(), &mut vals)?;
+            for (k, &i) in idx.iter().enumerate() {
+                let i = i as usize;
+                if i >= count {
+                    return Err(bad(format!("{what}: sparse index {i} out of range ({count} elements)")));
+                }
+                out[i * width..(i + 1) * width].copy_from_slice(&vals[k * width..(k + 1) * width]);
+            }
+        }
+        if let Some(p) = out.iter().position(|v| !v.is_finite()) {
+            return Err(bad(format!("{what}: element {} is not finite ({})", p / width, out[p])));
+        }
+        Ok((out, width))
+    }
+
+    fn indices(&self, acc: &gltf::Accessor, vertices: usize) -> Result<Vec<u32>> {
+        if acc.data_type() == DataType::F32 || acc.dimensions() != Dimensions::Scalar {
+            return Err(bad(format!("accessor {}: indices must be unsigned integer scalars", acc.index())));
+        }
+        let view = acc
+            .view()
+            .ok_or_else(|| bad(format!("accessor {}: indices without a bufferView", acc.index())))?;
+        let bytes = self.view_bytes(&view)?;
+        let csize = component_size(acc.data_type());
+        let stride = view.stride().unwrap_or(csize);
+        let count = acc.count();
+        let end = (count.saturating_sub(1)).saturating_mul(stride).saturating_add(csize).saturating_add(acc.offset());
+        if count > 0 && end > bytes.len() {
+            return Err(bad(format!(
+                "accessor {}: {count} indices run past bufferView {} ({} bytes)",
+                acc.index(),
+                view.index(),
+                bytes.len()
+            )));
+        }
+        let mut out = Vec::with_capacity(count);
+        for i in 0..count {
+            let at = acc.offset() + i * stride;
+            let b = &bytes[at..at + csize];
+            let v = match acc.data_type() {
+                DataType::U8 => u32::from(b[0]),
+                DataType::U16 => u32::from(u16::from_le_bytes([b[0], b[1]])),
+                _ => u32::from_le_bytes([b[0], b[1], b[2], b[3]]),
+            };
+            if v as usize >= vertices {
+                return Err(bad(format!(
+                    "accessor {}: index {v} out of range ({vertices} vertices)",
+                    acc.index()
+                )));
+            }
+            out.push(v);
+        }
+        Ok(out)
+    }
+
+    fn scene(mut self) -> Result<Scene> {
+        let nodes = self.nodes()?;
+        let roots: Vec<usize> = match self.doc.default_scene().or_else(|| self.doc.scenes().next()) {
+            Some(s) => s.nodes().map(|n| n.index()).collect(),
+            None => (0..nodes.len()).filter(|&i| nodes[i].parent.is_none()).collect(),
+        };
+        // Parts in depth-first scene order.
+        let mut parts = Vec::new();
+        let mut stack: Vec<usize> = roots.iter().rev().copied().collect();
+        let mut mesh_slot: HashMap<usize, usize> = HashMap::new();
+        let mut meshes = Vec::new();
+        while let Some(i) = stack.pop() {
+            let n = self.doc.nodes().nth(i).expect("validated node index");
+            stack.extend(n.children().map(|c| c.index()).collect::<Vec<_>>().into_iter().rev());
+            let Some(m) = n.mesh() else { continue };
+            let slot = match mesh_slot.get(&m.index()) {
+                Some(&s) => s,
+                None => {
+                    let mesh = self.mesh(&m)?;
+                    if mesh.triangles.is_empty() {
+                        self.warnings.push(format!("mesh '{}' has no triangles; skipped", mesh.name));
+                        continue;
+                    }
+                    meshes.push(mesh);
+                    mesh_slot.insert(m.index(), meshes.len() - 1);
+                    meshes.len() - 1
+                }
+            };
+            parts.push(Part {
+                name: n.name().map(str::to_string).unwrap_or_else(|| meshes[slot].name.clone()),
+                node: i,
+                mesh: slot,
+                skin: n.skin().map(|s| s.index()),
+            });
+        }
+        let skins = self.skins(nodes.len())?;
+        for p in &parts {
+            let Some(si) = p.skin else { continue };
+            let joints = skins[si].joints.len();
+            let mesh = &meshes[p.mesh];
+            let max = mesh
+                .influences
+                .iter()
+                .flat_map(|inf| inf.joints[..inf.count as usize].iter().copied())
+                .max();
+            if let Some(j) = max
+                && j as usize >= joints
+            {
+                return Err(bad(format!(
+                    "mesh '{}' uses joint {j} but skin {si} has {joints} joints",
+                    mesh.name
+                )));
+            }
+        }
+        let clips = self.clips(&nodes, &meshes, &parts)?;
+        Ok(Scene { nodes, meshes, skins, parts, clips, warnings: self.warnings })
+    }
+
+    fn nodes(&self) -> Result<Vec<Node>> {
+        let mut nodes: Vec<Node> = self
+            .doc
+            .nodes()
+            .map(|n| {
+                let (t, r, s) = n.transform().decomposed();
+                Node {
+                    name: n.name().map(str::to_string).unwrap_or_else(|| format!("node{}", n.index())),
+                    translation: Vec3::from(t),
+                    rotation: Quat::from_array(r).normalize(),
+                    scale: Vec3::from(s),
+                    parent: None,
+                    children: n.children().map(|c| c.index()).collect(),
+                    weights: n.weights().map(<[f32]>::to_vec),
+                }
+            })
+            .collect();
+        for (i, n) in nodes.iter().enumerate() {
+            let vals = n.translation.to_array().into_iter().chain(n.rotation.to_array()).chain(n.scale.to_array());
+            if vals.into_iter().any(|v| !v.is_finite()) {
+                return Err(bad(format!("node {i} ('{}') has a non-finite transform", n.name)));
+            }
+        }
+        for i in 0..nodes.len() {
+            for c in nodes[i].children.clone() {
+                if let Some(p) = nodes[c].parent {
+                    return Err(bad(format!("node {c} has two parents ({p} and {i})")));
+                }
+                nodes[c].parent = Some(i);
+            }
+        }
+        // A cycle is a node whose parent chain never ends.
+        for start in 0..nodes.len() {
+            let mut cur = start;
+            let mut steps = 0;
+            while let Some(p) = nodes[cur].parent {
+                cur = p;
+                steps += 1;
+                if steps > nodes.len() {
+                    return Err(bad(format!("node hierarchy has a cycle through node {start}")));
+                }
+            }
+        }
+        Ok(nodes)
+    }
+
+    fn mesh(&mut self, m: &gltf::Mesh) -> Result<Mesh> {
+        let name = m.name().map(str::to_string).unwrap_or_else(|| format!("mesh{}", m.index()));
+        let mut positions: Vec<Vec3> = Vec::new();
+        let mut influences: Vec<Influence> = Vec::new();
+        let mut skinned = false;
+        let mut targets: Vec<Vec<Vec3>> = Vec::new();
+        let mut triangles: Vec<[u32; 3]> = Vec::new();
+        for prim in m.primitives() {
+            let mode = prim.mode();
+            if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+                self.warnings.push(format!(
+                    "mesh '{name}' primitive {}: mode {mode:?} is not triangles; skipped",
+                    prim.index()
+                ));
+                continue;
+            }
+            let pos_acc = prim
+                .get(&gltf::Semantic::Positions)
+                .ok_or_else(|| bad(format!("mesh '{name}' primitive {} has no POSITION", prim.index())))?;
+            let (pos, _) = self.floats(&pos_acc, &[Dimensions::Vec3])?;
+            let n = pos.len() / 3;
+            let base = positions.len() as u32;
+            positions.extend(pos.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])));
+            let idx = match prim.indices() {
+                Some(acc) => self.indices(&acc, n)?,
+                None => (0..n as u32).collect(),
+            };
+            let tri_list = strip_fan_to_list(mode, &idx);
+            triangles.extend(tri_list.into_iter().map(|t| t.map(|i| i + base)));
+            // Skin influences (JOINTS_0/WEIGHTS_0, and _1 when present).
+            let mut inf = vec![Influence::default(); n];
+            for set in 0..2u32 {
+                let (Some(ja), Some(wa)) = (
+                    prim.get(&gltf::Semantic::Joints(set)),
+                    prim.get(&gltf::Semantic::Weights(set)),
+                ) else {
+                    continue;
+                };
+                skinned = true;
+                let (j, _) = self.floats(&ja, &[Dimensions::Vec4])?;
+                let (w, _) = self.floats(&wa, &[Dimensions::Vec4])?;
+                if j.len() != n * 4 || w.len() != n * 4 {
+                    return Err(bad(format!(
+                        "mesh '{name}' primitive {}: JOINTS_{set}/WEIGHTS_{set} have {}/{} vertices, POSITION has {n}",
+                        prim.index(),
+                        j.len() / 4,
+                        w.len() / 4
+                    )));
+                }
+                for v in 0..n {
+                    for k in 0..4 {
+                        let weight = w[v * 4 + k];
+                        if weight > 0.0 {
+                            let slot = &mut inf[v];
+                            let c = slot.count as usize;
+                            slot.joints[c] = j[v * 4 + k] as u16;
+                            slot.weights[c] = weight;
+                            slot.count += 1;
+                        }
+                    }
+                }
+            }
+            for slot in &mut inf {
+                let sum: f32 = slot.weights[..slot.count as usize].iter().sum();
+                if sum > 0.0 {
+                    slot.weights.iter_mut().for_each(|w| *w /= sum);
+                }
+            }
+            influences.extend(inf);
+            // Morph targets: POSITION deltas only.
+            let prim_targets: Vec<_> = prim.morph_targets().collect();
+            if targets.is_empty() && !prim_targets.is_empty() {
+                targets = vec![vec![Vec3::ZERO; base as usize]; prim_targets.len()];
+            }
+            if prim_targets.len() != targets.len() {
+                return Err(bad(format!(
+                    "mesh '{name}': primitives have different morph target counts ({} and {})",
+                    targets.len(),
+                    prim_targets.len()
+                )));
+            }
+            for (k, t) in prim_targets.iter().enumerate() {
+                match t.positions() {
+                    Some(acc) => {
+                        let (d, _) = self.floats(&acc, &[Dimensions::Vec3])?;
+                        if d.len() != n * 3 {
+                            return Err(bad(format!(
+                                "mesh '{name}' morph target {k}: {} deltas for {n} vertices",
+                                d.len() / 3
+                            )));
+                        }
+                        targets[k].extend(d.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])));
+                    }
+                    None => targets[k].extend(std::iter::repeat_n(Vec3::ZERO, n)),
+                }
+            }
+        }
+        let default_weights = m.weights().map(<[f32]>::to_vec).unwrap_or_else(|| vec![0.0; targets.len()]);
+        if default_weights.iter().any(|w| !w.is_finite()) {
+            return Err(bad(format!("mesh '{name}' has non-finite default weights")));
+        }
+        // Weld, then close what is still open.
+        let input_vertices = positions.len();
+        let (reps, remap) = weld(&positions);
+        let mut tris: Vec<[u32; 3]> = triangles.iter().map(|t| t.map(|i| remap[i as usize])).collect();
+        let repair = close(input_vertices, reps.len(), &mut tris);
+        Ok(Mesh {
+            name,
+            positions: reps.iter().map(|&i| positions[i]).collect(),
+            influences: if skinned { reps.iter().map(|&i| influences[i]).collect() } else { Vec::new() },
+            targets: targets.iter().map(|t| reps.iter().map(|&i| t[i]).collect()).collect(),
+            default_weights,
+            triangles: tris,
+            repair,
+        })
+    }
+
+    fn skins(&self, node_count: usize) -> Result<Vec<Skin>> {
+        let mut skins = Vec::new();
+        for s in self.doc.skins() {
+            let joints: Vec<usize> = s.joints().map(|j| j.index()).collect();
+            if let Some(&j) = joints.iter().find(|&&j| j >= node_count) {
+                return Err(bad(format!("skin {} names node {j}, which does not exist", s.index())));
+            }
+            let inverse_bind = match s.inverse_bind_matrices() {
+                Some(acc) => {
+                    let (m, _) = self.floats(&acc, &[Dimensions::Mat4])?;
+                    if m.len() != joints.len() * 16 {
+                        return Err(bad(format!(
+                            "skin {}: {} inverse bind matrices for {} joints",
+                            s.index(),
+                            m.len() / 16,
+                            joints.len()
+                        )));
+                    }
+                    m.chunks_exact(16).map(Mat4::from_cols_slice).collect()
+                }
+                None => vec![Mat4::IDENTITY; joints.len()],
+            };
+            skins.push(Skin { joints, inverse_bind });
+        }
+        Ok(skins)
+    }
+
+    fn clips(&mut self, nodes: &[Node], meshes: &[Mesh], parts: &[Part]) -> Result<Vec<Clip>> {
+        let mut clips = Vec::new();
+        let morph_count = |node: usize| -> Option<usize> {
+            parts.iter().find(|p| p.node == node).map(|p| meshes[p.mesh].targets.len())
+        };
+        for anim in self.doc.animations() {
+            let name = anim.name().map(str::to_string).unwrap_or_else(|| format!("clip{}", anim.index()));
+            let mut channels = Vec::new();
+            for ch in anim.channels() {
+                let node = ch.target().node().index();
+                if node >= nodes.len() {
+                    return Err(bad(format!("clip '{name}': channel targets missing node {node}")));
+                }
+                let sampler = ch.sampler();
+                let (times, _) = self.floats(&sampler.input(), &[Dimensions::Scalar])?;
+                if times.is_empty() {
+                    return Err(bad(format!("clip '{name}': a sampler has no keys")));
+                }
+                if let Some(k) = times.windows(2).position(|w| w[1] <= w[0]) {
+                    return Err(bad(format!(
+                        "clip '{name}': key times must increase, but key {} is {} after {}",
+                        k + 1,
+                        times[k + 1],
+                        times[k]
+                    )));
+                }
+                let property = match ch.target().property() {
+                    gltf::animation::Property::Translation => Property::Translation,
+                    gltf::animation::Property::Rotation => Property::Rotation,
+                    gltf::animation::Property::Scale => Property::Scale,
+                    gltf::animation::Property::MorphTargetWeights => Property::Weights,
+                };
+                let interpolation = match sampler.interpolation() {
+                    gltf::animation::Interpolation::Step => Interpolation::Step,
+                    gltf::animation::Interpolation::Linear => Interpolation::Linear,
+                    gltf::animation::Interpolation::CubicSpline => Interpolation::CubicSpline,
+                };
+                let dims: &[Dimensions] = match property {
+                    Property::Rotation => &[Dimensions::Vec4],
+                    Property::Weights => &[Dimensions::Scalar],
+                    _ => &[Dimensions::Vec3],
+                };
+                let (values, width0) = self.floats(&sampler.output(), dims)?;
+                let per_key = if interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+                let width = match property {
+                    Property::Weights => {
+                        let Some(targets) = morph_count(node).filter(|&t| t > 0) else {
+                            self.warnings.push(format!(
+                                "clip '{name}': weights channel on node {node}, which has no morph targets; ignored"
+                            ));
+                            continue;
+                        };
+                        targets
+                    }
+                    _ => width0,
+                };
+                if values.len() != times.len() * per_key * width {
+                    return Err(bad(format!(
+                        "clip '{name}': sampler for node {node} {property:?} has {} values for {} keys (expected {})",
+                        values.len(),
+                        times.len(),
+                        times.len() * per_key * width
+                    )));
+                }
+                channels.push(Channel { node, property, interpolation, times, values, width });
+            }
+            let start = channels.iter().map(|c| c.times[0]).fold(f32::INFINITY, f32::min);
+            let end = channels.iter().map(|c| *c.times.last().unwrap_or(&0.0)).fold(f32::NEG_INFINITY, f32::max);
+            let (start, end) = if channels.is_empty() { (0.0, 0.0) } else { (start, end) };
+            clips.push(Clip { name, channels, start, end });
+        }
+        Ok(clips)
+    }
+}
+
+fn strip_fan_to_list(mode: Mode, idx: &[u32]) -> Vec<[u32; 3]> {
+    match mode {
+        Mode::TriangleStrip => (2..idx.len())
+            .map(|i| {
+                if i % 2 == 0 {
+                    [idx[i - 2], idx[i - 1], idx[i]]
+                } else {
+                    [idx[i - 1], idx[i - 2], idx[i]]
+                }
+            })
+            .collect(),
+        Mode::TriangleFan => (2..idx.len()).map(|i| [idx[0], idx[i - 1], idx[i]]).collect(),
+        _ => idx.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn uris_stay_in_the_folder() {
+        let d = Path::new("/models");
+        assert_eq!(safe_relative(d, "a%20b.bin").unwrap(), Path::new("/models/a b.bin"));
+        assert_eq!(safe_relative(d, "sub/./x.bin").unwrap(), Path::new("/models/sub/./x.bin"));
+        for evil in ["../x.bin", "/etc/passwd", "sub/../../x", "file:///etc/passwd", "http://h/x.bin", "%2e%2e/x", "a\\..\\b"] {
+            assert!(safe_relative(d, evil).is_err(), "{evil} accepted");
+        }
+    }
+
+    #[test]
+    fn strips_and_fans_become_lists() {
+        assert_eq!(strip_fan_to_list(Mode::TriangleStrip, &[0, 1, 2, 3]), vec![[0, 1, 2], [2, 1, 3]]);
+        assert_eq!(strip_fan_to_list(Mode::TriangleFan, &[0, 1, 2, 3]), vec![[0, 1, 2], [0, 2, 3]]);
+    }
+}

@@ -1,0 +1,402 @@
+//! The whole pipeline for one sculpture: scene -> stamps -> posed solids ->
+//! level set -> mesh -> checks. [`sculpt`] is what the CLI and the examples call.
+//!
+//! Guarantees: the voxel count is estimated before anything is allocated and
+//! refused past `max_voxels`; the returned mesh has been checked
+//! ([`crate::mesh::check`]) and [`Sculpture::write`] refuses to write one
+//! that is not printable. Same scene + same settings = same mesh, bit for bit.
+
+use std::path::Path;
+use std::time::Instant;
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+use crate::compose::{self, Solid, Strategy};
+use crate::error::{Error, Result};
+use crate::mesh::check::{MeshReport, check};
+use crate::mesh::{TriMesh, export};
+use crate::print::Frame;
+use crate::scene::{Repair, Scene};
+use crate::technique::{Stamp, TimeRange, temporal};
+use crate::vdb::LevelSet;
+
+/// Which technique makes the stamps.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(tag = "name", rename_all = "lowercase")]
+pub enum Technique {
+    /// Copies at equal time steps.
+    Temporal(temporal::Settings),
+}
+
+/// How detail is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Detail {
+    /// Voxel edge in millimetres.
+    Voxel(f64),
+    /// Voxels along the longest side.
+    Resolution(u32),
+}
+
+/// What to do with parts still open after welding.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum OpenParts {
+    /// Fill holes with fans; parts that still have open edges become shells.
+    Fill,
+    /// Every part that was open in the file becomes a shell of `shell` mm.
+    Shell,
+}
+
+/// Every choice of one sculpture.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Settings {
+    /// Clip by name or index; `None` for the first clip (or the rest pose).
+    pub clip: Option<String>,
+    /// Start time (seconds); default the clip's start.
+    pub from: Option<f32>,
+    /// End time (seconds); default the clip's end.
+    pub to: Option<f32>,
+    /// Technique and its settings.
+    pub technique: Technique,
+    /// Longest side of the result, millimetres.
+    pub size: f32,
+    /// Voxel size or resolution.
+    pub detail: Detail,
+    /// Refuse jobs needing more narrow-band voxels than this.
+    pub max_voxels: u64,
+    /// Open-part strategy.
+    pub open: OpenParts,
+    /// Wall thickness (mm) of shells made from open parts.
+    pub shell: f32,
+    /// Narrow-band half width in voxels.
+    pub half_width: f32,
+    /// Mesher adaptivity, 0 (exact, default) ..= 1.
+    pub adaptivity: f64,
+    /// Rasterisation strategy.
+    pub strategy: Strategy,
+}
+
+/// Default `max_voxels`: about 8 GB of peak memory, a third of a 24 GB machine.
+pub const DEFAULT_MAX_VOXELS: u64 = 500_000_000;
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            clip: None,
+            from: None,
+            to: None,
+            technique: Technique::Temporal(temporal::Settings::default()),
+            size: 100.0,
+            detail: Detail::Voxel(0.25),
+            max_voxels: DEFAULT_MAX_VOXELS,
+            open: OpenParts::Fill,
+            shell: 1.0,
+            half_width: crate::vdb::DEFAULT_HALF_WIDTH,
+            adaptivity: 0.0,
+            strategy: Strategy::Combined,
+        }
+    }
+}
+
+/// One stamp as reported: part, time and where it landed.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct StampReport {
+    /// Part index.
+    pub part: usize,
+    /// Part name.
+    pub part_name: String,
+    /// Clip time (s).
+    pub time: f32,
+    /// Centre of the stamp's bounding box in the print frame (mm).
+    pub centre_mm: [f32; 3],
+}
+
+/// One part as reported.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct PartReport {
+    /// Name.
+    pub name: String,
+    /// Surface triangles.
+    pub triangles: usize,
+    /// Skinned.
+    pub skinned: bool,
+    /// Morph targets.
+    pub morph_targets: usize,
+    /// How it was made solid: "closed", "filled" or "shell".
+    pub solid: &'static str,
+    /// Welding and hole filling.
+    pub repair: Repair,
+}
+
+/// Seconds per stage.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct Timings {
+    /// Posing stamps.
+    pub pose: f64,
+    /// Rasterising and CSG.
+    pub rasterise: f64,
+    /// Meshing.
+    pub mesh: f64,
+    /// Checking.
+    pub check: f64,
+}
+
+/// Everything about one sculpture, for `--report`.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct Report {
+    /// futurist version.
+    pub futurist: String,
+    /// OpenVDB version.
+    pub openvdb: String,
+    /// Clip index and name, if the scene has clips.
+    pub clip: Option<(usize, String)>,
+    /// Time range used.
+    pub time_range: TimeRange,
+    /// The settings as given.
+    pub settings: Settings,
+    /// Voxel edge used (mm).
+    pub voxel_mm: f64,
+    /// World -> print frame.
+    pub frame: Frame,
+    /// Estimated narrow-band voxels before rasterising.
+    pub estimated_voxels: u64,
+    /// Active voxels of the final level set.
+    pub active_voxels: u64,
+    /// Parts.
+    pub parts: Vec<PartReport>,
+    /// Every stamp.
+    pub stamps: Vec<StampReport>,
+    /// The checked mesh.
+    pub mesh: MeshReport,
+    /// Stage timings (s).
+    pub timings: Timings,
+    /// Warnings from loading and sculpting.
+    pub warnings: Vec<String>,
+}
+
+/// A finished sculpture.
+pub struct Sculpture {
+    /// The level set.
+    pub level_set: LevelSet,
+    /// Its outward triangle mesh (print frame, mm).
+    pub mesh: TriMesh,
+    /// What was done and found.
+    pub report: Report,
+}
+
+fn resolve_range(scene: &Scene, clip: Option<usize>, s: &Settings) -> Result<TimeRange> {
+    let (start, end) = clip.map_or((0.0, 0.0), |c| (scene.clips[c].start, scene.clips[c].end));
+    let from = s.from.unwrap_or(start);
+    let to = s.to.unwrap_or(end);
+    if !(from.is_finite() && to.is_finite()) || from > to {
+        return Err(Error::Invalid(format!(
+            "time range --from {from} --to {to} is empty or reversed (clip runs {start}..{end} s)"
+        )));
+    }
+    Ok(TimeRange { from, to })
+}
+
+/// Makes the sculpture.
+///
+/// # Errors
+/// Bad settings, an unknown clip, too many voxels, or an OpenVDB failure.
+/// A mesh that fails the checks is returned, not an error: see
+/// [`Sculpture::write`], which refuses it.
+pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
+    if !(s.size.is_finite() && s.size > 0.0) {
+        return Err(Error::Invalid(format!("--size must be positive, got {}", s.size)));
+    }
+    if !(s.shell.is_finite() && s.shell > 0.0) {
+        return Err(Error::Invalid(format!("--shell must be positive, got {}", s.shell)));
+    }
+    if scene.parts.is_empty() {
+        return Err(Error::Invalid("the scene has no triangle meshes to sculpt".into()));
+    }
+    let mut warnings = scene.warnings.clone();
+    let clip = match &s.clip {
+        Some(key) => Some(scene.find_clip(key)?),
+        None if scene.clips.is_empty() => {
+            warnings.push("the file has no animation: sculpting the rest pose".into());
+            None
+        }
+        None => Some(0),
+    };
+    let range = resolve_range(scene, clip, s)?;
+    let stamps: Vec<Stamp> = match &s.technique {
+        Technique::Temporal(t) => temporal::stamps(t, range, scene.parts.len())?,
+    };
+    let voxel = match s.detail {
+        Detail::Voxel(v) if v.is_finite() && v > 0.0 => v,
+        Detail::Resolution(n) if n > 0 => f64::from(s.size) / f64::from(n),
+        d => return Err(Error::Invalid(format!("bad detail {d:?}: --voxel and --resolution must be positive"))),
+    };
+
+    let t0 = Instant::now();
+    // Pose: one scene pose per distinct time, then every stamp's points.
+    let posed: Vec<Vec<Vec3>> = stamps
+        .par_iter()
+        .map(|st| scene.posed_points(st.part, &scene.pose(clip, st.time)))
+        .collect();
+    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for p in posed.iter().flatten() {
+        lo = lo.min(*p);
+        hi = hi.max(*p);
+    }
+    if !(lo.is_finite() && hi.is_finite()) {
+        return Err(Error::Invalid("posed geometry is not finite (bad skin or animation data)".into()));
+    }
+    let frame = Frame::fit(lo, hi, s.size);
+    let shell_part: Vec<bool> = scene
+        .parts
+        .iter()
+        .map(|p| {
+            let r = &scene.meshes[p.mesh].repair;
+            !r.is_solid() || (s.open == OpenParts::Shell && !r.was_closed())
+        })
+        .collect();
+    let mut stamp_reports = Vec::with_capacity(stamps.len());
+    let solids: Vec<Solid> = stamps
+        .iter()
+        .zip(&posed)
+        .map(|(st, pts)| {
+            let mesh = &scene.meshes[scene.parts[st.part].mesh];
+            let shell = shell_part[st.part];
+            let n = if shell { mesh.positions.len() } else { pts.len() };
+            let mapped: Vec<Vec3> = pts[..n].iter().map(|&p| frame.apply(p)).collect();
+            let (a, b) = mapped.iter().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(a, b), &p| (a.min(p), b.max(p)));
+            stamp_reports.push(StampReport {
+                part: st.part,
+                part_name: scene.parts[st.part].name.clone(),
+                time: st.time,
+                centre_mm: ((a + b) * 0.5).to_array(),
+            });
+            let triangles: Vec<u32> = if shell {
+                mesh.triangles.iter().flatten().copied().collect()
+            } else {
+                mesh.solid_triangles().flatten().collect()
+            };
+            Solid {
+                points: mapped.iter().flat_map(|p| p.to_array()).collect(),
+                triangles,
+                closed: !shell,
+            }
+        })
+        .collect();
+    let pose_time = t0.elapsed().as_secs_f64();
+
+    let cs = compose::Settings { voxel, half_width: s.half_width, shell: s.shell, strategy: s.strategy };
+    let estimated = compose::estimate_voxels(&solids, &cs);
+    if estimated > s.max_voxels {
+        return Err(Error::TooManyVoxels { estimated, limit: s.max_voxels });
+    }
+    let t1 = Instant::now();
+    let level_set = compose::union_all(&solids, &cs)?;
+    drop(solids);
+    let rasterise = t1.elapsed().as_secs_f64();
+    let t2 = Instant::now();
+    let mesh = TriMesh::from_level_set(&level_set, s.adaptivity)?;
+    let mesh_time = t2.elapsed().as_secs_f64();
+    let t3 = Instant::now();
+    let mesh_report = check(&mesh);
+    let check_time = t3.elapsed().as_secs_f64();
+
+    let parts = scene
+        .parts
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let m = &scene.meshes[p.mesh];
+            PartReport {
+                name: p.name.clone(),
+                triangles: m.triangles.len(),
+                skinned: p.skin.is_some(),
+                morph_targets: m.targets.len(),
+                solid: if shell_part[i] {
+                    "shell"
+                } else if m.repair.was_closed() {
+                    "closed"
+                } else {
+                    "filled"
+                },
+                repair: m.repair.clone(),
+            }
+        })
+        .collect::<Vec<_>>();
+    for p in &parts {
+        match p.solid {
+            "shell" => warnings.push(format!(
+                "part '{}' is open ({} open edges after filling {} holes): made a {} mm shell",
+                p.name, p.repair.open_edges, p.repair.holes_filled, s.shell
+            )),
+            "filled" => warnings.push(format!(
+                "part '{}' was open: {} holes filled ({} boundary edges)",
+                p.name, p.repair.holes_filled, p.repair.boundary_edges
+            )),
+            _ => {}
+        }
+    }
+    let report = Report {
+        futurist: env!("CARGO_PKG_VERSION").to_string(),
+        openvdb: crate::vdb::openvdb_version(),
+        clip: clip.map(|c| (c, scene.clips[c].name.clone())),
+        time_range: range,
+        settings: s.clone(),
+        voxel_mm: voxel,
+        frame,
+        estimated_voxels: estimated,
+        active_voxels: level_set.active_voxel_count(),
+        parts,
+        stamps: stamp_reports,
+        mesh: mesh_report,
+        timings: Timings { pose: pose_time, rasterise, mesh: mesh_time, check: check_time },
+        warnings,
+    };
+    Ok(Sculpture { level_set, mesh, report })
+}
+
+/// Output formats, chosen by file extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// Binary STL, millimetres.
+    Stl,
+    /// OpenVDB level set.
+    Vdb,
+}
+
+impl Format {
+    /// The format for `path`'s extension.
+    ///
+    /// # Errors
+    /// An unknown or missing extension.
+    pub fn from_path(path: &Path) -> Result<Self> {
+        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+            Some("stl") => Ok(Format::Stl),
+            Some("vdb") => Ok(Format::Vdb),
+            other => Err(Error::Invalid(format!(
+                "{}: unknown output format {:?} (use .stl or .vdb)",
+                path.display(),
+                other.unwrap_or("")
+            ))),
+        }
+    }
+}
+
+impl Sculpture {
+    /// Writes the sculpture to `path` (format by extension), atomically.
+    ///
+    /// # Errors
+    /// Unknown extension; a mesh that is not printable ([`Error::NotPrintable`]);
+    /// I/O errors. Nothing is left at `path` on error.
+    pub fn write(&self, path: &Path) -> Result<()> {
+        let format = Format::from_path(path)?;
+        if let Some(why) = self.report.mesh.failure() {
+            return Err(Error::NotPrintable(why));
+        }
+        match format {
+            Format::Stl => export::write_atomic(path, &export::stl_bytes(&self.mesh)),
+            Format::Vdb => export::write_atomic_with(path, |tmp| self.level_set.write_vdb(tmp, "futurist")),
+        }
+    }
+}

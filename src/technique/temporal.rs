@@ -1,0 +1,99 @@
+//! Temporal motion snapshot: copies of every part at equal time steps, so the
+//! spacing of the copies shows the speed of the motion.
+
+use super::{Stamp, TimeRange};
+use crate::error::{Error, Result};
+
+/// How the time steps are chosen.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Steps {
+    /// `n` copies, first and last at the ends of the range.
+    Count(usize),
+    /// A copy every so many seconds from the start (the end is included only
+    /// when it falls on a step).
+    Every(f32),
+}
+
+/// Settings of the temporal snapshot.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Settings {
+    /// Time steps.
+    pub steps: Steps,
+    /// Refuse more copies than this (guards `--every` with a tiny step).
+    pub max_copies: usize,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            steps: Steps::Count(8),
+            max_copies: 10_000,
+        }
+    }
+}
+
+/// The snapshot times in `range`.
+///
+/// # Errors
+/// A zero count, a non-positive step, or more copies than `max_copies`.
+pub fn times(settings: &Settings, range: TimeRange) -> Result<Vec<f32>> {
+    let span = range.to - range.from;
+    let n = match settings.steps {
+        Steps::Count(0) => return Err(Error::Invalid("--count must be at least 1".into())),
+        Steps::Count(n) => n,
+        Steps::Every(s) if !(s.is_finite() && s > 0.0) => {
+            return Err(Error::Invalid(format!("--every must be a positive number of seconds, got {s}")));
+        }
+        Steps::Every(s) => ((f64::from(span) / f64::from(s)) * (1.0 + 1e-6)).floor() as usize + 1,
+    };
+    if n > settings.max_copies {
+        return Err(Error::Invalid(format!(
+            "{n} copies is more than --max-copies {}; use fewer copies or raise --max-copies",
+            settings.max_copies
+        )));
+    }
+    Ok((0..n)
+        .map(|i| match settings.steps {
+            Steps::Count(1) => range.from,
+            Steps::Count(n) => {
+                if i == n - 1 {
+                    range.to
+                } else {
+                    range.from + span * i as f32 / (n - 1) as f32
+                }
+            }
+            Steps::Every(s) => range.from + s * i as f32,
+        })
+        .collect())
+}
+
+/// Stamps: every part at every time, time-major.
+///
+/// # Errors
+/// As [`times`].
+pub fn stamps(settings: &Settings, range: TimeRange, parts: usize) -> Result<Vec<Stamp>> {
+    Ok(times(settings, range)?
+        .into_iter()
+        .flat_map(|time| (0..parts).map(move |part| Stamp { part, time }))
+        .collect())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn count_includes_both_ends_and_every_steps_from_start() {
+        let r = TimeRange { from: 1.0, to: 3.0 };
+        let s = Settings { steps: Steps::Count(5), ..Settings::default() };
+        assert_eq!(times(&s, r).unwrap(), vec![1.0, 1.5, 2.0, 2.5, 3.0]);
+        let s = Settings { steps: Steps::Every(0.75), ..Settings::default() };
+        assert_eq!(times(&s, r).unwrap(), vec![1.0, 1.75, 2.5]);
+        let s = Settings { steps: Steps::Every(0.5), ..Settings::default() };
+        assert_eq!(times(&s, r).unwrap().len(), 5);
+        let s = Settings { steps: Steps::Every(1e-7), ..Settings::default() };
+        assert!(times(&s, r).unwrap_err().to_string().contains("--max-copies"));
+        assert_eq!(stamps(&Settings { steps: Steps::Count(2), ..Settings::default() }, r, 3).unwrap().len(), 6);
+    }
+}

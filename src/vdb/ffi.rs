@@ -1,0 +1,51 @@
+//! The one cxx bridge. Everything that can throw returns `Result`, so a C++
+//! exception becomes an `Err`, never `std::terminate`. Callers go through
+//! [`super::LevelSet`], which validates inputs before they reach C++.
+
+#[cxx::bridge(namespace = "futurist")]
+pub(crate) mod bridge {
+    unsafe extern "C++" {
+        include!("futurist/cpp/vdb.h");
+
+        type Grid;
+
+        fn mesh_to_level_set(
+            points: &[f32],
+            triangles: &[u32],
+            voxel_size: f64,
+            half_width: f32,
+        ) -> Result<UniquePtr<Grid>>;
+        fn mesh_to_shell(
+            points: &[f32],
+            triangles: &[u32],
+            voxel_size: f64,
+            half_width: f32,
+            shell_radius: f32,
+        ) -> Result<UniquePtr<Grid>>;
+        fn deep_copy(grid: &Grid) -> Result<UniquePtr<Grid>>;
+        fn csg_union(a: Pin<&mut Grid>, b: Pin<&mut Grid>) -> Result<()>;
+        fn csg_difference(a: Pin<&mut Grid>, b: Pin<&mut Grid>) -> Result<()>;
+        fn csg_intersection(a: Pin<&mut Grid>, b: Pin<&mut Grid>) -> Result<()>;
+        fn voxel_size(grid: &Grid) -> f64;
+        fn half_width(grid: &Grid) -> f32;
+        fn active_voxel_count(grid: &Grid) -> u64;
+        fn memory_usage(grid: &Grid) -> u64;
+        fn level_set_volume(grid: &Grid) -> Result<f64>;
+        fn level_set_area(grid: &Grid) -> Result<f64>;
+        fn volume_to_mesh(
+            grid: &Grid,
+            isovalue: f64,
+            adaptivity: f64,
+            points: &mut Vec<f32>,
+            triangles: &mut Vec<u32>,
+            quads: &mut Vec<u32>,
+        ) -> Result<()>;
+        fn write_vdb(grid: &Grid, path: &str, name: &str) -> Result<()>;
+        fn openvdb_version() -> String;
+    }
+}
+
+// SAFETY: an OpenVDB FloatGrid owns its tree; nothing in it is tied to the
+// creating thread, and the shim's functions take `&Grid` only for reading.
+unsafe impl Send for bridge::Grid {}
+unsafe impl Sync for bridge::Grid {}

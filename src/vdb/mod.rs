@@ -1,0 +1,249 @@
+//! Safe narrow-band level sets over OpenVDB.
+//!
+//! [`LevelSet`] owns one `openvdb::FloatGrid` of class LEVEL_SET: signed
+//! distance in world units (here millimetres), negative inside, stored only in
+//! a narrow band of `half_width` voxels on each side of the surface.
+//!
+//! Guarantees: every constructor checks its input in Rust first (finite
+//! coordinates, indices in range, a positive voxel size), because OpenVDB
+//! segfaults on an out-of-range index and silently accepts NaN; every OpenVDB
+//! exception comes back as [`Error::Vdb`]. OpenVDB runs its own TBB threads:
+//! do not call these from many rayon threads at once expecting a speed-up.
+
+mod ffi;
+
+use crate::error::{Error, Result};
+use ffi::bridge;
+
+/// Default narrow-band half width in voxels (OpenVDB's `LEVEL_SET_HALF_WIDTH`).
+pub const DEFAULT_HALF_WIDTH: f32 = 3.0;
+
+/// A sparse narrow-band signed-distance grid.
+pub struct LevelSet {
+    grid: cxx::UniquePtr<bridge::Grid>,
+}
+
+/// Triangles as extracted from a level set: flat xyz points and index triples.
+#[derive(Debug, Clone, Default)]
+pub struct RawMesh {
+    /// x, y, z per point.
+    pub points: Vec<f32>,
+    /// Three point indices per triangle.
+    pub triangles: Vec<u32>,
+    /// Four point indices per quad.
+    pub quads: Vec<u32>,
+}
+
+fn check_mesh(points: &[f32], triangles: &[u32], voxel_size: f64) -> Result<()> {
+    if !(voxel_size.is_finite() && voxel_size > 0.0) {
+        return Err(Error::Invalid(format!(
+            "voxel size must be a positive number, got {voxel_size}"
+        )));
+    }
+    if points.len() % 3 != 0 || triangles.len() % 3 != 0 {
+        return Err(Error::Invalid(format!(
+            "mesh arrays must be triples: {} point floats, {} triangle indices",
+            points.len(),
+            triangles.len()
+        )));
+    }
+    if let Some(i) = points.iter().position(|v| !v.is_finite()) {
+        return Err(Error::Invalid(format!(
+            "point {} has a non-finite coordinate ({})",
+            i / 3,
+            points[i]
+        )));
+    }
+    let n = (points.len() / 3) as u64;
+    if let Some(&bad) = triangles.iter().find(|&&i| u64::from(i) >= n) {
+        return Err(Error::Invalid(format!(
+            "triangle index {bad} out of range for {n} points"
+        )));
+    }
+    Ok(())
+}
+
+impl LevelSet {
+    /// Rasterises a closed triangle mesh (world coordinates) into a level set.
+    ///
+    /// Overlapping closed shells give their union. The sign is only correct for
+    /// closed surfaces: close or thicken open ones first (see `scene::repair`).
+    ///
+    /// # Errors
+    /// Invalid input (non-finite point, index out of range, bad voxel size), or
+    /// an OpenVDB exception.
+    pub fn from_mesh(
+        points: &[f32],
+        triangles: &[u32],
+        voxel_size: f64,
+        half_width: f32,
+    ) -> Result<Self> {
+        check_mesh(points, triangles, voxel_size)?;
+        check_half_width(half_width)?;
+        Ok(Self {
+            grid: bridge::mesh_to_level_set(points, triangles, voxel_size, half_width)?,
+        })
+    }
+
+    /// Rasterises the surface thickened by `radius` on both sides: a closed
+    /// solid shell around any triangle soup, open or not.
+    ///
+    /// # Errors
+    /// As [`LevelSet::from_mesh`]; `radius` must be positive.
+    pub fn shell_from_mesh(
+        points: &[f32],
+        triangles: &[u32],
+        voxel_size: f64,
+        half_width: f32,
+        radius: f32,
+    ) -> Result<Self> {
+        check_mesh(points, triangles, voxel_size)?;
+        check_half_width(half_width)?;
+        if !(radius.is_finite() && radius > 0.0) {
+            return Err(Error::Invalid(format!(
+                "shell radius must be positive, got {radius}"
+            )));
+        }
+        Ok(Self {
+            grid: bridge::mesh_to_shell(points, triangles, voxel_size, half_width, radius)?,
+        })
+    }
+
+    /// A deep copy of the grid.
+    ///
+    /// # Errors
+    /// An OpenVDB exception (out of memory).
+    pub fn try_clone(&self) -> Result<Self> {
+        Ok(Self {
+            grid: bridge::deep_copy(&self.grid)?,
+        })
+    }
+
+    fn check_compatible(&self, other: &LevelSet) -> Result<()> {
+        let (a, b) = (self.voxel_size(), other.voxel_size());
+        if (a - b).abs() > 1e-12 * a.max(b) {
+            return Err(Error::Invalid(format!(
+                "level sets have different voxel sizes ({a} and {b})"
+            )));
+        }
+        Ok(())
+    }
+
+    /// `self = self ∪ other` (OpenVDB `csgUnion`); `other` is consumed.
+    ///
+    /// # Errors
+    /// Different voxel sizes, or an OpenVDB exception.
+    pub fn csg_union(&mut self, mut other: LevelSet) -> Result<()> {
+        self.check_compatible(&other)?;
+        bridge::csg_union(self.grid.pin_mut(), other.grid.pin_mut())?;
+        Ok(())
+    }
+
+    /// `self = self − other` (OpenVDB `csgDifference`); `other` is consumed.
+    ///
+    /// # Errors
+    /// Different voxel sizes, or an OpenVDB exception.
+    pub fn csg_difference(&mut self, mut other: LevelSet) -> Result<()> {
+        self.check_compatible(&other)?;
+        bridge::csg_difference(self.grid.pin_mut(), other.grid.pin_mut())?;
+        Ok(())
+    }
+
+    /// `self = self ∩ other` (OpenVDB `csgIntersection`); `other` is consumed.
+    ///
+    /// # Errors
+    /// Different voxel sizes, or an OpenVDB exception.
+    pub fn csg_intersection(&mut self, mut other: LevelSet) -> Result<()> {
+        self.check_compatible(&other)?;
+        bridge::csg_intersection(self.grid.pin_mut(), other.grid.pin_mut())?;
+        Ok(())
+    }
+
+    /// Edge length of one voxel, in world units.
+    pub fn voxel_size(&self) -> f64 {
+        bridge::voxel_size(&self.grid)
+    }
+
+    /// Narrow-band half width in voxels.
+    pub fn half_width(&self) -> f32 {
+        bridge::half_width(&self.grid)
+    }
+
+    /// Number of active (narrow-band) voxels.
+    pub fn active_voxel_count(&self) -> u64 {
+        bridge::active_voxel_count(&self.grid)
+    }
+
+    /// Bytes the grid occupies in memory.
+    pub fn memory_usage(&self) -> u64 {
+        bridge::memory_usage(&self.grid)
+    }
+
+    /// Enclosed volume (OpenVDB `levelSetVolume`), world units cubed.
+    ///
+    /// # Errors
+    /// An OpenVDB exception.
+    pub fn volume(&self) -> Result<f64> {
+        Ok(bridge::level_set_volume(&self.grid)?)
+    }
+
+    /// Surface area (OpenVDB `levelSetArea`), world units squared.
+    ///
+    /// # Errors
+    /// An OpenVDB exception.
+    pub fn area(&self) -> Result<f64> {
+        Ok(bridge::level_set_area(&self.grid)?)
+    }
+
+    /// Extracts the zero crossing (OpenVDB `volumeToMesh`).
+    ///
+    /// OpenVDB's polygons wind inward; this returns them as OpenVDB made them.
+    /// Use [`crate::mesh::TriMesh::from_level_set`] for outward triangles.
+    ///
+    /// # Errors
+    /// `adaptivity` outside 0..=1, or an OpenVDB exception.
+    pub fn to_raw_mesh(&self, adaptivity: f64) -> Result<RawMesh> {
+        if !(0.0..=1.0).contains(&adaptivity) {
+            return Err(Error::Invalid(format!(
+                "adaptivity must be in 0..=1, got {adaptivity}"
+            )));
+        }
+        let mut m = RawMesh::default();
+        bridge::volume_to_mesh(
+            &self.grid,
+            0.0,
+            adaptivity,
+            &mut m.points,
+            &mut m.triangles,
+            &mut m.quads,
+        )?;
+        Ok(m)
+    }
+
+    /// Writes the grid as a `.vdb` file at `path` (not atomically: see
+    /// `crate::export` for the atomic writer).
+    ///
+    /// # Errors
+    /// A non-UTF-8 path or an OpenVDB I/O exception.
+    pub fn write_vdb(&self, path: &std::path::Path, name: &str) -> Result<()> {
+        let p = path
+            .to_str()
+            .ok_or_else(|| Error::Invalid(format!("path is not UTF-8: {}", path.display())))?;
+        bridge::write_vdb(&self.grid, p, name)?;
+        Ok(())
+    }
+}
+
+fn check_half_width(half_width: f32) -> Result<()> {
+    if !(half_width.is_finite() && (1.0..=64.0).contains(&half_width)) {
+        return Err(Error::Invalid(format!(
+            "narrow-band half width must be in 1..=64 voxels, got {half_width}"
+        )));
+    }
+    Ok(())
+}
+
+/// The OpenVDB library version futurist is linked against.
+pub fn openvdb_version() -> String {
+    bridge::openvdb_version()
+}
