@@ -25,6 +25,7 @@ pub mod compose;
 pub mod error;
 pub mod mesh;
 pub mod print;
+pub mod render;
 pub mod scene;
 pub mod sculpt;
 pub mod synth;

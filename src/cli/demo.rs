@@ -1,9 +1,79 @@
 //! `futurist demo`: sculptures from built-in material, no input needed.
+//!
+//! Two procedural animations (made by `futurist::synth` and loaded through the
+//! same glTF path as any file) and the bundled CesiumMan walk (CC-BY 4.0,
+//! © 2017 Cesium, see tests/data/CesiumMan/LICENSE.md).
 
 use std::path::Path;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
+use futurist::render::{View, render};
+use futurist::sculpt::{Detail, Settings, Technique, sculpt};
+use futurist::synth::{Object, Shape, Track, glb};
+use futurist::technique::temporal::{self, Steps};
 
-pub fn run(_out: &Path, _quiet: bool) -> Result<i32> {
-    anyhow::bail!("demo: not yet")
+const CESIUM_MAN: &[u8] = include_bytes!("../../tests/data/CesiumMan/CesiumMan.glb");
+
+/// A ball bouncing along +x with decaying hops: parabolic arcs keyed at 60 Hz.
+pub fn bouncing_ball() -> Vec<u8> {
+    let (mut times, mut tr) = (Vec::new(), Vec::new());
+    let hops = [(0.0f32, 0.8f32, 1.0f32), (0.8, 1.4, 0.55), (1.4, 1.8, 0.25)];
+    for k in 0..=108 {
+        let t = k as f32 / 60.0;
+        let (a, b, h) = hops.iter().copied().find(|&(a, b, _)| t >= a && t <= b).unwrap_or((1.8, 1.8, 0.0));
+        let u = if b > a { (t - a) / (b - a) } else { 0.0 };
+        times.push(t);
+        tr.push([t * 1.6, 0.25 + 4.0 * h * u * (1.0 - u), 0.0]);
+    }
+    glb(&[Object {
+        name: "ball".into(),
+        shape: Shape::icosphere(0.25, 4),
+        translation: [0.0; 3],
+        track: Some(Track { times, translations: Some(tr), rotations: None, interpolation: "LINEAR" }),
+    }])
+}
+
+/// A bar swinging through 150° about one end, like a pendulum arm, with a
+/// ball at its tip that also slides outward.
+pub fn swinging_arm() -> Vec<u8> {
+    let n = 31;
+    let times: Vec<f32> = (0..n).map(|k| k as f32 / (n - 1) as f32 * 1.5).collect();
+    let rot: Vec<[f32; 4]> = times
+        .iter()
+        .map(|&t| {
+            let s = (t / 1.5 * std::f32::consts::PI).cos() * -0.5 + 0.5; // ease in-out
+            glam::Quat::from_rotation_z((-75.0 + 150.0 * s).to_radians()).to_array()
+        })
+        .collect();
+    let mut bar = Shape::cuboid([0.06, 0.5, 0.06]);
+    bar.positions.iter_mut().for_each(|p| p[1] -= 0.5);
+    glb(&[Object {
+        name: "arm".into(),
+        shape: bar,
+        translation: [0.0, 1.1, 0.0],
+        track: Some(Track { times, translations: None, rotations: Some(rot), interpolation: "LINEAR" }),
+    }])
+}
+
+pub fn run(out: &Path, quiet: bool) -> Result<i32> {
+    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let temporal = |n| Technique::Temporal(temporal::Settings { steps: Steps::Count(n), ..Default::default() });
+    let jobs: Vec<(&str, Vec<u8>, Settings)> = vec![
+        ("bouncing-ball", bouncing_ball(), Settings { technique: temporal(14), size: 120.0, detail: Detail::Resolution(360), ..Settings::default() }),
+        ("swinging-arm", swinging_arm(), Settings { technique: temporal(11), size: 100.0, detail: Detail::Resolution(300), ..Settings::default() }),
+        ("cesium-walk", CESIUM_MAN.to_vec(), Settings { technique: temporal(8), size: 100.0, detail: Detail::Resolution(360), ..Settings::default() }),
+    ];
+    for (name, bytes, settings) in jobs {
+        let scene = futurist::scene::load_slice(&bytes, None)?;
+        let s = sculpt(&scene, &settings).with_context(|| format!("demo '{name}'"))?;
+        let stl = out.join(format!("{name}.stl"));
+        let png = out.join(format!("{name}.png"));
+        s.write(&stl)?;
+        let image = render(&s.mesh, &View::default())?;
+        futurist::mesh::export::write_atomic(&png, &image.png_bytes()?)?;
+        if !quiet {
+            println!("wrote {} (+ preview {}): {}", stl.display(), png.display(), super::describe(&s.report.mesh));
+        }
+    }
+    Ok(0)
 }

@@ -126,6 +126,9 @@ struct SculptArgs {
     /// Rasterisation strategy (for benchmarking; results are the same solid).
     #[arg(long, value_enum, default_value = "combined", hide = true)]
     strategy: StrategyArg,
+    /// Write a preview picture of the sculpture.
+    #[arg(long, value_name = "FILE.png")]
+    preview: Option<PathBuf>,
     /// Write a JSON report (settings, stamps, mesh facts, timings).
     #[arg(long, value_name = "FILE.json")]
     report: Option<PathBuf>,
@@ -231,13 +234,12 @@ pub(crate) fn check_outputs(input: &Path, outputs: &[PathBuf]) -> Result<()> {
 }
 
 fn sculpt_cmd(args: &SculptArgs, quiet: bool) -> Result<i32> {
-    let mut outs = args.outputs.clone();
-    if let Some(r) = &args.report {
-        outs.push(r.clone());
-    }
     check_outputs(&args.input, &args.outputs)?;
-    if let Some(r) = &args.report {
-        futurist::mesh::export::refuse_overwriting(r, &args.input)?;
+    for side in [&args.report, &args.preview].into_iter().flatten() {
+        futurist::mesh::export::refuse_overwriting(side, &args.input)?;
+        if args.outputs.contains(side) {
+            bail!("{} is given both as an output and as a report or preview", side.display());
+        }
     }
     let scene = futurist::scene::load_path(&args.input)?;
     let sculpture = sculpt::sculpt(&scene, &args.settings())?;
@@ -255,6 +257,10 @@ fn sculpt_cmd(args: &SculptArgs, quiet: bool) -> Result<i32> {
         if !quiet {
             println!("wrote {}: {}", o.display(), describe(&rep.mesh));
         }
+    }
+    if let Some(p) = &args.preview {
+        let image = futurist::render::render(&sculpture.mesh, &futurist::render::View::default())?;
+        futurist::mesh::export::write_atomic(p, &image.png_bytes()?)?;
     }
     if let Some(r) = &args.report {
         let json = serde_json::to_vec_pretty(&serde_json::json!({

@@ -10,6 +10,8 @@
 
 use std::collections::HashMap;
 
+use rayon::slice::ParallelSliceMut;
+
 use super::TriMesh;
 
 /// What [`check`] found.
@@ -116,30 +118,43 @@ pub fn check(mesh: &TriMesh) -> MeshReport {
             valid[i] = false;
         }
     }
-    // Directed edge -> corner (triangle*3 + slot of the edge's start vertex).
-    let key = |a: u32, b: u32| (u64::from(a) << 32) | u64::from(b);
-    let mut directed: HashMap<u64, u32> = HashMap::with_capacity(tris.len() * 3);
-    let mut non_manifold_edges = 0;
+    // Edge pairing by sorting: each corner (triangle*3 + slot) names the
+    // directed edge t[slot] -> t[slot+1]; sorting by the undirected edge puts
+    // its faces side by side. A good edge has exactly two, in opposite
+    // directions, and they are each other's twin.
+    const NONE: u32 = u32::MAX;
+    let mut edges: Vec<(u64, u32)> = Vec::with_capacity(tris.len() * 3);
     for (ti, t) in tris.iter().enumerate() {
-        if !valid[ti] {
-            continue;
-        }
-        for s in 0..3 {
-            let (a, b) = (t[s], t[(s + 1) % 3]);
-            if directed.insert(key(a, b), (ti * 3 + s) as u32).is_some() {
-                non_manifold_edges += 1;
+        if valid[ti] {
+            for s in 0..3 {
+                let (a, b) = (t[s], t[(s + 1) % 3]);
+                edges.push(((u64::from(a.min(b)) << 32) | u64::from(a.max(b)), (ti * 3 + s) as u32));
             }
         }
     }
-    let mut boundary_edges = 0;
-    for &k in directed.keys() {
-        let (a, b) = ((k >> 32) as u32, k as u32);
-        if !directed.contains_key(&key(b, a)) {
-            boundary_edges += 1;
+    edges.par_sort_unstable();
+    let mut twin = vec![NONE; tris.len() * 3];
+    let (mut boundary_edges, mut non_manifold_edges) = (0, 0);
+    let start_of = |c: u32| tris[c as usize / 3][c as usize % 3];
+    let mut i = 0;
+    while i < edges.len() {
+        let mut j = i + 1;
+        while j < edges.len() && edges[j].0 == edges[i].0 {
+            j += 1;
         }
+        match j - i {
+            1 => boundary_edges += 1,
+            2 if start_of(edges[i].1) != start_of(edges[i + 1].1) => {
+                twin[edges[i].1 as usize] = edges[i + 1].1;
+                twin[edges[i + 1].1 as usize] = edges[i].1;
+            }
+            _ => non_manifold_edges += 1,
+        }
+        i = j;
     }
-    // Vertex fans: corner c at v in (v, x, y) steps to the corner whose
-    // outgoing edge is v -> y. Count cycles per vertex.
+    drop(edges);
+    // Vertex fans: from corner c at v in (v, x, y), the edge y -> v (corner
+    // c+2) has as twin the corner of v in the next triangle around v.
     let mut cycles = vec![0u32; n];
     let mut referenced = vec![false; n];
     let mut seen = vec![false; tris.len() * 3];
@@ -154,10 +169,9 @@ pub fn check(mesh: &TriMesh) -> MeshReport {
         let mut c = start;
         loop {
             seen[c] = true;
-            let t = tris[c / 3];
-            let prev = t[(c % 3 + 2) % 3];
-            match directed.get(&key(v, prev)) {
-                Some(&next) if !seen[next as usize] => c = next as usize,
+            let prev_corner = (c / 3) * 3 + (c % 3 + 2) % 3;
+            match twin[prev_corner] {
+                next if next != NONE && !seen[next as usize] => c = next as usize,
                 _ => break,
             }
         }
