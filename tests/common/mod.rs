@@ -1,0 +1,81 @@
+//! Shared helpers for the integration tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use futurist::synth::{Object, Shape, Track};
+
+pub fn data(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(rel)
+}
+
+pub fn futurist(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_futurist"))
+        .args(args)
+        .output()
+        .expect("run futurist")
+}
+
+/// A sphere of `radius` m translating linearly through `keys` (time, position).
+pub fn moving_sphere(radius: f32, keys: &[(f32, [f32; 3])]) -> Object {
+    Object {
+        name: "ball".into(),
+        shape: Shape::icosphere(radius, 4),
+        translation: [0.0; 3],
+        track: Some(Track {
+            times: keys.iter().map(|k| k.0).collect(),
+            translations: Some(keys.iter().map(|k| k.1).collect()),
+            rotations: None,
+            interpolation: "LINEAR",
+        }),
+    }
+}
+
+/// Splits GLB bytes into (JSON, BIN).
+pub fn split_glb(b: &[u8]) -> (serde_json::Value, Vec<u8>) {
+    let jl = u32::from_le_bytes(b[12..16].try_into().unwrap()) as usize;
+    let json = serde_json::from_slice(&b[20..20 + jl]).unwrap();
+    let bin = if b.len() > 20 + jl + 8 { b[20 + jl + 8..].to_vec() } else { Vec::new() };
+    (json, bin)
+}
+
+/// Packs (JSON, BIN) into GLB bytes.
+pub fn pack_glb(json: &serde_json::Value, bin: &[u8]) -> Vec<u8> {
+    let mut js = serde_json::to_vec(json).unwrap();
+    while js.len() % 4 != 0 {
+        js.push(b' ');
+    }
+    let mut bin = bin.to_vec();
+    while bin.len() % 4 != 0 {
+        bin.push(0);
+    }
+    let total = 12 + 8 + js.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };
+    let mut out = Vec::new();
+    out.extend_from_slice(b"glTF");
+    out.extend_from_slice(&2u32.to_le_bytes());
+    out.extend_from_slice(&(total as u32).to_le_bytes());
+    out.extend_from_slice(&(js.len() as u32).to_le_bytes());
+    out.extend_from_slice(b"JSON");
+    out.extend_from_slice(&js);
+    if !bin.is_empty() {
+        out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+        out.extend_from_slice(b"BIN\0");
+        out.extend_from_slice(&bin);
+    }
+    out
+}
+
+/// Volume of a ball of radius r.
+pub fn ball(r: f64) -> f64 {
+    4.0 / 3.0 * std::f64::consts::PI * r.powi(3)
+}
+
+/// Volume of the union of two balls of radius r with centres d apart.
+pub fn two_balls(r: f64, d: f64) -> f64 {
+    if d >= 2.0 * r {
+        return 2.0 * ball(r);
+    }
+    let lens = std::f64::consts::PI * (4.0 * r + d) * (2.0 * r - d).powi(2) / 12.0;
+    2.0 * ball(r) - lens
+}
