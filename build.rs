@@ -5,8 +5,7 @@
 
 use std::path::PathBuf;
 
-const APT_LINE: &str =
-    "apt-get update && apt-get install -y libopenvdb-dev libboost-dev libtbb-dev libimath-dev libblosc-dev";
+const APT_LINE: &str = "apt-get update && apt-get install -y libopenvdb-dev libboost-dev libtbb-dev libimath-dev libblosc-dev";
 
 fn main() {
     println!("cargo:rerun-if-changed=cpp/vdb.h");
@@ -47,7 +46,12 @@ fn main() {
         .opt_level(2);
     build.compile("futurist_vdb");
 
-    for lib in ["lib", "lib/x86_64-linux-gnu", "lib/aarch64-linux-gnu", "lib64"] {
+    for lib in [
+        "lib",
+        "lib/x86_64-linux-gnu",
+        "lib/aarch64-linux-gnu",
+        "lib64",
+    ] {
         let dir = root.join(lib);
         if dir.is_dir() {
             println!("cargo:rustc-link-search=native={}", dir.display());

@@ -59,7 +59,9 @@ fn append(dst: &mut Solid, src: &Solid) {
 /// No solids, or an OpenVDB failure.
 pub fn union_all(solids: &[Solid], s: &Settings) -> Result<LevelSet> {
     if solids.iter().all(|x| x.triangles.is_empty()) {
-        return Err(Error::Invalid("nothing to sculpt: no triangles in the chosen parts and times".into()));
+        return Err(Error::Invalid(
+            "nothing to sculpt: no triangles in the chosen parts and times".into(),
+        ));
     }
     let radius = (s.shell * 0.5).max(s.voxel as f32);
     let mut result: Option<LevelSet> = None;
@@ -80,10 +82,21 @@ pub fn union_all(solids: &[Solid], s: &Settings) -> Result<LevelSet> {
                 append(if x.closed { &mut closed } else { &mut open }, x);
             }
             if !closed.triangles.is_empty() {
-                add(LevelSet::from_mesh(&closed.points, &closed.triangles, s.voxel, s.half_width)?)?;
+                add(LevelSet::from_mesh(
+                    &closed.points,
+                    &closed.triangles,
+                    s.voxel,
+                    s.half_width,
+                )?)?;
             }
             if !open.triangles.is_empty() {
-                add(LevelSet::shell_from_mesh(&open.points, &open.triangles, s.voxel, s.half_width, radius)?)?;
+                add(LevelSet::shell_from_mesh(
+                    &open.points,
+                    &open.triangles,
+                    s.voxel,
+                    s.half_width,
+                    radius,
+                )?)?;
             }
         }
         Strategy::PerCopy => {
@@ -91,7 +104,13 @@ pub fn union_all(solids: &[Solid], s: &Settings) -> Result<LevelSet> {
                 add(if x.closed {
                     LevelSet::from_mesh(&x.points, &x.triangles, s.voxel, s.half_width)?
                 } else {
-                    LevelSet::shell_from_mesh(&x.points, &x.triangles, s.voxel, s.half_width, radius)?
+                    LevelSet::shell_from_mesh(
+                        &x.points,
+                        &x.triangles,
+                        s.voxel,
+                        s.half_width,
+                        radius,
+                    )?
                 })?;
             }
         }
@@ -114,6 +133,11 @@ pub fn estimate_voxels(solids: &[Solid], s: &Settings) -> u64 {
                 .sum::<f64>()
         })
         .sum();
-    let band = 2.0 * f64::from(s.half_width) + if solids.iter().any(|x| !x.closed) { f64::from(s.shell) / s.voxel } else { 0.0 };
+    let band = 2.0 * f64::from(s.half_width)
+        + if solids.iter().any(|x| !x.closed) {
+            f64::from(s.shell) / s.voxel
+        } else {
+            0.0
+        };
     (area / (s.voxel * s.voxel) * band * 1.2) as u64
 }

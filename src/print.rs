@@ -51,7 +51,13 @@ mod tests {
         assert_eq!(f.scale, 50.0);
         let top = f.apply(Vec3::new(1.0, 2.0, 0.0));
         let bottom = f.apply(Vec3::new(0.0, 0.0, 0.5));
-        assert!((top - Vec3::new(25.0, 12.5, 100.0)).length() < 1e-4, "{top}");
-        assert!((bottom - Vec3::new(-25.0, -12.5, 0.0)).length() < 1e-4, "{bottom}");
+        assert!(
+            (top - Vec3::new(25.0, 12.5, 100.0)).length() < 1e-4,
+            "{top}"
+        );
+        assert!(
+            (bottom - Vec3::new(-25.0, -12.5, 0.0)).length() < 1e-4,
+            "{bottom}"
+        );
     }
 }

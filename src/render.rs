@@ -21,7 +21,11 @@ pub struct View {
 
 impl Default for View {
     fn default() -> Self {
-        Self { pixels: 800, azimuth: 35.0, elevation: 25.0 }
+        Self {
+            pixels: 800,
+            azimuth: 35.0,
+            elevation: 25.0,
+        }
     }
 }
 
@@ -42,7 +46,10 @@ struct Raster {
 
 /// Rasterises triangles given in screen space (x, y pixels, z depth, smaller nearer).
 fn raster(size: usize, pts: &[Vec3], normals: &[Vec3], tris: &[[u32; 3]]) -> Raster {
-    let mut r = Raster { depth: vec![f32::INFINITY; size * size], normal: vec![Vec3::ZERO; size * size] };
+    let mut r = Raster {
+        depth: vec![f32::INFINITY; size * size],
+        normal: vec![Vec3::ZERO; size * size],
+    };
     for t in tris {
         let [a, b, c] = t.map(|i| pts[i as usize]);
         let area = (b.x - a.x) * (c.y - a.y) - (b.y - a.y) * (c.x - a.x);
@@ -83,7 +90,9 @@ fn raster(size: usize, pts: &[Vec3], normals: &[Vec3], tris: &[[u32; 3]]) -> Ras
 /// An empty mesh or a view with zero pixels.
 pub fn render(mesh: &TriMesh, view: &View) -> Result<Image> {
     if mesh.triangles.is_empty() || view.pixels == 0 || view.pixels > 8192 {
-        return Err(Error::Invalid("nothing to render (empty mesh or a picture size outside 1..=8192)".into()));
+        return Err(Error::Invalid(
+            "nothing to render (empty mesh or a picture size outside 1..=8192)".into(),
+        ));
     }
     let size = view.pixels as usize;
     let (lo, hi) = mesh.bounds();
@@ -98,7 +107,11 @@ pub fn render(mesh: &TriMesh, view: &View) -> Result<Image> {
     let scale = size as f32 / (2.3 * radius);
     let to_screen = |p: Vec3| {
         let d = p - centre;
-        Vec3::new(size as f32 * 0.5 + d.dot(right) * scale, size as f32 * 0.5 - d.dot(up) * scale, -d.dot(eye))
+        Vec3::new(
+            size as f32 * 0.5 + d.dot(right) * scale,
+            size as f32 * 0.5 - d.dot(up) * scale,
+            -d.dot(eye),
+        )
     };
     // Smooth vertex normals (area weighted).
     let mut normals = vec![Vec3::ZERO; mesh.positions.len()];
@@ -110,7 +123,11 @@ pub fn render(mesh: &TriMesh, view: &View) -> Result<Image> {
         }
     }
     normals.iter_mut().for_each(|n| *n = n.normalize_or_zero());
-    let screen: Vec<Vec3> = mesh.positions.iter().map(|&p| to_screen(Vec3::from(p))).collect();
+    let screen: Vec<Vec3> = mesh
+        .positions
+        .iter()
+        .map(|&p| to_screen(Vec3::from(p)))
+        .collect();
     let object = raster(size, &screen, &normals, &mesh.triangles);
 
     // Shadow: the mesh projected onto the ground along the key light.
@@ -121,9 +138,17 @@ pub fn render(mesh: &TriMesh, view: &View) -> Result<Image> {
     let span = radius * 4.0;
     let to_ground = |p: Vec3| {
         let g = p - key * ((p.z - ground_z) / key.z);
-        Vec3::new((g.x - centre.x + span * 0.5) / span * shadow_res as f32, (g.y - centre.y + span * 0.5) / span * shadow_res as f32, 0.0)
+        Vec3::new(
+            (g.x - centre.x + span * 0.5) / span * shadow_res as f32,
+            (g.y - centre.y + span * 0.5) / span * shadow_res as f32,
+            0.0,
+        )
     };
-    let shadow_pts: Vec<Vec3> = mesh.positions.iter().map(|&p| to_ground(Vec3::from(p))).collect();
+    let shadow_pts: Vec<Vec3> = mesh
+        .positions
+        .iter()
+        .map(|&p| to_ground(Vec3::from(p)))
+        .collect();
     let shadow = raster(shadow_res, &shadow_pts, &[], &mesh.triangles);
 
     let mut rgb = vec![0u8; size * size * 3];
@@ -143,13 +168,16 @@ pub fn render(mesh: &TriMesh, view: &View) -> Result<Image> {
                 let sx = (x as f32 + 0.5 - size as f32 * 0.5) / scale;
                 let sy = -(y as f32 + 0.5 - size as f32 * 0.5) / scale;
                 let origin = centre + right * sx + up * sy;
-                let sky = Vec3::new(0.93, 0.94, 0.96) - Vec3::splat(0.12) * (y as f32 / size as f32);
+                let sky =
+                    Vec3::new(0.93, 0.94, 0.96) - Vec3::splat(0.12) * (y as f32 / size as f32);
                 if eye.z > 1e-3 {
                     let g = origin - eye * ((origin.z - ground_z) / eye.z);
                     let gx = ((g.x - centre.x + span * 0.5) / span * shadow_res as f32) as isize;
                     let gy = ((g.y - centre.y + span * 0.5) / span * shadow_res as f32) as isize;
-                    let inside = (0..shadow_res as isize).contains(&gx) && (0..shadow_res as isize).contains(&gy);
-                    let fade = (1.0 - ((g - centre).truncate().length() / (span * 0.5))).clamp(0.0, 1.0);
+                    let inside = (0..shadow_res as isize).contains(&gx)
+                        && (0..shadow_res as isize).contains(&gy);
+                    let fade =
+                        (1.0 - ((g - centre).truncate().length() / (span * 0.5))).clamp(0.0, 1.0);
                     let floor = Vec3::new(0.86, 0.86, 0.84) * (0.75 + 0.25 * fade);
                     if inside && shadow.depth[gy as usize * shadow_res + gx as usize].is_finite() {
                         floor * 0.62
@@ -165,7 +193,11 @@ pub fn render(mesh: &TriMesh, view: &View) -> Result<Image> {
             }
         }
     }
-    Ok(Image { size: view.pixels, rgb, covered })
+    Ok(Image {
+        size: view.pixels,
+        rgb,
+        covered,
+    })
 }
 
 impl Image {
@@ -179,8 +211,11 @@ impl Image {
             let mut enc = png::Encoder::new(&mut out, self.size, self.size);
             enc.set_color(png::ColorType::Rgb);
             enc.set_depth(png::BitDepth::Eight);
-            let mut w = enc.write_header().map_err(|e| Error::Invalid(format!("PNG: {e}")))?;
-            w.write_image_data(&self.rgb).map_err(|e| Error::Invalid(format!("PNG: {e}")))?;
+            let mut w = enc
+                .write_header()
+                .map_err(|e| Error::Invalid(format!("PNG: {e}")))?;
+            w.write_image_data(&self.rgb)
+                .map_err(|e| Error::Invalid(format!("PNG: {e}")))?;
         }
         Ok(out)
     }

@@ -206,13 +206,21 @@ fn resolve_range(scene: &Scene, clip: Option<usize>, s: &Settings) -> Result<Tim
 /// [`Sculpture::write`], which refuses it.
 pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
     if !(s.size.is_finite() && s.size > 0.0) {
-        return Err(Error::Invalid(format!("--size must be positive, got {}", s.size)));
+        return Err(Error::Invalid(format!(
+            "--size must be positive, got {}",
+            s.size
+        )));
     }
     if !(s.shell.is_finite() && s.shell > 0.0) {
-        return Err(Error::Invalid(format!("--shell must be positive, got {}", s.shell)));
+        return Err(Error::Invalid(format!(
+            "--shell must be positive, got {}",
+            s.shell
+        )));
     }
     if scene.parts.is_empty() {
-        return Err(Error::Invalid("the scene has no triangle meshes to sculpt".into()));
+        return Err(Error::Invalid(
+            "the scene has no triangle meshes to sculpt".into(),
+        ));
     }
     let mut warnings = scene.warnings.clone();
     let clip = match &s.clip {
@@ -230,7 +238,11 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
     let voxel = match s.detail {
         Detail::Voxel(v) if v.is_finite() && v > 0.0 => v,
         Detail::Resolution(n) if n > 0 => f64::from(s.size) / f64::from(n),
-        d => return Err(Error::Invalid(format!("bad detail {d:?}: --voxel and --resolution must be positive"))),
+        d => {
+            return Err(Error::Invalid(format!(
+                "bad detail {d:?}: --voxel and --resolution must be positive"
+            )));
+        }
     };
 
     let t0 = Instant::now();
@@ -245,7 +257,9 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         hi = hi.max(*p);
     }
     if !(lo.is_finite() && hi.is_finite()) {
-        return Err(Error::Invalid("posed geometry is not finite (bad skin or animation data)".into()));
+        return Err(Error::Invalid(
+            "posed geometry is not finite (bad skin or animation data)".into(),
+        ));
     }
     let frame = Frame::fit(lo, hi, s.size);
     let shell_part: Vec<bool> = scene
@@ -263,9 +277,16 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         .map(|(st, pts)| {
             let mesh = &scene.meshes[scene.parts[st.part].mesh];
             let shell = shell_part[st.part];
-            let n = if shell { mesh.positions.len() } else { pts.len() };
+            let n = if shell {
+                mesh.positions.len()
+            } else {
+                pts.len()
+            };
             let mapped: Vec<Vec3> = pts[..n].iter().map(|&p| frame.apply(p)).collect();
-            let (a, b) = mapped.iter().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(a, b), &p| (a.min(p), b.max(p)));
+            let (a, b) = mapped.iter().fold(
+                (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+                |(a, b), &p| (a.min(p), b.max(p)),
+            );
             stamp_reports.push(StampReport {
                 part: st.part,
                 part_name: scene.parts[st.part].name.clone(),
@@ -286,10 +307,18 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         .collect();
     let pose_time = t0.elapsed().as_secs_f64();
 
-    let cs = compose::Settings { voxel, half_width: s.half_width, shell: s.shell, strategy: s.strategy };
+    let cs = compose::Settings {
+        voxel,
+        half_width: s.half_width,
+        shell: s.shell,
+        strategy: s.strategy,
+    };
     let estimated = compose::estimate_voxels(&solids, &cs);
     if estimated > s.max_voxels {
-        return Err(Error::TooManyVoxels { estimated, limit: s.max_voxels });
+        return Err(Error::TooManyVoxels {
+            estimated,
+            limit: s.max_voxels,
+        });
     }
     let t1 = Instant::now();
     let level_set = compose::union_all(&solids, &cs)?;
@@ -350,10 +379,19 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         parts,
         stamps: stamp_reports,
         mesh: mesh_report,
-        timings: Timings { pose: pose_time, rasterise, mesh: mesh_time, check: check_time },
+        timings: Timings {
+            pose: pose_time,
+            rasterise,
+            mesh: mesh_time,
+            check: check_time,
+        },
         warnings,
     };
-    Ok(Sculpture { level_set, mesh, report })
+    Ok(Sculpture {
+        level_set,
+        mesh,
+        report,
+    })
 }
 
 /// Output formats, chosen by file extension.
@@ -371,7 +409,12 @@ impl Format {
     /// # Errors
     /// An unknown or missing extension.
     pub fn from_path(path: &Path) -> Result<Self> {
-        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
             Some("stl") => Ok(Format::Stl),
             Some("vdb") => Ok(Format::Vdb),
             other => Err(Error::Invalid(format!(
@@ -396,7 +439,9 @@ impl Sculpture {
         }
         match format {
             Format::Stl => export::write_atomic(path, &export::stl_bytes(&self.mesh)),
-            Format::Vdb => export::write_atomic_with(path, |tmp| self.level_set.write_vdb(tmp, "futurist")),
+            Format::Vdb => {
+                export::write_atomic_with(path, |tmp| self.level_set.write_vdb(tmp, "futurist"))
+            }
         }
     }
 }

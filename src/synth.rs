@@ -20,18 +20,43 @@ impl Shape {
     pub fn icosphere(radius: f32, subdivisions: u32) -> Self {
         let t = (1.0 + 5f32.sqrt()) / 2.0;
         let mut pos: Vec<glam::Vec3> = [
-            [-1.0, t, 0.0], [1.0, t, 0.0], [-1.0, -t, 0.0], [1.0, -t, 0.0],
-            [0.0, -1.0, t], [0.0, 1.0, t], [0.0, -1.0, -t], [0.0, 1.0, -t],
-            [t, 0.0, -1.0], [t, 0.0, 1.0], [-t, 0.0, -1.0], [-t, 0.0, 1.0],
+            [-1.0, t, 0.0],
+            [1.0, t, 0.0],
+            [-1.0, -t, 0.0],
+            [1.0, -t, 0.0],
+            [0.0, -1.0, t],
+            [0.0, 1.0, t],
+            [0.0, -1.0, -t],
+            [0.0, 1.0, -t],
+            [t, 0.0, -1.0],
+            [t, 0.0, 1.0],
+            [-t, 0.0, -1.0],
+            [-t, 0.0, 1.0],
         ]
         .iter()
         .map(|p| glam::Vec3::from(*p).normalize())
         .collect();
         let mut tris: Vec<[u32; 3]> = vec![
-            [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
-            [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-            [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
-            [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+            [0, 11, 5],
+            [0, 5, 1],
+            [0, 1, 7],
+            [0, 7, 10],
+            [0, 10, 11],
+            [1, 5, 9],
+            [5, 11, 4],
+            [11, 10, 2],
+            [10, 7, 6],
+            [7, 1, 8],
+            [3, 9, 4],
+            [3, 4, 2],
+            [3, 2, 6],
+            [3, 6, 8],
+            [3, 8, 9],
+            [4, 9, 5],
+            [2, 4, 11],
+            [6, 2, 10],
+            [8, 6, 7],
+            [9, 8, 1],
         ];
         for _ in 0..subdivisions {
             let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
@@ -45,7 +70,12 @@ impl Shape {
                         (pos.len() - 1) as u32
                     });
                 }
-                next.extend([[t[0], m[0], m[2]], [t[1], m[1], m[0]], [t[2], m[2], m[1]], m]);
+                next.extend([
+                    [t[0], m[0], m[2]],
+                    [t[1], m[1], m[0]],
+                    [t[2], m[2], m[1]],
+                    m,
+                ]);
             }
             tris = next;
         }
@@ -67,7 +97,8 @@ impl Shape {
             })
             .collect();
         let indices = vec![
-            0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5,
+            0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4,
+            6, 1, 3, 5, 3, 7, 5,
         ];
         Self { positions, indices }
     }
@@ -77,7 +108,8 @@ impl Shape {
         self.indices
             .chunks_exact(3)
             .map(|t| {
-                let [a, b, c] = [t[0], t[1], t[2]].map(|i| glam::Vec3::from(self.positions[i as usize]).as_dvec3());
+                let [a, b, c] = [t[0], t[1], t[2]]
+                    .map(|i| glam::Vec3::from(self.positions[i as usize]).as_dvec3());
                 a.dot(b.cross(c)) / 6.0
             })
             .sum()
@@ -118,11 +150,19 @@ struct Bin {
 }
 
 impl Bin {
-    fn push(&mut self, bytes: &[u8], count: usize, ty: &str, component: u32, minmax: Option<(Vec<f32>, Vec<f32>)>) -> usize {
+    fn push(
+        &mut self,
+        bytes: &[u8],
+        count: usize,
+        ty: &str,
+        component: u32,
+        minmax: Option<(Vec<f32>, Vec<f32>)>,
+    ) -> usize {
         while self.data.len() % 4 != 0 {
             self.data.push(0);
         }
-        self.views.push(json!({"buffer": 0, "byteOffset": self.data.len(), "byteLength": bytes.len()}));
+        self.views
+            .push(json!({"buffer": 0, "byteOffset": self.data.len(), "byteLength": bytes.len()}));
         self.data.extend_from_slice(bytes);
         let mut acc = json!({"bufferView": self.views.len() - 1, "componentType": component, "count": count, "type": ty});
         if let Some((lo, hi)) = minmax {
@@ -157,20 +197,37 @@ pub fn glb(objects: &[Object]) -> Vec<u8> {
     for (i, o) in objects.iter().enumerate() {
         let flat: Vec<f32> = o.shape.positions.iter().flatten().copied().collect();
         let pos = bin.floats(&flat, 3, "VEC3", true);
-        let idx_bytes: Vec<u8> = o.shape.indices.iter().flat_map(|i| i.to_le_bytes()).collect();
+        let idx_bytes: Vec<u8> = o
+            .shape
+            .indices
+            .iter()
+            .flat_map(|i| i.to_le_bytes())
+            .collect();
         let idx = bin.push(&idx_bytes, o.shape.indices.len(), "SCALAR", 5125, None);
         meshes.push(json!({"name": o.name, "primitives": [{"attributes": {"POSITION": pos}, "indices": idx}]}));
         nodes.push(json!({"name": o.name, "mesh": i, "translation": o.translation}));
         if let Some(t) = &o.track {
             let input = bin.floats(&t.times, 1, "SCALAR", true);
             if let Some(tr) = &t.translations {
-                let out = bin.floats(&tr.iter().flatten().copied().collect::<Vec<_>>(), 3, "VEC3", false);
-                samplers.push(json!({"input": input, "output": out, "interpolation": t.interpolation}));
+                let out = bin.floats(
+                    &tr.iter().flatten().copied().collect::<Vec<_>>(),
+                    3,
+                    "VEC3",
+                    false,
+                );
+                samplers
+                    .push(json!({"input": input, "output": out, "interpolation": t.interpolation}));
                 channels.push(json!({"sampler": samplers.len() - 1, "target": {"node": i, "path": "translation"}}));
             }
             if let Some(r) = &t.rotations {
-                let out = bin.floats(&r.iter().flatten().copied().collect::<Vec<_>>(), 4, "VEC4", false);
-                samplers.push(json!({"input": input, "output": out, "interpolation": t.interpolation}));
+                let out = bin.floats(
+                    &r.iter().flatten().copied().collect::<Vec<_>>(),
+                    4,
+                    "VEC4",
+                    false,
+                );
+                samplers
+                    .push(json!({"input": input, "output": out, "interpolation": t.interpolation}));
                 channels.push(json!({"sampler": samplers.len() - 1, "target": {"node": i, "path": "rotation"}}));
             }
         }

@@ -9,7 +9,10 @@ use futurist::synth::{Shape, glb};
 use futurist::technique::temporal::{self, Steps};
 
 fn temporal(n: usize) -> Technique {
-    Technique::Temporal(temporal::Settings { steps: Steps::Count(n), ..Default::default() })
+    Technique::Temporal(temporal::Settings {
+        steps: Steps::Count(n),
+        ..Default::default()
+    })
 }
 
 /// Scale (mm per m) that fits a sphere of radius r sweeping `path` m into 100 mm.
@@ -20,8 +23,19 @@ fn mm_per_m(r: f64, path: f64) -> f64 {
 #[test]
 fn separate_copies_have_the_analytic_volume_and_one_body_each() {
     let r = 0.1f32;
-    let scene = futurist::scene::load_slice(&glb(&[moving_sphere(r, &[(0.0, [0.0; 3]), (1.0, [1.0, 0.0, 0.0])])]), None).unwrap();
-    let s = sculpt(&scene, &Settings { technique: temporal(4), ..Settings::default() }).unwrap();
+    let scene = futurist::scene::load_slice(
+        &glb(&[moving_sphere(r, &[(0.0, [0.0; 3]), (1.0, [1.0, 0.0, 0.0])])]),
+        None,
+    )
+    .unwrap();
+    let s = sculpt(
+        &scene,
+        &Settings {
+            technique: temporal(4),
+            ..Settings::default()
+        },
+    )
+    .unwrap();
     let m = &s.report.mesh;
     assert!(m.printable(), "{m:?}");
     assert_eq!(m.bodies, 4);
@@ -36,7 +50,12 @@ fn separate_copies_have_the_analytic_volume_and_one_body_each() {
     let ext = |i: usize| m.bbox_max[i] - m.bbox_min[i];
     assert!((ext(0) - 100.0).abs() <= v, "x extent {}", ext(0));
     let d = (0.2 * k) as f32;
-    assert!((ext(1) - d).abs() <= v && (ext(2) - d).abs() <= v, "{} {} vs {d}", ext(1), ext(2));
+    assert!(
+        (ext(1) - d).abs() <= v && (ext(2) - d).abs() <= v,
+        "{} {} vs {d}",
+        ext(1),
+        ext(2)
+    );
     // Standing on the bed, centred in x and y.
     assert!(m.bbox_min[2].abs() <= v && (m.bbox_min[0] + m.bbox_max[0]).abs() <= 2.0 * v);
     // Stamps: 4 copies, evenly spaced in time and in x.
@@ -51,43 +70,105 @@ fn separate_copies_have_the_analytic_volume_and_one_body_each() {
 fn overlapping_copies_match_the_analytic_union() {
     for d in [0.05f64, 0.1, 0.15] {
         let r = 0.1;
-        let scene = futurist::scene::load_slice(&glb(&[moving_sphere(r as f32, &[(0.0, [0.0; 3]), (1.0, [d as f32, 0.0, 0.0])])]), None).unwrap();
-        let s = sculpt(&scene, &Settings { technique: temporal(2), ..Settings::default() }).unwrap();
+        let scene = futurist::scene::load_slice(
+            &glb(&[moving_sphere(
+                r as f32,
+                &[(0.0, [0.0; 3]), (1.0, [d as f32, 0.0, 0.0])],
+            )]),
+            None,
+        )
+        .unwrap();
+        let s = sculpt(
+            &scene,
+            &Settings {
+                technique: temporal(2),
+                ..Settings::default()
+            },
+        )
+        .unwrap();
         let m = &s.report.mesh;
         assert!(m.printable(), "{m:?}");
         assert_eq!(m.bodies, 1);
         let k = mm_per_m(r, d);
         let want = two_balls(r * k, d * k);
         let rel = (m.volume - want).abs() / want;
-        assert!(rel < 0.02, "d={d}: volume {} vs analytic {want} ({rel})", m.volume);
+        assert!(
+            rel < 0.02,
+            "d={d}: volume {} vs analytic {want} ({rel})",
+            m.volume
+        );
     }
 }
 
 #[test]
 fn touching_copies_are_printable_with_twice_the_volume() {
     let r = 0.1;
-    let scene = futurist::scene::load_slice(&glb(&[moving_sphere(r, &[(0.0, [0.0; 3]), (1.0, [0.2, 0.0, 0.0])])]), None).unwrap();
-    let s = sculpt(&scene, &Settings { technique: temporal(2), ..Settings::default() }).unwrap();
+    let scene = futurist::scene::load_slice(
+        &glb(&[moving_sphere(r, &[(0.0, [0.0; 3]), (1.0, [0.2, 0.0, 0.0])])]),
+        None,
+    )
+    .unwrap();
+    let s = sculpt(
+        &scene,
+        &Settings {
+            technique: temporal(2),
+            ..Settings::default()
+        },
+    )
+    .unwrap();
     let m = &s.report.mesh;
     assert!(m.printable(), "{m:?}");
     let k = mm_per_m(0.1, 0.2);
     let want = 2.0 * Shape::icosphere(0.1, 4).volume() * k.powi(3);
-    assert!((m.volume - want).abs() / want < 0.02, "{} vs {want}", m.volume);
+    assert!(
+        (m.volume - want).abs() / want < 0.02,
+        "{} vs {want}",
+        m.volume
+    );
 }
 
 #[test]
 fn gltf_y_up_metres_become_z_up_millimetres() {
     // Rising along glTF +Y: the sculpture is tall in output Z.
-    let up = futurist::scene::load_slice(&glb(&[moving_sphere(0.1, &[(0.0, [0.0; 3]), (1.0, [0.0, 1.0, 0.0])])]), None).unwrap();
-    let s = sculpt(&up, &Settings { technique: temporal(3), size: 60.0, ..Settings::default() }).unwrap();
+    let up = futurist::scene::load_slice(
+        &glb(&[moving_sphere(
+            0.1,
+            &[(0.0, [0.0; 3]), (1.0, [0.0, 1.0, 0.0])],
+        )]),
+        None,
+    )
+    .unwrap();
+    let s = sculpt(
+        &up,
+        &Settings {
+            technique: temporal(3),
+            size: 60.0,
+            ..Settings::default()
+        },
+    )
+    .unwrap();
     let m = &s.report.mesh;
     let v = s.report.voxel_mm as f32;
     assert!((m.bbox_max[2] - m.bbox_min[2] - 60.0).abs() <= v, "{m:?}");
     assert!((m.bbox_max[0] - m.bbox_min[0] - 10.0).abs() <= v);
     assert!((s.report.frame.scale - 50.0).abs() < 1e-3);
     // Moving toward the viewer (glTF +Z) goes to output -Y.
-    let fwd = futurist::scene::load_slice(&glb(&[moving_sphere(0.1, &[(0.0, [0.0; 3]), (1.0, [0.0, 0.0, 1.0])])]), None).unwrap();
-    let s = sculpt(&fwd, &Settings { technique: temporal(3), ..Settings::default() }).unwrap();
+    let fwd = futurist::scene::load_slice(
+        &glb(&[moving_sphere(
+            0.1,
+            &[(0.0, [0.0; 3]), (1.0, [0.0, 0.0, 1.0])],
+        )]),
+        None,
+    )
+    .unwrap();
+    let s = sculpt(
+        &fwd,
+        &Settings {
+            technique: temporal(3),
+            ..Settings::default()
+        },
+    )
+    .unwrap();
     let ys: Vec<f32> = s.report.stamps.iter().map(|st| st.centre_mm[1]).collect();
     assert!(ys[0] > ys[1] && ys[1] > ys[2], "{ys:?}");
 }
@@ -95,10 +176,27 @@ fn gltf_y_up_metres_become_z_up_millimetres() {
 #[test]
 fn per_copy_and_combined_strategies_agree() {
     use futurist::compose::Strategy;
-    let scene = futurist::scene::load_slice(&glb(&[moving_sphere(0.1, &[(0.0, [0.0; 3]), (1.0, [0.5, 0.0, 0.0])])]), None).unwrap();
-    let base = Settings { technique: temporal(5), ..Settings::default() };
+    let scene = futurist::scene::load_slice(
+        &glb(&[moving_sphere(
+            0.1,
+            &[(0.0, [0.0; 3]), (1.0, [0.5, 0.0, 0.0])],
+        )]),
+        None,
+    )
+    .unwrap();
+    let base = Settings {
+        technique: temporal(5),
+        ..Settings::default()
+    };
     let a = sculpt(&scene, &base).unwrap();
-    let b = sculpt(&scene, &Settings { strategy: Strategy::PerCopy, ..base }).unwrap();
+    let b = sculpt(
+        &scene,
+        &Settings {
+            strategy: Strategy::PerCopy,
+            ..base
+        },
+    )
+    .unwrap();
     let (va, vb) = (a.report.mesh.volume, b.report.mesh.volume);
     assert!((va - vb).abs() / va < 0.005, "{va} vs {vb}");
     assert!(check(&b.mesh).printable());
@@ -106,8 +204,18 @@ fn per_copy_and_combined_strategies_agree() {
 
 #[test]
 fn the_same_input_and_settings_give_the_same_bytes() {
-    let scene = futurist::scene::load_slice(&glb(&[moving_sphere(0.1, &[(0.0, [0.0; 3]), (1.0, [0.3, 0.2, 0.0])])]), None).unwrap();
-    let s = Settings { technique: temporal(6), ..Settings::default() };
+    let scene = futurist::scene::load_slice(
+        &glb(&[moving_sphere(
+            0.1,
+            &[(0.0, [0.0; 3]), (1.0, [0.3, 0.2, 0.0])],
+        )]),
+        None,
+    )
+    .unwrap();
+    let s = Settings {
+        technique: temporal(6),
+        ..Settings::default()
+    };
     let a = futurist::mesh::export::stl_bytes(&sculpt(&scene, &s).unwrap().mesh);
     let b = futurist::mesh::export::stl_bytes(&sculpt(&scene, &s).unwrap().mesh);
     assert!(a == b, "STL bytes differ between two runs");
@@ -115,7 +223,23 @@ fn the_same_input_and_settings_give_the_same_bytes() {
 
 #[test]
 fn too_many_voxels_is_refused_naming_the_flag() {
-    let scene = futurist::scene::load_slice(&glb(&[moving_sphere(0.1, &[(0.0, [0.0; 3]), (1.0, [1.0, 0.0, 0.0])])]), None).unwrap();
-    let err = sculpt(&scene, &Settings { technique: temporal(4), max_voxels: 1000, ..Settings::default() }).err().unwrap();
+    let scene = futurist::scene::load_slice(
+        &glb(&[moving_sphere(
+            0.1,
+            &[(0.0, [0.0; 3]), (1.0, [1.0, 0.0, 0.0])],
+        )]),
+        None,
+    )
+    .unwrap();
+    let err = sculpt(
+        &scene,
+        &Settings {
+            technique: temporal(4),
+            max_voxels: 1000,
+            ..Settings::default()
+        },
+    )
+    .err()
+    .unwrap();
     assert!(err.to_string().contains("--max-voxels"), "{err}");
 }

@@ -8,7 +8,10 @@ use common::*;
 use futurist::synth::glb;
 
 fn ball_glb() -> Vec<u8> {
-    glb(&[moving_sphere(0.1, &[(0.0, [0.0; 3]), (1.0, [1.0, 0.0, 0.0])])])
+    glb(&[moving_sphere(
+        0.1,
+        &[(0.0, [0.0; 3]), (1.0, [1.0, 0.0, 0.0])],
+    )])
 }
 
 /// Runs `sculpt` on `input` into an empty folder; expects failure with `needle`.
@@ -16,15 +19,29 @@ fn fails(dir: &Path, input: &Path, extra: &[&str], needle: &str) {
     let out = dir.join("out");
     std::fs::create_dir_all(&out).unwrap();
     let (stl, report) = (out.join("x.stl"), out.join("r.json"));
-    let mut args = vec!["sculpt", input.to_str().unwrap(), "-o", stl.to_str().unwrap(), "--report", report.to_str().unwrap()];
+    let mut args = vec![
+        "sculpt",
+        input.to_str().unwrap(),
+        "-o",
+        stl.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+    ];
     args.extend_from_slice(extra);
     let o = futurist(&args);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(1), "{input:?} {extra:?}: stderr {err}");
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "{input:?} {extra:?}: stderr {err}"
+    );
     let lines: Vec<&str> = err.lines().collect();
     assert_eq!(lines.len(), 1, "one line expected, got {err}");
     assert!(lines[0].starts_with("futurist: error: "), "{err}");
-    assert!(err.to_lowercase().contains(&needle.to_lowercase()), "expected {needle:?} in {err}");
+    assert!(
+        err.to_lowercase().contains(&needle.to_lowercase()),
+        "expected {needle:?} in {err}"
+    );
     let left: Vec<_> = std::fs::read_dir(&out).unwrap().collect();
     assert!(left.is_empty(), "output left behind: {left:?}");
 }
@@ -53,19 +70,65 @@ fn each_broken_file_gets_its_own_error() {
     };
     // Views in synth GLB: 0 positions, 1 indices, 2 key times, 3 translations.
     let cases: Vec<(&str, Vec<u8>, &str)> = vec![
-        ("truncated.glb", good[..good.len() / 2].to_vec(), "truncated"),
-        ("index.glb", edit_bin(&good, 1, 8, &9999u32.to_le_bytes()), "out of range"),
-        ("nan.glb", edit_bin(&good, 0, 4, &f32::NAN.to_le_bytes()), "not finite"),
-        ("inf.glb", edit_bin(&good, 3, 0, &f32::INFINITY.to_le_bytes()), "not finite"),
-        ("times.glb", edit_bin(&good, 2, 4, &0f32.to_le_bytes()), "key times must increase"),
-        ("cycle.glb", edit_json(&good, |j| j["nodes"][0]["children"] = serde_json::json!([0])), "node"),
-        ("overlong.glb", edit_json(&good, |j| j["accessors"][0]["count"] = serde_json::json!(100000)), "run past"),
-        ("short-buffer.glb", edit_json(&good, |j| j["buffers"][0]["byteLength"] = serde_json::json!(10_000_000)), "declares"),
-        ("draco.glb", edit_json(&good, |j| {
-            j["extensionsUsed"] = serde_json::json!(["KHR_draco_mesh_compression"]);
-            j["extensionsRequired"] = serde_json::json!(["KHR_draco_mesh_compression"]);
-        }), "KHR_draco_mesh_compression"),
-        ("garbage.glb", b"this is not a glTF file at all".to_vec(), "invalid glTF"),
+        (
+            "truncated.glb",
+            good[..good.len() / 2].to_vec(),
+            "truncated",
+        ),
+        (
+            "index.glb",
+            edit_bin(&good, 1, 8, &9999u32.to_le_bytes()),
+            "out of range",
+        ),
+        (
+            "nan.glb",
+            edit_bin(&good, 0, 4, &f32::NAN.to_le_bytes()),
+            "not finite",
+        ),
+        (
+            "inf.glb",
+            edit_bin(&good, 3, 0, &f32::INFINITY.to_le_bytes()),
+            "not finite",
+        ),
+        (
+            "times.glb",
+            edit_bin(&good, 2, 4, &0f32.to_le_bytes()),
+            "key times must increase",
+        ),
+        (
+            "cycle.glb",
+            edit_json(&good, |j| {
+                j["nodes"][0]["children"] = serde_json::json!([0])
+            }),
+            "node",
+        ),
+        (
+            "overlong.glb",
+            edit_json(&good, |j| {
+                j["accessors"][0]["count"] = serde_json::json!(100000)
+            }),
+            "run past",
+        ),
+        (
+            "short-buffer.glb",
+            edit_json(&good, |j| {
+                j["buffers"][0]["byteLength"] = serde_json::json!(10_000_000)
+            }),
+            "declares",
+        ),
+        (
+            "draco.glb",
+            edit_json(&good, |j| {
+                j["extensionsUsed"] = serde_json::json!(["KHR_draco_mesh_compression"]);
+                j["extensionsRequired"] = serde_json::json!(["KHR_draco_mesh_compression"]);
+            }),
+            "KHR_draco_mesh_compression",
+        ),
+        (
+            "garbage.glb",
+            b"this is not a glTF file at all".to_vec(),
+            "invalid glTF",
+        ),
     ];
     for (name, bytes, needle) in &cases {
         let p = write(name, bytes);
@@ -84,7 +147,16 @@ fn buffers_outside_the_folder_or_missing_are_refused() {
     let good = dir.path().join("good.gltf");
     std::fs::write(&good, serde_json::to_vec(&ok).unwrap()).unwrap();
     let out = dir.path().join("good.stl");
-    let o = futurist(&["sculpt", good.to_str().unwrap(), "-o", out.to_str().unwrap(), "--count", "2", "--resolution", "100"]);
+    let o = futurist(&[
+        "sculpt",
+        good.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--count",
+        "2",
+        "--resolution",
+        "100",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     std::fs::remove_file(&out).unwrap();
     // ...and these do not.
@@ -108,22 +180,51 @@ fn bad_requests_are_refused_before_any_work() {
     let dir = tempfile::tempdir().unwrap();
     let input = dir.path().join("ball.glb");
     std::fs::write(&input, ball_glb()).unwrap();
-    fails(dir.path(), &input, &["--max-voxels", "1000"], "--max-voxels");
+    fails(
+        dir.path(),
+        &input,
+        &["--max-voxels", "1000"],
+        "--max-voxels",
+    );
     fails(dir.path(), &input, &["--clip", "dance"], "no clip 'dance'");
-    fails(dir.path(), &input, &["--from", "0.8", "--to", "0.2"], "reversed");
+    fails(
+        dir.path(),
+        &input,
+        &["--from", "0.8", "--to", "0.2"],
+        "reversed",
+    );
     fails(dir.path(), &input, &["--count", "0"], "--count");
     fails(dir.path(), &input, &["--size=-5"], "--size");
-    fails(dir.path(), &input, &["--every", "0.0000001"], "--max-copies");
+    fails(
+        dir.path(),
+        &input,
+        &["--every", "0.0000001"],
+        "--max-copies",
+    );
     fails(dir.path(), &dir.path().join("nope.glb"), &[], "nope.glb");
     // Output naming the input itself (whatever its extension) is refused.
     let disguised = dir.path().join("in.stl");
     std::fs::write(&disguised, ball_glb()).unwrap();
-    let o = futurist(&["sculpt", disguised.to_str().unwrap(), "-o", disguised.to_str().unwrap()]);
+    let o = futurist(&[
+        "sculpt",
+        disguised.to_str().unwrap(),
+        "-o",
+        disguised.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("refusing to overwrite the input"));
-    assert_eq!(std::fs::read(&disguised).unwrap(), ball_glb(), "input was modified");
+    assert_eq!(
+        std::fs::read(&disguised).unwrap(),
+        ball_glb(),
+        "input was modified"
+    );
     // Unknown output format, and usage errors exit 2.
-    let o = futurist(&["sculpt", input.to_str().unwrap(), "-o", dir.path().join("x.docx").to_str().unwrap()]);
+    let o = futurist(&[
+        "sculpt",
+        input.to_str().unwrap(),
+        "-o",
+        dir.path().join("x.docx").to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("unknown output format"));
     let o = futurist(&["sculpt", input.to_str().unwrap()]);
@@ -136,7 +237,16 @@ fn check_command_reports_faults_and_exit_codes() {
     let input = dir.path().join("ball.glb");
     std::fs::write(&input, ball_glb()).unwrap();
     let stl = dir.path().join("ball.stl");
-    let o = futurist(&["sculpt", input.to_str().unwrap(), "-o", stl.to_str().unwrap(), "--count", "3", "--resolution", "120"]);
+    let o = futurist(&[
+        "sculpt",
+        input.to_str().unwrap(),
+        "-o",
+        stl.to_str().unwrap(),
+        "--count",
+        "3",
+        "--resolution",
+        "120",
+    ]);
     assert!(o.status.success());
     let o = futurist(&["check", stl.to_str().unwrap(), "--json"]);
     assert_eq!(o.status.code(), Some(0));

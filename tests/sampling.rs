@@ -38,7 +38,13 @@ fn oracle_keys(path: &std::path::Path, clip: &str) -> Keys {
     }
 }
 
-fn local(scene: &Scene, clip: usize, node: usize, t: f32, path: gltf::animation::Property) -> Vec<f32> {
+fn local(
+    scene: &Scene,
+    clip: usize,
+    node: usize,
+    t: f32,
+    path: gltf::animation::Property,
+) -> Vec<f32> {
     let (s, r, tr) = scene.pose(Some(clip), t).world[node].to_scale_rotation_translation();
     match path {
         gltf::animation::Property::Translation => tr.to_array().to_vec(),
@@ -83,11 +89,20 @@ fn interpolation_test_matches_the_spec_for_every_mode_and_path() {
     assert_eq!(scene.clips.len(), 9);
     for (ci, clip) in scene.clips.iter().enumerate() {
         let k = oracle_keys(&path, &clip.name);
-        let per = if k.interpolation == I::CubicSpline { 3 } else { 1 };
+        let per = if k.interpolation == I::CubicSpline {
+            3
+        } else {
+            1
+        };
         let value = |i: usize| canon(&k.values[i * per + (per / 2)], k.path);
         let raw = |i: usize, slot: usize| k.values[i * per + slot].clone();
         for i in 0..k.times.len() {
-            close(&local(&scene, ci, k.node, k.times[i], k.path), &value(i), 1e-4, &format!("{} at key {i}", clip.name));
+            close(
+                &local(&scene, ci, k.node, k.times[i], k.path),
+                &value(i),
+                1e-4,
+                &format!("{} at key {i}", clip.name),
+            );
         }
         for i in 0..k.times.len() - 1 {
             let (t0, t1) = (k.times[i], k.times[i + 1]);
@@ -100,22 +115,38 @@ fn interpolation_test_matches_the_spec_for_every_mode_and_path() {
                     let b = if a.dot(b) < 0.0 { -b } else { b };
                     canon(&(a + b).normalize().to_array(), k.path)
                 }
-                I::Linear => value(i).iter().zip(value(i + 1)).map(|(a, b)| 0.5 * (a + b)).collect(),
+                I::Linear => value(i)
+                    .iter()
+                    .zip(value(i + 1))
+                    .map(|(a, b)| 0.5 * (a + b))
+                    .collect(),
                 I::CubicSpline => {
                     // Hermite at u = 1/2: 1/2 p0 + 1/8 dt m0 + 1/2 p1 - 1/8 dt m1.
                     let dt = t1 - t0;
                     let (p0, m0, p1, m1) = (raw(i, 1), raw(i, 2), raw(i + 1, 1), raw(i + 1, 0));
-                    let v: Vec<f32> = (0..p0.len()).map(|c| 0.5 * p0[c] + 0.125 * dt * m0[c] + 0.5 * p1[c] - 0.125 * dt * m1[c]).collect();
+                    let v: Vec<f32> = (0..p0.len())
+                        .map(|c| {
+                            0.5 * p0[c] + 0.125 * dt * m0[c] + 0.5 * p1[c] - 0.125 * dt * m1[c]
+                        })
+                        .collect();
                     canon(&v, k.path)
                 }
             };
-            close(&got, &want, 2e-4, &format!("{} between keys {i} and {}", clip.name, i + 1));
+            close(
+                &got,
+                &want,
+                2e-4,
+                &format!("{} between keys {i} and {}", clip.name, i + 1),
+            );
         }
     }
 }
 
 fn max_distance(a: &[Vec3], b: &[Vec3]) -> f32 {
-    a.iter().zip(b).map(|(p, q)| p.distance(*q)).fold(0.0, f32::max)
+    a.iter()
+        .zip(b)
+        .map(|(p, q)| p.distance(*q))
+        .fold(0.0, f32::max)
 }
 
 #[test]
@@ -129,13 +160,25 @@ fn skinned_rest_pose_reproduces_the_bind_pose_and_the_walk_moves_the_legs() {
     let at = |t: f32| scene.posed_points(0, &scene.pose(Some(0), t))[..n].to_vec();
     let a = at(clip.start);
     let b = at(clip.start + 0.5 * clip.duration());
-    let height = a.iter().map(|p| p.y).fold(f32::MIN, f32::max) - a.iter().map(|p| p.y).fold(f32::MAX, f32::min);
-    assert!((1.2..1.8).contains(&height), "CesiumMan is about 1.5 m tall, got {height}");
+    let height = a.iter().map(|p| p.y).fold(f32::MIN, f32::max)
+        - a.iter().map(|p| p.y).fold(f32::MAX, f32::min);
+    assert!(
+        (1.2..1.8).contains(&height),
+        "CesiumMan is about 1.5 m tall, got {height}"
+    );
     // Half a walk cycle apart the legs have swapped: some vertex moves > 10% of the height.
-    assert!(max_distance(&a, &b) > 0.1 * height, "{}", max_distance(&a, &b));
+    assert!(
+        max_distance(&a, &b) > 0.1 * height,
+        "{}",
+        max_distance(&a, &b)
+    );
     // Yet the head (top 10%) moves much less than the feet (bottom 10%).
     let moved = |sel: &dyn Fn(&Vec3) -> bool| {
-        a.iter().zip(&b).filter(|(p, _)| sel(p)).map(|(p, q)| p.distance(*q)).fold(0.0, f32::max)
+        a.iter()
+            .zip(&b)
+            .filter(|(p, _)| sel(p))
+            .map(|(p, q)| p.distance(*q))
+            .fold(0.0, f32::max)
     };
     let top = a.iter().map(|p| p.y).fold(f32::MIN, f32::max);
     let feet = moved(&|p: &Vec3| p.y < 0.1 * height);
@@ -171,11 +214,16 @@ fn morph_weights_move_vertices_by_weighted_deltas() {
     let clip = &scene.clips[0];
     let ch = &clip.channels[0];
     let world = |t: f32| scene.pose(Some(0), t).world[scene.parts[0].node];
-    for t in [clip.start, clip.start + 0.3 * clip.duration(), clip.start + 0.7 * clip.duration()] {
+    for t in [
+        clip.start,
+        clip.start + 0.3 * clip.duration(),
+        clip.start + 0.7 * clip.duration(),
+    ] {
         let w = ch.sample(t);
         let got = scene.posed_points(0, &scene.pose(Some(0), t));
         for i in 0..m.positions.len() {
-            let want = world(t).transform_point3(m.positions[i] + w[0] * m.targets[0][i] + w[1] * m.targets[1][i]);
+            let want = world(t)
+                .transform_point3(m.positions[i] + w[0] * m.targets[0][i] + w[1] * m.targets[1][i]);
             assert!(got[i].distance(want) < 1e-5, "t={t} vertex {i}");
         }
     }

@@ -20,7 +20,11 @@ pub fn bouncing_ball() -> Vec<u8> {
     let hops = [(0.0f32, 0.8f32, 1.0f32), (0.8, 1.4, 0.55), (1.4, 1.8, 0.25)];
     for k in 0..=108 {
         let t = k as f32 / 60.0;
-        let (a, b, h) = hops.iter().copied().find(|&(a, b, _)| t >= a && t <= b).unwrap_or((1.8, 1.8, 0.0));
+        let (a, b, h) = hops
+            .iter()
+            .copied()
+            .find(|&(a, b, _)| t >= a && t <= b)
+            .unwrap_or((1.8, 1.8, 0.0));
         let u = if b > a { (t - a) / (b - a) } else { 0.0 };
         times.push(t);
         tr.push([t * 1.6, 0.25 + 4.0 * h * u * (1.0 - u), 0.0]);
@@ -29,7 +33,12 @@ pub fn bouncing_ball() -> Vec<u8> {
         name: "ball".into(),
         shape: Shape::icosphere(0.25, 4),
         translation: [0.0; 3],
-        track: Some(Track { times, translations: Some(tr), rotations: None, interpolation: "LINEAR" }),
+        track: Some(Track {
+            times,
+            translations: Some(tr),
+            rotations: None,
+            interpolation: "LINEAR",
+        }),
     }])
 }
 
@@ -51,17 +60,54 @@ pub fn swinging_arm() -> Vec<u8> {
         name: "arm".into(),
         shape: bar,
         translation: [0.0, 1.1, 0.0],
-        track: Some(Track { times, translations: None, rotations: Some(rot), interpolation: "LINEAR" }),
+        track: Some(Track {
+            times,
+            translations: None,
+            rotations: Some(rot),
+            interpolation: "LINEAR",
+        }),
     }])
 }
 
 pub fn run(out: &Path, quiet: bool) -> Result<i32> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
-    let temporal = |n| Technique::Temporal(temporal::Settings { steps: Steps::Count(n), ..Default::default() });
+    let temporal = |n| {
+        Technique::Temporal(temporal::Settings {
+            steps: Steps::Count(n),
+            ..Default::default()
+        })
+    };
     let jobs: Vec<(&str, Vec<u8>, Settings)> = vec![
-        ("bouncing-ball", bouncing_ball(), Settings { technique: temporal(14), size: 120.0, detail: Detail::Resolution(360), ..Settings::default() }),
-        ("swinging-arm", swinging_arm(), Settings { technique: temporal(11), size: 100.0, detail: Detail::Resolution(300), ..Settings::default() }),
-        ("cesium-walk", CESIUM_MAN.to_vec(), Settings { technique: temporal(8), size: 100.0, detail: Detail::Resolution(360), ..Settings::default() }),
+        (
+            "bouncing-ball",
+            bouncing_ball(),
+            Settings {
+                technique: temporal(14),
+                size: 120.0,
+                detail: Detail::Resolution(360),
+                ..Settings::default()
+            },
+        ),
+        (
+            "swinging-arm",
+            swinging_arm(),
+            Settings {
+                technique: temporal(11),
+                size: 100.0,
+                detail: Detail::Resolution(300),
+                ..Settings::default()
+            },
+        ),
+        (
+            "cesium-walk",
+            CESIUM_MAN.to_vec(),
+            Settings {
+                technique: temporal(8),
+                size: 100.0,
+                detail: Detail::Resolution(360),
+                ..Settings::default()
+            },
+        ),
     ];
     for (name, bytes, settings) in jobs {
         let scene = futurist::scene::load_slice(&bytes, None)?;
@@ -72,7 +118,12 @@ pub fn run(out: &Path, quiet: bool) -> Result<i32> {
         let image = render(&s.mesh, &View::default())?;
         futurist::mesh::export::write_atomic(&png, &image.png_bytes()?)?;
         if !quiet {
-            println!("wrote {} (+ preview {}): {}", stl.display(), png.display(), super::describe(&s.report.mesh));
+            println!(
+                "wrote {} (+ preview {}): {}",
+                stl.display(),
+                png.display(),
+                super::describe(&s.report.mesh)
+            );
         }
     }
     Ok(0)

@@ -26,7 +26,11 @@ fn clip_bounds(scene: &Scene, clip: Option<usize>) -> (Vec3, Vec3) {
 pub fn run(input: &Path, json: bool) -> Result<i32> {
     let scene = futurist::scene::load_path(input)?;
     let clip = (!scene.clips.is_empty()).then_some(0);
-    let (lo, hi) = if scene.parts.is_empty() { (Vec3::ZERO, Vec3::ZERO) } else { clip_bounds(&scene, clip) };
+    let (lo, hi) = if scene.parts.is_empty() {
+        (Vec3::ZERO, Vec3::ZERO)
+    } else {
+        clip_bounds(&scene, clip)
+    };
     let clips: Vec<_> = scene
         .clips
         .iter()
@@ -44,7 +48,13 @@ pub fn run(input: &Path, json: bool) -> Result<i32> {
         .map(|p| {
             let m = &scene.meshes[p.mesh];
             let r = &m.repair;
-            let solid = if r.was_closed() { "closed" } else if r.is_solid() { "filled" } else { "shell" };
+            let solid = if r.was_closed() {
+                "closed"
+            } else if r.is_solid() {
+                "filled"
+            } else {
+                "shell"
+            };
             serde_json::json!({
                 "name": p.name, "node": p.node, "mesh": m.name, "triangles": m.triangles.len(),
                 "skinned": p.skin.is_some(), "morph_targets": m.targets.len(),
@@ -67,7 +77,14 @@ pub fn run(input: &Path, json: bool) -> Result<i32> {
     println!("{}", input.display());
     println!("clips ({}):", scene.clips.len());
     for (i, c) in scene.clips.iter().enumerate() {
-        println!("  {i:>3}  {:<24} {:>7.3} .. {:>7.3} s  ({:.3} s, {} channels)", c.name, c.start, c.end, c.duration(), c.channels.len());
+        println!(
+            "  {i:>3}  {:<24} {:>7.3} .. {:>7.3} s  ({:.3} s, {} channels)",
+            c.name,
+            c.start,
+            c.end,
+            c.duration(),
+            c.channels.len()
+        );
     }
     println!("parts ({}):", scene.parts.len());
     for (p, j) in scene.parts.iter().zip(&parts) {
@@ -76,25 +93,50 @@ pub fn run(input: &Path, json: bool) -> Result<i32> {
         let state = if r.was_closed() {
             "closed".to_string()
         } else if r.is_solid() {
-            format!("open: {} boundary edges, {} holes filled", r.boundary_edges, r.holes_filled)
+            format!(
+                "open: {} boundary edges, {} holes filled",
+                r.boundary_edges, r.holes_filled
+            )
         } else {
-            format!("open: {} edges cannot be filled, rasterised as a shell", r.open_edges)
+            format!(
+                "open: {} edges cannot be filled, rasterised as a shell",
+                r.open_edges
+            )
         };
         println!(
             "  {:<28} {:>6} triangles{}{}  {state}{}",
             p.name,
             m.triangles.len(),
             if p.skin.is_some() { ", skinned" } else { "" },
-            if m.targets.is_empty() { String::new() } else { format!(", {} morph targets", m.targets.len()) },
-            if r.non_manifold_edges > 0 { format!(", {} non-manifold edges", r.non_manifold_edges) } else { String::new() },
+            if m.targets.is_empty() {
+                String::new()
+            } else {
+                format!(", {} morph targets", m.targets.len())
+            },
+            if r.non_manifold_edges > 0 {
+                format!(", {} non-manifold edges", r.non_manifold_edges)
+            } else {
+                String::new()
+            },
         );
         let _ = j;
     }
     let size = hi - lo;
     println!(
         "bounds over {}: min ({:.3}, {:.3}, {:.3}) max ({:.3}, {:.3}, {:.3}) m, size {:.3} x {:.3} x {:.3} m",
-        clip.map_or("the rest pose".to_string(), |c| format!("clip '{}'", scene.clips[c].name)),
-        lo.x, lo.y, lo.z, hi.x, hi.y, hi.z, size.x, size.y, size.z
+        clip.map_or("the rest pose".to_string(), |c| format!(
+            "clip '{}'",
+            scene.clips[c].name
+        )),
+        lo.x,
+        lo.y,
+        lo.z,
+        hi.x,
+        hi.y,
+        hi.z,
+        size.x,
+        size.y,
+        size.z
     );
     for w in &scene.warnings {
         println!("warning: {w}");

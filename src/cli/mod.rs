@@ -13,7 +13,11 @@ use futurist::sculpt::{self, Detail, OpenParts, Settings, Technique};
 use futurist::technique::temporal::{self, Steps};
 
 #[derive(Parser)]
-#[command(name = "futurist", version, about = "Sculptures of motion from animated glTF: printable, watertight solids of a remembered movement.")]
+#[command(
+    name = "futurist",
+    version,
+    about = "Sculptures of motion from animated glTF: printable, watertight solids of a remembered movement."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -34,7 +38,9 @@ enum Command {
         json: bool,
     },
     /// Make a sculpture from an animation.
-    #[command(after_help = "Example:\n  futurist sculpt CesiumMan.glb -o walk.stl --technique temporal --count 12 --size 120 --resolution 400 --report walk.json")]
+    #[command(
+        after_help = "Example:\n  futurist sculpt CesiumMan.glb -o walk.stl --technique temporal --count 12 --size 120 --resolution 400 --report walk.json"
+    )]
     Sculpt(Box<SculptArgs>),
     /// Check that an STL is printable: closed, manifold, outward, positive volume; count bodies.
     #[command(after_help = "Example:\n  futurist check walk.stl --json")]
@@ -146,7 +152,10 @@ impl SculptArgs {
             from: self.from,
             to: self.to,
             technique: match self.technique {
-                TechniqueArg::Temporal => Technique::Temporal(temporal::Settings { steps, max_copies: self.max_copies }),
+                TechniqueArg::Temporal => Technique::Temporal(temporal::Settings {
+                    steps,
+                    max_copies: self.max_copies,
+                }),
             },
             size: self.size,
             detail: match (self.voxel, self.resolution) {
@@ -205,7 +214,11 @@ pub(crate) fn describe(m: &MeshReport) -> String {
         m.volume,
         m.bodies,
         if m.bodies == 1 { "y" } else { "ies" },
-        if m.cavities > 0 { format!(" ({} cavities)", m.cavities) } else { String::new() },
+        if m.cavities > 0 {
+            format!(" ({} cavities)", m.cavities)
+        } else {
+            String::new()
+        },
         m.bbox_max[0] - m.bbox_min[0],
         m.bbox_max[1] - m.bbox_min[1],
         m.bbox_max[2] - m.bbox_min[2],
@@ -238,7 +251,10 @@ fn sculpt_cmd(args: &SculptArgs, quiet: bool) -> Result<i32> {
     for side in [&args.report, &args.preview].into_iter().flatten() {
         futurist::mesh::export::refuse_overwriting(side, &args.input)?;
         if args.outputs.contains(side) {
-            bail!("{} is given both as an output and as a report or preview", side.display());
+            bail!(
+                "{} is given both as an output and as a report or preview",
+                side.display()
+            );
         }
     }
     let scene = futurist::scene::load_path(&args.input)?;
@@ -253,7 +269,9 @@ fn sculpt_cmd(args: &SculptArgs, quiet: bool) -> Result<i32> {
         bail!("the mesh failed the printability check ({why}); nothing written");
     }
     for o in &args.outputs {
-        sculpture.write(o).with_context(|| format!("writing {}", o.display()))?;
+        sculpture
+            .write(o)
+            .with_context(|| format!("writing {}", o.display()))?;
         if !quiet {
             println!("wrote {}: {}", o.display(), describe(&rep.mesh));
         }

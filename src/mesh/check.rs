@@ -55,7 +55,9 @@ impl MeshReport {
 
     /// 2-manifold at edges and vertices, no degenerate triangles.
     pub fn manifold(&self) -> bool {
-        self.non_manifold_edges == 0 && self.non_manifold_vertices == 0 && self.degenerate_triangles == 0
+        self.non_manifold_edges == 0
+            && self.non_manifold_vertices == 0
+            && self.degenerate_triangles == 0
     }
 
     /// Outward: positive total volume and no inverted shell.
@@ -74,16 +76,28 @@ impl MeshReport {
             return Some("the mesh is empty (nothing was inside the level set)".into());
         }
         if !self.closed() {
-            return Some(format!("{} boundary edges (not closed)", self.boundary_edges));
+            return Some(format!(
+                "{} boundary edges (not closed)",
+                self.boundary_edges
+            ));
         }
         if self.degenerate_triangles > 0 {
-            return Some(format!("{} degenerate triangles", self.degenerate_triangles));
+            return Some(format!(
+                "{} degenerate triangles",
+                self.degenerate_triangles
+            ));
         }
         if self.non_manifold_edges > 0 {
-            return Some(format!("{} non-manifold or inconsistently oriented edges", self.non_manifold_edges));
+            return Some(format!(
+                "{} non-manifold or inconsistently oriented edges",
+                self.non_manifold_edges
+            ));
         }
         if self.non_manifold_vertices > 0 {
-            return Some(format!("{} non-manifold vertices", self.non_manifold_vertices));
+            return Some(format!(
+                "{} non-manifold vertices",
+                self.non_manifold_vertices
+            ));
         }
         if !self.outward() {
             return Some(format!(
@@ -112,7 +126,9 @@ pub fn check(mesh: &TriMesh) -> MeshReport {
     for (i, t) in tris.iter().enumerate() {
         let bad_index = t.iter().any(|&v| v as usize >= n);
         let repeated = t[0] == t[1] || t[1] == t[2] || t[0] == t[2];
-        let non_finite = !bad_index && t.iter().any(|&v| mesh.positions[v as usize].iter().any(|c| !c.is_finite()));
+        let non_finite = !bad_index
+            && t.iter()
+                .any(|&v| mesh.positions[v as usize].iter().any(|c| !c.is_finite()));
         if bad_index || repeated || non_finite {
             degenerate += 1;
             valid[i] = false;
@@ -128,7 +144,10 @@ pub fn check(mesh: &TriMesh) -> MeshReport {
         if valid[ti] {
             for s in 0..3 {
                 let (a, b) = (t[s], t[(s + 1) % 3]);
-                edges.push(((u64::from(a.min(b)) << 32) | u64::from(a.max(b)), (ti * 3 + s) as u32));
+                edges.push((
+                    (u64::from(a.min(b)) << 32) | u64::from(a.max(b)),
+                    (ti * 3 + s) as u32,
+                ));
             }
         }
     }
@@ -215,14 +234,23 @@ pub fn check(mesh: &TriMesh) -> MeshReport {
             }
         }
     }
-    let bodies: Vec<usize> = (0..shell_vol.len()).filter(|&s| shell_vol[s] > 0.0).collect();
+    let bodies: Vec<usize> = (0..shell_vol.len())
+        .filter(|&s| shell_vol[s] > 0.0)
+        .collect();
     let inside_a_body = |s: usize| {
         bodies.iter().any(|&b| {
-            (0..3).all(|k| shell_box[b].0[k] <= shell_box[s].0[k] && shell_box[s].1[k] <= shell_box[b].1[k])
+            (0..3).all(|k| {
+                shell_box[b].0[k] <= shell_box[s].0[k] && shell_box[s].1[k] <= shell_box[b].1[k]
+            })
         })
     };
-    let negatives: Vec<usize> = (0..shell_vol.len()).filter(|&s| shell_vol[s] <= 0.0).collect();
-    let cavities = negatives.iter().filter(|&&s| shell_vol[s] < 0.0 && inside_a_body(s)).count();
+    let negatives: Vec<usize> = (0..shell_vol.len())
+        .filter(|&s| shell_vol[s] <= 0.0)
+        .collect();
+    let cavities = negatives
+        .iter()
+        .filter(|&&s| shell_vol[s] < 0.0 && inside_a_body(s))
+        .count();
     let (bbox_min, bbox_max) = mesh.bounds();
     MeshReport {
         triangles: tris.len(),
@@ -257,14 +285,23 @@ mod tests {
             ]);
         }
         let triangles = vec![
-            [0, 2, 1], [1, 2, 3], // z = 0
-            [4, 5, 6], [5, 7, 6], // z = 1
-            [0, 1, 4], [1, 5, 4], // y = 0
-            [2, 6, 3], [3, 6, 7], // y = 1
-            [0, 4, 2], [2, 4, 6], // x = 0
-            [1, 3, 5], [3, 7, 5], // x = 1
+            [0, 2, 1],
+            [1, 2, 3], // z = 0
+            [4, 5, 6],
+            [5, 7, 6], // z = 1
+            [0, 1, 4],
+            [1, 5, 4], // y = 0
+            [2, 6, 3],
+            [3, 6, 7], // y = 1
+            [0, 4, 2],
+            [2, 4, 6], // x = 0
+            [1, 3, 5],
+            [3, 7, 5], // x = 1
         ];
-        TriMesh { positions, triangles }
+        TriMesh {
+            positions,
+            triangles,
+        }
     }
 
     #[test]
@@ -297,7 +334,10 @@ mod tests {
         let mut b = cube([1.0; 3]);
         let mut m = a.clone();
         let base = m.positions.len() as u32;
-        b.triangles.iter_mut().for_each(|t| t.iter_mut().for_each(|v| *v = if *v == 0 { 7 } else { *v + base }));
+        b.triangles.iter_mut().for_each(|t| {
+            t.iter_mut()
+                .for_each(|v| *v = if *v == 0 { 7 } else { *v + base })
+        });
         m.positions.extend(b.positions);
         m.triangles.extend(b.triangles);
         let r = check(&m);
@@ -311,7 +351,8 @@ mod tests {
         let far = cube([5.0, 0.0, 0.0]);
         let base = m.positions.len() as u32;
         m.positions.extend(far.positions);
-        m.triangles.extend(far.triangles.iter().map(|t| t.map(|v| v + base)));
+        m.triangles
+            .extend(far.triangles.iter().map(|t| t.map(|v| v + base)));
         let r = check(&m);
         assert_eq!((r.shells, r.bodies, r.cavities), (2, 2, 0));
         assert!(r.printable());

@@ -29,8 +29,14 @@ pub fn refuse_overwriting(out: &Path, input: &Path) -> Result<()> {
 }
 
 fn temp_path(path: &Path) -> PathBuf {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let ext = path.extension().map(|e| format!(".{}", e.to_string_lossy())).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let ext = path
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
     path.with_file_name(format!(".{name}.{}.tmp{ext}", std::process::id()))
 }
 
@@ -99,7 +105,14 @@ pub fn read_stl(path: &Path) -> Result<TriMesh> {
         for f in bytes[84..].chunks_exact(50) {
             for v in 1..4 {
                 let at = v * 12;
-                let c = |k: usize| f32::from_le_bytes([f[at + k * 4], f[at + k * 4 + 1], f[at + k * 4 + 2], f[at + k * 4 + 3]]);
+                let c = |k: usize| {
+                    f32::from_le_bytes([
+                        f[at + k * 4],
+                        f[at + k * 4 + 1],
+                        f[at + k * 4 + 2],
+                        f[at + k * 4 + 3],
+                    ])
+                };
                 corners.push([c(0), c(1), c(2)]);
             }
         }
@@ -108,7 +121,10 @@ pub fn read_stl(path: &Path) -> Result<TriMesh> {
         for line in text.lines() {
             let mut w = line.split_whitespace();
             if w.next() == Some("vertex") {
-                let v: Vec<f32> = w.map(str::parse).collect::<std::result::Result<_, _>>().map_err(|e| bad(format!("bad vertex line {line:?}: {e}")))?;
+                let v: Vec<f32> = w
+                    .map(str::parse)
+                    .collect::<std::result::Result<_, _>>()
+                    .map_err(|e| bad(format!("bad vertex line {line:?}: {e}")))?;
                 if v.len() != 3 {
                     return Err(bad(format!("bad vertex line {line:?}")));
                 }
@@ -120,7 +136,10 @@ pub fn read_stl(path: &Path) -> Result<TriMesh> {
         }
     } else {
         return Err(bad(match binary_len {
-            Some(n) => format!("not an STL: binary header says {n} bytes, file has {}", bytes.len()),
+            Some(n) => format!(
+                "not an STL: binary header says {n} bytes, file has {}",
+                bytes.len()
+            ),
             None => "not an STL: too short".into(),
         }));
     }
@@ -129,12 +148,16 @@ pub fn read_stl(path: &Path) -> Result<TriMesh> {
     let idx: Vec<u32> = corners
         .iter()
         .map(|p| {
-            *map.entry(p.map(|c| (c + 0.0).to_bits())).or_insert_with(|| {
-                positions.push(*p);
-                (positions.len() - 1) as u32
-            })
+            *map.entry(p.map(|c| (c + 0.0).to_bits()))
+                .or_insert_with(|| {
+                    positions.push(*p);
+                    (positions.len() - 1) as u32
+                })
         })
         .collect();
     let triangles = idx.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
-    Ok(TriMesh { positions, triangles })
+    Ok(TriMesh {
+        positions,
+        triangles,
+    })
 }

@@ -62,7 +62,8 @@ impl TriMesh {
     /// where the surface touches a voxel corner; welding here makes the
     /// checked mesh the same mesh a slicer will see.
     pub fn welded(positions: &[[f32; 3]], triangles: &[[u32; 3]]) -> Self {
-        let mut map: std::collections::HashMap<[u32; 3], u32> = std::collections::HashMap::with_capacity(positions.len());
+        let mut map: std::collections::HashMap<[u32; 3], u32> =
+            std::collections::HashMap::with_capacity(positions.len());
         let mut out_pos = Vec::with_capacity(positions.len());
         let mut remap = vec![u32::MAX; positions.len()];
         let mut used = vec![false; positions.len()];
@@ -73,10 +74,12 @@ impl TriMesh {
         }
         for (i, p) in positions.iter().enumerate() {
             if used[i] {
-                remap[i] = *map.entry(p.map(|c| (c + 0.0).to_bits())).or_insert_with(|| {
-                    out_pos.push(*p);
-                    (out_pos.len() - 1) as u32
-                });
+                remap[i] = *map
+                    .entry(p.map(|c| (c + 0.0).to_bits()))
+                    .or_insert_with(|| {
+                        out_pos.push(*p);
+                        (out_pos.len() - 1) as u32
+                    });
             }
         }
         let triangles = triangles
@@ -84,7 +87,10 @@ impl TriMesh {
             .map(|t| t.map(|i| remap[i as usize]))
             .filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
             .collect();
-        Self { positions: out_pos, triangles }
+        Self {
+            positions: out_pos,
+            triangles,
+        }
     }
 
     /// Axis-aligned bounds `(min, max)`; zeros for an empty mesh.

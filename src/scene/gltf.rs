@@ -53,16 +53,26 @@ pub fn load_slice(bytes: &[u8], base_dir: Option<&Path>) -> Result<Scene> {
     let doc = gltf::Gltf::from_slice(bytes).map_err(|e| bad(e.to_string()))?;
     for ext in doc.extensions_required() {
         if UNSUPPORTED.contains(&ext) {
-            return Err(bad(format!("requires extension {ext}, which futurist cannot decode")));
+            return Err(bad(format!(
+                "requires extension {ext}, which futurist cannot decode"
+            )));
         }
     }
     let buffers = resolve_buffers(&doc, base_dir)?;
-    Loader { doc: &doc, buffers, warnings: Vec::new() }.scene()
+    Loader {
+        doc: &doc,
+        buffers,
+        warnings: Vec::new(),
+    }
+    .scene()
 }
 
 fn check_glb_header(bytes: &[u8]) -> Result<()> {
     if bytes.len() < 20 {
-        return Err(bad(format!("truncated GLB: {} bytes, the header alone needs 20", bytes.len())));
+        return Err(bad(format!(
+            "truncated GLB: {} bytes, the header alone needs 20",
+            bytes.len()
+        )));
     }
     let declared = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize;
     if declared > bytes.len() {
@@ -80,8 +90,13 @@ fn percent_decode(s: &str) -> Result<String> {
     let mut i = 0;
     while i < b.len() {
         if b[i] == b'%' {
-            let hex = s.get(i + 1..i + 3).ok_or_else(|| bad(format!("bad %-escape in URI {s:?}")))?;
-            out.push(u8::from_str_radix(hex, 16).map_err(|_| bad(format!("bad %-escape in URI {s:?}")))?);
+            let hex = s
+                .get(i + 1..i + 3)
+                .ok_or_else(|| bad(format!("bad %-escape in URI {s:?}")))?;
+            out.push(
+                u8::from_str_radix(hex, 16)
+                    .map_err(|_| bad(format!("bad %-escape in URI {s:?}")))?,
+            );
             i += 3;
         } else {
             out.push(b[i]);
@@ -95,11 +110,22 @@ fn percent_decode(s: &str) -> Result<String> {
 fn safe_relative(dir: &Path, uri: &str) -> Result<PathBuf> {
     let decoded = percent_decode(uri)?;
     let scheme = decoded.split_once(':').map(|(s, _)| s);
-    if scheme.is_some_and(|s| !s.is_empty() && s.chars().all(|c| c.is_ascii_alphanumeric() || "+-.".contains(c))) {
-        return Err(bad(format!("buffer URI {uri:?}: only relative paths and data: URIs are allowed")));
+    if scheme.is_some_and(|s| {
+        !s.is_empty()
+            && s.chars()
+                .all(|c| c.is_ascii_alphanumeric() || "+-.".contains(c))
+    }) {
+        return Err(bad(format!(
+            "buffer URI {uri:?}: only relative paths and data: URIs are allowed"
+        )));
     }
     let rel = Path::new(&decoded);
-    if decoded.contains('\\') || rel.is_absolute() || rel.components().any(|c| !matches!(c, Component::Normal(_) | Component::CurDir)) {
+    if decoded.contains('\\')
+        || rel.is_absolute()
+        || rel
+            .components()
+            .any(|c| !matches!(c, Component::Normal(_) | Component::CurDir))
+    {
         return Err(bad(format!(
             "buffer URI {uri:?} leaves the input's folder (absolute paths and '..' are refused)"
         )));
@@ -111,17 +137,21 @@ fn resolve_buffers<'a>(doc: &'a gltf::Gltf, base_dir: Option<&Path>) -> Result<V
     let mut out = Vec::new();
     for buf in doc.buffers() {
         let data: Cow<[u8]> = match buf.source() {
-            gltf::buffer::Source::Bin => Cow::Borrowed(
-                doc.blob
-                    .as_deref()
-                    .ok_or_else(|| bad(format!("buffer {} refers to a GLB BIN chunk the file does not have", buf.index())))?,
-            ),
+            gltf::buffer::Source::Bin => Cow::Borrowed(doc.blob.as_deref().ok_or_else(|| {
+                bad(format!(
+                    "buffer {} refers to a GLB BIN chunk the file does not have",
+                    buf.index()
+                ))
+            })?),
             gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
                 let (head, payload) = uri
                     .split_once(',')
                     .ok_or_else(|| bad(format!("buffer {}: malformed data: URI", buf.index())))?;
                 if !head.ends_with(";base64") {
-                    return Err(bad(format!("buffer {}: data: URI is not base64", buf.index())));
+                    return Err(bad(format!(
+                        "buffer {}: data: URI is not base64",
+                        buf.index()
+                    )));
                 }
                 Cow::Owned(
                     base64::engine::general_purpose::STANDARD
@@ -131,7 +161,10 @@ fn resolve_buffers<'a>(doc: &'a gltf::Gltf, base_dir: Option<&Path>) -> Result<V
             }
             gltf::buffer::Source::Uri(uri) => {
                 let dir = base_dir.ok_or_else(|| {
-                    bad(format!("buffer {} is an external file ({uri:?}) but no folder was given", buf.index()))
+                    bad(format!(
+                        "buffer {} is an external file ({uri:?}) but no folder was given",
+                        buf.index()
+                    ))
                 })?;
                 let path = safe_relative(dir, uri)?;
                 Cow::Owned(std::fs::read(&path).map_err(|e| {
@@ -216,7 +249,9 @@ impl Loader<'_> {
         let elem = csize * width;
         let stride = view.stride().unwrap_or(elem);
         if stride < elem {
-            return Err(bad(format!("{what}: byteStride {stride} is smaller than an element ({elem} bytes)")));
+            return Err(bad(format!(
+                "{what}: byteStride {stride} is smaller than an element ({elem} bytes)"
+            )));
         }
         if count == 0 {
             return Ok(());
@@ -246,20 +281,38 @@ impl Loader<'_> {
     fn floats(&self, acc: &gltf::Accessor, expect: &[Dimensions]) -> Result<(Vec<f32>, usize)> {
         let what = format!("accessor {}", acc.index());
         if !expect.contains(&acc.dimensions()) {
-            return Err(bad(format!("{what}: type {:?} where {expect:?} was expected", acc.dimensions())));
+            return Err(bad(format!(
+                "{what}: type {:?} where {expect:?} was expected",
+                acc.dimensions()
+            )));
         }
         let width = acc.dimensions().multiplicity();
         if matches!(acc.dimensions(), Dimensions::Mat2 | Dimensions::Mat3) {
-            return Err(bad(format!("{what}: MAT2/MAT3 accessors are not used by futurist")));
+            return Err(bad(format!(
+                "{what}: MAT2/MAT3 accessors are not used by futurist"
+            )));
         }
         let count = acc.count();
         let mut out = Vec::new();
         match acc.view() {
-            Some(view) => self.read_elements(&what, &view, acc.offset(), count, width, acc.data_type(), acc.normalized(), &mut out)?,
+            Some(view) => self.read_elements(
+                &what,
+                &view,
+                acc.offset(),
+                count,
+                width,
+                acc.data_type(),
+                acc.normalized(),
+                &mut out,
+            )?,
             None => out.resize(count * width, 0.0),
         }
         if out.len() != count * width {
-            return Err(bad(format!("{what}: read {} values, expected {}", out.len(), count * width)));
+            return Err(bad(format!(
+                "{what}: read {} values, expected {}",
+                out.len(),
+                count * width
+            )));
         }
         if let Some(sparse) = acc.sparse() {
             let n = sparse.count();
@@ -270,35 +323,68 @@ impl Loader<'_> {
                 gltf::accessor::sparse::IndexType::U32 => DataType::U32,
             };
             let mut idx = Vec::new();
-            self.read_elements(&what, &idx_view, sparse.indices().offset(), n, 1, idx_type, false, &mut idx)?;
+            self.read_elements(
+                &what,
+                &idx_view,
+                sparse.indices().offset(),
+                n,
+                1,
+                idx_type,
+                false,
+                &mut idx,
+            )?;
             let mut vals = Vec::new();
-            self.read_elements(&what, &sparse.values().view(), sparse.values().offset(), n, width, acc.data_type(), acc.normalized(), &mut vals)?;
+            self.read_elements(
+                &what,
+                &sparse.values().view(),
+                sparse.values().offset(),
+                n,
+                width,
+                acc.data_type(),
+                acc.normalized(),
+                &mut vals,
+            )?;
             for (k, &i) in idx.iter().enumerate() {
                 let i = i as usize;
                 if i >= count {
-                    return Err(bad(format!("{what}: sparse index {i} out of range ({count} elements)")));
+                    return Err(bad(format!(
+                        "{what}: sparse index {i} out of range ({count} elements)"
+                    )));
                 }
                 out[i * width..(i + 1) * width].copy_from_slice(&vals[k * width..(k + 1) * width]);
             }
         }
         if let Some(p) = out.iter().position(|v| !v.is_finite()) {
-            return Err(bad(format!("{what}: element {} is not finite ({})", p / width, out[p])));
+            return Err(bad(format!(
+                "{what}: element {} is not finite ({})",
+                p / width,
+                out[p]
+            )));
         }
         Ok((out, width))
     }
 
     fn indices(&self, acc: &gltf::Accessor, vertices: usize) -> Result<Vec<u32>> {
         if acc.data_type() == DataType::F32 || acc.dimensions() != Dimensions::Scalar {
-            return Err(bad(format!("accessor {}: indices must be unsigned integer scalars", acc.index())));
+            return Err(bad(format!(
+                "accessor {}: indices must be unsigned integer scalars",
+                acc.index()
+            )));
         }
-        let view = acc
-            .view()
-            .ok_or_else(|| bad(format!("accessor {}: indices without a bufferView", acc.index())))?;
+        let view = acc.view().ok_or_else(|| {
+            bad(format!(
+                "accessor {}: indices without a bufferView",
+                acc.index()
+            ))
+        })?;
         let bytes = self.view_bytes(&view)?;
         let csize = component_size(acc.data_type());
         let stride = view.stride().unwrap_or(csize);
         let count = acc.count();
-        let end = (count.saturating_sub(1)).saturating_mul(stride).saturating_add(csize).saturating_add(acc.offset());
+        let end = (count.saturating_sub(1))
+            .saturating_mul(stride)
+            .saturating_add(csize)
+            .saturating_add(acc.offset());
         if count > 0 && end > bytes.len() {
             return Err(bad(format!(
                 "accessor {}: {count} indices run past bufferView {} ({} bytes)",
@@ -329,9 +415,15 @@ impl Loader<'_> {
 
     fn scene(mut self) -> Result<Scene> {
         let nodes = self.nodes()?;
-        let roots: Vec<usize> = match self.doc.default_scene().or_else(|| self.doc.scenes().next()) {
+        let roots: Vec<usize> = match self
+            .doc
+            .default_scene()
+            .or_else(|| self.doc.scenes().next())
+        {
             Some(s) => s.nodes().map(|n| n.index()).collect(),
-            None => (0..nodes.len()).filter(|&i| nodes[i].parent.is_none()).collect(),
+            None => (0..nodes.len())
+                .filter(|&i| nodes[i].parent.is_none())
+                .collect(),
         };
         // Parts in depth-first scene order.
         let mut parts = Vec::new();
@@ -340,14 +432,21 @@ impl Loader<'_> {
         let mut meshes = Vec::new();
         while let Some(i) = stack.pop() {
             let n = self.doc.nodes().nth(i).expect("validated node index");
-            stack.extend(n.children().map(|c| c.index()).collect::<Vec<_>>().into_iter().rev());
+            stack.extend(
+                n.children()
+                    .map(|c| c.index())
+                    .collect::<Vec<_>>()
+                    .into_iter()
+                    .rev(),
+            );
             let Some(m) = n.mesh() else { continue };
             let slot = match mesh_slot.get(&m.index()) {
                 Some(&s) => s,
                 None => {
                     let mesh = self.mesh(&m)?;
                     if mesh.triangles.is_empty() {
-                        self.warnings.push(format!("mesh '{}' has no triangles; skipped", mesh.name));
+                        self.warnings
+                            .push(format!("mesh '{}' has no triangles; skipped", mesh.name));
                         continue;
                     }
                     meshes.push(mesh);
@@ -356,7 +455,10 @@ impl Loader<'_> {
                 }
             };
             parts.push(Part {
-                name: n.name().map(str::to_string).unwrap_or_else(|| meshes[slot].name.clone()),
+                name: n
+                    .name()
+                    .map(str::to_string)
+                    .unwrap_or_else(|| meshes[slot].name.clone()),
                 node: i,
                 mesh: slot,
                 skin: n.skin().map(|s| s.index()),
@@ -382,7 +484,14 @@ impl Loader<'_> {
             }
         }
         let clips = self.clips(&nodes, &meshes, &parts)?;
-        Ok(Scene { nodes, meshes, skins, parts, clips, warnings: self.warnings })
+        Ok(Scene {
+            nodes,
+            meshes,
+            skins,
+            parts,
+            clips,
+            warnings: self.warnings,
+        })
     }
 
     fn nodes(&self) -> Result<Vec<Node>> {
@@ -392,7 +501,10 @@ impl Loader<'_> {
             .map(|n| {
                 let (t, r, s) = n.transform().decomposed();
                 Node {
-                    name: n.name().map(str::to_string).unwrap_or_else(|| format!("node{}", n.index())),
+                    name: n
+                        .name()
+                        .map(str::to_string)
+                        .unwrap_or_else(|| format!("node{}", n.index())),
                     translation: Vec3::from(t),
                     rotation: Quat::from_array(r).normalize(),
                     scale: Vec3::from(s),
@@ -403,9 +515,17 @@ impl Loader<'_> {
             })
             .collect();
         for (i, n) in nodes.iter().enumerate() {
-            let vals = n.translation.to_array().into_iter().chain(n.rotation.to_array()).chain(n.scale.to_array());
+            let vals = n
+                .translation
+                .to_array()
+                .into_iter()
+                .chain(n.rotation.to_array())
+                .chain(n.scale.to_array());
             if vals.into_iter().any(|v| !v.is_finite()) {
-                return Err(bad(format!("node {i} ('{}') has a non-finite transform", n.name)));
+                return Err(bad(format!(
+                    "node {i} ('{}') has a non-finite transform",
+                    n.name
+                )));
             }
         }
         for i in 0..nodes.len() {
@@ -424,7 +544,9 @@ impl Loader<'_> {
                 cur = p;
                 steps += 1;
                 if steps > nodes.len() {
-                    return Err(bad(format!("node hierarchy has a cycle through node {start}")));
+                    return Err(bad(format!(
+                        "node hierarchy has a cycle through node {start}"
+                    )));
                 }
             }
         }
@@ -432,7 +554,10 @@ impl Loader<'_> {
     }
 
     fn mesh(&mut self, m: &gltf::Mesh) -> Result<Mesh> {
-        let name = m.name().map(str::to_string).unwrap_or_else(|| format!("mesh{}", m.index()));
+        let name = m
+            .name()
+            .map(str::to_string)
+            .unwrap_or_else(|| format!("mesh{}", m.index()));
         let mut positions: Vec<Vec3> = Vec::new();
         let mut influences: Vec<Influence> = Vec::new();
         let mut skinned = false;
@@ -440,16 +565,22 @@ impl Loader<'_> {
         let mut triangles: Vec<[u32; 3]> = Vec::new();
         for prim in m.primitives() {
             let mode = prim.mode();
-            if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+            if !matches!(
+                mode,
+                Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+            ) {
                 self.warnings.push(format!(
                     "mesh '{name}' primitive {}: mode {mode:?} is not triangles; skipped",
                     prim.index()
                 ));
                 continue;
             }
-            let pos_acc = prim
-                .get(&gltf::Semantic::Positions)
-                .ok_or_else(|| bad(format!("mesh '{name}' primitive {} has no POSITION", prim.index())))?;
+            let pos_acc = prim.get(&gltf::Semantic::Positions).ok_or_else(|| {
+                bad(format!(
+                    "mesh '{name}' primitive {} has no POSITION",
+                    prim.index()
+                ))
+            })?;
             let (pos, _) = self.floats(&pos_acc, &[Dimensions::Vec3])?;
             let n = pos.len() / 3;
             let base = positions.len() as u32;
@@ -528,20 +659,33 @@ impl Loader<'_> {
                 }
             }
         }
-        let default_weights = m.weights().map(<[f32]>::to_vec).unwrap_or_else(|| vec![0.0; targets.len()]);
+        let default_weights = m
+            .weights()
+            .map(<[f32]>::to_vec)
+            .unwrap_or_else(|| vec![0.0; targets.len()]);
         if default_weights.iter().any(|w| !w.is_finite()) {
             return Err(bad(format!("mesh '{name}' has non-finite default weights")));
         }
         // Weld, then close what is still open.
         let input_vertices = positions.len();
         let (reps, remap) = weld(&positions);
-        let mut tris: Vec<[u32; 3]> = triangles.iter().map(|t| t.map(|i| remap[i as usize])).collect();
+        let mut tris: Vec<[u32; 3]> = triangles
+            .iter()
+            .map(|t| t.map(|i| remap[i as usize]))
+            .collect();
         let repair = close(input_vertices, reps.len(), &mut tris);
         Ok(Mesh {
             name,
             positions: reps.iter().map(|&i| positions[i]).collect(),
-            influences: if skinned { reps.iter().map(|&i| influences[i]).collect() } else { Vec::new() },
-            targets: targets.iter().map(|t| reps.iter().map(|&i| t[i]).collect()).collect(),
+            influences: if skinned {
+                reps.iter().map(|&i| influences[i]).collect()
+            } else {
+                Vec::new()
+            },
+            targets: targets
+                .iter()
+                .map(|t| reps.iter().map(|&i| t[i]).collect())
+                .collect(),
             default_weights,
             triangles: tris,
             repair,
@@ -553,7 +697,10 @@ impl Loader<'_> {
         for s in self.doc.skins() {
             let joints: Vec<usize> = s.joints().map(|j| j.index()).collect();
             if let Some(&j) = joints.iter().find(|&&j| j >= node_count) {
-                return Err(bad(format!("skin {} names node {j}, which does not exist", s.index())));
+                return Err(bad(format!(
+                    "skin {} names node {j}, which does not exist",
+                    s.index()
+                )));
             }
             let inverse_bind = match s.inverse_bind_matrices() {
                 Some(acc) => {
@@ -570,7 +717,10 @@ impl Loader<'_> {
                 }
                 None => vec![Mat4::IDENTITY; joints.len()],
             };
-            skins.push(Skin { joints, inverse_bind });
+            skins.push(Skin {
+                joints,
+                inverse_bind,
+            });
         }
         Ok(skins)
     }
@@ -578,15 +728,23 @@ impl Loader<'_> {
     fn clips(&mut self, nodes: &[Node], meshes: &[Mesh], parts: &[Part]) -> Result<Vec<Clip>> {
         let mut clips = Vec::new();
         let morph_count = |node: usize| -> Option<usize> {
-            parts.iter().find(|p| p.node == node).map(|p| meshes[p.mesh].targets.len())
+            parts
+                .iter()
+                .find(|p| p.node == node)
+                .map(|p| meshes[p.mesh].targets.len())
         };
         for anim in self.doc.animations() {
-            let name = anim.name().map(str::to_string).unwrap_or_else(|| format!("clip{}", anim.index()));
+            let name = anim
+                .name()
+                .map(str::to_string)
+                .unwrap_or_else(|| format!("clip{}", anim.index()));
             let mut channels = Vec::new();
             for ch in anim.channels() {
                 let node = ch.target().node().index();
                 if node >= nodes.len() {
-                    return Err(bad(format!("clip '{name}': channel targets missing node {node}")));
+                    return Err(bad(format!(
+                        "clip '{name}': channel targets missing node {node}"
+                    )));
                 }
                 let sampler = ch.sampler();
                 let (times, _) = self.floats(&sampler.input(), &[Dimensions::Scalar])?;
@@ -618,7 +776,11 @@ impl Loader<'_> {
                     _ => &[Dimensions::Vec3],
                 };
                 let (values, width0) = self.floats(&sampler.output(), dims)?;
-                let per_key = if interpolation == Interpolation::CubicSpline { 3 } else { 1 };
+                let per_key = if interpolation == Interpolation::CubicSpline {
+                    3
+                } else {
+                    1
+                };
                 let width = match property {
                     Property::Weights => {
                         let Some(targets) = morph_count(node).filter(|&t| t > 0) else {
@@ -639,12 +801,34 @@ impl Loader<'_> {
                         times.len() * per_key * width
                     )));
                 }
-                channels.push(Channel { node, property, interpolation, times, values, width });
+                channels.push(Channel {
+                    node,
+                    property,
+                    interpolation,
+                    times,
+                    values,
+                    width,
+                });
             }
-            let start = channels.iter().map(|c| c.times[0]).fold(f32::INFINITY, f32::min);
-            let end = channels.iter().map(|c| *c.times.last().unwrap_or(&0.0)).fold(f32::NEG_INFINITY, f32::max);
-            let (start, end) = if channels.is_empty() { (0.0, 0.0) } else { (start, end) };
-            clips.push(Clip { name, channels, start, end });
+            let start = channels
+                .iter()
+                .map(|c| c.times[0])
+                .fold(f32::INFINITY, f32::min);
+            let end = channels
+                .iter()
+                .map(|c| *c.times.last().unwrap_or(&0.0))
+                .fold(f32::NEG_INFINITY, f32::max);
+            let (start, end) = if channels.is_empty() {
+                (0.0, 0.0)
+            } else {
+                (start, end)
+            };
+            clips.push(Clip {
+                name,
+                channels,
+                start,
+                end,
+            });
         }
         Ok(clips)
     }
@@ -661,7 +845,9 @@ fn strip_fan_to_list(mode: Mode, idx: &[u32]) -> Vec<[u32; 3]> {
                 }
             })
             .collect(),
-        Mode::TriangleFan => (2..idx.len()).map(|i| [idx[0], idx[i - 1], idx[i]]).collect(),
+        Mode::TriangleFan => (2..idx.len())
+            .map(|i| [idx[0], idx[i - 1], idx[i]])
+            .collect(),
         _ => idx.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
     }
 }
@@ -673,16 +859,36 @@ mod tests {
     #[test]
     fn uris_stay_in_the_folder() {
         let d = Path::new("/models");
-        assert_eq!(safe_relative(d, "a%20b.bin").unwrap(), Path::new("/models/a b.bin"));
-        assert_eq!(safe_relative(d, "sub/./x.bin").unwrap(), Path::new("/models/sub/./x.bin"));
-        for evil in ["../x.bin", "/etc/passwd", "sub/../../x", "file:///etc/passwd", "http://h/x.bin", "%2e%2e/x", "a\\..\\b"] {
+        assert_eq!(
+            safe_relative(d, "a%20b.bin").unwrap(),
+            Path::new("/models/a b.bin")
+        );
+        assert_eq!(
+            safe_relative(d, "sub/./x.bin").unwrap(),
+            Path::new("/models/sub/./x.bin")
+        );
+        for evil in [
+            "../x.bin",
+            "/etc/passwd",
+            "sub/../../x",
+            "file:///etc/passwd",
+            "http://h/x.bin",
+            "%2e%2e/x",
+            "a\\..\\b",
+        ] {
             assert!(safe_relative(d, evil).is_err(), "{evil} accepted");
         }
     }
 
     #[test]
     fn strips_and_fans_become_lists() {
-        assert_eq!(strip_fan_to_list(Mode::TriangleStrip, &[0, 1, 2, 3]), vec![[0, 1, 2], [2, 1, 3]]);
-        assert_eq!(strip_fan_to_list(Mode::TriangleFan, &[0, 1, 2, 3]), vec![[0, 1, 2], [0, 2, 3]]);
+        assert_eq!(
+            strip_fan_to_list(Mode::TriangleStrip, &[0, 1, 2, 3]),
+            vec![[0, 1, 2], [2, 1, 3]]
+        );
+        assert_eq!(
+            strip_fan_to_list(Mode::TriangleFan, &[0, 1, 2, 3]),
+            vec![[0, 1, 2], [0, 2, 3]]
+        );
     }
 }

@@ -200,7 +200,10 @@ mod tests {
         let mut dir = std::collections::HashSet::new();
         for t in &all {
             for i in 0..3 {
-                assert!(dir.insert((t[i], t[(i + 1) % 3])), "edge used twice: inconsistent winding");
+                assert!(
+                    dir.insert((t[i], t[(i + 1) % 3])),
+                    "edge used twice: inconsistent winding"
+                );
             }
         }
         for &(a, b) in &dir {
@@ -210,7 +213,12 @@ mod tests {
 
     #[test]
     fn weld_merges_identical_positions_only() {
-        let p = [Vec3::ZERO, Vec3::X, Vec3::new(-0.0, 0.0, 0.0), Vec3::X * 1.000001];
+        let p = [
+            Vec3::ZERO,
+            Vec3::X,
+            Vec3::new(-0.0, 0.0, 0.0),
+            Vec3::X * 1.000001,
+        ];
         let (reps, remap) = weld(&p);
         assert_eq!(reps, vec![0, 1, 3]);
         assert_eq!(remap, vec![0, 1, 0, 2]);

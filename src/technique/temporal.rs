@@ -43,7 +43,9 @@ pub fn times(settings: &Settings, range: TimeRange) -> Result<Vec<f32>> {
         Steps::Count(0) => return Err(Error::Invalid("--count must be at least 1".into())),
         Steps::Count(n) => n,
         Steps::Every(s) if !(s.is_finite() && s > 0.0) => {
-            return Err(Error::Invalid(format!("--every must be a positive number of seconds, got {s}")));
+            return Err(Error::Invalid(format!(
+                "--every must be a positive number of seconds, got {s}"
+            )));
         }
         Steps::Every(s) => ((f64::from(span) / f64::from(s)) * (1.0 + 1e-6)).floor() as usize + 1,
     };
@@ -86,14 +88,43 @@ mod tests {
     #[test]
     fn count_includes_both_ends_and_every_steps_from_start() {
         let r = TimeRange { from: 1.0, to: 3.0 };
-        let s = Settings { steps: Steps::Count(5), ..Settings::default() };
+        let s = Settings {
+            steps: Steps::Count(5),
+            ..Settings::default()
+        };
         assert_eq!(times(&s, r).unwrap(), vec![1.0, 1.5, 2.0, 2.5, 3.0]);
-        let s = Settings { steps: Steps::Every(0.75), ..Settings::default() };
+        let s = Settings {
+            steps: Steps::Every(0.75),
+            ..Settings::default()
+        };
         assert_eq!(times(&s, r).unwrap(), vec![1.0, 1.75, 2.5]);
-        let s = Settings { steps: Steps::Every(0.5), ..Settings::default() };
+        let s = Settings {
+            steps: Steps::Every(0.5),
+            ..Settings::default()
+        };
         assert_eq!(times(&s, r).unwrap().len(), 5);
-        let s = Settings { steps: Steps::Every(1e-7), ..Settings::default() };
-        assert!(times(&s, r).unwrap_err().to_string().contains("--max-copies"));
-        assert_eq!(stamps(&Settings { steps: Steps::Count(2), ..Settings::default() }, r, 3).unwrap().len(), 6);
+        let s = Settings {
+            steps: Steps::Every(1e-7),
+            ..Settings::default()
+        };
+        assert!(
+            times(&s, r)
+                .unwrap_err()
+                .to_string()
+                .contains("--max-copies")
+        );
+        assert_eq!(
+            stamps(
+                &Settings {
+                    steps: Steps::Count(2),
+                    ..Settings::default()
+                },
+                r,
+                3
+            )
+            .unwrap()
+            .len(),
+            6
+        );
     }
 }

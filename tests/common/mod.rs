@@ -7,7 +7,9 @@ use std::process::{Command, Output};
 use futurist::synth::{Object, Shape, Track};
 
 pub fn data(rel: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data").join(rel)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(rel)
 }
 
 pub fn futurist(args: &[&str]) -> Output {
@@ -36,7 +38,11 @@ pub fn moving_sphere(radius: f32, keys: &[(f32, [f32; 3])]) -> Object {
 pub fn split_glb(b: &[u8]) -> (serde_json::Value, Vec<u8>) {
     let jl = u32::from_le_bytes(b[12..16].try_into().unwrap()) as usize;
     let json = serde_json::from_slice(&b[20..20 + jl]).unwrap();
-    let bin = if b.len() > 20 + jl + 8 { b[20 + jl + 8..].to_vec() } else { Vec::new() };
+    let bin = if b.len() > 20 + jl + 8 {
+        b[20 + jl + 8..].to_vec()
+    } else {
+        Vec::new()
+    };
     (json, bin)
 }
 

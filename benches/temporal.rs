@@ -1,0 +1,60 @@
+//! The speed target: 24 copies of CesiumMan's walk at --resolution 400,
+//! posed, rasterised, meshed, checked and serialised to STL bytes.
+//! Compares the two rasterisation strategies in one run.
+//!
+//! Run: `cargo bench --bench temporal`.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use futurist::compose::Strategy;
+use futurist::sculpt::{Detail, Settings, Technique, sculpt};
+use futurist::technique::temporal::{self, Steps};
+
+fn bench(c: &mut Criterion) {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/CesiumMan/CesiumMan.glb"
+    );
+    let scene = futurist::scene::load_path(path.as_ref()).unwrap();
+    let base = Settings {
+        technique: Technique::Temporal(temporal::Settings {
+            steps: Steps::Count(24),
+            ..Default::default()
+        }),
+        detail: Detail::Resolution(400),
+        ..Settings::default()
+    };
+    let mut g = c.benchmark_group("cesium_walk_24_copies_res400");
+    g.sample_size(10);
+    for (name, strategy) in [
+        ("combined", Strategy::Combined),
+        ("per_copy", Strategy::PerCopy),
+    ] {
+        let s = Settings {
+            strategy,
+            ..base.clone()
+        };
+        // Stage shares, printed once per strategy.
+        let one = sculpt(&scene, &s).unwrap();
+        let t = &one.report.timings;
+        eprintln!(
+            "{name}: pose {:.3}s rasterise {:.3}s mesh {:.3}s check {:.3}s; {} triangles, {} active voxels",
+            t.pose,
+            t.rasterise,
+            t.mesh,
+            t.check,
+            one.report.mesh.triangles,
+            one.report.active_voxels
+        );
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let out = sculpt(&scene, &s).unwrap();
+                assert!(out.report.mesh.printable());
+                futurist::mesh::export::stl_bytes(&out.mesh).len()
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, bench);
+criterion_main!(benches);
