@@ -158,7 +158,7 @@ impl Bin {
         component: u32,
         minmax: Option<(Vec<f32>, Vec<f32>)>,
     ) -> usize {
-        while self.data.len() % 4 != 0 {
+        while !self.data.len().is_multiple_of(4) {
             self.data.push(0);
         }
         self.views
@@ -249,7 +249,7 @@ pub fn glb(objects: &[Object]) -> Vec<u8> {
         doc["animations"] = json!([{"name": "motion", "channels": channels, "samplers": samplers}]);
     }
     let mut js = serde_json::to_vec(&doc).expect("JSON of plain values");
-    while js.len() % 4 != 0 {
+    while !js.len().is_multiple_of(4) {
         js.push(b' ');
     }
     let total = 12 + 8 + js.len() + 8 + bin.data.len();

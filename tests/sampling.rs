@@ -1,5 +1,6 @@
 //! Animation sampling, skinning and morphing on real models, with the gltf
 //! crate's own accessor reader as the independent source of key values.
+#![allow(clippy::needless_range_loop)] // index-parallel arrays read clearer with an index
 
 mod common;
 

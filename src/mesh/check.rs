@@ -227,11 +227,10 @@ pub fn check(mesh: &TriMesh) -> MeshReport {
             + a[2] * (b[0] * c[1] - b[1] * c[0]))
             / 6.0;
         for &v in t {
-            let p = mesh.positions[v as usize];
-            for k in 0..3 {
-                shell_box[s].0[k] = shell_box[s].0[k].min(p[k]);
-                shell_box[s].1[k] = shell_box[s].1[k].max(p[k]);
-            }
+            let p = glam::Vec3::from(mesh.positions[v as usize]);
+            let (lo, hi) = &mut shell_box[s];
+            *lo = (glam::Vec3::from(*lo).min(p)).to_array();
+            *hi = (glam::Vec3::from(*hi).max(p)).to_array();
         }
     }
     let bodies: Vec<usize> = (0..shell_vol.len())

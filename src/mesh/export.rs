@@ -131,7 +131,7 @@ pub fn read_stl(path: &Path) -> Result<TriMesh> {
                 corners.push([v[0], v[1], v[2]]);
             }
         }
-        if corners.len() % 3 != 0 {
+        if !corners.len().is_multiple_of(3) {
             return Err(bad("ASCII STL facet without three vertices".into()));
         }
     } else {

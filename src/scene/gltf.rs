@@ -185,6 +185,16 @@ fn resolve_buffers<'a>(doc: &'a gltf::Gltf, base_dir: Option<&Path>) -> Result<V
     Ok(out)
 }
 
+/// Where and how elements sit in a buffer view.
+#[derive(Clone, Copy)]
+struct Layout {
+    offset: usize,
+    count: usize,
+    width: usize,
+    t: DataType,
+    normalized: bool,
+}
+
 struct Loader<'a> {
     doc: &'a gltf::Gltf,
     buffers: Vec<Cow<'a, [u8]>>,
@@ -232,18 +242,21 @@ impl Loader<'_> {
         }
     }
 
-    /// Reads `count` elements of `width` components starting at `offset` in a view.
+    /// Reads `layout.count` elements of `layout.width` components in a view.
     fn read_elements(
         &self,
         what: &str,
         view: &gltf::buffer::View,
-        offset: usize,
-        count: usize,
-        width: usize,
-        t: DataType,
-        normalized: bool,
+        layout: Layout,
         out: &mut Vec<f32>,
     ) -> Result<()> {
+        let Layout {
+            offset,
+            count,
+            width,
+            t,
+            normalized,
+        } = layout;
         let bytes = self.view_bytes(view)?;
         let csize = component_size(t);
         let elem = csize * width;
@@ -298,11 +311,13 @@ impl Loader<'_> {
             Some(view) => self.read_elements(
                 &what,
                 &view,
-                acc.offset(),
-                count,
-                width,
-                acc.data_type(),
-                acc.normalized(),
+                Layout {
+                    offset: acc.offset(),
+                    count,
+                    width,
+                    t: acc.data_type(),
+                    normalized: acc.normalized(),
+                },
                 &mut out,
             )?,
             None => out.resize(count * width, 0.0),
@@ -326,22 +341,26 @@ impl Loader<'_> {
             self.read_elements(
                 &what,
                 &idx_view,
-                sparse.indices().offset(),
-                n,
-                1,
-                idx_type,
-                false,
+                Layout {
+                    offset: sparse.indices().offset(),
+                    count: n,
+                    width: 1,
+                    t: idx_type,
+                    normalized: false,
+                },
                 &mut idx,
             )?;
             let mut vals = Vec::new();
             self.read_elements(
                 &what,
                 &sparse.values().view(),
-                sparse.values().offset(),
-                n,
-                width,
-                acc.data_type(),
-                acc.normalized(),
+                Layout {
+                    offset: sparse.values().offset(),
+                    count: n,
+                    width,
+                    t: acc.data_type(),
+                    normalized: acc.normalized(),
+                },
                 &mut vals,
             )?;
             for (k, &i) in idx.iter().enumerate() {

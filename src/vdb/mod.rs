@@ -40,7 +40,7 @@ fn check_mesh(points: &[f32], triangles: &[u32], voxel_size: f64) -> Result<()> 
             "voxel size must be a positive number, got {voxel_size}"
         )));
     }
-    if points.len() % 3 != 0 || triangles.len() % 3 != 0 {
+    if !points.len().is_multiple_of(3) || !triangles.len().is_multiple_of(3) {
         return Err(Error::Invalid(format!(
             "mesh arrays must be triples: {} point floats, {} triangle indices",
             points.len(),

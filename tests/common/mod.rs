@@ -49,11 +49,11 @@ pub fn split_glb(b: &[u8]) -> (serde_json::Value, Vec<u8>) {
 /// Packs (JSON, BIN) into GLB bytes.
 pub fn pack_glb(json: &serde_json::Value, bin: &[u8]) -> Vec<u8> {
     let mut js = serde_json::to_vec(json).unwrap();
-    while js.len() % 4 != 0 {
+    while !js.len().is_multiple_of(4) {
         js.push(b' ');
     }
     let mut bin = bin.to_vec();
-    while bin.len() % 4 != 0 {
+    while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
     let total = 12 + 8 + js.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };
