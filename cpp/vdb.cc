@@ -94,6 +94,14 @@ std::unique_ptr<Grid> mesh_to_shell(rust::Slice<const float> points,
 
 std::unique_ptr<Grid> deep_copy(const Grid& grid) { return wrap(grid.impl->ptr->deepCopy()); }
 
+void offset_level_set(Grid& grid, float amount) {
+  auto& g = *grid.impl->ptr;
+  const float outside = g.background() - amount;
+  if (!(outside > 0.0f)) throw std::invalid_argument("offset wider than the narrow band");
+  for (auto it = g.tree().beginValueOn(); it; ++it) it.setValue(*it - amount);
+  openvdb::tools::changeAsymmetricLevelSetBackground(g.tree(), outside, -(outside + 2.0f * amount));
+}
+
 void csg_union(Grid& a, Grid& b) { openvdb::tools::csgUnion(*a.impl->ptr, *b.impl->ptr, true); }
 void csg_difference(Grid& a, Grid& b) { openvdb::tools::csgDifference(*a.impl->ptr, *b.impl->ptr, true); }
 void csg_intersection(Grid& a, Grid& b) { openvdb::tools::csgIntersection(*a.impl->ptr, *b.impl->ptr, true); }

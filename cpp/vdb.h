@@ -25,6 +25,7 @@ std::unique_ptr<Grid> mesh_to_shell(rust::Slice<const float> points,
                                     double voxel_size, float half_width,
                                     float shell_radius);
 std::unique_ptr<Grid> deep_copy(const Grid& grid);
+void offset_level_set(Grid& grid, float amount);
 void csg_union(Grid& a, Grid& b);
 void csg_difference(Grid& a, Grid& b);
 void csg_intersection(Grid& a, Grid& b);

@@ -47,6 +47,17 @@ pub struct Settings {
     pub strategy: Strategy,
 }
 
+/// `acc = acc ∪ ls`, starting from nothing.
+fn union_into(acc: &mut Option<LevelSet>, ls: LevelSet) -> Result<()> {
+    match acc.as_mut() {
+        Some(r) => r.csg_union(ls),
+        None => {
+            *acc = Some(ls);
+            Ok(())
+        }
+    }
+}
+
 fn append(dst: &mut Solid, src: &Solid) {
     let base = (dst.points.len() / 3) as u32;
     dst.points.extend_from_slice(&src.points);
@@ -65,15 +76,7 @@ pub fn union_all(solids: &[Solid], s: &Settings) -> Result<LevelSet> {
     }
     let radius = (s.shell * 0.5).max(s.voxel as f32);
     let mut result: Option<LevelSet> = None;
-    let mut add = |ls: LevelSet| -> Result<()> {
-        match result.as_mut() {
-            Some(r) => r.csg_union(ls),
-            None => {
-                result = Some(ls);
-                Ok(())
-            }
-        }
-    };
+    let mut add = |ls: LevelSet| union_into(&mut result, ls);
     match s.strategy {
         Strategy::Combined => {
             let mut closed = Solid::default();
@@ -140,4 +143,95 @@ pub fn estimate_voxels(solids: &[Solid], s: &Settings) -> u64 {
             0.0
         };
     (area / (s.voxel * s.voxel) * band * 1.2) as u64
+}
+
+/// Which copy of a sequence stays whole in surface differentiation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum KeepWhole {
+    /// The first copy stays whole; each later copy has the one before it cut out.
+    #[default]
+    First,
+    /// The last copy stays whole; each earlier copy has the one after it cut out.
+    Last,
+}
+
+/// Surface differentiation settings.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct Differentiate {
+    /// Direction.
+    pub keep_whole: KeepWhole,
+    /// The cutter is the neighbouring copy dilated by this many millimetres,
+    /// so the negative-space lines survive printing as real gaps.
+    pub gap: f32,
+}
+
+/// Narrow-band half width (voxels) the cutters need for a dilation of `gap`.
+///
+/// # Errors
+/// A gap so wide for the voxel size that the band would pass 64 voxels.
+pub fn cutter_half_width(d: &Differentiate, s: &Settings) -> Result<f32> {
+    if !(d.gap.is_finite() && d.gap >= 0.0) {
+        return Err(Error::Invalid(format!(
+            "--gap must be zero or positive, got {}",
+            d.gap
+        )));
+    }
+    let hw = s.half_width + (f64::from(d.gap) / s.voxel).ceil() as f32 + 1.0;
+    if hw > 64.0 {
+        return Err(Error::Invalid(format!(
+            "--gap {} mm is {:.0} voxels of {} mm: at most {} voxels; lower --gap or raise --voxel",
+            d.gap,
+            f64::from(d.gap) / s.voxel,
+            s.voxel,
+            64.0 - s.half_width - 1.0
+        )));
+    }
+    Ok(hw)
+}
+
+/// Surface differentiation: in every sequence (copies in time order, each
+/// copy a list of solids), each copy minus its predecessor dilated by `gap`
+/// (or successor, for [`KeepWhole::Last`]); the pieces and the whole copy are
+/// unioned. Without a gap the pieces tile the union of the copies exactly;
+/// with one, a gap-wide slit repeats each copy's form inside the next.
+///
+/// # Errors
+/// An empty sequence list, a gap too wide for the band, or an OpenVDB failure.
+pub fn differentiate(
+    solids: &[Solid],
+    sequences: &[Vec<Vec<usize>>],
+    d: &Differentiate,
+    s: &Settings,
+) -> Result<LevelSet> {
+    let wide = Settings {
+        half_width: cutter_half_width(d, s)?,
+        strategy: Strategy::Combined,
+        ..*s
+    };
+    let mut result: Option<LevelSet> = None;
+    for seq in sequences {
+        let mut order: Vec<&Vec<usize>> = seq.iter().filter(|c| !c.is_empty()).collect();
+        if d.keep_whole == KeepWhole::Last {
+            order.reverse();
+        }
+        let mut prev: Option<LevelSet> = None;
+        for copy in order {
+            let members: Vec<Solid> = copy.iter().map(|&i| solids[i].clone()).collect();
+            let current = union_all(&members, &wide)?;
+            match prev.take() {
+                None => union_into(&mut result, current.try_clone()?)?,
+                Some(mut cutter) => {
+                    if d.gap > 0.0 {
+                        cutter.dilate(d.gap)?;
+                    }
+                    let mut piece = current.try_clone()?;
+                    piece.csg_difference(cutter)?;
+                    union_into(&mut result, piece)?;
+                }
+            }
+            prev = Some(current);
+        }
+    }
+    result.ok_or_else(|| Error::Invalid("nothing to differentiate".into()))
 }

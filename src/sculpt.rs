@@ -12,12 +12,13 @@ use std::time::Instant;
 use glam::Vec3;
 use rayon::prelude::*;
 
-use crate::compose::{self, Solid, Strategy};
+use crate::compose::{self, Differentiate, Solid, Strategy};
 use crate::error::{Error, Result};
 use crate::mesh::check::{MeshReport, check};
 use crate::mesh::{TriMesh, export};
 use crate::print::Frame;
 use crate::scene::{Repair, Scene};
+use crate::technique::spatial::{self, PathReport};
 use crate::technique::{Stamp, TimeRange, temporal};
 use crate::vdb::LevelSet;
 
@@ -27,6 +28,19 @@ use crate::vdb::LevelSet;
 pub enum Technique {
     /// Copies at equal time steps.
     Temporal(temporal::Settings),
+    /// Copies at equal distances along each part's path.
+    Spatial(spatial::Settings),
+}
+
+/// What counts as a part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PartsMode {
+    /// Every node with a mesh is a part (a skinned mesh is one part).
+    #[default]
+    Nodes,
+    /// Skinned meshes are split into one part per dominant joint.
+    Joints,
 }
 
 /// How detail is chosen.
@@ -76,6 +90,10 @@ pub struct Settings {
     pub adaptivity: f64,
     /// Rasterisation strategy.
     pub strategy: Strategy,
+    /// What counts as a part.
+    pub parts: PartsMode,
+    /// Surface differentiation, if wanted.
+    pub differentiate: Option<Differentiate>,
 }
 
 /// Default `max_voxels`: about 8 GB of peak memory, a third of a 24 GB machine.
@@ -96,6 +114,8 @@ impl Default for Settings {
             half_width: crate::vdb::DEFAULT_HALF_WIDTH,
             adaptivity: 0.0,
             strategy: Strategy::Combined,
+            parts: PartsMode::Nodes,
+            differentiate: None,
         }
     }
 }
@@ -133,7 +153,9 @@ pub struct PartReport {
 /// Seconds per stage.
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct Timings {
-    /// Posing stamps.
+    /// Choosing stamps (for spatial snapshots: sampling paths, root-finding).
+    pub stamps: f64,
+    /// Posing stamps and mapping them to the print frame.
     pub pose: f64,
     /// Rasterising and CSG.
     pub rasterise: f64,
@@ -168,6 +190,10 @@ pub struct Report {
     pub parts: Vec<PartReport>,
     /// Every stamp.
     pub stamps: Vec<StampReport>,
+    /// Copies per part.
+    pub copies_per_part: Vec<usize>,
+    /// Spatial snapshots: each part's path length, spacing and copies.
+    pub paths: Vec<PathReport>,
     /// The checked mesh.
     pub mesh: MeshReport,
     /// Stage timings (s).
@@ -232,9 +258,6 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         None => Some(0),
     };
     let range = resolve_range(scene, clip, s)?;
-    let stamps: Vec<Stamp> = match &s.technique {
-        Technique::Temporal(t) => temporal::stamps(t, range, scene.parts.len())?,
-    };
     let voxel = match s.detail {
         Detail::Voxel(v) if v.is_finite() && v > 0.0 => v,
         Detail::Resolution(n) if n > 0 => f64::from(s.size) / f64::from(n),
@@ -244,24 +267,66 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
             )));
         }
     };
+    let split;
+    let scene = match s.parts {
+        PartsMode::Nodes => scene,
+        PartsMode::Joints => {
+            split = scene.split_by_joints();
+            &split
+        }
+    };
 
     let t0 = Instant::now();
-    // Pose: one scene pose per distinct time, then every stamp's points.
-    let posed: Vec<Vec<Vec3>> = stamps
-        .par_iter()
-        .map(|st| scene.posed_points(st.part, &scene.pose(clip, st.time)))
-        .collect();
-    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-    for p in posed.iter().flatten() {
-        lo = lo.min(*p);
-        hi = hi.max(*p);
-    }
-    if !(lo.is_finite() && hi.is_finite()) {
-        return Err(Error::Invalid(
-            "posed geometry is not finite (bad skin or animation data)".into(),
-        ));
-    }
-    let frame = Frame::fit(lo, hi, s.size);
+    let pose_all = |stamps: &[Stamp]| -> Vec<Vec<Vec3>> {
+        stamps
+            .par_iter()
+            .map(|st| scene.posed_points(st.part, &scene.pose(clip, st.time)))
+            .collect()
+    };
+    let fit = |posed: &[Vec<Vec3>]| -> Result<Frame> {
+        let (lo, hi) = bounds_of(posed.iter().flatten().copied());
+        if !(lo.is_finite() && hi.is_finite()) {
+            return Err(Error::Invalid(
+                "posed geometry is not finite (bad skin or animation data)".into(),
+            ));
+        }
+        Ok(Frame::fit(lo, hi, s.size))
+    };
+    let (stamps, posed, frame, paths, stepping) = match &s.technique {
+        Technique::Temporal(t) => {
+            let stamps = temporal::stamps(t, range, scene.parts.len())?;
+            let posed = pose_all(&stamps);
+            let frame = fit(&posed)?;
+            (stamps, posed, frame, Vec::new(), 0.0)
+        }
+        Technique::Spatial(t) => {
+            // Fit the frame to the whole swept motion first: spacing is in its millimetres.
+            let n = ((range.to - range.from) * 60.0).ceil().clamp(1.0, 2000.0) as usize;
+            let probe: Vec<Stamp> = (0..=n)
+                .flat_map(|i| {
+                    let time = range.from + (range.to - range.from) * i as f32 / n as f32;
+                    (0..scene.parts.len()).map(move |part| Stamp { part, time })
+                })
+                .collect();
+            let frame = fit(&pose_all(&probe))?;
+            let centre = |part: usize, time: f32| {
+                let n = scene.meshes[scene.parts[part].mesh].positions.len();
+                let pts = scene.posed_points(part, &scene.pose(clip, time));
+                let sum: Vec3 = pts[..n].iter().map(|&p| frame.apply(p)).sum();
+                sum / n as f32
+            };
+            let diagonal = |part: usize| {
+                let n = scene.meshes[scene.parts[part].mesh].positions.len();
+                let pts = scene.posed_points(part, &scene.pose(clip, range.from));
+                let (a, b) = bounds_of(pts[..n].iter().map(|&p| frame.apply(p)));
+                a.distance(b)
+            };
+            let (stamps, paths) = spatial::stamps(t, range, scene.parts.len(), &centre, &diagonal)?;
+            let stepping = t0.elapsed().as_secs_f64();
+            let posed = pose_all(&stamps);
+            (stamps, posed, frame, paths, stepping)
+        }
+    };
     let shell_part: Vec<bool> = scene
         .parts
         .iter()
@@ -283,15 +348,13 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
                 pts.len()
             };
             let mapped: Vec<Vec3> = pts[..n].iter().map(|&p| frame.apply(p)).collect();
-            let (a, b) = mapped.iter().fold(
-                (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-                |(a, b), &p| (a.min(p), b.max(p)),
-            );
+            let surface = &mapped[..mesh.positions.len()];
             stamp_reports.push(StampReport {
                 part: st.part,
                 part_name: scene.parts[st.part].name.clone(),
                 time: st.time,
-                centre_mm: ((a + b) * 0.5).to_array(),
+                centre_mm: (surface.iter().copied().sum::<Vec3>() / surface.len() as f32)
+                    .to_array(),
             });
             let triangles: Vec<u32> = if shell {
                 mesh.triangles.iter().flatten().copied().collect()
@@ -305,7 +368,7 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
             }
         })
         .collect();
-    let pose_time = t0.elapsed().as_secs_f64();
+    let pose_time = t0.elapsed().as_secs_f64() - stepping;
 
     let cs = compose::Settings {
         voxel,
@@ -313,7 +376,12 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         shell: s.shell,
         strategy: s.strategy,
     };
-    let estimated = compose::estimate_voxels(&solids, &cs);
+    let mut estimated = compose::estimate_voxels(&solids, &cs);
+    if let Some(d) = &s.differentiate {
+        // Wider bands for the cutters, and each copy held twice while cutting.
+        let hw = compose::cutter_half_width(d, &cs)?;
+        estimated = (estimated as f64 * f64::from(hw / cs.half_width) * 2.0) as u64;
+    }
     if estimated > s.max_voxels {
         return Err(Error::TooManyVoxels {
             estimated,
@@ -321,7 +389,15 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         });
     }
     let t1 = Instant::now();
-    let level_set = compose::union_all(&solids, &cs)?;
+    let level_set = match &s.differentiate {
+        None => compose::union_all(&solids, &cs)?,
+        Some(d) => compose::differentiate(
+            &solids,
+            &sequences(&stamps, &s.technique, scene.parts.len()),
+            d,
+            &cs,
+        )?,
+    };
     drop(solids);
     let rasterise = t1.elapsed().as_secs_f64();
     let t2 = Instant::now();
@@ -377,9 +453,14 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         estimated_voxels: estimated,
         active_voxels: level_set.active_voxel_count(),
         parts,
+        copies_per_part: (0..scene.parts.len())
+            .map(|p| stamps.iter().filter(|st| st.part == p).count())
+            .collect(),
         stamps: stamp_reports,
+        paths,
         mesh: mesh_report,
         timings: Timings {
+            stamps: stepping,
             pose: pose_time,
             rasterise,
             mesh: mesh_time,
@@ -392,6 +473,40 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         mesh,
         report,
     })
+}
+
+/// Axis-aligned bounds of points (infinite for none).
+fn bounds_of(points: impl Iterator<Item = Vec3>) -> (Vec3, Vec3) {
+    points.fold(
+        (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
+        |(a, b), p| (a.min(p), b.max(p)),
+    )
+}
+
+/// Stamps grouped for differentiation: sequences of copies, each copy the
+/// stamps at one time. Temporal: one sequence, a copy per time (all parts).
+/// Spatial: a sequence per part, a copy per stamp.
+fn sequences(stamps: &[Stamp], technique: &Technique, parts: usize) -> Vec<Vec<Vec<usize>>> {
+    match technique {
+        Technique::Temporal(_) => {
+            let mut seq: Vec<Vec<usize>> = Vec::new();
+            for (i, st) in stamps.iter().enumerate() {
+                match seq.last_mut() {
+                    Some(copy) if stamps[copy[0]].time == st.time => copy.push(i),
+                    _ => seq.push(vec![i]),
+                }
+            }
+            vec![seq]
+        }
+        Technique::Spatial(_) => (0..parts)
+            .map(|p| {
+                (0..stamps.len())
+                    .filter(|&i| stamps[i].part == p)
+                    .map(|i| vec![i])
+                    .collect()
+            })
+            .collect(),
+    }
 }
 
 /// Output formats, chosen by file extension.

@@ -7,9 +7,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
-use futurist::compose::Strategy;
+use futurist::compose::{Differentiate, KeepWhole, Strategy};
 use futurist::mesh::check::{MeshReport, check};
-use futurist::sculpt::{self, Detail, OpenParts, Settings, Technique};
+use futurist::sculpt::{self, Detail, OpenParts, PartsMode, Settings, Technique};
+use futurist::technique::spatial::{self, Spacing};
 use futurist::technique::temporal::{self, Steps};
 
 #[derive(Parser)]
@@ -64,6 +65,22 @@ enum Command {
 enum TechniqueArg {
     /// Copies at equal time steps.
     Temporal,
+    /// Copies at equal distances along each part's own path.
+    Spatial,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum PartsArg {
+    /// Every node with a mesh is a part.
+    Nodes,
+    /// Skinned meshes split into one part per dominant joint.
+    Joints,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum KeepArg {
+    First,
+    Last,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -96,6 +113,29 @@ struct SculptArgs {
     /// A copy every SECONDS instead of --count.
     #[arg(long, value_name = "SECONDS")]
     every: Option<f32>,
+    /// Spatial: a copy every MM of each part's path (print millimetres).
+    #[arg(long, value_name = "MM", conflicts_with = "spacing_rel")]
+    spacing: Option<f32>,
+    /// Spatial: a copy every F x the part's bounding-box diagonal (default 0.5).
+    #[arg(long, value_name = "F")]
+    spacing_rel: Option<f32>,
+    /// What counts as a part.
+    #[arg(long, value_enum, default_value = "nodes")]
+    parts: PartsArg,
+    /// Surface differentiation: each copy minus the one before it.
+    #[arg(long)]
+    differentiate: bool,
+    /// Which copy stays whole when differentiating.
+    #[arg(long, value_enum, default_value = "first", requires = "differentiate")]
+    keep_whole: KeepArg,
+    /// Differentiate with the neighbour dilated by MM, leaving real gaps.
+    #[arg(
+        long,
+        value_name = "MM",
+        default_value_t = 0.0,
+        requires = "differentiate"
+    )]
+    gap: f32,
     /// Clip by name or index (default: the first).
     #[arg(long)]
     clip: Option<String>,
@@ -156,7 +196,27 @@ impl SculptArgs {
                     steps,
                     max_copies: self.max_copies,
                 }),
+                TechniqueArg::Spatial => Technique::Spatial(spatial::Settings {
+                    spacing: match (self.spacing, self.spacing_rel) {
+                        (Some(mm), _) => Spacing::Mm(mm),
+                        (None, Some(f)) => Spacing::Relative(f),
+                        (None, None) => spatial::Settings::default().spacing,
+                    },
+                    max_copies: self.max_copies,
+                    ..spatial::Settings::default()
+                }),
             },
+            parts: match self.parts {
+                PartsArg::Nodes => PartsMode::Nodes,
+                PartsArg::Joints => PartsMode::Joints,
+            },
+            differentiate: self.differentiate.then_some(Differentiate {
+                keep_whole: match self.keep_whole {
+                    KeepArg::First => KeepWhole::First,
+                    KeepArg::Last => KeepWhole::Last,
+                },
+                gap: self.gap,
+            }),
             size: self.size,
             detail: match (self.voxel, self.resolution) {
                 (_, Some(n)) => Detail::Resolution(n),

@@ -109,6 +109,85 @@ impl MeshReport {
     }
 }
 
+/// One connected shell of a mesh.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Shell {
+    /// Triangles in the shell.
+    pub triangles: usize,
+    /// Signed volume (positive: a body; negative: a cavity or inverted).
+    pub volume: f64,
+    /// Centroid of the enclosed volume.
+    pub centroid: [f64; 3],
+    /// Bounding box minimum.
+    pub bbox_min: [f32; 3],
+    /// Bounding box maximum.
+    pub bbox_max: [f32; 3],
+}
+
+/// The connected shells of `mesh` (triangles sharing vertices), in order of
+/// their first triangle.
+pub fn shells(mesh: &TriMesh) -> Vec<Shell> {
+    let n = mesh.positions.len();
+    let valid: Vec<bool> = mesh
+        .triangles
+        .iter()
+        .map(|t| t.iter().all(|&v| (v as usize) < n))
+        .collect();
+    shells_of(mesh, &valid)
+}
+
+fn shells_of(mesh: &TriMesh, valid: &[bool]) -> Vec<Shell> {
+    let tris = &mesh.triangles;
+    let mut parent: Vec<u32> = (0..mesh.positions.len() as u32).collect();
+    for (ti, t) in tris.iter().enumerate() {
+        if valid[ti] {
+            let r0 = find(&mut parent, t[0]);
+            for &v in &t[1..] {
+                let r = find(&mut parent, v);
+                if r != r0 {
+                    parent[r as usize] = r0;
+                }
+            }
+        }
+    }
+    let mut shell_of: HashMap<u32, usize> = HashMap::new();
+    let mut out: Vec<Shell> = Vec::new();
+    let mut moment: Vec<glam::DVec3> = Vec::new();
+    for (ti, t) in tris.iter().enumerate() {
+        if !valid[ti] {
+            continue;
+        }
+        let root = find(&mut parent, t[0]);
+        let s = *shell_of.entry(root).or_insert_with(|| {
+            out.push(Shell {
+                triangles: 0,
+                volume: 0.0,
+                centroid: [0.0; 3],
+                bbox_min: [f32::INFINITY; 3],
+                bbox_max: [f32::NEG_INFINITY; 3],
+            });
+            moment.push(glam::DVec3::ZERO);
+            out.len() - 1
+        });
+        let [a, b, c] = t.map(|i| glam::Vec3::from(mesh.positions[i as usize]).as_dvec3());
+        let v = a.dot(b.cross(c)) / 6.0;
+        out[s].triangles += 1;
+        out[s].volume += v;
+        moment[s] += v * (a + b + c) / 4.0;
+        for p in [a, b, c] {
+            let p = p.as_vec3();
+            out[s].bbox_min = glam::Vec3::from(out[s].bbox_min).min(p).to_array();
+            out[s].bbox_max = glam::Vec3::from(out[s].bbox_max).max(p).to_array();
+        }
+    }
+    for (sh, m) in out.iter_mut().zip(moment) {
+        if sh.volume != 0.0 {
+            sh.centroid = (m / sh.volume).to_array();
+        }
+    }
+    out
+}
+
 fn find(parent: &mut [u32], mut x: u32) -> u32 {
     while parent[x as usize] != x {
         parent[x as usize] = parent[parent[x as usize] as usize];
@@ -196,59 +275,17 @@ pub fn check(mesh: &TriMesh) -> MeshReport {
         }
     }
     let non_manifold_vertices = cycles.iter().filter(|&&c| c > 1).count();
-    // Shells by union-find over vertices.
-    let mut parent: Vec<u32> = (0..n as u32).collect();
-    for (ti, t) in tris.iter().enumerate() {
-        if valid[ti] {
-            let r0 = find(&mut parent, t[0]);
-            for &v in &t[1..] {
-                let r = find(&mut parent, v);
-                if r != r0 {
-                    parent[r as usize] = r0;
-                }
-            }
-        }
-    }
-    let mut shell_of: HashMap<u32, usize> = HashMap::new();
-    let mut shell_vol: Vec<f64> = Vec::new();
-    let mut shell_box: Vec<([f32; 3], [f32; 3])> = Vec::new();
-    for (ti, t) in tris.iter().enumerate() {
-        if !valid[ti] {
-            continue;
-        }
-        let root = find(&mut parent, t[0]);
-        let s = *shell_of.entry(root).or_insert_with(|| {
-            shell_vol.push(0.0);
-            shell_box.push(([f32::INFINITY; 3], [f32::NEG_INFINITY; 3]));
-            shell_vol.len() - 1
-        });
-        let [a, b, c] = t.map(|i| mesh.positions[i as usize].map(f64::from));
-        shell_vol[s] += (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
-            + a[2] * (b[0] * c[1] - b[1] * c[0]))
-            / 6.0;
-        for &v in t {
-            let p = glam::Vec3::from(mesh.positions[v as usize]);
-            let (lo, hi) = &mut shell_box[s];
-            *lo = (glam::Vec3::from(*lo).min(p)).to_array();
-            *hi = (glam::Vec3::from(*hi).max(p)).to_array();
-        }
-    }
-    let bodies: Vec<usize> = (0..shell_vol.len())
-        .filter(|&s| shell_vol[s] > 0.0)
-        .collect();
-    let inside_a_body = |s: usize| {
-        bodies.iter().any(|&b| {
-            (0..3).all(|k| {
-                shell_box[b].0[k] <= shell_box[s].0[k] && shell_box[s].1[k] <= shell_box[b].1[k]
-            })
+    let shell_list = shells_of(mesh, &valid);
+    let bodies: Vec<&Shell> = shell_list.iter().filter(|s| s.volume > 0.0).collect();
+    let inside_a_body = |s: &Shell| {
+        bodies.iter().any(|b| {
+            (0..3).all(|k| b.bbox_min[k] <= s.bbox_min[k] && s.bbox_max[k] <= b.bbox_max[k])
         })
     };
-    let negatives: Vec<usize> = (0..shell_vol.len())
-        .filter(|&s| shell_vol[s] <= 0.0)
-        .collect();
+    let negatives: Vec<&Shell> = shell_list.iter().filter(|s| s.volume <= 0.0).collect();
     let cavities = negatives
         .iter()
-        .filter(|&&s| shell_vol[s] < 0.0 && inside_a_body(s))
+        .filter(|s| s.volume < 0.0 && inside_a_body(s))
         .count();
     let (bbox_min, bbox_max) = mesh.bounds();
     MeshReport {
@@ -258,9 +295,9 @@ pub fn check(mesh: &TriMesh) -> MeshReport {
         non_manifold_edges,
         non_manifold_vertices,
         degenerate_triangles: degenerate,
-        volume: shell_vol.iter().sum(),
+        volume: shell_list.iter().map(|s| s.volume).sum(),
         area: mesh.area(),
-        shells: shell_vol.len(),
+        shells: shell_list.len(),
         bodies: bodies.len(),
         cavities,
         inverted_shells: negatives.len() - cavities,

@@ -12,6 +12,7 @@
 mod gltf;
 mod repair;
 mod sample;
+mod segment;
 
 pub use self::gltf::{load_path, load_slice};
 pub use repair::Repair;

@@ -23,6 +23,7 @@ pub(crate) mod bridge {
             shell_radius: f32,
         ) -> Result<UniquePtr<Grid>>;
         fn deep_copy(grid: &Grid) -> Result<UniquePtr<Grid>>;
+        fn offset_level_set(grid: Pin<&mut Grid>, amount: f32) -> Result<()>;
         fn csg_union(a: Pin<&mut Grid>, b: Pin<&mut Grid>) -> Result<()>;
         fn csg_difference(a: Pin<&mut Grid>, b: Pin<&mut Grid>) -> Result<()>;
         fn csg_intersection(a: Pin<&mut Grid>, b: Pin<&mut Grid>) -> Result<()>;

@@ -129,6 +129,23 @@ impl LevelSet {
         Ok(())
     }
 
+    /// Moves the surface outward by `amount` (inward when negative): the
+    /// level set of the solid dilated by `amount`. Exact outside the solid;
+    /// needs a narrow band wider than `|amount|` plus a voxel.
+    ///
+    /// # Errors
+    /// `amount` not finite or wider than the band.
+    pub fn dilate(&mut self, amount: f32) -> Result<()> {
+        let band = self.half_width() * self.voxel_size() as f32;
+        if !amount.is_finite() || amount.abs() >= band - self.voxel_size() as f32 {
+            return Err(Error::Invalid(format!(
+                "cannot dilate by {amount}: the narrow band is only {band} wide"
+            )));
+        }
+        bridge::offset_level_set(self.grid.pin_mut(), amount)?;
+        Ok(())
+    }
+
     /// `self = self ∪ other` (OpenVDB `csgUnion`); `other` is consumed.
     ///
     /// # Errors
