@@ -18,6 +18,7 @@ use crate::mesh::check::{MeshReport, check};
 use crate::mesh::{TriMesh, export};
 use crate::print::Frame;
 use crate::scene::{Repair, Scene};
+use crate::technique::exploded;
 use crate::technique::spatial::{self, PathReport};
 use crate::technique::{Stamp, TimeRange, temporal};
 use crate::vdb::LevelSet;
@@ -30,6 +31,21 @@ pub enum Technique {
     Temporal(temporal::Settings),
     /// Copies at equal distances along each part's path.
     Spatial(spatial::Settings),
+    /// Surface pieces as blocks, each at its own seeded random times.
+    Exploded(exploded::Settings),
+}
+
+/// Exploded snapshots, as reported (stamps are not listed one by one).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ExplodedReport {
+    /// Pieces the surface was broken into.
+    pub pieces: usize,
+    /// Blocks placed (pieces x copies).
+    pub stamps: usize,
+    /// The seed used.
+    pub seed: u64,
+    /// Block thickness used (mm), after clamping.
+    pub thickness_mm: f32,
 }
 
 /// What counts as a part.
@@ -194,6 +210,8 @@ pub struct Report {
     pub copies_per_part: Vec<usize>,
     /// Spatial snapshots: each part's path length, spacing and copies.
     pub paths: Vec<PathReport>,
+    /// Exploded snapshots: pieces, stamps and seed.
+    pub exploded: Option<ExplodedReport>,
     /// The checked mesh.
     pub mesh: MeshReport,
     /// Stage timings (s).
@@ -276,98 +294,38 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         }
     };
 
-    let t0 = Instant::now();
-    let pose_all = |stamps: &[Stamp]| -> Vec<Vec<Vec3>> {
-        stamps
-            .par_iter()
-            .map(|st| scene.posed_points(st.part, &scene.pose(clip, st.time)))
-            .collect()
-    };
-    let fit = |posed: &[Vec<Vec3>]| -> Result<Frame> {
-        let (lo, hi) = bounds_of(posed.iter().flatten().copied());
-        if !(lo.is_finite() && hi.is_finite()) {
-            return Err(Error::Invalid(
-                "posed geometry is not finite (bad skin or animation data)".into(),
-            ));
-        }
-        Ok(Frame::fit(lo, hi, s.size))
-    };
-    let (stamps, posed, frame, paths, stepping) = match &s.technique {
-        Technique::Temporal(t) => {
-            let stamps = temporal::stamps(t, range, scene.parts.len())?;
-            let posed = pose_all(&stamps);
-            let frame = fit(&posed)?;
-            (stamps, posed, frame, Vec::new(), 0.0)
-        }
-        Technique::Spatial(t) => {
-            // Fit the frame to the whole swept motion first: spacing is in its millimetres.
-            let n = ((range.to - range.from) * 60.0).ceil().clamp(1.0, 2000.0) as usize;
-            let probe: Vec<Stamp> = (0..=n)
-                .flat_map(|i| {
-                    let time = range.from + (range.to - range.from) * i as f32 / n as f32;
-                    (0..scene.parts.len()).map(move |part| Stamp { part, time })
-                })
-                .collect();
-            let frame = fit(&pose_all(&probe))?;
-            let centre = |part: usize, time: f32| {
-                let n = scene.meshes[scene.parts[part].mesh].positions.len();
-                let pts = scene.posed_points(part, &scene.pose(clip, time));
-                let sum: Vec3 = pts[..n].iter().map(|&p| frame.apply(p)).sum();
-                sum / n as f32
-            };
-            let diagonal = |part: usize| {
-                let n = scene.meshes[scene.parts[part].mesh].positions.len();
-                let pts = scene.posed_points(part, &scene.pose(clip, range.from));
-                let (a, b) = bounds_of(pts[..n].iter().map(|&p| frame.apply(p)));
-                a.distance(b)
-            };
-            let (stamps, paths) = spatial::stamps(t, range, scene.parts.len(), &centre, &diagonal)?;
-            let stepping = t0.elapsed().as_secs_f64();
-            let posed = pose_all(&stamps);
-            (stamps, posed, frame, paths, stepping)
-        }
-    };
+    // Open parts that become shells (exploded blocks are closed by construction).
     let shell_part: Vec<bool> = scene
         .parts
         .iter()
         .map(|p| {
             let r = &scene.meshes[p.mesh].repair;
-            !r.is_solid() || (s.open == OpenParts::Shell && !r.was_closed())
+            !matches!(s.technique, Technique::Exploded(_))
+                && (!r.is_solid() || (s.open == OpenParts::Shell && !r.was_closed()))
         })
         .collect();
-    let mut stamp_reports = Vec::with_capacity(stamps.len());
-    let solids: Vec<Solid> = stamps
-        .iter()
-        .zip(&posed)
-        .map(|(st, pts)| {
-            let mesh = &scene.meshes[scene.parts[st.part].mesh];
-            let shell = shell_part[st.part];
-            let n = if shell {
-                mesh.positions.len()
-            } else {
-                pts.len()
-            };
-            let mapped: Vec<Vec3> = pts[..n].iter().map(|&p| frame.apply(p)).collect();
-            let surface = &mapped[..mesh.positions.len()];
-            stamp_reports.push(StampReport {
-                part: st.part,
-                part_name: scene.parts[st.part].name.clone(),
-                time: st.time,
-                centre_mm: (surface.iter().copied().sum::<Vec3>() / surface.len() as f32)
-                    .to_array(),
-            });
-            let triangles: Vec<u32> = if shell {
-                mesh.triangles.iter().flatten().copied().collect()
-            } else {
-                mesh.solid_triangles().flatten().collect()
-            };
-            Solid {
-                points: mapped.iter().flat_map(|p| p.to_array()).collect(),
-                triangles,
-                closed: !shell,
+    let t0 = Instant::now();
+    let built = match &s.technique {
+        Technique::Exploded(e) => {
+            if s.differentiate.is_some() {
+                return Err(Error::Invalid(
+                    "--differentiate works with temporal and spatial snapshots, not exploded"
+                        .into(),
+                ));
             }
-        })
-        .collect();
+            build_exploded(scene, clip, range, e, s, voxel, &mut warnings)?
+        }
+        _ => build_copies(scene, clip, range, s, &shell_part, t0)?,
+    };
+    let Built {
+        solids,
+        stamp_reports,
+        stamps,
+        frame,
+        paths,
+        stepping,
+        exploded,
+    } = built;
     let pose_time = t0.elapsed().as_secs_f64() - stepping;
 
     let cs = compose::Settings {
@@ -458,6 +416,7 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
             .collect(),
         stamps: stamp_reports,
         paths,
+        exploded,
         mesh: mesh_report,
         timings: Timings {
             stamps: stepping,
@@ -472,6 +431,215 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         level_set,
         mesh,
         report,
+    })
+}
+
+/// What a technique hands the compositor.
+struct Built {
+    solids: Vec<Solid>,
+    stamp_reports: Vec<StampReport>,
+    stamps: Vec<Stamp>,
+    frame: Frame,
+    paths: Vec<PathReport>,
+    stepping: f64,
+    exploded: Option<ExplodedReport>,
+}
+
+/// Temporal and spatial snapshots: whole parts at chosen times.
+fn build_copies(
+    scene: &Scene,
+    clip: Option<usize>,
+    range: TimeRange,
+    s: &Settings,
+    shell_part: &[bool],
+    t0: Instant,
+) -> Result<Built> {
+    let pose_all = |stamps: &[Stamp]| -> Vec<Vec<Vec3>> {
+        stamps
+            .par_iter()
+            .map(|st| scene.posed_points(st.part, &scene.pose(clip, st.time)))
+            .collect()
+    };
+    let fit = |posed: &[Vec<Vec3>]| -> Result<Frame> {
+        let (lo, hi) = bounds_of(posed.iter().flatten().copied());
+        if !(lo.is_finite() && hi.is_finite()) {
+            return Err(Error::Invalid(
+                "posed geometry is not finite (bad skin or animation data)".into(),
+            ));
+        }
+        Ok(Frame::fit(lo, hi, s.size))
+    };
+    let (stamps, posed, frame, paths, stepping) = match &s.technique {
+        Technique::Exploded(_) => unreachable!("exploded snapshots are built by build_exploded"),
+        Technique::Temporal(t) => {
+            let stamps = temporal::stamps(t, range, scene.parts.len())?;
+            let posed = pose_all(&stamps);
+            let frame = fit(&posed)?;
+            (stamps, posed, frame, Vec::new(), 0.0)
+        }
+        Technique::Spatial(t) => {
+            // Fit the frame to the whole swept motion first: spacing is in its millimetres.
+            let n = ((range.to - range.from) * 60.0).ceil().clamp(1.0, 2000.0) as usize;
+            let probe: Vec<Stamp> = (0..=n)
+                .flat_map(|i| {
+                    let time = range.from + (range.to - range.from) * i as f32 / n as f32;
+                    (0..scene.parts.len()).map(move |part| Stamp { part, time })
+                })
+                .collect();
+            let frame = fit(&pose_all(&probe))?;
+            let centre = |part: usize, time: f32| {
+                let n = scene.meshes[scene.parts[part].mesh].positions.len();
+                let pts = scene.posed_points(part, &scene.pose(clip, time));
+                let sum: Vec3 = pts[..n].iter().map(|&p| frame.apply(p)).sum();
+                sum / n as f32
+            };
+            let diagonal = |part: usize| {
+                let n = scene.meshes[scene.parts[part].mesh].positions.len();
+                let pts = scene.posed_points(part, &scene.pose(clip, range.from));
+                let (a, b) = bounds_of(pts[..n].iter().map(|&p| frame.apply(p)));
+                a.distance(b)
+            };
+            let (stamps, paths) = spatial::stamps(t, range, scene.parts.len(), &centre, &diagonal)?;
+            let stepping = t0.elapsed().as_secs_f64();
+            let posed = pose_all(&stamps);
+            (stamps, posed, frame, paths, stepping)
+        }
+    };
+    let mut stamp_reports = Vec::with_capacity(stamps.len());
+    let solids: Vec<Solid> = stamps
+        .iter()
+        .zip(&posed)
+        .map(|(st, pts)| {
+            let mesh = &scene.meshes[scene.parts[st.part].mesh];
+            let shell = shell_part[st.part];
+            let n = if shell {
+                mesh.positions.len()
+            } else {
+                pts.len()
+            };
+            let mapped: Vec<Vec3> = pts[..n].iter().map(|&p| frame.apply(p)).collect();
+            let surface = &mapped[..mesh.positions.len()];
+            stamp_reports.push(StampReport {
+                part: st.part,
+                part_name: scene.parts[st.part].name.clone(),
+                time: st.time,
+                centre_mm: (surface.iter().copied().sum::<Vec3>() / surface.len() as f32)
+                    .to_array(),
+            });
+            let triangles: Vec<u32> = if shell {
+                mesh.triangles.iter().flatten().copied().collect()
+            } else {
+                mesh.solid_triangles().flatten().collect()
+            };
+            Solid {
+                points: mapped.iter().flat_map(|p| p.to_array()).collect(),
+                triangles,
+                closed: !shell,
+            }
+        })
+        .collect();
+    Ok(Built {
+        solids,
+        stamp_reports,
+        stamps,
+        frame,
+        paths,
+        stepping,
+        exploded: None,
+    })
+}
+
+/// Exploded snapshot: blocks over surface pieces, each at its own times.
+fn build_exploded(
+    scene: &Scene,
+    clip: Option<usize>,
+    range: TimeRange,
+    e: &exploded::Settings,
+    s: &Settings,
+    voxel: f64,
+    warnings: &mut Vec<String>,
+) -> Result<Built> {
+    let pieces = exploded::pieces(scene, e.piece_size);
+    let stamps = exploded::stamps(e, range, pieces.len())?;
+    let local: Vec<(Vec<u32>, Vec<[u32; 3]>)> = pieces
+        .iter()
+        .map(|pc| {
+            let tris = &scene.meshes[scene.parts[pc.part].mesh].triangles;
+            let mut verts: Vec<u32> = pc
+                .triangles
+                .iter()
+                .flat_map(|&t| tris[t as usize])
+                .collect();
+            verts.sort_unstable();
+            verts.dedup();
+            let at = |v: u32| verts.binary_search(&v).expect("vertex of the piece") as u32;
+            let lt = pc
+                .triangles
+                .iter()
+                .map(|&t| tris[t as usize].map(at))
+                .collect();
+            (verts, lt)
+        })
+        .collect();
+    let posed: Vec<Vec<Vec3>> = stamps
+        .par_iter()
+        .map(|st| {
+            let pc = &pieces[st.piece as usize];
+            let pose = scene.pose(clip, st.time);
+            let f = scene.vertex_poser(pc.part, &pose);
+            local[st.piece as usize]
+                .0
+                .iter()
+                .map(|&v| f(v as usize))
+                .collect()
+        })
+        .collect();
+    let (lo, hi) = bounds_of(posed.iter().flatten().copied());
+    if !(lo.is_finite() && hi.is_finite()) {
+        return Err(Error::Invalid(
+            "posed geometry is not finite (bad skin or animation data)".into(),
+        ));
+    }
+    let frame = Frame::fit(lo, hi, s.size);
+    let min_thickness = (2.0 * voxel) as f32;
+    let thickness = if e.thickness < min_thickness {
+        warnings.push(format!(
+            "--thickness {} mm is thinner than two voxels: blocks made {min_thickness:.3} mm thick so they show up",
+            e.thickness
+        ));
+        min_thickness
+    } else {
+        e.thickness
+    };
+    let solids: Vec<Solid> = stamps
+        .par_iter()
+        .zip(&posed)
+        .map(|(st, pts)| {
+            let mapped: Vec<Vec3> = pts.iter().map(|&p| frame.apply(p)).collect();
+            exploded::block(&mapped, &local[st.piece as usize].1, thickness, st.scale)
+        })
+        .collect();
+    let exploded = ExplodedReport {
+        pieces: pieces.len(),
+        stamps: stamps.len(),
+        seed: e.seed,
+        thickness_mm: thickness,
+    };
+    let stamps = stamps
+        .iter()
+        .map(|st| Stamp {
+            part: pieces[st.piece as usize].part,
+            time: st.time,
+        })
+        .collect();
+    Ok(Built {
+        solids,
+        stamp_reports: Vec::new(),
+        stamps,
+        frame,
+        paths: Vec::new(),
+        stepping: 0.0,
+        exploded: Some(exploded),
     })
 }
 
@@ -498,6 +666,7 @@ fn sequences(stamps: &[Stamp], technique: &Technique, parts: usize) -> Vec<Vec<V
             }
             vec![seq]
         }
+        Technique::Exploded(_) => Vec::new(),
         Technique::Spatial(_) => (0..parts)
             .map(|p| {
                 (0..stamps.len())

@@ -23,8 +23,11 @@ fn clip_bounds(scene: &Scene, clip: Option<usize>) -> (Vec3, Vec3) {
     (lo, hi)
 }
 
-pub fn run(input: &Path, json: bool) -> Result<i32> {
-    let scene = futurist::scene::load_path(input)?;
+pub fn run(input: &Path, json: bool, joints: bool) -> Result<i32> {
+    let mut scene = futurist::scene::load_path(input)?;
+    if joints {
+        scene = scene.split_by_joints();
+    }
     let clip = (!scene.clips.is_empty()).then_some(0);
     let (lo, hi) = if scene.parts.is_empty() {
         (Vec3::ZERO, Vec3::ZERO)

@@ -10,6 +10,7 @@ use clap::{Parser, Subcommand, ValueEnum};
 use futurist::compose::{Differentiate, KeepWhole, Strategy};
 use futurist::mesh::check::{MeshReport, check};
 use futurist::sculpt::{self, Detail, OpenParts, PartsMode, Settings, Technique};
+use futurist::technique::exploded;
 use futurist::technique::spatial::{self, Spacing};
 use futurist::technique::temporal::{self, Steps};
 
@@ -37,6 +38,9 @@ enum Command {
         /// Machine-readable JSON on stdout.
         #[arg(long)]
         json: bool,
+        /// List parts as `sculpt --parts` would make them.
+        #[arg(long, value_enum, default_value = "nodes")]
+        parts: PartsArg,
     },
     /// Make a sculpture from an animation.
     #[command(
@@ -67,6 +71,16 @@ enum TechniqueArg {
     Temporal,
     /// Copies at equal distances along each part's own path.
     Spatial,
+    /// Surface pieces as blocks, each at its own seeded random times.
+    Exploded,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum TimingArg {
+    /// Every piece at the same evenly spaced times.
+    Uniform,
+    /// Evenly spaced from a random start per piece.
+    Random,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -122,6 +136,24 @@ struct SculptArgs {
     /// What counts as a part.
     #[arg(long, value_enum, default_value = "nodes")]
     parts: PartsArg,
+    /// Exploded: adjacent triangles per piece.
+    #[arg(long, default_value_t = 1, value_name = "N")]
+    piece_size: usize,
+    /// Exploded: block thickness in millimetres (inward along the normal).
+    #[arg(long, default_value_t = 1.0, value_name = "MM")]
+    thickness: f32,
+    /// Exploded: copies of every piece.
+    #[arg(long, default_value_t = 4, value_name = "N")]
+    copies: usize,
+    /// Exploded: how each piece's copies are spread in time.
+    #[arg(long, value_enum, default_value = "random")]
+    timing: TimingArg,
+    /// Exploded: scale each copy by a random factor in 1 ± F.
+    #[arg(long, default_value_t = 0.0, value_name = "F")]
+    scale_jitter: f32,
+    /// Random seed (exploded timing and jitter).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
     /// Surface differentiation: each copy minus the one before it.
     #[arg(long)]
     differentiate: bool,
@@ -157,9 +189,9 @@ struct SculptArgs {
     /// Refuse jobs that need more narrow-band voxels than this.
     #[arg(long, default_value_t = sculpt::DEFAULT_MAX_VOXELS)]
     max_voxels: u64,
-    /// Refuse more copies than this.
-    #[arg(long, default_value_t = 10_000)]
-    max_copies: usize,
+    /// Refuse more copies than this [default: 10000; exploded: 2000000 blocks].
+    #[arg(long)]
+    max_copies: Option<usize>,
     /// What to do with parts that are not closed.
     #[arg(long, value_enum, default_value = "fill")]
     open: OpenArg,
@@ -194,7 +226,9 @@ impl SculptArgs {
             technique: match self.technique {
                 TechniqueArg::Temporal => Technique::Temporal(temporal::Settings {
                     steps,
-                    max_copies: self.max_copies,
+                    max_copies: self
+                        .max_copies
+                        .unwrap_or(temporal::Settings::default().max_copies),
                 }),
                 TechniqueArg::Spatial => Technique::Spatial(spatial::Settings {
                     spacing: match (self.spacing, self.spacing_rel) {
@@ -202,8 +236,24 @@ impl SculptArgs {
                         (None, Some(f)) => Spacing::Relative(f),
                         (None, None) => spatial::Settings::default().spacing,
                     },
-                    max_copies: self.max_copies,
+                    max_copies: self
+                        .max_copies
+                        .unwrap_or(spatial::Settings::default().max_copies),
                     ..spatial::Settings::default()
+                }),
+                TechniqueArg::Exploded => Technique::Exploded(exploded::Settings {
+                    piece_size: self.piece_size,
+                    thickness: self.thickness,
+                    copies: self.copies,
+                    timing: match self.timing {
+                        TimingArg::Uniform => exploded::Timing::Uniform,
+                        TimingArg::Random => exploded::Timing::Random,
+                    },
+                    scale_jitter: self.scale_jitter,
+                    seed: self.seed,
+                    max_copies: self
+                        .max_copies
+                        .unwrap_or(exploded::Settings::default().max_copies),
                 }),
             },
             parts: match self.parts {
@@ -260,7 +310,9 @@ pub fn run() -> i32 {
 
 fn dispatch(cli: &Cli) -> Result<i32> {
     match &cli.command {
-        Command::Inspect { input, json } => inspect::run(input, *json),
+        Command::Inspect { input, json, parts } => {
+            inspect::run(input, *json, matches!(parts, PartsArg::Joints))
+        }
         Command::Sculpt(args) => sculpt_cmd(args, cli.quiet),
         Command::Check { input, json } => check_cmd(input, *json),
         Command::Demo { out } => demo::run(out, cli.quiet),

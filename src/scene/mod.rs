@@ -203,15 +203,31 @@ impl Scene {
         Pose { world, weights }
     }
 
-    /// Points of part `part`'s closed solid at `pose`, world space: the posed
-    /// welded vertices followed by one centre point per filled hole.
-    pub fn posed_points(&self, part: usize, pose: &Pose) -> Vec<Vec3> {
+    /// A function giving welded vertex `i` of part `part` at `pose`, world
+    /// space (morphs, then skinning or the node transform).
+    pub fn vertex_poser<'a>(
+        &'a self,
+        part: usize,
+        pose: &'a Pose,
+    ) -> impl Fn(usize) -> Vec3 + Sync + 'a {
         let p = &self.parts[part];
         let mesh = &self.meshes[p.mesh];
         let weights: Vec<f32> = pose.weights[p.node]
             .clone()
             .unwrap_or_else(|| mesh.default_weights.clone());
-        let morphed = |i: usize| {
+        let node_world = pose.world[p.node];
+        let joint_mats: Vec<Mat4> = match p.skin {
+            Some(si) if !mesh.influences.is_empty() => {
+                let skin = &self.skins[si];
+                skin.joints
+                    .iter()
+                    .zip(&skin.inverse_bind)
+                    .map(|(&j, ibm)| pose.world[j] * *ibm)
+                    .collect()
+            }
+            _ => Vec::new(),
+        };
+        move |i: usize| {
             let mut v = mesh.positions[i];
             for (k, target) in mesh.targets.iter().enumerate() {
                 let w = weights.get(k).copied().unwrap_or(0.0);
@@ -219,39 +235,31 @@ impl Scene {
                     v += w * target[i];
                 }
             }
-            v
-        };
-        let node_world = pose.world[p.node];
-        let mut pts: Vec<Vec3> = match p.skin {
-            Some(si) if !mesh.influences.is_empty() => {
-                let skin = &self.skins[si];
-                let joint_mats: Vec<Mat4> = skin
-                    .joints
-                    .iter()
-                    .zip(&skin.inverse_bind)
-                    .map(|(&j, ibm)| pose.world[j] * *ibm)
-                    .collect();
-                (0..mesh.positions.len())
-                    .into_par_iter()
-                    .with_min_len(1024)
-                    .map(|i| {
-                        let v = morphed(i);
-                        let inf = &mesh.influences[i];
-                        if inf.count == 0 {
-                            return node_world.transform_point3(v);
-                        }
-                        let mut m = Mat4::ZERO;
-                        for k in 0..inf.count as usize {
-                            m += joint_mats[inf.joints[k] as usize] * inf.weights[k];
-                        }
-                        m.transform_point3(v)
-                    })
-                    .collect()
+            if joint_mats.is_empty() {
+                return node_world.transform_point3(v);
             }
-            _ => (0..mesh.positions.len())
-                .map(|i| node_world.transform_point3(morphed(i)))
-                .collect(),
-        };
+            let inf = &mesh.influences[i];
+            if inf.count == 0 {
+                return node_world.transform_point3(v);
+            }
+            let mut m = Mat4::ZERO;
+            for k in 0..inf.count as usize {
+                m += joint_mats[inf.joints[k] as usize] * inf.weights[k];
+            }
+            m.transform_point3(v)
+        }
+    }
+
+    /// Points of part `part`'s closed solid at `pose`, world space: the posed
+    /// welded vertices followed by one centre point per filled hole.
+    pub fn posed_points(&self, part: usize, pose: &Pose) -> Vec<Vec3> {
+        let mesh = &self.meshes[self.parts[part].mesh];
+        let f = self.vertex_poser(part, pose);
+        let mut pts: Vec<Vec3> = (0..mesh.positions.len())
+            .into_par_iter()
+            .with_min_len(1024)
+            .map(&f)
+            .collect();
         mesh.repair.append_fill_centres(&mut pts);
         pts
     }

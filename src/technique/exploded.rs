@@ -1,0 +1,315 @@
+//! Exploded snapshot ("geometric blur"): the surface broken into small pieces,
+//! each extruded inward into a closed block, each block snapshotted at its own
+//! seeded random times. Works for deforming meshes: at time t a piece is the
+//! block built on its vertices as skinning and morphs put them at t.
+//!
+//! Guarantees: every block is a closed, consistently wound prism over its
+//! patch (top = the patch, bottom = the patch moved inward along the patch's
+//! mean normal, walls along the patch's boundary); same seed = same times and
+//! scales on every platform (SplitMix64, no platform RNG).
+
+use std::collections::{HashMap, VecDeque};
+
+use glam::Vec3;
+
+use super::TimeRange;
+use crate::compose::Solid;
+use crate::error::{Error, Result};
+use crate::scene::Scene;
+
+/// How each piece's copies are spread over the range.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Timing {
+    /// Every piece at the same evenly spaced times (ends included).
+    Uniform,
+    /// Evenly spaced copies from a random start per piece, wrapping around the
+    /// range, so the copies sample a continuous volume.
+    Random,
+}
+
+/// Settings of the exploded snapshot.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Settings {
+    /// Adjacent triangles grown into one piece.
+    pub piece_size: usize,
+    /// Block thickness, millimetres (clamped to two voxels at least).
+    pub thickness: f32,
+    /// Copies of every piece.
+    pub copies: usize,
+    /// Timing variant.
+    pub timing: Timing,
+    /// Each copy scaled about its centre by a random factor in 1 ± this.
+    pub scale_jitter: f32,
+    /// Random seed.
+    pub seed: u64,
+    /// Refuse more stamps than this.
+    pub max_copies: usize,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            piece_size: 1,
+            thickness: 1.0,
+            copies: 4,
+            timing: Timing::Random,
+            scale_jitter: 0.0,
+            seed: 1,
+            max_copies: 2_000_000,
+        }
+    }
+}
+
+/// SplitMix64: small, fast, and the same on every platform.
+#[derive(Debug, Clone)]
+pub struct Rng(u64);
+
+impl Rng {
+    /// A generator for `seed`.
+    pub fn new(seed: u64) -> Self {
+        Self(seed)
+    }
+
+    /// Next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1).
+    pub fn unit(&mut self) -> f32 {
+        (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
+    }
+}
+
+/// A patch of adjacent triangles of one part.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Piece {
+    /// Part index.
+    pub part: usize,
+    /// Indices into the part's mesh triangles.
+    pub triangles: Vec<u32>,
+}
+
+/// One copy of one piece.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct PieceStamp {
+    /// Index into the pieces.
+    pub piece: u32,
+    /// Clip time (s).
+    pub time: f32,
+    /// Scale about the block's centre.
+    pub scale: f32,
+}
+
+/// Breaks every part's surface into pieces of about `size` adjacent
+/// triangles (breadth-first growth over shared edges, in triangle order).
+pub fn pieces(scene: &Scene, size: usize) -> Vec<Piece> {
+    let size = size.max(1);
+    let mut out = Vec::new();
+    for (part, p) in scene.parts.iter().enumerate() {
+        let tris = &scene.meshes[p.mesh].triangles;
+        if size == 1 {
+            out.extend((0..tris.len() as u32).map(|t| Piece {
+                part,
+                triangles: vec![t],
+            }));
+            continue;
+        }
+        let mut by_edge: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
+        for (i, t) in tris.iter().enumerate() {
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                by_edge
+                    .entry((a.min(b), a.max(b)))
+                    .or_default()
+                    .push(i as u32);
+            }
+        }
+        let mut taken = vec![false; tris.len()];
+        for seed in 0..tris.len() {
+            if taken[seed] {
+                continue;
+            }
+            let mut patch = Vec::with_capacity(size);
+            let mut queue = VecDeque::from([seed as u32]);
+            taken[seed] = true;
+            while let Some(t) = queue.pop_front() {
+                patch.push(t);
+                if patch.len() + queue.len() >= size {
+                    continue;
+                }
+                let tri = tris[t as usize];
+                for k in 0..3 {
+                    let (a, b) = (tri[k], tri[(k + 1) % 3]);
+                    for &n in &by_edge[&(a.min(b), a.max(b))] {
+                        if !taken[n as usize] && patch.len() + queue.len() < size {
+                            taken[n as usize] = true;
+                            queue.push_back(n);
+                        }
+                    }
+                }
+            }
+            out.push(Piece {
+                part,
+                triangles: patch,
+            });
+        }
+    }
+    out
+}
+
+/// Every piece's copies: times and scales from the seeded generator.
+///
+/// # Errors
+/// Zero copies, a bad jitter, or more stamps than `max_copies`.
+pub fn stamps(settings: &Settings, range: TimeRange, pieces: usize) -> Result<Vec<PieceStamp>> {
+    let n = settings.copies;
+    if n == 0 {
+        return Err(Error::Invalid("--copies must be at least 1".into()));
+    }
+    if !(settings.scale_jitter.is_finite() && (0.0..1.0).contains(&settings.scale_jitter)) {
+        return Err(Error::Invalid(format!(
+            "--scale-jitter must be in [0, 1), got {}",
+            settings.scale_jitter
+        )));
+    }
+    let total = pieces.saturating_mul(n);
+    if total > settings.max_copies {
+        return Err(Error::Invalid(format!(
+            "{pieces} pieces x {n} copies = {total} stamps, more than --max-copies {}; use a larger --piece-size, fewer --copies, or raise --max-copies",
+            settings.max_copies
+        )));
+    }
+    let span = range.to - range.from;
+    let mut rng = Rng::new(settings.seed);
+    let mut out = Vec::with_capacity(total);
+    for piece in 0..pieces as u32 {
+        let phase = match settings.timing {
+            Timing::Uniform => 0.0,
+            Timing::Random => rng.unit(),
+        };
+        for k in 0..n {
+            let u = match settings.timing {
+                Timing::Uniform if n == 1 => 0.0,
+                Timing::Uniform => k as f32 / (n - 1) as f32,
+                Timing::Random => ((phase + k as f32) / n as f32).fract(),
+            };
+            let scale = if settings.scale_jitter > 0.0 {
+                1.0 + settings.scale_jitter * (2.0 * rng.unit() - 1.0)
+            } else {
+                1.0
+            };
+            out.push(PieceStamp {
+                piece,
+                time: range.from + span * u,
+                scale,
+            });
+        }
+    }
+    Ok(out)
+}
+
+/// The closed block over a patch: `pts` are the patch's points (print mm),
+/// `tris` its triangles over them, extruded inward by `thickness`.
+pub fn block(pts: &[Vec3], tris: &[[u32; 3]], thickness: f32, scale: f32) -> Solid {
+    let normal: Vec3 = tris
+        .iter()
+        .map(|t| {
+            (pts[t[1] as usize] - pts[t[0] as usize]).cross(pts[t[2] as usize] - pts[t[0] as usize])
+        })
+        .sum::<Vec3>()
+        .normalize_or_zero();
+    let n = pts.len() as u32;
+    let centre =
+        pts.iter().copied().sum::<Vec3>() / pts.len().max(1) as f32 - normal * (0.5 * thickness);
+    let place = |p: Vec3| centre + (p - centre) * scale;
+    let mut points: Vec<f32> = Vec::with_capacity(pts.len() * 6);
+    for p in pts {
+        points.extend(place(*p).to_array());
+    }
+    for p in pts {
+        points.extend(place(*p - normal * thickness).to_array());
+    }
+    let mut triangles = Vec::with_capacity(tris.len() * 6 + 12);
+    let mut directed: HashMap<(u32, u32), ()> = HashMap::new();
+    for t in tris {
+        triangles.extend_from_slice(t);
+        triangles.extend_from_slice(&[t[2] + n, t[1] + n, t[0] + n]);
+        for k in 0..3 {
+            directed.insert((t[k], t[(k + 1) % 3]), ());
+        }
+    }
+    for t in tris {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            if !directed.contains_key(&(b, a)) {
+                triangles.extend_from_slice(&[b, a, a + n, b, a + n, b + n]);
+            }
+        }
+    }
+    Solid {
+        points,
+        triangles,
+        closed: true,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::{TriMesh, check::check};
+
+    #[test]
+    fn a_triangle_block_is_a_closed_prism_of_the_right_volume() {
+        let pts = [Vec3::ZERO, Vec3::X * 2.0, Vec3::Y * 2.0];
+        let s = block(&pts, &[[0, 1, 2]], 0.5, 1.0);
+        let m = TriMesh {
+            positions: s
+                .points
+                .chunks_exact(3)
+                .map(|c| [c[0], c[1], c[2]])
+                .collect(),
+            triangles: s
+                .triangles
+                .chunks_exact(3)
+                .map(|c| [c[0], c[1], c[2]])
+                .collect(),
+        };
+        let r = check(&m);
+        assert!(r.printable(), "{r:?}");
+        assert!((r.volume - 2.0 * 0.5).abs() < 1e-5, "{}", r.volume);
+        // Extruded inward: below the face (normal +z).
+        assert!(r.bbox_min[2] < -0.49 && r.bbox_max[2] < 1e-6);
+    }
+
+    #[test]
+    fn seeded_times_are_reproducible_and_differ_between_seeds() {
+        let r = TimeRange { from: 0.0, to: 2.0 };
+        let s = Settings::default();
+        let a = stamps(&s, r, 100).unwrap();
+        assert_eq!(a, stamps(&s, r, 100).unwrap());
+        assert_ne!(a, stamps(&Settings { seed: 2, ..s }, r, 100).unwrap());
+        assert!(a.iter().all(|st| (0.0..=2.0).contains(&st.time)));
+        // Known first values pin the generator across platforms.
+        assert_eq!(Rng::new(0).next_u64(), 0xE220_A839_7B1D_CDAF);
+        let u = stamps(
+            &Settings {
+                timing: Timing::Uniform,
+                copies: 3,
+                ..s
+            },
+            r,
+            2,
+        )
+        .unwrap();
+        assert_eq!(
+            u.iter().map(|s| s.time).collect::<Vec<_>>(),
+            vec![0.0, 1.0, 2.0, 0.0, 1.0, 2.0]
+        );
+    }
+}
