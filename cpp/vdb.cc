@@ -5,8 +5,11 @@
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/Composite.h>
+#include <openvdb/tools/LevelSetAdvect.h>
 #include <openvdb/tools/LevelSetMeasure.h>
+#include <openvdb/tools/VelocityFields.h>
 #include <openvdb/tools/MeshToVolume.h>
+#include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/VolumeToMesh.h>
 #include <openvdb/tools/Prune.h>
 
@@ -100,6 +103,44 @@ void offset_level_set(Grid& grid, float amount) {
   if (!(outside > 0.0f)) throw std::invalid_argument("offset wider than the narrow band");
   for (auto it = g.tree().beginValueOn(); it; ++it) it.setValue(*it - amount);
   openvdb::tools::changeAsymmetricLevelSetBackground(g.tree(), outside, -(outside + 2.0f * amount));
+}
+
+void active_voxels(const Grid& grid, int32_t dilation, rust::Vec<int32_t>& ijk) {
+  openvdb::BoolTree tree(grid.impl->ptr->tree(), false, openvdb::TopologyCopy());
+  if (dilation > 0) {
+    openvdb::tools::dilateActiveValues(tree, dilation, openvdb::tools::NN_FACE_EDGE,
+                                       openvdb::tools::IGNORE_TILES);
+  }
+  ijk.reserve(tree.activeVoxelCount() * 3);
+  for (auto it = tree.cbeginValueOn(); it; ++it) {
+    if (!it.isVoxelValue()) continue;  // narrow bands have no active tiles
+    const auto c = it.getCoord();
+    ijk.push_back(c.x());
+    ijk.push_back(c.y());
+    ijk.push_back(c.z());
+  }
+}
+
+void advect(Grid& grid, rust::Slice<const int32_t> ijk, rust::Slice<const float> velocity, double dt) {
+  auto& g = *grid.impl->ptr;
+  auto vel = openvdb::Vec3SGrid::create(openvdb::Vec3s(0.0f));
+  vel->setTransform(g.transform().copy());
+  auto acc = vel->getAccessor();
+  for (size_t i = 0; i + 2 < ijk.size(); i += 3) {
+    acc.setValue(openvdb::Coord(ijk[i], ijk[i + 1], ijk[i + 2]),
+                 openvdb::Vec3s(velocity[i], velocity[i + 1], velocity[i + 2]));
+  }
+  using Field = openvdb::tools::DiscreteField<openvdb::Vec3SGrid>;
+  Field field(*vel);
+  openvdb::tools::LevelSetAdvection<openvdb::FloatGrid, Field> adv(g, field);
+  // Measured on a translating sphere: one renormalisation pass with a
+  // first-order tracker keeps the displacement within a voxel of exact at
+  // less than half the cost of the defaults.
+  adv.setSpatialScheme(openvdb::math::HJWENO5_BIAS);
+  adv.setTemporalScheme(openvdb::math::TVD_RK2);
+  adv.setNormCount(1);
+  adv.setTrackerSpatialScheme(openvdb::math::FIRST_BIAS);
+  adv.advect(0.0, dt);
 }
 
 void csg_union(Grid& a, Grid& b) { openvdb::tools::csgUnion(*a.impl->ptr, *b.impl->ptr, true); }

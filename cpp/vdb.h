@@ -26,6 +26,8 @@ std::unique_ptr<Grid> mesh_to_shell(rust::Slice<const float> points,
                                     float shell_radius);
 std::unique_ptr<Grid> deep_copy(const Grid& grid);
 void offset_level_set(Grid& grid, float amount);
+void active_voxels(const Grid& grid, int32_t dilation, rust::Vec<int32_t>& ijk);
+void advect(Grid& grid, rust::Slice<const int32_t> ijk, rust::Slice<const float> velocity, double dt);
 void csg_union(Grid& a, Grid& b);
 void csg_difference(Grid& a, Grid& b);
 void csg_intersection(Grid& a, Grid& b);

@@ -18,9 +18,9 @@ use crate::mesh::check::{MeshReport, check};
 use crate::mesh::{TriMesh, export};
 use crate::print::Frame;
 use crate::scene::{Repair, Scene};
-use crate::technique::exploded;
 use crate::technique::spatial::{self, PathReport};
 use crate::technique::{Stamp, TimeRange, temporal};
+use crate::technique::{elastic, exploded};
 use crate::vdb::LevelSet;
 
 /// Which technique makes the stamps.
@@ -31,8 +31,23 @@ pub enum Technique {
     Temporal(temporal::Settings),
     /// Copies at equal distances along each part's path.
     Spatial(spatial::Settings),
+    /// The surface at one time, stretched back along its own motion.
+    Elastic(elastic::Settings),
     /// Surface pieces as blocks, each at its own seeded random times.
     Exploded(exploded::Settings),
+}
+
+/// Motion elasticity, as reported.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ElasticReport {
+    /// Time of the sculpture (s).
+    pub at: f32,
+    /// Surface particles carrying the lag.
+    pub particles: usize,
+    /// Largest lag displacement (mm).
+    pub max_lag_mm: f32,
+    /// Advection sub-steps (each at most a voxel).
+    pub advection_steps: usize,
 }
 
 /// Exploded snapshots, as reported (stamps are not listed one by one).
@@ -175,6 +190,8 @@ pub struct Timings {
     pub pose: f64,
     /// Rasterising and CSG.
     pub rasterise: f64,
+    /// Level-set advection (motion elasticity).
+    pub advect: f64,
     /// Meshing.
     pub mesh: f64,
     /// Checking.
@@ -212,6 +229,8 @@ pub struct Report {
     pub paths: Vec<PathReport>,
     /// Exploded snapshots: pieces, stamps and seed.
     pub exploded: Option<ExplodedReport>,
+    /// Motion elasticity: lag and advection.
+    pub elastic: Option<ElasticReport>,
     /// The checked mesh.
     pub mesh: MeshReport,
     /// Stage timings (s).
@@ -228,6 +247,19 @@ pub struct Sculpture {
     pub mesh: TriMesh,
     /// What was done and found.
     pub report: Report,
+}
+
+/// The clip and time range `s` selects in `scene`.
+///
+/// # Errors
+/// An unknown clip or an empty or reversed range.
+pub fn time_range(scene: &Scene, s: &Settings) -> Result<(Option<usize>, TimeRange)> {
+    let clip = match &s.clip {
+        Some(key) => Some(scene.find_clip(key)?),
+        None if scene.clips.is_empty() => None,
+        None => Some(0),
+    };
+    Ok((clip, resolve_range(scene, clip, s)?))
 }
 
 fn resolve_range(scene: &Scene, clip: Option<usize>, s: &Settings) -> Result<TimeRange> {
@@ -315,6 +347,14 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
             }
             build_exploded(scene, clip, range, e, s, voxel, &mut warnings)?
         }
+        Technique::Elastic(e) => {
+            if s.differentiate.is_some() {
+                return Err(Error::Invalid(
+                    "--differentiate works with temporal and spatial snapshots, not elastic".into(),
+                ));
+            }
+            build_elastic(scene, clip, range, e, s, voxel, &shell_part)?
+        }
         _ => build_copies(scene, clip, range, s, &shell_part, t0)?,
     };
     let Built {
@@ -325,6 +365,7 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         paths,
         stepping,
         exploded,
+        elastic,
     } = built;
     let pose_time = t0.elapsed().as_secs_f64() - stepping;
 
@@ -347,7 +388,7 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         });
     }
     let t1 = Instant::now();
-    let level_set = match &s.differentiate {
+    let mut level_set = match &s.differentiate {
         None => compose::union_all(&solids, &cs)?,
         Some(d) => compose::differentiate(
             &solids,
@@ -358,6 +399,20 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
     };
     drop(solids);
     let rasterise = t1.elapsed().as_secs_f64();
+    let t_adv = Instant::now();
+    let elastic_report = match &elastic {
+        Some((particles, traj)) => {
+            let steps = elastic::stretch(&mut level_set, particles, traj)?;
+            Some(ElasticReport {
+                at: stamps.first().map_or(range.to, |st| st.time),
+                particles: particles.lag.len(),
+                max_lag_mm: particles.max_lag(traj),
+                advection_steps: steps,
+            })
+        }
+        None => None,
+    };
+    let advect = t_adv.elapsed().as_secs_f64();
     let t2 = Instant::now();
     let mesh = TriMesh::from_level_set(&level_set, s.adaptivity)?;
     let mesh_time = t2.elapsed().as_secs_f64();
@@ -416,12 +471,14 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
             .collect(),
         stamps: stamp_reports,
         paths,
+        elastic: elastic_report,
         exploded,
         mesh: mesh_report,
         timings: Timings {
             stamps: stepping,
             pose: pose_time,
             rasterise,
+            advect,
             mesh: mesh_time,
             check: check_time,
         },
@@ -443,6 +500,7 @@ struct Built {
     paths: Vec<PathReport>,
     stepping: f64,
     exploded: Option<ExplodedReport>,
+    elastic: Option<(elastic::Particles, elastic::Trajectories)>,
 }
 
 /// Temporal and spatial snapshots: whole parts at chosen times.
@@ -470,7 +528,9 @@ fn build_copies(
         Ok(Frame::fit(lo, hi, s.size))
     };
     let (stamps, posed, frame, paths, stepping) = match &s.technique {
-        Technique::Exploded(_) => unreachable!("exploded snapshots are built by build_exploded"),
+        Technique::Exploded(_) | Technique::Elastic(_) => {
+            unreachable!("exploded and elastic are built by their own builders")
+        }
         Technique::Temporal(t) => {
             let stamps = temporal::stamps(t, range, scene.parts.len())?;
             let posed = pose_all(&stamps);
@@ -505,10 +565,32 @@ fn build_copies(
             (stamps, posed, frame, paths, stepping)
         }
     };
+    let (solids, stamp_reports) = solids_from_posed(scene, &stamps, &posed, &frame, shell_part);
+    Ok(Built {
+        solids,
+        stamp_reports,
+        stamps,
+        frame,
+        paths,
+        stepping,
+        exploded: None,
+        elastic: None,
+    })
+}
+
+/// Posed stamps in the print frame as solids (closed parts with their fills,
+/// open ones as shells), with their report entries.
+fn solids_from_posed(
+    scene: &Scene,
+    stamps: &[Stamp],
+    posed: &[Vec<Vec3>],
+    frame: &Frame,
+    shell_part: &[bool],
+) -> (Vec<Solid>, Vec<StampReport>) {
     let mut stamp_reports = Vec::with_capacity(stamps.len());
     let solids: Vec<Solid> = stamps
         .iter()
-        .zip(&posed)
+        .zip(posed)
         .map(|(st, pts)| {
             let mesh = &scene.meshes[scene.parts[st.part].mesh];
             let shell = shell_part[st.part];
@@ -538,14 +620,120 @@ fn build_copies(
             }
         })
         .collect();
+    (solids, stamp_reports)
+}
+
+/// Motion elasticity: all parts at `at`, with surface particles whose lags
+/// the compositor applies by advection after rasterising.
+#[allow(clippy::too_many_arguments)]
+fn build_elastic(
+    scene: &Scene,
+    clip: Option<usize>,
+    range: TimeRange,
+    e: &elastic::Settings,
+    s: &Settings,
+    voxel: f64,
+    shell_part: &[bool],
+) -> Result<Built> {
+    if !(e.stretch.is_finite() && e.stretch >= 0.0) {
+        return Err(Error::Invalid(format!(
+            "--stretch must be zero or positive seconds, got {}",
+            e.stretch
+        )));
+    }
+    if !(e.falloff.is_finite() && e.falloff > 0.0) {
+        return Err(Error::Invalid(format!(
+            "--falloff must be positive, got {}",
+            e.falloff
+        )));
+    }
+    let at = e.at.unwrap_or(range.to);
+    if !at.is_finite() {
+        return Err(Error::Invalid(format!(
+            "--at must be a time in seconds, got {at}"
+        )));
+    }
+    let stamps: Vec<Stamp> = (0..scene.parts.len())
+        .map(|part| Stamp { part, time: at })
+        .collect();
+    let pose_parts = |t: f32| -> Vec<Vec<Vec3>> {
+        let pose = scene.pose(clip, t);
+        (0..scene.parts.len())
+            .map(|p| scene.posed_points(p, &pose))
+            .collect()
+    };
+    // The frame: the motion over the fit range (default: the lag window).
+    let fit = e.fit.unwrap_or(TimeRange {
+        from: at - e.stretch,
+        to: at,
+    });
+    let probes = ((fit.to - fit.from) * 60.0).ceil().clamp(1.0, 2000.0) as usize;
+    let (mut lo, mut hi) = bounds_of(std::iter::empty());
+    for k in 0..=probes {
+        let t = fit.from + (fit.to - fit.from) * k as f32 / probes as f32;
+        let (a, b) = bounds_of(pose_parts(t).into_iter().flatten());
+        lo = lo.min(a);
+        hi = hi.max(b);
+    }
+    if !(lo.is_finite() && hi.is_finite()) {
+        return Err(Error::Invalid(
+            "posed geometry is not finite (bad skin or animation data)".into(),
+        ));
+    }
+    let frame = Frame::fit(lo, hi, s.size);
+    let posed = pose_parts(at);
+    let (solids, stamp_reports) = solids_from_posed(scene, &stamps, &posed, &frame, shell_part);
+
+    // Trajectories of every solid point over [at - stretch, at], all parts in one index space.
+    let mapped = |t: f32| -> Vec<Vec3> {
+        pose_parts(t)
+            .into_iter()
+            .flatten()
+            .map(|p| frame.apply(p))
+            .collect()
+    };
+    let j = ((e.stretch * 120.0).ceil() as usize).clamp(1, 256);
+    let samples: Vec<Vec<Vec3>> = (0..=j)
+        .map(|k| mapped(at - e.stretch * k as f32 / j as f32))
+        .collect();
+    let h = 1.0 / 120.0;
+    let (ahead, behind) = (mapped(at + h), mapped(at - h));
+    let velocity: Vec<Vec3> = ahead
+        .iter()
+        .zip(&behind)
+        .map(|(a, b)| (*a - *b) / (2.0 * h))
+        .collect();
+    let mut tris: Vec<[u32; 3]> = Vec::new();
+    let mut base = 0u32;
+    for (p, part) in scene.parts.iter().enumerate() {
+        let mesh = &scene.meshes[part.mesh];
+        let local: Vec<[u32; 3]> = mesh.solid_triangles().collect();
+        // Outward normals whatever the file's winding: flip a part whose solid is inside out.
+        let pts = &samples[0][base as usize..base as usize + posed[p].len()];
+        let vol: f32 = local
+            .iter()
+            .map(|t| pts[t[0] as usize].dot(pts[t[1] as usize].cross(pts[t[2] as usize])))
+            .sum();
+        tris.extend(local.iter().map(|t| {
+            let t = t.map(|i| i + base);
+            if vol < 0.0 { [t[0], t[2], t[1]] } else { t }
+        }));
+        base += posed[p].len() as u32;
+    }
+    let particles = elastic::Particles::sample(&tris, &samples[0], &velocity, voxel as f32, e);
+    let traj = elastic::Trajectories {
+        samples,
+        span: e.stretch,
+    };
     Ok(Built {
         solids,
         stamp_reports,
         stamps,
         frame,
-        paths,
-        stepping,
+        paths: Vec::new(),
+        stepping: 0.0,
         exploded: None,
+        elastic: Some((particles, traj)),
     })
 }
 
@@ -640,6 +828,7 @@ fn build_exploded(
         paths: Vec::new(),
         stepping: 0.0,
         exploded: Some(exploded),
+        elastic: None,
     })
 }
 
@@ -666,7 +855,7 @@ fn sequences(stamps: &[Stamp], technique: &Technique, parts: usize) -> Vec<Vec<V
             }
             vec![seq]
         }
-        Technique::Exploded(_) => Vec::new(),
+        Technique::Exploded(_) | Technique::Elastic(_) => Vec::new(),
         Technique::Spatial(_) => (0..parts)
             .map(|p| {
                 (0..stamps.len())

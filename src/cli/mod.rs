@@ -10,9 +10,9 @@ use clap::{Parser, Subcommand, ValueEnum};
 use futurist::compose::{Differentiate, KeepWhole, Strategy};
 use futurist::mesh::check::{MeshReport, check};
 use futurist::sculpt::{self, Detail, OpenParts, PartsMode, Settings, Technique};
-use futurist::technique::exploded;
 use futurist::technique::spatial::{self, Spacing};
 use futurist::technique::temporal::{self, Steps};
+use futurist::technique::{elastic, exploded};
 
 #[derive(Parser)]
 #[command(
@@ -73,6 +73,8 @@ enum TechniqueArg {
     Spatial,
     /// Surface pieces as blocks, each at its own seeded random times.
     Exploded,
+    /// The surface at one time stretched back along its own motion.
+    Elastic,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -154,6 +156,21 @@ struct SculptArgs {
     /// Random seed (exploded timing and jitter).
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Elastic: the time of the sculpture in seconds (default: end of range).
+    #[arg(long, value_name = "SECONDS", conflicts_with = "sequence")]
+    at: Option<f32>,
+    /// Elastic: one sculpture per frame over the range, numbered (out_0001.stl, ...).
+    #[arg(long)]
+    sequence: bool,
+    /// Elastic: frames per second for --sequence.
+    #[arg(long, default_value_t = 24.0)]
+    fps: f32,
+    /// Elastic: seconds of lag where the surface faces straight back from the motion.
+    #[arg(long, default_value_t = 0.1, value_name = "SECONDS")]
+    stretch: f32,
+    /// Elastic: power on the stretch curve max(0, -cos θ).
+    #[arg(long, default_value_t = 1.0, value_name = "P")]
+    falloff: f32,
     /// Surface differentiation: each copy minus the one before it.
     #[arg(long)]
     differentiate: bool,
@@ -240,6 +257,12 @@ impl SculptArgs {
                         .max_copies
                         .unwrap_or(spatial::Settings::default().max_copies),
                     ..spatial::Settings::default()
+                }),
+                TechniqueArg::Elastic => Technique::Elastic(elastic::Settings {
+                    at: self.at,
+                    stretch: self.stretch,
+                    falloff: self.falloff,
+                    fit: None,
                 }),
                 TechniqueArg::Exploded => Technique::Exploded(exploded::Settings {
                     piece_size: self.piece_size,
@@ -370,7 +393,83 @@ fn sculpt_cmd(args: &SculptArgs, quiet: bool) -> Result<i32> {
         }
     }
     let scene = futurist::scene::load_path(&args.input)?;
-    let sculpture = sculpt::sculpt(&scene, &args.settings())?;
+    let settings = args.settings();
+    if args.sequence {
+        let Technique::Elastic(e) = settings.technique else {
+            bail!("--sequence goes with --technique elastic");
+        };
+        if !(args.fps.is_finite() && args.fps > 0.0) {
+            bail!("--fps must be positive, got {}", args.fps);
+        }
+        let (_, range) = sculpt::time_range(&scene, &settings)?;
+        let frames = ((range.to - range.from) * args.fps * (1.0 + 1e-6)).floor() as usize + 1;
+        if frames > 100_000 {
+            bail!("{frames} frames: lower --fps or shorten --from/--to");
+        }
+        let fit = futurist::technique::TimeRange {
+            from: range.from - e.stretch,
+            to: range.to,
+        };
+        for k in 0..frames {
+            let at = range.from + k as f32 / args.fps;
+            let frame = Settings {
+                technique: Technique::Elastic(elastic::Settings {
+                    at: Some(at),
+                    fit: Some(fit),
+                    ..e
+                }),
+                ..settings.clone()
+            };
+            let number = |p: &Path| numbered(p, k + 1);
+            let outputs: Vec<PathBuf> = args.outputs.iter().map(|o| number(o)).collect();
+            write_sculpture(
+                args,
+                &scene,
+                &frame,
+                &outputs,
+                args.report.as_deref().map(number).as_deref(),
+                args.preview.as_deref().map(number).as_deref(),
+                quiet,
+            )?;
+        }
+        return Ok(0);
+    }
+    write_sculpture(
+        args,
+        &scene,
+        &settings,
+        &args.outputs,
+        args.report.as_deref(),
+        args.preview.as_deref(),
+        quiet,
+    )?;
+    Ok(0)
+}
+
+/// `out.stl` -> `out_0007.stl`.
+fn numbered(p: &Path, k: usize) -> PathBuf {
+    let stem = p
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let ext = p
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
+    p.with_file_name(format!("{stem}_{k:04}{ext}"))
+}
+
+/// Sculpts once and writes outputs, preview and report.
+fn write_sculpture(
+    args: &SculptArgs,
+    scene: &futurist::scene::Scene,
+    settings: &Settings,
+    outputs: &[PathBuf],
+    report: Option<&Path>,
+    preview: Option<&Path>,
+    quiet: bool,
+) -> Result<()> {
+    let sculpture = sculpt::sculpt(scene, settings)?;
     let rep = &sculpture.report;
     if !quiet {
         for w in &rep.warnings {
@@ -380,7 +479,7 @@ fn sculpt_cmd(args: &SculptArgs, quiet: bool) -> Result<i32> {
     if let Some(why) = rep.mesh.failure() {
         bail!("the mesh failed the printability check ({why}); nothing written");
     }
-    for o in &args.outputs {
+    for o in outputs {
         sculpture
             .write(o)
             .with_context(|| format!("writing {}", o.display()))?;
@@ -388,19 +487,19 @@ fn sculpt_cmd(args: &SculptArgs, quiet: bool) -> Result<i32> {
             println!("wrote {}: {}", o.display(), describe(&rep.mesh));
         }
     }
-    if let Some(p) = &args.preview {
+    if let Some(p) = preview {
         let image = futurist::render::render(&sculpture.mesh, &futurist::render::View::default())?;
         futurist::mesh::export::write_atomic(p, &image.png_bytes()?)?;
     }
-    if let Some(r) = &args.report {
+    if let Some(r) = report {
         let json = serde_json::to_vec_pretty(&serde_json::json!({
             "input": args.input.display().to_string(),
-            "outputs": args.outputs.iter().map(|o| o.display().to_string()).collect::<Vec<_>>(),
+            "outputs": outputs.iter().map(|o| o.display().to_string()).collect::<Vec<_>>(),
             "report": rep,
         }))?;
         futurist::mesh::export::write_atomic(r, &json)?;
     }
-    Ok(0)
+    Ok(())
 }
 
 fn check_cmd(input: &Path, json: bool) -> Result<i32> {

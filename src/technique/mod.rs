@@ -1,6 +1,7 @@
 //! Techniques decide *which parts at which times*: each produces stamps, and
 //! the compositor turns stamps into one solid.
 
+pub mod elastic;
 pub mod exploded;
 pub mod spatial;
 pub mod temporal;

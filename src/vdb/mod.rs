@@ -146,6 +146,47 @@ impl LevelSet {
         Ok(())
     }
 
+    /// Index coordinates (i, j, k) of every active voxel, the active set first
+    /// dilated by `dilation` voxels (face and edge neighbours).
+    ///
+    /// # Errors
+    /// A dilation outside 0..=16, or an OpenVDB exception (out of memory).
+    pub fn active_voxels(&self, dilation: i32) -> Result<Vec<[i32; 3]>> {
+        if !(0..=16).contains(&dilation) {
+            return Err(Error::Invalid(format!(
+                "dilation must be 0..=16 voxels, got {dilation}"
+            )));
+        }
+        let mut flat = Vec::new();
+        bridge::active_voxels(&self.grid, dilation, &mut flat)?;
+        Ok(flat.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect())
+    }
+
+    /// Advects the level set for `dt` through a velocity field given at voxels
+    /// (world units per unit time; zero elsewhere), OpenVDB
+    /// `LevelSetAdvection` with HJWENO5 and TVD-RK2, renormalised as it goes.
+    ///
+    /// # Errors
+    /// Mismatched lengths, non-finite velocities, or an OpenVDB exception.
+    pub fn advect(&mut self, voxels: &[[i32; 3]], velocity: &[[f32; 3]], dt: f64) -> Result<()> {
+        if voxels.len() != velocity.len() {
+            return Err(Error::Invalid(format!(
+                "{} voxels but {} velocities",
+                voxels.len(),
+                velocity.len()
+            )));
+        }
+        if !dt.is_finite() || velocity.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(Error::Invalid(
+                "advection needs finite velocities and time step".into(),
+            ));
+        }
+        let ijk: Vec<i32> = voxels.iter().flatten().copied().collect();
+        let vel: Vec<f32> = velocity.iter().flatten().copied().collect();
+        bridge::advect(self.grid.pin_mut(), &ijk, &vel, dt)?;
+        Ok(())
+    }
+
     /// `self = self ∪ other` (OpenVDB `csgUnion`); `other` is consumed.
     ///
     /// # Errors

@@ -1,0 +1,268 @@
+//! Motion elasticity: the surface stretched by its own motion.
+//!
+//! Every point of the surface at time `at` has its own trajectory (skinning,
+//! morphs, node animation). With θ the angle between the outward normal and
+//! the point's velocity, the stretch is `s = max(0, -cos θ)^falloff`: zero
+//! where the surface faces the motion, largest where it faces straight back.
+//! A point with stretch `s` lags behind along its own trajectory by
+//! `stretch * s` seconds, so the lag is proportional to speed and a part at
+//! rest is unchanged.
+//!
+//! The level set, not the mesh, is moved: surface particles (about one per
+//! voxel face) carry the lag displacement, split into sub-steps of at most a
+//! voxel; at every sub-step the narrow band's voxels take the velocity of
+//! their nearest particle and OpenVDB advects the level set through that
+//! field. Where the motion reverses sharply and lagging parts run into each
+//! other, the level set merges them instead of turning inside out, so every
+//! frame is a valid solid.
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+use crate::error::Result;
+use crate::vdb::LevelSet;
+
+/// Settings of motion elasticity.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Settings {
+    /// The time of the sculpture (s); `None` for the end of the range.
+    pub at: Option<f32>,
+    /// Seconds of lag at full stretch (`K`).
+    pub stretch: f32,
+    /// Exponent `P` on the stretch curve `max(0, -cos θ)`.
+    pub falloff: f32,
+    /// Fit the print frame to the motion over this range instead of
+    /// `[at - stretch, at]` (so frames of a sequence share one frame).
+    pub fit: Option<super::TimeRange>,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            at: None,
+            stretch: 0.1,
+            falloff: 1.0,
+            fit: None,
+        }
+    }
+}
+
+/// Surface particles with their lags.
+#[derive(Debug, Clone, Default)]
+pub struct Particles {
+    /// The three trajectory vertices of each particle.
+    pub vertices: Vec<[u32; 3]>,
+    /// Barycentric weights of each particle.
+    pub bary: Vec<[f32; 3]>,
+    /// Lag of each particle (seconds).
+    pub lag: Vec<f32>,
+}
+
+/// Vertex positions (print mm) at `at - stretch * j / J`, j = 0..=J.
+#[derive(Debug, Clone)]
+pub struct Trajectories {
+    /// `samples[j][v]`.
+    pub samples: Vec<Vec<Vec3>>,
+    /// `stretch` (s): the time spanned by the samples.
+    pub span: f32,
+}
+
+impl Trajectories {
+    fn at(&self, v: u32, offset: f32) -> Vec3 {
+        let j_max = self.samples.len() - 1;
+        if j_max == 0 || self.span <= 0.0 {
+            return self.samples[0][v as usize];
+        }
+        let f = (offset / self.span * j_max as f32).clamp(0.0, j_max as f32);
+        let j = (f.floor() as usize).min(j_max - 1);
+        let u = f - j as f32;
+        self.samples[j][v as usize].lerp(self.samples[j + 1][v as usize], u)
+    }
+}
+
+impl Particles {
+    /// Samples triangles `tris` (over trajectory vertices) about once per
+    /// `spacing`², computing each particle's lag from its normal and velocity
+    /// (`velocity[v]`, mm/s) at `at`.
+    pub fn sample(
+        tris: &[[u32; 3]],
+        now: &[Vec3],
+        velocity: &[Vec3],
+        spacing: f32,
+        settings: &Settings,
+    ) -> Self {
+        let mut p = Particles::default();
+        for t in tris {
+            let [a, b, c] = t.map(|i| now[i as usize]);
+            let cross = (b - a).cross(c - a);
+            let area = 0.5 * cross.length();
+            if area <= 0.0 {
+                continue;
+            }
+            let normal = cross / (2.0 * area);
+            let k = ((area / (spacing * spacing)).sqrt().ceil() as usize).clamp(1, 64);
+            for i in 0..k {
+                for j in 0..k - i {
+                    let u = (i as f32 + 1.0 / 3.0) / k as f32;
+                    let v = (j as f32 + 1.0 / 3.0) / k as f32;
+                    let w = [1.0 - u - v, u, v];
+                    let vel = velocity[t[0] as usize] * w[0]
+                        + velocity[t[1] as usize] * w[1]
+                        + velocity[t[2] as usize] * w[2];
+                    let speed = vel.length();
+                    let s = if speed > 1e-6 {
+                        (-normal.dot(vel) / speed).max(0.0).powf(settings.falloff)
+                    } else {
+                        0.0
+                    };
+                    p.vertices.push(*t);
+                    p.bary.push(w);
+                    p.lag.push(settings.stretch * s);
+                }
+            }
+        }
+        p
+    }
+
+    fn position(&self, traj: &Trajectories, i: usize, tau: f32) -> Vec3 {
+        let off = tau * self.lag[i];
+        let [a, b, c] = self.vertices[i];
+        let w = self.bary[i];
+        traj.at(a, off) * w[0] + traj.at(b, off) * w[1] + traj.at(c, off) * w[2]
+    }
+
+    /// Largest displacement (mm) any particle undergoes.
+    pub fn max_lag(&self, traj: &Trajectories) -> f32 {
+        (0..self.lag.len())
+            .into_par_iter()
+            .map(|i| {
+                self.position(traj, i, 1.0)
+                    .distance(self.position(traj, i, 0.0))
+            })
+            .reduce(|| 0.0, f32::max)
+    }
+}
+
+/// A uniform grid of points for nearest-point queries.
+struct PointGrid<'a> {
+    points: &'a [Vec3],
+    origin: Vec3,
+    cell: f32,
+    dims: [usize; 3],
+    starts: Vec<u32>,
+    order: Vec<u32>,
+}
+
+impl<'a> PointGrid<'a> {
+    fn new(points: &'a [Vec3], cell: f32) -> Self {
+        let (lo, hi) = points.iter().fold(
+            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+            |(a, b), &p| (a.min(p), b.max(p)),
+        );
+        let extent = (hi - lo).max(Vec3::splat(1e-6));
+        let cell = cell.max(extent.max_element() / 256.0);
+        let dims = [0, 1, 2].map(|k| (extent[k] / cell).floor() as usize + 1);
+        let mut g = Self {
+            points,
+            origin: lo,
+            cell,
+            dims,
+            starts: vec![0; dims[0] * dims[1] * dims[2] + 1],
+            order: vec![0; points.len()],
+        };
+        let ids: Vec<usize> = points.iter().map(|&p| g.index(g.cell_of(p))).collect();
+        for &c in &ids {
+            g.starts[c + 1] += 1;
+        }
+        for c in 1..g.starts.len() {
+            g.starts[c] += g.starts[c - 1];
+        }
+        let mut fill = g.starts.clone();
+        for (i, &c) in ids.iter().enumerate() {
+            g.order[fill[c] as usize] = i as u32;
+            fill[c] += 1;
+        }
+        g
+    }
+
+    fn cell_of(&self, p: Vec3) -> [usize; 3] {
+        [0, 1, 2].map(|k| {
+            (((p[k] - self.origin[k]) / self.cell).floor().max(0.0) as usize).min(self.dims[k] - 1)
+        })
+    }
+
+    fn index(&self, c: [usize; 3]) -> usize {
+        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
+    }
+
+    /// Nearest point within `radius` of `q`.
+    fn nearest(&self, q: Vec3, radius: f32) -> Option<u32> {
+        let r = (radius / self.cell).ceil() as isize;
+        let c = [0, 1, 2].map(|k| ((q[k] - self.origin[k]) / self.cell).floor() as isize);
+        let mut best = (radius * radius, None);
+        for z in c[2] - r..=c[2] + r {
+            for y in c[1] - r..=c[1] + r {
+                for x in c[0] - r..=c[0] + r {
+                    if x < 0
+                        || y < 0
+                        || z < 0
+                        || x as usize >= self.dims[0]
+                        || y as usize >= self.dims[1]
+                        || z as usize >= self.dims[2]
+                    {
+                        continue;
+                    }
+                    let ci = self.index([x as usize, y as usize, z as usize]);
+                    for &i in &self.order[self.starts[ci] as usize..self.starts[ci + 1] as usize] {
+                        let d = self.points[i as usize].distance_squared(q);
+                        if d < best.0 {
+                            best = (d, Some(i));
+                        }
+                    }
+                }
+            }
+        }
+        best.1
+    }
+}
+
+/// Stretches `ls` (print mm) by the particles' lags along their trajectories.
+/// Returns the number of sub-steps taken.
+///
+/// # Errors
+/// An OpenVDB failure.
+pub fn stretch(ls: &mut LevelSet, particles: &Particles, traj: &Trajectories) -> Result<usize> {
+    let voxel = ls.voxel_size() as f32;
+    let max_lag = particles.max_lag(traj);
+    if particles.lag.is_empty() || max_lag < 0.05 * voxel {
+        return Ok(0);
+    }
+    // Each sub-step moves the surface at most two voxels: it stays inside the
+    // band where the field is defined.
+    let steps = ((max_lag / (2.0 * voxel)).ceil() as usize).clamp(1, 400);
+    let radius = (ls.half_width() + 3.5) * voxel;
+    for m in 0..steps {
+        let (t0, t1) = (m as f32 / steps as f32, (m + 1) as f32 / steps as f32);
+        let p0: Vec<Vec3> = (0..particles.lag.len())
+            .into_par_iter()
+            .map(|i| particles.position(traj, i, t0))
+            .collect();
+        let vel: Vec<Vec3> = (0..particles.lag.len())
+            .into_par_iter()
+            .map(|i| (particles.position(traj, i, t1) - p0[i]) * steps as f32)
+            .collect();
+        let grid = PointGrid::new(&p0, radius);
+        // The field reaches two voxels past the band, where RK2 looks ahead.
+        let voxels = ls.active_voxels(2)?;
+        let field: Vec<[f32; 3]> = voxels
+            .par_iter()
+            .map(|ijk| {
+                let q = Vec3::new(ijk[0] as f32, ijk[1] as f32, ijk[2] as f32) * voxel;
+                grid.nearest(q, radius)
+                    .map_or([0.0; 3], |i| vel[i as usize].to_array())
+            })
+            .collect();
+        ls.advect(&voxels, &field, 1.0 / steps as f64)?;
+    }
+    Ok(steps)
+}
