@@ -12,6 +12,8 @@
 #include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/VolumeToMesh.h>
 #include <openvdb/tools/Prune.h>
+#include <openvdb/tools/LevelSetRebuild.h>
+#include <openvdb/tools/ParticlesToLevelSet.h>
 
 #include <mutex>
 #include <stdexcept>
@@ -96,6 +98,83 @@ std::unique_ptr<Grid> mesh_to_shell(rust::Slice<const float> points,
 }
 
 std::unique_ptr<Grid> deep_copy(const Grid& grid) { return wrap(grid.impl->ptr->deepCopy()); }
+
+std::unique_ptr<Grid> rebuild(const Grid& grid, float isovalue, float half_width) {
+  auto g = openvdb::tools::levelSetRebuild(*grid.impl->ptr, isovalue, half_width);
+  g->setGridClass(openvdb::GRID_LEVEL_SET);
+  return wrap(g);
+}
+
+// Polynomial smooth minimum of two signed distances over the union of their
+// bands (inactive values are +/- background, so the sign is right everywhere).
+void smooth_union(Grid& a, const Grid& b, float radius) {
+  auto& ga = *a.impl->ptr;
+  const auto& gb = *b.impl->ptr;
+  ga.tree().topologyUnion(gb.tree());
+  auto acc = gb.getConstAccessor();
+  const float k = radius;
+  for (auto it = ga.tree().beginValueOn(); it; ++it) {
+    const float va = *it;
+    const float vb = acc.getValue(it.getCoord());
+    float v = std::min(va, vb);
+    if (k > 0.0f) {
+      const float h = std::max(k - std::abs(va - vb), 0.0f) / k;
+      v -= h * h * k * 0.25f;
+    }
+    it.setValue(v);
+  }
+}
+
+// Thin walls: open (erode, then dilate) by `radius` and collect what went
+// missing far from what is left. The opened solid's distance is the eroded
+// solid's exact distance minus `radius`, so one rebuild suffices: a voxel is
+// removed far from the rest when eroded(x) > 2 radius. Returns the voxels'
+// coordinates and their depth inside the original surface.
+void thin_wall_probe(const Grid& grid, float radius, rust::Vec<int32_t>& ijk, rust::Vec<float>& depth) {
+  const auto& g = *grid.impl->ptr;
+  const float voxel = float(g.voxelSize()[0]);
+  const float hw = std::max(3.0f, 2.0f * radius / voxel + 2.0f);
+  auto eroded = openvdb::tools::levelSetRebuild(g, -radius, hw);
+  auto acc = eroded->getConstAccessor();
+  for (auto it = g.tree().cbeginValueOn(); it; ++it) {
+    const float v = *it;
+    if (v >= 0.0f) continue;
+    if (acc.getValue(it.getCoord()) > 2.0f * radius) {
+      const auto c = it.getCoord();
+      ijk.push_back(c.x());
+      ijk.push_back(c.y());
+      ijk.push_back(c.z());
+      depth.push_back(-v);
+    }
+  }
+}
+
+namespace {
+struct SphereList {
+  rust::Slice<const float> c;
+  rust::Slice<const float> r;
+  using PosType = openvdb::Vec3R;
+  size_t size() const { return r.size(); }
+  void getPos(size_t n, openvdb::Vec3R& xyz) const { xyz = openvdb::Vec3R(c[3 * n], c[3 * n + 1], c[3 * n + 2]); }
+  void getPosRad(size_t n, openvdb::Vec3R& xyz, openvdb::Real& rad) const {
+    getPos(n, xyz);
+    rad = r[n];
+  }
+};
+}  // namespace
+
+std::unique_ptr<Grid> spheres_to_level_set(rust::Slice<const float> centres, rust::Slice<const float> radii,
+                                           double voxel_size, float half_width) {
+  init_once();
+  auto grid = openvdb::createLevelSet<openvdb::FloatGrid>(voxel_size, half_width);
+  openvdb::tools::ParticlesToLevelSet<openvdb::FloatGrid> raster(*grid);
+  raster.setRmin(0.5);
+  SphereList list{centres, radii};
+  raster.rasterizeSpheres(list);
+  raster.finalize(true);
+  grid->setGridClass(openvdb::GRID_LEVEL_SET);
+  return wrap(grid);
+}
 
 void offset_level_set(Grid& grid, float amount) {
   auto& g = *grid.impl->ptr;

@@ -23,6 +23,7 @@
 
 pub mod compose;
 pub mod error;
+pub mod finish;
 pub mod mesh;
 pub mod print;
 pub mod render;

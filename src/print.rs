@@ -61,3 +61,199 @@ mod tests {
         );
     }
 }
+
+/// What a printer needs beyond a valid mesh.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct PrintSettings {
+    /// Thinnest wall the printer can make (mm).
+    pub min_wall: f32,
+    /// Build volume (mm), x by y by z, if a check against it is wanted.
+    pub bed: Option<[f32; 3]>,
+}
+
+impl Default for PrintSettings {
+    fn default() -> Self {
+        Self { min_wall: 0.8, bed: None }
+    }
+}
+
+/// The printability report: mesh facts plus walls, crossings and bed.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct PrintReport {
+    /// Closed, manifold, oriented, volume, bodies, bounds.
+    pub mesh: crate::mesh::check::MeshReport,
+    /// Pairs of triangles that cross (0 for a clean solid; counted up to 1000).
+    pub self_intersections: usize,
+    /// The `--min-wall` tested (mm).
+    pub min_wall: f32,
+    /// Thickness (mm) of the thinnest wall found below `min_wall`, if any.
+    pub thinnest_wall: Option<f32>,
+    /// Voxels in walls thinner than `min_wall`.
+    pub thin_voxels: u64,
+    /// The bed tested (mm).
+    pub bed: Option<[f32; 3]>,
+    /// Whether the bounding box fits the bed (either way round in x and y).
+    pub fits_bed: Option<bool>,
+    /// Every failed check, in words; empty when printable.
+    pub problems: Vec<String>,
+}
+
+impl PrintReport {
+    /// True when every check passed.
+    pub fn printable(&self) -> bool {
+        self.problems.is_empty()
+    }
+}
+
+/// Parses `XxYxZ` millimetres, e.g. `220x220x250`.
+///
+/// # Errors
+/// Anything but three positive numbers separated by `x`.
+pub fn parse_bed(s: &str) -> crate::Result<[f32; 3]> {
+    let v: Vec<f32> = s.split(['x', 'X']).map(|p| p.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| crate::Error::Invalid(format!("--bed {s:?}: expected XxYxZ in millimetres, e.g. 220x220x250")))?;
+    match v.as_slice() {
+        [x, y, z] if [*x, *y, *z].iter().all(|c| c.is_finite() && *c > 0.0) => Ok([*x, *y, *z]),
+        _ => Err(crate::Error::Invalid(format!("--bed {s:?}: expected three positive sizes XxYxZ in millimetres"))),
+    }
+}
+
+/// Groups removed voxels into connected regions (26-neighbours); a region is
+/// a thin wall when it is more than noise (8 voxels or more, some voxel at
+/// least half a voxel deep) and its thickness, twice its deepest voxel, is
+/// under `min_wall` (with 5% for the rounding an opening does at edges).
+/// Returns (voxels in thin walls, the thinnest such wall).
+fn thin_regions(removed: &[([i32; 3], f32)], voxel: f32, min_wall: f32) -> (u64, Option<f32>) {
+    let (regions, thinnest) = thin_wall_voxels(removed, voxel, min_wall);
+    (regions.iter().map(|r| r.len() as u64).sum(), thinnest)
+}
+
+/// The voxels of each thin wall (see [`thin_regions`]) and the thinnest wall.
+fn thin_wall_voxels(removed: &[([i32; 3], f32)], voxel: f32, min_wall: f32) -> (Vec<Vec<[i32; 3]>>, Option<f32>) {
+    use std::collections::HashMap;
+    let index: HashMap<[i32; 3], usize> = removed.iter().enumerate().map(|(i, r)| (r.0, i)).collect();
+    let mut seen = vec![false; removed.len()];
+    let (mut regions, mut thinnest): (Vec<Vec<[i32; 3]>>, Option<f32>) = (Vec::new(), None);
+    for start in 0..removed.len() {
+        if seen[start] {
+            continue;
+        }
+        seen[start] = true;
+        let (mut stack, mut members, mut deepest) = (vec![start], Vec::new(), 0.0f32);
+        while let Some(i) = stack.pop() {
+            members.push(removed[i].0);
+            deepest = deepest.max(removed[i].1);
+            let c = removed[i].0;
+            for dz in -1..=1 {
+                for dy in -1..=1 {
+                    for dx in -1..=1 {
+                        if let Some(&j) = index.get(&[c[0] + dx, c[1] + dy, c[2] + dz])
+                            && !seen[j]
+                        {
+                            seen[j] = true;
+                            stack.push(j);
+                        }
+                    }
+                }
+            }
+        }
+        let thickness = 2.0 * deepest;
+        if members.len() >= 8 && deepest >= 0.5 * voxel && thickness < 0.95 * min_wall {
+            regions.push(members);
+            thinnest = Some(thinnest.map_or(thickness, |t: f32| t.min(thickness)));
+        }
+    }
+    (regions, thinnest)
+}
+
+/// What [`thicken_thin_walls`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct Thickening {
+    /// Thin walls found and thickened.
+    pub regions: usize,
+    /// Their voxels.
+    pub voxels: u64,
+    /// The thinnest wall found before thickening (mm).
+    pub thinnest_before: Option<f32>,
+}
+
+/// Makes every wall at least `min_wall` thick: the voxels of each thin wall
+/// (found by opening, as `check` does) are grown into balls of diameter
+/// 1.2 `min_wall` and unioned in. Only thin regions change; a plate of thickness
+/// `t` becomes at least `min_wall`, a tapering tip ends in a round bead.
+///
+/// # Errors
+/// An OpenVDB failure.
+pub fn thicken_thin_walls(ls: &mut crate::vdb::LevelSet, min_wall: f32) -> crate::Result<Thickening> {
+    let voxel = ls.voxel_size() as f32;
+    if !(min_wall > 0.0) || voxel > 0.5 * min_wall {
+        return Ok(Thickening::default());
+    }
+    let (regions, thinnest_before) = thin_wall_voxels(&ls.thin_wall_probe(0.5 * min_wall)?, voxel, min_wall);
+    if regions.is_empty() {
+        return Ok(Thickening::default());
+    }
+    let centres: Vec<[f32; 3]> = regions.iter().flatten().map(|c| c.map(|i| i as f32 * voxel)).collect();
+    // 20% over the minimum: the check resamples the mesh on another grid.
+    let radii = vec![0.6 * min_wall; centres.len()];
+    let beads = crate::vdb::LevelSet::from_spheres(&centres, &radii, f64::from(voxel), ls.half_width())?;
+    ls.csg_union(beads)?;
+    Ok(Thickening { regions: regions.len(), voxels: centres.len() as u64, thinnest_before })
+}
+
+/// Checks a mesh for printing. `level_set`, if given, is the solid the mesh
+/// came from (its voxels must be finer than `min_wall / 2`); otherwise the
+/// mesh is rasterised at a voxel of `min_wall / 4` (bounded to 500 voxels
+/// along the longest side).
+///
+/// # Errors
+/// An OpenVDB failure while probing walls.
+pub fn print_check(mesh: &crate::mesh::TriMesh, level_set: Option<&crate::vdb::LevelSet>, s: &PrintSettings) -> crate::Result<PrintReport> {
+    let report = crate::mesh::check::check(mesh);
+    let mut problems = Vec::new();
+    if let Some(f) = report.failure() {
+        problems.push(f);
+    }
+    let self_intersections = if report.triangles > 0 { crate::mesh::intersect::self_intersections(mesh, 1000) } else { 0 };
+    if self_intersections > 0 {
+        problems.push(format!("{self_intersections} pairs of triangles cross each other (self-intersection)"));
+    }
+    let radius = 0.5 * s.min_wall;
+    let (mut thin_voxels, mut thinnest_wall) = (0, None);
+    if report.printable() && radius > 0.0 {
+        let extent = (0..3).map(|k| report.bbox_max[k] - report.bbox_min[k]).fold(0.0, f32::max);
+        let own;
+        let ls = match level_set {
+            Some(ls) if (ls.voxel_size() as f32) <= radius => ls,
+            _ => {
+                let voxel = f64::from((s.min_wall / 4.0).max(extent / 500.0));
+                let pts: Vec<f32> = mesh.positions.iter().flatten().copied().collect();
+                let tris: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
+                own = crate::vdb::LevelSet::from_mesh(&pts, &tris, voxel, 3.0)?;
+                &own
+            }
+        };
+        let (n, thinnest) = thin_regions(&ls.thin_wall_probe(radius)?, ls.voxel_size() as f32, s.min_wall);
+        thin_voxels = n;
+        if let Some(t) = thinnest {
+            thinnest_wall = Some(t);
+            problems.push(format!("walls down to {t:.2} mm, thinner than --min-wall {} mm", s.min_wall));
+        }
+    }
+    let fits_bed = s.bed.map(|b| {
+        let d = [0, 1, 2].map(|k| report.bbox_max[k] - report.bbox_min[k]);
+        d[2] <= b[2] && ((d[0] <= b[0] && d[1] <= b[1]) || (d[1] <= b[0] && d[0] <= b[1]))
+    });
+    if fits_bed == Some(false) {
+        let b = s.bed.unwrap_or_default();
+        problems.push(format!(
+            "{:.1} x {:.1} x {:.1} mm does not fit the {}x{}x{} mm bed",
+            report.bbox_max[0] - report.bbox_min[0],
+            report.bbox_max[1] - report.bbox_min[1],
+            report.bbox_max[2] - report.bbox_min[2],
+            b[0],
+            b[1],
+            b[2]
+        ));
+    }
+    Ok(PrintReport { mesh: report, self_intersections, min_wall: s.min_wall, thinnest_wall, thin_voxels, bed: s.bed, fits_bed, problems })
+}

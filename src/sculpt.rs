@@ -13,8 +13,11 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::compose::{self, Differentiate, Solid, Strategy};
+use crate::finish::{self, BaseReport, BridgeReport};
+use crate::print::{PrintReport, PrintSettings, Thickening};
 use crate::error::{Error, Result};
-use crate::mesh::check::{MeshReport, check};
+use crate::mesh::check::MeshReport;
+use crate::mesh::formats::MeshFormat;
 use crate::mesh::{TriMesh, export};
 use crate::print::Frame;
 use crate::scene::{Repair, Scene};
@@ -125,6 +128,18 @@ pub struct Settings {
     pub parts: PartsMode,
     /// Surface differentiation, if wanted.
     pub differentiate: Option<Differentiate>,
+    /// Fillet radius (mm) where copies are unioned; 0 is the sharp union.
+    pub blend: f32,
+    /// Tube radius (mm) to bridge separate bodies into one, if wanted.
+    pub bridge: Option<f32>,
+    /// Plinth thickness (mm) under the sculpture, if wanted.
+    pub base: Option<f32>,
+    /// Wall and bed checks.
+    pub print: PrintSettings,
+    /// Thicken walls thinner than `print.min_wall` (else only warn).
+    pub thicken: bool,
+    /// Reduce the mesh to at most this many triangles.
+    pub max_triangles: Option<usize>,
 }
 
 /// Default `max_voxels`: about 8 GB of peak memory, a third of a 24 GB machine.
@@ -147,6 +162,12 @@ impl Default for Settings {
             strategy: Strategy::Combined,
             parts: PartsMode::Nodes,
             differentiate: None,
+            blend: 0.0,
+            bridge: None,
+            base: None,
+            print: PrintSettings::default(),
+            thicken: true,
+            max_triangles: None,
         }
     }
 }
@@ -192,6 +213,8 @@ pub struct Timings {
     pub rasterise: f64,
     /// Level-set advection (motion elasticity).
     pub advect: f64,
+    /// Blending, bridging, base and wall thickening.
+    pub finish: f64,
     /// Meshing.
     pub mesh: f64,
     /// Checking.
@@ -231,6 +254,16 @@ pub struct Report {
     pub exploded: Option<ExplodedReport>,
     /// Motion elasticity: lag and advection.
     pub elastic: Option<ElasticReport>,
+    /// Bridging, if asked for.
+    pub bridge: Option<BridgeReport>,
+    /// The base, if asked for.
+    pub base: Option<BaseReport>,
+    /// Thin walls thickened.
+    pub thickening: Option<Thickening>,
+    /// Mesher adaptivity used (raised by `max_triangles`).
+    pub adaptivity: f64,
+    /// Walls, crossings and bed.
+    pub print: PrintReport,
     /// The checked mesh.
     pub mesh: MeshReport,
     /// Stage timings (s).
@@ -388,7 +421,11 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         });
     }
     let t1 = Instant::now();
+    if !(s.blend.is_finite() && s.blend >= 0.0) {
+        return Err(Error::Invalid(format!("--blend must be zero or positive, got {}", s.blend)));
+    }
     let mut level_set = match &s.differentiate {
+        None if s.blend > 0.0 => compose::union_smooth(&solids, &blend_groups(&stamps, &s.technique), s.blend, &cs)?,
         None => compose::union_all(&solids, &cs)?,
         Some(d) => compose::differentiate(
             &solids,
@@ -413,12 +450,58 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         None => None,
     };
     let advect = t_adv.elapsed().as_secs_f64();
+    let t_fin = Instant::now();
+    let bridge = match s.bridge {
+        Some(radius) => {
+            if !(radius.is_finite() && radius > 0.0) {
+                return Err(Error::Invalid(format!("--bridge-radius must be positive, got {radius}")));
+            }
+            let paths = motion_paths(scene, clip, &stamps, &frame, &s.technique);
+            Some(finish::bridge(&mut level_set, &paths, radius, s.blend, s.adaptivity)?)
+        }
+        None => None,
+    };
+    let base = match s.base {
+        Some(t) => {
+            if !(t.is_finite() && t > 0.0) {
+                return Err(Error::Invalid(format!("--base must be a positive thickness in mm, got {t}")));
+            }
+            Some(finish::base(&mut level_set, t, s.bridge.unwrap_or(1.5), s.blend, s.adaptivity)?)
+        }
+        None => None,
+    };
+    let thickening = if s.thicken && s.print.min_wall > 0.0 {
+        Some(crate::print::thicken_thin_walls(&mut level_set, s.print.min_wall)?)
+    } else {
+        None
+    };
+    let finish_time = t_fin.elapsed().as_secs_f64();
     let t2 = Instant::now();
-    let mesh = TriMesh::from_level_set(&level_set, s.adaptivity)?;
+    let (mesh, adaptivity) = finish::mesh_within(&level_set, s.adaptivity, s.max_triangles)?;
     let mesh_time = t2.elapsed().as_secs_f64();
     let t3 = Instant::now();
-    let mesh_report = check(&mesh);
+    // The same independent check `futurist check` runs on the written file.
+    let print = crate::print::print_check(&mesh, None, &s.print)?;
+    let mesh_report = print.mesh.clone();
     let check_time = t3.elapsed().as_secs_f64();
+    if let Some(b) = &bridge
+        && b.bodies_after > 1
+    {
+        warnings.push(format!("bridging left {} bodies (from {}): raise --bridge-radius", b.bodies_after, b.bodies_before));
+    }
+    if let Some(t) = &thickening
+        && t.regions > 0
+    {
+        warnings.push(format!(
+            "{} walls thinner than --min-wall {} mm (down to {:.2} mm) were thickened",
+            t.regions,
+            s.print.min_wall,
+            t.thinnest_before.unwrap_or(0.0)
+        ));
+    }
+    for p in print.problems.iter().skip(usize::from(mesh_report.failure().is_some())) {
+        warnings.push(p.clone());
+    }
 
     let parts = scene
         .parts
@@ -473,12 +556,18 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         paths,
         elastic: elastic_report,
         exploded,
+        bridge,
+        base,
+        thickening,
+        adaptivity,
+        print,
         mesh: mesh_report,
         timings: Timings {
             stamps: stepping,
             pose: pose_time,
             rasterise,
             advect,
+            finish: finish_time,
             mesh: mesh_time,
             check: check_time,
         },
@@ -832,6 +921,44 @@ fn build_exploded(
     })
 }
 
+/// Groups of solids that are fused smoothly with each other under `--blend`:
+/// a copy per time (temporal, elastic), a stamp each (spatial), a copy index
+/// (exploded: the k-th copy of every piece together).
+fn blend_groups(stamps: &[Stamp], technique: &Technique) -> Vec<Vec<usize>> {
+    match technique {
+        Technique::Temporal(_) | Technique::Elastic(_) => sequences(stamps, technique, 0).into_iter().next().unwrap_or_default(),
+        Technique::Spatial(_) => (0..stamps.len()).map(|i| vec![i]).collect(),
+        Technique::Exploded(e) => {
+            let n = e.copies.max(1);
+            (0..n).map(|k| (k..stamps.len()).step_by(n).collect()).collect()
+        }
+    }
+}
+
+/// The path of each part's centre between its consecutive stamps (print mm),
+/// for bridging along the motion. None for exploded snapshots (their pieces
+/// are joined by straight tubes) or a single time.
+fn motion_paths(scene: &Scene, clip: Option<usize>, stamps: &[Stamp], frame: &Frame, technique: &Technique) -> Vec<Vec<Vec3>> {
+    if matches!(technique, Technique::Exploded(_)) {
+        return Vec::new();
+    }
+    let centre = |part: usize, t: f32| {
+        let n = scene.meshes[scene.parts[part].mesh].positions.len();
+        let pts = scene.posed_points(part, &scene.pose(clip, t));
+        pts[..n].iter().map(|&p| frame.apply(p)).sum::<Vec3>() / n as f32
+    };
+    let mut out = Vec::new();
+    for part in 0..scene.parts.len() {
+        let mut times: Vec<f32> = stamps.iter().filter(|st| st.part == part).map(|st| st.time).collect();
+        times.sort_by(f32::total_cmp);
+        times.dedup();
+        for w in times.windows(2) {
+            out.push((0..=24).map(|k| centre(part, w[0] + (w[1] - w[0]) * k as f32 / 24.0)).collect());
+        }
+    }
+    out
+}
+
 /// Axis-aligned bounds of points (infinite for none).
 fn bounds_of(points: impl Iterator<Item = Vec3>) -> (Vec3, Vec3) {
     points.fold(
@@ -870,8 +997,8 @@ fn sequences(stamps: &[Stamp], technique: &Technique, parts: usize) -> Vec<Vec<V
 /// Output formats, chosen by file extension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
-    /// Binary STL, millimetres.
-    Stl,
+    /// A mesh file (STL, 3MF, OBJ, PLY, GLB).
+    Mesh(MeshFormat),
     /// OpenVDB level set.
     Vdb,
 }
@@ -882,16 +1009,13 @@ impl Format {
     /// # Errors
     /// An unknown or missing extension.
     pub fn from_path(path: &Path) -> Result<Self> {
-        match path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase)
-            .as_deref()
-        {
-            Some("stl") => Ok(Format::Stl),
+        if let Some(m) = MeshFormat::from_path(path) {
+            return Ok(Format::Mesh(m));
+        }
+        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
             Some("vdb") => Ok(Format::Vdb),
             other => Err(Error::Invalid(format!(
-                "{}: unknown output format {:?} (use .stl or .vdb)",
+                "{}: unknown output format {:?} (use .stl, .3mf, .obj, .ply, .glb or .vdb)",
                 path.display(),
                 other.unwrap_or("")
             ))),
@@ -911,7 +1035,7 @@ impl Sculpture {
             return Err(Error::NotPrintable(why));
         }
         match format {
-            Format::Stl => export::write_atomic(path, &export::stl_bytes(&self.mesh)),
+            Format::Mesh(m) => export::write_atomic(path, &m.bytes(&self.mesh)),
             Format::Vdb => {
                 export::write_atomic_with(path, |tmp| self.level_set.write_vdb(tmp, "futurist"))
             }

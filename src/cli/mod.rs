@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result, bail};
 use clap::{Parser, Subcommand, ValueEnum};
 use futurist::compose::{Differentiate, KeepWhole, Strategy};
-use futurist::mesh::check::{MeshReport, check};
+use futurist::mesh::check::MeshReport;
 use futurist::sculpt::{self, Detail, OpenParts, PartsMode, Settings, Technique};
 use futurist::technique::spatial::{self, Spacing};
 use futurist::technique::temporal::{self, Steps};
@@ -47,14 +47,20 @@ enum Command {
         after_help = "Example:\n  futurist sculpt CesiumMan.glb -o walk.stl --technique temporal --count 12 --size 120 --resolution 400 --report walk.json"
     )]
     Sculpt(Box<SculptArgs>),
-    /// Check that an STL is printable: closed, manifold, outward, positive volume; count bodies.
-    #[command(after_help = "Example:\n  futurist check walk.stl --json")]
+    /// Check that a mesh is printable: closed, manifold, outward, no crossings, walls, bed.
+    #[command(after_help = "Exit 0 only when every check passes.\n\nExample:\n  futurist check walk.3mf --min-wall 0.8 --bed 220x220x250 --json")]
     Check {
-        /// An STL file.
+        /// An STL, 3MF, OBJ or PLY file.
         input: PathBuf,
         /// JSON on stdout.
         #[arg(long)]
         json: bool,
+        /// Thinnest printable wall in millimetres.
+        #[arg(long, default_value_t = 0.8, value_name = "MM")]
+        min_wall: f32,
+        /// Build volume XxYxZ in millimetres, e.g. 220x220x250.
+        #[arg(long)]
+        bed: Option<String>,
     },
     /// Write example sculptures from built-in animations (no input needed).
     #[command(after_help = "Example:\n  futurist demo --out demo-out")]
@@ -171,6 +177,33 @@ struct SculptArgs {
     /// Elastic: power on the stretch curve max(0, -cos θ).
     #[arg(long, default_value_t = 1.0, value_name = "P")]
     falloff: f32,
+    /// Fuse copies with a smooth (filleted) union of this radius in mm.
+    #[arg(long, default_value_t = 0.0, value_name = "MM")]
+    blend: f32,
+    /// Join separate bodies into one piece with tubes along the motion.
+    #[arg(long)]
+    bridge: bool,
+    /// Radius of bridging tubes and base struts in mm.
+    #[arg(long, default_value_t = 1.5, value_name = "MM")]
+    bridge_radius: f32,
+    /// Add a plinth under the sculpture, joined to its lowest points.
+    #[arg(long)]
+    base: bool,
+    /// Plinth thickness in mm.
+    #[arg(long, default_value_t = 3.0, value_name = "MM", requires = "base")]
+    base_thickness: f32,
+    /// Thinnest printable wall in mm: thinner walls are thickened (see --keep-thin).
+    #[arg(long, default_value_t = 0.8, value_name = "MM")]
+    min_wall: f32,
+    /// Keep walls thinner than --min-wall as they are (and warn).
+    #[arg(long)]
+    keep_thin: bool,
+    /// Warn if the result does not fit this build volume, XxYxZ mm.
+    #[arg(long)]
+    bed: Option<String>,
+    /// Reduce the mesh to at most N triangles (re-checked; never writes a failing mesh).
+    #[arg(long, value_name = "N")]
+    max_triangles: Option<usize>,
     /// Surface differentiation: each copy minus the one before it.
     #[arg(long)]
     differentiate: bool,
@@ -230,13 +263,22 @@ struct SculptArgs {
 }
 
 impl SculptArgs {
-    fn settings(&self) -> Settings {
+    fn settings(&self) -> Result<Settings> {
         let steps = match (self.count, self.every) {
             (_, Some(s)) => Steps::Every(s),
             (Some(n), None) => Steps::Count(n),
             (None, None) => temporal::Settings::default().steps,
         };
-        Settings {
+        Ok(Settings {
+            blend: self.blend,
+            bridge: self.bridge.then_some(self.bridge_radius),
+            base: self.base.then_some(self.base_thickness),
+            print: futurist::print::PrintSettings {
+                min_wall: self.min_wall,
+                bed: self.bed.as_deref().map(futurist::print::parse_bed).transpose()?,
+            },
+            thicken: !self.keep_thin,
+            max_triangles: self.max_triangles,
             clip: self.clip.clone(),
             from: self.from,
             to: self.to,
@@ -308,7 +350,7 @@ impl SculptArgs {
                 StrategyArg::PerCopy => Strategy::PerCopy,
             },
             ..Settings::default()
-        }
+        })
     }
 }
 
@@ -337,7 +379,7 @@ fn dispatch(cli: &Cli) -> Result<i32> {
             inspect::run(input, *json, matches!(parts, PartsArg::Joints))
         }
         Command::Sculpt(args) => sculpt_cmd(args, cli.quiet),
-        Command::Check { input, json } => check_cmd(input, *json),
+        Command::Check { input, json, min_wall, bed } => check_cmd(input, *json, *min_wall, bed.as_deref()),
         Command::Demo { out } => demo::run(out, cli.quiet),
     }
 }
@@ -393,7 +435,7 @@ fn sculpt_cmd(args: &SculptArgs, quiet: bool) -> Result<i32> {
         }
     }
     let scene = futurist::scene::load_path(&args.input)?;
-    let settings = args.settings();
+    let settings = args.settings()?;
     if args.sequence {
         let Technique::Elastic(e) = settings.technique else {
             bail!("--sequence goes with --technique elastic");
@@ -502,13 +544,21 @@ fn write_sculpture(
     Ok(())
 }
 
-fn check_cmd(input: &Path, json: bool) -> Result<i32> {
-    let mesh = futurist::mesh::export::read_stl(input)?;
-    let r = check(&mesh);
+fn check_cmd(input: &Path, json: bool, min_wall: f32, bed: Option<&str>) -> Result<i32> {
+    if !(min_wall.is_finite() && min_wall >= 0.0) {
+        bail!("--min-wall must be zero or positive, got {min_wall}");
+    }
+    let settings = futurist::print::PrintSettings { min_wall, bed: bed.map(futurist::print::parse_bed).transpose()? };
+    let mesh = futurist::mesh::formats::read_mesh(input)?;
+    let r = futurist::print::print_check(&mesh, None, &settings)?;
     if json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {
-        println!("{}: {}", input.display(), describe(&r));
+        println!("{}: {}", input.display(), describe(&r.mesh));
+        for p in &r.problems {
+            println!("  problem: {p}");
+        }
+        println!("  {}", if r.printable() { "printable" } else { "NOT printable" });
     }
     Ok(if r.printable() { 0 } else { 1 })
 }

@@ -136,20 +136,48 @@ pub fn shells(mesh: &TriMesh) -> Vec<Shell> {
     shells_of(mesh, &valid)
 }
 
-fn shells_of(mesh: &TriMesh, valid: &[bool]) -> Vec<Shell> {
-    let tris = &mesh.triangles;
-    let mut parent: Vec<u32> = (0..mesh.positions.len() as u32).collect();
-    for (ti, t) in tris.iter().enumerate() {
+/// The shells of `mesh` and, for every vertex, the index of its shell in
+/// that list (`u32::MAX` for vertices no triangle uses).
+pub fn vertex_shells(mesh: &TriMesh) -> (Vec<Shell>, Vec<u32>) {
+    let n = mesh.positions.len();
+    let valid: Vec<bool> = mesh.triangles.iter().map(|t| t.iter().all(|&v| (v as usize) < n)).collect();
+    let list = shells_of(mesh, &valid);
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    union_triangles(mesh, &valid, &mut parent);
+    let mut shell_of_root: HashMap<u32, u32> = HashMap::new();
+    let mut per_vertex = vec![u32::MAX; n];
+    for (ti, t) in mesh.triangles.iter().enumerate() {
+        if !valid[ti] {
+            continue;
+        }
+        let root = find(&mut parent, t[0]);
+        let next = shell_of_root.len() as u32;
+        let s = *shell_of_root.entry(root).or_insert(next);
+        for &v in t {
+            per_vertex[v as usize] = s;
+        }
+    }
+    (list, per_vertex)
+}
+
+fn union_triangles(mesh: &TriMesh, valid: &[bool], parent: &mut [u32]) {
+    for (ti, t) in mesh.triangles.iter().enumerate() {
         if valid[ti] {
-            let r0 = find(&mut parent, t[0]);
+            let r0 = find(parent, t[0]);
             for &v in &t[1..] {
-                let r = find(&mut parent, v);
+                let r = find(parent, v);
                 if r != r0 {
                     parent[r as usize] = r0;
                 }
             }
         }
     }
+}
+
+fn shells_of(mesh: &TriMesh, valid: &[bool]) -> Vec<Shell> {
+    let tris = &mesh.triangles;
+    let mut parent: Vec<u32> = (0..mesh.positions.len() as u32).collect();
+    union_triangles(mesh, valid, &mut parent);
     let mut shell_of: HashMap<u32, usize> = HashMap::new();
     let mut out: Vec<Shell> = Vec::new();
     let mut moment: Vec<glam::DVec3> = Vec::new();

@@ -7,6 +7,8 @@
 
 pub mod check;
 pub mod export;
+pub mod formats;
+pub mod intersect;
 
 use crate::error::Result;
 use crate::vdb::LevelSet;

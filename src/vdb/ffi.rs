@@ -23,6 +23,15 @@ pub(crate) mod bridge {
             shell_radius: f32,
         ) -> Result<UniquePtr<Grid>>;
         fn deep_copy(grid: &Grid) -> Result<UniquePtr<Grid>>;
+        fn rebuild(grid: &Grid, isovalue: f32, half_width: f32) -> Result<UniquePtr<Grid>>;
+        fn smooth_union(a: Pin<&mut Grid>, b: &Grid, radius: f32) -> Result<()>;
+        fn thin_wall_probe(grid: &Grid, radius: f32, ijk: &mut Vec<i32>, depth: &mut Vec<f32>) -> Result<()>;
+        fn spheres_to_level_set(
+            centres: &[f32],
+            radii: &[f32],
+            voxel_size: f64,
+            half_width: f32,
+        ) -> Result<UniquePtr<Grid>>;
         fn offset_level_set(grid: Pin<&mut Grid>, amount: f32) -> Result<()>;
         fn active_voxels(grid: &Grid, dilation: i32, ijk: &mut Vec<i32>) -> Result<()>;
         fn advect(grid: Pin<&mut Grid>, ijk: &[i32], velocity: &[f32], dt: f64) -> Result<()>;

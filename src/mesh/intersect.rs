@@ -1,0 +1,158 @@
+//! Self-intersection: pairs of triangles that cross each other (two
+//! overlapping shells, a surface folded through itself). Triangles that share
+//! a vertex are neighbours, not intersections; coplanar contact is not counted.
+//!
+//! Triangles are bucketed in a uniform grid of about one triangle per cell;
+//! pairs in a cell with overlapping boxes get Möller's interval test in f64.
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use super::TriMesh;
+
+fn plane_side(n: DVec3, d: f64, p: [DVec3; 3]) -> [f64; 3] {
+    p.map(|q| n.dot(q) + d)
+}
+
+/// True when triangles `a` and `b` cross (not merely touch in a plane).
+pub fn triangles_intersect(a: [DVec3; 3], b: [DVec3; 3]) -> bool {
+    let eps = 1e-12;
+    let nb = (b[1] - b[0]).cross(b[2] - b[0]);
+    let db = -nb.dot(b[0]);
+    let sa = plane_side(nb, db, a);
+    let scale_b = nb.length() * (a[0] - b[0]).length().max(1e-30);
+    if sa.iter().all(|&s| s > eps * scale_b) || sa.iter().all(|&s| s < -eps * scale_b) {
+        return false;
+    }
+    let na = (a[1] - a[0]).cross(a[2] - a[0]);
+    let da = -na.dot(a[0]);
+    let sb = plane_side(na, da, b);
+    let scale_a = na.length() * (b[0] - a[0]).length().max(1e-30);
+    if sb.iter().all(|&s| s > eps * scale_a) || sb.iter().all(|&s| s < -eps * scale_a) {
+        return false;
+    }
+    let dir = na.cross(nb);
+    if dir.length_squared() < 1e-24 * na.length_squared() * nb.length_squared() {
+        return false; // coplanar: contact, not crossing
+    }
+    // Interval of each triangle on the line of intersection.
+    let interval = |t: [DVec3; 3], s: [f64; 3]| -> Option<(f64, f64)> {
+        let proj = t.map(|p| dir.dot(p));
+        let mut pts = Vec::with_capacity(2);
+        for i in 0..3 {
+            let j = (i + 1) % 3;
+            if s[i] == 0.0 {
+                pts.push(proj[i]);
+            }
+            if (s[i] > 0.0 && s[j] < 0.0) || (s[i] < 0.0 && s[j] > 0.0) {
+                pts.push(proj[i] + (proj[j] - proj[i]) * s[i] / (s[i] - s[j]));
+            }
+        }
+        let lo = pts.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = pts.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        (lo <= hi).then_some((lo, hi))
+    };
+    match (interval(a, sa), interval(b, sb)) {
+        (Some((a0, a1)), Some((b0, b1))) => {
+            let overlap = a1.min(b1) - a0.max(b0);
+            overlap > 1e-9 * (a1 - a0).abs().max((b1 - b0).abs()).max(1e-30)
+        }
+        _ => false,
+    }
+}
+
+/// Number of intersecting triangle pairs, counting at most `limit`.
+pub fn self_intersections(mesh: &TriMesh, limit: usize) -> usize {
+    let n = mesh.triangles.len();
+    if n < 2 {
+        return 0;
+    }
+    let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
+    let boxes: Vec<(DVec3, DVec3)> = mesh
+        .triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(p);
+            (a.min(b).min(c), a.max(b).max(c))
+        })
+        .collect();
+    let (lo, hi) = boxes.iter().fold((DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)), |(a, b), bx| (a.min(bx.0), b.max(bx.1)));
+    let extent = (hi - lo).max(DVec3::splat(1e-9));
+    let mean_size = boxes.iter().map(|b| (b.1 - b.0).max_element()).sum::<f64>() / n as f64;
+    let cell = mean_size.max(extent.max_element() / 512.0) * 1.5;
+    let dims = (extent / cell).floor().as_uvec3() + glam::UVec3::ONE;
+    let cell_of = |q: DVec3| ((q - lo) / cell).floor().as_uvec3().min(dims - glam::UVec3::ONE);
+    // (cell, triangle) pairs, sorted by cell.
+    let mut entries: Vec<(u64, u32)> = Vec::with_capacity(n * 2);
+    for (ti, b) in boxes.iter().enumerate() {
+        let (c0, c1) = (cell_of(b.0), cell_of(b.1));
+        for z in c0.z..=c1.z {
+            for y in c0.y..=c1.y {
+                for x in c0.x..=c1.x {
+                    let key = (u64::from(z) * u64::from(dims.y) + u64::from(y)) * u64::from(dims.x) + u64::from(x);
+                    entries.push((key, ti as u32));
+                }
+            }
+        }
+    }
+    entries.par_sort_unstable();
+    let mut groups: Vec<(usize, usize)> = Vec::new();
+    let mut i = 0;
+    while i < entries.len() {
+        let mut j = i + 1;
+        while j < entries.len() && entries[j].0 == entries[i].0 {
+            j += 1;
+        }
+        if j - i > 1 {
+            groups.push((i, j));
+        }
+        i = j;
+    }
+    let found = std::sync::atomic::AtomicUsize::new(0);
+    groups.par_iter().for_each(|&(s, e)| {
+        if found.load(std::sync::atomic::Ordering::Relaxed) >= limit {
+            return;
+        }
+        let cell_key = entries[s].0;
+        for a in s..e {
+            for b in a + 1..e {
+                let (ta, tb) = (entries[a].1 as usize, entries[b].1 as usize);
+                let (x, y) = (&mesh.triangles[ta], &mesh.triangles[tb]);
+                if x.iter().any(|v| y.contains(v)) {
+                    continue;
+                }
+                let (ba, bb) = (boxes[ta], boxes[tb]);
+                if (ba.0.cmpgt(bb.1)).any() || (bb.0.cmpgt(ba.1)).any() {
+                    continue;
+                }
+                // Count a pair only in the first cell both boxes share.
+                let first = cell_of(ba.0.max(bb.0));
+                let key = (u64::from(first.z) * u64::from(dims.y) + u64::from(first.y)) * u64::from(dims.x) + u64::from(first.x);
+                if key != cell_key {
+                    continue;
+                }
+                if triangles_intersect(x.map(p), y.map(p)) {
+                    found.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                }
+            }
+        }
+    });
+    found.into_inner().min(limit)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn crossing_and_touching_triangles() {
+        let t = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| [DVec3::from(a), DVec3::from(b), DVec3::from(c)];
+        let flat = t([0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 2.0, 0.0]);
+        let through = t([0.5, 0.5, -1.0], [0.5, 0.5, 1.0], [0.6, 0.4, 1.0]);
+        assert!(triangles_intersect(flat, through));
+        let above = t([0.5, 0.5, 0.5], [0.5, 0.5, 1.0], [0.6, 0.4, 1.0]);
+        assert!(!triangles_intersect(flat, above));
+        let beside = t([3.0, 0.0, -1.0], [3.0, 0.0, 1.0], [3.1, 0.1, 1.0]);
+        assert!(!triangles_intersect(flat, beside));
+    }
+}
