@@ -96,6 +96,9 @@ pub struct PrintReport {
     pub fits_bed: Option<bool>,
     /// Every failed check, in words; empty when printable.
     pub problems: Vec<String>,
+    /// Centres (mm) of the voxels of the thin walls found.
+    #[serde(skip)]
+    pub thin_points: Vec<[f32; 3]>,
 }
 
 impl PrintReport {
@@ -121,13 +124,7 @@ pub fn parse_bed(s: &str) -> crate::Result<[f32; 3]> {
 /// a thin wall when it is more than noise (8 voxels or more, some voxel at
 /// least half a voxel deep) and its thickness, twice its deepest voxel, is
 /// under `min_wall` (with 5% for the rounding an opening does at edges).
-/// Returns (voxels in thin walls, the thinnest such wall).
-fn thin_regions(removed: &[([i32; 3], f32)], voxel: f32, min_wall: f32) -> (u64, Option<f32>) {
-    let (regions, thinnest) = thin_wall_voxels(removed, voxel, min_wall);
-    (regions.iter().map(|r| r.len() as u64).sum(), thinnest)
-}
-
-/// The voxels of each thin wall (see [`thin_regions`]) and the thinnest wall.
+/// Returns the voxels of each thin wall and the thinnest wall.
 fn thin_wall_voxels(removed: &[([i32; 3], f32)], voxel: f32, min_wall: f32) -> (Vec<Vec<[i32; 3]>>, Option<f32>) {
     use std::collections::HashMap;
     let index: HashMap<[i32; 3], usize> = removed.iter().enumerate().map(|(i, r)| (r.0, i)).collect();
@@ -165,44 +162,37 @@ fn thin_wall_voxels(removed: &[([i32; 3], f32)], voxel: f32, min_wall: f32) -> (
     (regions, thinnest)
 }
 
-/// What [`thicken_thin_walls`] did.
+/// What [`thicken`] did.
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct Thickening {
-    /// Thin walls found and thickened.
-    pub regions: usize,
-    /// Their voxels.
+    /// Rounds of check-and-thicken.
+    pub rounds: usize,
+    /// Thin-wall voxels grown into beads, over all rounds.
     pub voxels: u64,
     /// The thinnest wall found before thickening (mm).
     pub thinnest_before: Option<f32>,
 }
 
-/// Makes every wall at least `min_wall` thick: the voxels of each thin wall
-/// (found by opening, as `check` does) are grown into balls of diameter
-/// 1.2 `min_wall` and unioned in. Only thin regions change; a plate of thickness
-/// `t` becomes at least `min_wall`, a tapering tip ends in a round bead.
+/// Thickens the thin walls a [`print_check`] found: each of their voxels is
+/// grown into a ball of diameter 1.2 `min_wall` (20% over, since the check
+/// resamples the mesh on its own grid) and unioned into `ls`. Only thin
+/// regions change; a plate of thickness `t` becomes at least `min_wall`, a
+/// tapering tip ends in a round bead.
 ///
 /// # Errors
 /// An OpenVDB failure.
-pub fn thicken_thin_walls(ls: &mut crate::vdb::LevelSet, min_wall: f32) -> crate::Result<Thickening> {
-    let voxel = ls.voxel_size() as f32;
-    if !(min_wall > 0.0) || voxel > 0.5 * min_wall {
-        return Ok(Thickening::default());
+pub fn thicken(ls: &mut crate::vdb::LevelSet, found: &PrintReport) -> crate::Result<u64> {
+    if found.thin_points.is_empty() {
+        return Ok(0);
     }
-    let (regions, thinnest_before) = thin_wall_voxels(&ls.thin_wall_probe(0.5 * min_wall)?, voxel, min_wall);
-    if regions.is_empty() {
-        return Ok(Thickening::default());
-    }
-    let centres: Vec<[f32; 3]> = regions.iter().flatten().map(|c| c.map(|i| i as f32 * voxel)).collect();
-    // 20% over the minimum: the check resamples the mesh on another grid.
-    let radii = vec![0.6 * min_wall; centres.len()];
-    let beads = crate::vdb::LevelSet::from_spheres(&centres, &radii, f64::from(voxel), ls.half_width())?;
+    let radii = vec![0.6 * found.min_wall; found.thin_points.len()];
+    let beads = crate::vdb::LevelSet::from_spheres(&found.thin_points, &radii, ls.voxel_size(), ls.half_width())?;
     ls.csg_union(beads)?;
-    Ok(Thickening { regions: regions.len(), voxels: centres.len() as u64, thinnest_before })
+    Ok(found.thin_points.len() as u64)
 }
-
 /// Checks a mesh for printing. `level_set`, if given, is the solid the mesh
 /// came from (its voxels must be finer than `min_wall / 2`); otherwise the
-/// mesh is rasterised at a voxel of `min_wall / 4` (bounded to 500 voxels
+/// mesh is rasterised at a voxel of `min_wall / 3` (bounded to 400 voxels
 /// along the longest side).
 ///
 /// # Errors
@@ -218,22 +208,24 @@ pub fn print_check(mesh: &crate::mesh::TriMesh, level_set: Option<&crate::vdb::L
         problems.push(format!("{self_intersections} pairs of triangles cross each other (self-intersection)"));
     }
     let radius = 0.5 * s.min_wall;
-    let (mut thin_voxels, mut thinnest_wall) = (0, None);
+    let (mut thin_voxels, mut thinnest_wall, mut thin_points) = (0, None, Vec::new());
     if report.printable() && radius > 0.0 {
         let extent = (0..3).map(|k| report.bbox_max[k] - report.bbox_min[k]).fold(0.0, f32::max);
         let own;
         let ls = match level_set {
             Some(ls) if (ls.voxel_size() as f32) <= radius => ls,
             _ => {
-                let voxel = f64::from((s.min_wall / 4.0).max(extent / 500.0));
+                let voxel = f64::from((s.min_wall / 3.0).max(extent / 400.0));
                 let pts: Vec<f32> = mesh.positions.iter().flatten().copied().collect();
                 let tris: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
                 own = crate::vdb::LevelSet::from_mesh(&pts, &tris, voxel, 3.0)?;
                 &own
             }
         };
-        let (n, thinnest) = thin_regions(&ls.thin_wall_probe(radius)?, ls.voxel_size() as f32, s.min_wall);
-        thin_voxels = n;
+        let voxel = ls.voxel_size() as f32;
+        let (regions, thinnest) = thin_wall_voxels(&ls.thin_wall_probe(radius)?, voxel, s.min_wall);
+        thin_voxels = regions.iter().map(|r| r.len() as u64).sum();
+        thin_points = regions.iter().flatten().map(|c| c.map(|i| i as f32 * voxel)).collect();
         if let Some(t) = thinnest {
             thinnest_wall = Some(t);
             problems.push(format!("walls down to {t:.2} mm, thinner than --min-wall {} mm", s.min_wall));
@@ -255,5 +247,6 @@ pub fn print_check(mesh: &crate::mesh::TriMesh, level_set: Option<&crate::vdb::L
             b[2]
         ));
     }
-    Ok(PrintReport { mesh: report, self_intersections, min_wall: s.min_wall, thinnest_wall, thin_voxels, bed: s.bed, fits_bed, problems })
+    Ok(PrintReport { mesh: report, self_intersections, min_wall: s.min_wall, thinnest_wall, thin_voxels, bed: s.bed, fits_bed, problems, thin_points })
 }
+

@@ -470,33 +470,40 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         }
         None => None,
     };
-    let thickening = if s.thicken && s.print.min_wall > 0.0 {
-        Some(crate::print::thicken_thin_walls(&mut level_set, s.print.min_wall)?)
-    } else {
-        None
+    let mut finish_time = t_fin.elapsed().as_secs_f64();
+    // Mesh and check (the same independent check `futurist check` runs on the
+    // written file); thicken what it finds thin and try again, up to 3 rounds.
+    let (mut mesh_time, mut check_time) = (0.0, 0.0);
+    let mut thickening: Option<Thickening> = None;
+    let (mesh, adaptivity, print) = loop {
+        let t2 = Instant::now();
+        let (mesh, adaptivity) = finish::mesh_within(&level_set, s.adaptivity, s.max_triangles)?;
+        mesh_time += t2.elapsed().as_secs_f64();
+        let t3 = Instant::now();
+        let print = crate::print::print_check(&mesh, None, &s.print)?;
+        check_time += t3.elapsed().as_secs_f64();
+        let rounds = thickening.map_or(0, |t| t.rounds);
+        if !s.thicken || print.thin_points.is_empty() || !print.mesh.printable() || rounds == 3 {
+            break (mesh, adaptivity, print);
+        }
+        let t4 = Instant::now();
+        let grown = crate::print::thicken(&mut level_set, &print)?;
+        finish_time += t4.elapsed().as_secs_f64();
+        let before = thickening.map_or(print.thinnest_wall, |t| t.thinnest_before);
+        thickening = Some(Thickening { rounds: rounds + 1, voxels: thickening.map_or(0, |t| t.voxels) + grown, thinnest_before: before });
     };
-    let finish_time = t_fin.elapsed().as_secs_f64();
-    let t2 = Instant::now();
-    let (mesh, adaptivity) = finish::mesh_within(&level_set, s.adaptivity, s.max_triangles)?;
-    let mesh_time = t2.elapsed().as_secs_f64();
-    let t3 = Instant::now();
-    // The same independent check `futurist check` runs on the written file.
-    let print = crate::print::print_check(&mesh, None, &s.print)?;
     let mesh_report = print.mesh.clone();
-    let check_time = t3.elapsed().as_secs_f64();
     if let Some(b) = &bridge
         && b.bodies_after > 1
     {
         warnings.push(format!("bridging left {} bodies (from {}): raise --bridge-radius", b.bodies_after, b.bodies_before));
     }
-    if let Some(t) = &thickening
-        && t.regions > 0
-    {
+    if let Some(t) = &thickening {
         warnings.push(format!(
-            "{} walls thinner than --min-wall {} mm (down to {:.2} mm) were thickened",
-            t.regions,
+            "walls thinner than --min-wall {} mm (down to {:.2} mm) were thickened in {} round(s)",
             s.print.min_wall,
-            t.thinnest_before.unwrap_or(0.0)
+            t.thinnest_before.unwrap_or(0.0),
+            t.rounds
         ));
     }
     for p in print.problems.iter().skip(usize::from(mesh_report.failure().is_some())) {

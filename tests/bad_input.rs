@@ -251,8 +251,8 @@ fn check_command_reports_faults_and_exit_codes() {
     let o = futurist(&["check", stl.to_str().unwrap(), "--json"]);
     assert_eq!(o.status.code(), Some(0));
     let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert_eq!(r["bodies"], 3);
-    assert_eq!(r["boundary_edges"], 0);
+    assert_eq!(r["mesh"]["bodies"], 3);
+    assert_eq!(r["mesh"]["boundary_edges"], 0);
     // Drop one facet: open, and exit 1.
     let mut bytes = std::fs::read(&stl).unwrap();
     let n = u32::from_le_bytes(bytes[80..84].try_into().unwrap()) - 1;
