@@ -243,12 +243,24 @@ pub fn differentiate(
 ///
 /// # Errors
 /// A radius wider than a 64-voxel band, no solids, or an OpenVDB failure.
-pub fn union_smooth(solids: &[Solid], groups: &[Vec<usize>], radius: f32, s: &Settings) -> Result<LevelSet> {
+pub fn union_smooth(
+    solids: &[Solid],
+    groups: &[Vec<usize>],
+    radius: f32,
+    s: &Settings,
+) -> Result<LevelSet> {
     let hw = s.half_width + (f64::from(radius) / s.voxel).ceil() as f32 + 1.0;
     if hw > 64.0 {
-        return Err(Error::Invalid(format!("--blend {radius} mm is more than 60 voxels of {} mm; lower --blend or raise --voxel", s.voxel)));
+        return Err(Error::Invalid(format!(
+            "--blend {radius} mm is more than 60 voxels of {} mm; lower --blend or raise --voxel",
+            s.voxel
+        )));
     }
-    let wide = Settings { half_width: hw, strategy: Strategy::Combined, ..*s };
+    let wide = Settings {
+        half_width: hw,
+        strategy: Strategy::Combined,
+        ..*s
+    };
     let mut acc: Option<LevelSet> = None;
     for g in groups.iter().filter(|g| !g.is_empty()) {
         let members: Vec<Solid> = g.iter().map(|&i| solids[i].clone()).collect();
@@ -258,5 +270,6 @@ pub fn union_smooth(solids: &[Solid], groups: &[Vec<usize>], radius: f32, s: &Se
             Some(a) => a.smooth_union(&ls, radius)?,
         }
     }
-    acc.ok_or_else(|| Error::Invalid("nothing to sculpt".into()))?.rebuild(0.0, s.half_width)
+    acc.ok_or_else(|| Error::Invalid("nothing to sculpt".into()))?
+        .rebuild(0.0, s.half_width)
 }

@@ -99,7 +99,10 @@ pub struct BridgeReport {
 }
 
 fn bodies(mesh: &TriMesh) -> Vec<crate::mesh::check::Shell> {
-    shells(mesh).into_iter().filter(|s| s.volume > 0.0).collect()
+    shells(mesh)
+        .into_iter()
+        .filter(|s| s.volume > 0.0)
+        .collect()
 }
 
 /// Straight segments joining bodies along a minimum spanning tree of their
@@ -124,7 +127,10 @@ fn gap_segments(mesh: &TriMesh) -> Vec<Vec<Vec3>> {
             v.iter().step_by(stride).copied().collect()
         })
         .collect();
-    let centroid: Vec<Vec3> = body_ids.iter().map(|&i| glam::DVec3::from(all[i].centroid).as_vec3()).collect();
+    let centroid: Vec<Vec3> = body_ids
+        .iter()
+        .map(|&i| glam::DVec3::from(all[i].centroid).as_vec3())
+        .collect();
     // Prim's algorithm on centroid distances.
     let n = body_ids.len();
     let mut in_tree = vec![false; n];
@@ -135,7 +141,12 @@ fn gap_segments(mesh: &TriMesh) -> Vec<Vec<Vec3>> {
     }
     let mut out = Vec::new();
     for _ in 1..n {
-        let Some(j) = (0..n).filter(|&j| !in_tree[j]).min_by(|&a, &b| best[a].0.total_cmp(&best[b].0)) else { break };
+        let Some(j) = (0..n)
+            .filter(|&j| !in_tree[j])
+            .min_by(|&a, &b| best[a].0.total_cmp(&best[b].0))
+        else {
+            break;
+        };
         in_tree[j] = true;
         let i = best[j].1;
         let (mut pa, mut pb, mut d) = (Vec3::ZERO, Vec3::ZERO, f32::INFINITY);
@@ -166,11 +177,21 @@ fn gap_segments(mesh: &TriMesh) -> Vec<Vec<Vec3>> {
 ///
 /// # Errors
 /// An OpenVDB failure.
-pub fn bridge(ls: &mut LevelSet, paths: &[Vec<Vec3>], radius: f32, blend: f32, adaptivity: f64) -> Result<BridgeReport> {
+pub fn bridge(
+    ls: &mut LevelSet,
+    paths: &[Vec<Vec3>],
+    radius: f32,
+    blend: f32,
+    adaptivity: f64,
+) -> Result<BridgeReport> {
     let voxel = ls.voxel_size();
     let hw = ls.half_width();
     let mut mesh = TriMesh::from_level_set(ls, adaptivity)?;
-    let mut report = BridgeReport { bodies_before: bodies(&mesh).len(), radius_mm: radius, ..Default::default() };
+    let mut report = BridgeReport {
+        bodies_before: bodies(&mesh).len(),
+        radius_mm: radius,
+        ..Default::default()
+    };
     if report.bodies_before > 1 && !paths.is_empty() {
         blend_in(ls, tubes(paths, radius, voxel, hw)?, blend)?;
         report.path_tubes = paths.len();
@@ -204,17 +225,37 @@ pub struct BaseReport {
 ///
 /// # Errors
 /// An OpenVDB failure.
-pub fn base(ls: &mut LevelSet, thickness: f32, radius: f32, blend: f32, adaptivity: f64) -> Result<BaseReport> {
+pub fn base(
+    ls: &mut LevelSet,
+    thickness: f32,
+    radius: f32,
+    blend: f32,
+    adaptivity: f64,
+) -> Result<BaseReport> {
     let voxel = ls.voxel_size() as f32;
     let mesh = TriMesh::from_level_set(ls, adaptivity)?;
     let (lo, hi) = mesh.bounds();
     let margin = 2.0 * radius;
-    let (x0, x1, y0, y1) = (lo[0] - margin, hi[0] + margin, lo[1] - margin, hi[1] + margin);
+    let (x0, x1, y0, y1) = (
+        lo[0] - margin,
+        hi[0] + margin,
+        lo[1] - margin,
+        hi[1] + margin,
+    );
     let (z0, z1) = (lo[2] - thickness, lo[2] + voxel);
     let pts: Vec<f32> = (0..8u32)
-        .flat_map(|i| [if i & 1 == 0 { x0 } else { x1 }, if i & 2 == 0 { y0 } else { y1 }, if i & 4 == 0 { z0 } else { z1 }])
+        .flat_map(|i| {
+            [
+                if i & 1 == 0 { x0 } else { x1 },
+                if i & 2 == 0 { y0 } else { y1 },
+                if i & 4 == 0 { z0 } else { z1 },
+            ]
+        })
         .collect();
-    let tris: Vec<u32> = vec![0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5];
+    let tris: Vec<u32> = vec![
+        0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4, 2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6,
+        1, 3, 5, 3, 7, 5,
+    ];
     let slab = LevelSet::from_mesh(&pts, &tris, ls.voxel_size(), ls.half_width())?;
     blend_in(ls, slab, blend)?;
     // Struts from each body's lowest vertex.
@@ -234,13 +275,23 @@ pub fn base(ls: &mut LevelSet, thickness: f32, radius: f32, blend: f32, adaptivi
     for (s, p) in lowest.iter().enumerate() {
         let Some(p) = p else { continue };
         if all.get(s).is_some_and(|sh| sh.volume > 0.0) && p.z > lo[2] + 2.0 * voxel {
-            struts.push(vec![*p + Vec3::Z * radius * 0.5, Vec3::new(p.x, p.y, lo[2])]);
+            struts.push(vec![
+                *p + Vec3::Z * radius * 0.5,
+                Vec3::new(p.x, p.y, lo[2]),
+            ]);
         }
     }
     if !struts.is_empty() {
-        blend_in(ls, tubes(&struts, radius, f64::from(voxel), ls.half_width())?, blend)?;
+        blend_in(
+            ls,
+            tubes(&struts, radius, f64::from(voxel), ls.half_width())?,
+            blend,
+        )?;
     }
-    Ok(BaseReport { thickness_mm: thickness, struts: struts.len() })
+    Ok(BaseReport {
+        thickness_mm: thickness,
+        struts: struts.len(),
+    })
 }
 
 /// Meshes `ls`, reducing to at most `max_triangles` by raising OpenVDB's
@@ -249,9 +300,15 @@ pub fn base(ls: &mut LevelSet, thickness: f32, radius: f32, blend: f32, adaptivi
 ///
 /// # Errors
 /// No adaptivity gives a printable mesh within the budget.
-pub fn mesh_within(ls: &LevelSet, adaptivity: f64, max_triangles: Option<usize>) -> Result<(TriMesh, f64)> {
+pub fn mesh_within(
+    ls: &LevelSet,
+    adaptivity: f64,
+    max_triangles: Option<usize>,
+) -> Result<(TriMesh, f64)> {
     let mesh = TriMesh::from_level_set(ls, adaptivity)?;
-    let Some(limit) = max_triangles else { return Ok((mesh, adaptivity)) };
+    let Some(limit) = max_triangles else {
+        return Ok((mesh, adaptivity));
+    };
     if mesh.triangles.len() <= limit {
         return Ok((mesh, adaptivity));
     }

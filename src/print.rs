@@ -73,7 +73,10 @@ pub struct PrintSettings {
 
 impl Default for PrintSettings {
     fn default() -> Self {
-        Self { min_wall: 0.8, bed: None }
+        Self {
+            min_wall: 0.8,
+            bed: None,
+        }
     }
 }
 
@@ -113,10 +116,20 @@ impl PrintReport {
 /// # Errors
 /// Anything but three positive numbers separated by `x`.
 pub fn parse_bed(s: &str) -> crate::Result<[f32; 3]> {
-    let v: Vec<f32> = s.split(['x', 'X']).map(|p| p.trim().parse::<f32>()).collect::<Result<_, _>>().map_err(|_| crate::Error::Invalid(format!("--bed {s:?}: expected XxYxZ in millimetres, e.g. 220x220x250")))?;
+    let v: Vec<f32> = s
+        .split(['x', 'X'])
+        .map(|p| p.trim().parse::<f32>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| {
+            crate::Error::Invalid(format!(
+                "--bed {s:?}: expected XxYxZ in millimetres, e.g. 220x220x250"
+            ))
+        })?;
     match v.as_slice() {
         [x, y, z] if [*x, *y, *z].iter().all(|c| c.is_finite() && *c > 0.0) => Ok([*x, *y, *z]),
-        _ => Err(crate::Error::Invalid(format!("--bed {s:?}: expected three positive sizes XxYxZ in millimetres"))),
+        _ => Err(crate::Error::Invalid(format!(
+            "--bed {s:?}: expected three positive sizes XxYxZ in millimetres"
+        ))),
     }
 }
 
@@ -125,9 +138,14 @@ pub fn parse_bed(s: &str) -> crate::Result<[f32; 3]> {
 /// least half a voxel deep) and its thickness, twice its deepest voxel, is
 /// under `min_wall` (with 5% for the rounding an opening does at edges).
 /// Returns the voxels of each thin wall and the thinnest wall.
-fn thin_wall_voxels(removed: &[([i32; 3], f32)], voxel: f32, min_wall: f32) -> (Vec<Vec<[i32; 3]>>, Option<f32>) {
+fn thin_wall_voxels(
+    removed: &[([i32; 3], f32)],
+    voxel: f32,
+    min_wall: f32,
+) -> (Vec<Vec<[i32; 3]>>, Option<f32>) {
     use std::collections::HashMap;
-    let index: HashMap<[i32; 3], usize> = removed.iter().enumerate().map(|(i, r)| (r.0, i)).collect();
+    let index: HashMap<[i32; 3], usize> =
+        removed.iter().enumerate().map(|(i, r)| (r.0, i)).collect();
     let mut seen = vec![false; removed.len()];
     let (mut regions, mut thinnest): (Vec<Vec<[i32; 3]>>, Option<f32>) = (Vec::new(), None);
     for start in 0..removed.len() {
@@ -185,8 +203,15 @@ pub fn thicken(ls: &mut crate::vdb::LevelSet, found: &PrintReport) -> crate::Res
     if found.thin_points.is_empty() {
         return Ok(0);
     }
-    let radii = vec![0.6 * found.min_wall; found.thin_points.len()];
-    let beads = crate::vdb::LevelSet::from_spheres(&found.thin_points, &radii, ls.voxel_size(), ls.half_width())?;
+    // A bead is at least a voxel in radius, or a coarse grid would not show it.
+    let radius = (0.6 * found.min_wall).max(ls.voxel_size() as f32);
+    let radii = vec![radius; found.thin_points.len()];
+    let beads = crate::vdb::LevelSet::from_spheres(
+        &found.thin_points,
+        &radii,
+        ls.voxel_size(),
+        ls.half_width(),
+    )?;
     ls.csg_union(beads)?;
     Ok(found.thin_points.len() as u64)
 }
@@ -197,20 +222,32 @@ pub fn thicken(ls: &mut crate::vdb::LevelSet, found: &PrintReport) -> crate::Res
 ///
 /// # Errors
 /// An OpenVDB failure while probing walls.
-pub fn print_check(mesh: &crate::mesh::TriMesh, level_set: Option<&crate::vdb::LevelSet>, s: &PrintSettings) -> crate::Result<PrintReport> {
+pub fn print_check(
+    mesh: &crate::mesh::TriMesh,
+    level_set: Option<&crate::vdb::LevelSet>,
+    s: &PrintSettings,
+) -> crate::Result<PrintReport> {
     let report = crate::mesh::check::check(mesh);
     let mut problems = Vec::new();
     if let Some(f) = report.failure() {
         problems.push(f);
     }
-    let self_intersections = if report.triangles > 0 { crate::mesh::intersect::self_intersections(mesh, 1000) } else { 0 };
+    let self_intersections = if report.triangles > 0 {
+        crate::mesh::intersect::self_intersections(mesh, 1000)
+    } else {
+        0
+    };
     if self_intersections > 0 {
-        problems.push(format!("{self_intersections} pairs of triangles cross each other (self-intersection)"));
+        problems.push(format!(
+            "{self_intersections} pairs of triangles cross each other (self-intersection)"
+        ));
     }
     let radius = 0.5 * s.min_wall;
     let (mut thin_voxels, mut thinnest_wall, mut thin_points) = (0, None, Vec::new());
     if report.printable() && radius > 0.0 {
-        let extent = (0..3).map(|k| report.bbox_max[k] - report.bbox_min[k]).fold(0.0, f32::max);
+        let extent = (0..3)
+            .map(|k| report.bbox_max[k] - report.bbox_min[k])
+            .fold(0.0, f32::max);
         let own;
         let ls = match level_set {
             Some(ls) if (ls.voxel_size() as f32) <= radius => ls,
@@ -225,10 +262,17 @@ pub fn print_check(mesh: &crate::mesh::TriMesh, level_set: Option<&crate::vdb::L
         let voxel = ls.voxel_size() as f32;
         let (regions, thinnest) = thin_wall_voxels(&ls.thin_wall_probe(radius)?, voxel, s.min_wall);
         thin_voxels = regions.iter().map(|r| r.len() as u64).sum();
-        thin_points = regions.iter().flatten().map(|c| c.map(|i| i as f32 * voxel)).collect();
+        thin_points = regions
+            .iter()
+            .flatten()
+            .map(|c| c.map(|i| i as f32 * voxel))
+            .collect();
         if let Some(t) = thinnest {
             thinnest_wall = Some(t);
-            problems.push(format!("walls down to {t:.2} mm, thinner than --min-wall {} mm", s.min_wall));
+            problems.push(format!(
+                "walls down to {t:.2} mm, thinner than --min-wall {} mm",
+                s.min_wall
+            ));
         }
     }
     let fits_bed = s.bed.map(|b| {
@@ -247,6 +291,15 @@ pub fn print_check(mesh: &crate::mesh::TriMesh, level_set: Option<&crate::vdb::L
             b[2]
         ));
     }
-    Ok(PrintReport { mesh: report, self_intersections, min_wall: s.min_wall, thinnest_wall, thin_voxels, bed: s.bed, fits_bed, problems, thin_points })
+    Ok(PrintReport {
+        mesh: report,
+        self_intersections,
+        min_wall: s.min_wall,
+        thinnest_wall,
+        thin_voxels,
+        bed: s.bed,
+        fits_bed,
+        problems,
+        thin_points,
+    })
 }
-

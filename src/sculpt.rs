@@ -13,13 +13,13 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use crate::compose::{self, Differentiate, Solid, Strategy};
-use crate::finish::{self, BaseReport, BridgeReport};
-use crate::print::{PrintReport, PrintSettings, Thickening};
 use crate::error::{Error, Result};
+use crate::finish::{self, BaseReport, BridgeReport};
 use crate::mesh::check::MeshReport;
 use crate::mesh::formats::MeshFormat;
 use crate::mesh::{TriMesh, export};
 use crate::print::Frame;
+use crate::print::{PrintReport, PrintSettings, Thickening};
 use crate::scene::{Repair, Scene};
 use crate::technique::spatial::{self, PathReport};
 use crate::technique::{Stamp, TimeRange, temporal};
@@ -422,10 +422,15 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
     }
     let t1 = Instant::now();
     if !(s.blend.is_finite() && s.blend >= 0.0) {
-        return Err(Error::Invalid(format!("--blend must be zero or positive, got {}", s.blend)));
+        return Err(Error::Invalid(format!(
+            "--blend must be zero or positive, got {}",
+            s.blend
+        )));
     }
     let mut level_set = match &s.differentiate {
-        None if s.blend > 0.0 => compose::union_smooth(&solids, &blend_groups(&stamps, &s.technique), s.blend, &cs)?,
+        None if s.blend > 0.0 => {
+            compose::union_smooth(&solids, &blend_groups(&stamps, &s.technique), s.blend, &cs)?
+        }
         None => compose::union_all(&solids, &cs)?,
         Some(d) => compose::differentiate(
             &solids,
@@ -454,19 +459,35 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
     let bridge = match s.bridge {
         Some(radius) => {
             if !(radius.is_finite() && radius > 0.0) {
-                return Err(Error::Invalid(format!("--bridge-radius must be positive, got {radius}")));
+                return Err(Error::Invalid(format!(
+                    "--bridge-radius must be positive, got {radius}"
+                )));
             }
             let paths = motion_paths(scene, clip, &stamps, &frame, &s.technique);
-            Some(finish::bridge(&mut level_set, &paths, radius, s.blend, s.adaptivity)?)
+            Some(finish::bridge(
+                &mut level_set,
+                &paths,
+                radius,
+                s.blend,
+                s.adaptivity,
+            )?)
         }
         None => None,
     };
     let base = match s.base {
         Some(t) => {
             if !(t.is_finite() && t > 0.0) {
-                return Err(Error::Invalid(format!("--base must be a positive thickness in mm, got {t}")));
+                return Err(Error::Invalid(format!(
+                    "--base must be a positive thickness in mm, got {t}"
+                )));
             }
-            Some(finish::base(&mut level_set, t, s.bridge.unwrap_or(1.5), s.blend, s.adaptivity)?)
+            Some(finish::base(
+                &mut level_set,
+                t,
+                s.bridge.unwrap_or(1.5),
+                s.blend,
+                s.adaptivity,
+            )?)
         }
         None => None,
     };
@@ -490,13 +511,20 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         let grown = crate::print::thicken(&mut level_set, &print)?;
         finish_time += t4.elapsed().as_secs_f64();
         let before = thickening.map_or(print.thinnest_wall, |t| t.thinnest_before);
-        thickening = Some(Thickening { rounds: rounds + 1, voxels: thickening.map_or(0, |t| t.voxels) + grown, thinnest_before: before });
+        thickening = Some(Thickening {
+            rounds: rounds + 1,
+            voxels: thickening.map_or(0, |t| t.voxels) + grown,
+            thinnest_before: before,
+        });
     };
     let mesh_report = print.mesh.clone();
     if let Some(b) = &bridge
         && b.bodies_after > 1
     {
-        warnings.push(format!("bridging left {} bodies (from {}): raise --bridge-radius", b.bodies_after, b.bodies_before));
+        warnings.push(format!(
+            "bridging left {} bodies (from {}): raise --bridge-radius",
+            b.bodies_after, b.bodies_before
+        ));
     }
     if let Some(t) = &thickening {
         warnings.push(format!(
@@ -506,7 +534,11 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
             t.rounds
         ));
     }
-    for p in print.problems.iter().skip(usize::from(mesh_report.failure().is_some())) {
+    for p in print
+        .problems
+        .iter()
+        .skip(usize::from(mesh_report.failure().is_some()))
+    {
         warnings.push(p.clone());
     }
 
@@ -933,11 +965,16 @@ fn build_exploded(
 /// (exploded: the k-th copy of every piece together).
 fn blend_groups(stamps: &[Stamp], technique: &Technique) -> Vec<Vec<usize>> {
     match technique {
-        Technique::Temporal(_) | Technique::Elastic(_) => sequences(stamps, technique, 0).into_iter().next().unwrap_or_default(),
+        Technique::Temporal(_) | Technique::Elastic(_) => sequences(stamps, technique, 0)
+            .into_iter()
+            .next()
+            .unwrap_or_default(),
         Technique::Spatial(_) => (0..stamps.len()).map(|i| vec![i]).collect(),
         Technique::Exploded(e) => {
             let n = e.copies.max(1);
-            (0..n).map(|k| (k..stamps.len()).step_by(n).collect()).collect()
+            (0..n)
+                .map(|k| (k..stamps.len()).step_by(n).collect())
+                .collect()
         }
     }
 }
@@ -945,7 +982,13 @@ fn blend_groups(stamps: &[Stamp], technique: &Technique) -> Vec<Vec<usize>> {
 /// The path of each part's centre between its consecutive stamps (print mm),
 /// for bridging along the motion. None for exploded snapshots (their pieces
 /// are joined by straight tubes) or a single time.
-fn motion_paths(scene: &Scene, clip: Option<usize>, stamps: &[Stamp], frame: &Frame, technique: &Technique) -> Vec<Vec<Vec3>> {
+fn motion_paths(
+    scene: &Scene,
+    clip: Option<usize>,
+    stamps: &[Stamp],
+    frame: &Frame,
+    technique: &Technique,
+) -> Vec<Vec<Vec3>> {
     if matches!(technique, Technique::Exploded(_)) {
         return Vec::new();
     }
@@ -956,11 +999,19 @@ fn motion_paths(scene: &Scene, clip: Option<usize>, stamps: &[Stamp], frame: &Fr
     };
     let mut out = Vec::new();
     for part in 0..scene.parts.len() {
-        let mut times: Vec<f32> = stamps.iter().filter(|st| st.part == part).map(|st| st.time).collect();
+        let mut times: Vec<f32> = stamps
+            .iter()
+            .filter(|st| st.part == part)
+            .map(|st| st.time)
+            .collect();
         times.sort_by(f32::total_cmp);
         times.dedup();
         for w in times.windows(2) {
-            out.push((0..=24).map(|k| centre(part, w[0] + (w[1] - w[0]) * k as f32 / 24.0)).collect());
+            out.push(
+                (0..=24)
+                    .map(|k| centre(part, w[0] + (w[1] - w[0]) * k as f32 / 24.0))
+                    .collect(),
+            );
         }
     }
     out
@@ -1019,7 +1070,12 @@ impl Format {
         if let Some(m) = MeshFormat::from_path(path) {
             return Ok(Format::Mesh(m));
         }
-        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
             Some("vdb") => Ok(Format::Vdb),
             other => Err(Error::Invalid(format!(
                 "{}: unknown output format {:?} (use .stl, .3mf, .obj, .ply, .glb or .vdb)",

@@ -13,38 +13,92 @@ use futurist::technique::spatial::{self, Spacing};
 use futurist::technique::temporal::{self, Steps};
 
 fn temporal(n: usize) -> Technique {
-    Technique::Temporal(temporal::Settings { steps: Steps::Count(n), ..Default::default() })
+    Technique::Temporal(temporal::Settings {
+        steps: Steps::Count(n),
+        ..Default::default()
+    })
 }
 
 #[test]
 fn bridging_joins_separate_copies_into_one_body() {
-    let scene = futurist::scene::load_slice(&glb(&[moving_sphere(0.05, &[(0.0, [0.0; 3]), (1.0, [1.0, 0.3, 0.0])])]), None).unwrap();
-    let spatial = Technique::Spatial(spatial::Settings { spacing: Spacing::Mm(20.0), ..Default::default() });
-    let base = Settings { technique: spatial, detail: Detail::Resolution(250), ..Settings::default() };
+    let scene = futurist::scene::load_slice(
+        &glb(&[moving_sphere(
+            0.05,
+            &[(0.0, [0.0; 3]), (1.0, [1.0, 0.3, 0.0])],
+        )]),
+        None,
+    )
+    .unwrap();
+    let spatial = Technique::Spatial(spatial::Settings {
+        spacing: Spacing::Mm(20.0),
+        ..Default::default()
+    });
+    let base = Settings {
+        technique: spatial,
+        detail: Detail::Resolution(250),
+        ..Settings::default()
+    };
     let apart = sculpt(&scene, &base).unwrap();
     assert!(apart.report.mesh.bodies > 1);
     let radius = 1.5f32;
-    let joined = sculpt(&scene, &Settings { bridge: Some(radius), ..base.clone() }).unwrap();
+    let joined = sculpt(
+        &scene,
+        &Settings {
+            bridge: Some(radius),
+            ..base.clone()
+        },
+    )
+    .unwrap();
     let m = &joined.report.mesh;
     assert_eq!(m.bodies, 1, "{:?}", joined.report.bridge);
-    assert!(joined.report.print.printable(), "{:?}", joined.report.print.problems);
+    assert!(
+        joined.report.print.printable(),
+        "{:?}",
+        joined.report.print.problems
+    );
     // The volume grows by about the tubes: at most pi r^2 times the path between copies.
     let path = joined.report.paths[0].length_mm as f64;
     let tube = std::f64::consts::PI * f64::from(radius).powi(2) * path;
     let grown = m.volume - apart.report.mesh.volume;
-    assert!(grown > 0.0 && grown < 1.2 * tube, "grew {grown} mm³, tubes at most {tube}");
+    assert!(
+        grown > 0.0 && grown < 1.2 * tube,
+        "grew {grown} mm³, tubes at most {tube}"
+    );
     // A base: still one body, standing on a plinth of the given thickness.
-    let based = sculpt(&scene, &Settings { bridge: Some(radius), base: Some(3.0), ..base }).unwrap();
+    let based = sculpt(
+        &scene,
+        &Settings {
+            bridge: Some(radius),
+            base: Some(3.0),
+            ..base
+        },
+    )
+    .unwrap();
     let b = &based.report.mesh;
     assert_eq!(b.bodies, 1);
-    assert!(((b.bbox_max[2] - b.bbox_min[2]) - (m.bbox_max[2] - m.bbox_min[2]) - 3.0).abs() < 0.6, "{b:?}");
+    assert!(
+        ((b.bbox_max[2] - b.bbox_min[2]) - (m.bbox_max[2] - m.bbox_min[2]) - 3.0).abs() < 0.6,
+        "{b:?}"
+    );
 }
 
 #[test]
 fn bridging_joins_exploded_pieces() {
     let scene = futurist::scene::load_path(&data("RiggedFigure/RiggedFigure.glb")).unwrap();
-    let e = futurist::technique::exploded::Settings { copies: 2, ..Default::default() };
-    let s = sculpt(&scene, &Settings { technique: Technique::Exploded(e), bridge: Some(1.0), detail: Detail::Resolution(200), ..Settings::default() }).unwrap();
+    let e = futurist::technique::exploded::Settings {
+        copies: 2,
+        ..Default::default()
+    };
+    let s = sculpt(
+        &scene,
+        &Settings {
+            technique: Technique::Exploded(e),
+            bridge: Some(1.0),
+            detail: Detail::Resolution(200),
+            ..Settings::default()
+        },
+    )
+    .unwrap();
     let r = s.report.bridge.as_ref().unwrap();
     assert!(r.bodies_before > 1);
     assert_eq!(s.report.mesh.bodies, 1, "{r:?}");
@@ -62,11 +116,40 @@ fn neck(mesh: &TriMesh, x: f32, centre: [f32; 3], voxel: f32) -> f32 {
 
 #[test]
 fn smooth_union_neck_grows_with_the_blend_radius() {
-    let scene = futurist::scene::load_slice(&glb(&[moving_sphere(0.1, &[(0.0, [0.0; 3]), (1.0, [0.17, 0.0, 0.0])])]), None).unwrap();
-    let run = |blend: f32| sculpt(&scene, &Settings { technique: temporal(2), blend, detail: Detail::Resolution(250), ..Settings::default() }).unwrap();
+    let scene = futurist::scene::load_slice(
+        &glb(&[moving_sphere(
+            0.1,
+            &[(0.0, [0.0; 3]), (1.0, [0.17, 0.0, 0.0])],
+        )]),
+        None,
+    )
+    .unwrap();
+    let run = |blend: f32| {
+        sculpt(
+            &scene,
+            &Settings {
+                technique: temporal(2),
+                blend,
+                detail: Detail::Resolution(250),
+                ..Settings::default()
+            },
+        )
+        .unwrap()
+    };
     let sharp = run(0.0);
-    let zero = sculpt(&scene, &Settings { technique: temporal(2), detail: Detail::Resolution(250), ..Settings::default() }).unwrap();
-    assert!((sharp.report.mesh.volume - zero.report.mesh.volume).abs() / zero.report.mesh.volume < 0.005);
+    let zero = sculpt(
+        &scene,
+        &Settings {
+            technique: temporal(2),
+            detail: Detail::Resolution(250),
+            ..Settings::default()
+        },
+    )
+    .unwrap();
+    assert!(
+        (sharp.report.mesh.volume - zero.report.mesh.volume).abs() / zero.report.mesh.volume
+            < 0.005
+    );
     let (lo, hi) = (sharp.report.mesh.bbox_min, sharp.report.mesh.bbox_max);
     let mid = 0.5 * (lo[0] + hi[0]);
     let centre = [mid, 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])];
@@ -75,25 +158,52 @@ fn smooth_union_neck_grows_with_the_blend_radius() {
     // Sharp neck: sqrt(r^2 - (d/2)^2), r and d in mm.
     let k = 100.0 / 0.37;
     let want = ((0.1f32 * k).powi(2) - (0.085f32 * k).powi(2)).sqrt();
-    assert!((necks[0] - want).abs() < 2.0 * v, "sharp neck {} vs {want}", necks[0]);
+    assert!(
+        (necks[0] - want).abs() < 2.0 * v,
+        "sharp neck {} vs {want}",
+        necks[0]
+    );
     for blend in [3.0f32, 6.0] {
         let s = run(blend);
         assert!(s.report.mesh.printable(), "{:?}", s.report.mesh.failure());
         necks.push(neck(&s.mesh, mid, centre, v));
     }
-    assert!(necks[0] < necks[1] && necks[1] < necks[2], "necks {necks:?}");
+    assert!(
+        necks[0] < necks[1] && necks[1] < necks[2],
+        "necks {necks:?}"
+    );
 }
 
 fn cube(lo: [f32; 3], hi: [f32; 3]) -> TriMesh {
-    let shape = Shape::cuboid([0.5 * (hi[0] - lo[0]), 0.5 * (hi[1] - lo[1]), 0.5 * (hi[2] - lo[2])]);
-    let c = [0.5 * (lo[0] + hi[0]), 0.5 * (lo[1] + hi[1]), 0.5 * (lo[2] + hi[2])];
+    let shape = Shape::cuboid([
+        0.5 * (hi[0] - lo[0]),
+        0.5 * (hi[1] - lo[1]),
+        0.5 * (hi[2] - lo[2]),
+    ]);
+    let c = [
+        0.5 * (lo[0] + hi[0]),
+        0.5 * (lo[1] + hi[1]),
+        0.5 * (lo[2] + hi[2]),
+    ];
     TriMesh {
-        positions: shape.positions.iter().map(|p| [p[0] + c[0], p[1] + c[1], p[2] + c[2]]).collect(),
-        triangles: shape.indices.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
+        positions: shape
+            .positions
+            .iter()
+            .map(|p| [p[0] + c[0], p[1] + c[1], p[2] + c[2]])
+            .collect(),
+        triangles: shape
+            .indices
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+            .collect(),
     }
 }
 
-fn run_check(dir: &std::path::Path, name: &str, mesh: &TriMesh) -> (Option<i32>, serde_json::Value) {
+fn run_check(
+    dir: &std::path::Path,
+    name: &str,
+    mesh: &TriMesh,
+) -> (Option<i32>, serde_json::Value) {
     let p = dir.join(name);
     std::fs::write(&p, MeshFormat::Stl.bytes(mesh)).unwrap();
     let o = futurist(&["check", p.to_str().unwrap(), "--json"]);
@@ -115,12 +225,16 @@ fn check_reports_each_known_fault() {
     flipped.triangles.iter_mut().for_each(|t| t.swap(1, 2));
     let (code, r) = run_check(dir.path(), "flipped.stl", &flipped);
     assert_eq!(code, Some(1));
-    assert!(r["problems"][0].as_str().unwrap().contains("outward"), "{r}");
+    assert!(
+        r["problems"][0].as_str().unwrap().contains("outward"),
+        "{r}"
+    );
     let mut two = good.clone();
     let other = cube([10.0; 3], [30.0; 3]);
     let n = two.positions.len() as u32;
     two.positions.extend(other.positions);
-    two.triangles.extend(other.triangles.iter().map(|t| t.map(|v| v + n)));
+    two.triangles
+        .extend(other.triangles.iter().map(|t| t.map(|v| v + n)));
     let (code, r) = run_check(dir.path(), "overlap.stl", &two);
     assert_eq!(code, Some(1));
     assert!(r["self_intersections"].as_u64().unwrap() > 0, "{r}");
@@ -130,7 +244,12 @@ fn check_reports_each_known_fault() {
     let t = r["thinnest_wall"].as_f64().unwrap();
     assert!(t < 0.8 && t > 0.05, "plate reported {t} mm");
     // The bed.
-    let o = futurist(&["check", dir.path().join("good.stl").to_str().unwrap(), "--bed", "10x10x10"]);
+    let o = futurist(&[
+        "check",
+        dir.path().join("good.stl").to_str().unwrap(),
+        "--bed",
+        "10x10x10",
+    ]);
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stdout).contains("does not fit"));
 }
@@ -140,9 +259,35 @@ fn futurist_outputs_pass_check() {
     let man = futurist::scene::load_path(&data("CesiumMan/CesiumMan.glb")).unwrap();
     let fox = futurist::scene::load_path(&data("Fox/Fox.glb")).unwrap();
     let cases = [
-        (&man, Settings { technique: temporal(8), ..Settings::default() }),
-        (&man, Settings { technique: temporal(6), differentiate: Some(futurist::compose::Differentiate { gap: 0.5, ..Default::default() }), ..Settings::default() }),
-        (&fox, Settings { clip: Some("Walk".into()), technique: Technique::Exploded(futurist::technique::exploded::Settings { copies: 3, ..Default::default() }), ..Settings::default() }),
+        (
+            &man,
+            Settings {
+                technique: temporal(8),
+                ..Settings::default()
+            },
+        ),
+        (
+            &man,
+            Settings {
+                technique: temporal(6),
+                differentiate: Some(futurist::compose::Differentiate {
+                    gap: 0.5,
+                    ..Default::default()
+                }),
+                ..Settings::default()
+            },
+        ),
+        (
+            &fox,
+            Settings {
+                clip: Some("Walk".into()),
+                technique: Technique::Exploded(futurist::technique::exploded::Settings {
+                    copies: 3,
+                    ..Default::default()
+                }),
+                ..Settings::default()
+            },
+        ),
     ];
     for (i, (scene, settings)) in cases.into_iter().enumerate() {
         let s = sculpt(scene, &settings).unwrap();
@@ -151,7 +296,10 @@ fn futurist_outputs_pass_check() {
         let again = print_check(&s.mesh, None, &PrintSettings::default()).unwrap();
         assert_eq!(again.problems, s.report.print.problems);
         for p in &again.problems {
-            assert!(s.report.warnings.contains(p), "problem {p:?} was not warned about");
+            assert!(
+                s.report.warnings.contains(p),
+                "problem {p:?} was not warned about"
+            );
         }
         if i == 0 {
             // Whole overlapping copies: walls thickened where needed, nothing left thin.
@@ -163,8 +311,23 @@ fn futurist_outputs_pass_check() {
 #[test]
 fn every_format_round_trips() {
     let dir = tempfile::tempdir().unwrap();
-    let scene = futurist::scene::load_slice(&glb(&[moving_sphere(0.1, &[(0.0, [0.0; 3]), (1.0, [0.5, 0.0, 0.0])])]), None).unwrap();
-    let s = sculpt(&scene, &Settings { technique: temporal(3), detail: Detail::Resolution(120), ..Settings::default() }).unwrap();
+    let scene = futurist::scene::load_slice(
+        &glb(&[moving_sphere(
+            0.1,
+            &[(0.0, [0.0; 3]), (1.0, [0.5, 0.0, 0.0])],
+        )]),
+        None,
+    )
+    .unwrap();
+    let s = sculpt(
+        &scene,
+        &Settings {
+            technique: temporal(3),
+            detail: Detail::Resolution(120),
+            ..Settings::default()
+        },
+    )
+    .unwrap();
     let m = &s.report.mesh;
     for ext in ["stl", "3mf", "obj", "ply"] {
         let p = dir.path().join(format!("x.{ext}"));
@@ -172,7 +335,12 @@ fn every_format_round_trips() {
         let back = check(&read_mesh(&p).unwrap());
         assert!(back.printable(), "{ext}");
         assert_eq!(back.triangles, m.triangles, "{ext}");
-        assert!((back.volume - m.volume).abs() < 1e-4 * m.volume, "{ext}: {} vs {}", back.volume, m.volume);
+        assert!(
+            (back.volume - m.volume).abs() < 1e-4 * m.volume,
+            "{ext}: {} vs {}",
+            back.volume,
+            m.volume
+        );
     }
     // 3MF declares millimetres.
     let bytes = std::fs::read(dir.path().join("x.3mf")).unwrap();
@@ -181,7 +349,9 @@ fn every_format_round_trips() {
     assert!(z);
     for (name, data) in unzip_entries(&bytes) {
         if name.ends_with(".model") {
-            found = String::from_utf8(data).unwrap().contains("unit=\"millimeter\"");
+            found = String::from_utf8(data)
+                .unwrap()
+                .contains("unit=\"millimeter\"");
         }
     }
     assert!(found, "3MF model does not declare millimetres");
@@ -190,7 +360,16 @@ fn every_format_round_trips() {
     s.write(&glb_path).unwrap();
     let back = futurist::scene::load_path(&glb_path).unwrap();
     assert_eq!(back.meshes[0].triangles.len(), m.triangles);
-    let height_m = back.meshes[0].positions.iter().map(|p| p.y).fold(f32::MIN, f32::max) - back.meshes[0].positions.iter().map(|p| p.y).fold(f32::MAX, f32::min);
+    let height_m = back.meshes[0]
+        .positions
+        .iter()
+        .map(|p| p.y)
+        .fold(f32::MIN, f32::max)
+        - back.meshes[0]
+            .positions
+            .iter()
+            .map(|p| p.y)
+            .fold(f32::MAX, f32::min);
     assert!((height_m * 1000.0 - (m.bbox_max[2] - m.bbox_min[2])).abs() < 0.01);
     assert!(gltf::Gltf::from_slice(&std::fs::read(&glb_path).unwrap()).is_ok());
 }
@@ -201,12 +380,23 @@ fn unzip_entries(bytes: &[u8]) -> Vec<(String, Vec<u8>)> {
     let mut at = 0;
     while at + 30 <= bytes.len() && bytes[at..at + 4] == [0x50, 0x4b, 0x03, 0x04] {
         let u16_at = |a: usize| u16::from_le_bytes([bytes[a], bytes[a + 1]]) as usize;
-        let u32_at = |a: usize| u32::from_le_bytes([bytes[a], bytes[a + 1], bytes[a + 2], bytes[a + 3]]) as usize;
-        let (method, csize, nlen, xlen) = (u16_at(at + 8), u32_at(at + 18), u16_at(at + 26), u16_at(at + 28));
+        let u32_at = |a: usize| {
+            u32::from_le_bytes([bytes[a], bytes[a + 1], bytes[a + 2], bytes[a + 3]]) as usize
+        };
+        let (method, csize, nlen, xlen) = (
+            u16_at(at + 8),
+            u32_at(at + 18),
+            u16_at(at + 26),
+            u16_at(at + 28),
+        );
         let name = String::from_utf8_lossy(&bytes[at + 30..at + 30 + nlen]).into_owned();
         let data_at = at + 30 + nlen + xlen;
         let raw = &bytes[data_at..data_at + csize];
-        let data = if method == 8 { miniz_oxide::inflate::decompress_to_vec(raw).unwrap() } else { raw.to_vec() };
+        let data = if method == 8 {
+            miniz_oxide::inflate::decompress_to_vec(raw).unwrap()
+        } else {
+            raw.to_vec()
+        };
         out.push((name, data));
         at = data_at + csize;
     }
@@ -215,12 +405,43 @@ fn unzip_entries(bytes: &[u8]) -> Vec<(String, Vec<u8>)> {
 
 #[test]
 fn max_triangles_reduces_and_rechecks() {
-    let scene = futurist::scene::load_slice(&glb(&[moving_sphere(0.1, &[(0.0, [0.0; 3]), (1.0, [0.3, 0.0, 0.0])])]), None).unwrap();
-    let base = Settings { technique: temporal(3), detail: Detail::Resolution(200), ..Settings::default() };
+    let scene = futurist::scene::load_slice(
+        &glb(&[moving_sphere(
+            0.1,
+            &[(0.0, [0.0; 3]), (1.0, [0.3, 0.0, 0.0])],
+        )]),
+        None,
+    )
+    .unwrap();
+    let base = Settings {
+        technique: temporal(3),
+        detail: Detail::Resolution(200),
+        ..Settings::default()
+    };
     let full = sculpt(&scene, &base).unwrap().report.mesh.triangles;
-    let s = sculpt(&scene, &Settings { max_triangles: Some(full / 3), ..base.clone() }).unwrap();
-    assert!(s.report.mesh.triangles <= full / 3, "{} > {}", s.report.mesh.triangles, full / 3);
+    let s = sculpt(
+        &scene,
+        &Settings {
+            max_triangles: Some(full / 3),
+            ..base.clone()
+        },
+    )
+    .unwrap();
+    assert!(
+        s.report.mesh.triangles <= full / 3,
+        "{} > {}",
+        s.report.mesh.triangles,
+        full / 3
+    );
     assert!(s.report.mesh.printable() && s.report.adaptivity > 0.0);
-    let err = sculpt(&scene, &Settings { max_triangles: Some(10), ..base }).err().unwrap();
+    let err = sculpt(
+        &scene,
+        &Settings {
+            max_triangles: Some(10),
+            ..base
+        },
+    )
+    .err()
+    .unwrap();
     assert!(err.to_string().contains("--max-triangles"), "{err}");
 }

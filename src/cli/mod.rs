@@ -1,12 +1,14 @@
 //! Commands: `inspect`, `sculpt`, `check`, `demo`. Exit codes: 0 ok, 1 failure, 2 usage.
 
+mod batch;
 mod demo;
 mod inspect;
+mod recipe;
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use clap::{Parser, Subcommand, ValueEnum};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
 use futurist::compose::{Differentiate, KeepWhole, Strategy};
 use futurist::mesh::check::MeshReport;
 use futurist::sculpt::{self, Detail, OpenParts, PartsMode, Settings, Technique};
@@ -48,7 +50,9 @@ enum Command {
     )]
     Sculpt(Box<SculptArgs>),
     /// Check that a mesh is printable: closed, manifold, outward, no crossings, walls, bed.
-    #[command(after_help = "Exit 0 only when every check passes.\n\nExample:\n  futurist check walk.3mf --min-wall 0.8 --bed 220x220x250 --json")]
+    #[command(
+        after_help = "Exit 0 only when every check passes.\n\nExample:\n  futurist check walk.3mf --min-wall 0.8 --bed 220x220x250 --json"
+    )]
     Check {
         /// An STL, 3MF, OBJ or PLY file.
         input: PathBuf,
@@ -62,6 +66,52 @@ enum Command {
         #[arg(long)]
         bed: Option<String>,
     },
+    /// Run many sculptures from a TOML job file, each with a manifest.
+    #[command(
+        after_help = "Job file:\n  [base]\n  input = \"walk.glb\"\n  technique = \"exploded\"\n  [sweep]\n  seed = [1, 2, 3]\n  [[job]]\n  name = \"walk\"\n  output = \"out/{name}-{seed}.stl\"\n\nExample:\n  futurist batch jobs.toml --jobs 2 --resume --shard 1/4"
+    )]
+    Batch {
+        /// The job file.
+        jobs_file: PathBuf,
+        /// Jobs to run at once (OpenVDB already uses every core within a job).
+        #[arg(long, default_value_t = 1)]
+        jobs: usize,
+        /// Skip jobs whose manifest matches (same input, recipe, versions and outputs).
+        #[arg(long)]
+        resume: bool,
+        /// Run every N-th job, starting at the I-th (1-based): I/N.
+        #[arg(long, value_name = "I/N")]
+        shard: Option<String>,
+        /// A JSON summary on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Render a preview picture of a mesh (STL, 3MF, OBJ, PLY).
+    #[command(after_help = "Example:\n  futurist render walk.stl -o walk.png --turntable 8")]
+    Render {
+        /// A mesh file.
+        input: PathBuf,
+        /// The picture (PNG); with --turntable, numbered (walk_01.png, ...).
+        #[arg(short, long)]
+        output: PathBuf,
+        /// N views around the object instead of one.
+        #[arg(long, value_name = "N")]
+        turntable: Option<u32>,
+        /// Picture size in pixels.
+        #[arg(long, default_value_t = 800)]
+        pixels: u32,
+    },
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
+    #[command(
+        after_help = "Example:\n  futurist completions bash > /etc/bash_completion.d/futurist"
+    )]
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
+    /// Print the manual page (roff).
+    #[command(after_help = "Example:\n  futurist man > futurist.1 && man ./futurist.1")]
+    Man,
     /// Write example sculptures from built-in animations (no input needed).
     #[command(after_help = "Example:\n  futurist demo --out demo-out")]
     Demo {
@@ -122,10 +172,23 @@ enum StrategyArg {
 #[derive(clap::Args)]
 struct SculptArgs {
     /// A .glb or .gltf file.
-    input: PathBuf,
-    /// Output file(s): .stl (binary, mm) or .vdb (level set). Repeatable.
+    #[arg(value_name = "INPUT", required_unless_present = "input_flag")]
+    input_pos: Option<PathBuf>,
+    /// The input, as a recipe gives it (same as the positional INPUT).
+    #[arg(long = "input", hide = true, value_name = "FILE")]
+    input_flag: Option<PathBuf>,
+    /// Output file(s): .stl, .3mf, .obj, .ply, .glb (meshes) or .vdb (level set). Repeatable.
     #[arg(short, long = "output", required = true)]
     outputs: Vec<PathBuf>,
+    /// Read the choices from a TOML recipe (keys = long flag names); flags given here override it.
+    #[arg(long, value_name = "FILE.toml")]
+    recipe: Option<PathBuf>,
+    /// Write the choices used, as a recipe.
+    #[arg(long, value_name = "FILE.toml")]
+    save_recipe: Option<PathBuf>,
+    /// Print the report as JSON on stdout (instead of the summary lines).
+    #[arg(long)]
+    json: bool,
     /// Technique.
     #[arg(long, value_enum, default_value = "temporal")]
     technique: TechniqueArg,
@@ -257,12 +320,22 @@ struct SculptArgs {
     /// Write a preview picture of the sculpture.
     #[arg(long, value_name = "FILE.png")]
     preview: Option<PathBuf>,
+    /// With --preview: N pictures around the sculpture (FILE_01.png, ...).
+    #[arg(long, value_name = "N", requires = "preview")]
+    turntable: Option<u32>,
     /// Write a JSON report (settings, stamps, mesh facts, timings).
     #[arg(long, value_name = "FILE.json")]
     report: Option<PathBuf>,
 }
 
 impl SculptArgs {
+    fn input(&self) -> &Path {
+        self.input_pos
+            .as_deref()
+            .or(self.input_flag.as_deref())
+            .unwrap_or(Path::new(""))
+    }
+
     fn settings(&self) -> Result<Settings> {
         let steps = match (self.count, self.every) {
             (_, Some(s)) => Steps::Every(s),
@@ -275,7 +348,11 @@ impl SculptArgs {
             base: self.base.then_some(self.base_thickness),
             print: futurist::print::PrintSettings {
                 min_wall: self.min_wall,
-                bed: self.bed.as_deref().map(futurist::print::parse_bed).transpose()?,
+                bed: self
+                    .bed
+                    .as_deref()
+                    .map(futurist::print::parse_bed)
+                    .transpose()?,
             },
             thicken: !self.keep_thin,
             max_triangles: self.max_triangles,
@@ -356,13 +433,43 @@ impl SculptArgs {
 
 /// Runs the CLI; returns the process exit code.
 pub fn run() -> i32 {
-    let cli = match Cli::try_parse() {
+    // Ctrl-C: remove half-written temporary files, then exit 130.
+    let _ = ctrlc::set_handler(|| {
+        futurist::mesh::export::remove_temporary_files();
+        eprintln!("futurist: interrupted; no partial output was left");
+        std::process::exit(130);
+    });
+    let argv = match recipe::expand(std::env::args().collect()) {
+        Ok(a) => a,
+        Err(e) => {
+            eprintln!("futurist: error: {}", format!("{e:#}").replace('\n', " "));
+            return 1;
+        }
+    };
+    let command = Cli::command().mut_subcommand("sculpt", |c| c.args_override_self(true));
+    let parsed = command
+        .try_get_matches_from(&argv)
+        .and_then(|m| Cli::from_arg_matches(&m).map(|c| (c, m)));
+    let (cli, matches) = match parsed {
         Ok(c) => c,
         Err(e) => {
             let _ = e.print();
             return if e.use_stderr() { 2 } else { 0 };
         }
     };
+    if let (Command::Sculpt(args), Some(("sculpt", m))) = (&cli.command, matches.subcommand())
+        && let Some(path) = &args.save_recipe
+    {
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        let text = toml::to_string(&recipe::from_matches(m, &dir)).unwrap_or_default();
+        let header = "# futurist sculpt recipe: keys are the long flag names; paths are relative to this file's folder.\n";
+        if let Err(e) =
+            futurist::mesh::export::write_atomic(path, format!("{header}{text}").as_bytes())
+        {
+            eprintln!("futurist: error: {e}");
+            return 1;
+        }
+    }
     match dispatch(&cli) {
         Ok(code) => code,
         Err(e) => {
@@ -379,8 +486,46 @@ fn dispatch(cli: &Cli) -> Result<i32> {
             inspect::run(input, *json, matches!(parts, PartsArg::Joints))
         }
         Command::Sculpt(args) => sculpt_cmd(args, cli.quiet),
-        Command::Check { input, json, min_wall, bed } => check_cmd(input, *json, *min_wall, bed.as_deref()),
+        Command::Check {
+            input,
+            json,
+            min_wall,
+            bed,
+        } => check_cmd(input, *json, *min_wall, bed.as_deref()),
         Command::Demo { out } => demo::run(out, cli.quiet),
+        Command::Batch {
+            jobs_file,
+            jobs,
+            resume,
+            shard,
+            json,
+        } => batch::run(
+            jobs_file,
+            *jobs,
+            *resume,
+            shard.as_deref(),
+            *json,
+            cli.quiet,
+        ),
+        Command::Render {
+            input,
+            output,
+            turntable,
+            pixels,
+        } => render_cmd(input, output, *turntable, *pixels, cli.quiet),
+        Command::Completions { shell } => {
+            clap_complete::generate(
+                *shell,
+                &mut Cli::command(),
+                "futurist",
+                &mut std::io::stdout(),
+            );
+            Ok(0)
+        }
+        Command::Man => {
+            clap_mangen::Man::new(Cli::command()).render(&mut std::io::stdout())?;
+            Ok(0)
+        }
     }
 }
 
@@ -424,9 +569,9 @@ pub(crate) fn check_outputs(input: &Path, outputs: &[PathBuf]) -> Result<()> {
 }
 
 fn sculpt_cmd(args: &SculptArgs, quiet: bool) -> Result<i32> {
-    check_outputs(&args.input, &args.outputs)?;
+    check_outputs(&args.input(), &args.outputs)?;
     for side in [&args.report, &args.preview].into_iter().flatten() {
-        futurist::mesh::export::refuse_overwriting(side, &args.input)?;
+        futurist::mesh::export::refuse_overwriting(side, &args.input())?;
         if args.outputs.contains(side) {
             bail!(
                 "{} is given both as an output and as a report or preview",
@@ -434,7 +579,7 @@ fn sculpt_cmd(args: &SculptArgs, quiet: bool) -> Result<i32> {
             );
         }
     }
-    let scene = futurist::scene::load_path(&args.input)?;
+    let scene = futurist::scene::load_path(&args.input())?;
     let settings = args.settings()?;
     if args.sequence {
         let Technique::Elastic(e) = settings.technique else {
@@ -525,17 +670,26 @@ fn write_sculpture(
         sculpture
             .write(o)
             .with_context(|| format!("writing {}", o.display()))?;
-        if !quiet {
+        if !quiet && !args.json {
             println!("wrote {}: {}", o.display(), describe(&rep.mesh));
         }
     }
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({
+                "input": args.input().display().to_string(),
+                "outputs": outputs,
+                "report": rep,
+            }))?
+        );
+    }
     if let Some(p) = preview {
-        let image = futurist::render::render(&sculpture.mesh, &futurist::render::View::default())?;
-        futurist::mesh::export::write_atomic(p, &image.png_bytes()?)?;
+        write_pictures(&sculpture.mesh, p, args.turntable, 800)?;
     }
     if let Some(r) = report {
         let json = serde_json::to_vec_pretty(&serde_json::json!({
-            "input": args.input.display().to_string(),
+            "input": args.input().display().to_string(),
             "outputs": outputs.iter().map(|o| o.display().to_string()).collect::<Vec<_>>(),
             "report": rep,
         }))?;
@@ -544,11 +698,79 @@ fn write_sculpture(
     Ok(())
 }
 
+/// One picture, or `n` around the object numbered `stem_01.png`, ...
+fn write_pictures(
+    mesh: &futurist::mesh::TriMesh,
+    path: &Path,
+    turntable: Option<u32>,
+    pixels: u32,
+) -> Result<()> {
+    use futurist::render::{View, render};
+    match turntable {
+        None => futurist::mesh::export::write_atomic(
+            path,
+            &render(
+                mesh,
+                &View {
+                    pixels,
+                    ..View::default()
+                },
+            )?
+            .png_bytes()?,
+        )?,
+        Some(0) => bail!("--turntable needs at least 1 view"),
+        Some(n) => {
+            for k in 0..n {
+                let view = View {
+                    pixels,
+                    azimuth: View::default().azimuth + 360.0 * k as f32 / n as f32,
+                    ..View::default()
+                };
+                let stem = path
+                    .file_stem()
+                    .map(|s| s.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                let p = path.with_file_name(format!("{stem}_{:02}.png", k + 1));
+                futurist::mesh::export::write_atomic(&p, &render(mesh, &view)?.png_bytes()?)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn render_cmd(
+    input: &Path,
+    output: &Path,
+    turntable: Option<u32>,
+    pixels: u32,
+    quiet: bool,
+) -> Result<i32> {
+    if output
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+        != Some("png")
+    {
+        bail!("{}: the picture must be a .png", output.display());
+    }
+    futurist::mesh::export::refuse_overwriting(output, input)?;
+    let mesh = futurist::mesh::formats::read_mesh(input)?;
+    write_pictures(&mesh, output, turntable, pixels)?;
+    if !quiet {
+        println!("rendered {} -> {}", input.display(), output.display());
+    }
+    Ok(0)
+}
+
 fn check_cmd(input: &Path, json: bool, min_wall: f32, bed: Option<&str>) -> Result<i32> {
     if !(min_wall.is_finite() && min_wall >= 0.0) {
         bail!("--min-wall must be zero or positive, got {min_wall}");
     }
-    let settings = futurist::print::PrintSettings { min_wall, bed: bed.map(futurist::print::parse_bed).transpose()? };
+    let settings = futurist::print::PrintSettings {
+        min_wall,
+        bed: bed.map(futurist::print::parse_bed).transpose()?,
+    };
     let mesh = futurist::mesh::formats::read_mesh(input)?;
     let r = futurist::print::print_check(&mesh, None, &settings)?;
     if json {
@@ -558,7 +780,14 @@ fn check_cmd(input: &Path, json: bool, min_wall: f32, bed: Option<&str>) -> Resu
         for p in &r.problems {
             println!("  problem: {p}");
         }
-        println!("  {}", if r.printable() { "printable" } else { "NOT printable" });
+        println!(
+            "  {}",
+            if r.printable() {
+                "printable"
+            } else {
+                "NOT printable"
+            }
+        );
     }
     Ok(if r.printable() { 0 } else { 1 })
 }

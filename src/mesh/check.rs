@@ -140,7 +140,11 @@ pub fn shells(mesh: &TriMesh) -> Vec<Shell> {
 /// that list (`u32::MAX` for vertices no triangle uses).
 pub fn vertex_shells(mesh: &TriMesh) -> (Vec<Shell>, Vec<u32>) {
     let n = mesh.positions.len();
-    let valid: Vec<bool> = mesh.triangles.iter().map(|t| t.iter().all(|&v| (v as usize) < n)).collect();
+    let valid: Vec<bool> = mesh
+        .triangles
+        .iter()
+        .map(|t| t.iter().all(|&v| (v as usize) < n))
+        .collect();
     let list = shells_of(mesh, &valid);
     let mut parent: Vec<u32> = (0..n as u32).collect();
     union_triangles(mesh, &valid, &mut parent);

@@ -40,12 +40,28 @@ fn temp_path(path: &Path) -> PathBuf {
     path.with_file_name(format!(".{name}.{}.tmp{ext}", std::process::id()))
 }
 
+/// Temporary files being written right now (for [`remove_temporary_files`]).
+static IN_FLIGHT: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// Removes every temporary file a write in progress has made: call it from
+/// an interrupt handler before exiting, so Ctrl-C leaves no partial output.
+pub fn remove_temporary_files() {
+    if let Ok(list) = IN_FLIGHT.lock() {
+        for p in list.iter() {
+            let _ = std::fs::remove_file(p);
+        }
+    }
+}
+
 /// Writes a file atomically with `fill`, which writes to the temporary path.
 ///
 /// # Errors
 /// Whatever `fill` or the file system reports; the temporary file is removed.
 pub fn write_atomic_with(path: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
     let tmp = temp_path(path);
+    if let Ok(mut l) = IN_FLIGHT.lock() {
+        l.push(tmp.clone());
+    }
     let result = fill(&tmp).and_then(|()| {
         let f = std::fs::File::open(&tmp).map_err(|e| Error::io(&tmp, e))?;
         f.sync_all().map_err(|e| Error::io(&tmp, e))?;
@@ -53,6 +69,9 @@ pub fn write_atomic_with(path: &Path, fill: impl FnOnce(&Path) -> Result<()>) ->
     });
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);
+    }
+    if let Ok(mut l) = IN_FLIGHT.lock() {
+        l.retain(|p| p != &tmp);
     }
     result
 }

@@ -58,7 +58,8 @@ impl MeshFormat {
 /// Unknown extension, unreadable or malformed file.
 pub fn read_mesh(path: &Path) -> Result<TriMesh> {
     let bad = |m: String| Error::Invalid(format!("{}: {m}", path.display()));
-    let format = MeshFormat::from_path(path).ok_or_else(|| bad("unknown mesh format (use .stl, .3mf, .obj or .ply)".into()))?;
+    let format = MeshFormat::from_path(path)
+        .ok_or_else(|| bad("unknown mesh format (use .stl, .3mf, .obj or .ply)".into()))?;
     if format == MeshFormat::Stl {
         return super::export::read_stl(path);
     }
@@ -67,11 +68,21 @@ pub fn read_mesh(path: &Path) -> Result<TriMesh> {
         MeshFormat::ThreeMf => parse_3mf(&bytes).map_err(bad)?,
         MeshFormat::Obj => parse_obj(&bytes).map_err(bad)?,
         MeshFormat::Ply => parse_ply(&bytes).map_err(bad)?,
-        MeshFormat::Glb => return Err(bad("reading GLB meshes back is not supported by check; use futurist inspect".into())),
+        MeshFormat::Glb => {
+            return Err(bad(
+                "reading GLB meshes back is not supported by check; use futurist inspect".into(),
+            ));
+        }
         MeshFormat::Stl => unreachable!("handled above"),
     };
-    if let Some(t) = triangles.iter().find(|t| t.iter().any(|&i| i as usize >= positions.len())) {
-        return Err(bad(format!("face {t:?} refers past the {} vertices", positions.len())));
+    if let Some(t) = triangles
+        .iter()
+        .find(|t| t.iter().any(|&i| i as usize >= positions.len()))
+    {
+        return Err(bad(format!(
+            "face {t:?} refers past the {} vertices",
+            positions.len()
+        )));
     }
     Ok(TriMesh::welded(&positions, &triangles))
 }
@@ -96,7 +107,11 @@ fn parse_obj(bytes: &[u8]) -> std::result::Result<(Vec<[f32; 3]>, Vec<[u32; 3]>)
         let mut w = line.split_whitespace();
         match w.next() {
             Some("v") => {
-                let c: Vec<f32> = w.take(3).map(str::parse).collect::<std::result::Result<_, _>>().map_err(|e| format!("line {}: {e}", n + 1))?;
+                let c: Vec<f32> = w
+                    .take(3)
+                    .map(str::parse)
+                    .collect::<std::result::Result<_, _>>()
+                    .map_err(|e| format!("line {}: {e}", n + 1))?;
                 if c.len() != 3 {
                     return Err(format!("line {}: vertex needs x y z", n + 1));
                 }
@@ -105,7 +120,12 @@ fn parse_obj(bytes: &[u8]) -> std::result::Result<(Vec<[f32; 3]>, Vec<[u32; 3]>)
             Some("f") => {
                 let idx: Vec<u32> = w
                     .map(|tok| {
-                        let i: i64 = tok.split('/').next().unwrap_or("").parse().map_err(|e| format!("line {}: {e}", n + 1))?;
+                        let i: i64 = tok
+                            .split('/')
+                            .next()
+                            .unwrap_or("")
+                            .parse()
+                            .map_err(|e| format!("line {}: {e}", n + 1))?;
                         let i = if i < 0 { v.len() as i64 + i } else { i - 1 };
                         u32::try_from(i).map_err(|_| format!("line {}: bad index {tok}", n + 1))
                     })
@@ -142,7 +162,11 @@ fn ply_bytes(mesh: &TriMesh) -> Vec<u8> {
 }
 
 fn parse_ply(bytes: &[u8]) -> std::result::Result<(Vec<[f32; 3]>, Vec<[u32; 3]>), String> {
-    let end = bytes.windows(11).position(|w| w == b"end_header\n").ok_or("PLY without end_header")? + 11;
+    let end = bytes
+        .windows(11)
+        .position(|w| w == b"end_header\n")
+        .ok_or("PLY without end_header")?
+        + 11;
     let header = std::str::from_utf8(&bytes[..end]).map_err(|_| "PLY header is not text")?;
     let (mut nv, mut nf, mut binary) = (0usize, 0usize, false);
     let mut vertex_props = 0usize;
@@ -160,7 +184,9 @@ fn parse_ply(bytes: &[u8]) -> std::result::Result<(Vec<[f32; 3]>, Vec<[u32; 3]>)
                 in_vertex = false;
             }
             ["property", "float", ..] if in_vertex => vertex_props += 1,
-            ["property", t, ..] if in_vertex && *t != "float" => return Err(format!("PLY vertex property type {t} is not supported")),
+            ["property", t, ..] if in_vertex && *t != "float" => {
+                return Err(format!("PLY vertex property type {t} is not supported"));
+            }
             _ => {}
         }
     }
@@ -171,8 +197,15 @@ fn parse_ply(bytes: &[u8]) -> std::result::Result<(Vec<[f32; 3]>, Vec<[u32; 3]>)
     if binary {
         let body = &bytes[end..];
         let mut at = 0usize;
-        let need = |at: usize, n: usize| if at + n <= body.len() { Ok(()) } else { Err("PLY body is truncated".to_string()) };
-        let rd = |at: usize| f32::from_le_bytes([body[at], body[at + 1], body[at + 2], body[at + 3]]);
+        let need = |at: usize, n: usize| {
+            if at + n <= body.len() {
+                Ok(())
+            } else {
+                Err("PLY body is truncated".to_string())
+            }
+        };
+        let rd =
+            |at: usize| f32::from_le_bytes([body[at], body[at + 1], body[at + 2], body[at + 3]]);
         for _ in 0..nv {
             need(at, 4 * vertex_props)?;
             v.push([rd(at), rd(at + 4), rd(at + 8)]);
@@ -183,7 +216,16 @@ fn parse_ply(bytes: &[u8]) -> std::result::Result<(Vec<[f32; 3]>, Vec<[u32; 3]>)
             let k = body[at] as usize;
             at += 1;
             need(at, 4 * k)?;
-            let idx: Vec<u32> = (0..k).map(|j| u32::from_le_bytes([body[at + 4 * j], body[at + 4 * j + 1], body[at + 4 * j + 2], body[at + 4 * j + 3]])).collect();
+            let idx: Vec<u32> = (0..k)
+                .map(|j| {
+                    u32::from_le_bytes([
+                        body[at + 4 * j],
+                        body[at + 4 * j + 1],
+                        body[at + 4 * j + 2],
+                        body[at + 4 * j + 3],
+                    ])
+                })
+                .collect();
             at += 4 * k;
             for j in 2..k {
                 f.push([idx[0], idx[j - 1], idx[j]]);
@@ -193,11 +235,25 @@ fn parse_ply(bytes: &[u8]) -> std::result::Result<(Vec<[f32; 3]>, Vec<[u32; 3]>)
         let text = std::str::from_utf8(&bytes[end..]).map_err(|_| "PLY body is not text")?;
         let mut lines = text.lines();
         for _ in 0..nv {
-            let c: Vec<f32> = lines.next().ok_or("PLY truncated")?.split_whitespace().take(3).map(str::parse).collect::<std::result::Result<_, _>>().map_err(|_| "bad PLY vertex")?;
+            let c: Vec<f32> = lines
+                .next()
+                .ok_or("PLY truncated")?
+                .split_whitespace()
+                .take(3)
+                .map(str::parse)
+                .collect::<std::result::Result<_, _>>()
+                .map_err(|_| "bad PLY vertex")?;
             v.push([c[0], c[1], c[2]]);
         }
         for _ in 0..nf {
-            let idx: Vec<u32> = lines.next().ok_or("PLY truncated")?.split_whitespace().skip(1).map(str::parse).collect::<std::result::Result<_, _>>().map_err(|_| "bad PLY face")?;
+            let idx: Vec<u32> = lines
+                .next()
+                .ok_or("PLY truncated")?
+                .split_whitespace()
+                .skip(1)
+                .map(str::parse)
+                .collect::<std::result::Result<_, _>>()
+                .map_err(|_| "bad PLY face")?;
             for j in 2..idx.len() {
                 f.push([idx[0], idx[j - 1], idx[j]]);
             }
@@ -212,11 +268,17 @@ fn crc32(data: &[u8]) -> u32 {
     for (i, e) in table.iter_mut().enumerate() {
         let mut c = i as u32;
         for _ in 0..8 {
-            c = if c & 1 != 0 { 0xEDB8_8320 ^ (c >> 1) } else { c >> 1 };
+            c = if c & 1 != 0 {
+                0xEDB8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
         }
         *e = c;
     }
-    !data.iter().fold(!0u32, |c, &b| table[((c ^ u32::from(b)) & 0xFF) as usize] ^ (c >> 8))
+    !data.iter().fold(!0u32, |c, &b| {
+        table[((c ^ u32::from(b)) & 0xFF) as usize] ^ (c >> 8)
+    })
 }
 
 /// A ZIP archive of deflated entries with a fixed (1980) timestamp.
@@ -267,9 +329,22 @@ fn zip(entries: &[(&str, Vec<u8>)]) -> Vec<u8> {
 
 /// Entries of a ZIP archive (stored or deflated).
 fn unzip(bytes: &[u8]) -> std::result::Result<HashMap<String, Vec<u8>>, String> {
-    let u16_at = |a: usize| bytes.get(a..a + 2).map(|b| u16::from_le_bytes([b[0], b[1]]) as usize).ok_or("truncated ZIP");
-    let u32_at = |a: usize| bytes.get(a..a + 4).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize).ok_or("truncated ZIP");
-    let eocd = (0..bytes.len().saturating_sub(21)).rev().find(|&i| bytes[i..].starts_with(&[0x50, 0x4b, 0x05, 0x06])).ok_or("not a ZIP archive (3MF files are ZIP)")?;
+    let u16_at = |a: usize| {
+        bytes
+            .get(a..a + 2)
+            .map(|b| u16::from_le_bytes([b[0], b[1]]) as usize)
+            .ok_or("truncated ZIP")
+    };
+    let u32_at = |a: usize| {
+        bytes
+            .get(a..a + 4)
+            .map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize)
+            .ok_or("truncated ZIP")
+    };
+    let eocd = (0..bytes.len().saturating_sub(21))
+        .rev()
+        .find(|&i| bytes[i..].starts_with(&[0x50, 0x4b, 0x05, 0x06]))
+        .ok_or("not a ZIP archive (3MF files are ZIP)")?;
     let (count, mut at) = (u16_at(eocd + 10)?, u32_at(eocd + 16)?);
     let mut out = HashMap::new();
     for _ in 0..count {
@@ -277,14 +352,24 @@ fn unzip(bytes: &[u8]) -> std::result::Result<HashMap<String, Vec<u8>>, String> 
             return Err("bad ZIP central directory".into());
         }
         let (method, csize, usize_) = (u16_at(at + 10)?, u32_at(at + 20)?, u32_at(at + 24)?);
-        let (nlen, xlen, clen, local) = (u16_at(at + 28)?, u16_at(at + 30)?, u16_at(at + 32)?, u32_at(at + 42)?);
-        let name = String::from_utf8_lossy(bytes.get(at + 46..at + 46 + nlen).ok_or("truncated ZIP")?).into_owned();
+        let (nlen, xlen, clen, local) = (
+            u16_at(at + 28)?,
+            u16_at(at + 30)?,
+            u16_at(at + 32)?,
+            u32_at(at + 42)?,
+        );
+        let name =
+            String::from_utf8_lossy(bytes.get(at + 46..at + 46 + nlen).ok_or("truncated ZIP")?)
+                .into_owned();
         at += 46 + nlen + xlen + clen;
         let data_at = local + 30 + u16_at(local + 26)? + u16_at(local + 28)?;
-        let raw = bytes.get(data_at..data_at + csize).ok_or("truncated ZIP entry")?;
+        let raw = bytes
+            .get(data_at..data_at + csize)
+            .ok_or("truncated ZIP entry")?;
         let data = match method {
             0 => raw.to_vec(),
-            8 => miniz_oxide::inflate::decompress_to_vec_with_limit(raw, usize_.max(1) * 2 + 1024).map_err(|e| format!("bad deflate data in {name}: {e:?}"))?,
+            8 => miniz_oxide::inflate::decompress_to_vec_with_limit(raw, usize_.max(1) * 2 + 1024)
+                .map_err(|e| format!("bad deflate data in {name}: {e:?}"))?,
             m => return Err(format!("ZIP method {m} in {name} is not supported")),
         };
         out.insert(name, data);
@@ -294,19 +379,32 @@ fn unzip(bytes: &[u8]) -> std::result::Result<HashMap<String, Vec<u8>>, String> 
 
 fn three_mf_bytes(mesh: &TriMesh) -> Vec<u8> {
     use std::fmt::Write;
-    let mut model = String::with_capacity(mesh.positions.len() * 48 + mesh.triangles.len() * 40 + 512);
+    let mut model =
+        String::with_capacity(mesh.positions.len() * 48 + mesh.triangles.len() * 40 + 512);
     model.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<model unit=\"millimeter\" xml:lang=\"en-US\" xmlns=\"http://schemas.microsoft.com/3dmanufacturing/core/2015/02\">\n<metadata name=\"Application\">futurist</metadata>\n<resources>\n<object id=\"1\" type=\"model\">\n<mesh>\n<vertices>\n");
     for p in &mesh.positions {
-        let _ = writeln!(model, "<vertex x=\"{}\" y=\"{}\" z=\"{}\"/>", p[0], p[1], p[2]);
+        let _ = writeln!(
+            model,
+            "<vertex x=\"{}\" y=\"{}\" z=\"{}\"/>",
+            p[0], p[1], p[2]
+        );
     }
     model.push_str("</vertices>\n<triangles>\n");
     for t in &mesh.triangles {
-        let _ = writeln!(model, "<triangle v1=\"{}\" v2=\"{}\" v3=\"{}\"/>", t[0], t[1], t[2]);
+        let _ = writeln!(
+            model,
+            "<triangle v1=\"{}\" v2=\"{}\" v3=\"{}\"/>",
+            t[0], t[1], t[2]
+        );
     }
     model.push_str("</triangles>\n</mesh>\n</object>\n</resources>\n<build>\n<item objectid=\"1\"/>\n</build>\n</model>\n");
     let types = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Types xmlns=\"http://schemas.openxmlformats.org/package/2006/content-types\"><Default Extension=\"rels\" ContentType=\"application/vnd.openxmlformats-package.relationships+xml\"/><Default Extension=\"model\" ContentType=\"application/vnd.ms-package.3dmanufacturing-3dmodel+xml\"/></Types>\n";
     let rels = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Relationships xmlns=\"http://schemas.openxmlformats.org/package/2006/relationships\"><Relationship Target=\"/3D/3dmodel.model\" Id=\"rel0\" Type=\"http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel\"/></Relationships>\n";
-    zip(&[("[Content_Types].xml", types.as_bytes().to_vec()), ("_rels/.rels", rels.as_bytes().to_vec()), ("3D/3dmodel.model", model.into_bytes())])
+    zip(&[
+        ("[Content_Types].xml", types.as_bytes().to_vec()),
+        ("_rels/.rels", rels.as_bytes().to_vec()),
+        ("3D/3dmodel.model", model.into_bytes()),
+    ])
 }
 
 /// Attribute `name="..."` of an XML start tag.
@@ -324,7 +422,10 @@ fn parse_3mf(bytes: &[u8]) -> std::result::Result<(Vec<[f32; 3]>, Vec<[u32; 3]>)
         .min_by_key(|(n, _)| n.as_str())
         .ok_or("3MF without a .model part")?;
     let text = std::str::from_utf8(model).map_err(|_| format!("{name} is not UTF-8"))?;
-    let scale = match text.find("<model").and_then(|i| attr(&text[i..i + text[i..].find('>').unwrap_or(0)], "unit")) {
+    let scale = match text
+        .find("<model")
+        .and_then(|i| attr(&text[i..i + text[i..].find('>').unwrap_or(0)], "unit"))
+    {
         None | Some("millimeter") => 1.0,
         Some("micron") => 0.001,
         Some("centimeter") => 10.0,
@@ -339,10 +440,17 @@ fn parse_3mf(bytes: &[u8]) -> std::result::Result<(Vec<[f32; 3]>, Vec<[u32; 3]>)
         let tag = &text[i..end];
         let num = |n: &str| attr(tag, n).ok_or_else(|| format!("{tag}: no {n}"));
         if tag.starts_with("<vertex ") {
-            let c = |n: &str| -> std::result::Result<f32, String> { num(n)?.parse::<f32>().map(|x| x * scale).map_err(|e| e.to_string()) };
+            let c = |n: &str| -> std::result::Result<f32, String> {
+                num(n)?
+                    .parse::<f32>()
+                    .map(|x| x * scale)
+                    .map_err(|e| e.to_string())
+            };
             v.push([c("x")?, c("y")?, c("z")?]);
         } else if tag.starts_with("<triangle ") {
-            let c = |n: &str| -> std::result::Result<u32, String> { num(n)?.parse::<u32>().map_err(|e| e.to_string()) };
+            let c = |n: &str| -> std::result::Result<u32, String> {
+                num(n)?.parse::<u32>().map_err(|e| e.to_string())
+            };
             f.push([c("v1")?, c("v2")?, c("v3")?]);
         }
     }
@@ -355,13 +463,20 @@ fn glb_bytes(mesh: &TriMesh) -> Vec<u8> {
     let pos: Vec<Vec3> = mesh.positions.iter().map(|&p| to_gltf(p)).collect();
     let mut normals = vec![Vec3::ZERO; pos.len()];
     for t in &mesh.triangles {
-        let n = (pos[t[1] as usize] - pos[t[0] as usize]).cross(pos[t[2] as usize] - pos[t[0] as usize]);
+        let n = (pos[t[1] as usize] - pos[t[0] as usize])
+            .cross(pos[t[2] as usize] - pos[t[0] as usize]);
         for &i in t {
             normals[i as usize] += n;
         }
     }
-    let normals: Vec<Vec3> = normals.iter().map(|n| n.try_normalize().unwrap_or(Vec3::Y)).collect();
-    let (lo, hi) = pos.iter().fold((Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)), |(a, b), &p| (a.min(p), b.max(p)));
+    let normals: Vec<Vec3> = normals
+        .iter()
+        .map(|n| n.try_normalize().unwrap_or(Vec3::Y))
+        .collect();
+    let (lo, hi) = pos.iter().fold(
+        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+        |(a, b), &p| (a.min(p), b.max(p)),
+    );
     let mut bin: Vec<u8> = Vec::with_capacity(pos.len() * 24 + mesh.triangles.len() * 12);
     for p in &pos {
         bin.extend(p.to_array().iter().flat_map(|c| c.to_le_bytes()));
@@ -424,7 +539,10 @@ mod tests {
 
     #[test]
     fn zip_round_trips() {
-        let z = zip(&[("a.txt", b"hello hello hello".to_vec()), ("b/c", vec![7; 1000])]);
+        let z = zip(&[
+            ("a.txt", b"hello hello hello".to_vec()),
+            ("b/c", vec![7; 1000]),
+        ]);
         let m = unzip(&z).unwrap();
         assert_eq!(m["a.txt"], b"hello hello hello");
         assert_eq!(m["b/c"], vec![7; 1000]);

@@ -76,12 +76,20 @@ pub fn self_intersections(mesh: &TriMesh, limit: usize) -> usize {
             (a.min(b).min(c), a.max(b).max(c))
         })
         .collect();
-    let (lo, hi) = boxes.iter().fold((DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)), |(a, b), bx| (a.min(bx.0), b.max(bx.1)));
+    let (lo, hi) = boxes.iter().fold(
+        (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)),
+        |(a, b), bx| (a.min(bx.0), b.max(bx.1)),
+    );
     let extent = (hi - lo).max(DVec3::splat(1e-9));
     let mean_size = boxes.iter().map(|b| (b.1 - b.0).max_element()).sum::<f64>() / n as f64;
     let cell = mean_size.max(extent.max_element() / 512.0) * 1.5;
     let dims = (extent / cell).floor().as_uvec3() + glam::UVec3::ONE;
-    let cell_of = |q: DVec3| ((q - lo) / cell).floor().as_uvec3().min(dims - glam::UVec3::ONE);
+    let cell_of = |q: DVec3| {
+        ((q - lo) / cell)
+            .floor()
+            .as_uvec3()
+            .min(dims - glam::UVec3::ONE)
+    };
     // (cell, triangle) pairs, sorted by cell.
     let mut entries: Vec<(u64, u32)> = Vec::with_capacity(n * 2);
     for (ti, b) in boxes.iter().enumerate() {
@@ -89,7 +97,8 @@ pub fn self_intersections(mesh: &TriMesh, limit: usize) -> usize {
         for z in c0.z..=c1.z {
             for y in c0.y..=c1.y {
                 for x in c0.x..=c1.x {
-                    let key = (u64::from(z) * u64::from(dims.y) + u64::from(y)) * u64::from(dims.x) + u64::from(x);
+                    let key = (u64::from(z) * u64::from(dims.y) + u64::from(y)) * u64::from(dims.x)
+                        + u64::from(x);
                     entries.push((key, ti as u32));
                 }
             }
@@ -127,7 +136,9 @@ pub fn self_intersections(mesh: &TriMesh, limit: usize) -> usize {
                 }
                 // Count a pair only in the first cell both boxes share.
                 let first = cell_of(ba.0.max(bb.0));
-                let key = (u64::from(first.z) * u64::from(dims.y) + u64::from(first.y)) * u64::from(dims.x) + u64::from(first.x);
+                let key = (u64::from(first.z) * u64::from(dims.y) + u64::from(first.y))
+                    * u64::from(dims.x)
+                    + u64::from(first.x);
                 if key != cell_key {
                     continue;
                 }
@@ -146,7 +157,9 @@ mod tests {
 
     #[test]
     fn crossing_and_touching_triangles() {
-        let t = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| [DVec3::from(a), DVec3::from(b), DVec3::from(c)];
+        let t = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| {
+            [DVec3::from(a), DVec3::from(b), DVec3::from(c)]
+        };
         let flat = t([0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 2.0, 0.0]);
         let through = t([0.5, 0.5, -1.0], [0.5, 0.5, 1.0], [0.6, 0.4, 1.0]);
         assert!(triangles_intersect(flat, through));

@@ -196,9 +196,13 @@ impl LevelSet {
     pub fn rebuild(&self, isovalue: f32, half_width: f32) -> Result<Self> {
         check_half_width(half_width)?;
         if !isovalue.is_finite() {
-            return Err(Error::Invalid(format!("isovalue must be finite, got {isovalue}")));
+            return Err(Error::Invalid(format!(
+                "isovalue must be finite, got {isovalue}"
+            )));
         }
-        Ok(Self { grid: bridge::rebuild(&self.grid, isovalue, half_width)? })
+        Ok(Self {
+            grid: bridge::rebuild(&self.grid, isovalue, half_width)?,
+        })
     }
 
     /// `self = smooth_min(self, other)` with blend radius `radius` (world
@@ -211,7 +215,9 @@ impl LevelSet {
     pub fn smooth_union(&mut self, other: &LevelSet, radius: f32) -> Result<()> {
         self.check_compatible(other)?;
         if !(radius.is_finite() && radius >= 0.0) {
-            return Err(Error::Invalid(format!("blend radius must be zero or positive, got {radius}")));
+            return Err(Error::Invalid(format!(
+                "blend radius must be zero or positive, got {radius}"
+            )));
         }
         bridge::smooth_union(self.grid.pin_mut(), &other.grid, radius)?;
         Ok(())
@@ -226,30 +232,53 @@ impl LevelSet {
     /// A non-positive radius, or an OpenVDB exception.
     pub fn thin_wall_probe(&self, radius: f32) -> Result<Vec<([i32; 3], f32)>> {
         if !(radius.is_finite() && radius > 0.0) {
-            return Err(Error::Invalid(format!("wall probe radius must be positive, got {radius}")));
+            return Err(Error::Invalid(format!(
+                "wall probe radius must be positive, got {radius}"
+            )));
         }
         let (mut ijk, mut depth) = (Vec::new(), Vec::new());
         bridge::thin_wall_probe(&self.grid, radius, &mut ijk, &mut depth)?;
-        Ok(ijk.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).zip(depth).collect())
+        Ok(ijk
+            .chunks_exact(3)
+            .map(|c| [c[0], c[1], c[2]])
+            .zip(depth)
+            .collect())
     }
 
     /// A level set of the union of spheres (OpenVDB `ParticlesToLevelSet`).
     ///
     /// # Errors
     /// Mismatched lengths, non-finite or non-positive values, or an OpenVDB exception.
-    pub fn from_spheres(centres: &[[f32; 3]], radii: &[f32], voxel_size: f64, half_width: f32) -> Result<Self> {
+    pub fn from_spheres(
+        centres: &[[f32; 3]],
+        radii: &[f32],
+        voxel_size: f64,
+        half_width: f32,
+    ) -> Result<Self> {
         check_half_width(half_width)?;
         if centres.len() != radii.len() || centres.is_empty() {
-            return Err(Error::Invalid(format!("{} sphere centres for {} radii", centres.len(), radii.len())));
+            return Err(Error::Invalid(format!(
+                "{} sphere centres for {} radii",
+                centres.len(),
+                radii.len()
+            )));
         }
-        if centres.iter().flatten().any(|v| !v.is_finite()) || radii.iter().any(|r| !(r.is_finite() && *r > 0.0)) {
-            return Err(Error::Invalid("sphere centres must be finite and radii positive".into()));
+        if centres.iter().flatten().any(|v| !v.is_finite())
+            || radii.iter().any(|r| !(r.is_finite() && *r > 0.0))
+        {
+            return Err(Error::Invalid(
+                "sphere centres must be finite and radii positive".into(),
+            ));
         }
         if !(voxel_size.is_finite() && voxel_size > 0.0) {
-            return Err(Error::Invalid(format!("voxel size must be positive, got {voxel_size}")));
+            return Err(Error::Invalid(format!(
+                "voxel size must be positive, got {voxel_size}"
+            )));
         }
         let flat: Vec<f32> = centres.iter().flatten().copied().collect();
-        Ok(Self { grid: bridge::spheres_to_level_set(&flat, radii, voxel_size, half_width)? })
+        Ok(Self {
+            grid: bridge::spheres_to_level_set(&flat, radii, voxel_size, half_width)?,
+        })
     }
 
     /// `self = self ∪ other` (OpenVDB `csgUnion`); `other` is consumed.

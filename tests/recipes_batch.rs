@@ -1,0 +1,265 @@
+//! Recipes, batches, previews and the everyday CLI.
+
+mod common;
+
+use std::path::Path;
+
+use common::*;
+use futurist::synth::glb;
+
+fn ball(dir: &Path, name: &str, dx: f32) -> std::path::PathBuf {
+    let p = dir.join(name);
+    std::fs::write(
+        &p,
+        glb(&[moving_sphere(
+            0.1,
+            &[(0.0, [0.0; 3]), (1.0, [dx, 0.0, 0.0])],
+        )]),
+    )
+    .unwrap();
+    p
+}
+
+fn ok(args: &[&str]) -> std::process::Output {
+    let o = futurist(args);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+#[test]
+fn a_recipe_reproduces_the_flag_driven_result_and_save_recipe_round_trips() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let input = ball(d, "ball.glb", 0.6);
+    let a = d.join("a.stl");
+    let saved = d.join("saved.toml");
+    ok(&[
+        "sculpt",
+        input.to_str().unwrap(),
+        "-o",
+        a.to_str().unwrap(),
+        "--count",
+        "4",
+        "--resolution",
+        "120",
+        "--min-wall",
+        "0",
+        "--save-recipe",
+        saved.to_str().unwrap(),
+        "-q",
+    ]);
+    let text = std::fs::read_to_string(&saved).unwrap();
+    assert!(
+        text.contains("count = 4") && text.contains("resolution = 120"),
+        "{text}"
+    );
+    // The saved recipe, with a new output given on the command line (flags override).
+    let b = d.join("b.stl");
+    ok(&[
+        "sculpt",
+        "--recipe",
+        saved.to_str().unwrap(),
+        "-o",
+        b.to_str().unwrap(),
+        "-q",
+    ]);
+    assert_eq!(
+        std::fs::read(&a).unwrap(),
+        std::fs::read(&b).unwrap(),
+        "recipe did not reproduce the bytes"
+    );
+    // A hand-written recipe, relative paths from its folder, and an override.
+    let sub = d.join("r");
+    std::fs::create_dir(&sub).unwrap();
+    std::fs::write(sub.join("r.toml"), "input = \"../ball.glb\"\noutput = \"c.stl\"\ntechnique = \"temporal\"\ncount = 9\nresolution = 120\nmin_wall = 0\n").unwrap();
+    ok(&[
+        "sculpt",
+        "--recipe",
+        sub.join("r.toml").to_str().unwrap(),
+        "--count",
+        "4",
+        "-q",
+    ]);
+    assert_eq!(
+        std::fs::read(&a).unwrap(),
+        std::fs::read(sub.join("c.stl")).unwrap(),
+        "flags must override the recipe"
+    );
+    // Unknown keys are errors naming the key and its line.
+    std::fs::write(
+        sub.join("bad.toml"),
+        "input = \"../ball.glb\"\noutput = \"x.stl\"\n\ncuont = 3\n",
+    )
+    .unwrap();
+    let o = futurist(&["sculpt", "--recipe", sub.join("bad.toml").to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("'cuont'") && err.contains("line 4"), "{err}");
+}
+
+#[test]
+fn a_batch_of_twenty_with_one_bad_input_resumes_and_shards() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    ball(d, "ball.glb", 0.6);
+    std::fs::write(d.join("broken.glb"), b"glTF broken").unwrap();
+    let mut jobs = String::from(
+        "[base]\ninput = \"ball.glb\"\nresolution = 80\nmin_wall = 0\noutput = \"out/{name}.stl\"\n\n[sweep]\ncount = [1, 2, 3, 4, 5]\n\n",
+    );
+    for k in 0..3 {
+        jobs.push_str(&format!(
+            "[[job]]\nname = \"ball{k}-{{count}}\"\nfrom = 0.{k}\n\n"
+        ));
+    }
+    jobs.push_str("[[job]]\nname = \"broken-{count}\"\ninput = \"broken.glb\"\n");
+    std::fs::create_dir(d.join("out")).unwrap();
+    std::fs::write(d.join("jobs.toml"), jobs).unwrap();
+    let file = d.join("jobs.toml");
+    let o = futurist(&["batch", file.to_str().unwrap(), "--jobs", "2", "--json"]);
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "one bad input makes the batch fail"
+    );
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let list = r["jobs"].as_array().unwrap();
+    assert_eq!(list.len(), 20);
+    assert_eq!(
+        r["failed"], 5,
+        "the five sweeps of the broken job fail, the rest succeed"
+    );
+    let manifests: Vec<_> = std::fs::read_dir(d.join("out"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.to_str().unwrap().ends_with(".manifest.json"))
+        .collect();
+    assert_eq!(manifests.len(), 15);
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&manifests[0]).unwrap()).unwrap();
+    for k in ["input_sha256", "recipe", "seed", "futurist", "openvdb"] {
+        assert!(!m[k].is_null(), "manifest lacks {k}");
+    }
+    assert_eq!(m["outputs"][0]["sha256"].as_str().unwrap().len(), 64);
+    // --resume does nothing the second time.
+    let o = futurist(&["batch", file.to_str().unwrap(), "--resume", "--json"]);
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let skipped = r["jobs"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|j| j["status"] == "skipped")
+        .count();
+    assert_eq!(skipped, 15);
+    // Shards 1/2 and 2/2 cover the batch exactly once.
+    let names = |shard: &str| -> Vec<String> {
+        let o = futurist(&[
+            "batch",
+            file.to_str().unwrap(),
+            "--resume",
+            "--shard",
+            shard,
+            "--json",
+        ]);
+        let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        r["jobs"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|j| j["name"].as_str().unwrap().to_string())
+            .collect()
+    };
+    let (a, b) = (names("1/2"), names("2/2"));
+    assert_eq!(a.len() + b.len(), 20);
+    let mut all: Vec<String> = a.into_iter().chain(b).collect();
+    all.sort();
+    all.dedup();
+    assert_eq!(all.len(), 20);
+}
+
+#[test]
+fn render_and_turntable_show_the_object() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let input = ball(d, "ball.glb", 0.0);
+    let stl = d.join("b.stl");
+    ok(&[
+        "sculpt",
+        input.to_str().unwrap(),
+        "-o",
+        stl.to_str().unwrap(),
+        "--count",
+        "1",
+        "--resolution",
+        "100",
+        "--min-wall",
+        "0",
+        "-q",
+    ]);
+    ok(&[
+        "render",
+        stl.to_str().unwrap(),
+        "-o",
+        d.join("t.png").to_str().unwrap(),
+        "--turntable",
+        "4",
+        "--pixels",
+        "200",
+    ]);
+    for k in 1..=4 {
+        let p = d.join(format!("t_{k:02}.png"));
+        let bytes = std::fs::read(&p).unwrap();
+        let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
+            .read_info()
+            .unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        reader.next_frame(&mut buf).unwrap();
+        // The ball's pixels: the object colour is warm (red > blue) and the background is not.
+        let object = buf
+            .chunks_exact(3)
+            .filter(|c| c[0] as i32 - c[2] as i32 > 12)
+            .count();
+        let frac = object as f64 / (200.0 * 200.0);
+        assert!((0.05..0.3).contains(&frac), "view {k}: {frac}");
+    }
+}
+
+#[test]
+fn help_completions_man_and_json() {
+    for cmd in ["inspect", "sculpt", "check", "demo", "batch", "render"] {
+        let o = ok(&[cmd, "--help"]);
+        assert!(
+            String::from_utf8_lossy(&o.stdout).contains("Example"),
+            "{cmd} --help has no example"
+        );
+    }
+    let o = ok(&["completions", "bash"]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("futurist"));
+    let o = ok(&["man"]);
+    assert!(String::from_utf8_lossy(&o.stdout).contains(".TH"));
+    let dir = tempfile::tempdir().unwrap();
+    let input = ball(dir.path(), "ball.glb", 0.3);
+    let out = dir.path().join("x.stl");
+    let o = ok(&[
+        "sculpt",
+        input.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--count",
+        "2",
+        "--resolution",
+        "80",
+        "--min-wall",
+        "0",
+        "--json",
+    ]);
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        r["report"]["mesh"]["bodies"], 2,
+        "two copies 0.3 m apart, 0.2 m across"
+    );
+    assert_eq!(futurist(&["sculpt"]).status.code(), Some(2));
+}
