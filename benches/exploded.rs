@@ -18,6 +18,11 @@ fn bench(c: &mut Criterion) {
             ..Default::default()
         }),
         detail: Detail::Resolution(400),
+        print: futurist::print::PrintSettings {
+            min_wall: 0.0,
+            bed: None,
+        },
+        thicken: false,
         ..Settings::default()
     };
     let one = sculpt(&scene, &s).unwrap();

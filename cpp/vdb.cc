@@ -12,6 +12,7 @@
 #include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/VolumeToMesh.h>
 #include <openvdb/tools/Prune.h>
+#include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetRebuild.h>
 #include <openvdb/tools/ParticlesToLevelSet.h>
 
@@ -278,6 +279,16 @@ void write_vdb(const Grid& grid, rust::Str path, rust::Str name) {
   openvdb::GridPtrVec grids{copy};
   file.write(grids);
   file.close();
+}
+
+void sample_world(const Grid& grid, rust::Slice<const float> points, rust::Vec<float>& values) {
+  const auto& g = *grid.impl->ptr;
+  openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler> sampler(
+      g.getConstAccessor(), g.transform());
+  values.reserve(points.size() / 3);
+  for (size_t i = 0; i + 2 < points.size(); i += 3) {
+    values.push_back(sampler.wsSample(openvdb::Vec3R(points[i], points[i + 1], points[i + 2])));
+  }
 }
 
 rust::String openvdb_version() { return rust::String(openvdb::getLibraryVersionString()); }

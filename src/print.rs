@@ -91,7 +91,7 @@ pub struct PrintReport {
     pub min_wall: f32,
     /// Thickness (mm) of the thinnest wall found below `min_wall`, if any.
     pub thinnest_wall: Option<f32>,
-    /// Voxels in walls thinner than `min_wall`.
+    /// Thin-wall samples found (probe voxels plus surface rays).
     pub thin_voxels: u64,
     /// The bed tested (mm).
     pub bed: Option<[f32; 3]>,
@@ -204,7 +204,7 @@ pub fn thicken(ls: &mut crate::vdb::LevelSet, found: &PrintReport) -> crate::Res
         return Ok(0);
     }
     // A bead is at least a voxel in radius, or a coarse grid would not show it.
-    let radius = (0.6 * found.min_wall).max(ls.voxel_size() as f32);
+    let radius = (0.75 * found.min_wall).max(1.5 * ls.voxel_size() as f32);
     let radii = vec![radius; found.thin_points.len()];
     let beads = crate::vdb::LevelSet::from_spheres(
         &found.thin_points,
@@ -215,6 +215,50 @@ pub fn thicken(ls: &mut crate::vdb::LevelSet, found: &PrintReport) -> crate::Res
     ls.csg_union(beads)?;
     Ok(found.thin_points.len() as u64)
 }
+/// Walks in from each triangle's centre along its inward normal in steps of
+/// `min_wall / 8`; where the level set says the solid has ended before
+/// `0.95 min_wall`, the wall there is that thin. Returns the midpoints of the
+/// thin spans (to thicken) and the thinnest span.
+fn thin_along_normals(
+    mesh: &crate::mesh::TriMesh,
+    ls: &crate::vdb::LevelSet,
+    min_wall: f32,
+) -> crate::Result<(Vec<[f32; 3]>, Option<f32>)> {
+    use glam::Vec3;
+    let steps = 8;
+    let mut probes = Vec::with_capacity(mesh.triangles.len() * steps);
+    let mut rays = Vec::with_capacity(mesh.triangles.len());
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|i| Vec3::from(mesh.positions[i as usize]));
+        let n = (b - a).cross(c - a);
+        if n.length_squared() < 1e-20 {
+            continue;
+        }
+        let (centre, inward) = ((a + b + c) / 3.0, -n.normalize());
+        rays.push((centre, inward));
+        for k in 1..=steps {
+            probes.push((centre + inward * (0.95 * min_wall * k as f32 / steps as f32)).to_array());
+        }
+    }
+    let values = ls.sample(&probes)?;
+    let (mut points, mut thinnest) = (Vec::new(), None::<f32>);
+    for (r, (centre, inward)) in rays.iter().enumerate() {
+        let v = &values[r * steps..(r + 1) * steps];
+        // Inside within the first two steps (a ray that never enters, or enters
+        // late, starts on a fold or a sliver and says nothing), then outside:
+        // the wall ended there.
+        let Some(first_in) = v.iter().take(2).position(|&x| x < 0.0) else {
+            continue;
+        };
+        if let Some(out) = v[first_in..].iter().position(|&x| x > 0.0) {
+            let t = 0.95 * min_wall * (first_in + out + 1) as f32 / steps as f32;
+            points.push((*centre + *inward * (0.5 * t)).to_array());
+            thinnest = Some(thinnest.map_or(t, |m| m.min(t)));
+        }
+    }
+    Ok((points, thinnest))
+}
+
 /// Checks a mesh for printing. `level_set`, if given, is the solid the mesh
 /// came from (its voxels must be finer than `min_wall / 2`); otherwise the
 /// mesh is rasterised at a voxel of `min_wall / 3` (bounded to 400 voxels
@@ -261,12 +305,21 @@ pub fn print_check(
         };
         let voxel = ls.voxel_size() as f32;
         let (regions, thinnest) = thin_wall_voxels(&ls.thin_wall_probe(radius)?, voxel, s.min_wall);
-        thin_voxels = regions.iter().map(|r| r.len() as u64).sum();
         thin_points = regions
             .iter()
             .flatten()
             .map(|c| c.map(|i| i as f32 * voxel))
             .collect();
+        // Sheets thinner than the probe's voxels vanish from its grid: also walk
+        // in from every triangle along its inward normal and see where the
+        // solid ends (a shape-diameter test).
+        let (ray_points, ray_thinnest) = thin_along_normals(mesh, ls, s.min_wall)?;
+        thin_points.extend(ray_points);
+        let thinnest = match (thinnest, ray_thinnest) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+        thin_voxels = thin_points.len() as u64;
         if let Some(t) = thinnest {
             thinnest_wall = Some(t);
             problems.push(format!(

@@ -504,7 +504,7 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         let print = crate::print::print_check(&mesh, None, &s.print)?;
         check_time += t3.elapsed().as_secs_f64();
         let rounds = thickening.map_or(0, |t| t.rounds);
-        if !s.thicken || print.thin_points.is_empty() || !print.mesh.printable() || rounds == 3 {
+        if !s.thicken || print.thin_points.is_empty() || !print.mesh.printable() || rounds == 4 {
             break (mesh, adaptivity, print);
         }
         let t4 = Instant::now();

@@ -43,7 +43,8 @@ fn library_example_writes_a_printable_sculpture() {
     let r = futurist(&["check", out.to_str().unwrap(), "--json"]);
     assert_eq!(r.status.code(), Some(0));
     let j: serde_json::Value = serde_json::from_slice(&r.stdout).unwrap();
-    let height = j["bbox_max"][2].as_f64().unwrap() - j["bbox_min"][2].as_f64().unwrap();
+    let height =
+        j["mesh"]["bbox_max"][2].as_f64().unwrap() - j["mesh"]["bbox_min"][2].as_f64().unwrap();
     assert!((height - 80.0).abs() < 1.0, "height {height}");
 }
 

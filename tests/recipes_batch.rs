@@ -263,3 +263,37 @@ fn help_completions_man_and_json() {
     );
     assert_eq!(futurist(&["sculpt"]).status.code(), Some(2));
 }
+
+#[test]
+fn a_composition_places_several_sculptures_in_one_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    ball(d, "ball.glb", 0.0);
+    ball(d, "moving.glb", 0.6);
+    std::fs::write(
+        d.join("crowd.toml"),
+        "output = \"crowd.stl\"\nresolution = 100\nmin_wall = 0\ncount = 1\nsize = 20\n\n[[place]]\ninput = \"ball.glb\"\n\n[[place]]\ninput = \"moving.glb\"\ncount = 3\nsize = 40\noffset = [50, 0, 0]\nrotate_z = 90\n",
+    )
+    .unwrap();
+    ok(&[
+        "sculpt",
+        "--recipe",
+        d.join("crowd.toml").to_str().unwrap(),
+        "-q",
+    ]);
+    let o = ok(&[
+        "check",
+        d.join("crowd.stl").to_str().unwrap(),
+        "--json",
+        "--min-wall",
+        "0",
+    ]);
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(r["mesh"]["bodies"], 2, "{r}");
+    // The second, turned 90°, runs along y: 40 mm long there; x spans from -10 to 50 + its radius.
+    let ext = |k: usize| {
+        r["mesh"]["bbox_max"][k].as_f64().unwrap() - r["mesh"]["bbox_min"][k].as_f64().unwrap()
+    };
+    assert!((ext(1) - 40.0).abs() < 1.0, "y extent {}", ext(1));
+    assert!(ext(0) > 60.0 && ext(0) < 70.0, "x extent {}", ext(0));
+}

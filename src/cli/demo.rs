@@ -1,7 +1,8 @@
 //! `futurist demo`: sculptures from built-in material, no input needed.
 //!
 //! Two procedural animations (made by `futurist::synth` and loaded through the
-//! same glTF path as any file) and the bundled CesiumMan walk (CC-BY 4.0,
+//! same glTF path as any file) and the bundled CesiumMan walk, as temporal,
+//! bridged-on-a-base and spatial-by-joint sculptures (CC-BY 4.0,
 //! © 2017 Cesium, see tests/data/CesiumMan/LICENSE.md).
 
 use std::path::Path;
@@ -77,7 +78,33 @@ pub fn run(out: &Path, quiet: bool) -> Result<i32> {
             ..Default::default()
         })
     };
+    let spatial = Technique::Spatial(futurist::technique::spatial::Settings {
+        spacing: futurist::technique::spatial::Spacing::Relative(0.6),
+        ..Default::default()
+    });
     let jobs: Vec<(&str, Vec<u8>, Settings)> = vec![
+        (
+            "bouncing-ball-bridged",
+            bouncing_ball(),
+            Settings {
+                technique: temporal(9),
+                size: 120.0,
+                detail: Detail::Resolution(300),
+                bridge: Some(2.0),
+                base: Some(3.0),
+                ..Settings::default()
+            },
+        ),
+        (
+            "cesium-spatial-joints",
+            CESIUM_MAN.to_vec(),
+            Settings {
+                technique: spatial,
+                parts: futurist::sculpt::PartsMode::Joints,
+                detail: Detail::Resolution(300),
+                ..Settings::default()
+            },
+        ),
         (
             "bouncing-ball",
             bouncing_ball(),

@@ -3,6 +3,7 @@
 mod batch;
 mod demo;
 mod inspect;
+mod place;
 mod recipe;
 
 use std::path::{Path, PathBuf};
@@ -433,6 +434,23 @@ impl SculptArgs {
 
 /// Runs the CLI; returns the process exit code.
 pub fn run() -> i32 {
+    // A recipe with [[place]] tables is a composition of several sculptures.
+    let raw: Vec<String> = std::env::args().collect();
+    if raw.get(1).map(String::as_str) == Some("sculpt")
+        && let Some(i) = raw.iter().position(|a| a == "--recipe")
+        && let Some(file) = raw.get(i + 1)
+        && let Ok((table, text)) = recipe::read(Path::new(file))
+        && table.contains_key("place")
+    {
+        let quiet = raw.iter().any(|a| a == "-q" || a == "--quiet");
+        return match place::run(Path::new(file), &table, &text, quiet) {
+            Ok(code) => code,
+            Err(e) => {
+                eprintln!("futurist: error: {}", format!("{e:#}").replace('\n', " "));
+                1
+            }
+        };
+    }
     // Ctrl-C: remove half-written temporary files, then exit 130.
     let _ = ctrlc::set_handler(|| {
         futurist::mesh::export::remove_temporary_files();

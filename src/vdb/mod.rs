@@ -245,6 +245,21 @@ impl LevelSet {
             .collect())
     }
 
+    /// Trilinear samples of the signed distance at world points (the band's
+    /// background value, with the right sign, outside it).
+    ///
+    /// # Errors
+    /// Non-finite points, or an OpenVDB exception.
+    pub fn sample(&self, points: &[[f32; 3]]) -> Result<Vec<f32>> {
+        if points.iter().flatten().any(|v| !v.is_finite()) {
+            return Err(Error::Invalid("sample points must be finite".into()));
+        }
+        let flat: Vec<f32> = points.iter().flatten().copied().collect();
+        let mut out = Vec::new();
+        bridge::sample_world(&self.grid, &flat, &mut out)?;
+        Ok(out)
+    }
+
     /// A level set of the union of spheres (OpenVDB `ParticlesToLevelSet`).
     ///
     /// # Errors
