@@ -291,6 +291,21 @@ void sample_world(const Grid& grid, rust::Slice<const float> points, rust::Vec<f
   }
 }
 
+std::unique_ptr<Grid> read_vdb(rust::Str path) {
+  init_once();
+  openvdb::io::File file{std::string(path)};
+  file.open();
+  openvdb::GridPtrVecPtr grids = file.getGrids();
+  file.close();
+  for (auto& base : *grids) {
+    if (auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(base)) {
+      if (g->getGridClass() != openvdb::GRID_LEVEL_SET) continue;
+      return wrap(g);
+    }
+  }
+  throw std::runtime_error("no float level-set grid in the file");
+}
+
 rust::String openvdb_version() { return rust::String(openvdb::getLibraryVersionString()); }
 
 }  // namespace futurist

@@ -46,6 +46,7 @@ void volume_to_mesh(const Grid& grid, double isovalue, double adaptivity,
                     rust::Vec<float>& points, rust::Vec<uint32_t>& triangles,
                     rust::Vec<uint32_t>& quads);
 void write_vdb(const Grid& grid, rust::Str path, rust::Str name);
+std::unique_ptr<Grid> read_vdb(rust::Str path);
 void sample_world(const Grid& grid, rust::Slice<const float> points, rust::Vec<float>& values);
 rust::String openvdb_version();
 

@@ -66,6 +66,18 @@ pub struct ExplodedReport {
     pub thickness_mm: f32,
 }
 
+/// What bridging tubes follow between consecutive copies of a part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum BridgeFrom {
+    /// The path of the part's centre (the thesis's pointer to motion lines).
+    #[default]
+    Centre,
+    /// The paths of three points on the part's surface: the points furthest
+    /// ahead and behind along its motion, and its lowest point.
+    Surface,
+}
+
 /// What counts as a part.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -132,6 +144,8 @@ pub struct Settings {
     pub blend: f32,
     /// Tube radius (mm) to bridge separate bodies into one, if wanted.
     pub bridge: Option<f32>,
+    /// What the bridging tubes follow.
+    pub bridge_from: BridgeFrom,
     /// Plinth thickness (mm) under the sculpture, if wanted.
     pub base: Option<f32>,
     /// Wall and bed checks.
@@ -164,6 +178,7 @@ impl Default for Settings {
             differentiate: None,
             blend: 0.0,
             bridge: None,
+            bridge_from: BridgeFrom::Centre,
             base: None,
             print: PrintSettings::default(),
             thicken: true,
@@ -463,7 +478,7 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
                     "--bridge-radius must be positive, got {radius}"
                 )));
             }
-            let paths = motion_paths(scene, clip, &stamps, &frame, &s.technique);
+            let paths = motion_paths(scene, clip, &stamps, &frame, &s.technique, s.bridge_from);
             Some(finish::bridge(
                 &mut level_set,
                 &paths,
@@ -988,17 +1003,51 @@ fn motion_paths(
     stamps: &[Stamp],
     frame: &Frame,
     technique: &Technique,
+    from: BridgeFrom,
 ) -> Vec<Vec<Vec3>> {
     if matches!(technique, Technique::Exploded(_)) {
         return Vec::new();
     }
-    let centre = |part: usize, t: f32| {
+    let surface = |part: usize, t: f32| -> Vec<Vec3> {
         let n = scene.meshes[scene.parts[part].mesh].positions.len();
         let pts = scene.posed_points(part, &scene.pose(clip, t));
-        pts[..n].iter().map(|&p| frame.apply(p)).sum::<Vec3>() / n as f32
+        pts[..n].iter().map(|&p| frame.apply(p)).collect()
     };
     let mut out = Vec::new();
     for part in 0..scene.parts.len() {
+        // The vertices whose paths the tubes follow (None: the centre).
+        let tracked: Option<Vec<usize>> = match from {
+            BridgeFrom::Centre => None,
+            BridgeFrom::Surface => {
+                let mut times: Vec<f32> = stamps
+                    .iter()
+                    .filter(|st| st.part == part)
+                    .map(|st| st.time)
+                    .collect();
+                times.sort_by(f32::total_cmp);
+                let (Some(&a), Some(&b)) = (times.first(), times.last()) else {
+                    continue;
+                };
+                let (p0, p1) = (surface(part, a), surface(part, b));
+                let mean = |v: &[Vec3]| v.iter().copied().sum::<Vec3>() / v.len().max(1) as f32;
+                let dir = (mean(&p1) - mean(&p0)).normalize_or(Vec3::X);
+                let by = |f: &dyn Fn(Vec3) -> f32| {
+                    (0..p0.len())
+                        .max_by(|&i, &j| f(p0[i]).total_cmp(&f(p0[j])))
+                        .unwrap_or(0)
+                };
+                let mut v = vec![by(&|p| p.dot(dir)), by(&|p| -p.dot(dir)), by(&|p| -p.z)];
+                v.dedup();
+                Some(v)
+            }
+        };
+        let centre = |t: f32| -> Vec<Vec3> {
+            let pts = surface(part, t);
+            match &tracked {
+                None => vec![pts.iter().copied().sum::<Vec3>() / pts.len().max(1) as f32],
+                Some(v) => v.iter().map(|&i| pts[i]).collect(),
+            }
+        };
         let mut times: Vec<f32> = stamps
             .iter()
             .filter(|st| st.part == part)
@@ -1007,11 +1056,12 @@ fn motion_paths(
         times.sort_by(f32::total_cmp);
         times.dedup();
         for w in times.windows(2) {
-            out.push(
-                (0..=24)
-                    .map(|k| centre(part, w[0] + (w[1] - w[0]) * k as f32 / 24.0))
-                    .collect(),
-            );
+            let samples: Vec<Vec<Vec3>> = (0..=24)
+                .map(|k| centre(w[0] + (w[1] - w[0]) * k as f32 / 24.0))
+                .collect();
+            for track in 0..samples[0].len() {
+                out.push(samples.iter().map(|s| s[track]).collect());
+            }
         }
     }
     out

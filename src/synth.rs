@@ -248,20 +248,5 @@ pub fn glb(objects: &[Object]) -> Vec<u8> {
     if !channels.is_empty() {
         doc["animations"] = json!([{"name": "motion", "channels": channels, "samplers": samplers}]);
     }
-    let mut js = serde_json::to_vec(&doc).expect("JSON of plain values");
-    while !js.len().is_multiple_of(4) {
-        js.push(b' ');
-    }
-    let total = 12 + 8 + js.len() + 8 + bin.data.len();
-    let mut out = Vec::with_capacity(total);
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(js.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(&js);
-    out.extend_from_slice(&(bin.data.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(&bin.data);
-    out
+    crate::mesh::formats::glb_container(&doc, &bin.data)
 }

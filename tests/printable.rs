@@ -64,6 +64,21 @@ fn bridging_joins_separate_copies_into_one_body() {
         grown > 0.0 && grown < 1.2 * tube,
         "grew {grown} mm³, tubes at most {tube}"
     );
+    // Tubes along surface points' paths join them too.
+    let surface = sculpt(
+        &scene,
+        &Settings {
+            bridge: Some(radius),
+            bridge_from: futurist::sculpt::BridgeFrom::Surface,
+            ..base.clone()
+        },
+    )
+    .unwrap();
+    assert_eq!(surface.report.mesh.bodies, 1, "{:?}", surface.report.bridge);
+    assert!(
+        surface.report.bridge.as_ref().unwrap().path_tubes
+            >= 2 * joined.report.bridge.as_ref().unwrap().path_tubes
+    );
     // A base: still one body, standing on a plinth of the given thickness.
     let based = sculpt(
         &scene,

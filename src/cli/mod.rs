@@ -87,7 +87,7 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Render a preview picture of a mesh (STL, 3MF, OBJ, PLY).
+    /// Render a preview picture of a mesh (STL, 3MF, OBJ, PLY) or a level set (.vdb).
     #[command(after_help = "Example:\n  futurist render walk.stl -o walk.png --turntable 8")]
     Render {
         /// A mesh file.
@@ -148,6 +148,14 @@ enum PartsArg {
     Nodes,
     /// Skinned meshes split into one part per dominant joint.
     Joints,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum BridgeFromArg {
+    /// The path of each part's centre.
+    Centre,
+    /// The paths of points on each part's surface.
+    Surface,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -247,6 +255,9 @@ struct SculptArgs {
     /// Join separate bodies into one piece with tubes along the motion.
     #[arg(long)]
     bridge: bool,
+    /// What bridging tubes follow: each part's centre, or points on its surface.
+    #[arg(long, value_enum, default_value = "centre", value_name = "FROM")]
+    bridge_from: BridgeFromArg,
     /// Radius of bridging tubes and base struts in mm.
     #[arg(long, default_value_t = 1.5, value_name = "MM")]
     bridge_radius: f32,
@@ -346,6 +357,10 @@ impl SculptArgs {
         Ok(Settings {
             blend: self.blend,
             bridge: self.bridge.then_some(self.bridge_radius),
+            bridge_from: match self.bridge_from {
+                BridgeFromArg::Centre => futurist::sculpt::BridgeFrom::Centre,
+                BridgeFromArg::Surface => futurist::sculpt::BridgeFrom::Surface,
+            },
             base: self.base.then_some(self.base_thickness),
             print: futurist::print::PrintSettings {
                 min_wall: self.min_wall,
@@ -587,9 +602,9 @@ pub(crate) fn check_outputs(input: &Path, outputs: &[PathBuf]) -> Result<()> {
 }
 
 fn sculpt_cmd(args: &SculptArgs, quiet: bool) -> Result<i32> {
-    check_outputs(&args.input(), &args.outputs)?;
+    check_outputs(args.input(), &args.outputs)?;
     for side in [&args.report, &args.preview].into_iter().flatten() {
-        futurist::mesh::export::refuse_overwriting(side, &args.input())?;
+        futurist::mesh::export::refuse_overwriting(side, args.input())?;
         if args.outputs.contains(side) {
             bail!(
                 "{} is given both as an output and as a report or preview",
@@ -597,7 +612,7 @@ fn sculpt_cmd(args: &SculptArgs, quiet: bool) -> Result<i32> {
             );
         }
     }
-    let scene = futurist::scene::load_path(&args.input())?;
+    let scene = futurist::scene::load_path(args.input())?;
     let settings = args.settings()?;
     if args.sequence {
         let Technique::Elastic(e) = settings.technique else {
@@ -674,7 +689,11 @@ fn write_sculpture(
     preview: Option<&Path>,
     quiet: bool,
 ) -> Result<()> {
-    let sculpture = sculpt::sculpt(scene, settings)?;
+    let sculpture = with_spinner(
+        &format!("sculpting {}", args.input().display()),
+        quiet,
+        || sculpt::sculpt(scene, settings),
+    )?;
     let rep = &sculpture.report;
     if !quiet {
         for w in &rep.warnings {
@@ -714,6 +733,37 @@ fn write_sculpture(
         futurist::mesh::export::write_atomic(r, &json)?;
     }
     Ok(())
+}
+
+/// Runs `work`, showing a spinner with the elapsed time on stderr when it is
+/// a terminal (and not `--quiet`).
+fn with_spinner<T>(label: &str, quiet: bool, work: impl FnOnce() -> T) -> T {
+    use std::io::{IsTerminal, Write};
+    if quiet || !std::io::stderr().is_terminal() {
+        return work();
+    }
+    let done = std::sync::atomic::AtomicBool::new(false);
+    let start = std::time::Instant::now();
+    std::thread::scope(|s| {
+        s.spawn(|| {
+            let frames = ['|', '/', '-', '\\'];
+            let mut k = 0;
+            while !done.load(std::sync::atomic::Ordering::Relaxed) {
+                eprint!(
+                    "\r{} {label}… {:.1} s ",
+                    frames[k % 4],
+                    start.elapsed().as_secs_f64()
+                );
+                let _ = std::io::stderr().flush();
+                k += 1;
+                std::thread::sleep(std::time::Duration::from_millis(120));
+            }
+            eprint!("\r{}\r", " ".repeat(label.len() + 16));
+        });
+        let out = work();
+        done.store(true, std::sync::atomic::Ordering::Relaxed);
+        out
+    })
 }
 
 /// One picture, or `n` around the object numbered `stem_01.png`, ...
@@ -773,7 +823,15 @@ fn render_cmd(
         bail!("{}: the picture must be a .png", output.display());
     }
     futurist::mesh::export::refuse_overwriting(output, input)?;
-    let mesh = futurist::mesh::formats::read_mesh(input)?;
+    let is_vdb = input
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("vdb"));
+    let mesh = if is_vdb {
+        futurist::mesh::TriMesh::from_level_set(&futurist::vdb::LevelSet::read_vdb(input)?, 0.0)?
+    } else {
+        futurist::mesh::formats::read_mesh(input)?
+    };
     write_pictures(&mesh, output, turntable, pixels)?;
     if !quiet {
         println!("rendered {} -> {}", input.display(), output.display());

@@ -52,6 +52,9 @@ impl MeshFormat {
     }
 }
 
+/// Positions and triangles as a reader found them, or what was wrong.
+type Parsed = std::result::Result<(Vec<[f32; 3]>, Vec<[u32; 3]>), String>;
+
 /// Reads any supported mesh file (STL, 3MF, OBJ, PLY), welding identical positions.
 ///
 /// # Errors
@@ -100,7 +103,7 @@ fn obj_bytes(mesh: &TriMesh) -> Vec<u8> {
     s.into_bytes()
 }
 
-fn parse_obj(bytes: &[u8]) -> std::result::Result<(Vec<[f32; 3]>, Vec<[u32; 3]>), String> {
+fn parse_obj(bytes: &[u8]) -> Parsed {
     let text = std::str::from_utf8(bytes).map_err(|_| "OBJ is not UTF-8 text".to_string())?;
     let (mut v, mut f) = (Vec::new(), Vec::new());
     for (n, line) in text.lines().enumerate() {
@@ -161,7 +164,7 @@ fn ply_bytes(mesh: &TriMesh) -> Vec<u8> {
     out
 }
 
-fn parse_ply(bytes: &[u8]) -> std::result::Result<(Vec<[f32; 3]>, Vec<[u32; 3]>), String> {
+fn parse_ply(bytes: &[u8]) -> Parsed {
     let end = bytes
         .windows(11)
         .position(|w| w == b"end_header\n")
@@ -414,7 +417,7 @@ fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
     Some(&tag[start..start + tag[start..].find('"')?])
 }
 
-fn parse_3mf(bytes: &[u8]) -> std::result::Result<(Vec<[f32; 3]>, Vec<[u32; 3]>), String> {
+fn parse_3mf(bytes: &[u8]) -> Parsed {
     let entries = unzip(bytes)?;
     let (name, model) = entries
         .iter()
@@ -507,14 +510,22 @@ fn glb_bytes(mesh: &TriMesh) -> Vec<u8> {
             {"bufferView": 2, "componentType": 5125, "count": mesh.triangles.len() * 3, "type": "SCALAR"},
         ],
     });
-    let mut js = serde_json::to_vec(&doc).expect("plain JSON");
+    glb_container(&doc, &bin)
+}
+
+/// A GLB file: the JSON chunk and the BIN chunk, each padded to 4 bytes
+/// (JSON with spaces, BIN with zeros), behind the 12-byte header. No BIN
+/// chunk when `bin` is empty.
+pub fn glb_container(json: &serde_json::Value, bin: &[u8]) -> Vec<u8> {
+    let mut js = serde_json::to_vec(json).expect("JSON of plain values");
     while !js.len().is_multiple_of(4) {
         js.push(b' ');
     }
+    let mut bin = bin.to_vec();
     while !bin.len().is_multiple_of(4) {
         bin.push(0);
     }
-    let total = 12 + 8 + js.len() + 8 + bin.len();
+    let total = 12 + 8 + js.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };
     let mut out = Vec::with_capacity(total);
     out.extend_from_slice(b"glTF");
     out.extend_from_slice(&2u32.to_le_bytes());
@@ -522,9 +533,11 @@ fn glb_bytes(mesh: &TriMesh) -> Vec<u8> {
     out.extend_from_slice(&(js.len() as u32).to_le_bytes());
     out.extend_from_slice(b"JSON");
     out.extend_from_slice(&js);
-    out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"BIN\0");
-    out.extend_from_slice(&bin);
+    if !bin.is_empty() {
+        out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
+        out.extend_from_slice(b"BIN\0");
+        out.extend_from_slice(&bin);
+    }
     out
 }
 

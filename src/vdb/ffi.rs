@@ -58,6 +58,7 @@ pub(crate) mod bridge {
             quads: &mut Vec<u32>,
         ) -> Result<()>;
         fn write_vdb(grid: &Grid, path: &str, name: &str) -> Result<()>;
+        fn read_vdb(path: &str) -> Result<UniquePtr<Grid>>;
         fn sample_world(grid: &Grid, points: &[f32], values: &mut Vec<f32>) -> Result<()>;
         fn openvdb_version() -> String;
     }

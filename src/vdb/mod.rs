@@ -410,6 +410,24 @@ fn check_half_width(half_width: f32) -> Result<()> {
     Ok(())
 }
 
+impl LevelSet {
+    /// Reads the first float level set of a `.vdb` file.
+    ///
+    /// # Errors
+    /// A non-UTF-8 path, an unreadable file, or no level set in it.
+    pub fn read_vdb(path: &std::path::Path) -> Result<Self> {
+        let p = path
+            .to_str()
+            .ok_or_else(|| Error::Invalid(format!("path is not UTF-8: {}", path.display())))?;
+        if !path.is_file() {
+            return Err(Error::Invalid(format!("{}: no such file", path.display())));
+        }
+        Ok(Self {
+            grid: bridge::read_vdb(p)?,
+        })
+    }
+}
+
 /// The OpenVDB library version futurist is linked against.
 pub fn openvdb_version() -> String {
     bridge::openvdb_version()

@@ -48,28 +48,7 @@ pub fn split_glb(b: &[u8]) -> (serde_json::Value, Vec<u8>) {
 
 /// Packs (JSON, BIN) into GLB bytes.
 pub fn pack_glb(json: &serde_json::Value, bin: &[u8]) -> Vec<u8> {
-    let mut js = serde_json::to_vec(json).unwrap();
-    while !js.len().is_multiple_of(4) {
-        js.push(b' ');
-    }
-    let mut bin = bin.to_vec();
-    while !bin.len().is_multiple_of(4) {
-        bin.push(0);
-    }
-    let total = 12 + 8 + js.len() + if bin.is_empty() { 0 } else { 8 + bin.len() };
-    let mut out = Vec::new();
-    out.extend_from_slice(b"glTF");
-    out.extend_from_slice(&2u32.to_le_bytes());
-    out.extend_from_slice(&(total as u32).to_le_bytes());
-    out.extend_from_slice(&(js.len() as u32).to_le_bytes());
-    out.extend_from_slice(b"JSON");
-    out.extend_from_slice(&js);
-    if !bin.is_empty() {
-        out.extend_from_slice(&(bin.len() as u32).to_le_bytes());
-        out.extend_from_slice(b"BIN\0");
-        out.extend_from_slice(&bin);
-    }
-    out
+    futurist::mesh::formats::glb_container(json, bin)
 }
 
 /// Volume of a ball of radius r.
