@@ -32,7 +32,7 @@ fn separate_copies_have_the_analytic_volume_and_one_body_each() {
         &scene,
         &Settings {
             technique: temporal(4),
-            ..Settings::default()
+            ..geometry_only()
         },
     )
     .unwrap();
@@ -82,7 +82,7 @@ fn overlapping_copies_match_the_analytic_union() {
             &scene,
             &Settings {
                 technique: temporal(2),
-                ..Settings::default()
+                ..geometry_only()
             },
         )
         .unwrap();
@@ -112,7 +112,7 @@ fn touching_copies_are_printable_with_twice_the_volume() {
         &scene,
         &Settings {
             technique: temporal(2),
-            ..Settings::default()
+            ..geometry_only()
         },
     )
     .unwrap();
@@ -143,7 +143,7 @@ fn gltf_y_up_metres_become_z_up_millimetres() {
         &Settings {
             technique: temporal(3),
             size: 60.0,
-            ..Settings::default()
+            ..geometry_only()
         },
     )
     .unwrap();
@@ -165,7 +165,7 @@ fn gltf_y_up_metres_become_z_up_millimetres() {
         &fwd,
         &Settings {
             technique: temporal(3),
-            ..Settings::default()
+            ..geometry_only()
         },
     )
     .unwrap();
@@ -186,7 +186,7 @@ fn per_copy_and_combined_strategies_agree() {
     .unwrap();
     let base = Settings {
         technique: temporal(5),
-        ..Settings::default()
+        ..geometry_only()
     };
     let a = sculpt(&scene, &base).unwrap();
     let b = sculpt(
@@ -214,7 +214,7 @@ fn the_same_input_and_settings_give_the_same_bytes() {
     .unwrap();
     let s = Settings {
         technique: temporal(6),
-        ..Settings::default()
+        ..geometry_only()
     };
     let a = futurist::mesh::export::stl_bytes(&sculpt(&scene, &s).unwrap().mesh);
     let b = futurist::mesh::export::stl_bytes(&sculpt(&scene, &s).unwrap().mesh);
@@ -236,7 +236,7 @@ fn too_many_voxels_is_refused_naming_the_flag() {
         &Settings {
             technique: temporal(4),
             max_voxels: 1000,
-            ..Settings::default()
+            ..geometry_only()
         },
     )
     .err()

@@ -34,7 +34,7 @@ fn a_translating_sphere_stretches_back_by_k_times_v() {
             &Settings {
                 technique: elastic_at(1.5, k),
                 detail: Detail::Resolution(100),
-                ..Settings::default()
+                ..geometry_only()
             },
         )
         .unwrap();
@@ -103,7 +103,7 @@ fn a_part_at_rest_is_unchanged() {
         &Settings {
             technique: elastic_at(0.8, 0.5),
             detail: Detail::Resolution(100),
-            ..Settings::default()
+            ..geometry_only()
         },
     )
     .unwrap();
@@ -217,7 +217,7 @@ fn cesium_man_and_the_fox_stretch_into_printable_solids() {
                     clip: clip.map(str::to_string),
                     technique: elastic_at(at, 0.1),
                     detail: Detail::Resolution(150),
-                    ..Settings::default()
+                    ..geometry_only()
                 },
             )
             .unwrap();

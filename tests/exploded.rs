@@ -27,7 +27,7 @@ fn piece_and_stamp_counts_match_the_settings_and_stay_in_the_swept_box() {
                 clip: Some("Run".into()),
                 technique: exploded(e),
                 detail: Detail::Resolution(200),
-                ..Settings::default()
+                ..geometry_only()
             },
         )
         .unwrap();
@@ -80,7 +80,7 @@ fn same_seed_same_bytes_other_seed_other_arrangement() {
             &Settings {
                 technique: exploded(e),
                 detail: Detail::Resolution(150),
-                ..Settings::default()
+                ..geometry_only()
             },
         )
         .unwrap();
@@ -106,7 +106,7 @@ fn morph_target_and_skinned_models_explode_into_printable_solids() {
         &Settings {
             technique: exploded(e),
             detail: Detail::Resolution(200),
-            ..Settings::default()
+            ..geometry_only()
         },
     )
     .unwrap();
@@ -123,7 +123,7 @@ fn morph_target_and_skinned_models_explode_into_printable_solids() {
             clip: Some("TheWave".into()),
             technique: exploded(e),
             detail: Detail::Resolution(200),
-            ..Settings::default()
+            ..geometry_only()
         },
     )
     .unwrap();
@@ -143,7 +143,7 @@ fn thin_blocks_are_clamped_and_said_so() {
         &Settings {
             technique: exploded(e),
             detail: Detail::Resolution(150),
-            ..Settings::default()
+            ..geometry_only()
         },
     )
     .unwrap();
@@ -167,7 +167,7 @@ fn whole_characters_at_full_resolution() {
         &Settings {
             technique: exploded(e),
             detail: Detail::Resolution(400),
-            ..Settings::default()
+            ..geometry_only()
         },
     )
     .unwrap();
@@ -184,7 +184,7 @@ fn whole_characters_at_full_resolution() {
             clip: Some("Walk".into()),
             technique: exploded(e),
             detail: Detail::Resolution(400),
-            ..Settings::default()
+            ..geometry_only()
         },
     )
     .unwrap();

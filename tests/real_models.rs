@@ -22,7 +22,7 @@ fn snapshot(
             ..Default::default()
         }),
         detail: Detail::Resolution(resolution),
-        ..Settings::default()
+        ..geometry_only()
     };
     let out = sculpt(&scene, &s).unwrap_or_else(|e| panic!("{file}: {e}"));
     let m = &out.report.mesh;

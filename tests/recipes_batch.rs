@@ -108,14 +108,16 @@ fn a_batch_of_twenty_with_one_bad_input_resumes_and_shards() {
     ball(d, "ball.glb", 0.6);
     std::fs::write(d.join("broken.glb"), b"glTF broken").unwrap();
     let mut jobs = String::from(
-        "[base]\ninput = \"ball.glb\"\nresolution = 80\nmin_wall = 0\noutput = \"out/{name}.stl\"\n\n[sweep]\ncount = [1, 2, 3, 4, 5]\n\n",
+        "[base]\ninput = \"ball.glb\"\nresolution = 80\nmin_wall = 0\noutput = \"out/{name}.stl\"\n\n",
     );
-    for k in 0..3 {
+    for k in 0..19 {
         jobs.push_str(&format!(
-            "[[job]]\nname = \"ball{k}-{{count}}\"\nfrom = 0.{k}\n\n"
+            "[[job]]\nname = \"ball{k}\"\ncount = {}\nfrom = 0.{}\n\n",
+            1 + k % 5,
+            k % 4
         ));
     }
-    jobs.push_str("[[job]]\nname = \"broken-{count}\"\ninput = \"broken.glb\"\n");
+    jobs.push_str("[[job]]\nname = \"broken\"\ninput = \"broken.glb\"\n");
     std::fs::create_dir(d.join("out")).unwrap();
     std::fs::write(d.join("jobs.toml"), jobs).unwrap();
     let file = d.join("jobs.toml");
@@ -128,23 +130,36 @@ fn a_batch_of_twenty_with_one_bad_input_resumes_and_shards() {
     let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let list = r["jobs"].as_array().unwrap();
     assert_eq!(list.len(), 20);
-    assert_eq!(
-        r["failed"], 5,
-        "the five sweeps of the broken job fail, the rest succeed"
+    assert_eq!(r["failed"], 1);
+    let failure = list.iter().find(|j| j["status"] == "failed").unwrap();
+    assert_eq!(failure["name"], "broken");
+    assert!(
+        failure["detail"].as_str().unwrap().contains("broken.glb"),
+        "{failure}"
     );
-    let manifests: Vec<_> = std::fs::read_dir(d.join("out"))
+    let files: Vec<_> = std::fs::read_dir(d.join("out"))
         .unwrap()
         .map(|e| e.unwrap().path())
+        .collect();
+    let manifests: Vec<_> = files
+        .iter()
         .filter(|p| p.to_str().unwrap().ends_with(".manifest.json"))
         .collect();
-    assert_eq!(manifests.len(), 15);
+    assert_eq!(manifests.len(), 19);
+    assert_eq!(
+        files
+            .iter()
+            .filter(|p| p.extension().is_some_and(|e| e == "stl"))
+            .count(),
+        19
+    );
     let m: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&manifests[0]).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(manifests[0]).unwrap()).unwrap();
     for k in ["input_sha256", "recipe", "seed", "futurist", "openvdb"] {
         assert!(!m[k].is_null(), "manifest lacks {k}");
     }
     assert_eq!(m["outputs"][0]["sha256"].as_str().unwrap().len(), 64);
-    // --resume does nothing the second time.
+    // --resume does nothing the second time (but the broken job, which fails again).
     let o = futurist(&["batch", file.to_str().unwrap(), "--resume", "--json"]);
     let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let skipped = r["jobs"]
@@ -153,7 +168,7 @@ fn a_batch_of_twenty_with_one_bad_input_resumes_and_shards() {
         .iter()
         .filter(|j| j["status"] == "skipped")
         .count();
-    assert_eq!(skipped, 15);
+    assert_eq!(skipped, 19);
     // Shards 1/2 and 2/2 cover the batch exactly once.
     let names = |shard: &str| -> Vec<String> {
         let o = futurist(&[
@@ -178,6 +193,18 @@ fn a_batch_of_twenty_with_one_bad_input_resumes_and_shards() {
     all.sort();
     all.dedup();
     assert_eq!(all.len(), 20);
+    // Sweeps: every combination of the swept values, with {KEY} filled in.
+    std::fs::write(d.join("sweep.toml"), "[base]\ninput = \"ball.glb\"\nresolution = 60\nmin_wall = 0\noutput = \"out/s-{count}-{from}.stl\"\n[sweep]\ncount = [1, 2]\nfrom = [0.0, 0.5]\n[[job]]\n").unwrap();
+    let o = futurist(&["batch", d.join("sweep.toml").to_str().unwrap(), "--json"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    for f in ["s-1-0.0.stl", "s-2-0.0.stl", "s-1-0.5.stl", "s-2-0.5.stl"] {
+        assert!(d.join("out").join(f).exists(), "{f} missing");
+    }
 }
 
 #[test]

@@ -52,7 +52,7 @@ fn eased_motion_bunches_temporal_copies_but_not_spatial_ones() {
                 steps: Steps::Count(9),
                 ..Default::default()
             }),
-            ..Settings::default()
+            ..geometry_only()
         },
     )
     .unwrap();
@@ -65,7 +65,7 @@ fn eased_motion_bunches_temporal_copies_but_not_spatial_ones() {
         &scene,
         &Settings {
             technique: spatial(Spacing::Mm(12.0)),
-            ..Settings::default()
+            ..geometry_only()
         },
     )
     .unwrap();
@@ -126,7 +126,7 @@ fn relative_spacing_gives_small_parts_more_copies() {
         &Settings {
             technique: spatial(Spacing::Relative(0.5)),
             detail: Detail::Resolution(200),
-            ..Settings::default()
+            ..geometry_only()
         },
     )
     .unwrap();
@@ -189,7 +189,7 @@ fn differencing_two_balls_matches_the_analytic_volume() {
                     keep_whole: keep,
                     gap,
                 }),
-                ..Settings::default()
+                ..geometry_only()
             },
         )
         .unwrap();
@@ -212,7 +212,7 @@ fn differencing_two_balls_matches_the_analytic_volume() {
             technique: two,
             detail: Detail::Resolution(250),
             differentiate: Some(Differentiate::default()),
-            ..Settings::default()
+            ..geometry_only()
         },
     )
     .unwrap();
@@ -248,7 +248,7 @@ fn sliver_differences_stay_manifold() {
                     keep_whole: KeepWhole::First,
                     gap,
                 }),
-                ..Settings::default()
+                ..geometry_only()
             },
         )
         .unwrap();
@@ -269,7 +269,7 @@ fn real_models_spatial_per_part_and_by_joints() {
             clip: Some("Walking".into()),
             technique: spatial(Spacing::Relative(0.8)),
             detail: Detail::Resolution(200),
-            ..Settings::default()
+            ..geometry_only()
         },
     )
     .unwrap();
@@ -293,7 +293,7 @@ fn real_models_spatial_per_part_and_by_joints() {
             parts: PartsMode::Joints,
             technique: spatial(Spacing::Relative(0.6)),
             detail: Detail::Resolution(250),
-            ..Settings::default()
+            ..geometry_only()
         },
     )
     .unwrap();
@@ -320,7 +320,7 @@ fn real_models_spatial_per_part_and_by_joints() {
                 keep_whole: KeepWhole::First,
                 gap: 0.5,
             }),
-            ..Settings::default()
+            ..geometry_only()
         },
     )
     .unwrap();

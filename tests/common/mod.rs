@@ -64,3 +64,17 @@ pub fn two_balls(r: f64, d: f64) -> f64 {
     let lens = std::f64::consts::PI * (4.0 * r + d) * (2.0 * r - d).powi(2) / 12.0;
     2.0 * ball(r) - lens
 }
+
+/// Default settings without the wall analysis (thin-wall probe and
+/// thickening), for tests about geometry rather than printing: the mesh is
+/// still checked closed, manifold and outward.
+pub fn geometry_only() -> futurist::sculpt::Settings {
+    futurist::sculpt::Settings {
+        print: futurist::print::PrintSettings {
+            min_wall: 0.0,
+            bed: None,
+        },
+        thicken: false,
+        ..futurist::sculpt::Settings::default()
+    }
+}
