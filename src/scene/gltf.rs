@@ -38,7 +38,10 @@ fn bad(msg: impl Into<String>) -> Error {
 pub fn load_path(path: &Path) -> Result<Scene> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    load_slice(&bytes, Some(&dir))
+    load_slice(&bytes, Some(&dir)).map_err(|e| match e {
+        Error::Gltf(m) => Error::Gltf(format!("{}: {m}", path.display())),
+        other => other,
+    })
 }
 
 /// Loads glTF from memory. With `base_dir` `None`, only GLB-embedded and
