@@ -347,15 +347,10 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         ));
     }
     let mut warnings = scene.warnings.clone();
-    let clip = match &s.clip {
-        Some(key) => Some(scene.find_clip(key)?),
-        None if scene.clips.is_empty() => {
-            warnings.push("the file has no animation: sculpting the rest pose".into());
-            None
-        }
-        None => Some(0),
-    };
-    let range = resolve_range(scene, clip, s)?;
+    let (clip, range) = time_range(scene, s)?;
+    if clip.is_none() {
+        warnings.push("the file has no animation: sculpting the rest pose".into());
+    }
     let voxel = match s.detail {
         Detail::Voxel(v) if v.is_finite() && v > 0.0 => v,
         Detail::Resolution(n) if n > 0 => f64::from(s.size) / f64::from(n),

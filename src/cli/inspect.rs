@@ -90,7 +90,7 @@ pub fn run(input: &Path, json: bool, joints: bool) -> Result<i32> {
         );
     }
     println!("parts ({}):", scene.parts.len());
-    for (p, j) in scene.parts.iter().zip(&parts) {
+    for p in &scene.parts {
         let m = &scene.meshes[p.mesh];
         let r = &m.repair;
         let state = if r.was_closed() {
@@ -122,7 +122,6 @@ pub fn run(input: &Path, json: bool, joints: bool) -> Result<i32> {
                 String::new()
             },
         );
-        let _ = j;
     }
     let size = hi - lo;
     println!(

@@ -20,7 +20,6 @@ pub fn known_keys() -> Vec<String> {
         .get_arguments()
         .filter_map(|a| a.get_long().map(|l| l.replace('-', "_")))
         .filter(|k| k != "help" && k != "recipe")
-        .chain(["input".to_string()])
         .collect()
 }
 
