@@ -667,7 +667,9 @@ fn build_copies(
     };
     let (stamps, posed, frame, paths, stepping) = match &s.technique {
         Technique::Exploded(_) | Technique::Elastic(_) => {
-            unreachable!("exploded and elastic are built by their own builders")
+            return Err(Error::Invalid(
+                "exploded and elastic snapshots have their own builders".into(),
+            ));
         }
         Technique::Temporal(t) => {
             let stamps = temporal::stamps(t, range, scene.parts.len())?;

@@ -76,7 +76,7 @@ pub fn read_mesh(path: &Path) -> Result<TriMesh> {
                 "reading GLB meshes back is not supported by check; use futurist inspect".into(),
             ));
         }
-        MeshFormat::Stl => unreachable!("handled above"),
+        MeshFormat::Stl => return super::export::read_stl(path),
     };
     if let Some(t) = triangles
         .iter()
