@@ -1,6 +1,9 @@
 //! The speed target: 24 copies of CesiumMan's walk at --resolution 400,
 //! posed, rasterised, meshed, checked and serialised to STL bytes.
-//! Compares the two rasterisation strategies in one run.
+//! Compares, in one run, the two rasterisation strategies on the job Blender
+//! was timed on (geometry only: manifold and orientation checks, no wall
+//! analysis, as `--min-wall 0`), and the default job with the wall analysis
+//! (thin-wall opening, rays, thickening rounds) that `sculpt` runs unless told not to.
 //!
 //! Run: `cargo bench --bench temporal`.
 
@@ -25,12 +28,22 @@ fn bench(c: &mut Criterion) {
     };
     let mut g = c.benchmark_group("cesium_walk_24_copies_res400");
     g.sample_size(10);
-    for (name, strategy) in [
-        ("combined", Strategy::Combined),
-        ("per_copy", Strategy::PerCopy),
+    let geometry_only = futurist::print::PrintSettings {
+        min_wall: 0.0,
+        bed: None,
+    };
+    for (name, strategy, print) in [
+        ("combined", Strategy::Combined, geometry_only),
+        ("per_copy", Strategy::PerCopy, geometry_only),
+        (
+            "combined_with_wall_analysis",
+            Strategy::Combined,
+            base.print,
+        ),
     ] {
         let s = Settings {
             strategy,
+            print,
             ..base.clone()
         };
         // Stage shares, printed once per strategy.

@@ -1,6 +1,7 @@
 // See vdb.h. Inputs (indices in range, finite coordinates, positive voxel
 // size) are validated in Rust before any call reaches this file.
 #include "futurist/cpp/vdb.h"
+#include "futurist/src/vdb/ffi.rs.h"
 
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/ChangeBackground.h>
@@ -15,7 +16,10 @@
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetRebuild.h>
 #include <openvdb/tools/ParticlesToLevelSet.h>
+#include <openvdb/tools/FastSweeping.h>
+#include <cmath>
 
+#include <atomic>
 #include <mutex>
 #include <stdexcept>
 #include <string>
@@ -63,13 +67,43 @@ std::unique_ptr<Grid> wrap(openvdb::FloatGrid::Ptr g) {
 
 }  // namespace
 
+namespace {
+// OpenVDB's interrupter, reporting to Rust's Progress. meshToVolume asks once
+// per triangle while voxelising (the first 30% of its work), then at its
+// milestones (30, 45, 50, 54, 94, 99%). Never interrupts: Ctrl-C is handled
+// by the process.
+class Meter final : public openvdb::util::NullInterrupter {
+ public:
+  Meter(const Progress& progress, size_t polygons)
+      : progress_(progress), polygons_(double(std::max<size_t>(polygons, 1))) {}
+  bool wasInterrupted(int percent = -1) override {
+    if (percent >= 0) {
+      progress_.within(float(percent) / 100.0f);
+    } else {
+      const uint64_t c = calls_.fetch_add(1, std::memory_order_relaxed) + 1;
+      if ((c & 1023) == 0) progress_.within(float(0.3 * std::min(1.0, double(c) / polygons_)));
+    }
+    return false;
+  }
+
+ private:
+  const Progress& progress_;
+  const double polygons_;
+  std::atomic<uint64_t> calls_{0};
+};
+}  // namespace
+
 std::unique_ptr<Grid> mesh_to_level_set(rust::Slice<const float> points,
                                         rust::Slice<const uint32_t> triangles,
-                                        double voxel_size, float half_width) {
+                                        double voxel_size, float half_width,
+                                        const Progress& progress) {
   init_once();
   auto xform = make_transform(voxel_size);
   SliceMesh mesh{points, triangles, 1.0 / voxel_size};
-  auto grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(mesh, *xform, half_width, half_width, 0);
+  Meter meter(progress, mesh.polygonCount());
+  auto grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(meter, mesh, *xform, half_width,
+                                                               half_width, 0);
+  progress.within(1.0f);
   grid->setGridClass(openvdb::GRID_LEVEL_SET);
   return wrap(grid);
 }
@@ -77,13 +111,15 @@ std::unique_ptr<Grid> mesh_to_level_set(rust::Slice<const float> points,
 std::unique_ptr<Grid> mesh_to_shell(rust::Slice<const float> points,
                                     rust::Slice<const uint32_t> triangles,
                                     double voxel_size, float half_width,
-                                    float shell_radius) {
+                                    float shell_radius, const Progress& progress) {
   init_once();
   auto xform = make_transform(voxel_size);
   SliceMesh mesh{points, triangles, 1.0 / voxel_size};
   const float band = half_width + shell_radius / float(voxel_size);
+  Meter meter(progress, mesh.polygonCount());
   auto grid = openvdb::tools::meshToVolume<openvdb::FloatGrid>(
-      mesh, *xform, band, band, openvdb::tools::UNSIGNED_DISTANCE_FIELD);
+      meter, mesh, *xform, band, band, openvdb::tools::UNSIGNED_DISTANCE_FIELD);
+  progress.within(1.0f);
   // |d| - r is the signed distance to the surface thickened by r.
   const float r = shell_radius;
   const float background = half_width * float(voxel_size);
@@ -134,10 +170,27 @@ void smooth_union(Grid& a, const Grid& b, float radius) {
 void thin_wall_probe(const Grid& grid, float radius, rust::Vec<int32_t>& ijk, rust::Vec<float>& depth) {
   const auto& g = *grid.impl->ptr;
   const float voxel = float(g.voxelSize()[0]);
-  const float hw = std::max(3.0f, 2.0f * radius / voxel + 2.0f);
-  auto eroded = openvdb::tools::levelSetRebuild(g, -radius, hw);
+  // The erosion needs true distances a voxel past `radius` inside, and not
+  // every level set has them: a band may be shallower than that, spheres
+  // rasterised as particles leave their cores inactive, and a grid
+  // rasterised from overlapping meshes in one pass keeps small interior
+  // values along the internal faces. So activate the interior that deep and
+  // re-distance it from the zero crossing (fast sweeping), then erode by
+  // re-distancing again from the -radius crossing.
+  auto deep = g.deepCopy();
+  {
+    const int n = int(std::ceil(radius / voxel)) + 2;
+    openvdb::tools::dilateActiveValues(deep->tree(), n, openvdb::tools::NN_FACE_EDGE,
+                                       openvdb::tools::EXPAND_TILES);
+    auto was = g.getConstAccessor();
+    for (auto it = deep->tree().beginValueOn(); it; ++it) {
+      if (*it > 0.0f && !was.isValueOn(it.getCoord())) it.setValueOff();
+    }
+  }
+  auto sdf = openvdb::tools::sdfToSdf(*deep, 0.0f);
+  auto eroded = openvdb::tools::sdfToSdf(*sdf, -radius);
   auto acc = eroded->getConstAccessor();
-  for (auto it = g.tree().cbeginValueOn(); it; ++it) {
+  for (auto it = sdf->tree().cbeginValueOn(); it; ++it) {
     const float v = *it;
     if (v >= 0.0f) continue;
     if (acc.getValue(it.getCoord()) > 2.0f * radius) {

@@ -17,13 +17,17 @@ struct Grid {
   std::unique_ptr<GridImpl> impl;
 };
 
+// Rust's progress reporter (src/progress.rs); defined by the bridge.
+struct Progress;
+
 std::unique_ptr<Grid> mesh_to_level_set(rust::Slice<const float> points,
                                         rust::Slice<const uint32_t> triangles,
-                                        double voxel_size, float half_width);
+                                        double voxel_size, float half_width,
+                                        const Progress& progress);
 std::unique_ptr<Grid> mesh_to_shell(rust::Slice<const float> points,
                                     rust::Slice<const uint32_t> triangles,
                                     double voxel_size, float half_width,
-                                    float shell_radius);
+                                    float shell_radius, const Progress& progress);
 std::unique_ptr<Grid> deep_copy(const Grid& grid);
 std::unique_ptr<Grid> rebuild(const Grid& grid, float isovalue, float half_width);
 void smooth_union(Grid& a, const Grid& b, float radius);

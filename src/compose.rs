@@ -10,6 +10,7 @@
 //! rasterised as shells of thickness `shell` and unioned in.
 
 use crate::error::{Error, Result};
+use crate::progress::Progress;
 use crate::vdb::LevelSet;
 
 /// How stamps are turned into one level set.
@@ -64,11 +65,12 @@ fn append(dst: &mut Solid, src: &Solid) {
     dst.triangles.extend(src.triangles.iter().map(|i| i + base));
 }
 
-/// Unions all solids into one level set.
+/// Unions all solids into one level set, reporting into `progress` (OpenVDB's
+/// own percentage when combined; copy by copy when per copy).
 ///
 /// # Errors
 /// No solids, or an OpenVDB failure.
-pub fn union_all(solids: &[Solid], s: &Settings) -> Result<LevelSet> {
+pub fn union_all(solids: &[Solid], s: &Settings, progress: &Progress) -> Result<LevelSet> {
     if solids.iter().all(|x| x.triangles.is_empty()) {
         return Err(Error::Invalid(
             "nothing to sculpt: no triangles in the chosen parts and times".into(),
@@ -85,25 +87,29 @@ pub fn union_all(solids: &[Solid], s: &Settings) -> Result<LevelSet> {
                 append(if x.closed { &mut closed } else { &mut open }, x);
             }
             if !closed.triangles.is_empty() {
-                add(LevelSet::from_mesh(
+                add(LevelSet::from_mesh_metered(
                     &closed.points,
                     &closed.triangles,
                     s.voxel,
                     s.half_width,
+                    progress,
                 )?)?;
             }
             if !open.triangles.is_empty() {
-                add(LevelSet::shell_from_mesh(
+                add(LevelSet::shell_from_mesh_metered(
                     &open.points,
                     &open.triangles,
                     s.voxel,
                     s.half_width,
                     radius,
+                    progress,
                 )?)?;
             }
         }
         Strategy::PerCopy => {
-            for x in solids.iter().filter(|x| !x.triangles.is_empty()) {
+            let copies: Vec<&Solid> = solids.iter().filter(|x| !x.triangles.is_empty()).collect();
+            for (k, x) in copies.iter().enumerate() {
+                progress.part(k, copies.len());
                 add(if x.closed {
                     LevelSet::from_mesh(&x.points, &x.triangles, s.voxel, s.half_width)?
                 } else {
@@ -203,6 +209,7 @@ pub fn differentiate(
     sequences: &[Vec<Vec<usize>>],
     d: &Differentiate,
     s: &Settings,
+    progress: &Progress,
 ) -> Result<LevelSet> {
     let wide = Settings {
         half_width: cutter_half_width(d, s)?,
@@ -210,6 +217,8 @@ pub fn differentiate(
         ..*s
     };
     let mut result: Option<LevelSet> = None;
+    let total: usize = sequences.iter().flatten().filter(|c| !c.is_empty()).count();
+    let mut done = 0;
     for seq in sequences {
         let mut order: Vec<&Vec<usize>> = seq.iter().filter(|c| !c.is_empty()).collect();
         if d.keep_whole == KeepWhole::Last {
@@ -218,7 +227,9 @@ pub fn differentiate(
         let mut prev: Option<LevelSet> = None;
         for copy in order {
             let members: Vec<Solid> = copy.iter().map(|&i| solids[i].clone()).collect();
-            let current = union_all(&members, &wide)?;
+            progress.part(done, total);
+            done += 1;
+            let current = union_all(&members, &wide, progress)?;
             match prev.take() {
                 None => union_into(&mut result, current.try_clone()?)?,
                 Some(mut cutter) => {
@@ -248,6 +259,7 @@ pub fn union_smooth(
     groups: &[Vec<usize>],
     radius: f32,
     s: &Settings,
+    progress: &Progress,
 ) -> Result<LevelSet> {
     let hw = s.half_width + (f64::from(radius) / s.voxel).ceil() as f32 + 1.0;
     if hw > 64.0 {
@@ -262,9 +274,11 @@ pub fn union_smooth(
         ..*s
     };
     let mut acc: Option<LevelSet> = None;
-    for g in groups.iter().filter(|g| !g.is_empty()) {
+    let groups: Vec<&Vec<usize>> = groups.iter().filter(|g| !g.is_empty()).collect();
+    for (k, g) in groups.iter().enumerate() {
         let members: Vec<Solid> = g.iter().map(|&i| solids[i].clone()).collect();
-        let ls = union_all(&members, &wide)?;
+        progress.part(k, groups.len());
+        let ls = union_all(&members, &wide, progress)?;
         match acc.as_mut() {
             None => acc = Some(ls),
             Some(a) => a.smooth_union(&ls, radius)?,

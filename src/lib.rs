@@ -26,6 +26,7 @@ pub mod error;
 pub mod finish;
 pub mod mesh;
 pub mod print;
+pub mod progress;
 pub mod render;
 pub mod scene;
 pub mod sculpt;

@@ -191,9 +191,10 @@ pub struct Thickening {
     pub thinnest_before: Option<f32>,
 }
 
-/// Thickens the thin walls a [`print_check`] found: each of their voxels is
-/// grown into a ball of diameter 1.2 `min_wall` (20% over, since the check
-/// resamples the mesh on its own grid) and unioned into `ls`. Only thin
+/// Thickens the thin walls a [`print_check`] found: each thin voxel of the
+/// probe and the middle of each thin ray span is grown into a ball of
+/// diameter 1.5 `min_wall` (and at least 3 voxels of `ls`, or a coarse grid
+/// would not show it) and unioned into `ls`. Only thin
 /// regions change; a plate of thickness `t` becomes at least `min_wall`, a
 /// tapering tip ends in a round bead.
 ///
@@ -215,61 +216,28 @@ pub fn thicken(ls: &mut crate::vdb::LevelSet, found: &PrintReport) -> crate::Res
     ls.csg_union(beads)?;
     Ok(found.thin_points.len() as u64)
 }
-/// Walks in from each triangle's centre along its inward normal in steps of
-/// `min_wall / 8`; where the level set says the solid has ended before
-/// `0.95 min_wall`, the wall there is that thin. Returns the midpoints of the
-/// thin spans (to thicken) and the thinnest span.
-fn thin_along_normals(
-    mesh: &crate::mesh::TriMesh,
-    ls: &crate::vdb::LevelSet,
-    min_wall: f32,
-) -> crate::Result<(Vec<[f32; 3]>, Option<f32>)> {
-    use glam::Vec3;
-    let steps = 8;
-    let mut probes = Vec::with_capacity(mesh.triangles.len() * steps);
-    let mut rays = Vec::with_capacity(mesh.triangles.len());
-    for t in &mesh.triangles {
-        let [a, b, c] = t.map(|i| Vec3::from(mesh.positions[i as usize]));
-        let n = (b - a).cross(c - a);
-        if n.length_squared() < 1e-20 {
-            continue;
-        }
-        let (centre, inward) = ((a + b + c) / 3.0, -n.normalize());
-        rays.push((centre, inward));
-        for k in 1..=steps {
-            probes.push((centre + inward * (0.95 * min_wall * k as f32 / steps as f32)).to_array());
-        }
-    }
-    let values = ls.sample(&probes)?;
-    let (mut points, mut thinnest) = (Vec::new(), None::<f32>);
-    for (r, (centre, inward)) in rays.iter().enumerate() {
-        let v = &values[r * steps..(r + 1) * steps];
-        // Inside within the first two steps (a ray that never enters, or enters
-        // late, starts on a fold or a sliver and says nothing), then outside:
-        // the wall ended there.
-        let Some(first_in) = v.iter().take(2).position(|&x| x < 0.0) else {
-            continue;
-        };
-        if let Some(out) = v[first_in..].iter().position(|&x| x > 0.0) {
-            let t = 0.95 * min_wall * (first_in + out + 1) as f32 / steps as f32;
-            points.push((*centre + *inward * (0.5 * t)).to_array());
-            thinnest = Some(thinnest.map_or(t, |m| m.min(t)));
-        }
-    }
-    Ok((points, thinnest))
-}
-
-/// Checks a mesh for printing. `level_set`, if given, is the solid the mesh
-/// came from (its voxels must be finer than `min_wall / 2`); otherwise the
-/// mesh is rasterised at a voxel of `min_wall / 3` (bounded to 400 voxels
-/// along the longest side).
+/// Checks a mesh for printing. Walls are measured twice: an opening of the
+/// solid by a ball of `min_wall / 2` on a level set of the mesh at a voxel of
+/// `min_wall / 3` (bounded to 400 voxels along the longest side; finds thin
+/// regions of any shape down to about a voxel), and an inward ray from every
+/// triangle against the mesh itself (exact, finds the sheets thinner than a
+/// voxel; see [`crate::mesh::thickness`]). The result depends on the mesh
+/// alone, so `futurist check` on a written file says what sculpt said.
 ///
 /// # Errors
 /// An OpenVDB failure while probing walls.
-pub fn print_check(
+pub fn print_check(mesh: &crate::mesh::TriMesh, s: &PrintSettings) -> crate::Result<PrintReport> {
+    print_check_metered(mesh, s, &crate::progress::Progress::new())
+}
+
+/// [`print_check`], reporting into `progress`'s current stage.
+///
+/// # Errors
+/// As [`print_check`].
+pub fn print_check_metered(
     mesh: &crate::mesh::TriMesh,
-    level_set: Option<&crate::vdb::LevelSet>,
     s: &PrintSettings,
+    progress: &crate::progress::Progress,
 ) -> crate::Result<PrintReport> {
     let report = crate::mesh::check::check(mesh);
     let mut problems = Vec::new();
@@ -292,17 +260,13 @@ pub fn print_check(
         let extent = (0..3)
             .map(|k| report.bbox_max[k] - report.bbox_min[k])
             .fold(0.0, f32::max);
-        let own;
-        let ls = match level_set {
-            Some(ls) if (ls.voxel_size() as f32) <= radius => ls,
-            _ => {
-                let voxel = f64::from((s.min_wall / 3.0).max(extent / 400.0));
-                let pts: Vec<f32> = mesh.positions.iter().flatten().copied().collect();
-                let tris: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
-                own = crate::vdb::LevelSet::from_mesh(&pts, &tris, voxel, 3.0)?;
-                &own
-            }
-        };
+        let voxel = f64::from((s.min_wall / 3.0).max(extent / 400.0));
+        let pts: Vec<f32> = mesh.positions.iter().flatten().copied().collect();
+        let tris: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
+        // Shares of the check's time, as measured on large meshes.
+        progress.span(0.1, 0.55);
+        let ls = crate::vdb::LevelSet::from_mesh_metered(&pts, &tris, voxel, 3.0, progress)?;
+        progress.span(0.55, 0.85);
         let voxel = ls.voxel_size() as f32;
         let (regions, thinnest) = thin_wall_voxels(&ls.thin_wall_probe(radius)?, voxel, s.min_wall);
         thin_points = regions
@@ -310,11 +274,12 @@ pub fn print_check(
             .flatten()
             .map(|c| c.map(|i| i as f32 * voxel))
             .collect();
-        // Sheets thinner than the probe's voxels vanish from its grid: also walk
-        // in from every triangle along its inward normal and see where the
-        // solid ends (a shape-diameter test).
-        let (ray_points, ray_thinnest) = thin_along_normals(mesh, ls, s.min_wall)?;
-        thin_points.extend(ray_points);
+        // Sheets thinner than the probe's voxels vanish from its grid: the
+        // rays see them.
+        progress.span(0.85, 1.0);
+        let walls = crate::mesh::thickness::thin_walls(mesh, 0.95 * s.min_wall);
+        thin_points.extend(walls.spans.iter().map(|sp| sp.middle));
+        let ray_thinnest = walls.thinnest;
         let thinnest = match (thinnest, ray_thinnest) {
             (Some(a), Some(b)) => Some(a.min(b)),
             (a, b) => a.or(b),
@@ -344,6 +309,7 @@ pub fn print_check(
             b[2]
         ));
     }
+    progress.set(1.0);
     Ok(PrintReport {
         mesh: report,
         self_intersections,

@@ -20,6 +20,7 @@ use crate::mesh::formats::MeshFormat;
 use crate::mesh::{TriMesh, export};
 use crate::print::Frame;
 use crate::print::{PrintReport, PrintSettings, Thickening};
+use crate::progress::Progress;
 use crate::scene::{Repair, Scene};
 use crate::technique::spatial::{self, PathReport};
 use crate::technique::{Stamp, TimeRange, temporal};
@@ -329,6 +330,17 @@ fn resolve_range(scene: &Scene, clip: Option<usize>, s: &Settings) -> Result<Tim
 /// A mesh that fails the checks is returned, not an error: see
 /// [`Sculpture::write`], which refuses it.
 pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
+    sculpt_with_progress(scene, s, &Progress::new())
+}
+
+/// [`sculpt`], reporting its stages into `progress` (for a progress bar):
+/// `pose`, `rasterise`, `advect` (elastic), `finish` (blend, bridge, base),
+/// then `mesh` and `check`, and `thicken`, `mesh`, `check` for each round of
+/// thickening.
+///
+/// # Errors
+/// As [`sculpt`].
+pub fn sculpt_with_progress(scene: &Scene, s: &Settings, progress: &Progress) -> Result<Sculpture> {
     if !(s.size.is_finite() && s.size > 0.0) {
         return Err(Error::Invalid(format!(
             "--size must be positive, got {}",
@@ -380,6 +392,7 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         })
         .collect();
     let t0 = Instant::now();
+    progress.begin("pose");
     let built = match &s.technique {
         Technique::Exploded(e) => {
             if s.differentiate.is_some() {
@@ -431,6 +444,7 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         });
     }
     let t1 = Instant::now();
+    progress.begin("rasterise");
     if !(s.blend.is_finite() && s.blend >= 0.0) {
         return Err(Error::Invalid(format!(
             "--blend must be zero or positive, got {}",
@@ -439,14 +453,16 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
     }
     let mut level_set = match &s.differentiate {
         None if s.blend > 0.0 => {
-            compose::union_smooth(&solids, &blend_groups(&stamps, &s.technique), s.blend, &cs)?
+            let groups = blend_groups(&stamps, &s.technique);
+            compose::union_smooth(&solids, &groups, s.blend, &cs, progress)?
         }
-        None => compose::union_all(&solids, &cs)?,
+        None => compose::union_all(&solids, &cs, progress)?,
         Some(d) => compose::differentiate(
             &solids,
             &sequences(&stamps, &s.technique, scene.parts.len()),
             d,
             &cs,
+            progress,
         )?,
     };
     drop(solids);
@@ -454,7 +470,8 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
     let t_adv = Instant::now();
     let elastic_report = match &elastic {
         Some((particles, traj)) => {
-            let steps = elastic::stretch(&mut level_set, particles, traj)?;
+            progress.begin("advect");
+            let steps = elastic::stretch(&mut level_set, particles, traj, progress)?;
             Some(ElasticReport {
                 at: stamps.first().map_or(range.to, |st| st.time),
                 particles: particles.lag.len(),
@@ -466,6 +483,9 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
     };
     let advect = t_adv.elapsed().as_secs_f64();
     let t_fin = Instant::now();
+    if s.bridge.is_some() || s.base.is_some() {
+        progress.begin("finish");
+    }
     let bridge = match s.bridge {
         Some(radius) => {
             if !(radius.is_finite() && radius > 0.0) {
@@ -502,22 +522,25 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
         None => None,
     };
     let mut finish_time = t_fin.elapsed().as_secs_f64();
-    // Mesh and check (the same independent check `futurist check` runs on the
-    // written file); thicken what it finds thin and try again, up to 3 rounds.
+    // Mesh and check (the check `futurist check` runs on the written file);
+    // thicken what is thin and try again, up to 4 rounds.
     let (mut mesh_time, mut check_time) = (0.0, 0.0);
     let mut thickening: Option<Thickening> = None;
     let (mesh, adaptivity, print) = loop {
         let t2 = Instant::now();
+        progress.begin("mesh");
         let (mesh, adaptivity) = finish::mesh_within(&level_set, s.adaptivity, s.max_triangles)?;
         mesh_time += t2.elapsed().as_secs_f64();
         let t3 = Instant::now();
-        let print = crate::print::print_check(&mesh, None, &s.print)?;
-        check_time += t3.elapsed().as_secs_f64();
         let rounds = thickening.map_or(0, |t| t.rounds);
-        if !s.thicken || print.thin_points.is_empty() || !print.mesh.printable() || rounds == 4 {
+        progress.begin("check");
+        let print = crate::print::print_check_metered(&mesh, &s.print, progress)?;
+        check_time += t3.elapsed().as_secs_f64();
+        if !s.thicken || rounds == 4 || !print.mesh.printable() || print.thin_points.is_empty() {
             break (mesh, adaptivity, print);
         }
         let t4 = Instant::now();
+        progress.begin("thicken");
         let grown = crate::print::thicken(&mut level_set, &print)?;
         finish_time += t4.elapsed().as_secs_f64();
         let before = thickening.map_or(print.thinnest_wall, |t| t.thinnest_before);

@@ -253,12 +253,16 @@ fn check_reports_each_known_fault() {
     let (code, r) = run_check(dir.path(), "overlap.stl", &two);
     assert_eq!(code, Some(1));
     assert!(r["self_intersections"].as_u64().unwrap() > 0, "{r}");
-    // (Sheets thinner than the probe grid, about min_wall / 3, can slip through: see README.)
-    let plate = cube([0.0; 3], [20.0, 20.0, 0.3]);
+    // A sheet thinner than the voxel probe's grid (min_wall / 3): the rays see it.
+    let plate = cube([0.0; 3], [20.0, 20.0, 0.2]);
     let (code, r) = run_check(dir.path(), "plate.stl", &plate);
     assert_eq!(code, Some(1));
     let t = r["thinnest_wall"].as_f64().unwrap();
-    assert!(t < 0.8 && t > 0.05, "plate reported {t} mm");
+    assert!((t - 0.2).abs() < 1e-3, "plate reported {t} mm");
+    assert!(
+        r["problems"][0].as_str().unwrap().contains("0.20 mm"),
+        "{r}"
+    );
     // The bed.
     let o = futurist(&[
         "check",
@@ -309,7 +313,7 @@ fn futurist_outputs_pass_check() {
         let s = sculpt(scene, &settings).unwrap();
         assert!(s.report.mesh.printable(), "{:?}", s.report.mesh.failure());
         // What sculpt reports is what `check` finds on the written mesh.
-        let again = print_check(&s.mesh, None, &PrintSettings::default()).unwrap();
+        let again = print_check(&s.mesh, &PrintSettings::default()).unwrap();
         assert_eq!(again.problems, s.report.print.problems);
         for p in &again.problems {
             assert!(
@@ -322,6 +326,97 @@ fn futurist_outputs_pass_check() {
             assert!(again.printable(), "{:?}", again.problems);
         }
     }
+}
+
+/// A plate 1 m x 0.4 m x 1 cm sliding 0.1 m along x: at 40 mm its walls are
+/// 0.36 mm, under the default --min-wall of 0.8 mm.
+fn sliding_plate() -> futurist::scene::Scene {
+    let plate = futurist::synth::Object {
+        name: "plate".into(),
+        shape: Shape::cuboid([0.5, 0.2, 0.005]),
+        translation: [0.0; 3],
+        track: Some(futurist::synth::Track {
+            times: vec![0.0, 1.0],
+            translations: Some(vec![[0.0; 3], [0.1, 0.0, 0.0]]),
+            rotations: None,
+            interpolation: "LINEAR",
+        }),
+    };
+    futurist::scene::load_slice(&glb(&[plate]), None).unwrap()
+}
+
+#[test]
+fn a_thin_plate_is_found_and_thickened_until_it_prints() {
+    let scene = sliding_plate();
+    let base = Settings {
+        technique: temporal(2),
+        size: 40.0,
+        detail: Detail::Resolution(160),
+        ..Settings::default()
+    };
+    let thin = 40.0 / 1.1 * 0.01;
+    let kept = sculpt(
+        &scene,
+        &Settings {
+            thicken: false,
+            ..base.clone()
+        },
+    )
+    .unwrap();
+    let t = kept.report.print.thinnest_wall.expect("the plate is thin");
+    assert!((t - thin).abs() < 0.1, "thinnest {t} mm, plate {thin} mm");
+    assert!(!kept.report.print.printable());
+    assert!(
+        kept.report
+            .warnings
+            .iter()
+            .any(|w| w.contains("--min-wall"))
+    );
+    let again = print_check(&kept.mesh, &PrintSettings::default()).unwrap();
+    assert!(!again.printable(), "check must see the plate too");
+
+    let progress = futurist::progress::Progress::new();
+    let fixed = futurist::sculpt::sculpt_with_progress(&scene, &base, &progress).unwrap();
+    let th = fixed.report.thickening.expect("thickened");
+    assert!(th.rounds >= 1 && th.voxels > 0);
+    // The stages a progress bar shows: each round re-meshes and re-checks.
+    let stages = progress.stages();
+    assert_eq!(
+        stages[..7],
+        [
+            "pose",
+            "rasterise",
+            "mesh",
+            "check",
+            "thicken",
+            "mesh",
+            "check"
+        ]
+    );
+    assert_eq!(
+        stages.iter().filter(|s| **s == "thicken").count(),
+        th.rounds
+    );
+    assert_eq!(progress.snapshot().fraction, Some(1.0));
+    assert!((th.thinnest_before.unwrap() - thin).abs() < 0.1, "{th:?}");
+    assert!(
+        fixed.report.print.printable(),
+        "{:?}",
+        fixed.report.print.problems
+    );
+    let again = print_check(&fixed.mesh, &PrintSettings::default()).unwrap();
+    assert!(again.printable(), "{:?}", again.problems);
+    assert_eq!(again.mesh.bodies, 1);
+    // The plate became at least min_wall thick over its footprint (40 x 14.5
+    // mm), and the beads did not balloon it.
+    let footprint = 40.0 * (0.4 / 1.1 * 40.0);
+    let v = fixed.report.mesh.volume;
+    assert!(
+        v > 0.8 * footprint && v < 2.0 * footprint,
+        "volume {v} mm³ {th:?} {:?}",
+        fixed.report.mesh
+    );
+    assert!(v > 2.0 * kept.report.mesh.volume);
 }
 
 #[test]

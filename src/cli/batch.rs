@@ -8,11 +8,12 @@
 //! Jobs run `--jobs N` at a time; one failure never stops the others.
 
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 
 use anyhow::{Context, Result, bail};
 use clap::CommandFactory;
+use futurist::progress::Progress;
 use sha2::{Digest, Sha256};
 
 use super::recipe;
@@ -216,7 +217,13 @@ fn up_to_date(job: &Job, dir: &Path) -> bool {
     })
 }
 
-fn run_job(job: &Job, file: &Path, text: &str, dir: &Path) -> Result<()> {
+fn run_job(
+    job: &Job,
+    file: &Path,
+    text: &str,
+    dir: &Path,
+    progress: &futurist::progress::Progress,
+) -> Result<()> {
     let mut argv = vec![
         "futurist".to_string(),
         "sculpt".to_string(),
@@ -237,7 +244,7 @@ fn run_job(job: &Job, file: &Path, text: &str, dir: &Path) -> Result<()> {
     let super::Command::Sculpt(args) = &cli.command else {
         bail!("not a sculpt job")
     };
-    super::sculpt_cmd(args, true)?;
+    super::sculpt_cmd(args, true, Some(progress))?;
     let outs = outputs_of(&job.table, dir);
     let mut m = manifest(job, dir)?;
     m["outputs"] = serde_json::Value::Array(
@@ -285,34 +292,76 @@ pub fn run(
     let results: Mutex<Vec<(usize, String, &'static str, String)>> = Mutex::new(Vec::new());
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
-    std::thread::scope(|s| {
-        for _ in 0..jobs_at_once.clamp(1, 64) {
-            s.spawn(|| {
-                loop {
-                    let k = next.fetch_add(1, Ordering::SeqCst);
-                    let Some(job) = mine.get(k) else { break };
-                    let t = std::time::Instant::now();
-                    let (status, detail) = if resume && up_to_date(job, &dir) {
-                        ("skipped", "up to date".to_string())
-                    } else {
-                        match run_job(job, file, &text, &dir) {
-                            Ok(()) => ("ok", format!("{:.1} s", t.elapsed().as_secs_f64())),
-                            Err(e) => ("failed", format!("{e:#}").replace('\n', " ")),
+    let failures = AtomicUsize::new(0);
+    // Jobs running now, for the bar: (name, progress).
+    let running: Mutex<Vec<(String, Arc<Progress>)>> = Mutex::new(Vec::new());
+    let bar_line = |t: f64| {
+        let n = done.load(Ordering::Relaxed);
+        let now: Vec<String> = running
+            .lock()
+            .map(|r| {
+                r.iter()
+                    .map(|(name, p)| {
+                        let s = p.snapshot();
+                        match s.fraction {
+                            Some(f) => format!("{name} {} {:.0}%", s.stage, f * 100.0),
+                            None => format!("{name} {}", s.stage),
                         }
-                    };
-                    let n = done.fetch_add(1, Ordering::SeqCst) + 1;
-                    if !quiet && !json {
-                        eprintln!("[{n}/{}] {} {status}: {detail}", mine.len(), job.name);
+                    })
+                    .collect()
+            })
+            .unwrap_or_default();
+        format!(
+            "batch {}/{} {}  {} failed  {t:.1} s  {}",
+            n,
+            mine.len(),
+            super::bar::meter(Some(n as f32 / mine.len().max(1) as f32), t, 20),
+            failures.load(Ordering::Relaxed),
+            now.join(", ")
+        )
+    };
+    super::bar::show(quiet || json, bar_line, || {
+        std::thread::scope(|s| {
+            for _ in 0..jobs_at_once.clamp(1, 64) {
+                s.spawn(|| {
+                    loop {
+                        let k = next.fetch_add(1, Ordering::SeqCst);
+                        let Some(job) = mine.get(k) else { break };
+                        let t = std::time::Instant::now();
+                        let progress = Arc::new(Progress::new());
+                        if let Ok(mut r) = running.lock() {
+                            r.push((job.name.clone(), progress.clone()));
+                        }
+                        let (status, detail) = if resume && up_to_date(job, &dir) {
+                            ("skipped", "up to date".to_string())
+                        } else {
+                            match run_job(job, file, &text, &dir, &progress) {
+                                Ok(()) => ("ok", format!("{:.1} s", t.elapsed().as_secs_f64())),
+                                Err(e) => {
+                                    failures.fetch_add(1, Ordering::SeqCst);
+                                    ("failed", format!("{e:#}").replace('\n', " "))
+                                }
+                            }
+                        };
+                        if let Ok(mut r) = running.lock() {
+                            r.retain(|(_, p)| !Arc::ptr_eq(p, &progress));
+                        }
+                        let n = done.fetch_add(1, Ordering::SeqCst) + 1;
+                        if !quiet && !json {
+                            super::bar::above(|| {
+                                eprintln!("[{n}/{}] {} {status}: {detail}", mine.len(), job.name);
+                            });
+                        }
+                        results.lock().expect("results lock").push((
+                            job.index,
+                            job.name.clone(),
+                            status,
+                            detail,
+                        ));
                     }
-                    results.lock().expect("results lock").push((
-                        job.index,
-                        job.name.clone(),
-                        status,
-                        detail,
-                    ));
-                }
-            });
-        }
+                });
+            }
+        });
     });
     let mut results = results.into_inner().expect("results");
     results.sort_by_key(|r| r.0);

@@ -8,8 +8,9 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
+use futurist::progress::Progress;
 use futurist::render::{View, render};
-use futurist::sculpt::{Detail, Settings, Technique, sculpt};
+use futurist::sculpt::{Detail, Settings, Technique, sculpt_with_progress};
 use futurist::synth::{Object, Shape, Track, glb};
 use futurist::technique::temporal::{self, Steps};
 
@@ -136,14 +137,27 @@ pub fn run(out: &Path, quiet: bool) -> Result<i32> {
             },
         ),
     ];
-    for (name, bytes, settings) in jobs {
+    let count = jobs.len();
+    for (k, (name, bytes, settings)) in jobs.into_iter().enumerate() {
         let scene = futurist::scene::load_slice(&bytes, None)?;
-        let s = sculpt(&scene, &settings).with_context(|| format!("demo '{name}'"))?;
         let stl = out.join(format!("{name}.stl"));
         let png = out.join(format!("{name}.png"));
-        s.write(&stl)?;
-        let image = render(&s.mesh, &View::default())?;
-        futurist::mesh::export::write_atomic(&png, &image.png_bytes()?)?;
+        let progress = Progress::new();
+        let label = format!("demo {}/{count} {name}", k + 1);
+        let s = super::bar::show(
+            quiet,
+            |t| super::bar::stage_line(&label, &progress.snapshot(), t),
+            || -> Result<_> {
+                let s = sculpt_with_progress(&scene, &settings, &progress)
+                    .with_context(|| format!("demo '{name}'"))?;
+                progress.begin("write");
+                s.write(&stl)?;
+                progress.begin("preview");
+                let image = render(&s.mesh, &View::default())?;
+                futurist::mesh::export::write_atomic(&png, &image.png_bytes()?)?;
+                Ok(s)
+            },
+        )?;
         if !quiet {
             println!(
                 "wrote {} (+ preview {}): {}",

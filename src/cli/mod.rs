@@ -1,5 +1,6 @@
 //! Commands: `inspect`, `sculpt`, `check`, `demo`. Exit codes: 0 ok, 1 failure, 2 usage.
 
+mod bar;
 mod batch;
 mod demo;
 mod inspect;
@@ -12,6 +13,7 @@ use anyhow::{Context, Result, bail};
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
 use futurist::compose::{Differentiate, KeepWhole, Strategy};
 use futurist::mesh::check::MeshReport;
+use futurist::progress::Progress;
 use futurist::sculpt::{self, Detail, OpenParts, PartsMode, Settings, Technique};
 use futurist::technique::spatial::{self, Spacing};
 use futurist::technique::temporal::{self, Steps};
@@ -518,7 +520,7 @@ fn dispatch(cli: &Cli) -> Result<i32> {
         Command::Inspect { input, json, parts } => {
             inspect::run(input, *json, matches!(parts, PartsArg::Joints))
         }
-        Command::Sculpt(args) => sculpt_cmd(args, cli.quiet),
+        Command::Sculpt(args) => sculpt_cmd(args, cli.quiet, None),
         Command::Check {
             input,
             json,
@@ -601,7 +603,8 @@ pub(crate) fn check_outputs(input: &Path, outputs: &[PathBuf]) -> Result<()> {
     Ok(())
 }
 
-fn sculpt_cmd(args: &SculptArgs, quiet: bool) -> Result<i32> {
+/// `futurist sculpt`; `progress` is given when a batch runs the job.
+fn sculpt_cmd(args: &SculptArgs, quiet: bool, progress: Option<&Progress>) -> Result<i32> {
     check_outputs(args.input(), &args.outputs)?;
     for side in [&args.report, &args.preview].into_iter().flatten() {
         futurist::mesh::export::refuse_overwriting(side, args.input())?;
@@ -650,6 +653,7 @@ fn sculpt_cmd(args: &SculptArgs, quiet: bool) -> Result<i32> {
                 args.report.as_deref().map(number).as_deref(),
                 args.preview.as_deref().map(number).as_deref(),
                 quiet,
+                progress,
             )?;
         }
         return Ok(0);
@@ -662,6 +666,7 @@ fn sculpt_cmd(args: &SculptArgs, quiet: bool) -> Result<i32> {
         args.report.as_deref(),
         args.preview.as_deref(),
         quiet,
+        progress,
     )?;
     Ok(0)
 }
@@ -679,7 +684,10 @@ fn numbered(p: &Path, k: usize) -> PathBuf {
     p.with_file_name(format!("{stem}_{k:04}{ext}"))
 }
 
-/// Sculpts once and writes outputs, preview and report.
+/// Sculpts once and writes outputs, preview and report, with a progress bar
+/// on a terminal. `progress`, if given, is reported into instead (a batch
+/// shows it in its own bar).
+#[allow(clippy::too_many_arguments)]
 fn write_sculpture(
     args: &SculptArgs,
     scene: &futurist::scene::Scene,
@@ -688,40 +696,72 @@ fn write_sculpture(
     report: Option<&Path>,
     preview: Option<&Path>,
     quiet: bool,
+    progress: Option<&Progress>,
 ) -> Result<()> {
-    let sculpture = with_spinner(
-        &format!("sculpting {}", args.input().display()),
+    let own = Progress::new();
+    let progress = progress.unwrap_or(&own);
+    let label = format!(
+        "{} {}",
+        if args.sequence { "frame" } else { "sculpting" },
+        outputs.first().and_then(|o| o.file_name()).map_or_else(
+            || args.input().display().to_string(),
+            |n| n.to_string_lossy().into_owned()
+        )
+    );
+    bar::show(
         quiet,
-        || sculpt::sculpt(scene, settings),
-    )?;
+        |t| bar::stage_line(&label, &progress.snapshot(), t),
+        || {
+            write_sculpture_in(
+                args, scene, settings, outputs, report, preview, quiet, progress,
+            )
+        },
+    )
+}
+
+#[allow(clippy::too_many_arguments)]
+fn write_sculpture_in(
+    args: &SculptArgs,
+    scene: &futurist::scene::Scene,
+    settings: &Settings,
+    outputs: &[PathBuf],
+    report: Option<&Path>,
+    preview: Option<&Path>,
+    quiet: bool,
+    progress: &Progress,
+) -> Result<()> {
+    let sculpture = sculpt::sculpt_with_progress(scene, settings, progress)?;
     let rep = &sculpture.report;
     if !quiet {
-        for w in &rep.warnings {
-            eprintln!("futurist: warning: {w}");
-        }
+        bar::above(|| {
+            for w in &rep.warnings {
+                eprintln!("futurist: warning: {w}");
+            }
+        });
     }
     if let Some(why) = rep.mesh.failure() {
         bail!("the mesh failed the printability check ({why}); nothing written");
     }
-    for o in outputs {
+    progress.begin("write");
+    for (k, o) in outputs.iter().enumerate() {
+        progress.part(k, outputs.len());
         sculpture
             .write(o)
             .with_context(|| format!("writing {}", o.display()))?;
         if !quiet && !args.json {
-            println!("wrote {}: {}", o.display(), describe(&rep.mesh));
+            bar::above(|| println!("wrote {}: {}", o.display(), describe(&rep.mesh)));
         }
     }
     if args.json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&serde_json::json!({
-                "input": args.input().display().to_string(),
-                "outputs": outputs,
-                "report": rep,
-            }))?
-        );
+        let text = serde_json::to_string_pretty(&serde_json::json!({
+            "input": args.input().display().to_string(),
+            "outputs": outputs,
+            "report": rep,
+        }))?;
+        bar::above(|| println!("{text}"));
     }
     if let Some(p) = preview {
+        progress.begin("preview");
         write_pictures(&sculpture.mesh, p, args.turntable, 800)?;
     }
     if let Some(r) = report {
@@ -733,37 +773,6 @@ fn write_sculpture(
         futurist::mesh::export::write_atomic(r, &json)?;
     }
     Ok(())
-}
-
-/// Runs `work`, showing a spinner with the elapsed time on stderr when it is
-/// a terminal (and not `--quiet`).
-fn with_spinner<T>(label: &str, quiet: bool, work: impl FnOnce() -> T) -> T {
-    use std::io::{IsTerminal, Write};
-    if quiet || !std::io::stderr().is_terminal() {
-        return work();
-    }
-    let done = std::sync::atomic::AtomicBool::new(false);
-    let start = std::time::Instant::now();
-    std::thread::scope(|s| {
-        s.spawn(|| {
-            let frames = ['|', '/', '-', '\\'];
-            let mut k = 0;
-            while !done.load(std::sync::atomic::Ordering::Relaxed) {
-                eprint!(
-                    "\r{} {label}… {:.1} s ",
-                    frames[k % 4],
-                    start.elapsed().as_secs_f64()
-                );
-                let _ = std::io::stderr().flush();
-                k += 1;
-                std::thread::sleep(std::time::Duration::from_millis(120));
-            }
-            eprint!("\r{}\r", " ".repeat(label.len() + 16));
-        });
-        let out = work();
-        done.store(true, std::sync::atomic::Ordering::Relaxed);
-        out
-    })
 }
 
 /// One picture, or `n` around the object numbered `stem_01.png`, ...
@@ -848,7 +857,7 @@ fn check_cmd(input: &Path, json: bool, min_wall: f32, bed: Option<&str>) -> Resu
         bed: bed.map(futurist::print::parse_bed).transpose()?,
     };
     let mesh = futurist::mesh::formats::read_mesh(input)?;
-    let r = futurist::print::print_check(&mesh, None, &settings)?;
+    let r = futurist::print::print_check(&mesh, &settings)?;
     if json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {

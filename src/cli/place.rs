@@ -92,8 +92,14 @@ pub fn run(file: &Path, table: &toml::Table, text: &str, quiet: bool) -> Result<
         let settings = args.settings()?;
         print = settings.print;
         let scene = futurist::scene::load_path(args.input())?;
-        let s = futurist::sculpt::sculpt(&scene, &settings)
-            .with_context(|| format!("place {}", i + 1))?;
+        let progress = futurist::progress::Progress::new();
+        let label = format!("place {} {}", i + 1, args.input().display());
+        let s = super::bar::show(
+            quiet,
+            |t| super::bar::stage_line(&label, &progress.snapshot(), t),
+            || futurist::sculpt::sculpt_with_progress(&scene, &settings, &progress),
+        )
+        .with_context(|| format!("place {}", i + 1))?;
         voxel = voxel.min(s.report.voxel_mm);
         let xf = Mat4::from_scale_rotation_translation(
             Vec3::splat(scale),
@@ -123,7 +129,7 @@ pub fn run(file: &Path, table: &toml::Table, text: &str, quiet: bool) -> Result<
         futurist::vdb::DEFAULT_HALF_WIDTH,
     )?;
     let mesh = futurist::mesh::TriMesh::from_level_set(&ls, 0.0)?;
-    let report = futurist::print::print_check(&mesh, None, &print)?;
+    let report = futurist::print::print_check(&mesh, &print)?;
     if let Some(why) = report.mesh.failure() {
         bail!("the composition failed the printability check ({why}); nothing written");
     }

@@ -53,6 +53,17 @@ pub fn remove_temporary_files() {
     }
 }
 
+/// Holds a written temporary file for `FUTURIST_TEST_SLOW_WRITE_MS`
+/// milliseconds before it is renamed, so the interrupt tests can press
+/// Ctrl-C mid-write. Unset (always, outside those tests), it does nothing.
+fn slow_write_for_tests() {
+    if let Some(ms) = std::env::var_os("FUTURIST_TEST_SLOW_WRITE_MS")
+        .and_then(|v| v.to_str().and_then(|s| s.parse::<u64>().ok()))
+    {
+        std::thread::sleep(std::time::Duration::from_millis(ms.min(60_000)));
+    }
+}
+
 /// Writes a file atomically with `fill`, which writes to the temporary path.
 ///
 /// # Errors
@@ -63,6 +74,7 @@ pub fn write_atomic_with(path: &Path, fill: impl FnOnce(&Path) -> Result<()>) ->
         l.push(tmp.clone());
     }
     let result = fill(&tmp).and_then(|()| {
+        slow_write_for_tests();
         let f = std::fs::File::open(&tmp).map_err(|e| Error::io(&tmp, e))?;
         f.sync_all().map_err(|e| Error::io(&tmp, e))?;
         std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))

@@ -2,13 +2,14 @@
 //! overlapping shells, a surface folded through itself). Triangles that share
 //! a vertex are neighbours, not intersections; coplanar contact is not counted.
 //!
-//! Triangles are bucketed in a uniform grid of about one triangle per cell;
+//! Triangles are binned ([`Bins`]) in a grid of about one triangle per cell;
 //! pairs in a cell with overlapping boxes get Möller's interval test in f64.
 
 use glam::DVec3;
 use rayon::prelude::*;
 
 use super::TriMesh;
+use super::bins::Bins;
 
 fn plane_side(n: DVec3, d: f64, p: [DVec3; 3]) -> [f64; 3] {
     p.map(|q| n.dot(q) + d)
@@ -68,43 +69,9 @@ pub fn self_intersections(mesh: &TriMesh, limit: usize) -> usize {
         return 0;
     }
     let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
-    let boxes: Vec<(DVec3, DVec3)> = mesh
-        .triangles
-        .iter()
-        .map(|t| {
-            let [a, b, c] = t.map(p);
-            (a.min(b).min(c), a.max(b).max(c))
-        })
-        .collect();
-    let (lo, hi) = boxes.iter().fold(
-        (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)),
-        |(a, b), bx| (a.min(bx.0), b.max(bx.1)),
-    );
-    let extent = (hi - lo).max(DVec3::splat(1e-9));
-    let mean_size = boxes.iter().map(|b| (b.1 - b.0).max_element()).sum::<f64>() / n as f64;
-    let cell = mean_size.max(extent.max_element() / 512.0) * 1.5;
-    let dims = (extent / cell).floor().as_uvec3() + glam::UVec3::ONE;
-    let cell_of = |q: DVec3| {
-        ((q - lo) / cell)
-            .floor()
-            .as_uvec3()
-            .min(dims - glam::UVec3::ONE)
-    };
-    // (cell, triangle) pairs, sorted by cell.
-    let mut entries: Vec<(u64, u32)> = Vec::with_capacity(n * 2);
-    for (ti, b) in boxes.iter().enumerate() {
-        let (c0, c1) = (cell_of(b.0), cell_of(b.1));
-        for z in c0.z..=c1.z {
-            for y in c0.y..=c1.y {
-                for x in c0.x..=c1.x {
-                    let key = (u64::from(z) * u64::from(dims.y) + u64::from(y)) * u64::from(dims.x)
-                        + u64::from(x);
-                    entries.push((key, ti as u32));
-                }
-            }
-        }
-    }
-    entries.par_sort_unstable();
+    // About one triangle per cell.
+    let bins = Bins::new(mesh, 1.5 * Bins::mean_triangle_size(mesh));
+    let (entries, boxes) = (&bins.entries, &bins.boxes);
     let mut groups: Vec<(usize, usize)> = Vec::new();
     let mut i = 0;
     while i < entries.len() {
@@ -135,11 +102,7 @@ pub fn self_intersections(mesh: &TriMesh, limit: usize) -> usize {
                     continue;
                 }
                 // Count a pair only in the first cell both boxes share.
-                let first = cell_of(ba.0.max(bb.0));
-                let key = (u64::from(first.z) * u64::from(dims.y) + u64::from(first.y))
-                    * u64::from(dims.x)
-                    + u64::from(first.x);
-                if key != cell_key {
+                if bins.key(bins.cell_of(ba.0.max(bb.0))) != cell_key {
                     continue;
                 }
                 if triangles_intersect(x.map(p), y.map(p)) {

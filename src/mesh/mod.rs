@@ -5,10 +5,12 @@
 //! triangles; on a closed level set at adaptivity 0 the result is closed and
 //! 2-manifold, and [`check::check`] verifies that instead of assuming it.
 
+pub mod bins;
 pub mod check;
 pub mod export;
 pub mod formats;
 pub mod intersect;
+pub mod thickness;
 
 use crate::error::Result;
 use crate::vdb::LevelSet;

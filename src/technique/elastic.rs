@@ -227,11 +227,16 @@ impl<'a> PointGrid<'a> {
 }
 
 /// Stretches `ls` (print mm) by the particles' lags along their trajectories.
-/// Returns the number of sub-steps taken.
+/// Returns the number of sub-steps taken (each one a part of `progress`).
 ///
 /// # Errors
 /// An OpenVDB failure.
-pub fn stretch(ls: &mut LevelSet, particles: &Particles, traj: &Trajectories) -> Result<usize> {
+pub fn stretch(
+    ls: &mut LevelSet,
+    particles: &Particles,
+    traj: &Trajectories,
+    progress: &crate::progress::Progress,
+) -> Result<usize> {
     let voxel = ls.voxel_size() as f32;
     let max_lag = particles.max_lag(traj);
     if particles.lag.is_empty() || max_lag < 0.05 * voxel {
@@ -242,6 +247,7 @@ pub fn stretch(ls: &mut LevelSet, particles: &Particles, traj: &Trajectories) ->
     let steps = ((max_lag / (2.0 * voxel)).ceil() as usize).clamp(1, 400);
     let radius = (ls.half_width() + 3.5) * voxel;
     for m in 0..steps {
+        progress.part(m, steps);
         let (t0, t1) = (m as f32 / steps as f32, (m + 1) as f32 / steps as f32);
         let p0: Vec<Vec3> = (0..particles.lag.len())
             .into_par_iter()

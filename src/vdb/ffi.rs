@@ -2,8 +2,17 @@
 //! exception becomes an `Err`, never `std::terminate`. Callers go through
 //! [`super::LevelSet`], which validates inputs before they reach C++.
 
+use crate::progress::Progress;
+
 #[cxx::bridge(namespace = "futurist")]
 pub(crate) mod bridge {
+    extern "Rust" {
+        /// Reports a fraction of the current part of a stage (OpenVDB's
+        /// interrupter calls it, from any thread).
+        type Progress;
+        fn within(self: &Progress, fraction: f32);
+    }
+
     unsafe extern "C++" {
         include!("futurist/cpp/vdb.h");
 
@@ -14,6 +23,7 @@ pub(crate) mod bridge {
             triangles: &[u32],
             voxel_size: f64,
             half_width: f32,
+            progress: &Progress,
         ) -> Result<UniquePtr<Grid>>;
         fn mesh_to_shell(
             points: &[f32],
@@ -21,6 +31,7 @@ pub(crate) mod bridge {
             voxel_size: f64,
             half_width: f32,
             shell_radius: f32,
+            progress: &Progress,
         ) -> Result<UniquePtr<Grid>>;
         fn deep_copy(grid: &Grid) -> Result<UniquePtr<Grid>>;
         fn rebuild(grid: &Grid, isovalue: f32, half_width: f32) -> Result<UniquePtr<Grid>>;

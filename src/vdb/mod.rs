@@ -13,6 +13,7 @@
 mod ffi;
 
 use crate::error::{Error, Result};
+use crate::progress::Progress;
 use ffi::bridge;
 
 /// Default narrow-band half width in voxels (OpenVDB's `LEVEL_SET_HALF_WIDTH`).
@@ -78,10 +79,25 @@ impl LevelSet {
         voxel_size: f64,
         half_width: f32,
     ) -> Result<Self> {
+        Self::from_mesh_metered(points, triangles, voxel_size, half_width, &Progress::new())
+    }
+
+    /// [`LevelSet::from_mesh`], reporting OpenVDB's progress into the
+    /// current part of `progress`'s stage.
+    ///
+    /// # Errors
+    /// As [`LevelSet::from_mesh`].
+    pub fn from_mesh_metered(
+        points: &[f32],
+        triangles: &[u32],
+        voxel_size: f64,
+        half_width: f32,
+        progress: &Progress,
+    ) -> Result<Self> {
         check_mesh(points, triangles, voxel_size)?;
         check_half_width(half_width)?;
         Ok(Self {
-            grid: bridge::mesh_to_level_set(points, triangles, voxel_size, half_width)?,
+            grid: bridge::mesh_to_level_set(points, triangles, voxel_size, half_width, progress)?,
         })
     }
 
@@ -97,6 +113,28 @@ impl LevelSet {
         half_width: f32,
         radius: f32,
     ) -> Result<Self> {
+        Self::shell_from_mesh_metered(
+            points,
+            triangles,
+            voxel_size,
+            half_width,
+            radius,
+            &Progress::new(),
+        )
+    }
+
+    /// [`LevelSet::shell_from_mesh`], reporting into `progress`.
+    ///
+    /// # Errors
+    /// As [`LevelSet::shell_from_mesh`].
+    pub fn shell_from_mesh_metered(
+        points: &[f32],
+        triangles: &[u32],
+        voxel_size: f64,
+        half_width: f32,
+        radius: f32,
+        progress: &Progress,
+    ) -> Result<Self> {
         check_mesh(points, triangles, voxel_size)?;
         check_half_width(half_width)?;
         if !(radius.is_finite() && radius > 0.0) {
@@ -105,7 +143,9 @@ impl LevelSet {
             )));
         }
         Ok(Self {
-            grid: bridge::mesh_to_shell(points, triangles, voxel_size, half_width, radius)?,
+            grid: bridge::mesh_to_shell(
+                points, triangles, voxel_size, half_width, radius, progress,
+            )?,
         })
     }
 
@@ -227,6 +267,11 @@ impl LevelSet {
     /// voxels removed more than `radius` from what is left, each with its
     /// depth inside the surface. A wall of thickness `t < 2 radius` is removed,
     /// its deepest voxel about `t / 2` inside.
+    ///
+    /// Works on any level set of this crate: the interior is first activated
+    /// `radius` deep and re-distanced (fast sweeping), so a shallow band,
+    /// inactive sphere cores or one-pass rasterisation of overlapping meshes
+    /// do not read as thin; erosion is a second re-distancing.
     ///
     /// # Errors
     /// A non-positive radius, or an OpenVDB exception.

@@ -1,0 +1,250 @@
+//! Wall thickness measured on the mesh itself: from the centre of each
+//! triangle a ray goes inward along its normal, and the first surface it
+//! leaves through is the other side of the wall (a one-ray shape-diameter
+//! test). Exact at any thickness, so it finds the sheets too thin for a voxel
+//! probe to see (a 0.2 mm plate vanishes from a 0.27 mm grid).
+//!
+//! Limits: one ray per triangle, so a wall is seen only where some triangle
+//! faces across it; a ray whose first hit faces it (the mesh crosses itself,
+//! or two shells overlap) says nothing.
+//!
+//! Only sheets are reported: thin triangles are joined into regions through
+//! shared vertices, and a region under `2 limit²` in area is a point, not a
+//! wall. The tip of any cone is thinner than the limit somewhere, but one of
+//! half-angle 20° or more is thin only over about `limit²` and prints (the
+//! slicer blunts it); a plate, a fin, a knife edge or a long spike is kept.
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use super::TriMesh;
+use super::bins::Bins;
+
+/// Where a ray crossed a wall thinner than the limit.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThinSpan {
+    /// The triangle the ray started from.
+    pub triangle: u32,
+    /// Wall thickness along the ray (mesh units).
+    pub thickness: f32,
+    /// The middle of the span, inside the wall.
+    pub middle: [f32; 3],
+}
+
+/// Möller–Trumbore: the distance along `dir` (unit) from `o` to triangle
+/// `t`, and the triangle's unnormalised normal, if the ray hits it.
+fn ray_hit(o: DVec3, dir: DVec3, t: [DVec3; 3]) -> Option<(f64, DVec3)> {
+    let (e1, e2) = (t[1] - t[0], t[2] - t[0]);
+    let pv = dir.cross(e2);
+    let det = e1.dot(pv);
+    if det.abs() < 1e-18 * e1.length_squared().max(e2.length_squared()) {
+        return None; // parallel to the plane
+    }
+    let inv = 1.0 / det;
+    let s = o - t[0];
+    let u = s.dot(pv) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let q = s.cross(e1);
+    let v = dir.dot(q) * inv;
+    if v < 0.0 || u + v > 1.0 {
+        return None;
+    }
+    Some((e2.dot(q) * inv, e1.cross(e2)))
+}
+
+/// The thin walls of a mesh.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct ThinWalls {
+    /// Every span under the limit, in the regions kept.
+    pub spans: Vec<ThinSpan>,
+    /// The thinnest region's median thickness: a plate's thickness, the
+    /// middle of a wedge's (whose edge itself tends to zero).
+    pub thinnest: Option<f32>,
+}
+
+/// Every wall thinner than `limit` that an inward ray from a triangle's
+/// centre crosses, grouped as described in the module docs.
+pub fn thin_walls(mesh: &TriMesh, limit: f32) -> ThinWalls {
+    if limit.is_nan() || limit <= 0.0 || mesh.triangles.is_empty() {
+        return ThinWalls::default();
+    }
+    let limit = f64::from(limit);
+    let bins = Bins::new(mesh, limit.max(Bins::mean_triangle_size(mesh)));
+    let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
+    let spans: Vec<ThinSpan> = (0..mesh.triangles.len() as u32)
+        .into_par_iter()
+        .filter_map(|ti| {
+            let tri = mesh.triangles[ti as usize].map(p);
+            let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]);
+            if n.length_squared() < 1e-30 {
+                return None;
+            }
+            let (o, dir) = ((tri[0] + tri[1] + tri[2]) / 3.0, -n.normalize());
+            let end = o + dir * limit;
+            let mut nearest: Option<(f64, DVec3)> = None;
+            bins.for_each_near(o.min(end), o.max(end), |other| {
+                if other == ti {
+                    return;
+                }
+                let b = bins.boxes[other as usize];
+                let (lo, hi) = (o.min(end), o.max(end));
+                if b.0.cmpgt(hi).any() || lo.cmpgt(b.1).any() {
+                    return;
+                }
+                let t = mesh.triangles[other as usize].map(p);
+                if let Some((d, nh)) = ray_hit(o, dir, t)
+                    && d > 1e-9 * limit
+                    && d < limit
+                    && nearest.is_none_or(|(m, _)| d < m)
+                {
+                    nearest = Some((d, nh));
+                }
+            });
+            // The wall ends where the ray leaves through a surface facing
+            // along it; a surface facing back means the mesh is not a clean
+            // solid there.
+            let (d, nh) = nearest?;
+            (nh.dot(dir) > 0.0).then(|| ThinSpan {
+                triangle: ti,
+                thickness: d as f32,
+                middle: (o + dir * (0.5 * d)).as_vec3().to_array(),
+            })
+        })
+        .collect();
+    significant(mesh, spans, 2.0 * limit * limit)
+}
+
+/// Keeps the spans whose triangles, joined through shared vertices, cover at
+/// least `min_area`.
+fn significant(mesh: &TriMesh, spans: Vec<ThinSpan>, min_area: f64) -> ThinWalls {
+    use std::collections::HashMap;
+    if spans.is_empty() {
+        return ThinWalls::default();
+    }
+    // Union-find over the thin triangles, linked by the vertices they share.
+    let mut parent: Vec<usize> = (0..spans.len()).collect();
+    fn root(parent: &mut [usize], mut i: usize) -> usize {
+        while parent[i] != i {
+            parent[i] = parent[parent[i]];
+            i = parent[i];
+        }
+        i
+    }
+    let mut owner: HashMap<u32, usize> = HashMap::new();
+    for (k, s) in spans.iter().enumerate() {
+        for v in mesh.triangles[s.triangle as usize] {
+            match owner.get(&v) {
+                Some(&j) => {
+                    let (a, b) = (root(&mut parent, j), root(&mut parent, k));
+                    parent[a] = b;
+                }
+                None => {
+                    owner.insert(v, k);
+                }
+            }
+        }
+    }
+    let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
+    let mut area = vec![0.0f64; spans.len()];
+    for (k, s) in spans.iter().enumerate() {
+        let [a, b, c] = mesh.triangles[s.triangle as usize].map(p);
+        let r = root(&mut parent, k);
+        area[r] += 0.5 * (b - a).cross(c - a).length();
+    }
+    let roots: Vec<usize> = (0..spans.len()).map(|k| root(&mut parent, k)).collect();
+    let mut regions: HashMap<usize, Vec<f32>> = HashMap::new();
+    for (k, s) in spans.iter().enumerate() {
+        if area[roots[k]] >= min_area {
+            regions.entry(roots[k]).or_default().push(s.thickness);
+        }
+    }
+    let thinnest = regions
+        .into_values()
+        .map(|mut t| {
+            t.sort_by(f32::total_cmp);
+            t[t.len() / 2]
+        })
+        .reduce(f32::min);
+    let spans = spans
+        .into_iter()
+        .zip(roots)
+        .filter_map(|(s, r)| (area[r] >= min_area).then_some(s))
+        .collect();
+    ThinWalls { spans, thinnest }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn slab(lo: [f32; 3], hi: [f32; 3]) -> TriMesh {
+        let v = |i: usize| {
+            [
+                if i & 1 == 0 { lo[0] } else { hi[0] },
+                if i & 2 == 0 { lo[1] } else { hi[1] },
+                if i & 4 == 0 { lo[2] } else { hi[2] },
+            ]
+        };
+        TriMesh {
+            positions: (0..8).map(v).collect(),
+            triangles: vec![
+                [0, 2, 1],
+                [1, 2, 3],
+                [4, 5, 6],
+                [5, 7, 6],
+                [0, 1, 4],
+                [1, 5, 4],
+                [2, 6, 3],
+                [3, 6, 7],
+                [0, 4, 2],
+                [2, 4, 6],
+                [1, 3, 5],
+                [3, 7, 5],
+            ],
+        }
+    }
+
+    #[test]
+    fn a_plate_is_as_thin_as_it_is() {
+        let plate = slab([0.0; 3], [20.0, 20.0, 0.2]);
+        assert!(super::super::check::check(&plate).printable());
+        let walls = thin_walls(&plate, 0.8);
+        assert_eq!(walls.thinnest, Some(0.2));
+        // The four big faces see across 0.2 mm; the rims see across 20 mm.
+        let spans = walls.spans;
+        assert_eq!(spans.len(), 4, "{spans:?}");
+        for s in &spans {
+            assert!((s.thickness - 0.2).abs() < 1e-5, "{s:?}");
+            assert!((s.middle[2] - 0.1).abs() < 1e-5, "{s:?}");
+        }
+        assert_eq!(
+            thin_walls(&slab([0.0; 3], [20.0, 20.0, 1.0]), 0.8),
+            ThinWalls::default()
+        );
+    }
+
+    #[test]
+    fn a_flipped_solid_says_nothing() {
+        let mut plate = slab([0.0; 3], [20.0, 20.0, 0.2]);
+        plate.triangles.iter_mut().for_each(|t| t.swap(1, 2));
+        assert_eq!(thin_walls(&plate, 0.8), ThinWalls::default());
+    }
+
+    #[test]
+    fn a_speck_is_a_point_and_a_tile_is_a_sheet() {
+        // 0.3 x 0.3 x 0.2 mm: thin all round, but 0.42 mm² in all, under 2 x 0.8².
+        assert_eq!(
+            thin_walls(&slab([0.0; 3], [0.3, 0.3, 0.2]), 0.8),
+            ThinWalls::default()
+        );
+        // A 1.2 x 1.2 mm tile of the same thickness is a sheet (2.88 mm² a side).
+        assert_eq!(
+            thin_walls(&slab([0.0; 3], [1.2, 1.2, 0.2]), 0.8)
+                .spans
+                .len(),
+            4
+        );
+    }
+}
