@@ -43,6 +43,34 @@ pub enum Error {
 pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
+    /// `Ok(())` when `value` is finite and positive (or zero, if `zero_ok`);
+    /// otherwise `{what} must be positive, got {value}` (`{what}` names the
+    /// flag, `{unit}` follows "positive" when given).
+    pub(crate) fn require_positive(
+        what: &str,
+        value: f32,
+        zero_ok: bool,
+        unit: &str,
+    ) -> Result<()> {
+        let ok = value.is_finite() && (value > 0.0 || (zero_ok && value == 0.0));
+        if ok {
+            return Ok(());
+        }
+        let kind = if zero_ok {
+            "zero or positive"
+        } else {
+            "positive"
+        };
+        let unit = if unit.is_empty() {
+            String::new()
+        } else {
+            format!(" {unit}")
+        };
+        Err(Error::Invalid(format!(
+            "{what} must be {kind}{unit}, got {value}"
+        )))
+    }
+
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),

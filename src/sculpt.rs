@@ -341,18 +341,8 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
 /// # Errors
 /// As [`sculpt`].
 pub fn sculpt_with_progress(scene: &Scene, s: &Settings, progress: &Progress) -> Result<Sculpture> {
-    if !(s.size.is_finite() && s.size > 0.0) {
-        return Err(Error::Invalid(format!(
-            "--size must be positive, got {}",
-            s.size
-        )));
-    }
-    if !(s.shell.is_finite() && s.shell > 0.0) {
-        return Err(Error::Invalid(format!(
-            "--shell must be positive, got {}",
-            s.shell
-        )));
-    }
+    Error::require_positive("--size", s.size, false, "")?;
+    Error::require_positive("--shell", s.shell, false, "")?;
     if scene.parts.is_empty() {
         return Err(Error::Invalid(
             "the scene has no triangle meshes to sculpt".into(),
@@ -445,12 +435,7 @@ pub fn sculpt_with_progress(scene: &Scene, s: &Settings, progress: &Progress) ->
     }
     let t1 = Instant::now();
     progress.begin("rasterise");
-    if !(s.blend.is_finite() && s.blend >= 0.0) {
-        return Err(Error::Invalid(format!(
-            "--blend must be zero or positive, got {}",
-            s.blend
-        )));
-    }
+    Error::require_positive("--blend", s.blend, true, "")?;
     let mut level_set = match &s.differentiate {
         None if s.blend > 0.0 => {
             let groups = blend_groups(&stamps, &s.technique);
@@ -488,11 +473,7 @@ pub fn sculpt_with_progress(scene: &Scene, s: &Settings, progress: &Progress) ->
     }
     let bridge = match s.bridge {
         Some(radius) => {
-            if !(radius.is_finite() && radius > 0.0) {
-                return Err(Error::Invalid(format!(
-                    "--bridge-radius must be positive, got {radius}"
-                )));
-            }
+            Error::require_positive("--bridge-radius", radius, false, "")?;
             let paths = motion_paths(scene, clip, &stamps, &frame, &s.technique, s.bridge_from);
             Some(finish::bridge(
                 &mut level_set,
@@ -506,11 +487,7 @@ pub fn sculpt_with_progress(scene: &Scene, s: &Settings, progress: &Progress) ->
     };
     let base = match s.base {
         Some(t) => {
-            if !(t.is_finite() && t > 0.0) {
-                return Err(Error::Invalid(format!(
-                    "--base must be a positive thickness in mm, got {t}"
-                )));
-            }
+            Error::require_positive("--base", t, false, "mm")?;
             Some(finish::base(
                 &mut level_set,
                 t,
@@ -681,12 +658,7 @@ fn build_copies(
     };
     let fit = |posed: &[Vec<Vec3>]| -> Result<Frame> {
         let (lo, hi) = bounds_of(posed.iter().flatten().copied());
-        if !(lo.is_finite() && hi.is_finite()) {
-            return Err(Error::Invalid(
-                "posed geometry is not finite (bad skin or animation data)".into(),
-            ));
-        }
-        Ok(Frame::fit(lo, hi, s.size))
+        fit_frame(lo, hi, s.size)
     };
     let (stamps, posed, frame, paths, stepping) = match &s.technique {
         Technique::Exploded(_) | Technique::Elastic(_) => {
@@ -798,18 +770,8 @@ fn build_elastic(
     voxel: f64,
     shell_part: &[bool],
 ) -> Result<Built> {
-    if !(e.stretch.is_finite() && e.stretch >= 0.0) {
-        return Err(Error::Invalid(format!(
-            "--stretch must be zero or positive seconds, got {}",
-            e.stretch
-        )));
-    }
-    if !(e.falloff.is_finite() && e.falloff > 0.0) {
-        return Err(Error::Invalid(format!(
-            "--falloff must be positive, got {}",
-            e.falloff
-        )));
-    }
+    Error::require_positive("--stretch", e.stretch, true, "seconds")?;
+    Error::require_positive("--falloff", e.falloff, false, "")?;
     let at = e.at.unwrap_or(range.to);
     if !at.is_finite() {
         return Err(Error::Invalid(format!(
@@ -838,12 +800,7 @@ fn build_elastic(
         lo = lo.min(a);
         hi = hi.max(b);
     }
-    if !(lo.is_finite() && hi.is_finite()) {
-        return Err(Error::Invalid(
-            "posed geometry is not finite (bad skin or animation data)".into(),
-        ));
-    }
-    let frame = Frame::fit(lo, hi, s.size);
+    let frame = fit_frame(lo, hi, s.size)?;
     let posed = pose_parts(at);
     let (solids, stamp_reports) = solids_from_posed(scene, &stamps, &posed, &frame, shell_part);
 
@@ -946,12 +903,7 @@ fn build_exploded(
         })
         .collect();
     let (lo, hi) = bounds_of(posed.iter().flatten().copied());
-    if !(lo.is_finite() && hi.is_finite()) {
-        return Err(Error::Invalid(
-            "posed geometry is not finite (bad skin or animation data)".into(),
-        ));
-    }
-    let frame = Frame::fit(lo, hi, s.size);
+    let frame = fit_frame(lo, hi, s.size)?;
     let min_thickness = (2.0 * voxel) as f32;
     let thickness = if e.thickness < min_thickness {
         warnings.push(format!(
@@ -1088,6 +1040,17 @@ fn motion_paths(
 }
 
 /// Axis-aligned bounds of points (infinite for none).
+/// The print frame for posed world bounds; refuses non-finite ones (which a
+/// broken skin or animation makes).
+fn fit_frame(lo: Vec3, hi: Vec3, size: f32) -> Result<Frame> {
+    if !(lo.is_finite() && hi.is_finite()) {
+        return Err(Error::Invalid(
+            "posed geometry is not finite (bad skin or animation data)".into(),
+        ));
+    }
+    Ok(Frame::fit(lo, hi, size))
+}
+
 fn bounds_of(points: impl Iterator<Item = Vec3>) -> (Vec3, Vec3) {
     points.fold(
         (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),

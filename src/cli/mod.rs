@@ -526,7 +526,7 @@ fn dispatch(cli: &Cli) -> Result<i32> {
             json,
             min_wall,
             bed,
-        } => check_cmd(input, *json, *min_wall, bed.as_deref()),
+        } => check_cmd(input, *json, *min_wall, bed.as_deref(), cli.quiet),
         Command::Demo { out } => demo::run(out, cli.quiet),
         Command::Batch {
             jobs_file,
@@ -848,7 +848,13 @@ fn render_cmd(
     Ok(0)
 }
 
-fn check_cmd(input: &Path, json: bool, min_wall: f32, bed: Option<&str>) -> Result<i32> {
+fn check_cmd(
+    input: &Path,
+    json: bool,
+    min_wall: f32,
+    bed: Option<&str>,
+    quiet: bool,
+) -> Result<i32> {
     if !(min_wall.is_finite() && min_wall >= 0.0) {
         bail!("--min-wall must be zero or positive, got {min_wall}");
     }
@@ -856,8 +862,20 @@ fn check_cmd(input: &Path, json: bool, min_wall: f32, bed: Option<&str>) -> Resu
         min_wall,
         bed: bed.map(futurist::print::parse_bed).transpose()?,
     };
-    let mesh = futurist::mesh::formats::read_mesh(input)?;
-    let r = futurist::print::print_check(&mesh, &settings)?;
+    let progress = Progress::new();
+    let label = format!("checking {}", input.display());
+    let r = bar::show(
+        quiet,
+        |t| bar::stage_line(&label, &progress.snapshot(), t),
+        || -> Result<_> {
+            progress.begin("read");
+            let mesh = futurist::mesh::formats::read_mesh(input)?;
+            progress.begin("check");
+            Ok(futurist::print::print_check_metered(
+                &mesh, &settings, &progress,
+            )?)
+        },
+    )?;
     if json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {
