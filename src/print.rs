@@ -218,7 +218,8 @@ pub fn thicken(ls: &mut crate::vdb::LevelSet, found: &PrintReport) -> crate::Res
 }
 /// Checks a mesh for printing. Walls are measured twice: an opening of the
 /// solid by a ball of `min_wall / 2` on a level set of the mesh at a voxel of
-/// `min_wall / 3` (bounded to 400 voxels along the longest side; finds thin
+/// `min_wall / 3` (coarser if needed for at most 400 voxels along the longest
+/// side and about 200 million in the band; finds thin
 /// regions of any shape down to about a voxel), and an inward ray from every
 /// triangle against the mesh itself (exact, finds the sheets thinner than a
 /// voxel; see [`crate::mesh::thickness`]). The result depends on the mesh
@@ -260,7 +261,10 @@ pub fn print_check_metered(
         let extent = (0..3)
             .map(|k| report.bbox_max[k] - report.bbox_min[k])
             .fold(0.0, f32::max);
-        let voxel = f64::from((s.min_wall / 3.0).max(extent / 400.0));
+        // Bounded work: at most 400 voxels along the longest side, and a band
+        // (6 voxels deep) of at most about 200 million voxels over the area.
+        let voxel = f64::from((s.min_wall / 3.0).max(extent / 400.0))
+            .max((report.area * 6.0 / 2.0e8).sqrt());
         let pts: Vec<f32> = mesh.positions.iter().flatten().copied().collect();
         let tris: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
         // Shares of the check's time, as measured on large meshes.

@@ -21,7 +21,8 @@ pub struct Bins {
 
 impl Bins {
     /// Bins `mesh` in cells of at least `min_cell` (and at least 1/512 of the
-    /// mesh's extent, so the grid stays bounded).
+    /// mesh's extent), larger still if the listing would pass 16 entries per
+    /// triangle: memory stays linear in the mesh.
     pub fn new(mesh: &TriMesh, min_cell: f64) -> Self {
         let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
         let boxes: Vec<(DVec3, DVec3)> = mesh
@@ -42,8 +43,32 @@ impl Bins {
             (lo, hi)
         };
         let extent = (hi - lo).max(DVec3::splat(1e-9));
-        let cell = min_cell.max(extent.max_element() / 512.0);
-        let dims = (extent / cell).floor().as_uvec3() + UVec3::ONE;
+        // Bounded memory: a few huge triangles among many small ones (a base
+        // plate under fine detail) would list each huge one in most cells, so
+        // the cells grow until the listing fits a budget of entries.
+        let budget = 16 * boxes.len() as u64 + (1 << 20);
+        let mut cell = min_cell.max(extent.max_element() / 512.0);
+        let dims = loop {
+            let dims = (extent / cell).floor().as_uvec3() + UVec3::ONE;
+            let cell_of = |q: DVec3| {
+                ((q - lo) / cell)
+                    .max(DVec3::ZERO)
+                    .floor()
+                    .as_uvec3()
+                    .min(dims - UVec3::ONE)
+            };
+            let listed: u64 = boxes
+                .iter()
+                .map(|b| {
+                    let span = cell_of(b.1) - cell_of(b.0) + UVec3::ONE;
+                    u64::from(span.x) * u64::from(span.y) * u64::from(span.z)
+                })
+                .sum();
+            if listed <= budget || dims == UVec3::ONE {
+                break dims;
+            }
+            cell *= 2.0;
+        };
         let mut bins = Self {
             lo,
             cell,
@@ -112,6 +137,42 @@ impl Bins {
                     }
                 }
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_huge_triangle_among_small_ones_stays_bounded() {
+        // 20 000 small triangles along a diagonal, plus a few spanning all of it.
+        let mut mesh = TriMesh::default();
+        for k in 0..20_000u32 {
+            let o = k as f32 * 0.01;
+            let v = mesh.positions.len() as u32;
+            mesh.positions
+                .extend([[o, o, o], [o + 0.01, o, o], [o, o + 0.01, o]]);
+            mesh.triangles.push([v, v + 1, v + 2]);
+        }
+        for _ in 0..4 {
+            let v = mesh.positions.len() as u32;
+            mesh.positions
+                .extend([[0.0, 0.0, 200.0], [200.0, 0.0, 0.0], [0.0, 200.0, 0.0]]);
+            mesh.triangles.push([v, v + 1, v + 2]);
+        }
+        let bins = Bins::new(&mesh, 0.01);
+        assert!(
+            bins.entries.len() as u64 <= 16 * 20_004 + (1 << 20),
+            "{} entries",
+            bins.entries.len()
+        );
+        // Every triangle is still found near its own box.
+        for (t, b) in bins.boxes.iter().enumerate() {
+            let mut seen = false;
+            bins.for_each_near(b.0, b.1, |o| seen |= o as usize == t);
+            assert!(seen, "triangle {t} lost");
         }
     }
 }
