@@ -43,31 +43,24 @@ pub enum Error {
 pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
-    /// `Ok(())` when `value` is finite and positive (or zero, if `zero_ok`);
-    /// otherwise `{what} must be positive, got {value}` (`{what}` names the
-    /// flag, `{unit}` follows "positive" when given).
-    pub(crate) fn require_positive(
-        what: &str,
-        value: f32,
-        zero_ok: bool,
-        unit: &str,
-    ) -> Result<()> {
-        let ok = value.is_finite() && (value > 0.0 || (zero_ok && value == 0.0));
-        if ok {
+    /// `Ok(())` when `value` is finite and positive, else
+    /// `{what} must be positive, got {value}` (`what` names the flag).
+    pub(crate) fn require_positive(what: &str, value: f32) -> Result<()> {
+        if value.is_finite() && value > 0.0 {
             return Ok(());
         }
-        let kind = if zero_ok {
-            "zero or positive"
-        } else {
-            "positive"
-        };
-        let unit = if unit.is_empty() {
-            String::new()
-        } else {
-            format!(" {unit}")
-        };
         Err(Error::Invalid(format!(
-            "{what} must be {kind}{unit}, got {value}"
+            "{what} must be positive, got {value}"
+        )))
+    }
+
+    /// As [`Error::require_positive`], zero allowed.
+    pub(crate) fn require_non_negative(what: &str, value: f32) -> Result<()> {
+        if value.is_finite() && value >= 0.0 {
+            return Ok(());
+        }
+        Err(Error::Invalid(format!(
+            "{what} must be zero or positive, got {value}"
         )))
     }
 

@@ -341,8 +341,8 @@ pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
 /// # Errors
 /// As [`sculpt`].
 pub fn sculpt_with_progress(scene: &Scene, s: &Settings, progress: &Progress) -> Result<Sculpture> {
-    Error::require_positive("--size", s.size, false, "")?;
-    Error::require_positive("--shell", s.shell, false, "")?;
+    Error::require_positive("--size", s.size)?;
+    Error::require_positive("--shell", s.shell)?;
     if scene.parts.is_empty() {
         return Err(Error::Invalid(
             "the scene has no triangle meshes to sculpt".into(),
@@ -435,7 +435,7 @@ pub fn sculpt_with_progress(scene: &Scene, s: &Settings, progress: &Progress) ->
     }
     let t1 = Instant::now();
     progress.begin("rasterise");
-    Error::require_positive("--blend", s.blend, true, "")?;
+    Error::require_non_negative("--blend", s.blend)?;
     let mut level_set = match &s.differentiate {
         None if s.blend > 0.0 => {
             let groups = blend_groups(&stamps, &s.technique);
@@ -473,7 +473,7 @@ pub fn sculpt_with_progress(scene: &Scene, s: &Settings, progress: &Progress) ->
     }
     let bridge = match s.bridge {
         Some(radius) => {
-            Error::require_positive("--bridge-radius", radius, false, "")?;
+            Error::require_positive("--bridge-radius", radius)?;
             let paths = motion_paths(scene, clip, &stamps, &frame, &s.technique, s.bridge_from);
             Some(finish::bridge(
                 &mut level_set,
@@ -487,7 +487,7 @@ pub fn sculpt_with_progress(scene: &Scene, s: &Settings, progress: &Progress) ->
     };
     let base = match s.base {
         Some(t) => {
-            Error::require_positive("--base", t, false, "mm")?;
+            Error::require_positive("--base", t)?;
             Some(finish::base(
                 &mut level_set,
                 t,
@@ -770,8 +770,8 @@ fn build_elastic(
     voxel: f64,
     shell_part: &[bool],
 ) -> Result<Built> {
-    Error::require_positive("--stretch", e.stretch, true, "seconds")?;
-    Error::require_positive("--falloff", e.falloff, false, "")?;
+    Error::require_non_negative("--stretch", e.stretch)?;
+    Error::require_positive("--falloff", e.falloff)?;
     let at = e.at.unwrap_or(range.to);
     if !at.is_finite() {
         return Err(Error::Invalid(format!(

@@ -9,7 +9,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
-use futurist::progress::Snapshot;
+use futurist::progress::{Progress, Snapshot};
 
 /// Held while drawing; true while a bar is on screen.
 static SHOWN: Mutex<bool> = Mutex::new(false);
@@ -68,6 +68,23 @@ pub fn above(print: impl FnOnce()) {
         }
         Err(_) => print(),
     }
+}
+
+/// Runs `work` with a fresh [`Progress`] (or `given`, for a caller that
+/// shows it itself), shown as a [`stage_line`] bar labelled `label`.
+pub fn with_stages<T>(
+    quiet: bool,
+    label: &str,
+    given: Option<&Progress>,
+    work: impl FnOnce(&Progress) -> T,
+) -> T {
+    let own = Progress::new();
+    let progress = given.unwrap_or(&own);
+    show(
+        quiet,
+        |t| stage_line(label, &progress.snapshot(), t),
+        || work(progress),
+    )
 }
 
 /// `[██████░░░░░░]  42%` for a known fraction; a block sweeping to and fro

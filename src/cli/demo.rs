@@ -8,7 +8,6 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use futurist::progress::Progress;
 use futurist::render::{View, render};
 use futurist::sculpt::{Detail, Settings, Technique, sculpt_with_progress};
 use futurist::synth::{Object, Shape, Track, glb};
@@ -142,22 +141,17 @@ pub fn run(out: &Path, quiet: bool) -> Result<i32> {
         let scene = futurist::scene::load_slice(&bytes, None)?;
         let stl = out.join(format!("{name}.stl"));
         let png = out.join(format!("{name}.png"));
-        let progress = Progress::new();
         let label = format!("demo {}/{count} {name}", k + 1);
-        let s = super::bar::show(
-            quiet,
-            |t| super::bar::stage_line(&label, &progress.snapshot(), t),
-            || -> Result<_> {
-                let s = sculpt_with_progress(&scene, &settings, &progress)
-                    .with_context(|| format!("demo '{name}'"))?;
-                progress.begin("write");
-                s.write(&stl)?;
-                progress.begin("preview");
-                let image = render(&s.mesh, &View::default())?;
-                futurist::mesh::export::write_atomic(&png, &image.png_bytes()?)?;
-                Ok(s)
-            },
-        )?;
+        let s = super::bar::with_stages(quiet, &label, None, |progress| -> Result<_> {
+            let s = sculpt_with_progress(&scene, &settings, progress)
+                .with_context(|| format!("demo '{name}'"))?;
+            progress.begin("write");
+            s.write(&stl)?;
+            progress.begin("preview");
+            let image = render(&s.mesh, &View::default())?;
+            futurist::mesh::export::write_atomic(&png, &image.png_bytes()?)?;
+            Ok(s)
+        })?;
         if !quiet {
             println!(
                 "wrote {} (+ preview {}): {}",

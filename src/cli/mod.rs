@@ -698,8 +698,6 @@ fn write_sculpture(
     quiet: bool,
     progress: Option<&Progress>,
 ) -> Result<()> {
-    let own = Progress::new();
-    let progress = progress.unwrap_or(&own);
     let label = format!(
         "{} {}",
         if args.sequence { "frame" } else { "sculpting" },
@@ -708,15 +706,11 @@ fn write_sculpture(
             |n| n.to_string_lossy().into_owned()
         )
     );
-    bar::show(
-        quiet,
-        |t| bar::stage_line(&label, &progress.snapshot(), t),
-        || {
-            write_sculpture_in(
-                args, scene, settings, outputs, report, preview, quiet, progress,
-            )
-        },
-    )
+    bar::with_stages(quiet, &label, progress, |progress| {
+        write_sculpture_in(
+            args, scene, settings, outputs, report, preview, quiet, progress,
+        )
+    })
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -862,20 +856,15 @@ fn check_cmd(
         min_wall,
         bed: bed.map(futurist::print::parse_bed).transpose()?,
     };
-    let progress = Progress::new();
     let label = format!("checking {}", input.display());
-    let r = bar::show(
-        quiet,
-        |t| bar::stage_line(&label, &progress.snapshot(), t),
-        || -> Result<_> {
-            progress.begin("read");
-            let mesh = futurist::mesh::formats::read_mesh(input)?;
-            progress.begin("check");
-            Ok(futurist::print::print_check_metered(
-                &mesh, &settings, &progress,
-            )?)
-        },
-    )?;
+    let r = bar::with_stages(quiet, &label, None, |progress| -> Result<_> {
+        progress.begin("read");
+        let mesh = futurist::mesh::formats::read_mesh(input)?;
+        progress.begin("check");
+        Ok(futurist::print::print_check_metered(
+            &mesh, &settings, progress,
+        )?)
+    })?;
     if json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {

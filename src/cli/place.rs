@@ -92,13 +92,10 @@ pub fn run(file: &Path, table: &toml::Table, text: &str, quiet: bool) -> Result<
         let settings = args.settings()?;
         print = settings.print;
         let scene = futurist::scene::load_path(args.input())?;
-        let progress = futurist::progress::Progress::new();
         let label = format!("place {} {}", i + 1, args.input().display());
-        let s = super::bar::show(
-            quiet,
-            |t| super::bar::stage_line(&label, &progress.snapshot(), t),
-            || futurist::sculpt::sculpt_with_progress(&scene, &settings, &progress),
-        )
+        let s = super::bar::with_stages(quiet, &label, None, |progress| {
+            futurist::sculpt::sculpt_with_progress(&scene, &settings, progress)
+        })
         .with_context(|| format!("place {}", i + 1))?;
         voxel = voxel.min(s.report.voxel_mm);
         let xf = Mat4::from_scale_rotation_translation(

@@ -8,6 +8,16 @@ use rayon::prelude::*;
 
 use super::TriMesh;
 
+/// The cell of a grid from `lo` in cells of `cell`, `dims` of them, that
+/// holds `q` (clamped into the grid).
+fn cell_index(lo: DVec3, cell: f64, dims: UVec3, q: DVec3) -> UVec3 {
+    ((q - lo) / cell)
+        .max(DVec3::ZERO)
+        .floor()
+        .as_uvec3()
+        .min(dims - UVec3::ONE)
+}
+
 /// A uniform grid over a mesh's triangles.
 pub struct Bins {
     lo: DVec3,
@@ -20,10 +30,11 @@ pub struct Bins {
 }
 
 impl Bins {
-    /// Bins `mesh` in cells of at least `min_cell` (and at least 1/512 of the
-    /// mesh's extent), larger still if the listing would pass 16 entries per
-    /// triangle: memory stays linear in the mesh.
-    pub fn new(mesh: &TriMesh, min_cell: f64) -> Self {
+    /// Bins `mesh` in cells of at least `min_cell` and `per_size` times the
+    /// mean triangle size (and at least 1/512 of the mesh's extent), larger
+    /// still if the listing would pass 16 entries per triangle: memory stays
+    /// linear in the mesh.
+    pub fn new(mesh: &TriMesh, min_cell: f64, per_size: f64) -> Self {
         let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
         let boxes: Vec<(DVec3, DVec3)> = mesh
             .triangles
@@ -43,24 +54,22 @@ impl Bins {
             (lo, hi)
         };
         let extent = (hi - lo).max(DVec3::splat(1e-9));
+        let mean_size = boxes.iter().map(|b| (b.1 - b.0).max_element()).sum::<f64>()
+            / boxes.len().max(1) as f64;
         // Bounded memory: a few huge triangles among many small ones (a base
         // plate under fine detail) would list each huge one in most cells, so
         // the cells grow until the listing fits a budget of entries.
         let budget = 16 * boxes.len() as u64 + (1 << 20);
-        let mut cell = min_cell.max(extent.max_element() / 512.0);
+        let mut cell = min_cell
+            .max(per_size * mean_size)
+            .max(extent.max_element() / 512.0);
         let dims = loop {
             let dims = (extent / cell).floor().as_uvec3() + UVec3::ONE;
-            let cell_of = |q: DVec3| {
-                ((q - lo) / cell)
-                    .max(DVec3::ZERO)
-                    .floor()
-                    .as_uvec3()
-                    .min(dims - UVec3::ONE)
-            };
             let listed: u64 = boxes
                 .iter()
                 .map(|b| {
-                    let span = cell_of(b.1) - cell_of(b.0) + UVec3::ONE;
+                    let span = cell_index(lo, cell, dims, b.1) - cell_index(lo, cell, dims, b.0)
+                        + UVec3::ONE;
                     u64::from(span.x) * u64::from(span.y) * u64::from(span.z)
                 })
                 .sum();
@@ -92,29 +101,9 @@ impl Bins {
         bins
     }
 
-    /// The mean bounding-box size of the mesh's triangles (0 for no triangles).
-    pub fn mean_triangle_size(mesh: &TriMesh) -> f64 {
-        if mesh.triangles.is_empty() {
-            return 0.0;
-        }
-        let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
-        mesh.triangles
-            .iter()
-            .map(|t| {
-                let [a, b, c] = t.map(p);
-                (a.max(b).max(c) - a.min(b).min(c)).max_element()
-            })
-            .sum::<f64>()
-            / mesh.triangles.len() as f64
-    }
-
     /// The cell holding `q` (clamped into the grid).
     pub fn cell_of(&self, q: DVec3) -> UVec3 {
-        ((q - self.lo) / self.cell)
-            .max(DVec3::ZERO)
-            .floor()
-            .as_uvec3()
-            .min(self.dims - UVec3::ONE)
+        cell_index(self.lo, self.cell, self.dims, q)
     }
 
     /// The sort key of a cell.
@@ -162,7 +151,7 @@ mod tests {
                 .extend([[0.0, 0.0, 200.0], [200.0, 0.0, 0.0], [0.0, 200.0, 0.0]]);
             mesh.triangles.push([v, v + 1, v + 2]);
         }
-        let bins = Bins::new(&mesh, 0.01);
+        let bins = Bins::new(&mesh, 0.01, 1.0);
         assert!(
             bins.entries.len() as u64 <= 16 * 20_004 + (1 << 20),
             "{} entries",

@@ -164,7 +164,9 @@ pub fn vertex_shells(mesh: &TriMesh) -> (Vec<Shell>, Vec<u32>) {
     (list, per_vertex)
 }
 
-fn union_triangles(mesh: &TriMesh, valid: &[bool], parent: &mut [u32]) {
+/// Joins, in the vertex union-find `parent`, the vertices of every triangle
+/// marked `valid`: afterwards [`find`] names each connected region.
+pub(crate) fn union_triangles(mesh: &TriMesh, valid: &[bool], parent: &mut [u32]) {
     for (ti, t) in mesh.triangles.iter().enumerate() {
         if valid[ti] {
             let r0 = find(parent, t[0]);
@@ -220,7 +222,8 @@ fn shells_of(mesh: &TriMesh, valid: &[bool]) -> Vec<Shell> {
     out
 }
 
-fn find(parent: &mut [u32], mut x: u32) -> u32 {
+/// The root of `x` in the union-find `parent` (with path halving).
+pub(crate) fn find(parent: &mut [u32], mut x: u32) -> u32 {
     while parent[x as usize] != x {
         parent[x as usize] = parent[parent[x as usize] as usize];
         x = parent[x as usize];

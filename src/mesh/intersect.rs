@@ -70,7 +70,7 @@ pub fn self_intersections(mesh: &TriMesh, limit: usize) -> usize {
     }
     let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
     // About one triangle per cell.
-    let bins = Bins::new(mesh, 1.5 * Bins::mean_triangle_size(mesh));
+    let bins = Bins::new(mesh, 0.0, 1.5);
     let (entries, boxes) = (&bins.entries, &bins.boxes);
     let mut groups: Vec<(usize, usize)> = Vec::new();
     let mut i = 0;

@@ -71,7 +71,7 @@ pub fn thin_walls(mesh: &TriMesh, limit: f32) -> ThinWalls {
         return ThinWalls::default();
     }
     let limit = f64::from(limit);
-    let bins = Bins::new(mesh, limit.max(Bins::mean_triangle_size(mesh)));
+    let bins = Bins::new(mesh, limit, 1.0);
     let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
     let spans: Vec<ThinSpan> = (0..mesh.triangles.len() as u32)
         .into_par_iter()
@@ -83,13 +83,13 @@ pub fn thin_walls(mesh: &TriMesh, limit: f32) -> ThinWalls {
             }
             let (o, dir) = ((tri[0] + tri[1] + tri[2]) / 3.0, -n.normalize());
             let end = o + dir * limit;
+            let (lo, hi) = (o.min(end), o.max(end));
             let mut nearest: Option<(f64, DVec3)> = None;
-            bins.for_each_near(o.min(end), o.max(end), |other| {
+            bins.for_each_near(lo, hi, |other| {
                 if other == ti {
                     return;
                 }
                 let b = bins.boxes[other as usize];
-                let (lo, hi) = (o.min(end), o.max(end));
                 if b.0.cmpgt(hi).any() || lo.cmpgt(b.1).any() {
                     return;
                 }
@@ -119,50 +119,34 @@ pub fn thin_walls(mesh: &TriMesh, limit: f32) -> ThinWalls {
 /// Keeps the spans whose triangles, joined through shared vertices, cover at
 /// least `min_area`.
 fn significant(mesh: &TriMesh, spans: Vec<ThinSpan>, min_area: f64) -> ThinWalls {
+    use super::check::{find, union_triangles};
     use std::collections::HashMap;
     if spans.is_empty() {
         return ThinWalls::default();
     }
-    // Union-find over the thin triangles, linked by the vertices they share.
-    let mut parent: Vec<usize> = (0..spans.len()).collect();
-    fn root(parent: &mut [usize], mut i: usize) -> usize {
-        while parent[i] != i {
-            parent[i] = parent[parent[i]];
-            i = parent[i];
-        }
-        i
+    let mut thin = vec![false; mesh.triangles.len()];
+    for s in &spans {
+        thin[s.triangle as usize] = true;
     }
-    let mut owner: HashMap<u32, usize> = HashMap::new();
-    for (k, s) in spans.iter().enumerate() {
-        for v in mesh.triangles[s.triangle as usize] {
-            match owner.get(&v) {
-                Some(&j) => {
-                    let (a, b) = (root(&mut parent, j), root(&mut parent, k));
-                    parent[a] = b;
-                }
-                None => {
-                    owner.insert(v, k);
-                }
-            }
-        }
-    }
+    let mut parent: Vec<u32> = (0..mesh.positions.len() as u32).collect();
+    union_triangles(mesh, &thin, &mut parent);
     let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
-    let mut area = vec![0.0f64; spans.len()];
-    for (k, s) in spans.iter().enumerate() {
+    let roots: Vec<u32> = spans
+        .iter()
+        .map(|s| find(&mut parent, mesh.triangles[s.triangle as usize][0]))
+        .collect();
+    // Each region's area and thicknesses.
+    let mut regions: HashMap<u32, (f64, Vec<f32>)> = HashMap::new();
+    for (s, r) in spans.iter().zip(&roots) {
         let [a, b, c] = mesh.triangles[s.triangle as usize].map(p);
-        let r = root(&mut parent, k);
-        area[r] += 0.5 * (b - a).cross(c - a).length();
+        let region = regions.entry(*r).or_default();
+        region.0 += 0.5 * (b - a).cross(c - a).length();
+        region.1.push(s.thickness);
     }
-    let roots: Vec<usize> = (0..spans.len()).map(|k| root(&mut parent, k)).collect();
-    let mut regions: HashMap<usize, Vec<f32>> = HashMap::new();
-    for (k, s) in spans.iter().enumerate() {
-        if area[roots[k]] >= min_area {
-            regions.entry(roots[k]).or_default().push(s.thickness);
-        }
-    }
+    regions.retain(|_, (area, _)| *area >= min_area);
     let thinnest = regions
-        .into_values()
-        .map(|mut t| {
+        .values_mut()
+        .map(|(_, t)| {
             t.sort_by(f32::total_cmp);
             t[t.len() / 2]
         })
@@ -170,7 +154,7 @@ fn significant(mesh: &TriMesh, spans: Vec<ThinSpan>, min_area: f64) -> ThinWalls
     let spans = spans
         .into_iter()
         .zip(roots)
-        .filter_map(|(s, r)| (area[r] >= min_area).then_some(s))
+        .filter_map(|(s, r)| regions.contains_key(&r).then_some(s))
         .collect();
     ThinWalls { spans, thinnest }
 }
