@@ -73,7 +73,7 @@ impl MeshReport {
     /// The first failed check, in words, or `None` when printable.
     pub fn failure(&self) -> Option<String> {
         if self.triangles == 0 {
-            return Some("the mesh is empty (nothing was inside the level set)".into());
+            return Some("the mesh is empty: it has no triangles".into());
         }
         if !self.closed() {
             return Some(format!(
