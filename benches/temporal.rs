@@ -62,7 +62,7 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 let out = sculpt(&scene, &s).unwrap();
                 assert!(out.report.mesh.printable());
-                futurist::mesh::export::stl_bytes(&out.mesh).len()
+                futurist::mesh::formats::stl_bytes(&out.mesh).len()
             })
         });
     }

@@ -11,10 +11,12 @@
 
 use crate::error::{Error, Result};
 use crate::progress::Progress;
-use crate::vdb::LevelSet;
+use crate::technique::Plan;
+use crate::vdb::{self, LevelSet};
 
 /// How stamps are turned into one level set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum Strategy {
     /// One `meshToVolume` over all stamps' triangles.
@@ -46,6 +48,62 @@ pub struct Settings {
     pub shell: f32,
     /// Rasterisation strategy.
     pub strategy: Strategy,
+    /// Fillet radius (mm) between the plan's blend groups; 0 is the sharp union.
+    pub blend: f32,
+    /// Surface differentiation of the plan's sequences, if wanted.
+    pub differentiate: Option<Differentiate>,
+}
+
+/// The plan's solids as one level set: differentiated along the plan's
+/// sequences, or its blend groups fused smoothly, or all unioned.
+///
+/// # Errors
+/// Differentiation asked of a technique without sequences, bands too wide
+/// for the blend or gap, no triangles, or an OpenVDB failure.
+pub fn compose(plan: &Plan, s: &Settings, progress: &Progress) -> Result<LevelSet> {
+    match (&s.differentiate, &plan.sequences) {
+        (Some(_), None) => Err(Error::Invalid(
+            "--differentiate works with temporal and spatial snapshots only".into(),
+        )),
+        (Some(d), Some(seq)) => differentiate(&plan.solids, seq, d, s, progress),
+        (None, _) if s.blend > 0.0 => {
+            union_smooth(&plan.solids, &plan.blend_groups, s.blend, s, progress)
+        }
+        (None, _) => union_all(&plan.solids, s, progress),
+    }
+}
+
+/// Estimated narrow-band voxels for composing `plan`: see [`estimate_voxels`];
+/// differentiation holds each copy twice, on its cutters' wider band.
+///
+/// # Errors
+/// A gap too wide for the band.
+pub fn estimate(plan: &Plan, s: &Settings) -> Result<u64> {
+    let mut estimated = estimate_voxels(&plan.solids, s);
+    if let Some(d) = &s.differentiate {
+        let hw = cutter_half_width(d, s)?;
+        estimated = (estimated as f64 * f64::from(hw / s.half_width) * 2.0) as u64;
+    }
+    Ok(estimated)
+}
+
+/// `acc = acc ∪ other` with a fillet of `radius` (polynomial smooth minimum),
+/// the one smooth union of the pipeline. Both bands are widened to cover the
+/// fillet first when they are narrower; the result keeps the wide band (call
+/// [`LevelSet::rebuild`] to narrow it).
+///
+/// # Errors
+/// A radius wider than the widest band, or an OpenVDB failure.
+pub fn smooth_union_into(acc: &mut LevelSet, other: &LevelSet, radius: f32) -> Result<()> {
+    let hw = vdb::widened_half_width(acc.half_width(), radius, acc.voxel_size(), "--blend")?;
+    if acc.half_width() < hw {
+        *acc = acc.rebuild(0.0, hw)?;
+    }
+    if other.half_width() < hw {
+        acc.smooth_union(&other.rebuild(0.0, hw)?, radius)
+    } else {
+        acc.smooth_union(other, radius)
+    }
 }
 
 /// `acc = acc ∪ ls`, starting from nothing.
@@ -153,6 +211,7 @@ pub fn estimate_voxels(solids: &[Solid], s: &Settings) -> u64 {
 
 /// Which copy of a sequence stays whole in surface differentiation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum KeepWhole {
     /// The first copy stays whole; each later copy has the one before it cut out.
@@ -177,23 +236,8 @@ pub struct Differentiate {
 /// # Errors
 /// A gap so wide for the voxel size that the band would pass 64 voxels.
 pub fn cutter_half_width(d: &Differentiate, s: &Settings) -> Result<f32> {
-    if !(d.gap.is_finite() && d.gap >= 0.0) {
-        return Err(Error::Invalid(format!(
-            "--gap must be zero or positive, got {}",
-            d.gap
-        )));
-    }
-    let hw = s.half_width + (f64::from(d.gap) / s.voxel).ceil() as f32 + 1.0;
-    if hw > 64.0 {
-        return Err(Error::Invalid(format!(
-            "--gap {} mm is {:.0} voxels of {} mm: at most {} voxels; lower --gap or raise --voxel",
-            d.gap,
-            f64::from(d.gap) / s.voxel,
-            s.voxel,
-            64.0 - s.half_width - 1.0
-        )));
-    }
-    Ok(hw)
+    Error::require_non_negative("--gap", d.gap)?;
+    vdb::widened_half_width(s.half_width, d.gap, s.voxel, "--gap")
 }
 
 /// Surface differentiation: in every sequence (copies in time order, each
@@ -261,15 +305,8 @@ pub fn union_smooth(
     s: &Settings,
     progress: &Progress,
 ) -> Result<LevelSet> {
-    let hw = s.half_width + (f64::from(radius) / s.voxel).ceil() as f32 + 1.0;
-    if hw > 64.0 {
-        return Err(Error::Invalid(format!(
-            "--blend {radius} mm is more than 60 voxels of {} mm; lower --blend or raise --voxel",
-            s.voxel
-        )));
-    }
     let wide = Settings {
-        half_width: hw,
+        half_width: vdb::widened_half_width(s.half_width, radius, s.voxel, "--blend")?,
         strategy: Strategy::Combined,
         ..*s
     };
@@ -281,7 +318,7 @@ pub fn union_smooth(
         let ls = union_all(&members, &wide, progress)?;
         match acc.as_mut() {
             None => acc = Some(ls),
-            Some(a) => a.smooth_union(&ls, radius)?,
+            Some(a) => smooth_union_into(a, &ls, radius)?,
         }
     }
     acc.ok_or_else(|| Error::Invalid("nothing to sculpt".into()))?

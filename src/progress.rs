@@ -115,6 +115,25 @@ impl Progress {
     }
 }
 
+/// Seconds per stage of a sculpture.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct Timings {
+    /// Choosing stamps (for spatial snapshots: sampling paths, root-finding).
+    pub stamps: f64,
+    /// Posing stamps and mapping them to the print frame.
+    pub pose: f64,
+    /// Rasterising and CSG.
+    pub rasterise: f64,
+    /// Level-set advection (motion elasticity).
+    pub advect: f64,
+    /// Blending, bridging, base and wall thickening.
+    pub finish: f64,
+    /// Meshing.
+    pub mesh: f64,
+    /// Checking.
+    pub check: f64,
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

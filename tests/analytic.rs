@@ -216,8 +216,8 @@ fn the_same_input_and_settings_give_the_same_bytes() {
         technique: temporal(6),
         ..geometry_only()
     };
-    let a = futurist::mesh::export::stl_bytes(&sculpt(&scene, &s).unwrap().mesh);
-    let b = futurist::mesh::export::stl_bytes(&sculpt(&scene, &s).unwrap().mesh);
+    let a = futurist::mesh::formats::stl_bytes(&sculpt(&scene, &s).unwrap().mesh);
+    let b = futurist::mesh::formats::stl_bytes(&sculpt(&scene, &s).unwrap().mesh);
     assert!(a == b, "STL bytes differ between two runs");
 }
 

@@ -85,7 +85,7 @@ fn same_seed_same_bytes_other_seed_other_arrangement() {
         )
         .unwrap();
         assert!(s.report.mesh.printable());
-        futurist::mesh::export::stl_bytes(&s.mesh)
+        futurist::mesh::formats::stl_bytes(&s.mesh)
     };
     let a = run(7);
     assert!(a == run(7), "same seed gave different bytes");

@@ -43,7 +43,7 @@ fn snapshot(
     let dir = tempfile::tempdir().unwrap();
     let stl = dir.path().join("x.stl");
     out.write(&stl).unwrap();
-    let back = check(&futurist::mesh::export::read_stl(&stl).unwrap());
+    let back = check(&futurist::mesh::formats::read_mesh(&stl).unwrap());
     assert!(
         back.printable(),
         "{file}: STL read back: {:?}",

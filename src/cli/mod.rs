@@ -13,8 +13,9 @@ use anyhow::{Context, Result, bail};
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
 use futurist::compose::{Differentiate, KeepWhole, Strategy};
 use futurist::mesh::check::MeshReport;
+use futurist::print::PrintSettings;
 use futurist::progress::Progress;
-use futurist::sculpt::{self, Detail, OpenParts, PartsMode, Settings, Technique};
+use futurist::sculpt::{self, BridgeFrom, Detail, OpenParts, PartsMode, Settings, Technique};
 use futurist::technique::spatial::{self, Spacing};
 use futurist::technique::temporal::{self, Steps};
 use futurist::technique::{elastic, exploded};
@@ -44,8 +45,8 @@ enum Command {
         #[arg(long)]
         json: bool,
         /// List parts as `sculpt --parts` would make them.
-        #[arg(long, value_enum, default_value = "nodes")]
-        parts: PartsArg,
+        #[arg(long, value_enum, default_value_t = PartsMode::default())]
+        parts: PartsMode,
     },
     /// Make a sculpture from an animation.
     #[command(
@@ -63,7 +64,7 @@ enum Command {
         #[arg(long)]
         json: bool,
         /// Thinnest printable wall in millimetres.
-        #[arg(long, default_value_t = 0.8, value_name = "MM")]
+        #[arg(long, default_value_t = PrintSettings::default().min_wall, value_name = "MM")]
         min_wall: f32,
         /// Build volume XxYxZ in millimetres, e.g. 220x220x250.
         #[arg(long)]
@@ -136,49 +137,9 @@ enum TechniqueArg {
     Elastic,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum TimingArg {
-    /// Every piece at the same evenly spaced times.
-    Uniform,
-    /// Evenly spaced from a random start per piece.
-    Random,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum PartsArg {
-    /// Every node with a mesh is a part.
-    Nodes,
-    /// Skinned meshes split into one part per dominant joint.
-    Joints,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum BridgeFromArg {
-    /// The path of each part's centre.
-    Centre,
-    /// The paths of points on each part's surface.
-    Surface,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum KeepArg {
-    First,
-    Last,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum OpenArg {
-    /// Fill holes; what cannot be filled becomes a shell.
-    Fill,
-    /// Make every open part a shell of --shell mm.
-    Shell,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-enum StrategyArg {
-    Combined,
-    PerCopy,
-}
+/// The library's defaults, which the flags show.
+const EXPLODED: exploded::Settings = exploded::Settings::DEFAULT;
+const ELASTIC: elastic::Settings = elastic::Settings::DEFAULT;
 
 #[derive(clap::Args)]
 struct SculptArgs {
@@ -216,25 +177,25 @@ struct SculptArgs {
     #[arg(long, value_name = "F")]
     spacing_rel: Option<f32>,
     /// What counts as a part.
-    #[arg(long, value_enum, default_value = "nodes")]
-    parts: PartsArg,
+    #[arg(long, value_enum, default_value_t = PartsMode::default())]
+    parts: PartsMode,
     /// Exploded: adjacent triangles per piece.
-    #[arg(long, default_value_t = 1, value_name = "N")]
+    #[arg(long, default_value_t = EXPLODED.piece_size, value_name = "N")]
     piece_size: usize,
     /// Exploded: block thickness in millimetres (inward along the normal).
-    #[arg(long, default_value_t = 1.0, value_name = "MM")]
+    #[arg(long, default_value_t = EXPLODED.thickness, value_name = "MM")]
     thickness: f32,
     /// Exploded: copies of every piece.
-    #[arg(long, default_value_t = 4, value_name = "N")]
+    #[arg(long, default_value_t = EXPLODED.copies, value_name = "N")]
     copies: usize,
     /// Exploded: how each piece's copies are spread in time.
-    #[arg(long, value_enum, default_value = "random")]
-    timing: TimingArg,
+    #[arg(long, value_enum, default_value_t = EXPLODED.timing)]
+    timing: exploded::Timing,
     /// Exploded: scale each copy by a random factor in 1 ± F.
     #[arg(long, default_value_t = 0.0, value_name = "F")]
     scale_jitter: f32,
     /// Random seed (exploded timing and jitter).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = EXPLODED.seed)]
     seed: u64,
     /// Elastic: the time of the sculpture in seconds (default: end of range).
     #[arg(long, value_name = "SECONDS", conflicts_with = "sequence")]
@@ -246,10 +207,10 @@ struct SculptArgs {
     #[arg(long, default_value_t = 24.0)]
     fps: f32,
     /// Elastic: seconds of lag where the surface faces straight back from the motion.
-    #[arg(long, default_value_t = 0.1, value_name = "SECONDS")]
+    #[arg(long, default_value_t = ELASTIC.stretch, value_name = "SECONDS")]
     stretch: f32,
     /// Elastic: power on the stretch curve max(0, -cos θ).
-    #[arg(long, default_value_t = 1.0, value_name = "P")]
+    #[arg(long, default_value_t = ELASTIC.falloff, value_name = "P")]
     falloff: f32,
     /// Fuse copies with a smooth (filleted) union of this radius in mm.
     #[arg(long, default_value_t = 0.0, value_name = "MM")]
@@ -258,19 +219,19 @@ struct SculptArgs {
     #[arg(long)]
     bridge: bool,
     /// What bridging tubes follow: each part's centre, or points on its surface.
-    #[arg(long, value_enum, default_value = "centre", value_name = "FROM")]
-    bridge_from: BridgeFromArg,
+    #[arg(long, value_enum, default_value_t = BridgeFrom::default(), value_name = "FROM")]
+    bridge_from: BridgeFrom,
     /// Radius of bridging tubes and base struts in mm.
-    #[arg(long, default_value_t = 1.5, value_name = "MM")]
+    #[arg(long, default_value_t = futurist::finish::DEFAULT_STRUT_RADIUS, value_name = "MM")]
     bridge_radius: f32,
     /// Add a plinth under the sculpture, joined to its lowest points.
     #[arg(long)]
     base: bool,
     /// Plinth thickness in mm.
-    #[arg(long, default_value_t = 3.0, value_name = "MM", requires = "base")]
+    #[arg(long, default_value_t = futurist::finish::base::DEFAULT_THICKNESS, value_name = "MM", requires = "base")]
     base_thickness: f32,
     /// Thinnest printable wall in mm: thinner walls are thickened (see --keep-thin).
-    #[arg(long, default_value_t = 0.8, value_name = "MM")]
+    #[arg(long, default_value_t = PrintSettings::default().min_wall, value_name = "MM")]
     min_wall: f32,
     /// Keep walls thinner than --min-wall as they are (and warn).
     #[arg(long)]
@@ -285,8 +246,8 @@ struct SculptArgs {
     #[arg(long)]
     differentiate: bool,
     /// Which copy stays whole when differentiating.
-    #[arg(long, value_enum, default_value = "first", requires = "differentiate")]
-    keep_whole: KeepArg,
+    #[arg(long, value_enum, default_value_t = KeepWhole::default(), requires = "differentiate")]
+    keep_whole: KeepWhole,
     /// Differentiate with the neighbour dilated by MM, leaving real gaps.
     #[arg(
         long,
@@ -305,7 +266,7 @@ struct SculptArgs {
     #[arg(long)]
     to: Option<f32>,
     /// Longest side of the result in millimetres.
-    #[arg(long, default_value_t = 100.0, value_name = "MM")]
+    #[arg(long, default_value_t = sculpt::DEFAULT_SIZE, value_name = "MM")]
     size: f32,
     /// Voxel edge in millimetres (default 0.25).
     #[arg(long, value_name = "MM", conflicts_with = "resolution")]
@@ -320,17 +281,17 @@ struct SculptArgs {
     #[arg(long)]
     max_copies: Option<usize>,
     /// What to do with parts that are not closed.
-    #[arg(long, value_enum, default_value = "fill")]
-    open: OpenArg,
+    #[arg(long, value_enum, default_value_t = OpenParts::default())]
+    open: OpenParts,
     /// Wall thickness (mm) of shells made from open parts.
-    #[arg(long, default_value_t = 1.0, value_name = "MM")]
+    #[arg(long, default_value_t = sculpt::DEFAULT_SHELL, value_name = "MM")]
     shell: f32,
     /// Mesher adaptivity 0..1 (0 keeps every voxel's detail).
     #[arg(long, default_value_t = 0.0)]
     adaptivity: f64,
     /// Rasterisation strategy (for benchmarking; results are the same solid).
-    #[arg(long, value_enum, default_value = "combined", hide = true)]
-    strategy: StrategyArg,
+    #[arg(long, value_enum, default_value_t = Strategy::default(), hide = true)]
+    strategy: Strategy,
     /// Write a preview picture of the sculpture.
     #[arg(long, value_name = "FILE.png")]
     preview: Option<PathBuf>,
@@ -359,10 +320,7 @@ impl SculptArgs {
         Ok(Settings {
             blend: self.blend,
             bridge: self.bridge.then_some(self.bridge_radius),
-            bridge_from: match self.bridge_from {
-                BridgeFromArg::Centre => futurist::sculpt::BridgeFrom::Centre,
-                BridgeFromArg::Surface => futurist::sculpt::BridgeFrom::Surface,
-            },
+            bridge_from: self.bridge_from,
             base: self.base.then_some(self.base_thickness),
             print: futurist::print::PrintSettings {
                 min_wall: self.min_wall,
@@ -405,10 +363,7 @@ impl SculptArgs {
                     piece_size: self.piece_size,
                     thickness: self.thickness,
                     copies: self.copies,
-                    timing: match self.timing {
-                        TimingArg::Uniform => exploded::Timing::Uniform,
-                        TimingArg::Random => exploded::Timing::Random,
-                    },
+                    timing: self.timing,
                     scale_jitter: self.scale_jitter,
                     seed: self.seed,
                     max_copies: self
@@ -416,15 +371,9 @@ impl SculptArgs {
                         .unwrap_or(exploded::Settings::default().max_copies),
                 }),
             },
-            parts: match self.parts {
-                PartsArg::Nodes => PartsMode::Nodes,
-                PartsArg::Joints => PartsMode::Joints,
-            },
+            parts: self.parts,
             differentiate: self.differentiate.then_some(Differentiate {
-                keep_whole: match self.keep_whole {
-                    KeepArg::First => KeepWhole::First,
-                    KeepArg::Last => KeepWhole::Last,
-                },
+                keep_whole: self.keep_whole,
                 gap: self.gap,
             }),
             size: self.size,
@@ -434,16 +383,10 @@ impl SculptArgs {
                 (None, None) => Settings::default().detail,
             },
             max_voxels: self.max_voxels,
-            open: match self.open {
-                OpenArg::Fill => OpenParts::Fill,
-                OpenArg::Shell => OpenParts::Shell,
-            },
+            open: self.open,
             shell: self.shell,
             adaptivity: self.adaptivity,
-            strategy: match self.strategy {
-                StrategyArg::Combined => Strategy::Combined,
-                StrategyArg::PerCopy => Strategy::PerCopy,
-            },
+            strategy: self.strategy,
             ..Settings::default()
         })
     }
@@ -518,7 +461,7 @@ pub fn run() -> i32 {
 fn dispatch(cli: &Cli) -> Result<i32> {
     match &cli.command {
         Command::Inspect { input, json, parts } => {
-            inspect::run(input, *json, matches!(parts, PartsArg::Joints))
+            inspect::run(input, *json, matches!(parts, PartsMode::Joints))
         }
         Command::Sculpt(args) => sculpt_cmd(args, cli.quiet, None),
         Command::Check {

@@ -43,7 +43,7 @@ impl MeshFormat {
     /// File bytes of `mesh` (print frame, millimetres, +Z up).
     pub fn bytes(self, mesh: &TriMesh) -> Vec<u8> {
         match self {
-            Self::Stl => super::export::stl_bytes(mesh),
+            Self::Stl => stl_bytes(mesh),
             Self::ThreeMf => three_mf_bytes(mesh),
             Self::Obj => obj_bytes(mesh),
             Self::Ply => ply_bytes(mesh),
@@ -55,7 +55,9 @@ impl MeshFormat {
 /// Positions and triangles as a reader found them, or what was wrong.
 type Parsed = std::result::Result<(Vec<[f32; 3]>, Vec<[u32; 3]>), String>;
 
-/// Reads any supported mesh file (STL, 3MF, OBJ, PLY), welding identical positions.
+/// Reads any supported mesh file (STL, 3MF, OBJ, PLY), welding
+/// bit-identical positions the same way for every format (as a slicer
+/// does): triangles that collapse are kept, so the check counts them.
 ///
 /// # Errors
 /// Unknown extension, unreadable or malformed file.
@@ -63,11 +65,9 @@ pub fn read_mesh(path: &Path) -> Result<TriMesh> {
     let bad = |m: String| Error::Invalid(format!("{}: {m}", path.display()));
     let format = MeshFormat::from_path(path)
         .ok_or_else(|| bad("unknown mesh format (use .stl, .3mf, .obj or .ply)".into()))?;
-    if format == MeshFormat::Stl {
-        return super::export::read_stl(path);
-    }
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let (positions, triangles) = match format {
+        MeshFormat::Stl => parse_stl(&bytes).map_err(bad)?,
         MeshFormat::ThreeMf => parse_3mf(&bytes).map_err(bad)?,
         MeshFormat::Obj => parse_obj(&bytes).map_err(bad)?,
         MeshFormat::Ply => parse_ply(&bytes).map_err(bad)?,
@@ -76,7 +76,6 @@ pub fn read_mesh(path: &Path) -> Result<TriMesh> {
                 "reading GLB meshes back is not supported by check; use futurist inspect".into(),
             ));
         }
-        MeshFormat::Stl => return super::export::read_stl(path),
     };
     if let Some(t) = triangles
         .iter()
@@ -87,7 +86,84 @@ pub fn read_mesh(path: &Path) -> Result<TriMesh> {
             positions.len()
         )));
     }
-    Ok(TriMesh::welded(&positions, &triangles))
+    Ok(TriMesh::weld(&positions, &triangles))
+}
+
+/// Binary STL bytes: a fixed 80-byte header, facet normals from the winding.
+/// Deterministic: the same mesh gives the same bytes.
+pub fn stl_bytes(mesh: &TriMesh) -> Vec<u8> {
+    let mut out = Vec::with_capacity(84 + mesh.triangles.len() * 50);
+    let mut header = [b' '; 80];
+    let tag = b"futurist binary STL, units: millimetres, +Z up";
+    header[..tag.len()].copy_from_slice(tag);
+    out.extend_from_slice(&header);
+    out.extend_from_slice(&(mesh.triangles.len() as u32).to_le_bytes());
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|i| glam::Vec3::from(mesh.positions[i as usize]));
+        let n = (b - a).cross(c - a).normalize_or_zero();
+        for v in [n, a, b, c] {
+            for k in 0..3 {
+                out.extend_from_slice(&v[k].to_le_bytes());
+            }
+        }
+        out.extend_from_slice(&[0, 0]);
+    }
+    out
+}
+
+/// A binary or ASCII STL's corners, three per facet, as unwelded triangles.
+fn parse_stl(bytes: &[u8]) -> Parsed {
+    let bad = |m: String| m;
+    let mut corners: Vec<[f32; 3]> = Vec::new();
+    let binary_len = bytes
+        .get(80..84)
+        .map(|b| 84 + 50 * u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize);
+    if binary_len == Some(bytes.len()) {
+        for f in bytes[84..].chunks_exact(50) {
+            for v in 1..4 {
+                let at = v * 12;
+                let c = |k: usize| {
+                    f32::from_le_bytes([
+                        f[at + k * 4],
+                        f[at + k * 4 + 1],
+                        f[at + k * 4 + 2],
+                        f[at + k * 4 + 3],
+                    ])
+                };
+                corners.push([c(0), c(1), c(2)]);
+            }
+        }
+    } else if bytes.starts_with(b"solid") && std::str::from_utf8(bytes).is_ok() {
+        let text = std::str::from_utf8(bytes).expect("checked UTF-8");
+        for line in text.lines() {
+            let mut w = line.split_whitespace();
+            if w.next() == Some("vertex") {
+                let v: Vec<f32> = w
+                    .map(str::parse)
+                    .collect::<std::result::Result<_, _>>()
+                    .map_err(|e| bad(format!("bad vertex line {line:?}: {e}")))?;
+                if v.len() != 3 {
+                    return Err(bad(format!("bad vertex line {line:?}")));
+                }
+                corners.push([v[0], v[1], v[2]]);
+            }
+        }
+        if !corners.len().is_multiple_of(3) {
+            return Err(bad("ASCII STL facet without three vertices".into()));
+        }
+    } else {
+        return Err(bad(match binary_len {
+            Some(n) => format!(
+                "not an STL: binary header says {n} bytes, file has {}",
+                bytes.len()
+            ),
+            None => "not an STL: too short".into(),
+        }));
+    }
+    let triangles = (0..corners.len() as u32 / 3)
+        .map(|f| [3 * f, 3 * f + 1, 3 * f + 2])
+        .collect();
+    Ok((corners, triangles))
 }
 
 fn obj_bytes(mesh: &TriMesh) -> Vec<u8> {

@@ -61,19 +61,30 @@ impl TriMesh {
         Ok(Self::welded(&positions, &triangles))
     }
 
-    /// Merges bit-identical positions (as every STL reader does) and drops the
-    /// triangles that collapse. The mesher can emit two points at one place
-    /// where the surface touches a voxel corner; welding here makes the
-    /// checked mesh the same mesh a slicer will see.
+    /// [`TriMesh::weld`], then drops the triangles that collapse. The mesher
+    /// can emit two points at one place where the surface touches a voxel
+    /// corner; welding here makes the checked mesh the same mesh a slicer
+    /// will see.
     pub fn welded(positions: &[[f32; 3]], triangles: &[[u32; 3]]) -> Self {
+        let mut m = Self::weld(positions, triangles);
+        m.triangles
+            .retain(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2]);
+        m
+    }
+
+    /// The one weld: merges bit-identical positions (as every STL reader
+    /// does; -0 and +0 are one), drops points no triangle uses and keeps
+    /// every triangle, collapsed or not, in order. An index past the end of
+    /// `positions` becomes `u32::MAX`, which the check counts as degenerate.
+    pub fn weld(positions: &[[f32; 3]], triangles: &[[u32; 3]]) -> Self {
         let mut map: std::collections::HashMap<[u32; 3], u32> =
             std::collections::HashMap::with_capacity(positions.len());
         let mut out_pos = Vec::with_capacity(positions.len());
         let mut remap = vec![u32::MAX; positions.len()];
         let mut used = vec![false; positions.len()];
-        for t in triangles {
-            for &i in t {
-                used[i as usize] = true;
+        for &i in triangles.iter().flatten() {
+            if let Some(u) = used.get_mut(i as usize) {
+                *u = true;
             }
         }
         for (i, p) in positions.iter().enumerate() {
@@ -88,8 +99,7 @@ impl TriMesh {
         }
         let triangles = triangles
             .iter()
-            .map(|t| t.map(|i| remap[i as usize]))
-            .filter(|t| t[0] != t[1] && t[1] != t[2] && t[0] != t[2])
+            .map(|t| t.map(|i| remap.get(i as usize).copied().unwrap_or(u32::MAX)))
             .collect();
         Self {
             positions: out_pos,

@@ -19,7 +19,10 @@
 use glam::Vec3;
 use rayon::prelude::*;
 
-use crate::error::Result;
+use super::{Input, Plan, Stamp, TimeRange, pose};
+use crate::error::{Error, Result};
+use crate::frame::{Frame, bounds_of};
+use crate::progress::Progress;
 use crate::vdb::LevelSet;
 
 /// Settings of motion elasticity.
@@ -36,15 +39,170 @@ pub struct Settings {
     pub fit: Option<super::TimeRange>,
 }
 
+impl Settings {
+    /// The defaults, as a constant (the command line shows them).
+    pub const DEFAULT: Self = Self {
+        at: None,
+        stretch: 0.1,
+        falloff: 1.0,
+        fit: None,
+    };
+}
+
 impl Default for Settings {
     fn default() -> Self {
-        Self {
-            at: None,
-            stretch: 0.1,
-            falloff: 1.0,
-            fit: None,
+        Self::DEFAULT
+    }
+}
+
+impl Settings {
+    /// Checks the settings before any work.
+    ///
+    /// # Errors
+    /// A negative stretch, a non-positive falloff or a non-finite time.
+    pub fn validate(&self) -> Result<()> {
+        Error::require_non_negative("--stretch", self.stretch)?;
+        Error::require_positive("--falloff", self.falloff)?;
+        match self.at {
+            Some(at) if !at.is_finite() => Err(Error::Invalid(format!(
+                "--at must be a time in seconds, got {at}"
+            ))),
+            _ => Ok(()),
         }
     }
+}
+
+/// Motion elasticity, as reported.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ElasticReport {
+    /// Time of the sculpture (s).
+    pub at: f32,
+    /// Surface particles carrying the lag.
+    pub particles: usize,
+    /// Largest lag displacement (mm).
+    pub max_lag_mm: f32,
+    /// Advection sub-steps (each at most a voxel).
+    pub advection_steps: usize,
+}
+
+/// The stretch a plan leaves for after rasterising.
+pub struct Advection {
+    /// Time of the sculpture (s).
+    pub at: f32,
+    /// Surface particles and their lags.
+    pub particles: Particles,
+    /// Every solid point's trajectory over the lag window.
+    pub trajectories: Trajectories,
+}
+
+impl Advection {
+    /// Stretches `ls` (see [`stretch`]).
+    ///
+    /// # Errors
+    /// An OpenVDB failure.
+    pub fn apply(&self, ls: &mut LevelSet, progress: &Progress) -> Result<ElasticReport> {
+        let steps = stretch(ls, &self.particles, &self.trajectories, progress)?;
+        Ok(ElasticReport {
+            at: self.at,
+            particles: self.particles.lag.len(),
+            max_lag_mm: self.particles.max_lag(&self.trajectories),
+            advection_steps: steps,
+        })
+    }
+}
+
+/// The plan: every part at `at` (default the end of the range) in a frame
+/// fitted to the motion over the lag window (or `fit`), with surface
+/// particles whose lags the compositor applies by advection.
+///
+/// # Errors
+/// Non-finite posed geometry.
+pub fn plan(e: &Settings, input: &Input) -> Result<Plan> {
+    e.validate()?;
+    let scene = input.scene;
+    let at = e.at.unwrap_or(input.range.to);
+    let stamps: Vec<Stamp> = (0..scene.parts.len())
+        .map(|part| Stamp { part, time: at })
+        .collect();
+    let pose_parts = |t: f32| -> Vec<Vec<Vec3>> {
+        let pose = scene.pose(input.clip, t);
+        (0..scene.parts.len())
+            .map(|p| scene.posed_points(p, &pose))
+            .collect()
+    };
+    let fit = e.fit.unwrap_or(TimeRange {
+        from: at - e.stretch,
+        to: at,
+    });
+    let probes = ((fit.to - fit.from) * 60.0).ceil().clamp(1.0, 2000.0) as usize;
+    let (mut lo, mut hi) = bounds_of(std::iter::empty());
+    for k in 0..=probes {
+        let t = fit.from + (fit.to - fit.from) * k as f32 / probes as f32;
+        let (a, b) = bounds_of(pose_parts(t).into_iter().flatten());
+        (lo, hi) = (lo.min(a), hi.max(b));
+    }
+    let frame = Frame::fit_points([lo, hi].into_iter(), input.size)?;
+    let posed = pose_parts(at);
+    let (solids, stamp_reports) = pose::solids_from_posed(input, &stamps, &posed, &frame);
+    let mapped = |t: f32| -> Vec<Vec3> {
+        pose_parts(t)
+            .into_iter()
+            .flatten()
+            .map(|p| frame.apply(p))
+            .collect()
+    };
+    let j = ((e.stretch * 120.0).ceil() as usize).clamp(1, 256);
+    let samples: Vec<Vec<Vec3>> = (0..=j)
+        .map(|k| mapped(at - e.stretch * k as f32 / j as f32))
+        .collect();
+    let h = 1.0 / 120.0;
+    let (ahead, behind) = (mapped(at + h), mapped(at - h));
+    let velocity: Vec<Vec3> = ahead
+        .iter()
+        .zip(&behind)
+        .map(|(a, b)| (*a - *b) / (2.0 * h))
+        .collect();
+    let tris = outward_triangles(input, &posed, &samples[0]);
+    let particles = Particles::sample(&tris, &samples[0], &velocity, input.voxel as f32, e);
+    let copies = super::copies_by_time(&stamps);
+    Ok(Plan {
+        solids,
+        stamp_reports,
+        blend_groups: copies,
+        advection: Some(Advection {
+            at,
+            particles,
+            trajectories: Trajectories {
+                samples,
+                span: e.stretch,
+            },
+        }),
+        stamps,
+        ..Plan::new(frame)
+    })
+}
+
+/// Every part's solid triangles in one index space over all parts' points
+/// (`now`), wound outward whatever the file's winding (a part whose solid is
+/// inside out is flipped).
+fn outward_triangles(input: &Input, posed: &[Vec<Vec3>], now: &[Vec3]) -> Vec<[u32; 3]> {
+    let scene = input.scene;
+    let mut tris: Vec<[u32; 3]> = Vec::new();
+    let mut base = 0u32;
+    for (p, part) in scene.parts.iter().enumerate() {
+        let local: Vec<[u32; 3]> = scene.meshes[part.mesh].solid_triangles().collect();
+        let pts = &now[base as usize..base as usize + posed[p].len()];
+        let vol: f32 = local
+            .iter()
+            .map(|t| pts[t[0] as usize].dot(pts[t[1] as usize].cross(pts[t[2] as usize])))
+            .sum();
+        tris.extend(local.iter().map(|t| {
+            let t = t.map(|i| i + base);
+            if vol < 0.0 { [t[0], t[2], t[1]] } else { t }
+        }));
+        base += posed[p].len() as u32;
+    }
+    tris
 }
 
 /// Surface particles with their lags.
@@ -235,7 +393,7 @@ pub fn stretch(
     ls: &mut LevelSet,
     particles: &Particles,
     traj: &Trajectories,
-    progress: &crate::progress::Progress,
+    progress: &Progress,
 ) -> Result<usize> {
     let voxel = ls.voxel_size() as f32;
     let max_lag = particles.max_lag(traj);

@@ -12,13 +12,17 @@ use std::collections::{HashMap, VecDeque};
 
 use glam::Vec3;
 
-use super::TimeRange;
+use rayon::prelude::*;
+
+use super::{Input, Plan, Stamp, TimeRange};
 use crate::compose::Solid;
 use crate::error::{Error, Result};
+use crate::frame::Frame;
 use crate::scene::Scene;
 
 /// How each piece's copies are spread over the range.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Timing {
     /// Every piece at the same evenly spaced times (ends included).
@@ -47,18 +51,154 @@ pub struct Settings {
     pub max_copies: usize,
 }
 
+impl Settings {
+    /// The defaults, as a constant (the command line shows them).
+    pub const DEFAULT: Self = Self {
+        piece_size: 1,
+        thickness: 1.0,
+        copies: 4,
+        timing: Timing::Random,
+        scale_jitter: 0.0,
+        seed: 1,
+        max_copies: 2_000_000,
+    };
+}
+
 impl Default for Settings {
     fn default() -> Self {
-        Self {
-            piece_size: 1,
-            thickness: 1.0,
-            copies: 4,
-            timing: Timing::Random,
-            scale_jitter: 0.0,
-            seed: 1,
-            max_copies: 2_000_000,
-        }
+        Self::DEFAULT
     }
+}
+
+impl Settings {
+    /// Checks the settings before any work.
+    ///
+    /// # Errors
+    /// Zero copies or pieces, a non-positive thickness, a jitter outside [0, 1).
+    pub fn validate(&self) -> Result<()> {
+        if self.copies == 0 {
+            return Err(Error::Invalid("--copies must be at least 1".into()));
+        }
+        if self.piece_size == 0 {
+            return Err(Error::Invalid("--piece-size must be at least 1".into()));
+        }
+        Error::require_positive("--thickness", self.thickness)?;
+        if !(self.scale_jitter.is_finite() && (0.0..1.0).contains(&self.scale_jitter)) {
+            return Err(Error::Invalid(format!(
+                "--scale-jitter must be in [0, 1), got {}",
+                self.scale_jitter
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// Exploded snapshots, as reported (stamps are not listed one by one).
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ExplodedReport {
+    /// Pieces the surface was broken into.
+    pub pieces: usize,
+    /// Blocks placed (pieces x copies).
+    pub stamps: usize,
+    /// The seed used.
+    pub seed: u64,
+    /// Block thickness used (mm), after clamping.
+    pub thickness_mm: f32,
+}
+
+/// Each piece's vertices (indices into its part's mesh) and its triangles
+/// over them.
+fn piece_meshes(scene: &Scene, pieces: &[Piece]) -> Vec<(Vec<u32>, Vec<[u32; 3]>)> {
+    pieces
+        .iter()
+        .map(|pc| {
+            let tris = &scene.meshes[scene.parts[pc.part].mesh].triangles;
+            let mut verts: Vec<u32> = pc
+                .triangles
+                .iter()
+                .flat_map(|&t| tris[t as usize])
+                .collect();
+            verts.sort_unstable();
+            verts.dedup();
+            let at = |v: u32| verts.partition_point(|&x| x < v) as u32;
+            let lt = pc
+                .triangles
+                .iter()
+                .map(|&t| tris[t as usize].map(at))
+                .collect();
+            (verts, lt)
+        })
+        .collect()
+}
+
+/// The plan: blocks over surface pieces, each at its own seeded times, in a
+/// frame fitted to every block; a blend group per copy index (the k-th copy
+/// of every piece together). Blocks thinner than two voxels are thickened
+/// to two, with a warning.
+///
+/// # Errors
+/// As [`stamps`], or non-finite posed geometry.
+pub fn plan(e: &Settings, input: &Input) -> Result<Plan> {
+    e.validate()?;
+    let scene = input.scene;
+    let pieces = pieces(scene, e.piece_size);
+    let stamps = stamps(e, input.range, pieces.len())?;
+    let local = piece_meshes(scene, &pieces);
+    let posed: Vec<Vec<Vec3>> = stamps
+        .par_iter()
+        .map(|st| {
+            let pc = &pieces[st.piece as usize];
+            let pose = scene.pose(input.clip, st.time);
+            let f = scene.vertex_poser(pc.part, &pose);
+            local[st.piece as usize]
+                .0
+                .iter()
+                .map(|&v| f(v as usize))
+                .collect()
+        })
+        .collect();
+    let frame = Frame::fit_points(posed.iter().flatten().copied(), input.size)?;
+    let min_thickness = (2.0 * input.voxel) as f32;
+    let mut warnings = Vec::new();
+    let thickness = if e.thickness < min_thickness {
+        warnings.push(format!(
+            "--thickness {} mm is thinner than two voxels: blocks made {min_thickness:.3} mm thick so they show up",
+            e.thickness
+        ));
+        min_thickness
+    } else {
+        e.thickness
+    };
+    let solids: Vec<Solid> = stamps
+        .par_iter()
+        .zip(&posed)
+        .map(|(st, pts)| {
+            let mapped: Vec<Vec3> = pts.iter().map(|&p| frame.apply(p)).collect();
+            block(&mapped, &local[st.piece as usize].1, thickness, st.scale)
+        })
+        .collect();
+    let n = e.copies.max(1);
+    Ok(Plan {
+        solids,
+        blend_groups: (0..n)
+            .map(|k| (k..stamps.len()).step_by(n).collect())
+            .collect(),
+        exploded: Some(ExplodedReport {
+            pieces: pieces.len(),
+            stamps: stamps.len(),
+            seed: e.seed,
+            thickness_mm: thickness,
+        }),
+        stamps: stamps
+            .iter()
+            .map(|st| Stamp {
+                part: pieces[st.piece as usize].part,
+                time: st.time,
+            })
+            .collect(),
+        warnings,
+        ..Plan::new(frame)
+    })
 }
 
 /// SplitMix64: small, fast, and the same on every platform.
@@ -168,16 +308,10 @@ pub fn pieces(scene: &Scene, size: usize) -> Vec<Piece> {
 /// # Errors
 /// Zero copies, a bad jitter, or more stamps than `max_copies`.
 pub fn stamps(settings: &Settings, range: TimeRange, pieces: usize) -> Result<Vec<PieceStamp>> {
-    let n = settings.copies;
-    if n == 0 {
+    if settings.copies == 0 {
         return Err(Error::Invalid("--copies must be at least 1".into()));
     }
-    if !(settings.scale_jitter.is_finite() && (0.0..1.0).contains(&settings.scale_jitter)) {
-        return Err(Error::Invalid(format!(
-            "--scale-jitter must be in [0, 1), got {}",
-            settings.scale_jitter
-        )));
-    }
+    let n = settings.copies;
     let total = pieces.saturating_mul(n);
     if total > settings.max_copies {
         return Err(Error::Invalid(format!(

@@ -1,10 +1,23 @@
-//! Techniques decide *which parts at which times*: each produces stamps, and
-//! the compositor turns stamps into one solid.
+//! Techniques decide *which parts at which times, and how*: each one turns
+//! the scene into a [`Plan`] — posed solids in the print frame plus the rules
+//! by which the compositor groups them — and owns its settings, their
+//! validation and its report.
+//!
+//! Adding a technique: a module here with `Settings` (`Default`,
+//! `validate`), a `plan(&Input) -> Result<Plan>` function and its report
+//! type, then one variant in [`Technique`] and one arm in each of its three
+//! matches. Nothing else in the pipeline names techniques.
 
 pub mod elastic;
 pub mod exploded;
+pub mod pose;
 pub mod spatial;
 pub mod temporal;
+
+use crate::compose::Solid;
+use crate::error::Result;
+use crate::frame::Frame;
+use crate::scene::Scene;
 
 /// One copy of one part at one time.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -22,4 +35,166 @@ pub struct TimeRange {
     pub from: f32,
     /// End (seconds).
     pub to: f32,
+}
+
+/// Which technique makes the sculpture, with its settings.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(tag = "name", rename_all = "lowercase")]
+pub enum Technique {
+    /// Copies at equal time steps.
+    Temporal(temporal::Settings),
+    /// Copies at equal distances along each part's path.
+    Spatial(spatial::Settings),
+    /// The surface at one time, stretched back along its own motion.
+    Elastic(elastic::Settings),
+    /// Surface pieces as blocks, each at its own seeded random times.
+    Exploded(exploded::Settings),
+}
+
+impl Default for Technique {
+    fn default() -> Self {
+        Technique::Temporal(temporal::Settings::default())
+    }
+}
+
+impl Technique {
+    /// The technique's name as the command line spells it.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Technique::Temporal(_) => "temporal",
+            Technique::Spatial(_) => "spatial",
+            Technique::Elastic(_) => "elastic",
+            Technique::Exploded(_) => "exploded",
+        }
+    }
+
+    /// Checks the technique's own settings, before any work.
+    ///
+    /// # Errors
+    /// The first setting that breaks its rule.
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            Technique::Temporal(t) => t.validate(),
+            Technique::Spatial(t) => t.validate(),
+            Technique::Elastic(t) => t.validate(),
+            Technique::Exploded(t) => t.validate(),
+        }
+    }
+
+    /// The plan for `input`.
+    ///
+    /// # Errors
+    /// Too many copies, non-finite posed geometry, or the technique's own
+    /// refusals.
+    pub fn plan(&self, input: &Input) -> Result<Plan> {
+        match self {
+            Technique::Temporal(t) => temporal::plan(t, input),
+            Technique::Spatial(t) => spatial::plan(t, input),
+            Technique::Elastic(t) => elastic::plan(t, input),
+            Technique::Exploded(t) => exploded::plan(t, input),
+        }
+    }
+
+    /// Whether its plans have copies in sequence, for surface differentiation.
+    pub fn differentiates(&self) -> bool {
+        matches!(self, Technique::Temporal(_) | Technique::Spatial(_))
+    }
+
+    /// Whether the technique stamps whole parts (and so makes open parts
+    /// into shells); exploded blocks are closed by construction.
+    pub fn stamps_whole_parts(&self) -> bool {
+        !matches!(self, Technique::Exploded(_))
+    }
+}
+
+/// What a technique plans from.
+pub struct Input<'a> {
+    /// The scene, parts already split as the settings ask.
+    pub scene: &'a Scene,
+    /// The clip, if the scene has one.
+    pub clip: Option<usize>,
+    /// The time range.
+    pub range: TimeRange,
+    /// Longest side of the result (mm).
+    pub size: f32,
+    /// Voxel edge (mm).
+    pub voxel: f64,
+    /// For every part: rasterise it as a shell (it is open).
+    pub shell_part: &'a [bool],
+}
+
+/// One stamp as reported: part, time and where it landed.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct StampReport {
+    /// Part index.
+    pub part: usize,
+    /// Part name.
+    pub part_name: String,
+    /// Clip time (s).
+    pub time: f32,
+    /// Centre of the stamp's bounding box in the print frame (mm).
+    pub centre_mm: [f32; 3],
+}
+
+/// What a technique hands the compositor: solids and how to group them.
+pub struct Plan {
+    /// One posed solid per stamp, print frame (mm).
+    pub solids: Vec<Solid>,
+    /// The stamp of each solid.
+    pub stamps: Vec<Stamp>,
+    /// Stamps as reported (empty where there are too many to list).
+    pub stamp_reports: Vec<StampReport>,
+    /// World -> print frame.
+    pub frame: Frame,
+    /// Groups of solids fused smoothly with each other under `--blend`.
+    pub blend_groups: Vec<Vec<usize>>,
+    /// Sequences of copies (each copy a list of solids) for surface
+    /// differentiation; `None` when the technique cannot differentiate.
+    pub sequences: Option<Vec<Vec<Vec<usize>>>>,
+    /// Bridging tubes may follow each part's motion between its stamps.
+    pub bridge_along_motion: bool,
+    /// Advection to apply after rasterising (motion elasticity).
+    pub advection: Option<elastic::Advection>,
+    /// Spatial snapshots: each part's path.
+    pub paths: Vec<spatial::PathReport>,
+    /// Exploded snapshots: pieces and blocks.
+    pub exploded: Option<exploded::ExplodedReport>,
+    /// Seconds spent choosing times (apart from posing).
+    pub stepping: f64,
+    /// Warnings (clamped settings and the like).
+    pub warnings: Vec<String>,
+}
+
+impl Plan {
+    /// An empty plan in `frame`, to be filled by a technique.
+    pub fn new(frame: Frame) -> Self {
+        Self {
+            solids: Vec::new(),
+            stamps: Vec::new(),
+            stamp_reports: Vec::new(),
+            frame,
+            blend_groups: Vec::new(),
+            sequences: None,
+            bridge_along_motion: false,
+            advection: None,
+            paths: Vec::new(),
+            exploded: None,
+            stepping: 0.0,
+            warnings: Vec::new(),
+        }
+    }
+}
+
+/// Copies made of the stamps at each distinct time, in time order: the
+/// blend groups and the one differentiation sequence of snapshots that
+/// stamp every part at every time.
+pub(crate) fn copies_by_time(stamps: &[Stamp]) -> Vec<Vec<usize>> {
+    let mut seq: Vec<Vec<usize>> = Vec::new();
+    for (i, st) in stamps.iter().enumerate() {
+        match seq.last_mut() {
+            Some(copy) if stamps[copy[0]].time == st.time => copy.push(i),
+            _ => seq.push(vec![i]),
+        }
+    }
+    seq
 }

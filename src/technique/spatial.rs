@@ -12,8 +12,9 @@
 
 use glam::Vec3;
 
-use super::{Stamp, TimeRange};
+use super::{Input, Plan, Stamp, TimeRange, pose};
 use crate::error::{Error, Result};
+use crate::frame::Frame;
 
 /// How far apart copies are.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -60,98 +61,231 @@ pub struct PathReport {
     pub copies: usize,
 }
 
-/// Stamps for every part. `centre(part, t)` is the part's centre at time `t`
-/// in print millimetres; `diagonal(part)` its bounding-box diagonal (mm) at
-/// the first pose.
+impl Settings {
+    /// Checks the settings before any work.
+    ///
+    /// # Errors
+    /// A spacing that is not positive.
+    pub fn validate(&self) -> Result<()> {
+        let (Spacing::Mm(v) | Spacing::Relative(v)) = self.spacing;
+        if !(v.is_finite() && v > 0.0) {
+            return Err(Error::Invalid(format!(
+                "spacing must be positive, got {v} (use --spacing MM or --spacing-rel F > 0)"
+            )));
+        }
+        Ok(())
+    }
+}
+
+/// The plan: the frame fitted to the whole swept motion first (spacing is in
+/// its millimetres), then each part's stamps at equal distances along its
+/// centre's path; a blend group and a differentiation sequence of its own
+/// copies per part.
+///
+/// # Errors
+/// As [`stamps`], or non-finite posed geometry.
+pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
+    let t0 = std::time::Instant::now();
+    let r = input.range;
+    let n = ((r.to - r.from) * 60.0).ceil().clamp(1.0, 2000.0) as usize;
+    let probe = pose::pose_stamps(input, &pose::probe_stamps(input, n));
+    let frame = Frame::fit_points(probe.iter().flatten().copied(), input.size)?;
+    drop(probe);
+    let scene = input.scene;
+    let centre_of = |pts: &[Vec3], part: usize| {
+        let n = scene.meshes[scene.parts[part].mesh].positions.len();
+        pts[..n].iter().map(|&p| frame.apply(p)).sum::<Vec3>() / n as f32
+    };
+    let centres = |t: f32| -> Vec<Vec3> {
+        let pose = scene.pose(input.clip, t);
+        (0..scene.parts.len())
+            .map(|part| centre_of(&scene.posed_points(part, &pose), part))
+            .collect()
+    };
+    let centre = |part: usize, t: f32| {
+        centre_of(&scene.posed_points(part, &scene.pose(input.clip, t)), part)
+    };
+    let diagonal = |part: usize| {
+        let (a, b) =
+            crate::frame::bounds_of(pose::surface(input, &frame, part, r.from).into_iter());
+        a.distance(b)
+    };
+    let paths = Paths {
+        parts: scene.parts.len(),
+        centres: &centres,
+        centre: &centre,
+        diagonal: &diagonal,
+    };
+    let (stamps, reports) = stamps(settings, r, &paths)?;
+    let stepping = t0.elapsed().as_secs_f64();
+    let posed = pose::pose_stamps(input, &stamps);
+    let (solids, stamp_reports) = pose::solids_from_posed(input, &stamps, &posed, &frame);
+    let per_part: Vec<Vec<Vec<usize>>> = (0..scene.parts.len())
+        .map(|p| {
+            (0..stamps.len())
+                .filter(|&i| stamps[i].part == p)
+                .map(|i| vec![i])
+                .collect()
+        })
+        .collect();
+    Ok(Plan {
+        solids,
+        stamp_reports,
+        blend_groups: (0..stamps.len()).map(|i| vec![i]).collect(),
+        sequences: Some(per_part),
+        bridge_along_motion: true,
+        paths: reports,
+        stepping,
+        stamps,
+        ..Plan::new(frame)
+    })
+}
+
+/// The motion of the parts, as the spacing needs it (print millimetres).
+pub struct Paths<'a> {
+    /// How many parts.
+    pub parts: usize,
+    /// Every part's centre at a time (one pose for all parts).
+    pub centres: &'a (dyn Fn(f32) -> Vec<Vec3> + Sync),
+    /// One part's centre at a time.
+    pub centre: &'a (dyn Fn(usize, f32) -> Vec3 + Sync),
+    /// A part's bounding-box diagonal at the first pose.
+    pub diagonal: &'a dyn Fn(usize) -> f32,
+}
+
+/// One part's sampled path: times, centres and arc length at each.
+struct Sampled {
+    spacing: f32,
+    pts: Vec<Vec3>,
+    arc: Vec<f64>,
+    inner: usize,
+    end_extra: usize,
+}
+
+impl Sampled {
+    fn copies(&self) -> usize {
+        1 + self.inner + self.end_extra
+    }
+}
+
+/// Stamps for every part, with each part's path report. All paths are
+/// sampled and the copies counted before any root is found, so a job over
+/// `max_copies` is refused before the expensive part.
 ///
 /// # Errors
 /// A non-positive spacing, or more copies than `max_copies`.
 pub fn stamps(
     settings: &Settings,
     range: TimeRange,
-    parts: usize,
-    centre: &(dyn Fn(usize, f32) -> Vec3 + Sync),
-    diagonal: &dyn Fn(usize) -> f32,
+    paths: &Paths,
 ) -> Result<(Vec<Stamp>, Vec<PathReport>)> {
+    use rayon::prelude::*;
     let n = ((range.to - range.from) * settings.samples_per_second)
         .ceil()
         .max(64.0) as usize;
     let times: Vec<f32> = (0..=n)
         .map(|i| range.from + (range.to - range.from) * i as f32 / n as f32)
         .collect();
-    let mut stamps = Vec::new();
-    let mut reports = Vec::new();
-    for part in 0..parts {
+    let all: Vec<Vec<Vec3>> = times.par_iter().map(|&t| (paths.centres)(t)).collect();
+    let mut sampled = Vec::with_capacity(paths.parts);
+    let mut total = 0;
+    for part in 0..paths.parts {
         let spacing = match settings.spacing {
             Spacing::Mm(s) => s,
-            Spacing::Relative(f) => f * diagonal(part),
+            Spacing::Relative(f) => f * (paths.diagonal)(part),
         };
         if !(spacing.is_finite() && spacing > 0.0) {
             return Err(Error::Invalid(format!(
                 "spacing must be positive: got {spacing} mm for part {part} (use --spacing MM or --spacing-rel F > 0)"
             )));
         }
-        let pts: Vec<Vec3> = {
-            use rayon::prelude::*;
-            times.par_iter().map(|&t| centre(part, t)).collect()
-        };
+        let pts: Vec<Vec3> = all.iter().map(|c| c[part]).collect();
         let mut arc = vec![0.0f64; pts.len()];
         for i in 1..pts.len() {
             arc[i] = arc[i - 1] + f64::from(pts[i].distance(pts[i - 1]));
         }
-        let length = *arc.last().unwrap_or(&0.0);
-        let step = f64::from(spacing);
+        let (length, step) = (*arc.last().unwrap_or(&0.0), f64::from(spacing));
         let inner = (length / step * (1.0 - 1e-9)).floor() as usize;
         let end_extra = usize::from(length - inner as f64 * step > 1e-3 * step);
-        let copies = 1 + inner + end_extra;
-        if stamps.len() + copies > settings.max_copies {
+        let s = Sampled {
+            spacing,
+            pts,
+            arc,
+            inner,
+            end_extra,
+        };
+        total += s.copies();
+        if total > settings.max_copies {
             return Err(Error::Invalid(format!(
-                "spatial snapshot needs more than --max-copies {} copies ({} so far, {copies} for part {part}); raise --spacing or --max-copies",
+                "spatial snapshot needs more than --max-copies {} copies ({} so far, {} for part {part}); raise --spacing or --max-copies",
                 settings.max_copies,
-                stamps.len()
+                total - s.copies(),
+                s.copies()
             )));
+        }
+        sampled.push(s);
+    }
+    let per_part: Vec<Vec<Stamp>> = sampled
+        .par_iter()
+        .enumerate()
+        .map(|(part, s)| part_stamps(part, s, &times, range, paths.centre))
+        .collect();
+    let reports = sampled
+        .iter()
+        .enumerate()
+        .map(|(part, s)| PathReport {
+            part,
+            spacing_mm: s.spacing,
+            length_mm: *s.arc.last().unwrap_or(&0.0) as f32,
+            copies: s.copies(),
+        })
+        .collect();
+    Ok((per_part.into_iter().flatten().collect(), reports))
+}
+
+/// One part's stamps: the start, every multiple of the spacing along the
+/// path (bisection on the exact pose within the bracketing samples), and the
+/// end when it is not on a step.
+fn part_stamps(
+    part: usize,
+    s: &Sampled,
+    times: &[f32],
+    range: TimeRange,
+    centre: &(dyn Fn(usize, f32) -> Vec3 + Sync),
+) -> Vec<Stamp> {
+    let mut stamps = vec![Stamp {
+        part,
+        time: range.from,
+    }];
+    let mut i = 1;
+    for k in 1..=s.inner {
+        let target = k as f64 * f64::from(s.spacing);
+        while s.arc[i] < target {
+            i += 1;
+        }
+        // Bisection on S(t) = arc[i-1] + |c(t) - c(t_{i-1})| within [t_{i-1}, t_i].
+        let (mut lo, mut hi) = (times[i - 1], times[i]);
+        let base = s.pts[i - 1];
+        for _ in 0..40 {
+            let mid = 0.5 * (lo + hi);
+            if s.arc[i - 1] + f64::from(centre(part, mid).distance(base)) < target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
         }
         stamps.push(Stamp {
             part,
-            time: range.from,
-        });
-        let mut i = 1;
-        for k in 1..=inner {
-            let target = k as f64 * step;
-            while arc[i] < target {
-                i += 1;
-            }
-            // Bisection on S(t) = arc[i-1] + |c(t) - c(t_{i-1})| within [t_{i-1}, t_i].
-            let (mut lo, mut hi) = (times[i - 1], times[i]);
-            let base = pts[i - 1];
-            for _ in 0..40 {
-                let mid = 0.5 * (lo + hi);
-                let s = arc[i - 1] + f64::from(centre(part, mid).distance(base));
-                if s < target {
-                    lo = mid;
-                } else {
-                    hi = mid;
-                }
-            }
-            stamps.push(Stamp {
-                part,
-                time: 0.5 * (lo + hi),
-            });
-        }
-        if end_extra == 1 {
-            stamps.push(Stamp {
-                part,
-                time: range.to,
-            });
-        }
-        reports.push(PathReport {
-            part,
-            spacing_mm: spacing,
-            length_mm: length as f32,
-            copies,
+            time: 0.5 * (lo + hi),
         });
     }
-    Ok((stamps, reports))
+    if s.end_extra == 1 {
+        stamps.push(Stamp {
+            part,
+            time: range.to,
+        });
+    }
+    stamps
 }
 
 #[cfg(test)]
@@ -172,11 +306,18 @@ mod tests {
             }
         };
         let centre = |_p: usize, t: f32| Vec3::new(x(t), 0.0, 0.0);
+        let centres = |t: f32| vec![Vec3::new(x(t), 0.0, 0.0)];
+        let paths = Paths {
+            parts: 1,
+            centres: &centres,
+            centre: &centre,
+            diagonal: &|_| 1.0,
+        };
         let s = Settings {
             spacing: Spacing::Mm(1.0),
             ..Settings::default()
         };
-        let (st, rep) = stamps(&s, TimeRange { from: 0.0, to: 3.0 }, 1, &centre, &|_| 1.0).unwrap();
+        let (st, rep) = stamps(&s, TimeRange { from: 0.0, to: 3.0 }, &paths).unwrap();
         assert!((rep[0].length_mm - 15.0).abs() < 1e-3);
         assert_eq!(
             st.len(),
@@ -200,9 +341,7 @@ mod tests {
         let err = stamps(
             &Settings { max_copies: 5, ..s },
             TimeRange { from: 0.0, to: 3.0 },
-            1,
-            &centre,
-            &|_| 1.0,
+            &paths,
         );
         assert!(err.unwrap_err().to_string().contains("--max-copies"));
     }

@@ -1,8 +1,9 @@
 //! Temporal motion snapshot: copies of every part at equal time steps, so the
 //! spacing of the copies shows the speed of the motion.
 
-use super::{Stamp, TimeRange};
+use super::{Input, Plan, Stamp, TimeRange, pose};
 use crate::error::{Error, Result};
+use crate::frame::Frame;
 
 /// How the time steps are chosen.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -33,20 +34,53 @@ impl Default for Settings {
     }
 }
 
+impl Settings {
+    /// Checks the settings before any work.
+    ///
+    /// # Errors
+    /// A zero count or a non-positive step.
+    pub fn validate(&self) -> Result<()> {
+        match self.steps {
+            Steps::Count(0) => Err(Error::Invalid("--count must be at least 1".into())),
+            Steps::Every(s) if !(s.is_finite() && s > 0.0) => Err(Error::Invalid(format!(
+                "--every must be a positive number of seconds, got {s}"
+            ))),
+            _ => Ok(()),
+        }
+    }
+}
+
+/// The plan: every part at every time, the frame fitted to all copies; a
+/// blend group and a differentiation copy per time.
+///
+/// # Errors
+/// As [`times`], or non-finite posed geometry.
+pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
+    let stamps = stamps(settings, input.range, input.scene.parts.len())?;
+    let posed = pose::pose_stamps(input, &stamps);
+    let frame = Frame::fit_points(posed.iter().flatten().copied(), input.size)?;
+    let (solids, stamp_reports) = pose::solids_from_posed(input, &stamps, &posed, &frame);
+    let copies = super::copies_by_time(&stamps);
+    Ok(Plan {
+        solids,
+        stamp_reports,
+        blend_groups: copies.clone(),
+        sequences: Some(vec![copies]),
+        bridge_along_motion: true,
+        stamps,
+        ..Plan::new(frame)
+    })
+}
+
 /// The snapshot times in `range`.
 ///
 /// # Errors
 /// A zero count, a non-positive step, or more copies than `max_copies`.
 pub fn times(settings: &Settings, range: TimeRange) -> Result<Vec<f32>> {
+    settings.validate()?;
     let span = range.to - range.from;
     let n = match settings.steps {
-        Steps::Count(0) => return Err(Error::Invalid("--count must be at least 1".into())),
         Steps::Count(n) => n,
-        Steps::Every(s) if !(s.is_finite() && s > 0.0) => {
-            return Err(Error::Invalid(format!(
-                "--every must be a positive number of seconds, got {s}"
-            )));
-        }
         Steps::Every(s) => ((f64::from(span) / f64::from(s)) * (1.0 + 1e-6)).floor() as usize + 1,
     };
     if n > settings.max_copies {

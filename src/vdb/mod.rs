@@ -19,6 +19,30 @@ use ffi::bridge;
 /// Default narrow-band half width in voxels (OpenVDB's `LEVEL_SET_HALF_WIDTH`).
 pub const DEFAULT_HALF_WIDTH: f32 = 3.0;
 
+/// The widest narrow band (half width, voxels) any operation may ask for.
+pub const MAX_HALF_WIDTH: f32 = 64.0;
+
+/// The one band-widening rule: the half width (voxels) a band of
+/// `half_width` needs to hold distances out to `radius` mm at `voxel` mm
+/// (`half_width + ceil(radius / voxel) + 1`), refused past
+/// [`MAX_HALF_WIDTH`]. `flag` names the setting in the message.
+///
+/// # Errors
+/// [`Error::Invalid`] naming `flag`, the radius in voxels and the largest
+/// radius this voxel allows.
+pub fn widened_half_width(half_width: f32, radius: f32, voxel: f64, flag: &str) -> Result<f32> {
+    let voxels = (f64::from(radius) / voxel).ceil() as f32;
+    let hw = half_width + voxels + 1.0;
+    if hw > MAX_HALF_WIDTH {
+        let most = MAX_HALF_WIDTH - half_width - 1.0;
+        return Err(Error::Invalid(format!(
+            "{flag} {radius} mm is {voxels:.0} voxels of {voxel} mm, more than the {most:.0} voxels ({:.3} mm) a band can hold; lower {flag} or raise --voxel",
+            f64::from(most) * voxel
+        )));
+    }
+    Ok(hw)
+}
+
 /// A sparse narrow-band signed-distance grid.
 pub struct LevelSet {
     grid: cxx::UniquePtr<bridge::Grid>,

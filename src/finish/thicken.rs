@@ -1,0 +1,81 @@
+//! Thin walls thickened on the level set, and the mesh -> check -> thicken
+//! loop that hands the finished, checked mesh on.
+
+use super::Finishing;
+use crate::error::Result;
+use crate::print::{PrintReport, PrintSettings, print_check_metered};
+use crate::progress::{Progress, Timings};
+use crate::vdb::LevelSet;
+
+/// What [`thicken`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct Thickening {
+    /// Rounds of check-and-thicken.
+    pub rounds: usize,
+    /// Thin-wall voxels grown into beads, over all rounds.
+    pub voxels: u64,
+    /// The thinnest wall found before thickening (mm).
+    pub thinnest_before: Option<f32>,
+}
+
+/// Thickens the thin walls a [`print_check`] found: each thin voxel of the
+/// probe and the middle of each thin ray span is grown into a ball of
+/// diameter 1.5 `min_wall` (and at least 3 voxels of `ls`, or a coarse grid
+/// would not show it) and unioned into `ls`. Only thin
+/// regions change; a plate of thickness `t` becomes at least `min_wall`, a
+/// tapering tip ends in a round bead.
+///
+/// # Errors
+/// An OpenVDB failure.
+pub fn thicken(ls: &mut LevelSet, found: &PrintReport) -> Result<u64> {
+    if found.thin_points.is_empty() {
+        return Ok(0);
+    }
+    // A bead is at least a voxel in radius, or a coarse grid would not show it.
+    let radius = (0.75 * found.min_wall).max(1.5 * ls.voxel_size() as f32);
+    let radii = vec![radius; found.thin_points.len()];
+    let beads =
+        LevelSet::from_spheres(&found.thin_points, &radii, ls.voxel_size(), ls.half_width())?;
+    ls.csg_union(beads)?;
+    Ok(found.thin_points.len() as u64)
+}
+
+/// Meshes and checks the solid (the check `futurist check` runs on the
+/// written file); when `thicken`, thickens what is thin and tries again, up
+/// to four rounds. Returns the last check and what thickening did.
+///
+/// # Errors
+/// An OpenVDB failure, or a triangle budget no mesh meets.
+pub fn check_and_thicken(
+    state: &mut Finishing,
+    print: &PrintSettings,
+    thicken_walls: bool,
+    progress: &Progress,
+    timings: &mut Timings,
+) -> Result<(PrintReport, Option<Thickening>)> {
+    let mut thickening: Option<Thickening> = None;
+    loop {
+        let t = std::time::Instant::now();
+        progress.begin("mesh");
+        state.mesh()?;
+        timings.mesh += t.elapsed().as_secs_f64();
+        let t = std::time::Instant::now();
+        progress.begin("check");
+        let found = print_check_metered(state.mesh()?, print, progress)?;
+        timings.check += t.elapsed().as_secs_f64();
+        let rounds = thickening.map_or(0, |t| t.rounds);
+        if !thicken_walls || rounds == 4 || !found.mesh.printable() || found.thin_points.is_empty()
+        {
+            return Ok((found, thickening));
+        }
+        let t = std::time::Instant::now();
+        progress.begin("thicken");
+        let grown = state.edit(|ls| thicken(ls, &found))?;
+        timings.finish += t.elapsed().as_secs_f64();
+        thickening = Some(Thickening {
+            rounds: rounds + 1,
+            voxels: thickening.map_or(0, |t| t.voxels) + grown,
+            thinnest_before: thickening.map_or(found.thinnest_wall, |t| t.thinnest_before),
+        });
+    }
+}

@@ -1,0 +1,235 @@
+//! The whole pipeline for one sculpture, as a short list of stages:
+//! settings (validated before any work) -> technique plan -> estimate ->
+//! compose (rasterise, CSG, smooth union) -> advect (elasticity) -> finish
+//! (bridge, base, mesh -> check -> thicken) -> report. [`sculpt`] is what
+//! the CLI and the examples call.
+//!
+//! Guarantees: every setting is checked before anything is posed; the voxel
+//! count is estimated before anything is allocated and refused past
+//! `max_voxels`; the returned mesh has been checked ([`crate::mesh::check`])
+//! and [`Sculpture::write`] refuses to write one that is not printable. Same
+//! scene + same settings = same mesh, bit for bit.
+
+mod report;
+mod settings;
+
+use std::path::Path;
+use std::time::Instant;
+
+pub use crate::progress::Timings;
+pub use crate::technique::elastic::ElasticReport;
+pub use crate::technique::exploded::ExplodedReport;
+pub use crate::technique::pose::BridgeFrom;
+pub use crate::technique::{StampReport, Technique};
+pub use report::{PartReport, Report};
+pub use settings::{
+    DEFAULT_MAX_VOXELS, DEFAULT_SHELL, DEFAULT_SIZE, DEFAULT_VOXEL, Detail, OpenParts, PartsMode,
+    Settings, time_range,
+};
+
+use crate::error::{Error, Result};
+use crate::mesh::formats::MeshFormat;
+use crate::mesh::{TriMesh, export};
+use crate::progress::Progress;
+use crate::scene::Scene;
+use crate::technique::{Input, pose};
+use crate::vdb::LevelSet;
+
+/// A finished sculpture.
+pub struct Sculpture {
+    /// The level set.
+    pub level_set: LevelSet,
+    /// Its outward triangle mesh (print frame, mm).
+    pub mesh: TriMesh,
+    /// What was done and found.
+    pub report: Report,
+}
+
+/// Makes the sculpture.
+///
+/// # Errors
+/// Bad settings, an unknown clip, too many voxels, or an OpenVDB failure.
+/// A mesh that fails the checks is returned, not an error: see
+/// [`Sculpture::write`], which refuses it.
+pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
+    sculpt_with_progress(scene, s, &Progress::new())
+}
+
+/// [`sculpt`], reporting its stages into `progress` (for a progress bar):
+/// `pose`, `rasterise`, `advect` (elastic), `finish` (bridge, base), then
+/// `mesh` and `check`, and `thicken`, `mesh`, `check` for each round of
+/// thickening.
+///
+/// # Errors
+/// As [`sculpt`].
+pub fn sculpt_with_progress(scene: &Scene, s: &Settings, progress: &Progress) -> Result<Sculpture> {
+    s.validate()?;
+    if scene.parts.is_empty() {
+        return Err(Error::Invalid(
+            "the scene has no triangle meshes to sculpt".into(),
+        ));
+    }
+    let (clip, range) = time_range(scene, s)?;
+    let split;
+    let scene = match s.parts {
+        PartsMode::Nodes => scene,
+        PartsMode::Joints => {
+            split = scene.split_by_joints();
+            &split
+        }
+    };
+    let shell_part = shell_parts(scene, s);
+    let input = Input {
+        scene,
+        clip,
+        range,
+        size: s.size,
+        voxel: s.voxel()?,
+        shell_part: &shell_part,
+    };
+    let mut timings = Timings::default();
+    let t = Instant::now();
+    progress.begin("pose");
+    let plan = s.technique.plan(&input)?;
+    timings.stamps = plan.stepping;
+    timings.pose = t.elapsed().as_secs_f64() - plan.stepping;
+    let composed = compose(&plan, s, progress, &mut timings)?;
+    let paths = match s.bridge {
+        Some(_) if plan.bridge_along_motion => {
+            pose::motion_paths(&input, &plan.stamps, &plan.frame, s.bridge_from)
+        }
+        _ => Vec::new(),
+    };
+    let finished = crate::finish::finish(
+        composed.level_set,
+        &paths,
+        &s.finish(),
+        progress,
+        &mut timings,
+    )?;
+    let facts = report::Facts {
+        input: &input,
+        settings: s,
+        estimated_voxels: composed.estimated_voxels,
+        elastic: composed.elastic,
+        timings,
+    };
+    let report = report::assemble(facts, plan, &finished);
+    Ok(Sculpture {
+        level_set: finished.level_set,
+        mesh: finished.mesh,
+        report,
+    })
+}
+
+/// The composed level set, before finishing.
+struct Composed {
+    level_set: LevelSet,
+    estimated_voxels: u64,
+    elastic: Option<ElasticReport>,
+}
+
+/// Estimates the voxels (refusing past `max_voxels`), composes the plan's
+/// solids and applies its advection.
+fn compose(
+    plan: &crate::technique::Plan,
+    s: &Settings,
+    progress: &Progress,
+    timings: &mut Timings,
+) -> Result<Composed> {
+    let cs = s.compose()?;
+    let estimated_voxels = crate::compose::estimate(plan, &cs)?;
+    if estimated_voxels > s.max_voxels {
+        return Err(Error::TooManyVoxels {
+            estimated: estimated_voxels,
+            limit: s.max_voxels,
+        });
+    }
+    let t = Instant::now();
+    progress.begin("rasterise");
+    let mut level_set = crate::compose::compose(plan, &cs, progress)?;
+    timings.rasterise = t.elapsed().as_secs_f64();
+    let t = Instant::now();
+    let elastic = match &plan.advection {
+        Some(a) => {
+            progress.begin("advect");
+            Some(a.apply(&mut level_set, progress)?)
+        }
+        None => None,
+    };
+    timings.advect = t.elapsed().as_secs_f64();
+    Ok(Composed {
+        level_set,
+        estimated_voxels,
+        elastic,
+    })
+}
+
+/// For every part: rasterise it as a shell. Open parts that filling could
+/// not close become shells, and with [`OpenParts::Shell`] every part that
+/// was open in the file; exploded blocks are closed by construction.
+fn shell_parts(scene: &Scene, s: &Settings) -> Vec<bool> {
+    scene
+        .parts
+        .iter()
+        .map(|p| {
+            let r = &scene.meshes[p.mesh].repair;
+            s.technique.stamps_whole_parts()
+                && (!r.is_solid() || (s.open == OpenParts::Shell && !r.was_closed()))
+        })
+        .collect()
+}
+
+/// Output formats, chosen by file extension.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// A mesh file (STL, 3MF, OBJ, PLY, GLB).
+    Mesh(MeshFormat),
+    /// OpenVDB level set.
+    Vdb,
+}
+
+impl Format {
+    /// The format for `path`'s extension.
+    ///
+    /// # Errors
+    /// An unknown or missing extension.
+    pub fn from_path(path: &Path) -> Result<Self> {
+        if let Some(m) = MeshFormat::from_path(path) {
+            return Ok(Format::Mesh(m));
+        }
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            Some("vdb") => Ok(Format::Vdb),
+            other => Err(Error::Invalid(format!(
+                "{}: unknown output format {:?} (use .stl, .3mf, .obj, .ply, .glb or .vdb)",
+                path.display(),
+                other.unwrap_or("")
+            ))),
+        }
+    }
+}
+
+impl Sculpture {
+    /// Writes the sculpture to `path` (format by extension), atomically.
+    ///
+    /// # Errors
+    /// Unknown extension; a mesh that is not printable ([`Error::NotPrintable`]);
+    /// I/O errors. Nothing is left at `path` on error.
+    pub fn write(&self, path: &Path) -> Result<()> {
+        let format = Format::from_path(path)?;
+        if let Some(why) = self.report.mesh.failure() {
+            return Err(Error::NotPrintable(why));
+        }
+        match format {
+            Format::Mesh(m) => export::write_atomic(path, &m.bytes(&self.mesh)),
+            Format::Vdb => {
+                export::write_atomic_with(path, |tmp| self.level_set.write_vdb(tmp, "futurist"))
+            }
+        }
+    }
+}

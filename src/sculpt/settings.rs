@@ -1,0 +1,241 @@
+//! Every choice of one sculpture, with the defaults the command line shows,
+//! and their validation: [`Settings::validate`] checks every setting before
+//! any work starts, so a bad value costs nothing.
+
+use crate::compose::{Differentiate, Strategy};
+use crate::error::{Error, Result};
+use crate::print::PrintSettings;
+use crate::scene::Scene;
+use crate::technique::pose::BridgeFrom;
+use crate::technique::{Technique, TimeRange};
+
+/// What counts as a part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+#[serde(rename_all = "lowercase")]
+pub enum PartsMode {
+    /// Every node with a mesh is a part (a skinned mesh is one part).
+    #[default]
+    Nodes,
+    /// Skinned meshes split into one part per dominant joint.
+    Joints,
+}
+
+/// How detail is chosen.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Detail {
+    /// Voxel edge in millimetres.
+    Voxel(f64),
+    /// Voxels along the longest side.
+    Resolution(u32),
+}
+
+/// What to do with parts still open after welding.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+#[serde(rename_all = "lowercase")]
+pub enum OpenParts {
+    /// Fill holes with fans; parts that still have open edges become shells.
+    #[default]
+    Fill,
+    /// Make every open part a shell of `shell` mm.
+    Shell,
+}
+
+/// Every choice of one sculpture.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Settings {
+    /// Clip by name or index; `None` for the first clip (or the rest pose).
+    pub clip: Option<String>,
+    /// Start time (seconds); default the clip's start.
+    pub from: Option<f32>,
+    /// End time (seconds); default the clip's end.
+    pub to: Option<f32>,
+    /// Technique and its settings.
+    pub technique: Technique,
+    /// Longest side of the result, millimetres.
+    pub size: f32,
+    /// Voxel size or resolution.
+    pub detail: Detail,
+    /// Refuse jobs needing more narrow-band voxels than this.
+    pub max_voxels: u64,
+    /// Open-part strategy.
+    pub open: OpenParts,
+    /// Wall thickness (mm) of shells made from open parts.
+    pub shell: f32,
+    /// Narrow-band half width in voxels.
+    pub half_width: f32,
+    /// Mesher adaptivity, 0 (exact, default) ..= 1.
+    pub adaptivity: f64,
+    /// Rasterisation strategy.
+    pub strategy: Strategy,
+    /// What counts as a part.
+    pub parts: PartsMode,
+    /// Surface differentiation, if wanted.
+    pub differentiate: Option<Differentiate>,
+    /// Fillet radius (mm) where copies are unioned; 0 is the sharp union.
+    pub blend: f32,
+    /// Tube radius (mm) to bridge separate bodies into one, if wanted.
+    pub bridge: Option<f32>,
+    /// What the bridging tubes follow.
+    pub bridge_from: BridgeFrom,
+    /// Plinth thickness (mm) under the sculpture, if wanted.
+    pub base: Option<f32>,
+    /// Wall and bed checks.
+    pub print: PrintSettings,
+    /// Thicken walls thinner than `print.min_wall` (else only warn).
+    pub thicken: bool,
+    /// Reduce the mesh to at most this many triangles.
+    pub max_triangles: Option<usize>,
+}
+
+/// Default `max_voxels`: about 8 GB of peak memory, a third of a 24 GB machine.
+pub const DEFAULT_MAX_VOXELS: u64 = 500_000_000;
+
+/// Default longest side (mm).
+pub const DEFAULT_SIZE: f32 = 100.0;
+
+/// Default voxel edge (mm).
+pub const DEFAULT_VOXEL: f64 = 0.25;
+
+/// Default shell thickness (mm) for open parts.
+pub const DEFAULT_SHELL: f32 = 1.0;
+
+impl Default for Settings {
+    fn default() -> Self {
+        Self {
+            clip: None,
+            from: None,
+            to: None,
+            technique: Technique::default(),
+            size: DEFAULT_SIZE,
+            detail: Detail::Voxel(DEFAULT_VOXEL),
+            max_voxels: DEFAULT_MAX_VOXELS,
+            open: OpenParts::Fill,
+            shell: DEFAULT_SHELL,
+            half_width: crate::vdb::DEFAULT_HALF_WIDTH,
+            adaptivity: 0.0,
+            strategy: Strategy::Combined,
+            parts: PartsMode::Nodes,
+            differentiate: None,
+            blend: 0.0,
+            bridge: None,
+            bridge_from: BridgeFrom::Centre,
+            base: None,
+            print: PrintSettings::default(),
+            thicken: true,
+            max_triangles: None,
+        }
+    }
+}
+
+impl Settings {
+    /// Checks every setting, before any work.
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] naming the first setting (as its flag) that breaks
+    /// its rule.
+    pub fn validate(&self) -> Result<()> {
+        Error::require_positive("--size", self.size)?;
+        Error::require_positive("--shell", self.shell)?;
+        Error::require_non_negative("--blend", self.blend)?;
+        Error::require_non_negative("--min-wall", self.print.min_wall)?;
+        if let Some(r) = self.bridge {
+            Error::require_positive("--bridge-radius", r)?;
+        }
+        if let Some(t) = self.base {
+            Error::require_positive("--base", t)?;
+        }
+        if !(0.0..=1.0).contains(&self.adaptivity) {
+            return Err(Error::Invalid(format!(
+                "--adaptivity must be between 0 and 1, got {}",
+                self.adaptivity
+            )));
+        }
+        if !(self.half_width.is_finite() && self.half_width >= 2.0) {
+            return Err(Error::Invalid(format!(
+                "the narrow band must be at least 2 voxels wide, got {}",
+                self.half_width
+            )));
+        }
+        let voxel = self.voxel()?;
+        if self.blend > 0.0 {
+            crate::vdb::widened_half_width(self.half_width, self.blend, voxel, "--blend")?;
+        }
+        if let Some(d) = &self.differentiate {
+            Error::require_non_negative("--gap", d.gap)?;
+            crate::vdb::widened_half_width(self.half_width, d.gap, voxel, "--gap")?;
+            if !self.technique.differentiates() {
+                return Err(Error::Invalid(format!(
+                    "--differentiate works with temporal and spatial snapshots, not {}",
+                    self.technique.name()
+                )));
+            }
+        }
+        self.technique.validate()
+    }
+
+    /// The voxel edge (mm) the detail asks for.
+    ///
+    /// # Errors
+    /// A voxel or resolution that is not positive.
+    pub fn voxel(&self) -> Result<f64> {
+        match self.detail {
+            Detail::Voxel(v) if v.is_finite() && v > 0.0 => Ok(v),
+            Detail::Resolution(n) if n > 0 => Ok(f64::from(self.size) / f64::from(n)),
+            d => Err(Error::Invalid(format!(
+                "bad detail {d:?}: --voxel and --resolution must be positive"
+            ))),
+        }
+    }
+
+    /// The compositor's share of the settings.
+    ///
+    /// # Errors
+    /// A bad detail (see [`Settings::voxel`]).
+    pub fn compose(&self) -> Result<crate::compose::Settings> {
+        Ok(crate::compose::Settings {
+            voxel: self.voxel()?,
+            half_width: self.half_width,
+            shell: self.shell,
+            strategy: self.strategy,
+            blend: self.blend,
+            differentiate: self.differentiate,
+        })
+    }
+
+    /// The finishing stage's share of the settings.
+    pub fn finish(&self) -> crate::finish::Settings {
+        crate::finish::Settings {
+            bridge: self.bridge,
+            base: self.base,
+            blend: self.blend,
+            adaptivity: self.adaptivity,
+            max_triangles: self.max_triangles,
+            print: self.print,
+            thicken: self.thicken,
+        }
+    }
+}
+
+/// The clip and time range `s` selects in `scene`.
+///
+/// # Errors
+/// An unknown clip or an empty or reversed range.
+pub fn time_range(scene: &Scene, s: &Settings) -> Result<(Option<usize>, TimeRange)> {
+    let clip = match &s.clip {
+        Some(key) => Some(scene.find_clip(key)?),
+        None if scene.clips.is_empty() => None,
+        None => Some(0),
+    };
+    let (start, end) = clip.map_or((0.0, 0.0), |c| (scene.clips[c].start, scene.clips[c].end));
+    let from = s.from.unwrap_or(start);
+    let to = s.to.unwrap_or(end);
+    if !(from.is_finite() && to.is_finite()) || from > to {
+        return Err(Error::Invalid(format!(
+            "time range --from {from} --to {to} is empty or reversed (clip runs {start}..{end} s)"
+        )));
+    }
+    Ok((clip, TimeRange { from, to }))
+}

@@ -1,0 +1,173 @@
+//! Posing shared by the techniques that stamp whole parts: parts posed at
+//! stamp times, mapped into the print frame and made into solids, and the
+//! paths parts follow between their stamps (for bridging).
+
+use glam::Vec3;
+use rayon::prelude::*;
+
+use super::{Input, Stamp, StampReport};
+use crate::compose::Solid;
+use crate::frame::Frame;
+
+/// Every stamp's part posed at its time (world space; surface vertices
+/// first, then the hole-filling points), in parallel.
+pub fn pose_stamps(input: &Input, stamps: &[Stamp]) -> Vec<Vec<Vec3>> {
+    let scene = input.scene;
+    stamps
+        .par_iter()
+        .map(|st| scene.posed_points(st.part, &scene.pose(input.clip, st.time)))
+        .collect()
+}
+
+/// Stamps of every part at `n + 1` equally spaced times over the range
+/// (what a frame is fitted to when the stamps are not known yet).
+pub fn probe_stamps(input: &Input, n: usize) -> Vec<Stamp> {
+    let (r, parts) = (input.range, input.scene.parts.len());
+    (0..=n)
+        .flat_map(|i| {
+            let time = r.from + (r.to - r.from) * i as f32 / n.max(1) as f32;
+            (0..parts).map(move |part| Stamp { part, time })
+        })
+        .collect()
+}
+
+/// The surface vertices of `part` at time `t`, in the print frame.
+pub fn surface(input: &Input, frame: &Frame, part: usize, t: f32) -> Vec<Vec3> {
+    let scene = input.scene;
+    let n = scene.meshes[scene.parts[part].mesh].positions.len();
+    let pts = scene.posed_points(part, &scene.pose(input.clip, t));
+    pts[..n].iter().map(|&p| frame.apply(p)).collect()
+}
+
+/// Posed stamps in the print frame as solids (closed parts with their fills,
+/// open ones as shells), with their report entries.
+pub fn solids_from_posed(
+    input: &Input,
+    stamps: &[Stamp],
+    posed: &[Vec<Vec3>],
+    frame: &Frame,
+) -> (Vec<Solid>, Vec<StampReport>) {
+    let scene = input.scene;
+    let reports = stamps
+        .iter()
+        .zip(posed)
+        .map(|(st, pts)| {
+            let n = scene.meshes[scene.parts[st.part].mesh].positions.len();
+            let centre = pts[..n].iter().map(|&p| frame.apply(p)).sum::<Vec3>() / n as f32;
+            StampReport {
+                part: st.part,
+                part_name: scene.parts[st.part].name.clone(),
+                time: st.time,
+                centre_mm: centre.to_array(),
+            }
+        })
+        .collect();
+    let solids = stamps
+        .iter()
+        .zip(posed)
+        .map(|(st, pts)| {
+            let mesh = &scene.meshes[scene.parts[st.part].mesh];
+            let shell = input.shell_part[st.part];
+            let n = if shell {
+                mesh.positions.len()
+            } else {
+                pts.len()
+            };
+            let triangles: Vec<u32> = if shell {
+                mesh.triangles.iter().flatten().copied().collect()
+            } else {
+                mesh.solid_triangles().flatten().collect()
+            };
+            Solid {
+                points: pts[..n]
+                    .iter()
+                    .flat_map(|&p| frame.apply(p).to_array())
+                    .collect(),
+                triangles,
+                closed: !shell,
+            }
+        })
+        .collect();
+    (solids, reports)
+}
+
+/// What bridging tubes follow between consecutive copies of a part.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+#[serde(rename_all = "lowercase")]
+pub enum BridgeFrom {
+    /// The path of each part's centre (the thesis's pointer to motion lines).
+    #[default]
+    Centre,
+    /// The paths of points on each part's surface: the points furthest
+    /// ahead and behind along its motion, and its lowest point.
+    Surface,
+}
+
+/// The sorted, distinct times at which `part` is stamped.
+fn times_of(stamps: &[Stamp], part: usize) -> Vec<f32> {
+    let mut times: Vec<f32> = stamps
+        .iter()
+        .filter(|st| st.part == part)
+        .map(|st| st.time)
+        .collect();
+    times.sort_by(f32::total_cmp);
+    times.dedup();
+    times
+}
+
+/// The surface vertices whose paths the tubes of `part` follow: the furthest
+/// ahead and behind along its overall motion, and the lowest.
+fn tracked_vertices(input: &Input, frame: &Frame, part: usize, times: &[f32]) -> Vec<usize> {
+    let (Some(&a), Some(&b)) = (times.first(), times.last()) else {
+        return Vec::new();
+    };
+    let (p0, p1) = (
+        surface(input, frame, part, a),
+        surface(input, frame, part, b),
+    );
+    let mean = |v: &[Vec3]| v.iter().copied().sum::<Vec3>() / v.len().max(1) as f32;
+    let dir = (mean(&p1) - mean(&p0)).normalize_or(Vec3::X);
+    let by = |f: &dyn Fn(Vec3) -> f32| {
+        (0..p0.len())
+            .max_by(|&i, &j| f(p0[i]).total_cmp(&f(p0[j])))
+            .unwrap_or(0)
+    };
+    let mut v = vec![by(&|p| p.dot(dir)), by(&|p| -p.dot(dir)), by(&|p| -p.z)];
+    v.dedup();
+    v
+}
+
+/// The paths (print mm) each part follows between its consecutive stamps,
+/// 24 segments per interval: its centre's, or three surface points'.
+pub fn motion_paths(
+    input: &Input,
+    stamps: &[Stamp],
+    frame: &Frame,
+    from: BridgeFrom,
+) -> Vec<Vec<Vec3>> {
+    let mut out = Vec::new();
+    for part in 0..input.scene.parts.len() {
+        let times = times_of(stamps, part);
+        let tracked = match from {
+            BridgeFrom::Centre => None,
+            BridgeFrom::Surface => Some(tracked_vertices(input, frame, part, &times)),
+        };
+        let points = |t: f32| -> Vec<Vec3> {
+            let pts = surface(input, frame, part, t);
+            match &tracked {
+                None => vec![pts.iter().copied().sum::<Vec3>() / pts.len().max(1) as f32],
+                Some(v) => v.iter().map(|&i| pts[i]).collect(),
+            }
+        };
+        for w in times.windows(2) {
+            let samples: Vec<Vec<Vec3>> = (0..=24)
+                .map(|k| points(w[0] + (w[1] - w[0]) * k as f32 / 24.0))
+                .collect();
+            for track in 0..samples[0].len() {
+                out.push(samples.iter().map(|s| s[track]).collect());
+            }
+        }
+    }
+    out
+}
