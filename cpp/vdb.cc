@@ -70,8 +70,8 @@ std::unique_ptr<Grid> wrap(openvdb::FloatGrid::Ptr g) {
 namespace {
 // OpenVDB's interrupter, reporting to Rust's Progress. meshToVolume asks once
 // per triangle while voxelising (the first 30% of its work), then at its
-// milestones (30, 45, 50, 54, 94, 99%). Never interrupts: Ctrl-C is handled
-// by the process.
+// milestones (30, 45, 50, 54, 94, 99%). Interrupts when the job was
+// cancelled; the Rust side then returns Error::Cancelled.
 class Meter final : public openvdb::util::NullInterrupter {
  public:
   Meter(const Progress& progress, size_t polygons)
@@ -83,7 +83,7 @@ class Meter final : public openvdb::util::NullInterrupter {
       const uint64_t c = calls_.fetch_add(1, std::memory_order_relaxed) + 1;
       if ((c & 1023) == 0) progress_.within(float(0.3 * std::min(1.0, double(c) / polygons_)));
     }
-    return false;
+    return progress_.cancelled();
   }
 
  private:

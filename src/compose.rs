@@ -167,6 +167,7 @@ pub fn union_all(solids: &[Solid], s: &Settings, progress: &Progress) -> Result<
         Strategy::PerCopy => {
             let copies: Vec<&Solid> = solids.iter().filter(|x| !x.triangles.is_empty()).collect();
             for (k, x) in copies.iter().enumerate() {
+                progress.checkpoint()?;
                 progress.part(k, copies.len());
                 add(if x.closed {
                     LevelSet::from_mesh(&x.points, &x.triangles, s.voxel, s.half_width)?
@@ -271,6 +272,7 @@ pub fn differentiate(
         let mut prev: Option<LevelSet> = None;
         for copy in order {
             let members: Vec<Solid> = copy.iter().map(|&i| solids[i].clone()).collect();
+            progress.checkpoint()?;
             progress.part(done, total);
             done += 1;
             let current = union_all(&members, &wide, progress)?;
@@ -314,6 +316,7 @@ pub fn union_smooth(
     let groups: Vec<&Vec<usize>> = groups.iter().filter(|g| !g.is_empty()).collect();
     for (k, g) in groups.iter().enumerate() {
         let members: Vec<Solid> = g.iter().map(|&i| solids[i].clone()).collect();
+        progress.checkpoint()?;
         progress.part(k, groups.len());
         let ls = union_all(&members, &wide, progress)?;
         match acc.as_mut() {

@@ -34,6 +34,9 @@ pub enum Error {
     /// OpenVDB threw an exception.
     #[error("OpenVDB: {0}")]
     Vdb(String),
+    /// The job was cancelled (see [`crate::progress::Progress::cancel`]).
+    #[error("cancelled")]
+    Cancelled,
     /// The mesh failed the printability checks and was not written.
     #[error("mesh is not printable, not written: {0}")]
     NotPrintable(String),

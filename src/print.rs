@@ -2,6 +2,11 @@
 //! the bed), checked on the mesh alone so that `futurist check` on a written
 //! file says what `sculpt` said.
 
+use crate::mesh::TriMesh;
+use crate::mesh::check::{MeshReport, check};
+use crate::progress::Progress;
+use crate::vdb::LevelSet;
+
 /// What a printer needs beyond a valid mesh.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct PrintSettings {
@@ -24,7 +29,7 @@ impl Default for PrintSettings {
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct PrintReport {
     /// Closed, manifold, oriented, volume, bodies, bounds.
-    pub mesh: crate::mesh::check::MeshReport,
+    pub mesh: MeshReport,
     /// Pairs of triangles that cross (0 for a clean solid; counted up to 1000).
     pub self_intersections: usize,
     /// The `--min-wall` tested (mm).
@@ -131,8 +136,8 @@ fn thin_wall_voxels(
 ///
 /// # Errors
 /// An OpenVDB failure while probing walls.
-pub fn print_check(mesh: &crate::mesh::TriMesh, s: &PrintSettings) -> crate::Result<PrintReport> {
-    print_check_metered(mesh, s, &crate::progress::Progress::new())
+pub fn print_check(mesh: &TriMesh, s: &PrintSettings) -> crate::Result<PrintReport> {
+    print_check_metered(mesh, s, &Progress::new())
 }
 
 /// [`print_check`], reporting into `progress`'s current stage.
@@ -140,16 +145,34 @@ pub fn print_check(mesh: &crate::mesh::TriMesh, s: &PrintSettings) -> crate::Res
 /// # Errors
 /// As [`print_check`].
 pub fn print_check_metered(
-    mesh: &crate::mesh::TriMesh,
+    mesh: &TriMesh,
     s: &PrintSettings,
-    progress: &crate::progress::Progress,
+    progress: &Progress,
 ) -> crate::Result<PrintReport> {
-    let report = crate::mesh::check::check(mesh);
+    let facts = check(mesh);
+    let walls = if facts.printable() && s.min_wall > 0.0 {
+        walls_of_mesh(mesh, &facts, s.min_wall, progress)?
+    } else {
+        Walls::default()
+    };
+    progress.set(1.0);
+    Ok(print_report(mesh, facts, s, walls))
+}
+
+/// The print report of `mesh` (whose check is `facts`) with the walls
+/// found by [`walls_of_mesh`] or [`walls_of_solid`]: adds the
+/// self-intersection and bed checks and words every problem.
+pub fn print_report(
+    mesh: &TriMesh,
+    facts: MeshReport,
+    s: &PrintSettings,
+    walls: Walls,
+) -> PrintReport {
     let mut problems = Vec::new();
-    if let Some(f) = report.failure() {
+    if let Some(f) = facts.failure() {
         problems.push(f);
     }
-    let self_intersections = if report.triangles > 0 {
+    let self_intersections = if facts.triangles > 0 {
         crate::mesh::intersect::self_intersections(mesh, 1000)
     } else {
         0
@@ -159,28 +182,22 @@ pub fn print_check_metered(
             "{self_intersections} pairs of triangles cross each other (self-intersection)"
         ));
     }
-    let walls = if report.printable() && s.min_wall > 0.0 {
-        walls(mesh, &report, s.min_wall, progress)?
-    } else {
-        Walls::default()
-    };
     if let Some(t) = walls.thinnest {
         problems.push(format!(
             "walls down to {t:.2} mm, thinner than --min-wall {} mm",
             s.min_wall
         ));
     }
-    let fits_bed = s.bed.map(|b| fits(&report, b));
+    let fits_bed = s.bed.map(|b| fits(&facts, b));
     if let (Some(false), Some(b)) = (fits_bed, s.bed) {
-        let d = extent(&report);
+        let d = extent(&facts);
         problems.push(format!(
             "{:.1} x {:.1} x {:.1} mm does not fit the {}x{}x{} mm bed",
             d[0], d[1], d[2], b[0], b[1], b[2]
         ));
     }
-    progress.set(1.0);
-    Ok(PrintReport {
-        mesh: report,
+    PrintReport {
+        mesh: facts,
         self_intersections,
         min_wall: s.min_wall,
         thinnest_wall: walls.thinnest,
@@ -189,64 +206,98 @@ pub fn print_check_metered(
         fits_bed,
         problems,
         thin_points: walls.points,
-    })
+    }
 }
 
 /// The bounding box's size (mm).
-fn extent(r: &crate::mesh::check::MeshReport) -> [f32; 3] {
+fn extent(r: &MeshReport) -> [f32; 3] {
     [0, 1, 2].map(|k| r.bbox_max[k] - r.bbox_min[k])
 }
 
 /// Whether the bounding box fits the bed, either way round in x and y.
-fn fits(r: &crate::mesh::check::MeshReport, b: [f32; 3]) -> bool {
+fn fits(r: &MeshReport, b: [f32; 3]) -> bool {
     let d = extent(r);
     d[2] <= b[2] && ((d[0] <= b[0] && d[1] <= b[1]) || (d[1] <= b[0] && d[0] <= b[1]))
 }
 
 /// Thin walls found.
-#[derive(Default)]
-struct Walls {
+#[derive(Debug, Clone, Default)]
+pub struct Walls {
     /// The thinnest wall under the limit (mm).
-    thinnest: Option<f32>,
+    pub thinnest: Option<f32>,
     /// Where: probe voxel centres and the middles of thin ray spans (mm).
-    points: Vec<[f32; 3]>,
+    pub points: Vec<[f32; 3]>,
 }
 
-/// Walls thinner than `min_wall`, found twice: by the opening probe on a
-/// level set of the mesh, and by inward rays against the mesh itself.
-fn walls(
-    mesh: &crate::mesh::TriMesh,
-    report: &crate::mesh::check::MeshReport,
+impl Walls {
+    /// Both findings together: every point, the thinner of the two walls.
+    fn and(mut self, other: Walls) -> Walls {
+        self.points.extend(other.points);
+        self.thinnest = match (self.thinnest, other.thinnest) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
+        self
+    }
+}
+
+/// Walls thinner than `min_wall` in a mesh alone (what `futurist check`
+/// does): the opening probe on a level set of the mesh at `min_wall / 3`
+/// (coarser if needed for at most 400 voxels along the longest side and
+/// about 200 million in the band), and inward rays against the mesh.
+///
+/// # Errors
+/// An OpenVDB failure.
+pub fn walls_of_mesh(
+    mesh: &TriMesh,
+    facts: &MeshReport,
     min_wall: f32,
-    progress: &crate::progress::Progress,
+    progress: &Progress,
 ) -> crate::Result<Walls> {
-    let longest = extent(report).into_iter().fold(0.0, f32::max);
-    // Bounded work: at most 400 voxels along the longest side, and a band
-    // (6 voxels deep) of at most about 200 million voxels over the area.
+    let longest = extent(facts).into_iter().fold(0.0, f32::max);
     let voxel =
-        f64::from((min_wall / 3.0).max(longest / 400.0)).max((report.area * 6.0 / 2.0e8).sqrt());
+        f64::from((min_wall / 3.0).max(longest / 400.0)).max((facts.area * 6.0 / 2.0e8).sqrt());
     let pts: Vec<f32> = mesh.positions.iter().flatten().copied().collect();
     let tris: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
     // Shares of the check's time, as measured on large meshes.
     progress.span(0.1, 0.55);
-    let ls = crate::vdb::LevelSet::from_mesh_metered(&pts, &tris, voxel, 3.0, progress)?;
+    let ls = LevelSet::from_mesh_metered(&pts, &tris, voxel, 3.0, progress)?;
     progress.span(0.55, 0.85);
+    let probed = probe_walls(&ls, min_wall)?;
+    progress.span(0.85, 1.0);
+    Ok(probed.and(ray_walls(mesh, min_wall)))
+}
+
+/// Walls thinner than `min_wall` in a solid whose level set is `ls` and
+/// whose mesh is `mesh` (what `sculpt` does, without rasterising its mesh
+/// again): the opening probe on `ls` itself, and inward rays against the
+/// mesh.
+///
+/// # Errors
+/// An OpenVDB failure.
+pub fn walls_of_solid(ls: &LevelSet, mesh: &TriMesh, min_wall: f32) -> crate::Result<Walls> {
+    Ok(probe_walls(ls, min_wall)?.and(ray_walls(mesh, min_wall)))
+}
+
+/// The opening probe's thin regions (see [`thin_wall_voxels`]).
+fn probe_walls(ls: &LevelSet, min_wall: f32) -> crate::Result<Walls> {
     let voxel = ls.voxel_size() as f32;
     let probed = ls.thin_wall_probe(0.5 * min_wall)?;
-    let (regions, probe_thinnest) = thin_wall_voxels(&probed, voxel, min_wall);
-    let mut points: Vec<[f32; 3]> = regions
+    let (regions, thinnest) = thin_wall_voxels(&probed, voxel, min_wall);
+    let points = regions
         .iter()
         .flatten()
         .map(|c| c.map(|i| i as f32 * voxel))
         .collect();
-    // Sheets thinner than the probe's voxels vanish from its grid: the rays
-    // see them.
-    progress.span(0.85, 1.0);
-    let rays = crate::mesh::thickness::thin_walls(mesh, 0.95 * min_wall);
-    points.extend(rays.spans.iter().map(|sp| sp.middle));
-    let thinnest = match (probe_thinnest, rays.thinnest) {
-        (Some(a), Some(b)) => Some(a.min(b)),
-        (a, b) => a.or(b),
-    };
     Ok(Walls { thinnest, points })
+}
+
+/// Sheets thinner than a probe's voxels vanish from its grid: the exact
+/// rays against the mesh see them.
+fn ray_walls(mesh: &TriMesh, min_wall: f32) -> Walls {
+    let rays = crate::mesh::thickness::thin_walls(mesh, 0.95 * min_wall);
+    Walls {
+        thinnest: rays.thinnest,
+        points: rays.spans.iter().map(|sp| sp.middle).collect(),
+    }
 }

@@ -8,9 +8,24 @@
 //! advection sub-steps, OpenVDB's rasterisation passes) and unknown
 //! otherwise (meshing): a display then shows activity without a percentage.
 //! Fractions never go backwards within a stage.
+//!
+//! A [`Progress`] is also how long work is cancelled: [`Progress::cancel`]
+//! (or [`cancel_all`], which a Ctrl-C handler calls) makes the pipeline stop
+//! at its next stage or at OpenVDB's next interrupter check, returning
+//! [`Error::Cancelled`]; nothing is written.
 
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
+
+use crate::error::{Error, Result};
+
+/// Set by [`cancel_all`]: every job of the process stops.
+static CANCEL_ALL: AtomicBool = AtomicBool::new(false);
+
+/// Cancels every job of the process (what a Ctrl-C handler calls).
+pub fn cancel_all() {
+    CANCEL_ALL.store(true, Ordering::Relaxed);
+}
 
 /// One reading of a [`Progress`].
 #[derive(Debug, Clone, PartialEq)]
@@ -32,6 +47,7 @@ pub struct Progress {
     /// f32 bits of the part of the stage being worked on, `lo..hi`.
     part_lo: AtomicU32,
     part_hi: AtomicU32,
+    cancelled: AtomicBool,
 }
 
 impl Progress {
@@ -41,6 +57,28 @@ impl Progress {
         p.fraction.store(f32::NAN.to_bits(), Ordering::Relaxed);
         p.part_hi.store(1.0f32.to_bits(), Ordering::Relaxed);
         p
+    }
+
+    /// Asks the job to stop at its next check.
+    pub fn cancel(&self) {
+        self.cancelled.store(true, Ordering::Relaxed);
+    }
+
+    /// Whether the job (or every job, see [`cancel_all`]) was cancelled.
+    /// Called from OpenVDB's threads.
+    pub fn cancelled(&self) -> bool {
+        self.cancelled.load(Ordering::Relaxed) || CANCEL_ALL.load(Ordering::Relaxed)
+    }
+
+    /// `Err(Error::Cancelled)` once the job was cancelled.
+    ///
+    /// # Errors
+    /// [`Error::Cancelled`].
+    pub fn checkpoint(&self) -> Result<()> {
+        if self.cancelled() {
+            return Err(Error::Cancelled);
+        }
+        Ok(())
     }
 
     /// Begins a stage: its fraction is unknown until something sets it.
@@ -155,5 +193,8 @@ mod tests {
         let s = p.snapshot();
         assert_eq!((s.stage, s.index, s.fraction), ("mesh", 2, None));
         assert_eq!(p.stages(), ["rasterise", "mesh"]);
+        assert!(p.checkpoint().is_ok());
+        p.cancel();
+        assert!(matches!(p.checkpoint(), Err(Error::Cancelled)));
     }
 }

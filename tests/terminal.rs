@@ -189,3 +189,67 @@ fn ctrl_c_while_computing_stops_at_once_and_writes_nothing() {
     );
     assert_eq!(entries(dir.path()), Vec::<String>::new());
 }
+
+#[test]
+fn ctrl_c_during_a_composition_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let recipe = dir.path().join("crowd.toml");
+    std::fs::write(
+        &recipe,
+        format!(
+            "input = {:?}\noutput = \"crowd.stl\"\ncount = 24\nresolution = 400\n\n[[place]]\n\n[[place]]\noffset = [60, 0, 0]\n",
+            walk()
+        ),
+    )
+    .unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_futurist"))
+        .args(["sculpt", "--recipe", recipe.to_str().unwrap()])
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(Duration::from_millis(700));
+    let start = Instant::now();
+    interrupt(&child);
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(130),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(start.elapsed() < Duration::from_secs(2));
+    assert_eq!(entries(dir.path()), vec!["crowd.toml".to_string()]);
+}
+
+#[test]
+fn a_cancelled_library_job_stops_with_cancelled() {
+    let scene = futurist::scene::load_path(Path::new(&walk())).unwrap();
+    let settings = futurist::sculpt::Settings {
+        technique: futurist::sculpt::Technique::Temporal(futurist::technique::temporal::Settings {
+            steps: futurist::technique::temporal::Steps::Count(24),
+            ..Default::default()
+        }),
+        detail: futurist::sculpt::Detail::Resolution(400),
+        ..Default::default()
+    };
+    let progress = futurist::progress::Progress::new();
+    let start = Instant::now();
+    std::thread::scope(|sc| {
+        sc.spawn(|| {
+            std::thread::sleep(Duration::from_millis(500));
+            progress.cancel();
+        });
+        let r = futurist::sculpt::sculpt_with_progress(&scene, &settings, &progress);
+        assert!(
+            matches!(r, Err(futurist::Error::Cancelled)),
+            "{:?}",
+            r.err()
+        );
+    });
+    // The whole job takes several seconds; it stops within one of the cancel.
+    assert!(
+        start.elapsed() < Duration::from_secs(3),
+        "{:?}",
+        start.elapsed()
+    );
+}

@@ -394,6 +394,13 @@ impl SculptArgs {
 
 /// Runs the CLI; returns the process exit code.
 pub fn run() -> i32 {
+    // Ctrl-C: stop every job, remove half-written temporary files, exit 130.
+    let _ = ctrlc::set_handler(|| {
+        futurist::progress::cancel_all();
+        futurist::mesh::export::remove_temporary_files();
+        eprintln!("futurist: interrupted; no partial output was left");
+        std::process::exit(130);
+    });
     // A recipe with [[place]] tables is a composition of several sculptures.
     let raw: Vec<String> = std::env::args().collect();
     if raw.get(1).map(String::as_str) == Some("sculpt")
@@ -411,12 +418,6 @@ pub fn run() -> i32 {
             }
         };
     }
-    // Ctrl-C: remove half-written temporary files, then exit 130.
-    let _ = ctrlc::set_handler(|| {
-        futurist::mesh::export::remove_temporary_files();
-        eprintln!("futurist: interrupted; no partial output was left");
-        std::process::exit(130);
-    });
     let argv = match recipe::expand(std::env::args().collect()) {
         Ok(a) => a,
         Err(e) => {

@@ -72,6 +72,15 @@ impl Finishing {
         Ok(self.mesh.get_or_insert_with(TriMesh::default))
     }
 
+    /// The level set and its mesh together.
+    ///
+    /// # Errors
+    /// As [`Finishing::mesh`].
+    pub fn solid(&mut self) -> Result<(&LevelSet, &TriMesh)> {
+        self.mesh()?;
+        Ok((&self.ls, self.mesh.get_or_insert_with(TriMesh::default)))
+    }
+
     /// Changes the solid through `f`; its mesh is made again when next asked.
     ///
     /// # Errors

@@ -3,7 +3,8 @@
 
 use super::Finishing;
 use crate::error::Result;
-use crate::print::{PrintReport, PrintSettings, print_check_metered};
+use crate::mesh::check::check;
+use crate::print::{PrintReport, PrintSettings, Walls, print_report, walls_of_solid};
 use crate::progress::{Progress, Timings};
 use crate::vdb::LevelSet;
 
@@ -18,7 +19,8 @@ pub struct Thickening {
     pub thinnest_before: Option<f32>,
 }
 
-/// Thickens the thin walls a [`print_check`] found: each thin voxel of the
+/// Thickens the thin walls found at `thin_points` (see
+/// [`crate::print::Walls`]): each thin voxel of the
 /// probe and the middle of each thin ray span is grown into a ball of
 /// diameter 1.5 `min_wall` (and at least 3 voxels of `ls`, or a coarse grid
 /// would not show it) and unioned into `ls`. Only thin
@@ -27,22 +29,23 @@ pub struct Thickening {
 ///
 /// # Errors
 /// An OpenVDB failure.
-pub fn thicken(ls: &mut LevelSet, found: &PrintReport) -> Result<u64> {
-    if found.thin_points.is_empty() {
+pub fn thicken(ls: &mut LevelSet, thin_points: &[[f32; 3]], min_wall: f32) -> Result<u64> {
+    if thin_points.is_empty() {
         return Ok(0);
     }
     // A bead is at least a voxel in radius, or a coarse grid would not show it.
-    let radius = (0.75 * found.min_wall).max(1.5 * ls.voxel_size() as f32);
-    let radii = vec![radius; found.thin_points.len()];
-    let beads =
-        LevelSet::from_spheres(&found.thin_points, &radii, ls.voxel_size(), ls.half_width())?;
+    let radius = (0.75 * min_wall).max(1.5 * ls.voxel_size() as f32);
+    let radii = vec![radius; thin_points.len()];
+    let beads = LevelSet::from_spheres(thin_points, &radii, ls.voxel_size(), ls.half_width())?;
     ls.csg_union(beads)?;
-    Ok(found.thin_points.len() as u64)
+    Ok(thin_points.len() as u64)
 }
 
-/// Meshes and checks the solid (the check `futurist check` runs on the
-/// written file); when `thicken`, thickens what is thin and tries again, up
-/// to four rounds. Returns the last check and what thickening did.
+/// Meshes the solid and looks for thin walls on the solid itself (the
+/// opening probe on its own level set, rays against its mesh); when
+/// `thicken`, thickens what is thin on the level set and looks again, up to
+/// four rounds. The mesh checks (manifold, shells, self-intersection, bed)
+/// run once, on the final mesh. Returns that check and what thickening did.
 ///
 /// # Errors
 /// An OpenVDB failure, or a triangle budget no mesh meets.
@@ -55,27 +58,36 @@ pub fn check_and_thicken(
 ) -> Result<(PrintReport, Option<Thickening>)> {
     let mut thickening: Option<Thickening> = None;
     loop {
+        progress.checkpoint()?;
         let t = std::time::Instant::now();
         progress.begin("mesh");
         state.mesh()?;
         timings.mesh += t.elapsed().as_secs_f64();
         let t = std::time::Instant::now();
         progress.begin("check");
-        let found = print_check_metered(state.mesh()?, print, progress)?;
+        let walls = if print.min_wall > 0.0 {
+            let (ls, mesh) = state.solid()?;
+            walls_of_solid(ls, mesh, print.min_wall)?
+        } else {
+            Walls::default()
+        };
         timings.check += t.elapsed().as_secs_f64();
         let rounds = thickening.map_or(0, |t| t.rounds);
-        if !thicken_walls || rounds == 4 || !found.mesh.printable() || found.thin_points.is_empty()
-        {
+        if !thicken_walls || rounds == 4 || walls.points.is_empty() {
+            let t = std::time::Instant::now();
+            let mesh = state.mesh()?;
+            let found = print_report(mesh, check(mesh), print, walls);
+            timings.check += t.elapsed().as_secs_f64();
             return Ok((found, thickening));
         }
         let t = std::time::Instant::now();
         progress.begin("thicken");
-        let grown = state.edit(|ls| thicken(ls, &found))?;
+        let grown = state.edit(|ls| thicken(ls, &walls.points, print.min_wall))?;
         timings.finish += t.elapsed().as_secs_f64();
         thickening = Some(Thickening {
             rounds: rounds + 1,
             voxels: thickening.map_or(0, |t| t.voxels) + grown,
-            thinnest_before: thickening.map_or(found.thinnest_wall, |t| t.thinnest_before),
+            thinnest_before: thickening.map_or(walls.thinnest, |t| t.thinnest_before),
         });
     }
 }

@@ -91,6 +91,7 @@ pub fn sculpt_with_progress(scene: &Scene, s: &Settings, progress: &Progress) ->
     let t = Instant::now();
     progress.begin("pose");
     let plan = s.technique.plan(&input)?;
+    progress.checkpoint()?;
     timings.stamps = plan.stepping;
     timings.pose = t.elapsed().as_secs_f64() - plan.stepping;
     let composed = compose(&plan, s, progress, &mut timings)?;
@@ -148,6 +149,7 @@ fn compose(
     let t = Instant::now();
     progress.begin("rasterise");
     let mut level_set = crate::compose::compose(plan, &cs, progress)?;
+    progress.checkpoint()?;
     timings.rasterise = t.elapsed().as_secs_f64();
     let t = Instant::now();
     let elastic = match &plan.advection {

@@ -101,11 +101,11 @@ impl Advection {
     /// # Errors
     /// An OpenVDB failure.
     pub fn apply(&self, ls: &mut LevelSet, progress: &Progress) -> Result<ElasticReport> {
-        let steps = stretch(ls, &self.particles, &self.trajectories, progress)?;
+        let (steps, max_lag_mm) = stretch(ls, &self.particles, &self.trajectories, progress)?;
         Ok(ElasticReport {
             at: self.at,
             particles: self.particles.lag.len(),
-            max_lag_mm: self.particles.max_lag(&self.trajectories),
+            max_lag_mm,
             advection_steps: steps,
         })
     }
@@ -318,7 +318,7 @@ impl<'a> PointGrid<'a> {
             |(a, b), &p| (a.min(p), b.max(p)),
         );
         let extent = (hi - lo).max(Vec3::splat(1e-6));
-        let cell = cell.max(extent.max_element() / 256.0);
+        let cell = cell.max(extent.max_element() / 160.0);
         let dims = [0, 1, 2].map(|k| (extent[k] / cell).floor() as usize + 1);
         let mut g = Self {
             points,
@@ -353,39 +353,63 @@ impl<'a> PointGrid<'a> {
         (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
     }
 
-    /// Nearest point within `radius` of `q`.
+    /// Nearest point within `radius` of `q`: cells are visited in rings of
+    /// growing Chebyshev distance, stopping once no closer point can be
+    /// further out (any cell of ring `k` is at least `(k - 1) * cell` away).
     fn nearest(&self, q: Vec3, radius: f32) -> Option<u32> {
-        let r = (radius / self.cell).ceil() as isize;
+        let rings = (radius / self.cell).ceil() as isize + 1;
         let c = [0, 1, 2].map(|k| ((q[k] - self.origin[k]) / self.cell).floor() as isize);
         let mut best = (radius * radius, None);
-        for z in c[2] - r..=c[2] + r {
-            for y in c[1] - r..=c[1] + r {
-                for x in c[0] - r..=c[0] + r {
-                    if x < 0
-                        || y < 0
-                        || z < 0
-                        || x as usize >= self.dims[0]
-                        || y as usize >= self.dims[1]
-                        || z as usize >= self.dims[2]
-                    {
+        for ring in 0..=rings {
+            let reach = (ring - 1).max(0) as f32 * self.cell;
+            if reach * reach > best.0 {
+                break;
+            }
+            self.visit_ring(c, ring, |i| {
+                let d = self.points[i as usize].distance_squared(q);
+                if d < best.0 {
+                    best = (d, Some(i));
+                }
+            });
+        }
+        best.1
+    }
+
+    /// Calls `f` on every point of the cells at Chebyshev distance `ring`
+    /// from cell `c`, in a fixed order.
+    fn visit_ring(&self, c: [isize; 3], ring: isize, mut f: impl FnMut(u32)) {
+        let inside = |v: isize, k: usize| v >= 0 && (v as usize) < self.dims[k];
+        for z in c[2] - ring..=c[2] + ring {
+            if !inside(z, 2) {
+                continue;
+            }
+            for y in c[1] - ring..=c[1] + ring {
+                if !inside(y, 1) {
+                    continue;
+                }
+                let on_shell = (z - c[2]).abs() == ring || (y - c[1]).abs() == ring;
+                let step = if on_shell {
+                    1
+                } else {
+                    (2 * ring).max(1) as usize
+                };
+                for x in (c[0] - ring..=c[0] + ring).step_by(step) {
+                    if !inside(x, 0) {
                         continue;
                     }
                     let ci = self.index([x as usize, y as usize, z as usize]);
                     for &i in &self.order[self.starts[ci] as usize..self.starts[ci + 1] as usize] {
-                        let d = self.points[i as usize].distance_squared(q);
-                        if d < best.0 {
-                            best = (d, Some(i));
-                        }
+                        f(i);
                     }
                 }
             }
         }
-        best.1
     }
 }
 
 /// Stretches `ls` (print mm) by the particles' lags along their trajectories.
-/// Returns the number of sub-steps taken (each one a part of `progress`).
+/// Returns the number of sub-steps taken (each one a part of `progress`) and
+/// the largest lag displacement (mm).
 ///
 /// # Errors
 /// An OpenVDB failure.
@@ -394,17 +418,18 @@ pub fn stretch(
     particles: &Particles,
     traj: &Trajectories,
     progress: &Progress,
-) -> Result<usize> {
+) -> Result<(usize, f32)> {
     let voxel = ls.voxel_size() as f32;
     let max_lag = particles.max_lag(traj);
     if particles.lag.is_empty() || max_lag < 0.05 * voxel {
-        return Ok(0);
+        return Ok((0, max_lag));
     }
     // Each sub-step moves the surface at most two voxels: it stays inside the
     // band where the field is defined.
     let steps = ((max_lag / (2.0 * voxel)).ceil() as usize).clamp(1, 400);
     let radius = (ls.half_width() + 3.5) * voxel;
     for m in 0..steps {
+        progress.checkpoint()?;
         progress.part(m, steps);
         let (t0, t1) = (m as f32 / steps as f32, (m + 1) as f32 / steps as f32);
         let p0: Vec<Vec3> = (0..particles.lag.len())
@@ -415,7 +440,7 @@ pub fn stretch(
             .into_par_iter()
             .map(|i| (particles.position(traj, i, t1) - p0[i]) * steps as f32)
             .collect();
-        let grid = PointGrid::new(&p0, radius);
+        let grid = PointGrid::new(&p0, 2.0 * voxel);
         // The field reaches two voxels past the band, where RK2 looks ahead.
         let voxels = ls.active_voxels(2)?;
         let field: Vec<[f32; 3]> = voxels
@@ -428,5 +453,5 @@ pub fn stretch(
             .collect();
         ls.advect(&voxels, &field, 1.0 / steps as f64)?;
     }
-    Ok(steps)
+    Ok((steps, max_lag))
 }

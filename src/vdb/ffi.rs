@@ -11,6 +11,7 @@ pub(crate) mod bridge {
         /// interrupter calls it, from any thread).
         type Progress;
         fn within(self: &Progress, fraction: f32);
+        fn cancelled(self: &Progress) -> bool;
     }
 
     unsafe extern "C++" {

@@ -120,9 +120,9 @@ impl LevelSet {
     ) -> Result<Self> {
         check_mesh(points, triangles, voxel_size)?;
         check_half_width(half_width)?;
-        Ok(Self {
-            grid: bridge::mesh_to_level_set(points, triangles, voxel_size, half_width, progress)?,
-        })
+        let grid = bridge::mesh_to_level_set(points, triangles, voxel_size, half_width, progress)?;
+        progress.checkpoint()?;
+        Ok(Self { grid })
     }
 
     /// Rasterises the surface thickened by `radius` on both sides: a closed
@@ -166,11 +166,10 @@ impl LevelSet {
                 "shell radius must be positive, got {radius}"
             )));
         }
-        Ok(Self {
-            grid: bridge::mesh_to_shell(
-                points, triangles, voxel_size, half_width, radius, progress,
-            )?,
-        })
+        let grid =
+            bridge::mesh_to_shell(points, triangles, voxel_size, half_width, radius, progress)?;
+        progress.checkpoint()?;
+        Ok(Self { grid })
     }
 
     /// A deep copy of the grid.
