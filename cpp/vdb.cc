@@ -359,6 +359,47 @@ std::unique_ptr<Grid> read_vdb(rust::Str path) {
   throw std::runtime_error("no float level-set grid in the file");
 }
 
+void leaf_nodes(const Grid& grid, rust::Vec<int32_t>& origins, rust::Vec<float>& values) {
+  const auto& tree = grid.impl->ptr->tree();
+  const size_t n = tree.leafCount();
+  origins.reserve(n * 3);
+  values.reserve(n * openvdb::FloatTree::LeafNodeType::SIZE);
+  for (auto it = tree.cbeginLeaf(); it; ++it) {
+    const auto o = it->origin();
+    origins.push_back(o.x());
+    origins.push_back(o.y());
+    origins.push_back(o.z());
+    for (openvdb::Index i = 0; i < openvdb::FloatTree::LeafNodeType::SIZE; ++i) {
+      values.push_back(it->getValue(i));
+    }
+  }
+}
+
+void inside_at(const Grid& grid, rust::Slice<const int32_t> ijk, rust::Vec<uint8_t>& inside) {
+  auto acc = grid.impl->ptr->getConstAccessor();
+  inside.reserve(ijk.size() / 3);
+  for (size_t i = 0; i + 2 < ijk.size(); i += 3) {
+    inside.push_back(acc.getValue(openvdb::Coord(ijk[i], ijk[i + 1], ijk[i + 2])) < 0.0f ? 1 : 0);
+  }
+}
+
+void set_values(Grid& grid, rust::Slice<const int32_t> ijk, rust::Slice<const float> values,
+                rust::Slice<const uint8_t> active) {
+  auto& g = *grid.impl->ptr;
+  {
+    auto acc = g.getAccessor();
+    for (size_t n = 0; n < values.size(); ++n) {
+      const openvdb::Coord c(ijk[3 * n], ijk[3 * n + 1], ijk[3 * n + 2]);
+      if (active[n]) {
+        acc.setValueOn(c, values[n]);
+      } else {
+        acc.setValueOff(c, values[n]);
+      }
+    }
+  }
+  openvdb::tools::pruneLevelSet(g.tree());
+}
+
 rust::String openvdb_version() { return rust::String(openvdb::getLibraryVersionString()); }
 
 }  // namespace futurist

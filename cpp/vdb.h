@@ -52,6 +52,14 @@ void volume_to_mesh(const Grid& grid, double isovalue, double adaptivity,
 void write_vdb(const Grid& grid, rust::Str path, rust::Str name);
 std::unique_ptr<Grid> read_vdb(rust::Str path);
 void sample_world(const Grid& grid, rust::Slice<const float> points, rust::Vec<float>& values);
+// Field export for the Rust mesher (src/mesh/field.rs): every leaf node's
+// origin and its 512 values (x-major: offset = x*64 + y*8 + z), the sign of the
+// tree (value < 0) at voxels outside the leaves, and a write-back of voxel
+// values (active or not) followed by pruneLevelSet.
+void leaf_nodes(const Grid& grid, rust::Vec<int32_t>& origins, rust::Vec<float>& values);
+void inside_at(const Grid& grid, rust::Slice<const int32_t> ijk, rust::Vec<uint8_t>& inside);
+void set_values(Grid& grid, rust::Slice<const int32_t> ijk, rust::Slice<const float> values,
+                rust::Slice<const uint8_t> active);
 rust::String openvdb_version();
 
 }  // namespace futurist

@@ -71,6 +71,14 @@ pub(crate) mod bridge {
         fn write_vdb(grid: &Grid, path: &str, name: &str) -> Result<()>;
         fn read_vdb(path: &str) -> Result<UniquePtr<Grid>>;
         fn sample_world(grid: &Grid, points: &[f32], values: &mut Vec<f32>) -> Result<()>;
+        fn leaf_nodes(grid: &Grid, origins: &mut Vec<i32>, values: &mut Vec<f32>) -> Result<()>;
+        fn inside_at(grid: &Grid, ijk: &[i32], inside: &mut Vec<u8>) -> Result<()>;
+        fn set_values(
+            grid: Pin<&mut Grid>,
+            ijk: &[i32],
+            values: &[f32],
+            active: &[u8],
+        ) -> Result<()>;
         fn openvdb_version() -> String;
     }
 }

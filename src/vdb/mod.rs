@@ -35,6 +35,15 @@ pub struct RawMesh {
     pub quads: Vec<u32>,
 }
 
+/// One leaf node of a level set's tree (see [`LevelSet::leaf_nodes`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LeafNode {
+    /// Index coordinates of voxel (0, 0, 0) of the leaf.
+    pub origin: [i32; 3],
+    /// The 512 values, x-major: `values[x * 64 + y * 8 + z]`.
+    pub values: Box<[f32]>,
+}
+
 fn check_mesh(points: &[f32], triangles: &[u32], voxel_size: f64) -> Result<()> {
     if !(voxel_size.is_finite() && voxel_size > 0.0) {
         return Err(Error::Invalid(format!(
@@ -430,6 +439,65 @@ impl LevelSet {
             &mut m.quads,
         )?;
         Ok(m)
+    }
+
+    /// Every leaf node of the tree: its origin (a multiple of 8 on each axis)
+    /// and its 512 values, active or not, x-major (`x * 64 + y * 8 + z`).
+    /// Inactive leaf values of a level set are ±background, with the sign of
+    /// the side they are on.
+    ///
+    /// # Errors
+    /// An OpenVDB exception.
+    pub fn leaf_nodes(&self) -> Result<Vec<LeafNode>> {
+        let (mut origins, mut values) = (Vec::new(), Vec::new());
+        bridge::leaf_nodes(&self.grid, &mut origins, &mut values)?;
+        let n = origins.len() / 3;
+        if values.len() != n * 512 {
+            return Err(Error::Vdb(format!(
+                "leaf export gave {} values for {n} leaves (expected {})",
+                values.len(),
+                n * 512
+            )));
+        }
+        Ok(origins
+            .chunks_exact(3)
+            .zip(values.chunks_exact(512))
+            .map(|(o, v)| LeafNode {
+                origin: [o[0], o[1], o[2]],
+                values: v.to_vec().into_boxed_slice(),
+            })
+            .collect())
+    }
+
+    /// Whether the tree's value at each voxel is negative (inside). Meant for
+    /// voxels in tiles or the background, where one query stands for a block.
+    ///
+    /// # Errors
+    /// An OpenVDB exception.
+    pub fn inside_at(&self, voxels: &[[i32; 3]]) -> Result<Vec<bool>> {
+        let flat: Vec<i32> = voxels.iter().flatten().copied().collect();
+        let mut out = Vec::new();
+        bridge::inside_at(&self.grid, &flat, &mut out)?;
+        Ok(out.into_iter().map(|b| b != 0).collect())
+    }
+
+    /// Writes voxel values (in order: a later write to the same voxel wins),
+    /// each made active or inactive as asked, then prunes the tree
+    /// (`pruneLevelSet`: leaves left with only inactive values become tiles).
+    ///
+    /// # Errors
+    /// A non-finite value, or an OpenVDB exception.
+    pub fn set_values(&mut self, voxels: &[([i32; 3], f32, bool)]) -> Result<()> {
+        if let Some((ijk, v, _)) = voxels.iter().find(|c| !c.1.is_finite()) {
+            return Err(Error::Invalid(format!(
+                "voxel {ijk:?}: value {v} is not finite"
+            )));
+        }
+        let ijk: Vec<i32> = voxels.iter().flat_map(|c| c.0).collect();
+        let values: Vec<f32> = voxels.iter().map(|c| c.1).collect();
+        let active: Vec<u8> = voxels.iter().map(|c| u8::from(c.2)).collect();
+        bridge::set_values(self.grid.pin_mut(), &ijk, &values, &active)?;
+        Ok(())
     }
 
     /// Writes the grid as a `.vdb` file at `path` (not atomically: see
