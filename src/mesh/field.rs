@@ -1,0 +1,432 @@
+//! A sparse sign/value field over a level set, for the mesher in
+//! [`super::solid`].
+//!
+//! A dense grid of 8³ blocks (OpenVDB's leaf size, aligned the same way)
+//! covers the bounding box of the level set's leaves plus one block of margin
+//! on every side. Each block is either a leaf (512 values copied from
+//! OpenVDB) or a constant tile, inside or outside. The margin is always
+//! outside, and so is everything beyond the grid.
+//!
+//! Inside means `value < 0`, strictly: a value of exactly 0 (and a NaN, which
+//! the export replaces by +background) is outside, everywhere in the mesher.
+//!
+//! Every change made through [`Field::set`] is recorded, so that it can be
+//! written back into the level set ([`Field::changes`]).
+
+use crate::error::{Error, Result};
+use crate::vdb::{LeafNode, LevelSet};
+
+/// Block code: an outside tile.
+pub(crate) const OUT: u32 = u32::MAX;
+/// Block code: an inside tile.
+pub(crate) const IN: u32 = u32::MAX - 1;
+
+/// Voxels per block edge.
+pub const BLOCK: i32 = 8;
+/// The local index of voxel (x, y, z) of a block (OpenVDB's leaf order).
+#[inline]
+pub(crate) fn local(x: usize, y: usize, z: usize) -> usize {
+    (x << 6) | (y << 3) | z
+}
+
+/// Largest index coordinate the mesher accepts: far enough below 2^24 that
+/// vertices clamped 0.02 voxel inside distinct cells stay distinct in f32.
+pub const MAX_COORD: i32 = 1 << 20;
+
+/// The sparse field. See the module documentation.
+#[derive(Debug, Clone)]
+pub struct Field {
+    /// Index coordinates of voxel (0, 0, 0) of block (0, 0, 0).
+    pub(crate) origin: [i32; 3],
+    /// Blocks per axis.
+    pub(crate) dims: [usize; 3],
+    /// Per block: [`OUT`], [`IN`] or the index of its leaf in `values`.
+    pub(crate) blocks: Vec<u32>,
+    /// 512 values per leaf.
+    pub(crate) values: Vec<f32>,
+    /// Voxel edge length, world units.
+    pub(crate) voxel: f64,
+    /// The level set's background (outside value), world units.
+    pub(crate) background: f32,
+    /// Changes made since construction, in order.
+    pub(crate) changes: Vec<([i32; 3], f32, bool)>,
+}
+
+impl Field {
+    /// Copies the leaves and tile signs of `ls`.
+    ///
+    /// # Errors
+    /// An OpenVDB exception, or a level set reaching beyond ±[`MAX_COORD`]
+    /// voxels or needing more than 2^28 blocks.
+    pub fn from_level_set(ls: &LevelSet) -> Result<Self> {
+        let voxel = ls.voxel_size();
+        let background = (f64::from(ls.half_width()) * voxel) as f32;
+        let leaves = ls.leaf_nodes()?;
+        let mut field = Self::from_leaves(leaves, voxel, background)?;
+        // The sign of every non-leaf block inside the margin, from the tree.
+        let mut query = Vec::new();
+        let mut which = Vec::new();
+        for (b, &code) in field.blocks.iter().enumerate() {
+            let [bx, by, bz] = field.block_coords(b);
+            let interior = (1..field.dims[0] - 1).contains(&bx)
+                && (1..field.dims[1] - 1).contains(&by)
+                && (1..field.dims[2] - 1).contains(&bz);
+            if code == OUT && interior {
+                query.push(field.block_origin([bx, by, bz]));
+                which.push(b);
+            }
+        }
+        for (b, inside) in which.into_iter().zip(ls.inside_at(&query)?) {
+            if inside {
+                field.blocks[b] = IN;
+            }
+        }
+        Ok(field)
+    }
+
+    /// A field of the given leaves (every other block outside). Values that
+    /// are NaN become +`background`.
+    ///
+    /// # Errors
+    /// A leaf origin not a multiple of 8, coordinates beyond ±[`MAX_COORD`],
+    /// more than 2^28 blocks, or a non-positive voxel size or background.
+    pub fn from_leaves(leaves: Vec<LeafNode>, voxel: f64, background: f32) -> Result<Self> {
+        if !(voxel.is_finite() && voxel > 0.0 && background.is_finite() && background > 0.0) {
+            return Err(Error::Invalid(format!(
+                "field needs a positive voxel size and background, got {voxel} and {background}"
+            )));
+        }
+        let mut lo = [i32::MAX; 3];
+        let mut hi = [i32::MIN; 3];
+        for l in &leaves {
+            if l.origin.iter().any(|&c| c.rem_euclid(BLOCK) != 0) || l.values.len() != 512 {
+                return Err(Error::Invalid(format!(
+                    "leaf at {:?} with {} values is not an aligned 8³ block",
+                    l.origin,
+                    l.values.len()
+                )));
+            }
+            if l.origin
+                .iter()
+                .any(|&c| !(-MAX_COORD..MAX_COORD).contains(&c))
+            {
+                return Err(Error::Invalid(format!(
+                    "leaf at {:?} is beyond ±{MAX_COORD} voxels: too far for f32 vertices",
+                    l.origin
+                )));
+            }
+            for k in 0..3 {
+                lo[k] = lo[k].min(l.origin[k]);
+                hi[k] = hi[k].max(l.origin[k]);
+            }
+        }
+        if leaves.is_empty() {
+            lo = [0; 3];
+            hi = [0; 3];
+        }
+        let origin = lo.map(|c| c - BLOCK);
+        let dims = [0, 1, 2].map(|k| ((hi[k] - lo[k]) / BLOCK) as usize + 3);
+        let count = dims[0] * dims[1] * dims[2];
+        if count > 1 << 28 {
+            return Err(Error::Invalid(format!(
+                "the leaves span {dims:?} blocks: too sparse for a dense block grid"
+            )));
+        }
+        let mut field = Self {
+            origin,
+            dims,
+            blocks: vec![OUT; count],
+            values: Vec::with_capacity(leaves.len() * 512),
+            voxel,
+            background,
+            changes: Vec::new(),
+        };
+        let mut sorted = leaves;
+        sorted.sort_by_key(|l| field.block_index_of(l.origin));
+        sorted.dedup_by_key(|l| l.origin);
+        for l in sorted {
+            let b = field.block_index_of(l.origin);
+            field.blocks[b] = (field.values.len() / 512) as u32;
+            field.values.extend(
+                l.values
+                    .iter()
+                    .map(|&v| if v.is_nan() { background } else { v }),
+            );
+        }
+        Ok(field)
+    }
+
+    /// A field holding `values` (x-major, `dims` voxels) with voxel
+    /// (0, 0, 0) at index `origin`; everything else is outside. For tests
+    /// and small experiments.
+    ///
+    /// # Errors
+    /// As [`Field::from_leaves`], or `values` not `dims` long.
+    pub fn from_dense(
+        origin: [i32; 3],
+        dims: [usize; 3],
+        values: &[f32],
+        voxel: f64,
+        background: f32,
+    ) -> Result<Self> {
+        if values.len() != dims[0] * dims[1] * dims[2] {
+            return Err(Error::Invalid(format!(
+                "{} values for {dims:?} voxels",
+                values.len()
+            )));
+        }
+        let mut leaves: std::collections::BTreeMap<[i32; 3], LeafNode> = Default::default();
+        let mut n = 0;
+        for x in 0..dims[0] {
+            for y in 0..dims[1] {
+                for z in 0..dims[2] {
+                    let ijk = [
+                        origin[0] + x as i32,
+                        origin[1] + y as i32,
+                        origin[2] + z as i32,
+                    ];
+                    let o = ijk.map(|c| c.div_euclid(BLOCK) * BLOCK);
+                    let leaf = leaves.entry(o).or_insert_with(|| LeafNode {
+                        origin: o,
+                        values: vec![background; 512].into_boxed_slice(),
+                    });
+                    let l = ijk.map(|c| c.rem_euclid(BLOCK) as usize);
+                    leaf.values[local(l[0], l[1], l[2])] = values[n];
+                    n += 1;
+                }
+            }
+        }
+        Self::from_leaves(leaves.into_values().collect(), voxel, background)
+    }
+
+    /// Voxel edge length, world units.
+    pub fn voxel_size(&self) -> f64 {
+        self.voxel
+    }
+
+    /// The outside value written by the cleaning (inside: its negative).
+    pub fn background(&self) -> f32 {
+        self.background
+    }
+
+    /// The changes made so far: (voxel, value, active), in order.
+    pub fn changes(&self) -> &[([i32; 3], f32, bool)] {
+        &self.changes
+    }
+
+    /// Number of blocks in the grid.
+    pub(crate) fn block_count(&self) -> usize {
+        self.blocks.len()
+    }
+
+    /// Block grid coordinates of block `b`.
+    #[inline]
+    pub(crate) fn block_coords(&self, b: usize) -> [usize; 3] {
+        let z = b % self.dims[2];
+        let y = (b / self.dims[2]) % self.dims[1];
+        let x = b / (self.dims[2] * self.dims[1]);
+        [x, y, z]
+    }
+
+    /// Index of the block at grid coordinates `c`.
+    #[inline]
+    pub(crate) fn block_at(&self, c: [usize; 3]) -> usize {
+        (c[0] * self.dims[1] + c[1]) * self.dims[2] + c[2]
+    }
+
+    /// Index coordinates of voxel (0, 0, 0) of block `c`.
+    #[inline]
+    pub(crate) fn block_origin(&self, c: [usize; 3]) -> [i32; 3] {
+        [0, 1, 2].map(|k| self.origin[k] + BLOCK * c[k] as i32)
+    }
+
+    fn block_index_of(&self, ijk: [i32; 3]) -> usize {
+        let c = [0, 1, 2].map(|k| ((ijk[k] - self.origin[k]) / BLOCK) as usize);
+        self.block_at(c)
+    }
+
+    /// The block holding voxel `ijk` and the voxel's local index in it, or
+    /// `None` beyond the grid.
+    #[inline]
+    pub(crate) fn locate(&self, ijk: [i32; 3]) -> Option<(usize, usize)> {
+        let mut c = [0usize; 3];
+        let mut l = [0usize; 3];
+        for k in 0..3 {
+            let d = ijk[k] - self.origin[k];
+            if d < 0 {
+                return None;
+            }
+            c[k] = (d / BLOCK) as usize;
+            if c[k] >= self.dims[k] {
+                return None;
+            }
+            l[k] = (d % BLOCK) as usize;
+        }
+        Some((self.block_at(c), local(l[0], l[1], l[2])))
+    }
+
+    /// The value at voxel `ijk` (±background in tiles, +background beyond
+    /// the grid).
+    #[inline]
+    pub fn value(&self, ijk: [i32; 3]) -> f32 {
+        match self.locate(ijk) {
+            None => self.background,
+            Some((b, l)) => self.value_in(b, l),
+        }
+    }
+
+    #[inline]
+    pub(crate) fn value_in(&self, b: usize, l: usize) -> f32 {
+        match self.blocks[b] {
+            OUT => self.background,
+            IN => -self.background,
+            leaf => self.values[leaf as usize * 512 + l],
+        }
+    }
+
+    /// Whether voxel `ijk` is inside (value < 0).
+    #[inline]
+    pub fn inside(&self, ijk: [i32; 3]) -> bool {
+        self.value(ijk) < 0.0
+    }
+
+    /// Sets voxel `ijk` to `value` (turning its tile into a leaf if need
+    /// be) and records the change, to be written back `active` or not.
+    ///
+    /// # Panics
+    /// On a voxel beyond the grid or in its margin (the mesher never writes
+    /// there), or a non-finite value.
+    pub(crate) fn set(&mut self, ijk: [i32; 3], value: f32, active: bool) {
+        assert!(value.is_finite(), "non-finite value {value} at {ijk:?}");
+        let (b, l) = self.locate(ijk).expect("a voxel inside the field");
+        let leaf = self.materialise(b);
+        self.values[leaf * 512 + l] = value;
+        self.changes.push((ijk, value, active));
+    }
+
+    /// Makes block `b` a leaf (a tile becomes 512 equal values); returns its
+    /// leaf index.
+    pub(crate) fn materialise(&mut self, b: usize) -> usize {
+        match self.blocks[b] {
+            code @ (OUT | IN) => {
+                let v = if code == IN {
+                    -self.background
+                } else {
+                    self.background
+                };
+                let leaf = self.values.len() / 512;
+                self.values.extend(std::iter::repeat_n(v, 512));
+                self.blocks[b] = leaf as u32;
+                leaf
+            }
+            leaf => leaf as usize,
+        }
+    }
+
+    /// Whether cells (2×2×2 voxels) with their lowest voxel in block `c` can
+    /// see a sign change: one of the blocks `c + {0,1}³` is a leaf, or they
+    /// are tiles of different signs.
+    pub(crate) fn block_may_cross(&self, c: [usize; 3]) -> bool {
+        let mut seen_in = false;
+        let mut seen_out = false;
+        for d in 0..8 {
+            let n = [c[0] + (d & 1), c[1] + ((d >> 1) & 1), c[2] + ((d >> 2) & 1)];
+            if n[0] >= self.dims[0] || n[1] >= self.dims[1] || n[2] >= self.dims[2] {
+                seen_out = true;
+                continue;
+            }
+            match self.blocks[self.block_at(n)] {
+                OUT => seen_out = true,
+                IN => seen_in = true,
+                _ => return true,
+            }
+        }
+        seen_in && seen_out
+    }
+
+    /// Copies the 9×9×9 values at `block_origin(c) + [0, 9)³` into `out`
+    /// (x-major, `x * 81 + y * 9 + z`).
+    pub(crate) fn gather(&self, c: [usize; 3], out: &mut [f32; 729]) {
+        for d in 0..8 {
+            let dd = [d & 1, (d >> 1) & 1, (d >> 2) & 1];
+            let n = [c[0] + dd[0], c[1] + dd[1], c[2] + dd[2]];
+            let range = |k: usize| if dd[k] == 0 { 0..8usize } else { 0..1usize };
+            let code = if (0..3).any(|k| n[k] >= self.dims[k]) {
+                OUT
+            } else {
+                self.blocks[self.block_at(n)]
+            };
+            let off = dd.map(|v| v * 8);
+            match code {
+                OUT | IN => {
+                    let v = if code == IN {
+                        -self.background
+                    } else {
+                        self.background
+                    };
+                    for x in range(0) {
+                        for y in range(1) {
+                            for z in range(2) {
+                                out[(x + off[0]) * 81 + (y + off[1]) * 9 + z + off[2]] = v;
+                            }
+                        }
+                    }
+                }
+                leaf => {
+                    let vals = &self.values[leaf as usize * 512..leaf as usize * 512 + 512];
+                    for x in range(0) {
+                        for y in range(1) {
+                            for z in range(2) {
+                                out[(x + off[0]) * 81 + (y + off[1]) * 9 + z + off[2]] =
+                                    vals[local(x, y, z)];
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn dense_values_read_back_and_outside_is_background() {
+        let vals: Vec<f32> = (0..27).map(|i| i as f32 - 13.0).collect();
+        let f = Field::from_dense([-1, 5, 7], [3, 3, 3], &vals, 0.5, 3.0).unwrap();
+        let mut n = 0;
+        for x in -1..2 {
+            for y in 5..8 {
+                for z in 7..10 {
+                    assert_eq!(f.value([x, y, z]), vals[n]);
+                    n += 1;
+                }
+            }
+        }
+        assert_eq!(f.value([100, 0, 0]), 3.0);
+        assert_eq!(f.value([2, 5, 7]), 3.0);
+        assert!(f.inside([-1, 5, 7]) && !f.inside([0, 6, 8]));
+    }
+
+    #[test]
+    fn gather_matches_value() {
+        let vals: Vec<f32> = (0..20 * 20 * 20).map(|i| (i % 7) as f32 - 3.0).collect();
+        let f = Field::from_dense([-5, -5, -5], [20, 20, 20], &vals, 1.0, 4.0).unwrap();
+        let mut g = [0.0; 729];
+        for b in 0..f.block_count() {
+            let c = f.block_coords(b);
+            f.gather(c, &mut g);
+            let o = f.block_origin(c);
+            for x in 0..9 {
+                for y in 0..9 {
+                    for z in 0..9 {
+                        let ijk = [o[0] + x as i32, o[1] + y as i32, o[2] + z as i32];
+                        assert_eq!(g[x * 81 + y * 9 + z], f.value(ijk), "{ijk:?}");
+                    }
+                }
+            }
+        }
+    }
+}
