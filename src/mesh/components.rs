@@ -1,0 +1,332 @@
+//! 6-connected components of the inside and outside voxels of a [`Field`],
+//! and the cleaning built on them: dust bodies removed, cavities filled.
+//!
+//! Components are labelled per leaf block (a union-find on 512 voxels, in
+//! parallel), a tile block counting as one node of 512 voxels; then the
+//! nodes on the two sides of every block face are joined in one global
+//! union-find. Components are numbered in block order of their first node:
+//! the same field always gives the same numbering.
+//!
+//! On a well-composed set (see [`super::wellcomposed`]) a 6-component is also
+//! a 26-component, for the inside and for the outside: no voxel of another
+//! component of the same kind is among its 26 neighbours. So removing an
+//! inside component (or filling an outside one) changes every 2×2×2 cell
+//! either not at all or from mixed to uniform — all the cell's voxels of
+//! that kind belong to the component, being 26-adjacent to each other — and
+//! the set stays well-composed.
+
+use rayon::prelude::*;
+
+use super::field::{BLOCK, Field, IN, OUT, local};
+
+/// One connected component.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Component {
+    /// Inside (solid) or outside (air).
+    pub inside: bool,
+    /// Voxels in it.
+    pub voxels: u64,
+}
+
+/// A labelling of a field's voxels.
+pub struct Labels {
+    node_base: Vec<u32>,
+    /// Per leaf: each voxel's node, relative to its block's base.
+    local: Vec<u16>,
+    comp_of_node: Vec<u32>,
+    /// The components, in block order of their first voxel.
+    pub components: Vec<Component>,
+}
+
+impl Labels {
+    /// The component of voxel `l` of block `b`.
+    fn component(&self, field: &Field, b: usize, l: usize) -> u32 {
+        let node = match field.blocks[b] {
+            OUT | IN => self.node_base[b],
+            leaf => self.node_base[b] + u32::from(self.local[leaf as usize * 512 + l]),
+        };
+        self.comp_of_node[node as usize]
+    }
+
+    /// The component of the margin: the exterior.
+    pub fn exterior(&self, field: &Field) -> u32 {
+        self.component(field, 0, 0)
+    }
+}
+
+/// Per voxel its local label; per label (inside, voxel count).
+type LeafLabels = (Vec<u16>, Vec<(bool, u32)>);
+
+/// Index coordinates of voxel `l` of the block whose voxel 0 is at `o`.
+fn voxel_at(o: [i32; 3], l: usize) -> [i32; 3] {
+    [
+        o[0] + (l >> 6) as i32,
+        o[1] + ((l >> 3) & 7) as i32,
+        o[2] + (l & 7) as i32,
+    ]
+}
+
+fn find(parent: &mut [u32], mut x: u32) -> u32 {
+    while parent[x as usize] != x {
+        parent[x as usize] = parent[parent[x as usize] as usize];
+        x = parent[x as usize];
+    }
+    x
+}
+
+fn union(parent: &mut [u32], a: u32, b: u32) {
+    let (ra, rb) = (find(parent, a), find(parent, b));
+    if ra != rb {
+        // The smaller root wins: the result does not depend on the order.
+        let (lo, hi) = (ra.min(rb), ra.max(rb));
+        parent[hi as usize] = lo;
+    }
+}
+
+/// Local labels of one leaf: per voxel its label, and per label (inside,
+/// voxel count), labels numbered in voxel order.
+fn label_leaf(vals: &[f32]) -> LeafLabels {
+    let mut parent: Vec<u32> = (0..512).collect();
+    for x in 0..8 {
+        for y in 0..8 {
+            for z in 0..8 {
+                let i = local(x, y, z);
+                let s = vals[i] < 0.0;
+                if x > 0 && (vals[i - 64] < 0.0) == s {
+                    union(&mut parent, i as u32, (i - 64) as u32);
+                }
+                if y > 0 && (vals[i - 8] < 0.0) == s {
+                    union(&mut parent, i as u32, (i - 8) as u32);
+                }
+                if z > 0 && (vals[i - 1] < 0.0) == s {
+                    union(&mut parent, i as u32, (i - 1) as u32);
+                }
+            }
+        }
+    }
+    let mut label_of_root = [u16::MAX; 512];
+    let mut labels = vec![0u16; 512];
+    let mut info: Vec<(bool, u32)> = Vec::new();
+    for i in 0..512 {
+        let r = find(&mut parent, i as u32) as usize;
+        if label_of_root[r] == u16::MAX {
+            label_of_root[r] = info.len() as u16;
+            info.push((vals[i] < 0.0, 0));
+        }
+        let l = label_of_root[r];
+        labels[i] = l;
+        info[l as usize].1 += 1;
+    }
+    (labels, info)
+}
+
+/// Labels the 6-connected components of inside and of outside voxels.
+pub fn label(field: &Field) -> Labels {
+    let nb = field.block_count();
+    let leaves = field.values.len() / 512;
+    let per_leaf: Vec<LeafLabels> = (0..leaves)
+        .into_par_iter()
+        .map(|leaf| label_leaf(&field.values[leaf * 512..leaf * 512 + 512]))
+        .collect();
+    let mut node_base = Vec::with_capacity(nb);
+    let mut node_inside: Vec<bool> = Vec::new();
+    let mut node_voxels: Vec<u32> = Vec::new();
+    for &code in &field.blocks {
+        node_base.push(node_inside.len() as u32);
+        match code {
+            OUT | IN => {
+                node_inside.push(code == IN);
+                node_voxels.push(512);
+            }
+            leaf => {
+                for &(inside, n) in &per_leaf[leaf as usize].1 {
+                    node_inside.push(inside);
+                    node_voxels.push(n);
+                }
+            }
+        }
+    }
+    let mut local_labels = vec![0u16; leaves * 512];
+    for (leaf, (l, _)) in per_leaf.iter().enumerate() {
+        local_labels[leaf * 512..leaf * 512 + 512].copy_from_slice(l);
+    }
+    let node_of = |b: usize, l: usize| -> u32 {
+        match field.blocks[b] {
+            OUT | IN => node_base[b],
+            leaf => node_base[b] + u32::from(local_labels[leaf as usize * 512 + l]),
+        }
+    };
+    // Joins across block faces, gathered in parallel, applied in order.
+    let pairs: Vec<Vec<(u32, u32)>> = (0..nb)
+        .into_par_iter()
+        .map(|b| {
+            let c = field.block_coords(b);
+            let mut out = Vec::new();
+            for k in 0..3 {
+                if c[k] + 1 >= field.dims[k] {
+                    continue;
+                }
+                let mut cn = c;
+                cn[k] += 1;
+                let n = field.block_at(cn);
+                let (ca, cb) = (field.blocks[b], field.blocks[n]);
+                if (ca == OUT || ca == IN) && (cb == OUT || cb == IN) {
+                    if ca == cb {
+                        out.push((node_base[b], node_base[n]));
+                    }
+                    continue;
+                }
+                for u in 0..8 {
+                    for v in 0..8 {
+                        let (mut pa, mut pb) = ([0usize; 3], [0usize; 3]);
+                        let (ku, kv) = ((k + 1) % 3, (k + 2) % 3);
+                        pa[k] = BLOCK as usize - 1;
+                        pb[k] = 0;
+                        pa[ku] = u;
+                        pb[ku] = u;
+                        pa[kv] = v;
+                        pb[kv] = v;
+                        let (la, lb) = (local(pa[0], pa[1], pa[2]), local(pb[0], pb[1], pb[2]));
+                        let (na, nn) = (node_of(b, la), node_of(n, lb));
+                        if node_inside[na as usize] == node_inside[nn as usize] {
+                            out.push((na, nn));
+                        }
+                    }
+                }
+            }
+            out.sort_unstable();
+            out.dedup();
+            out
+        })
+        .collect();
+    let mut parent: Vec<u32> = (0..node_inside.len() as u32).collect();
+    for list in &pairs {
+        for &(a, b) in list {
+            union(&mut parent, a, b);
+        }
+    }
+    let mut comp_of_root = vec![u32::MAX; parent.len()];
+    let mut comp_of_node = vec![0u32; parent.len()];
+    let mut components: Vec<Component> = Vec::new();
+    for node in 0..parent.len() {
+        let r = find(&mut parent, node as u32) as usize;
+        if comp_of_root[r] == u32::MAX {
+            comp_of_root[r] = components.len() as u32;
+            components.push(Component {
+                inside: node_inside[node],
+                voxels: 0,
+            });
+        }
+        let c = comp_of_root[r];
+        comp_of_node[node] = c;
+        components[c as usize].voxels += u64::from(node_voxels[node]);
+    }
+    Labels {
+        node_base,
+        local: local_labels,
+        comp_of_node,
+        components,
+    }
+}
+
+/// Turns every voxel of the components marked in `flip` to the other side
+/// (value ∓background, recorded inactive); returns how many voxels changed.
+pub fn flip_components(field: &mut Field, labels: &Labels, flip: &[bool]) -> u64 {
+    let bg = field.background;
+    let mut changed = 0;
+    for b in 0..field.block_count() {
+        let o = field.block_origin(field.block_coords(b));
+        match field.blocks[b] {
+            code @ (OUT | IN) => {
+                if flip[labels.component(field, b, 0) as usize] {
+                    let (new, v) = if code == IN { (OUT, bg) } else { (IN, -bg) };
+                    field.blocks[b] = new;
+                    for l in 0..512 {
+                        let ijk = voxel_at(o, l);
+                        field.changes.push((ijk, v, false));
+                    }
+                    changed += 512;
+                }
+            }
+            leaf => {
+                for l in 0..512 {
+                    if flip[labels.component(field, b, l) as usize] {
+                        let i = leaf as usize * 512 + l;
+                        let v = if field.values[i] < 0.0 { bg } else { -bg };
+                        field.values[i] = v;
+                        let ijk = voxel_at(o, l);
+                        field.changes.push((ijk, v, false));
+                        changed += 1;
+                    }
+                }
+            }
+        }
+    }
+    changed
+}
+
+/// What [`clean`] did, in voxels.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Cleaned {
+    /// Voxels of each body kept, in block order.
+    pub bodies: Vec<u64>,
+    /// Voxels of each dust body removed.
+    pub dust: Vec<u64>,
+    /// Voxels of each cavity filled.
+    pub filled: Vec<u64>,
+    /// Voxels of each cavity kept.
+    pub cavities: Vec<u64>,
+}
+
+/// Removes inside components under `floor_voxels` voxels, then fills every
+/// cavity (an outside component other than the exterior) — or, with
+/// `keep_cavities`, only those under `floor_voxels`. Expects a well-composed
+/// field, and keeps it so.
+pub fn clean(field: &mut Field, floor_voxels: f64, keep_cavities: bool) -> Cleaned {
+    let mut out = Cleaned::default();
+    let mut labels = label(field);
+    let small = |c: &Component| (c.voxels as f64) < floor_voxels;
+    let dust: Vec<bool> = labels
+        .components
+        .iter()
+        .map(|c| c.inside && small(c))
+        .collect();
+    if dust.iter().any(|&d| d) {
+        out.dust = labels
+            .components
+            .iter()
+            .zip(&dust)
+            .filter(|(_, d)| **d)
+            .map(|(c, _)| c.voxels)
+            .collect();
+        flip_components(field, &labels, &dust);
+        labels = label(field);
+    }
+    let exterior = labels.exterior(field) as usize;
+    let fill: Vec<bool> = labels
+        .components
+        .iter()
+        .enumerate()
+        .map(|(i, c)| !c.inside && i != exterior && (!keep_cavities || small(c)))
+        .collect();
+    if fill.iter().any(|&f| f) {
+        out.filled = labels
+            .components
+            .iter()
+            .zip(&fill)
+            .filter(|(_, f)| **f)
+            .map(|(c, _)| c.voxels)
+            .collect();
+        flip_components(field, &labels, &fill);
+        labels = label(field);
+    }
+    let exterior = labels.exterior(field) as usize;
+    for (i, c) in labels.components.iter().enumerate() {
+        if c.inside {
+            out.bodies.push(c.voxels);
+        } else if i != exterior {
+            out.cavities.push(c.voxels);
+        }
+    }
+    out
+}
