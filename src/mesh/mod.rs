@@ -4,13 +4,21 @@
 //! [`TriMesh::from_level_set`] turns OpenVDB's inward-wound quads into outward
 //! triangles; on a closed level set at adaptivity 0 the result is closed and
 //! 2-manifold, and [`check::check`] verifies that instead of assuming it.
+//! [`solid::mesh_clean`] is the mesher with a guarantee: repaired into a
+//! well-composed set, cleaned of dust and cavities, meshed with surface nets;
+//! closed and 2-manifold whatever the level set holds.
 
 pub mod bins;
 pub mod check;
+pub mod components;
 pub mod export;
+pub mod field;
 pub mod formats;
 pub mod intersect;
+pub mod nets;
+pub mod solid;
 pub mod thickness;
+pub mod wellcomposed;
 
 use crate::error::Result;
 use crate::vdb::LevelSet;

@@ -1,0 +1,444 @@
+//! The guaranteed mesher (`mesh::solid`): exhaustive cell configurations,
+//! seeded random fields, analytic level sets, dust and cavities.
+//!
+//! Every mesh is checked the same way ([`assert_guarantees`]): printable (or
+//! empty when nothing is inside), unchanged by welding, every shell's Euler
+//! characteristic 2 - 2g with g >= 0, every vertex strictly inside a cell,
+//! and the report's bodies and cavities are the mesh's positive and negative
+//! shells.
+
+mod common;
+
+use futurist::mesh::TriMesh;
+use futurist::mesh::check::{check, vertex_shells};
+use futurist::mesh::field::Field;
+use futurist::mesh::solid::{CleanReport, CleanSettings, mesh_clean, mesh_field};
+use futurist::mesh::wellcomposed::critical_cells;
+use futurist::vdb::LevelSet;
+
+/// SplitMix64.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [0, 1).
+    fn unit(&mut self) -> f32 {
+        (self.next() >> 40) as f32 / (1u64 << 24) as f32
+    }
+}
+
+fn floor0() -> CleanSettings {
+    CleanSettings {
+        floor_mm3: 0.0,
+        keep_cavities: false,
+    }
+}
+
+/// Asserts everything the mesher promises about `mesh` made from `field`.
+fn assert_guarantees(what: &str, mesh: &TriMesh, field: &Field, report: &CleanReport) {
+    assert!(
+        critical_cells(field).is_empty(),
+        "{what}: critical cells left"
+    );
+    if report.bodies == 0 {
+        assert!(
+            mesh.triangles.is_empty(),
+            "{what}: triangles with nothing inside"
+        );
+        return;
+    }
+    let r = check(mesh);
+    assert!(r.printable(), "{what}: {:?}", r.failure());
+    assert_eq!(r.bodies, report.bodies, "{what}: bodies");
+    assert_eq!(r.cavities, report.cavities_kept, "{what}: cavities");
+    assert_eq!(
+        r.shells,
+        report.bodies + report.cavities_kept,
+        "{what}: shells"
+    );
+    let w = TriMesh::welded(&mesh.positions, &mesh.triangles);
+    assert_eq!(
+        (w.positions.len(), w.triangles.len()),
+        (mesh.positions.len(), mesh.triangles.len()),
+        "{what}: welding changed the mesh"
+    );
+    // Euler characteristic per shell: V - E + F = 2 - 2g, E = 3F / 2.
+    let (shells, of_vertex) = vertex_shells(mesh);
+    let mut v = vec![0i64; shells.len()];
+    for &s in &of_vertex {
+        v[s as usize] += 1;
+    }
+    for (i, s) in shells.iter().enumerate() {
+        let f = s.triangles as i64;
+        assert_eq!(f % 2, 0, "{what}: odd face count");
+        let chi = v[i] - 3 * f / 2 + f;
+        assert!(chi <= 2 && chi % 2 == 0, "{what}: shell {i} has χ = {chi}");
+    }
+    // Every vertex strictly inside a cell (clamped to [0.02, 0.98]).
+    let vs = field.voxel_size();
+    for p in &mesh.positions {
+        for &c in p {
+            let f = (f64::from(c) / vs).rem_euclid(1.0);
+            assert!(
+                (0.015..=0.985).contains(&f),
+                "{what}: vertex {p:?} on a cell boundary"
+            );
+        }
+    }
+}
+
+/// Meshes dense values (x-major) with floor 0 and checks the guarantees.
+fn run_dense(what: &str, dims: [usize; 3], values: &[f32], voxel: f64) -> (TriMesh, CleanReport) {
+    let mut field = Field::from_dense([0, 0, 0], dims, values, voxel, 3.0 * voxel as f32).unwrap();
+    let (mesh, report) = mesh_field(&mut field, &floor0());
+    assert_guarantees(what, &mesh, &field, &report);
+    (mesh, report)
+}
+
+/// Inside/outside values for a bit pattern, with magnitudes from `rng`
+/// (`None`: all ±1; outside values may be exactly 0).
+fn pattern(bits: u32, n: usize, rng: &mut Option<Rng>) -> Vec<f32> {
+    (0..n)
+        .map(|i| {
+            let inside = (bits >> i) & 1 == 1;
+            let mag = match rng {
+                None => 1.0,
+                Some(r) => {
+                    let u = r.unit();
+                    if !inside && u < 0.15 { 0.0 } else { 0.001 + u }
+                }
+            };
+            if inside { -mag } else { mag }
+        })
+        .collect()
+}
+
+#[test]
+fn all_256_configurations_of_one_cell() {
+    for m in 0..256u32 {
+        for seed in [None, Some(1), Some(2), Some(3)] {
+            let mut rng = seed.map(Rng);
+            let vals = pattern(m, 8, &mut rng);
+            let (_, r) = run_dense(&format!("cell {m:08b} {seed:?}"), [2, 2, 2], &vals, 1.0);
+            assert_eq!(r.bodies, usize::from(m != 0), "cell {m:08b}");
+        }
+    }
+}
+
+#[test]
+fn all_4096_configurations_of_two_adjacent_cells() {
+    for m in 0..4096u32 {
+        for seed in [None, Some(u64::from(m) + 7)] {
+            let mut rng = seed.map(Rng);
+            let vals = pattern(m, 12, &mut rng);
+            for dims in [[2, 2, 3], [3, 2, 2]] {
+                run_dense(
+                    &format!("cells {m:012b} {dims:?} {seed:?}"),
+                    dims,
+                    &vals,
+                    0.5,
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn seeded_random_fields() {
+    let mut rng = Rng(2024);
+    for case in 0..3000 {
+        let n = 6 + (rng.next() % 5) as usize;
+        let dims = [
+            n,
+            6 + (rng.next() % 5) as usize,
+            6 + (rng.next() % 5) as usize,
+        ];
+        let len = dims[0] * dims[1] * dims[2];
+        let kind = case % 3;
+        let vals: Vec<f32> = match kind {
+            // White noise, biased so that some grids are mostly inside.
+            0 => {
+                let bias = rng.unit() - 0.5;
+                (0..len).map(|_| rng.unit() - 0.5 + bias).collect()
+            }
+            // Unions of random balls (some tiny, some touching).
+            1 => {
+                let balls: Vec<([f32; 3], f32)> = (0..1 + rng.next() % 5)
+                    .map(|_| {
+                        (
+                            [0, 1, 2].map(|k| rng.unit() * dims[k] as f32),
+                            0.3 + rng.unit() * 3.0,
+                        )
+                    })
+                    .collect();
+                (0..len)
+                    .map(|i| {
+                        let p = [
+                            i / (dims[1] * dims[2]),
+                            (i / dims[2]) % dims[1],
+                            i % dims[2],
+                        ]
+                        .map(|c| c as f32);
+                        balls
+                            .iter()
+                            .map(|(c, r)| {
+                                ((p[0] - c[0]).powi(2)
+                                    + (p[1] - c[1]).powi(2)
+                                    + (p[2] - c[2]).powi(2))
+                                .sqrt()
+                                    - r
+                            })
+                            .fold(f32::INFINITY, f32::min)
+                    })
+                    .collect()
+            }
+            // Checkerboards of period 1 or 2, with a random hole pattern.
+            _ => {
+                let period = 1 + (rng.next() % 2) as usize;
+                (0..len)
+                    .map(|i| {
+                        let p = [
+                            i / (dims[1] * dims[2]),
+                            (i / dims[2]) % dims[1],
+                            i % dims[2],
+                        ];
+                        let on = (p[0] / period + p[1] / period + p[2] / period).is_multiple_of(2);
+                        if on && rng.unit() < 0.9 { -0.5 } else { 0.5 }
+                    })
+                    .collect()
+            }
+        };
+        let voxel = [1.0, 0.25, 0.1][case % 3];
+        run_dense(
+            &format!("random case {case} kind {kind} dims {dims:?}"),
+            dims,
+            &vals,
+            voxel,
+        );
+    }
+}
+
+#[test]
+fn same_field_same_bytes() {
+    let mut rng = Rng(5);
+    let dims = [30, 20, 25];
+    let vals: Vec<f32> = (0..dims.iter().product::<usize>())
+        .map(|_| rng.unit() - 0.45)
+        .collect();
+    let (a, ra) = run_dense("noise a", dims, &vals, 0.5);
+    let (b, rb) = run_dense("noise b", dims, &vals, 0.5);
+    assert_eq!(a, b);
+    assert_eq!((ra.flips, ra.bodies), (rb.flips, rb.bodies));
+}
+
+fn ball(r: f64) -> f64 {
+    4.0 / 3.0 * std::f64::consts::PI * r.powi(3)
+}
+
+/// A closed torus about the z axis, centred at `c`, in the plane of axes
+/// (`a`, `b`) with the tube along the remaining one.
+fn torus(c: [f32; 3], big: f32, small: f32, swap_yz: bool) -> (Vec<f32>, Vec<u32>) {
+    let (nu, nv) = (96u32, 48u32);
+    let mut pts = Vec::new();
+    for i in 0..nu {
+        let u = i as f32 / nu as f32 * std::f32::consts::TAU;
+        for j in 0..nv {
+            let v = j as f32 / nv as f32 * std::f32::consts::TAU;
+            let (x, y, z) = (
+                (big + small * v.cos()) * u.cos(),
+                (big + small * v.cos()) * u.sin(),
+                small * v.sin(),
+            );
+            let (y, z) = if swap_yz { (z, y) } else { (y, z) };
+            pts.extend_from_slice(&[c[0] + x, c[1] + y, c[2] + z]);
+        }
+    }
+    let mut tris = Vec::new();
+    let id = |i: u32, j: u32| (i % nu) * nv + (j % nv);
+    for i in 0..nu {
+        for j in 0..nv {
+            let (a, b, c2, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+            tris.extend_from_slice(&[a, b, c2, a, c2, d]);
+        }
+    }
+    (pts, tris)
+}
+
+fn mesh_ls(what: &str, ls: &mut LevelSet, s: &CleanSettings) -> (TriMesh, CleanReport) {
+    let (mesh, report) = mesh_clean(ls, s).unwrap();
+    let field = Field::from_level_set(ls).unwrap();
+    assert_guarantees(what, &mesh, &field, &report);
+    assert_eq!(
+        futurist::mesh::intersect::self_intersections(&mesh, 1000),
+        0,
+        "{what}: self-intersections"
+    );
+    // The level set now holds what was meshed: meshing it again changes nothing.
+    let mut again = ls.try_clone().unwrap();
+    let (mesh2, report2) = mesh_clean(&mut again, s).unwrap();
+    assert_eq!(
+        (report2.flips, report2.dust_removed, report2.cavities_filled),
+        (0, 0, 0),
+        "{what}: written back"
+    );
+    assert_eq!(mesh2, mesh, "{what}: remeshing the written-back level set");
+    (mesh, report)
+}
+
+#[test]
+fn a_sphere_has_its_volume() {
+    let r = 20.0f32;
+    let mut ls = LevelSet::from_spheres(&[[1.3, -2.1, 0.7]], &[r], 0.5, 3.0).unwrap();
+    let vdb = ls.volume().unwrap();
+    let (mesh, report) = mesh_ls("sphere", &mut ls, &CleanSettings::default());
+    assert_eq!(
+        (report.bodies, report.flips, report.dust_removed),
+        (1, 0, 0)
+    );
+    let v = mesh.signed_volume();
+    let exact = ball(f64::from(r));
+    assert!((v - exact).abs() / exact < 0.01, "{v} vs {exact}");
+    assert!((v - vdb).abs() / vdb < 0.01, "{v} vs OpenVDB {vdb}");
+}
+
+#[test]
+fn two_spheres_touching_at_a_point() {
+    let r = 6.0f32;
+    // Touching at the origin, which is a voxel centre, an edge and a corner.
+    for (d, voxel) in [
+        ([1.0f32, 0.0, 0.0], 0.5),
+        ([1.0, 1.0, 0.0], 0.5),
+        ([1.0, 1.0, 1.0], 0.37),
+    ] {
+        let n = (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt();
+        let c = d.map(|v| v / n * r);
+        let mut ls = LevelSet::from_spheres(&[c, c.map(|v| -v)], &[r, r], voxel, 3.0).unwrap();
+        let (mesh, report) = mesh_ls(&format!("touching along {d:?}"), &mut ls, &floor0());
+        let v = mesh.signed_volume();
+        let exact = 2.0 * ball(f64::from(r));
+        assert!((v - exact).abs() / exact < 0.03, "{d:?}: {v} vs {exact}");
+        assert!(report.bodies <= 2);
+    }
+}
+
+#[test]
+fn two_overlapping_tori_and_a_csg_difference() {
+    let (p1, t1) = torus([0.0, 0.0, 0.0], 10.0, 3.0, false);
+    let join = |p2: &[f32], t2: &[u32]| {
+        let mut pts = p1.clone();
+        let off = (p1.len() / 3) as u32;
+        pts.extend_from_slice(p2);
+        let mut tris = t1.clone();
+        tris.extend(t2.iter().map(|i| i + off));
+        (pts, tris)
+    };
+    // One-pass rasterisations: two coplanar tori crossing twice (one body),
+    // and two linked like a chain (two bodies, close but apart).
+    for (what, c, swap, bodies) in [
+        ("crossing tori", [12.0f32, 0.0, 0.0], false, 1usize),
+        ("linked tori", [10.0, 0.0, 0.0], true, 2),
+    ] {
+        let (p2, t2) = torus(c, 10.0, 3.0, swap);
+        let (pts, tris) = join(&p2, &t2);
+        let mut ls = LevelSet::from_mesh(&pts, &tris, 0.4, 3.0).unwrap();
+        let (mesh, report) = mesh_ls(what, &mut ls, &floor0());
+        assert_eq!(report.bodies, bodies, "{what}");
+        assert_eq!(check(&mesh).shells, bodies, "{what}");
+    }
+    // CSG: a box minus a torus, a sphere minus a smaller offset sphere.
+    let (cp, ct) = {
+        let s = futurist::synth::Shape::cuboid([14.0, 14.0, 2.0]);
+        (
+            s.positions.into_iter().flatten().collect::<Vec<f32>>(),
+            s.indices,
+        )
+    };
+    let mut a = LevelSet::from_mesh(&cp, &ct, 0.4, 3.0).unwrap();
+    a.csg_difference(LevelSet::from_mesh(&p1, &t1, 0.4, 3.0).unwrap())
+        .unwrap();
+    mesh_ls("box minus torus", &mut a, &floor0());
+    let mut b = LevelSet::from_spheres(&[[0.0; 3]], &[8.0], 0.4, 3.0).unwrap();
+    b.csg_difference(LevelSet::from_spheres(&[[7.9, 0.0, 0.0]], &[4.0], 0.4, 3.0).unwrap())
+        .unwrap();
+    mesh_ls("sphere minus sphere", &mut b, &floor0());
+}
+
+#[test]
+fn dust_is_removed_and_reported() {
+    let mut ls =
+        LevelSet::from_spheres(&[[0.0; 3], [30.0, 0.0, 0.0]], &[10.0, 0.8], 0.25, 3.0).unwrap();
+    let s = CleanSettings {
+        floor_mm3: 10.0,
+        keep_cavities: false,
+    };
+    let (mesh, report) = mesh_ls("sphere and dust", &mut ls, &s);
+    assert_eq!((report.bodies, report.dust_removed), (1, 1));
+    let dust = ball(0.8);
+    assert!(
+        (report.dust_volume - dust).abs() < 0.5 * dust,
+        "{}",
+        report.dust_volume
+    );
+    assert!(mesh.bounds().1[0] < 11.0, "the dust is gone from the mesh");
+    // With floor 0 it stays.
+    let mut ls =
+        LevelSet::from_spheres(&[[0.0; 3], [30.0, 0.0, 0.0]], &[10.0, 0.8], 0.25, 3.0).unwrap();
+    let (_, report) = mesh_ls("sphere and kept dust", &mut ls, &floor0());
+    assert_eq!((report.bodies, report.dust_removed), (2, 0));
+}
+
+#[test]
+fn a_hollow_sphere_is_filled_unless_cavities_are_kept() {
+    let hollow = || {
+        let mut ls = LevelSet::from_spheres(&[[0.0; 3]], &[12.0], 0.3, 3.0).unwrap();
+        ls.csg_difference(LevelSet::from_spheres(&[[0.0; 3]], &[8.0], 0.3, 3.0).unwrap())
+            .unwrap();
+        ls
+    };
+    let (filled, report) = mesh_ls("hollow, filled", &mut hollow(), &CleanSettings::default());
+    assert_eq!(
+        (report.bodies, report.cavities_filled, report.cavities_kept),
+        (1, 1, 0)
+    );
+    let cavity = ball(8.0);
+    assert!((report.cavities_filled_volume - cavity).abs() < 0.05 * cavity);
+    assert!((filled.signed_volume() - ball(12.0)).abs() < 0.02 * ball(12.0));
+    let keep = CleanSettings {
+        keep_cavities: true,
+        ..Default::default()
+    };
+    let (kept, report) = mesh_ls("hollow, kept", &mut hollow(), &keep);
+    assert_eq!(
+        (report.bodies, report.cavities_filled, report.cavities_kept),
+        (1, 0, 1)
+    );
+    assert_eq!(check(&kept).cavities, 1);
+    let shell = ball(12.0) - ball(8.0);
+    assert!((kept.signed_volume() - shell).abs() < 0.03 * shell);
+    // A cavity under the floor is filled even when cavities are kept.
+    let floor = CleanSettings {
+        keep_cavities: true,
+        floor_mm3: 3000.0, // cavity about 2145, body about 5094
+    };
+    let (_, report) = mesh_ls("hollow, small cavity", &mut hollow(), &floor);
+    assert_eq!(
+        (report.bodies, report.cavities_filled, report.cavities_kept),
+        (1, 1, 0)
+    );
+    // A floor above the body's volume removes everything.
+    let mut ls = hollow();
+    let all = CleanSettings {
+        floor_mm3: 1e5,
+        ..Default::default()
+    };
+    let (mesh, report) = mesh_clean(&mut ls, &all).unwrap();
+    assert_eq!(
+        (report.bodies, report.dust_removed, mesh.triangles.len()),
+        (0, 1, 0)
+    );
+}
