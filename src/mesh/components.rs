@@ -54,9 +54,6 @@ impl Labels {
     }
 }
 
-/// Per voxel its local label; per label (inside, voxel count).
-type LeafLabels = (Vec<u16>, Vec<(bool, u32)>);
-
 /// Index coordinates of voxel `l` of the block whose voxel 0 is at `o`.
 fn voxel_at(o: [i32; 3], l: usize) -> [i32; 3] {
     [
@@ -83,50 +80,72 @@ fn union(parent: &mut [u32], a: u32, b: u32) {
     }
 }
 
-/// Local labels of one leaf: per voxel its label, and per label (inside,
-/// voxel count), labels numbered in voxel order.
-fn label_leaf(vals: &[f32]) -> LeafLabels {
-    let mut parent: Vec<u32> = (0..512).collect();
-    for x in 0..8 {
-        for y in 0..8 {
-            for z in 0..8 {
-                let i = local(x, y, z);
-                let s = vals[i] < 0.0;
-                if x > 0 && (vals[i - 64] < 0.0) == s {
-                    union(&mut parent, i as u32, (i - 64) as u32);
+/// Local labels of one leaf into `labels` (numbered in voxel order, by a
+/// flood fill); returns per label (inside, voxel count).
+fn label_leaf(vals: &[f32], labels: &mut [u16]) -> Vec<(bool, u32)> {
+    let first = vals[0] < 0.0;
+    if vals.iter().all(|&v| (v < 0.0) == first) {
+        labels.fill(0);
+        return vec![(first, 512)];
+    }
+    labels.fill(u16::MAX);
+    let mut info: Vec<(bool, u32)> = Vec::new();
+    let mut stack = [0u16; 512];
+    for seed in 0..512 {
+        if labels[seed] != u16::MAX {
+            continue;
+        }
+        let l = info.len() as u16;
+        let sign = vals[seed] < 0.0;
+        let mut count = 0;
+        labels[seed] = l;
+        stack[0] = seed as u16;
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let i = stack[top] as usize;
+            count += 1;
+            let (x, y, z) = (i >> 6, (i >> 3) & 7, i & 7);
+            let mut visit = |n: usize| {
+                if labels[n] == u16::MAX && (vals[n] < 0.0) == sign {
+                    labels[n] = l;
+                    stack[top] = n as u16;
+                    top += 1;
                 }
-                if y > 0 && (vals[i - 8] < 0.0) == s {
-                    union(&mut parent, i as u32, (i - 8) as u32);
-                }
-                if z > 0 && (vals[i - 1] < 0.0) == s {
-                    union(&mut parent, i as u32, (i - 1) as u32);
-                }
+            };
+            if x > 0 {
+                visit(i - 64);
+            }
+            if x < 7 {
+                visit(i + 64);
+            }
+            if y > 0 {
+                visit(i - 8);
+            }
+            if y < 7 {
+                visit(i + 8);
+            }
+            if z > 0 {
+                visit(i - 1);
+            }
+            if z < 7 {
+                visit(i + 1);
             }
         }
+        info.push((sign, count));
     }
-    let mut label_of_root = [u16::MAX; 512];
-    let mut labels = vec![0u16; 512];
-    let mut info: Vec<(bool, u32)> = Vec::new();
-    for i in 0..512 {
-        let r = find(&mut parent, i as u32) as usize;
-        if label_of_root[r] == u16::MAX {
-            label_of_root[r] = info.len() as u16;
-            info.push((vals[i] < 0.0, 0));
-        }
-        let l = label_of_root[r];
-        labels[i] = l;
-        info[l as usize].1 += 1;
-    }
-    (labels, info)
+    info
 }
 
 /// Labels the 6-connected components of inside and of outside voxels.
 pub fn label(field: &Field) -> Labels {
     let nb = field.block_count();
     let leaves = field.values.len() / 512;
-    let per_leaf: Vec<LeafLabels> = (0..leaves)
-        .into_par_iter()
-        .map(|leaf| label_leaf(&field.values[leaf * 512..leaf * 512 + 512]))
+    let mut local_labels = vec![0u16; leaves * 512];
+    let per_leaf: Vec<Vec<(bool, u32)>> = local_labels
+        .par_chunks_mut(512)
+        .enumerate()
+        .map(|(leaf, labels)| label_leaf(&field.values[leaf * 512..leaf * 512 + 512], labels))
         .collect();
     let mut node_base = Vec::with_capacity(nb);
     let mut node_inside: Vec<bool> = Vec::new();
@@ -139,16 +158,12 @@ pub fn label(field: &Field) -> Labels {
                 node_voxels.push(512);
             }
             leaf => {
-                for &(inside, n) in &per_leaf[leaf as usize].1 {
+                for &(inside, n) in &per_leaf[leaf as usize] {
                     node_inside.push(inside);
                     node_voxels.push(n);
                 }
             }
         }
-    }
-    let mut local_labels = vec![0u16; leaves * 512];
-    for (leaf, (l, _)) in per_leaf.iter().enumerate() {
-        local_labels[leaf * 512..leaf * 512 + 512].copy_from_slice(l);
     }
     let node_of = |b: usize, l: usize| -> u32 {
         match field.blocks[b] {
@@ -156,6 +171,7 @@ pub fn label(field: &Field) -> Labels {
             leaf => node_base[b] + u32::from(local_labels[leaf as usize * 512 + l]),
         }
     };
+    let total = node_inside.len() as u32;
     // Joins across block faces, gathered in parallel, applied in order.
     let pairs: Vec<Vec<(u32, u32)>> = (0..nb)
         .into_par_iter()
@@ -169,9 +185,13 @@ pub fn label(field: &Field) -> Labels {
                 let mut cn = c;
                 cn[k] += 1;
                 let n = field.block_at(cn);
-                let (ca, cb) = (field.blocks[b], field.blocks[n]);
-                if (ca == OUT || ca == IN) && (cb == OUT || cb == IN) {
-                    if ca == cb {
+                // Blocks of one node each (tiles, uniform leaves): one test.
+                let single = |b: usize| {
+                    let next = if b + 1 < nb { node_base[b + 1] } else { total };
+                    next - node_base[b] == 1
+                };
+                if single(b) && single(n) {
+                    if node_inside[node_base[b] as usize] == node_inside[node_base[n] as usize] {
                         out.push((node_base[b], node_base[n]));
                     }
                     continue;
@@ -188,14 +208,14 @@ pub fn label(field: &Field) -> Labels {
                         pb[kv] = v;
                         let (la, lb) = (local(pa[0], pa[1], pa[2]), local(pb[0], pb[1], pb[2]));
                         let (na, nn) = (node_of(b, la), node_of(n, lb));
-                        if node_inside[na as usize] == node_inside[nn as usize] {
+                        if node_inside[na as usize] == node_inside[nn as usize]
+                            && out.last() != Some(&(na, nn))
+                        {
                             out.push((na, nn));
                         }
                     }
                 }
             }
-            out.sort_unstable();
-            out.dedup();
             out
         })
         .collect();

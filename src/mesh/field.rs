@@ -388,6 +388,12 @@ impl Field {
     }
 }
 
+/// Whether the gathered values of [`Field::gather`] hold both signs.
+pub(crate) fn mixed(vals: &[f32; 729]) -> bool {
+    let first = vals[0] < 0.0;
+    vals.iter().any(|&v| (v < 0.0) != first)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

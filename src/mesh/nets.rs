@@ -25,7 +25,7 @@
 use rayon::prelude::*;
 
 use super::TriMesh;
-use super::field::{BLOCK, Field};
+use super::field::{BLOCK, Field, mixed};
 
 /// How far inside its cell (fraction of a voxel) a vertex is kept.
 pub const CLAMP: f64 = 0.02;
@@ -71,6 +71,9 @@ fn block_vertices(field: &Field, b: usize) -> BlockVerts {
     }
     let mut vals = [0.0f32; 729];
     field.gather(c, &mut vals);
+    if !mixed(&vals) {
+        return out;
+    }
     let o = field.block_origin(c);
     let vs = field.voxel_size();
     for x in 0..8 {
@@ -128,11 +131,13 @@ fn block_triangles(
     base: &[u32],
     positions: &[[f32; 3]],
 ) -> Vec<[u32; 3]> {
-    let mut tris = Vec::new();
-    let c = field.block_coords(b);
-    if !field.block_may_cross(c) {
+    let mut tris = Vec::with_capacity(2 * verts[b].positions.len() + 8);
+    // A sign-changing edge from a voxel p of this block gives the cell at p
+    // (in this block) a vertex: no vertex, no quad.
+    if verts[b].positions.is_empty() {
         return tris;
     }
+    let c = field.block_coords(b);
     let mut vals = [0.0f32; 729];
     field.gather(c, &mut vals);
     // The vertex of the cell at block-local coordinates q (each in -1..8).
@@ -155,7 +160,7 @@ fn block_triangles(
         let below = (word & ((1u64 << (li & 63)) - 1)).count_ones() as u16;
         base[nb] + u32::from(bv.before[li >> 6] + below)
     };
-    let p = |i: u32| glam::Vec3::from(positions[i as usize]).as_dvec3();
+    let p = |i: u32| glam::Vec3::from(positions[i as usize]);
     for x in 0..8i32 {
         for y in 0..8i32 {
             for z in 0..8i32 {
@@ -181,16 +186,21 @@ fn block_triangles(
                         quad.reverse(); // inside at p + e: normal along -axis
                     }
                     let [q0, q1, q2, q3] = quad.map(p);
-                    let agree = |a: glam::DVec3, b: glam::DVec3, c: glam::DVec3, d: glam::DVec3| {
+                    // Cosine between the two triangles' normals (f32 is
+                    // plenty to rank two splits; ties go to the shorter).
+                    let agree = |a: glam::Vec3, b: glam::Vec3, c: glam::Vec3, d: glam::Vec3| {
                         let n1 = (b - a).cross(c - a);
                         let n2 = (c - a).cross(d - a);
-                        n1.dot(n2) / (n1.length() * n2.length()).max(1e-300)
+                        n1.dot(n2)
+                            / (n1.length_squared() * n2.length_squared())
+                                .sqrt()
+                                .max(1e-30)
                     };
                     // Diagonal q0-q2 gives (q0 q1 q2) (q0 q2 q3); q1-q3 gives
                     // (q1 q2 q3) (q1 q3 q0).
                     let s02 = agree(q0, q1, q2, q3);
                     let s13 = agree(q1, q2, q3, q0);
-                    let use02 = if (s02 - s13).abs() > 1e-9 {
+                    let use02 = if (s02 - s13).abs() > 1e-5 {
                         s02 > s13
                     } else {
                         q0.distance_squared(q2) <= q1.distance_squared(q3)

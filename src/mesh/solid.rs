@@ -132,9 +132,10 @@ pub fn mesh_field(field: &mut Field, settings: &CleanSettings) -> (TriMesh, Clea
     report.body_volumes = vol(&cleaned.bodies);
     report.bodies = cleaned.bodies.len();
     report.dust_removed = cleaned.dust.len();
-    report.dust_volume = vol(&cleaned.dust).iter().sum();
+    let total = |v: &[u64]| v.iter().sum::<u64>() as f64 * cell;
+    report.dust_volume = total(&cleaned.dust);
     report.cavities_filled = cleaned.filled.len();
-    report.cavities_filled_volume = vol(&cleaned.filled).iter().sum();
+    report.cavities_filled_volume = total(&cleaned.filled);
     report.cavity_volumes = vol(&cleaned.cavities);
     report.cavities_kept = cleaned.cavities.len();
     report.timings.clean = t.elapsed().as_secs_f64();

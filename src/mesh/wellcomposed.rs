@@ -24,7 +24,7 @@
 
 use rayon::prelude::*;
 
-use super::field::Field;
+use super::field::{Field, mixed};
 
 /// Corner `c` of a cell is voxel `cell + (c & 1, (c >> 1) & 1, (c >> 2) & 1)`;
 /// bit `c` of a mask is set when that voxel is inside.
@@ -115,6 +115,9 @@ pub fn critical_cells(field: &Field) -> Vec<[i32; 3]> {
             }
             let mut g = [0.0f32; 729];
             field.gather(c, &mut g);
+            if !mixed(&g) {
+                return out;
+            }
             let o = field.block_origin(c);
             for x in 0..8 {
                 for y in 0..8 {
