@@ -134,9 +134,10 @@ fn main() {
             ls.active_voxel_count()
         );
         println!(
-            "  volumeToMesh   {t_vdb:.3} s  {} tris  printable {}  non-manifold edges {} vertices {}  shells {} (+{} -{})  self-intersections {}",
+            "  volumeToMesh   {t_vdb:.3} s  {} tris  printable {} ({})  non-manifold edges {} vertices {}  shells {} (+{} -{})  self-intersections {}",
             rv.triangles,
             rv.printable(),
+            rv.failure().unwrap_or_default(),
             rv.non_manifold_edges,
             rv.non_manifold_vertices,
             rv.shells,

@@ -295,6 +295,11 @@ fn a_sphere_has_its_volume() {
     let r = 20.0f32;
     let mut ls = LevelSet::from_spheres(&[[1.3, -2.1, 0.7]], &[r], 0.5, 3.0).unwrap();
     let vdb = ls.volume().unwrap();
+    let (leaves, inside_tiles, _) = Field::from_level_set(&ls).unwrap().block_counts();
+    assert!(
+        leaves > 0 && inside_tiles > 0,
+        "the test should cover inside tiles"
+    );
     let (mesh, report) = mesh_ls("sphere", &mut ls, &CleanSettings::default());
     assert_eq!(
         (report.bodies, report.flips, report.dust_removed),
@@ -324,6 +329,37 @@ fn two_spheres_touching_at_a_point() {
         assert!((v - exact).abs() / exact < 0.03, "{d:?}: {v} vs {exact}");
         assert!(report.bodies <= 2);
     }
+    // Two icospheres through LevelSet::from_mesh, one the point reflection of
+    // the other through a shared vertex: they touch at that point only.
+    let s = futurist::synth::Shape::icosphere(6.0, 4);
+    let mut flips = 0;
+    for (vi, voxel, off) in [
+        (0usize, 0.5f64, [0.0f32; 3]),
+        (5, 0.3, [0.0; 3]),
+        (17, 0.41, [0.25, 0.25, 0.25]),
+    ] {
+        let v0 = s.positions[vi];
+        let mut pts: Vec<f32> = Vec::new();
+        for sign in [1.0f32, -1.0] {
+            for p in &s.positions {
+                pts.extend((0..3).map(|k| sign * (p[k] - v0[k]) + off[k]));
+            }
+        }
+        let n = s.positions.len() as u32;
+        let mut tris = s.indices.clone();
+        for t in s.indices.chunks(3) {
+            tris.extend_from_slice(&[t[0] + n, t[2] + n, t[1] + n]);
+        }
+        let mut ls = LevelSet::from_mesh(&pts, &tris, voxel, 3.0).unwrap();
+        let (mesh, report) = mesh_ls(&format!("icospheres touching at v{vi}"), &mut ls, &floor0());
+        let exact = 2.0 * s.volume();
+        assert!((mesh.signed_volume() - exact).abs() / exact < 0.03);
+        flips += report.flips;
+    }
+    assert!(
+        flips > 0,
+        "touching spheres needed no repair: the test lost its point"
+    );
 }
 
 #[test]

@@ -214,6 +214,13 @@ impl Field {
         &self.changes
     }
 
+    /// Blocks that are leaves, inside tiles and outside tiles.
+    pub fn block_counts(&self) -> (usize, usize, usize) {
+        let inside = self.blocks.iter().filter(|&&b| b == IN).count();
+        let outside = self.blocks.iter().filter(|&&b| b == OUT).count();
+        (self.blocks.len() - inside - outside, inside, outside)
+    }
+
     /// Number of blocks in the grid.
     pub(crate) fn block_count(&self) -> usize {
         self.blocks.len()
