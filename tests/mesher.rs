@@ -79,13 +79,14 @@ fn assert_guarantees(what: &str, mesh: &TriMesh, field: &Field, report: &CleanRe
         let chi = v[i] - 3 * f / 2 + f;
         assert!(chi <= 2 && chi % 2 == 0, "{what}: shell {i} has χ = {chi}");
     }
-    // Every vertex strictly inside a cell (clamped to [0.02, 0.98]).
+    // Every vertex strictly inside a cell (clamped to [0.02, 0.98]; f32
+    // rounding far from the origin takes up to 0.008 of that).
     let vs = field.voxel_size();
     for p in &mesh.positions {
         for &c in p {
             let f = (f64::from(c) / vs).rem_euclid(1.0);
             assert!(
-                (0.015..=0.985).contains(&f),
+                (0.01..=0.99).contains(&f),
                 "{what}: vertex {p:?} on a cell boundary"
             );
         }
@@ -94,7 +95,17 @@ fn assert_guarantees(what: &str, mesh: &TriMesh, field: &Field, report: &CleanRe
 
 /// Meshes dense values (x-major) with floor 0 and checks the guarantees.
 fn run_dense(what: &str, dims: [usize; 3], values: &[f32], voxel: f64) -> (TriMesh, CleanReport) {
-    let mut field = Field::from_dense([0, 0, 0], dims, values, voxel, 3.0 * voxel as f32).unwrap();
+    run_dense_at(what, [0, 0, 0], dims, values, voxel)
+}
+
+fn run_dense_at(
+    what: &str,
+    origin: [i32; 3],
+    dims: [usize; 3],
+    values: &[f32],
+    voxel: f64,
+) -> (TriMesh, CleanReport) {
+    let mut field = Field::from_dense(origin, dims, values, voxel, 3.0 * voxel as f32).unwrap();
     let (mesh, report) = mesh_field(&mut field, &floor0());
     assert_guarantees(what, &mesh, &field, &report);
     (mesh, report)
@@ -224,6 +235,30 @@ fn seeded_random_fields() {
 }
 
 #[test]
+fn far_from_the_origin_vertices_stay_distinct_in_f32() {
+    use futurist::mesh::field::MAX_COORD;
+    let mut rng = Rng(99);
+    let dims = [12, 12, 12];
+    let vals: Vec<f32> = (0..12 * 12 * 12).map(|_| rng.unit() - 0.4).collect();
+    for origin in [
+        [MAX_COORD - 40, -MAX_COORD + 8, 0],
+        [-MAX_COORD, MAX_COORD - 12, MAX_COORD - 100],
+    ] {
+        for voxel in [1.0, 0.1, 0.37] {
+            run_dense_at(
+                &format!("noise at {origin:?}, voxel {voxel}"),
+                origin,
+                dims,
+                &vals,
+                voxel,
+            );
+        }
+    }
+    let far = [MAX_COORD, 0, 0];
+    assert!(Field::from_dense(far, dims, &vals, 1.0, 3.0).is_err());
+}
+
+#[test]
 fn same_field_same_bytes() {
     let mut rng = Rng(5);
     let dims = [30, 20, 25];
@@ -234,6 +269,13 @@ fn same_field_same_bytes() {
     let (b, rb) = run_dense("noise b", dims, &vals, 0.5);
     assert_eq!(a, b);
     assert_eq!((ra.flips, ra.bodies), (rb.flips, rb.bodies));
+    // And on one thread.
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let (c, _) = one.install(|| run_dense("noise, one thread", dims, &vals, 0.5));
+    assert_eq!(a, c);
 }
 
 fn ball(r: f64) -> f64 {

@@ -29,9 +29,12 @@ pub(crate) fn local(x: usize, y: usize, z: usize) -> usize {
     (x << 6) | (y << 3) | z
 }
 
-/// Largest index coordinate the mesher accepts: far enough below 2^24 that
-/// vertices clamped 0.02 voxel inside distinct cells stay distinct in f32.
-pub const MAX_COORD: i32 = 1 << 20;
+/// Largest index coordinate the mesher accepts. Vertices of neighbouring
+/// cells are at least 0.04 voxel apart (each clamped 0.02 inside its cell);
+/// rounding `(ijk + f) × voxel` to f32 moves each by at most half an ulp,
+/// 2^-24 of its magnitude, so they stay distinct while |ijk| < 0.04 × 2^23
+/// (about 335 000): 2^17 leaves a margin of more than two.
+pub const MAX_COORD: i32 = 1 << 17;
 
 /// The sparse field. See the module documentation.
 #[derive(Debug, Clone)]
