@@ -404,6 +404,18 @@ pub(crate) fn mixed(vals: &[f32; 729]) -> bool {
     vals.iter().any(|&v| (v < 0.0) != first)
 }
 
+/// Per (x, y) of the gathered 9×9×9 values, bit z set when (x, y, z) is
+/// inside.
+pub(crate) fn sign_rows(vals: &[f32; 729]) -> [u16; 81] {
+    let mut rows = [0u16; 81];
+    for (r, row) in rows.iter_mut().zip(vals.chunks_exact(9)) {
+        for (z, &v) in row.iter().enumerate() {
+            *r |= u16::from(v < 0.0) << z;
+        }
+    }
+    rows
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

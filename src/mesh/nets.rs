@@ -25,7 +25,7 @@
 use rayon::prelude::*;
 
 use super::TriMesh;
-use super::field::{BLOCK, Field, mixed};
+use super::field::{BLOCK, Field, mixed, sign_rows};
 
 /// How far inside its cell (fraction of a voxel) a vertex is kept.
 pub const CLAMP: f64 = 0.02;
@@ -76,9 +76,18 @@ fn block_vertices(field: &Field, b: usize) -> BlockVerts {
     }
     let o = field.block_origin(c);
     let vs = field.voxel_size();
+    let rows = sign_rows(&vals);
     for x in 0..8 {
         for y in 0..8 {
-            for z in 0..8 {
+            let (r00, r10) = (rows[x * 9 + y], rows[(x + 1) * 9 + y]);
+            let (r01, r11) = (rows[x * 9 + y + 1], rows[(x + 1) * 9 + y + 1]);
+            let (all, any) = (r00 & r10 & r01 & r11, r00 | r10 | r01 | r11);
+            // Cells (x, y, z) whose eight voxels are all inside, or all outside.
+            let uniform = (all & (all >> 1)) | (!any & (!any >> 1));
+            let mut surface = !uniform & 0xff;
+            while surface != 0 {
+                let z = surface.trailing_zeros() as usize;
+                surface &= surface - 1;
                 let mut corner = [0.0f32; 8];
                 let mut m = 0u32;
                 for (k, v) in corner.iter_mut().enumerate() {
@@ -161,18 +170,23 @@ fn block_triangles(
         base[nb] + u32::from(bv.before[li >> 6] + below)
     };
     let p = |i: u32| glam::Vec3::from(positions[i as usize]);
+    let rows = sign_rows(&vals);
     for x in 0..8i32 {
         for y in 0..8i32 {
-            for z in 0..8i32 {
-                let here = [x, y, z];
-                let a = g(&vals, x as usize, y as usize, z as usize) < 0.0;
-                for k in 0..3 {
-                    let mut q = here;
-                    q[k] += 1;
-                    let bq = g(&vals, q[0] as usize, q[1] as usize, q[2] as usize) < 0.0;
-                    if a == bq {
-                        continue;
-                    }
+            let r = rows[x as usize * 9 + y as usize];
+            // Sign changes from (x, y, z) along x, y and z, as bits of z.
+            let along = [
+                r ^ rows[(x as usize + 1) * 9 + y as usize],
+                r ^ rows[x as usize * 9 + y as usize + 1],
+                r ^ (r >> 1),
+            ];
+            for (k, &changes) in along.iter().enumerate() {
+                let mut changes = changes & 0xff;
+                while changes != 0 {
+                    let z = changes.trailing_zeros() as i32;
+                    changes &= changes - 1;
+                    let here = [x, y, z];
+                    let a = r & (1 << z) != 0;
                     // Cells around the edge, counter-clockwise about +axis k.
                     let (u, v) = ((k + 1) % 3, (k + 2) % 3);
                     let cell = |du: i32, dv: i32| {

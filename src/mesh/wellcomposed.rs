@@ -24,7 +24,7 @@
 
 use rayon::prelude::*;
 
-use super::field::{Field, mixed};
+use super::field::{Field, mixed, sign_rows};
 
 /// Corner `c` of a cell is voxel `cell + (c & 1, (c >> 1) & 1, (c >> 2) & 1)`;
 /// bit `c` of a mask is set when that voxel is inside.
@@ -119,15 +119,26 @@ pub fn critical_cells(field: &Field) -> Vec<[i32; 3]> {
                 return out;
             }
             let o = field.block_origin(c);
+            let rows = sign_rows(&g);
             for x in 0..8 {
                 for y in 0..8 {
-                    for z in 0..8 {
+                    // Rows of corners (dx, dy) = 00, 10, 01, 11: corner bits 0..3.
+                    let r = [
+                        rows[x * 9 + y],
+                        rows[(x + 1) * 9 + y],
+                        rows[x * 9 + y + 1],
+                        rows[(x + 1) * 9 + y + 1],
+                    ];
+                    let (all, any) = (r[0] & r[1] & r[2] & r[3], r[0] | r[1] | r[2] | r[3]);
+                    let uniform = (all & (all >> 1)) | (!any & (!any >> 1));
+                    let mut mixed_cells = !uniform & 0xff;
+                    while mixed_cells != 0 {
+                        let z = mixed_cells.trailing_zeros() as usize;
+                        mixed_cells &= mixed_cells - 1;
                         let mut m = 0;
-                        for k in 0..8 {
-                            let [dx, dy, dz] = corner(k).map(|v| v as usize);
-                            if g[(x + dx) * 81 + (y + dy) * 9 + z + dz] < 0.0 {
-                                m |= 1 << k;
-                            }
+                        for (k, row) in r.iter().enumerate() {
+                            m |= usize::from((row >> z) & 1) << k;
+                            m |= usize::from((row >> (z + 1)) & 1) << (k + 4);
                         }
                         if CRITICAL[m] != 0 {
                             out.push([o[0] + x as i32, o[1] + y as i32, o[2] + z as i32]);
