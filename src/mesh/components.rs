@@ -80,59 +80,81 @@ fn union(parent: &mut [u32], a: u32, b: u32) {
     }
 }
 
-/// Local labels of one leaf into `labels` (numbered in voxel order, by a
-/// flood fill); returns per label (inside, voxel count).
+/// Local labels of one leaf into `labels` (numbered in voxel order);
+/// returns per label (inside, voxel count).
+///
+/// Runs of equal sign along z (rows of 8 voxels, as bits) are the units: a
+/// run joins the runs of the same sign that overlap it in the rows at x - 1
+/// and at y - 1, which is exactly 6-adjacency between their voxels.
 fn label_leaf(vals: &[f32], labels: &mut [u16]) -> Vec<(bool, u32)> {
-    let first = vals[0] < 0.0;
-    if vals.iter().all(|&v| (v < 0.0) == first) {
-        labels.fill(0);
-        return vec![(first, 512)];
+    let mut rows = [0u8; 64];
+    for (r, row) in rows.iter_mut().zip(vals.chunks_exact(8)) {
+        for (z, &v) in row.iter().enumerate() {
+            *r |= u8::from(v < 0.0) << z;
+        }
     }
-    labels.fill(u16::MAX);
-    let mut info: Vec<(bool, u32)> = Vec::new();
-    let mut stack = [0u16; 512];
-    for seed in 0..512 {
-        if labels[seed] != u16::MAX {
-            continue;
+    if rows.iter().all(|&r| r == 0) || rows.iter().all(|&r| r == 0xff) {
+        labels.fill(0);
+        return vec![(rows[0] != 0, 512)];
+    }
+    // Runs: (mask of z bits, inside), listed row by row; row_runs[r] is the
+    // range of row r's runs.
+    let mut runs: Vec<(u8, bool)> = Vec::with_capacity(128);
+    let mut row_runs = [(0u16, 0u16); 64];
+    for (r, &bits) in rows.iter().enumerate() {
+        let start = runs.len() as u16;
+        let mut z = 0;
+        while z < 8 {
+            let inside = (bits >> z) & 1 == 1;
+            let mut end = z + 1;
+            while end < 8 && ((bits >> end) & 1 == 1) == inside {
+                end += 1;
+            }
+            let mask = ((1u16 << end) - (1u16 << z)) as u8;
+            runs.push((mask, inside));
+            z = end;
         }
-        let l = info.len() as u16;
-        let sign = vals[seed] < 0.0;
-        let mut count = 0;
-        labels[seed] = l;
-        stack[0] = seed as u16;
-        let mut top = 1;
-        while top > 0 {
-            top -= 1;
-            let i = stack[top] as usize;
-            count += 1;
-            let (x, y, z) = (i >> 6, (i >> 3) & 7, i & 7);
-            let mut visit = |n: usize| {
-                if labels[n] == u16::MAX && (vals[n] < 0.0) == sign {
-                    labels[n] = l;
-                    stack[top] = n as u16;
-                    top += 1;
+        row_runs[r] = (start, runs.len() as u16);
+    }
+    let mut parent: Vec<u32> = (0..runs.len() as u32).collect();
+    for r in 0..64 {
+        let (x, y) = (r >> 3, r & 7);
+        let (a0, a1) = row_runs[r];
+        for prev in [(x > 0).then(|| r - 8), (y > 0).then(|| r - 1)]
+            .into_iter()
+            .flatten()
+        {
+            let (b0, b1) = row_runs[prev];
+            for a in a0..a1 {
+                let (ma, sa) = runs[a as usize];
+                for b in b0..b1 {
+                    let (mb, sb) = runs[b as usize];
+                    if sa == sb && ma & mb != 0 {
+                        union(&mut parent, u32::from(a), u32::from(b));
+                    }
                 }
-            };
-            if x > 0 {
-                visit(i - 64);
-            }
-            if x < 7 {
-                visit(i + 64);
-            }
-            if y > 0 {
-                visit(i - 8);
-            }
-            if y < 7 {
-                visit(i + 8);
-            }
-            if z > 0 {
-                visit(i - 1);
-            }
-            if z < 7 {
-                visit(i + 1);
             }
         }
-        info.push((sign, count));
+    }
+    let mut label_of_root = vec![u16::MAX; runs.len()];
+    let mut info: Vec<(bool, u32)> = Vec::new();
+    for r in 0..64 {
+        let (a0, a1) = row_runs[r];
+        for a in a0..a1 {
+            let root = find(&mut parent, u32::from(a)) as usize;
+            if label_of_root[root] == u16::MAX {
+                label_of_root[root] = info.len() as u16;
+                info.push((runs[a as usize].1, 0));
+            }
+            let l = label_of_root[root];
+            let mask = runs[a as usize].0;
+            info[l as usize].1 += mask.count_ones();
+            for z in 0..8 {
+                if mask & (1 << z) != 0 {
+                    labels[r * 8 + z] = l;
+                }
+            }
+        }
     }
     info
 }
