@@ -562,37 +562,16 @@ fn sculpt_cmd(args: &SculptArgs, quiet: bool, progress: Option<&Progress>) -> Re
     let scene = futurist::scene::load_path(args.input())?;
     let settings = args.settings()?;
     if args.sequence {
-        let Technique::Elastic(e) = settings.technique else {
-            bail!("--sequence goes with --technique elastic");
-        };
-        if !(args.fps.is_finite() && args.fps > 0.0) {
-            bail!("--fps must be positive, got {}", args.fps);
-        }
-        let (_, range) = sculpt::time_range(&scene, &settings)?;
-        let frames = ((range.to - range.from) * args.fps * (1.0 + 1e-6)).floor() as usize + 1;
-        if frames > 100_000 {
-            bail!("{frames} frames: lower --fps or shorten --from/--to");
-        }
-        let fit = futurist::technique::TimeRange {
-            from: range.from - e.stretch,
-            to: range.to,
-        };
-        for k in 0..frames {
-            let at = range.from + k as f32 / args.fps;
-            let frame = Settings {
-                technique: Technique::Elastic(elastic::Settings {
-                    at: Some(at),
-                    fit: Some(fit),
-                    ..e
-                }),
-                ..settings.clone()
-            };
+        for (k, frame) in sculpt::elastic_sequence(&scene, &settings, args.fps)?
+            .iter()
+            .enumerate()
+        {
             let number = |p: &Path| numbered(p, k + 1);
             let outputs: Vec<PathBuf> = args.outputs.iter().map(|o| number(o)).collect();
             write_sculpture(
                 args,
                 &scene,
-                &frame,
+                frame,
                 &outputs,
                 args.report.as_deref().map(number).as_deref(),
                 args.preview.as_deref().map(number).as_deref(),

@@ -16,6 +16,7 @@ use glam::Vec3;
 use crate::compose::smooth_union_into;
 use crate::error::Result;
 use crate::mesh::TriMesh;
+use crate::mesh::solid::{CleanReport, CleanSettings, mesh_clean};
 use crate::print::{PrintReport, PrintSettings};
 use crate::progress::{Progress, Timings};
 use crate::vdb::LevelSet;
@@ -27,25 +28,78 @@ pub use thicken::Thickening;
 /// The default radius (mm) of base struts when no bridge radius is given.
 pub const DEFAULT_STRUT_RADIUS: f32 = 1.5;
 
+/// The smallest body (mm³) a printer can make with walls of `min_wall`:
+/// twice the cube of the wall, and at least 8 voxels (a 2-voxel cube) when
+/// there is no wall limit.
+pub fn dust_floor(min_wall: f32, voxel: f64) -> f64 {
+    (2.0 * f64::from(min_wall).powi(3)).max(8.0 * voxel.powi(3))
+}
+
 /// A level set and, once asked for, its mesh: made once per change of the
-/// solid, so bridging, the base and the checks share it.
+/// solid, so bridging, the base and the checks share it. The mesh is the
+/// guaranteed one ([`crate::mesh::solid`]): dust removed and cavities
+/// filled in the level set first, then closed and 2-manifold by
+/// construction.
 pub struct Finishing {
     ls: LevelSet,
     mesh: Option<TriMesh>,
     adaptivity: f64,
     adaptivity_used: f64,
     max_triangles: Option<usize>,
+    clean: CleanSettings,
+    cleaned: Cleaning,
+}
+
+/// What cleaning removed, over every meshing of a sculpture.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct Cleaning {
+    /// Bodies too small to print that were removed.
+    pub dust_removed: usize,
+    /// Their volume (mm³).
+    pub dust_volume_mm3: f64,
+    /// Sealed cavities filled.
+    pub cavities_filled: usize,
+    /// Their volume (mm³).
+    pub cavities_filled_mm3: f64,
+    /// Cavities kept (surface differentiation's).
+    pub cavities_kept: usize,
+    /// Voxels added so that the surface is a 2-manifold.
+    pub manifold_flips: usize,
+    /// The floor (mm³) under which a body is dust.
+    pub floor_mm3: f64,
+}
+
+impl Cleaning {
+    fn add(&mut self, r: &CleanReport) {
+        self.dust_removed += r.dust_removed;
+        self.dust_volume_mm3 += r.dust_volume;
+        self.cavities_filled += r.cavities_filled;
+        self.cavities_filled_mm3 += r.cavities_filled_volume;
+        self.cavities_kept = r.cavities_kept;
+        self.manifold_flips += r.flips;
+    }
 }
 
 impl Finishing {
-    /// The state for `ls`, meshed at `adaptivity` within `max_triangles`.
-    pub fn new(ls: LevelSet, adaptivity: f64, max_triangles: Option<usize>) -> Self {
+    /// The state for `ls`, meshed at `adaptivity` within `max_triangles`,
+    /// cleaned by `clean`.
+    pub fn new(
+        ls: LevelSet,
+        adaptivity: f64,
+        max_triangles: Option<usize>,
+        clean: CleanSettings,
+    ) -> Self {
         Self {
             ls,
             mesh: None,
             adaptivity,
             adaptivity_used: adaptivity,
             max_triangles,
+            cleaned: Cleaning {
+                floor_mm3: clean.floor_mm3,
+                ..Cleaning::default()
+            },
+            clean,
         }
     }
 
@@ -65,11 +119,25 @@ impl Finishing {
     /// An OpenVDB failure, or a triangle budget no mesh meets.
     pub fn mesh(&mut self) -> Result<&TriMesh> {
         if self.mesh.is_none() {
-            let (m, a) = mesh::mesh_within(&self.ls, self.adaptivity, self.max_triangles)?;
-            self.adaptivity_used = a;
-            self.mesh = Some(m);
+            self.mesh = Some(self.make_mesh()?);
         }
         Ok(self.mesh.get_or_insert_with(TriMesh::default))
+    }
+
+    /// The guaranteed mesh at adaptivity 0 within the budget; otherwise
+    /// OpenVDB's adaptive mesher, checked (see [`mesh::mesh_within`]).
+    fn make_mesh(&mut self) -> Result<TriMesh> {
+        if self.adaptivity == 0.0 {
+            let (m, report) = mesh_clean(&mut self.ls, &self.clean)?;
+            self.cleaned.add(&report);
+            if self.max_triangles.is_none_or(|n| m.triangles.len() <= n) {
+                self.adaptivity_used = 0.0;
+                return Ok(m);
+            }
+        }
+        let (m, a) = mesh::mesh_within(&self.ls, self.adaptivity, self.max_triangles)?;
+        self.adaptivity_used = a;
+        Ok(m)
     }
 
     /// The level set and its mesh together.
@@ -126,6 +194,8 @@ pub struct Settings {
     pub print: PrintSettings,
     /// Thicken walls thinner than `print.min_wall`.
     pub thicken: bool,
+    /// Keep sealed cavities (surface differentiation makes them on purpose).
+    pub keep_cavities: bool,
 }
 
 /// What the finishing stage made.
@@ -144,6 +214,8 @@ pub struct Finished {
     pub base: Option<BaseReport>,
     /// Thin walls thickened.
     pub thickening: Option<Thickening>,
+    /// Dust removed and cavities filled.
+    pub cleaning: Cleaning,
 }
 
 /// Bridges (along `paths` first), adds the base, meshes, checks and
@@ -159,7 +231,11 @@ pub fn finish(
     timings: &mut Timings,
 ) -> Result<Finished> {
     let t = std::time::Instant::now();
-    let mut state = Finishing::new(ls, s.adaptivity, s.max_triangles);
+    let clean = CleanSettings {
+        floor_mm3: dust_floor(s.print.min_wall, ls.voxel_size()),
+        keep_cavities: s.keep_cavities,
+    };
+    let mut state = Finishing::new(ls, s.adaptivity, s.max_triangles, clean);
     if s.bridge.is_some() || s.base.is_some() {
         progress.begin("finish");
     }
@@ -184,5 +260,6 @@ pub fn finish(
         bridge,
         base,
         thickening,
+        cleaning: state.cleaned,
     })
 }

@@ -23,8 +23,8 @@ pub use crate::technique::pose::BridgeFrom;
 pub use crate::technique::{StampReport, Technique};
 pub use report::{PartReport, Report};
 pub use settings::{
-    DEFAULT_MAX_VOXELS, DEFAULT_SHELL, DEFAULT_SIZE, DEFAULT_VOXEL, Detail, OpenParts, PartsMode,
-    Settings, time_range,
+    DEFAULT_MAX_VOXELS, DEFAULT_SHELL, DEFAULT_SIZE, DEFAULT_VOXEL, Detail, MAX_FRAMES, OpenParts,
+    PartsMode, Settings, elastic_sequence, time_range,
 };
 
 use crate::error::{Error, Result};

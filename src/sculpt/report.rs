@@ -1,7 +1,7 @@
 //! What a sculpture's report says: settings, parts, stamps, the technique's
 //! own facts, the finishing, the checked mesh, timings and warnings.
 
-use crate::finish::{BaseReport, BridgeReport, Finished, Thickening};
+use crate::finish::{BaseReport, BridgeReport, Cleaning, Finished, Thickening};
 use crate::frame::Frame;
 use crate::mesh::check::MeshReport;
 use crate::print::PrintReport;
@@ -70,6 +70,8 @@ pub struct Report {
     pub base: Option<BaseReport>,
     /// Thin walls thickened.
     pub thickening: Option<Thickening>,
+    /// Dust removed and cavities filled before meshing.
+    pub cleaning: Cleaning,
     /// Mesher adaptivity used (raised by `max_triangles`).
     pub adaptivity: f64,
     /// Walls, crossings and bed.
@@ -130,6 +132,7 @@ pub fn assemble(facts: Facts, plan: Plan, finished: &Finished) -> Report {
         bridge: finished.bridge.clone(),
         base: finished.base.clone(),
         thickening: finished.thickening,
+        cleaning: finished.cleaning.clone(),
         adaptivity: finished.adaptivity,
         mesh: finished.print.mesh.clone(),
         print: finished.print.clone(),
@@ -186,6 +189,21 @@ fn finishing_warnings(f: &Finished, min_wall: f32) -> Vec<String> {
         warnings.push(format!(
             "bridging left {} bodies (from {}): raise --bridge-radius",
             b.bodies_after, b.bodies_before
+        ));
+    }
+    let c = &f.cleaning;
+    if c.dust_removed > 0 {
+        warnings.push(format!(
+            "removed {} loose speck(s) too small to print (under {:.2} mm³; {:.3} mm³ in all)",
+            c.dust_removed, c.floor_mm3, c.dust_volume_mm3
+        ));
+    }
+    if c.cavities_filled > 0 {
+        warnings.push(format!(
+            "filled {} sealed cavit{} ({:.1} mm³ in all)",
+            c.cavities_filled,
+            if c.cavities_filled == 1 { "y" } else { "ies" },
+            c.cavities_filled_mm3
         ));
     }
     if let Some(t) = &f.thickening {

@@ -215,6 +215,7 @@ impl Settings {
             max_triangles: self.max_triangles,
             print: self.print,
             thicken: self.thicken,
+            keep_cavities: self.differentiate.is_some(),
         }
     }
 }
@@ -238,4 +239,44 @@ pub fn time_range(scene: &Scene, s: &Settings) -> Result<(Option<usize>, TimeRan
         )));
     }
     Ok((clip, TimeRange { from, to }))
+}
+
+/// Most frames a sequence may have.
+pub const MAX_FRAMES: usize = 100_000;
+
+/// Motion elasticity as a sequence: one sculpture's settings per frame at
+/// `fps` over the range, all sharing one print frame (fitted to the whole
+/// range and its lag), so the frames line up as an animation.
+///
+/// # Errors
+/// A technique other than elastic, a non-positive `fps`, an unknown clip or
+/// bad range, or more than [`MAX_FRAMES`] frames.
+pub fn elastic_sequence(scene: &Scene, s: &Settings, fps: f32) -> Result<Vec<Settings>> {
+    let Technique::Elastic(e) = s.technique else {
+        return Err(Error::Invalid(
+            "--sequence goes with --technique elastic".into(),
+        ));
+    };
+    Error::require_positive("--fps", fps)?;
+    let (_, range) = time_range(scene, s)?;
+    let frames = ((range.to - range.from) * fps * (1.0 + 1e-6)).floor() as usize + 1;
+    if frames > MAX_FRAMES {
+        return Err(Error::Invalid(format!(
+            "{frames} frames: lower --fps or shorten --from/--to"
+        )));
+    }
+    let fit = TimeRange {
+        from: range.from - e.stretch,
+        to: range.to,
+    };
+    Ok((0..frames)
+        .map(|k| Settings {
+            technique: Technique::Elastic(crate::technique::elastic::Settings {
+                at: Some(range.from + k as f32 / fps),
+                fit: Some(fit),
+                ..e
+            }),
+            ..s.clone()
+        })
+        .collect())
 }
