@@ -99,57 +99,17 @@ pub fn render(mesh: &TriMesh, view: &View) -> Result<Image> {
     let (lo, hi) = (Vec3::from(lo), Vec3::from(hi));
     let centre = (lo + hi) * 0.5;
     let radius = ((hi - lo).length() * 0.5).max(1e-6);
-    let (az, el) = (view.azimuth.to_radians(), view.elevation.to_radians());
-    // Camera looks along -eye; eye from the front (-Y) rotated by azimuth.
-    let eye = Vec3::new(az.sin() * el.cos(), -az.cos() * el.cos(), el.sin());
-    let right = Vec3::Z.cross(eye).normalize();
-    let up = eye.cross(right);
-    let scale = size as f32 / (2.3 * radius);
-    let to_screen = |p: Vec3| {
-        let d = p - centre;
-        Vec3::new(
-            size as f32 * 0.5 + d.dot(right) * scale,
-            size as f32 * 0.5 - d.dot(up) * scale,
-            -d.dot(eye),
-        )
-    };
-    // Smooth vertex normals (area weighted).
-    let mut normals = vec![Vec3::ZERO; mesh.positions.len()];
-    for t in &mesh.triangles {
-        let [a, b, c] = t.map(|i| Vec3::from(mesh.positions[i as usize]));
-        let n = (b - a).cross(c - a);
-        for &i in t {
-            normals[i as usize] += n;
-        }
-    }
-    normals.iter_mut().for_each(|n| *n = n.normalize_or_zero());
+    let camera = Camera::new(view, centre, radius);
+    let normals = vertex_normals(mesh);
     let screen: Vec<Vec3> = mesh
         .positions
         .iter()
-        .map(|&p| to_screen(Vec3::from(p)))
+        .map(|&p| camera.to_screen(Vec3::from(p)))
         .collect();
     let object = raster(size, &screen, &normals, &mesh.triangles);
-
-    // Shadow: the mesh projected onto the ground along the key light.
     let key = Vec3::new(-0.45, -0.6, 0.95).normalize();
     let fill = Vec3::new(0.7, 0.2, 0.4).normalize();
-    let ground_z = lo.z;
-    let shadow_res = 512usize;
-    let span = radius * 4.0;
-    let to_ground = |p: Vec3| {
-        let g = p - key * ((p.z - ground_z) / key.z);
-        Vec3::new(
-            (g.x - centre.x + span * 0.5) / span * shadow_res as f32,
-            (g.y - centre.y + span * 0.5) / span * shadow_res as f32,
-            0.0,
-        )
-    };
-    let shadow_pts: Vec<Vec3> = mesh
-        .positions
-        .iter()
-        .map(|&p| to_ground(Vec3::from(p)))
-        .collect();
-    let shadow = raster(shadow_res, &shadow_pts, &[], &mesh.triangles);
+    let ground = Ground::new(mesh, key, centre, radius * 4.0, lo.z);
 
     let mut rgb = vec![0u8; size * size * 3];
     let mut covered = 0u64;
@@ -160,33 +120,11 @@ pub fn render(mesh: &TriMesh, view: &View) -> Result<Image> {
             let colour = if object.depth[k].is_finite() {
                 covered += 1;
                 let n = object.normal[k];
-                let n = if n.dot(eye) < 0.0 { -n } else { n };
+                let n = if n.dot(camera.eye) < 0.0 { -n } else { n };
                 let light = 0.22 + 0.7 * n.dot(key).max(0.0) + 0.25 * n.dot(fill).max(0.0);
                 base * light.min(1.25)
             } else {
-                // Ray through the pixel meets the ground plane?
-                let sx = (x as f32 + 0.5 - size as f32 * 0.5) / scale;
-                let sy = -(y as f32 + 0.5 - size as f32 * 0.5) / scale;
-                let origin = centre + right * sx + up * sy;
-                let sky =
-                    Vec3::new(0.93, 0.94, 0.96) - Vec3::splat(0.12) * (y as f32 / size as f32);
-                if eye.z > 1e-3 {
-                    let g = origin - eye * ((origin.z - ground_z) / eye.z);
-                    let gx = ((g.x - centre.x + span * 0.5) / span * shadow_res as f32) as isize;
-                    let gy = ((g.y - centre.y + span * 0.5) / span * shadow_res as f32) as isize;
-                    let inside = (0..shadow_res as isize).contains(&gx)
-                        && (0..shadow_res as isize).contains(&gy);
-                    let fade =
-                        (1.0 - ((g - centre).truncate().length() / (span * 0.5))).clamp(0.0, 1.0);
-                    let floor = Vec3::new(0.86, 0.86, 0.84) * (0.75 + 0.25 * fade);
-                    if inside && shadow.depth[gy as usize * shadow_res + gx as usize].is_finite() {
-                        floor * 0.62
-                    } else {
-                        floor
-                    }
-                } else {
-                    sky
-                }
+                ground.behind(&camera, x, y)
             };
             for c in 0..3 {
                 rgb[k * 3 + c] = (colour[c].clamp(0.0, 1.0) * 255.0).round() as u8;
@@ -198,6 +136,131 @@ pub fn render(mesh: &TriMesh, view: &View) -> Result<Image> {
         rgb,
         covered,
     })
+}
+
+/// Smooth vertex normals (area weighted).
+fn vertex_normals(mesh: &TriMesh) -> Vec<Vec3> {
+    let mut normals = vec![Vec3::ZERO; mesh.positions.len()];
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|i| Vec3::from(mesh.positions[i as usize]));
+        let n = (b - a).cross(c - a);
+        for &i in t {
+            normals[i as usize] += n;
+        }
+    }
+    normals.iter_mut().for_each(|n| *n = n.normalize_or_zero());
+    normals
+}
+
+/// The orthographic camera: it looks along -`eye` at `centre`.
+struct Camera {
+    size: usize,
+    centre: Vec3,
+    eye: Vec3,
+    right: Vec3,
+    up: Vec3,
+    /// Pixels per millimetre.
+    scale: f32,
+}
+
+impl Camera {
+    fn new(view: &View, centre: Vec3, radius: f32) -> Self {
+        let size = view.pixels as usize;
+        let (az, el) = (view.azimuth.to_radians(), view.elevation.to_radians());
+        // Eye from the front (-Y) rotated by azimuth.
+        let eye = Vec3::new(az.sin() * el.cos(), -az.cos() * el.cos(), el.sin());
+        let right = Vec3::Z.cross(eye).normalize();
+        let up = eye.cross(right);
+        Self {
+            size,
+            centre,
+            eye,
+            right,
+            up,
+            scale: size as f32 / (2.3 * radius),
+        }
+    }
+
+    /// Screen space: x, y in pixels, z depth (smaller nearer).
+    fn to_screen(&self, p: Vec3) -> Vec3 {
+        let d = p - self.centre;
+        Vec3::new(
+            self.size as f32 * 0.5 + d.dot(self.right) * self.scale,
+            self.size as f32 * 0.5 - d.dot(self.up) * self.scale,
+            -d.dot(self.eye),
+        )
+    }
+}
+
+/// Side of the shadow map in cells.
+const SHADOW_RES: usize = 512;
+
+/// Shadow-map coordinates (in cells) of a point `g` on the ground, for a map
+/// of side `span` millimetres centred under `centre`.
+fn shadow_cell(centre: Vec3, span: f32, g: Vec3) -> (f32, f32) {
+    let half = span * 0.5;
+    (
+        (g.x - centre.x + half) / span * SHADOW_RES as f32,
+        (g.y - centre.y + half) / span * SHADOW_RES as f32,
+    )
+}
+
+/// The ground plane under the object, with its shadow: the mesh projected
+/// onto the ground along the key light.
+struct Ground {
+    shadow: Raster,
+    centre: Vec3,
+    /// Side of the square the shadow map covers, in millimetres.
+    span: f32,
+    z: f32,
+}
+
+impl Ground {
+    fn new(mesh: &TriMesh, key: Vec3, centre: Vec3, span: f32, z: f32) -> Self {
+        let pts: Vec<Vec3> = mesh
+            .positions
+            .iter()
+            .map(|&p| {
+                let p = Vec3::from(p);
+                let (u, v) = shadow_cell(centre, span, p - key * ((p.z - z) / key.z));
+                Vec3::new(u, v, 0.0)
+            })
+            .collect();
+        Self {
+            shadow: raster(SHADOW_RES, &pts, &[], &mesh.triangles),
+            centre,
+            span,
+            z,
+        }
+    }
+
+    /// The colour behind the object at pixel (`x`, `y`): the ray through the
+    /// pixel meets the floor (shadowed or not), or else the sky.
+    fn behind(&self, camera: &Camera, x: usize, y: usize) -> Vec3 {
+        let size = camera.size;
+        let sx = (x as f32 + 0.5 - size as f32 * 0.5) / camera.scale;
+        let sy = -(y as f32 + 0.5 - size as f32 * 0.5) / camera.scale;
+        let origin = camera.centre + camera.right * sx + camera.up * sy;
+        let sky = Vec3::new(0.93, 0.94, 0.96) - Vec3::splat(0.12) * (y as f32 / size as f32);
+        let eye = camera.eye;
+        if eye.z > 1e-3 {
+            let g = origin - eye * ((origin.z - self.z) / eye.z);
+            let (u, v) = shadow_cell(self.centre, self.span, g);
+            let (gx, gy) = (u as isize, v as isize);
+            let inside =
+                (0..SHADOW_RES as isize).contains(&gx) && (0..SHADOW_RES as isize).contains(&gy);
+            let fade =
+                (1.0 - ((g - self.centre).truncate().length() / (self.span * 0.5))).clamp(0.0, 1.0);
+            let floor = Vec3::new(0.86, 0.86, 0.84) * (0.75 + 0.25 * fade);
+            if inside && self.shadow.depth[gy as usize * SHADOW_RES + gx as usize].is_finite() {
+                floor * 0.62
+            } else {
+                floor
+            }
+        } else {
+            sky
+        }
+    }
 }
 
 impl Image {

@@ -50,6 +50,9 @@ fn show(v: &toml::Value) -> String {
     }
 }
 
+/// A `[sweep]` key and the values it takes.
+type Axis = (String, Vec<toml::Value>);
+
 /// Expands a job file into jobs.
 pub fn expand(doc: &toml::Table, file: &Path) -> Result<Vec<Job>> {
     for key in doc.keys() {
@@ -65,7 +68,24 @@ pub fn expand(doc: &toml::Table, file: &Path) -> Result<Vec<Job>> {
         Some(_) => bail!("{}: [base] must be a table", file.display()),
         None => toml::Table::new(),
     };
-    let jobs: Vec<toml::Table> = match doc.get("job") {
+    let jobs = job_tables(doc, file)?;
+    let sweep = sweep_axes(doc, file)?;
+    let combos: usize = sweep.iter().map(|(_, v)| v.len()).product();
+    if jobs.len().saturating_mul(combos) > 1_000_000 {
+        bail!("{}: more than a million jobs", file.display());
+    }
+    let mut out = Vec::new();
+    for (j, job) in jobs.iter().enumerate() {
+        for c in 0..combos {
+            out.push(combine(out.len(), j, job, &base, &sweep, c));
+        }
+    }
+    Ok(out)
+}
+
+/// The `[[job]]` tables; one empty job when there are none.
+fn job_tables(doc: &toml::Table, file: &Path) -> Result<Vec<toml::Table>> {
+    Ok(match doc.get("job") {
         Some(toml::Value::Array(a)) => a
             .iter()
             .map(|j| {
@@ -76,8 +96,12 @@ pub fn expand(doc: &toml::Table, file: &Path) -> Result<Vec<Job>> {
             .collect::<Result<_>>()?,
         Some(_) => bail!("{}: use [[job]] for jobs", file.display()),
         None => vec![toml::Table::new()],
-    };
-    let sweep: Vec<(String, Vec<toml::Value>)> = match doc.get("sweep") {
+    })
+}
+
+/// The `[sweep]` axes, each a non-empty array.
+fn sweep_axes(doc: &toml::Table, file: &Path) -> Result<Vec<Axis>> {
+    Ok(match doc.get("sweep") {
         Some(toml::Value::Table(t)) => t
             .iter()
             .map(|(k, v)| match v {
@@ -87,50 +111,51 @@ pub fn expand(doc: &toml::Table, file: &Path) -> Result<Vec<Job>> {
             .collect::<Result<_>>()?,
         Some(_) => bail!("{}: [sweep] must be a table", file.display()),
         None => Vec::new(),
-    };
-    let combos: usize = sweep.iter().map(|(_, v)| v.len()).product();
-    if jobs.len().saturating_mul(combos) > 1_000_000 {
-        bail!("{}: more than a million jobs", file.display());
+    })
+}
+
+/// Job `index`: `[base]`, then sweep combination `c`, then job table `j`,
+/// with its name and placeholders filled.
+fn combine(
+    index: usize,
+    j: usize,
+    job: &toml::Table,
+    base: &toml::Table,
+    sweep: &[Axis],
+    c: usize,
+) -> Job {
+    let mut table = base.clone();
+    let mut rest = c;
+    let mut vars = Vec::new();
+    for (k, values) in sweep {
+        let v = &values[rest % values.len()];
+        rest /= values.len();
+        table.insert(k.clone(), v.clone());
+        vars.push((k.clone(), show(v)));
     }
-    let mut out = Vec::new();
-    for (j, job) in jobs.iter().enumerate() {
-        for c in 0..combos {
-            let mut table = base.clone();
-            let mut rest = c;
-            let mut vars = Vec::new();
-            for (k, values) in &sweep {
-                let v = &values[rest % values.len()];
-                rest /= values.len();
-                table.insert(k.clone(), v.clone());
-                vars.push((k.clone(), show(v)));
+    for (k, v) in job {
+        table.insert(k.clone(), v.clone());
+    }
+    let name = match table.remove("name") {
+        Some(toml::Value::String(n)) => n,
+        Some(other) => show(&other),
+        None => {
+            let tag: Vec<String> = vars.iter().map(|(k, v)| format!("{k}{v}")).collect();
+            if tag.is_empty() {
+                format!("job{j}")
+            } else {
+                format!("job{j}-{}", tag.join("-"))
             }
-            for (k, v) in job {
-                table.insert(k.clone(), v.clone());
-            }
-            let index = out.len();
-            let name = match table.remove("name") {
-                Some(toml::Value::String(n)) => n,
-                Some(other) => show(&other),
-                None => {
-                    let tag: Vec<String> = vars.iter().map(|(k, v)| format!("{k}{v}")).collect();
-                    if tag.is_empty() {
-                        format!("job{j}")
-                    } else {
-                        format!("job{j}-{}", tag.join("-"))
-                    }
-                }
-            };
-            vars.push(("index".into(), index.to_string()));
-            let name = show(&fill(&toml::Value::String(name), &vars));
-            vars.push(("name".into(), name.clone()));
-            let table = table
-                .iter()
-                .map(|(k, v)| (k.clone(), fill(v, &vars)))
-                .collect();
-            out.push(Job { index, name, table });
         }
-    }
-    Ok(out)
+    };
+    vars.push(("index".into(), index.to_string()));
+    let name = show(&fill(&toml::Value::String(name), &vars));
+    vars.push(("name".into(), name.clone()));
+    let table = table
+        .iter()
+        .map(|(k, v)| (k.clone(), fill(v, &vars)))
+        .collect();
+    Job { index, name, table }
 }
 
 fn sha256_file(path: &Path) -> Result<String> {
@@ -141,15 +166,18 @@ fn sha256_file(path: &Path) -> Result<String> {
         .collect())
 }
 
+/// A path from a job file: relative ones are taken from the file's folder.
+fn resolve(dir: &Path, s: &str) -> PathBuf {
+    if Path::new(s).is_relative() {
+        dir.join(s)
+    } else {
+        PathBuf::from(s)
+    }
+}
+
 /// The paths a job's table names as outputs.
 fn outputs_of(table: &toml::Table, dir: &Path) -> Vec<PathBuf> {
-    let resolve = |s: &str| {
-        if Path::new(s).is_relative() {
-            dir.join(s)
-        } else {
-            PathBuf::from(s)
-        }
-    };
+    let resolve = |s: &str| resolve(dir, s);
     match table.get("output") {
         Some(toml::Value::String(s)) => vec![resolve(s)],
         Some(toml::Value::Array(a)) => a.iter().filter_map(|v| v.as_str()).map(resolve).collect(),
@@ -167,13 +195,7 @@ fn manifest_path(first_output: &Path) -> PathBuf {
 
 fn manifest(job: &Job, dir: &Path) -> Result<serde_json::Value> {
     let input = match job.table.get("input") {
-        Some(toml::Value::String(s)) => {
-            if Path::new(s).is_relative() {
-                dir.join(s)
-            } else {
-                PathBuf::from(s)
-            }
-        }
+        Some(toml::Value::String(s)) => resolve(dir, s),
         _ => bail!("job '{}' has no input", job.name),
     };
     Ok(serde_json::json!({
@@ -275,29 +297,33 @@ fn parse_shard(s: &str) -> Result<(usize, usize)> {
     Ok((i, n))
 }
 
-/// Runs a batch; returns the exit code.
-pub fn run(
-    file: &Path,
-    jobs_at_once: usize,
+/// A job's result: (index, name, status, detail).
+type Outcome = (usize, String, &'static str, String);
+
+/// A running batch, shared by its worker threads: the queue, the tallies and
+/// the jobs in flight.
+struct Queue<'a> {
+    jobs: Vec<&'a Job>,
+    file: &'a Path,
+    text: &'a str,
+    dir: &'a Path,
     resume: bool,
-    shard: Option<&str>,
-    json: bool,
-    quiet: bool,
-) -> Result<i32> {
-    let (doc, text) = recipe::read(file)?;
-    let dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
-    let all = expand(&doc, file)?;
-    let (si, sn) = shard.map(parse_shard).transpose()?.unwrap_or((1, 1));
-    let mine: Vec<&Job> = all.iter().filter(|j| j.index % sn == si - 1).collect();
-    let results: Mutex<Vec<(usize, String, &'static str, String)>> = Mutex::new(Vec::new());
-    let next = AtomicUsize::new(0);
-    let done = AtomicUsize::new(0);
-    let failures = AtomicUsize::new(0);
-    // Jobs running now, for the bar: (name, progress).
-    let running: Mutex<Vec<(String, Arc<Progress>)>> = Mutex::new(Vec::new());
-    let bar_line = |t: f64| {
-        let n = done.load(Ordering::Relaxed);
-        let now: Vec<String> = running
+    /// Print a line per finished job.
+    chatty: bool,
+    next: AtomicUsize,
+    done: AtomicUsize,
+    failures: AtomicUsize,
+    /// Jobs running now, for the bar: (name, progress).
+    running: Mutex<Vec<(String, Arc<Progress>)>>,
+    results: Mutex<Vec<Outcome>>,
+}
+
+impl Queue<'_> {
+    /// The bar's text: jobs done, failures, and the stage of each running job.
+    fn bar_line(&self, t: f64) -> String {
+        let n = self.done.load(Ordering::Relaxed);
+        let now: Vec<String> = self
+            .running
             .lock()
             .map(|r| {
                 r.iter()
@@ -314,58 +340,98 @@ pub fn run(
         format!(
             "batch {}/{} {}  {} failed  {t:.1} s  {}",
             n,
-            mine.len(),
-            super::bar::meter(Some(n as f32 / mine.len().max(1) as f32), t, 20),
-            failures.load(Ordering::Relaxed),
+            self.jobs.len(),
+            super::bar::meter(Some(n as f32 / self.jobs.len().max(1) as f32), t, 20),
+            self.failures.load(Ordering::Relaxed),
             now.join(", ")
         )
-    };
-    super::bar::show(quiet || json, bar_line, || {
-        std::thread::scope(|s| {
-            for _ in 0..jobs_at_once.clamp(1, 64) {
-                s.spawn(|| {
-                    loop {
-                        let k = next.fetch_add(1, Ordering::SeqCst);
-                        let Some(job) = mine.get(k) else { break };
-                        let t = std::time::Instant::now();
-                        let progress = Arc::new(Progress::new());
-                        if let Ok(mut r) = running.lock() {
-                            r.push((job.name.clone(), progress.clone()));
-                        }
-                        let (status, detail) = if resume && up_to_date(job, &dir) {
-                            ("skipped", "up to date".to_string())
-                        } else {
-                            match run_job(job, file, &text, &dir, &progress) {
-                                Ok(()) => ("ok", format!("{:.1} s", t.elapsed().as_secs_f64())),
-                                Err(e) => {
-                                    failures.fetch_add(1, Ordering::SeqCst);
-                                    ("failed", format!("{e:#}").replace('\n', " "))
-                                }
-                            }
-                        };
-                        if let Ok(mut r) = running.lock() {
-                            r.retain(|(_, p)| !Arc::ptr_eq(p, &progress));
-                        }
-                        let n = done.fetch_add(1, Ordering::SeqCst) + 1;
-                        if !quiet && !json {
-                            super::bar::above(|| {
-                                eprintln!("[{n}/{}] {} {status}: {detail}", mine.len(), job.name);
-                            });
-                        }
-                        results.lock().expect("results lock").push((
-                            job.index,
-                            job.name.clone(),
-                            status,
-                            detail,
-                        ));
-                    }
+    }
+
+    /// One worker: takes jobs off the queue until it is empty.
+    fn work(&self) {
+        loop {
+            let k = self.next.fetch_add(1, Ordering::SeqCst);
+            let Some(job) = self.jobs.get(k) else { break };
+            let progress = Arc::new(Progress::new());
+            if let Ok(mut r) = self.running.lock() {
+                r.push((job.name.clone(), progress.clone()));
+            }
+            let (status, detail) = self.attempt(job, &progress);
+            if let Ok(mut r) = self.running.lock() {
+                r.retain(|(_, p)| !Arc::ptr_eq(p, &progress));
+            }
+            let n = self.done.fetch_add(1, Ordering::SeqCst) + 1;
+            if self.chatty {
+                super::bar::above(|| {
+                    eprintln!("[{n}/{}] {} {status}: {detail}", self.jobs.len(), job.name);
                 });
             }
-        });
-    });
-    let mut results = results.into_inner().expect("results");
+            self.results.lock().expect("results lock").push((
+                job.index,
+                job.name.clone(),
+                status,
+                detail,
+            ));
+        }
+    }
+
+    /// Runs one job, or skips it when resuming and it is up to date: (status, detail).
+    fn attempt(&self, job: &Job, progress: &Progress) -> (&'static str, String) {
+        let t = std::time::Instant::now();
+        if self.resume && up_to_date(job, self.dir) {
+            return ("skipped", "up to date".to_string());
+        }
+        match run_job(job, self.file, self.text, self.dir, progress) {
+            Ok(()) => ("ok", format!("{:.1} s", t.elapsed().as_secs_f64())),
+            Err(e) => {
+                self.failures.fetch_add(1, Ordering::SeqCst);
+                ("failed", format!("{e:#}").replace('\n', " "))
+            }
+        }
+    }
+}
+
+/// Runs a batch; returns the exit code.
+pub fn run(
+    file: &Path,
+    jobs_at_once: usize,
+    resume: bool,
+    shard: Option<&str>,
+    json: bool,
+    quiet: bool,
+) -> Result<i32> {
+    let (doc, text) = recipe::read(file)?;
+    let dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
+    let all = expand(&doc, file)?;
+    let (si, sn) = shard.map(parse_shard).transpose()?.unwrap_or((1, 1));
+    let queue = Queue {
+        jobs: all.iter().filter(|j| j.index % sn == si - 1).collect(),
+        file,
+        text: &text,
+        dir: &dir,
+        resume,
+        chatty: !quiet && !json,
+        next: AtomicUsize::new(0),
+        done: AtomicUsize::new(0),
+        failures: AtomicUsize::new(0),
+        running: Mutex::new(Vec::new()),
+        results: Mutex::new(Vec::new()),
+    };
+    super::bar::show(
+        quiet || json,
+        |t| queue.bar_line(t),
+        || {
+            std::thread::scope(|s| {
+                for _ in 0..jobs_at_once.clamp(1, 64) {
+                    s.spawn(|| queue.work());
+                }
+            });
+        },
+    );
+    let mine = queue.jobs.len();
+    let mut results = queue.results.into_inner().expect("results");
     results.sort_by_key(|r| r.0);
-    let failed: Vec<_> = results.iter().filter(|r| r.2 == "failed").collect();
+    let failed = results.iter().filter(|r| r.2 == "failed").count();
     if json {
         let list: Vec<_> = results
             .iter()
@@ -373,24 +439,33 @@ pub fn run(
             .collect();
         println!(
             "{}",
-            serde_json::to_string_pretty(
-                &serde_json::json!({"jobs": list, "failed": failed.len()})
-            )?
+            serde_json::to_string_pretty(&serde_json::json!({"jobs": list, "failed": failed}))?
         );
     } else if !quiet {
-        let count = |s: &str| results.iter().filter(|r| r.2 == s).count();
-        println!(
-            "batch {}: {} ok, {} skipped, {} failed (shard {si}/{sn}, {} of {} jobs)",
-            file.display(),
-            count("ok"),
-            count("skipped"),
-            failed.len(),
-            mine.len(),
-            all.len()
-        );
-        for f in &failed {
-            println!("  failed: {}: {}", f.1, f.3);
-        }
+        print_summary(file, &results, (si, sn), mine, all.len());
     }
-    Ok(if failed.is_empty() { 0 } else { 1 })
+    Ok(if failed == 0 { 0 } else { 1 })
+}
+
+/// The closing text: counts by status, then each failure.
+fn print_summary(
+    file: &Path,
+    results: &[Outcome],
+    (si, sn): (usize, usize),
+    mine: usize,
+    all: usize,
+) {
+    let count = |s: &str| results.iter().filter(|r| r.2 == s).count();
+    println!(
+        "batch {}: {} ok, {} skipped, {} failed (shard {si}/{sn}, {} of {} jobs)",
+        file.display(),
+        count("ok"),
+        count("skipped"),
+        count("failed"),
+        mine,
+        all
+    );
+    for f in results.iter().filter(|r| r.2 == "failed") {
+        println!("  failed: {}: {}", f.1, f.3);
+    }
 }

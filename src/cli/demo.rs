@@ -72,6 +72,17 @@ pub fn swinging_arm() -> Vec<u8> {
 
 pub fn run(out: &Path, quiet: bool) -> Result<i32> {
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    let jobs = demo_jobs();
+    let count = jobs.len();
+    for (k, (name, bytes, settings)) in jobs.into_iter().enumerate() {
+        let label = format!("demo {}/{count} {name}", k + 1);
+        make(out, &label, name, &bytes, &settings, quiet)?;
+    }
+    Ok(0)
+}
+
+/// The demo's sculptures, in the order they are made: (name, glTF, settings).
+fn demo_jobs() -> Vec<(&'static str, Vec<u8>, Settings)> {
     let temporal = |n| {
         Technique::Temporal(temporal::Settings {
             steps: Steps::Count(n),
@@ -82,7 +93,7 @@ pub fn run(out: &Path, quiet: bool) -> Result<i32> {
         spacing: futurist::technique::spatial::Spacing::Relative(0.6),
         ..Default::default()
     });
-    let jobs: Vec<(&str, Vec<u8>, Settings)> = vec![
+    vec![
         (
             "bouncing-ball-bridged",
             bouncing_ball(),
@@ -135,31 +146,38 @@ pub fn run(out: &Path, quiet: bool) -> Result<i32> {
                 ..Settings::default()
             },
         ),
-    ];
-    let count = jobs.len();
-    for (k, (name, bytes, settings)) in jobs.into_iter().enumerate() {
-        let scene = futurist::scene::load_slice(&bytes, None)?;
-        let stl = out.join(format!("{name}.stl"));
-        let png = out.join(format!("{name}.png"));
-        let label = format!("demo {}/{count} {name}", k + 1);
-        let s = super::bar::with_stages(quiet, &label, None, |progress| -> Result<_> {
-            let s = sculpt_with_progress(&scene, &settings, progress)
-                .with_context(|| format!("demo '{name}'"))?;
-            progress.begin("write");
-            s.write(&stl)?;
-            progress.begin("preview");
-            let image = render(&s.mesh, &View::default())?;
-            futurist::mesh::export::write_atomic(&png, &image.png_bytes()?)?;
-            Ok(s)
-        })?;
-        if !quiet {
-            println!(
-                "wrote {} (+ preview {}): {}",
-                stl.display(),
-                png.display(),
-                super::describe(&s.report.mesh)
-            );
-        }
+    ]
+}
+
+/// Sculpts one demo into `out`: `NAME.stl` and its preview `NAME.png`.
+fn make(
+    out: &Path,
+    label: &str,
+    name: &str,
+    bytes: &[u8],
+    settings: &Settings,
+    quiet: bool,
+) -> Result<()> {
+    let scene = futurist::scene::load_slice(bytes, None)?;
+    let stl = out.join(format!("{name}.stl"));
+    let png = out.join(format!("{name}.png"));
+    let s = super::bar::with_stages(quiet, label, None, |progress| -> Result<_> {
+        let s = sculpt_with_progress(&scene, settings, progress)
+            .with_context(|| format!("demo '{name}'"))?;
+        progress.begin("write");
+        s.write(&stl)?;
+        progress.begin("preview");
+        let image = render(&s.mesh, &View::default())?;
+        futurist::mesh::export::write_atomic(&png, &image.png_bytes()?)?;
+        Ok(s)
+    })?;
+    if !quiet {
+        println!(
+            "wrote {} (+ preview {}): {}",
+            stl.display(),
+            png.display(),
+            super::describe(&s.report.mesh)
+        );
     }
-    Ok(0)
+    Ok(())
 }

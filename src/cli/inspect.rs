@@ -3,7 +3,7 @@
 use std::path::Path;
 
 use anyhow::Result;
-use futurist::scene::Scene;
+use futurist::scene::{Part, Scene};
 use glam::Vec3;
 
 /// Bounds of all parts over a clip, sampled at 61 times (or the rest pose).
@@ -34,6 +34,16 @@ pub fn run(input: &Path, json: bool, joints: bool) -> Result<i32> {
     } else {
         clip_bounds(&scene, clip)
     };
+    if json {
+        print_json(input, &scene, clip, lo, hi)?;
+    } else {
+        print_text(input, &scene, clip, lo, hi);
+    }
+    Ok(0)
+}
+
+/// The report as one JSON object.
+fn print_json(input: &Path, scene: &Scene, clip: Option<usize>, lo: Vec3, hi: Vec3) -> Result<()> {
     let clips: Vec<_> = scene
         .clips
         .iter()
@@ -65,18 +75,20 @@ pub fn run(input: &Path, json: bool, joints: bool) -> Result<i32> {
             })
         })
         .collect();
-    if json {
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&serde_json::json!({
-                "input": input.display().to_string(),
-                "clips": clips, "parts": parts,
-                "bounds_m": {"min": lo.to_array(), "max": hi.to_array(), "over_clip": clip},
-                "warnings": scene.warnings,
-            }))?
-        );
-        return Ok(0);
-    }
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&serde_json::json!({
+            "input": input.display().to_string(),
+            "clips": clips, "parts": parts,
+            "bounds_m": {"min": lo.to_array(), "max": hi.to_array(), "over_clip": clip},
+            "warnings": scene.warnings,
+        }))?
+    );
+    Ok(())
+}
+
+/// The report as text: clips, parts, bounds, warnings.
+fn print_text(input: &Path, scene: &Scene, clip: Option<usize>, lo: Vec3, hi: Vec3) {
     println!("{}", input.display());
     println!("clips ({}):", scene.clips.len());
     for (i, c) in scene.clips.iter().enumerate() {
@@ -91,37 +103,7 @@ pub fn run(input: &Path, json: bool, joints: bool) -> Result<i32> {
     }
     println!("parts ({}):", scene.parts.len());
     for p in &scene.parts {
-        let m = &scene.meshes[p.mesh];
-        let r = &m.repair;
-        let state = if r.was_closed() {
-            "closed".to_string()
-        } else if r.is_solid() {
-            format!(
-                "open: {} boundary edges, {} holes filled",
-                r.boundary_edges, r.holes_filled
-            )
-        } else {
-            format!(
-                "open: {} edges cannot be filled, rasterised as a shell",
-                r.open_edges
-            )
-        };
-        println!(
-            "  {:<28} {:>6} triangles{}{}  {state}{}",
-            p.name,
-            m.triangles.len(),
-            if p.skin.is_some() { ", skinned" } else { "" },
-            if m.targets.is_empty() {
-                String::new()
-            } else {
-                format!(", {} morph targets", m.targets.len())
-            },
-            if r.non_manifold_edges > 0 {
-                format!(", {} non-manifold edges", r.non_manifold_edges)
-            } else {
-                String::new()
-            },
-        );
+        print_part(scene, p);
     }
     let size = hi - lo;
     println!(
@@ -143,5 +125,39 @@ pub fn run(input: &Path, json: bool, joints: bool) -> Result<i32> {
     for w in &scene.warnings {
         println!("warning: {w}");
     }
-    Ok(0)
+}
+
+/// One part's line: triangles, skin, morph targets, and how its mesh was closed.
+fn print_part(scene: &Scene, p: &Part) {
+    let m = &scene.meshes[p.mesh];
+    let r = &m.repair;
+    let state = if r.was_closed() {
+        "closed".to_string()
+    } else if r.is_solid() {
+        format!(
+            "open: {} boundary edges, {} holes filled",
+            r.boundary_edges, r.holes_filled
+        )
+    } else {
+        format!(
+            "open: {} edges cannot be filled, rasterised as a shell",
+            r.open_edges
+        )
+    };
+    println!(
+        "  {:<28} {:>6} triangles{}{}  {state}{}",
+        p.name,
+        m.triangles.len(),
+        if p.skin.is_some() { ", skinned" } else { "" },
+        if m.targets.is_empty() {
+            String::new()
+        } else {
+            format!(", {} morph targets", m.targets.len())
+        },
+        if r.non_manifold_edges > 0 {
+            format!(", {} non-manifold edges", r.non_manifold_edges)
+        } else {
+            String::new()
+        },
+    );
 }

@@ -75,29 +75,17 @@ impl MeshReport {
         if self.triangles == 0 {
             return Some("the mesh is empty: it has no triangles".into());
         }
-        if !self.closed() {
-            return Some(format!(
-                "{} boundary edges (not closed)",
-                self.boundary_edges
-            ));
-        }
-        if self.degenerate_triangles > 0 {
-            return Some(format!(
-                "{} degenerate triangles",
-                self.degenerate_triangles
-            ));
-        }
-        if self.non_manifold_edges > 0 {
-            return Some(format!(
-                "{} non-manifold or inconsistently oriented edges",
-                self.non_manifold_edges
-            ));
-        }
-        if self.non_manifold_vertices > 0 {
-            return Some(format!(
-                "{} non-manifold vertices",
-                self.non_manifold_vertices
-            ));
+        let counts = [
+            (self.boundary_edges, "boundary edges (not closed)"),
+            (self.degenerate_triangles, "degenerate triangles"),
+            (
+                self.non_manifold_edges,
+                "non-manifold or inconsistently oriented edges",
+            ),
+            (self.non_manifold_vertices, "non-manifold vertices"),
+        ];
+        if let Some((n, what)) = counts.iter().find(|(n, _)| *n > 0) {
+            return Some(format!("{n} {what}"));
         }
         if !self.outward() {
             return Some(format!(
@@ -127,24 +115,23 @@ pub struct Shell {
 /// The connected shells of `mesh` (triangles sharing vertices), in order of
 /// their first triangle.
 pub fn shells(mesh: &TriMesh) -> Vec<Shell> {
+    shells_of(mesh, &in_range(mesh))
+}
+
+/// Which triangles have all three indices in range.
+fn in_range(mesh: &TriMesh) -> Vec<bool> {
     let n = mesh.positions.len();
-    let valid: Vec<bool> = mesh
-        .triangles
+    mesh.triangles
         .iter()
         .map(|t| t.iter().all(|&v| (v as usize) < n))
-        .collect();
-    shells_of(mesh, &valid)
+        .collect()
 }
 
 /// The shells of `mesh` and, for every vertex, the index of its shell in
 /// that list (`u32::MAX` for vertices no triangle uses).
 pub fn vertex_shells(mesh: &TriMesh) -> (Vec<Shell>, Vec<u32>) {
     let n = mesh.positions.len();
-    let valid: Vec<bool> = mesh
-        .triangles
-        .iter()
-        .map(|t| t.iter().all(|&v| (v as usize) < n))
-        .collect();
+    let valid = in_range(mesh);
     let list = shells_of(mesh, &valid);
     let mut parent: Vec<u32> = (0..n as u32).collect();
     union_triangles(mesh, &valid, &mut parent);
@@ -233,6 +220,44 @@ pub(crate) fn find(parent: &mut [u32], mut x: u32) -> u32 {
 
 /// Checks a mesh. Linear time and memory in the triangle count.
 pub fn check(mesh: &TriMesh) -> MeshReport {
+    let tris = &mesh.triangles;
+    let (valid, degenerate) = valid_triangles(mesh);
+    let edges = pair_edges(tris, &valid);
+    let fans = vertex_fans(mesh.positions.len(), tris, &valid, &edges.twin);
+    let shell_list = shells_of(mesh, &valid);
+    let bodies: Vec<&Shell> = shell_list.iter().filter(|s| s.volume > 0.0).collect();
+    let inside_a_body = |s: &Shell| {
+        bodies.iter().any(|b| {
+            (0..3).all(|k| b.bbox_min[k] <= s.bbox_min[k] && s.bbox_max[k] <= b.bbox_max[k])
+        })
+    };
+    let negatives: Vec<&Shell> = shell_list.iter().filter(|s| s.volume <= 0.0).collect();
+    let cavities = negatives
+        .iter()
+        .filter(|s| s.volume < 0.0 && inside_a_body(s))
+        .count();
+    let (bbox_min, bbox_max) = mesh.bounds();
+    MeshReport {
+        triangles: tris.len(),
+        vertices: fans.referenced,
+        boundary_edges: edges.boundary,
+        non_manifold_edges: edges.non_manifold,
+        non_manifold_vertices: fans.non_manifold,
+        degenerate_triangles: degenerate,
+        volume: shell_list.iter().map(|s| s.volume).sum(),
+        area: mesh.area(),
+        shells: shell_list.len(),
+        bodies: bodies.len(),
+        cavities,
+        inverted_shells: negatives.len() - cavities,
+        bbox_min,
+        bbox_max,
+    }
+}
+
+/// Which triangles are usable (indices in range, three distinct, finite
+/// corners), and how many are not.
+fn valid_triangles(mesh: &TriMesh) -> (Vec<bool>, usize) {
     let n = mesh.positions.len();
     let tris = &mesh.triangles;
     let mut degenerate = 0;
@@ -248,11 +273,28 @@ pub fn check(mesh: &TriMesh) -> MeshReport {
             valid[i] = false;
         }
     }
-    // Edge pairing by sorting: each corner (triangle*3 + slot) names the
-    // directed edge t[slot] -> t[slot+1]; sorting by the undirected edge puts
-    // its faces side by side. A good edge has exactly two, in opposite
-    // directions, and they are each other's twin.
-    const NONE: u32 = u32::MAX;
+    (valid, degenerate)
+}
+
+/// No twin: the corner's edge is a boundary or a non-manifold edge.
+const NONE: u32 = u32::MAX;
+
+/// How the valid triangles' edges pair up.
+struct EdgePairs {
+    /// For each corner (triangle*3 + slot), the corner of the opposite
+    /// directed edge, or [`NONE`].
+    twin: Vec<u32>,
+    /// Edges with a single face.
+    boundary: usize,
+    /// Edges with more than two faces, or two in the same direction.
+    non_manifold: usize,
+}
+
+/// Edge pairing by sorting: each corner (triangle*3 + slot) names the
+/// directed edge t[slot] -> t[slot+1]; sorting by the undirected edge puts
+/// its faces side by side. A good edge has exactly two, in opposite
+/// directions, and they are each other's twin.
+fn pair_edges(tris: &[[u32; 3]], valid: &[bool]) -> EdgePairs {
     let mut edges: Vec<(u64, u32)> = Vec::with_capacity(tris.len() * 3);
     for (ti, t) in tris.iter().enumerate() {
         if valid[ti] {
@@ -267,7 +309,7 @@ pub fn check(mesh: &TriMesh) -> MeshReport {
     }
     edges.par_sort_unstable();
     let mut twin = vec![NONE; tris.len() * 3];
-    let (mut boundary_edges, mut non_manifold_edges) = (0, 0);
+    let (mut boundary, mut non_manifold) = (0, 0);
     let start_of = |c: u32| tris[c as usize / 3][c as usize % 3];
     let mut i = 0;
     while i < edges.len() {
@@ -276,18 +318,33 @@ pub fn check(mesh: &TriMesh) -> MeshReport {
             j += 1;
         }
         match j - i {
-            1 => boundary_edges += 1,
+            1 => boundary += 1,
             2 if start_of(edges[i].1) != start_of(edges[i + 1].1) => {
                 twin[edges[i].1 as usize] = edges[i + 1].1;
                 twin[edges[i + 1].1 as usize] = edges[i].1;
             }
-            _ => non_manifold_edges += 1,
+            _ => non_manifold += 1,
         }
         i = j;
     }
-    drop(edges);
-    // Vertex fans: from corner c at v in (v, x, y), the edge y -> v (corner
-    // c+2) has as twin the corner of v in the next triangle around v.
+    EdgePairs {
+        twin,
+        boundary,
+        non_manifold,
+    }
+}
+
+/// What walking the fans around vertices found.
+struct Fans {
+    /// Vertices referenced by valid triangles.
+    referenced: usize,
+    /// Vertices whose faces form more than one fan.
+    non_manifold: usize,
+}
+
+/// Vertex fans: from corner c at v in (v, x, y), the edge y -> v (corner
+/// c+2) has as twin the corner of v in the next triangle around v.
+fn vertex_fans(n: usize, tris: &[[u32; 3]], valid: &[bool], twin: &[u32]) -> Fans {
     let mut cycles = vec![0u32; n];
     let mut referenced = vec![false; n];
     let mut seen = vec![false; tris.len() * 3];
@@ -309,35 +366,9 @@ pub fn check(mesh: &TriMesh) -> MeshReport {
             }
         }
     }
-    let non_manifold_vertices = cycles.iter().filter(|&&c| c > 1).count();
-    let shell_list = shells_of(mesh, &valid);
-    let bodies: Vec<&Shell> = shell_list.iter().filter(|s| s.volume > 0.0).collect();
-    let inside_a_body = |s: &Shell| {
-        bodies.iter().any(|b| {
-            (0..3).all(|k| b.bbox_min[k] <= s.bbox_min[k] && s.bbox_max[k] <= b.bbox_max[k])
-        })
-    };
-    let negatives: Vec<&Shell> = shell_list.iter().filter(|s| s.volume <= 0.0).collect();
-    let cavities = negatives
-        .iter()
-        .filter(|s| s.volume < 0.0 && inside_a_body(s))
-        .count();
-    let (bbox_min, bbox_max) = mesh.bounds();
-    MeshReport {
-        triangles: tris.len(),
-        vertices: referenced.iter().filter(|&&r| r).count(),
-        boundary_edges,
-        non_manifold_edges,
-        non_manifold_vertices,
-        degenerate_triangles: degenerate,
-        volume: shell_list.iter().map(|s| s.volume).sum(),
-        area: mesh.area(),
-        shells: shell_list.len(),
-        bodies: bodies.len(),
-        cavities,
-        inverted_shells: negatives.len() - cavities,
-        bbox_min,
-        bbox_max,
+    Fans {
+        referenced: referenced.iter().filter(|&&r| r).count(),
+        non_manifold: cycles.iter().filter(|&&c| c > 1).count(),
     }
 }
 

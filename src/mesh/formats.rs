@@ -209,9 +209,7 @@ fn parse_obj(bytes: &[u8]) -> Parsed {
                         u32::try_from(i).map_err(|_| format!("line {}: bad index {tok}", n + 1))
                     })
                     .collect::<std::result::Result<_, _>>()?;
-                for k in 2..idx.len() {
-                    f.push([idx[0], idx[k - 1], idx[k]]);
-                }
+                push_fan(&idx, &mut f);
             }
             _ => {}
         }
@@ -247,6 +245,25 @@ fn parse_ply(bytes: &[u8]) -> Parsed {
         .ok_or("PLY without end_header")?
         + 11;
     let header = std::str::from_utf8(&bytes[..end]).map_err(|_| "PLY header is not text")?;
+    let h = ply_header(header)?;
+    if h.binary {
+        ply_binary(&bytes[end..], &h)
+    } else {
+        let text = std::str::from_utf8(&bytes[end..]).map_err(|_| "PLY body is not text")?;
+        ply_ascii(text, &h)
+    }
+}
+
+/// What a PLY header declares.
+struct PlyHeader {
+    vertices: usize,
+    faces: usize,
+    binary: bool,
+    /// Float properties per vertex (x, y, z first).
+    vertex_props: usize,
+}
+
+fn ply_header(header: &str) -> std::result::Result<PlyHeader, String> {
     let (mut nv, mut nf, mut binary) = (0usize, 0usize, false);
     let mut vertex_props = 0usize;
     let mut in_vertex = false;
@@ -272,73 +289,88 @@ fn parse_ply(bytes: &[u8]) -> Parsed {
     if vertex_props < 3 {
         return Err("PLY vertices need float x, y, z".into());
     }
-    let (mut v, mut f) = (Vec::with_capacity(nv), Vec::with_capacity(nf));
-    if binary {
-        let body = &bytes[end..];
-        let mut at = 0usize;
-        let need = |at: usize, n: usize| {
-            if at + n <= body.len() {
-                Ok(())
-            } else {
-                Err("PLY body is truncated".to_string())
-            }
-        };
-        let rd =
-            |at: usize| f32::from_le_bytes([body[at], body[at + 1], body[at + 2], body[at + 3]]);
-        for _ in 0..nv {
-            need(at, 4 * vertex_props)?;
-            v.push([rd(at), rd(at + 4), rd(at + 8)]);
-            at += 4 * vertex_props;
+    Ok(PlyHeader {
+        vertices: nv,
+        faces: nf,
+        binary,
+        vertex_props,
+    })
+}
+
+/// Appends the fan triangulation of polygon `idx` to `f`.
+fn push_fan(idx: &[u32], f: &mut Vec<[u32; 3]>) {
+    for j in 2..idx.len() {
+        f.push([idx[0], idx[j - 1], idx[j]]);
+    }
+}
+
+/// A binary little-endian PLY body.
+fn ply_binary(body: &[u8], h: &PlyHeader) -> Parsed {
+    let (mut v, mut f) = (Vec::with_capacity(h.vertices), Vec::with_capacity(h.faces));
+    let mut at = 0usize;
+    let need = |at: usize, n: usize| {
+        if at + n <= body.len() {
+            Ok(())
+        } else {
+            Err("PLY body is truncated".to_string())
         }
-        for _ in 0..nf {
-            need(at, 1)?;
-            let k = body[at] as usize;
-            at += 1;
-            need(at, 4 * k)?;
-            let idx: Vec<u32> = (0..k)
-                .map(|j| {
-                    u32::from_le_bytes([
-                        body[at + 4 * j],
-                        body[at + 4 * j + 1],
-                        body[at + 4 * j + 2],
-                        body[at + 4 * j + 3],
-                    ])
-                })
-                .collect();
-            at += 4 * k;
-            for j in 2..k {
-                f.push([idx[0], idx[j - 1], idx[j]]);
-            }
-        }
-    } else {
-        let text = std::str::from_utf8(&bytes[end..]).map_err(|_| "PLY body is not text")?;
-        let mut lines = text.lines();
-        for _ in 0..nv {
-            let c: Vec<f32> = lines
-                .next()
-                .ok_or("PLY truncated")?
-                .split_whitespace()
-                .take(3)
-                .map(str::parse)
-                .collect::<std::result::Result<_, _>>()
-                .map_err(|_| "bad PLY vertex")?;
-            v.push([c[0], c[1], c[2]]);
-        }
-        for _ in 0..nf {
-            let idx: Vec<u32> = lines
-                .next()
-                .ok_or("PLY truncated")?
-                .split_whitespace()
-                .skip(1)
-                .map(str::parse)
-                .collect::<std::result::Result<_, _>>()
-                .map_err(|_| "bad PLY face")?;
-            for j in 2..idx.len() {
-                f.push([idx[0], idx[j - 1], idx[j]]);
-            }
-        }
+    };
+    let rd = |at: usize| f32::from_le_bytes([body[at], body[at + 1], body[at + 2], body[at + 3]]);
+    for _ in 0..h.vertices {
+        need(at, 4 * h.vertex_props)?;
+        v.push([rd(at), rd(at + 4), rd(at + 8)]);
+        at += 4 * h.vertex_props;
+    }
+    for _ in 0..h.faces {
+        need(at, 1)?;
+        let k = body[at] as usize;
+        at += 1;
+        need(at, 4 * k)?;
+        let idx: Vec<u32> = (0..k)
+            .map(|j| {
+                u32::from_le_bytes([
+                    body[at + 4 * j],
+                    body[at + 4 * j + 1],
+                    body[at + 4 * j + 2],
+                    body[at + 4 * j + 3],
+                ])
+            })
+            .collect();
+        at += 4 * k;
+        push_fan(&idx, &mut f);
     }
     Ok((v, f))
+}
+
+/// An ASCII PLY body.
+fn ply_ascii(text: &str, h: &PlyHeader) -> Parsed {
+    let (mut v, mut f) = (Vec::with_capacity(h.vertices), Vec::with_capacity(h.faces));
+    let mut lines = text.lines();
+    for _ in 0..h.vertices {
+        let c: Vec<f32> = ply_numbers(lines.next(), 0, 3, "bad PLY vertex")?;
+        v.push([c[0], c[1], c[2]]);
+    }
+    for _ in 0..h.faces {
+        let idx: Vec<u32> = ply_numbers(lines.next(), 1, usize::MAX, "bad PLY face")?;
+        push_fan(&idx, &mut f);
+    }
+    Ok((v, f))
+}
+
+/// Up to `take` numbers of an ASCII PLY line after its first `skip` words.
+fn ply_numbers<T: std::str::FromStr>(
+    line: Option<&str>,
+    skip: usize,
+    take: usize,
+    bad: &str,
+) -> std::result::Result<Vec<T>, String> {
+    line.ok_or("PLY truncated")?
+        .split_whitespace()
+        .skip(skip)
+        .take(take)
+        .map(str::parse)
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|_| bad.to_string())
 }
 
 /// CRC-32 (IEEE), for ZIP entries.

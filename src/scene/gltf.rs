@@ -227,6 +227,68 @@ fn read_component(t: DataType, normalized: bool, b: &[u8]) -> f32 {
     }
 }
 
+/// Components per element of an accessor, refusing an unexpected type and MAT2/MAT3.
+fn accessor_width(what: &str, acc: &gltf::Accessor, expect: &[Dimensions]) -> Result<usize> {
+    if !expect.contains(&acc.dimensions()) {
+        return Err(bad(format!(
+            "{what}: type {:?} where {expect:?} was expected",
+            acc.dimensions()
+        )));
+    }
+    if matches!(acc.dimensions(), Dimensions::Mat2 | Dimensions::Mat3) {
+        return Err(bad(format!(
+            "{what}: MAT2/MAT3 accessors are not used by futurist"
+        )));
+    }
+    Ok(acc.dimensions().multiplicity())
+}
+
+/// A mesh's vertex data gathered across its primitives, before welding.
+#[derive(Default)]
+struct Gathered {
+    positions: Vec<Vec3>,
+    influences: Vec<Influence>,
+    skinned: bool,
+    targets: Vec<Vec<Vec3>>,
+    triangles: Vec<[u32; 3]>,
+}
+
+impl Gathered {
+    /// Welds coincident vertices, then closes what is still open.
+    fn into_mesh(self, name: String, default_weights: Vec<f32>) -> Mesh {
+        let Gathered {
+            positions,
+            influences,
+            skinned,
+            targets,
+            triangles,
+        } = self;
+        let input_vertices = positions.len();
+        let (reps, remap) = weld(&positions);
+        let mut tris: Vec<[u32; 3]> = triangles
+            .iter()
+            .map(|t| t.map(|i| remap[i as usize]))
+            .collect();
+        let repair = close(input_vertices, reps.len(), &mut tris);
+        Mesh {
+            name,
+            positions: reps.iter().map(|&i| positions[i]).collect(),
+            influences: if skinned {
+                reps.iter().map(|&i| influences[i]).collect()
+            } else {
+                Vec::new()
+            },
+            targets: targets
+                .iter()
+                .map(|t| reps.iter().map(|&i| t[i]).collect())
+                .collect(),
+            default_weights,
+            triangles: tris,
+            repair,
+        }
+    }
+}
+
 impl Loader<'_> {
     /// The bytes of a buffer view, range-checked.
     fn view_bytes(&self, view: &gltf::buffer::View) -> Result<&[u8]> {
@@ -296,23 +358,28 @@ impl Loader<'_> {
     /// All components of an accessor as f32 (`count * width` values), sparse applied.
     fn floats(&self, acc: &gltf::Accessor, expect: &[Dimensions]) -> Result<(Vec<f32>, usize)> {
         let what = format!("accessor {}", acc.index());
-        if !expect.contains(&acc.dimensions()) {
+        let width = accessor_width(&what, acc, expect)?;
+        let mut out = self.dense(&what, acc, width)?;
+        if let Some(sparse) = acc.sparse() {
+            self.apply_sparse(&what, acc, &sparse, width, &mut out)?;
+        }
+        if let Some(p) = out.iter().position(|v| !v.is_finite()) {
             return Err(bad(format!(
-                "{what}: type {:?} where {expect:?} was expected",
-                acc.dimensions()
+                "{what}: element {} is not finite ({})",
+                p / width,
+                out[p]
             )));
         }
-        let width = acc.dimensions().multiplicity();
-        if matches!(acc.dimensions(), Dimensions::Mat2 | Dimensions::Mat3) {
-            return Err(bad(format!(
-                "{what}: MAT2/MAT3 accessors are not used by futurist"
-            )));
-        }
+        Ok((out, width))
+    }
+
+    /// The accessor's own (non-sparse) values: read from its view, or zeros without one.
+    fn dense(&self, what: &str, acc: &gltf::Accessor, width: usize) -> Result<Vec<f32>> {
         let count = acc.count();
         let mut out = Vec::new();
         match acc.view() {
             Some(view) => self.read_elements(
-                &what,
+                what,
                 &view,
                 Layout {
                     offset: acc.offset(),
@@ -332,58 +399,61 @@ impl Loader<'_> {
                 count * width
             )));
         }
-        if let Some(sparse) = acc.sparse() {
-            let n = sparse.count();
-            let idx_view = sparse.indices().view();
-            let idx_type = match sparse.indices().index_type() {
-                gltf::accessor::sparse::IndexType::U8 => DataType::U8,
-                gltf::accessor::sparse::IndexType::U16 => DataType::U16,
-                gltf::accessor::sparse::IndexType::U32 => DataType::U32,
-            };
-            let mut idx = Vec::new();
-            self.read_elements(
-                &what,
-                &idx_view,
-                Layout {
-                    offset: sparse.indices().offset(),
-                    count: n,
-                    width: 1,
-                    t: idx_type,
-                    normalized: false,
-                },
-                &mut idx,
-            )?;
-            let mut vals = Vec::new();
-            self.read_elements(
-                &what,
-                &sparse.values().view(),
-                Layout {
-                    offset: sparse.values().offset(),
-                    count: n,
-                    width,
-                    t: acc.data_type(),
-                    normalized: acc.normalized(),
-                },
-                &mut vals,
-            )?;
-            for (k, &i) in idx.iter().enumerate() {
-                let i = i as usize;
-                if i >= count {
-                    return Err(bad(format!(
-                        "{what}: sparse index {i} out of range ({count} elements)"
-                    )));
-                }
-                out[i * width..(i + 1) * width].copy_from_slice(&vals[k * width..(k + 1) * width]);
+        Ok(out)
+    }
+
+    /// Overwrites the elements a sparse accessor names with its substitute values.
+    fn apply_sparse(
+        &self,
+        what: &str,
+        acc: &gltf::Accessor,
+        sparse: &gltf::accessor::sparse::Sparse,
+        width: usize,
+        out: &mut [f32],
+    ) -> Result<()> {
+        let count = acc.count();
+        let n = sparse.count();
+        let idx_type = match sparse.indices().index_type() {
+            gltf::accessor::sparse::IndexType::U8 => DataType::U8,
+            gltf::accessor::sparse::IndexType::U16 => DataType::U16,
+            gltf::accessor::sparse::IndexType::U32 => DataType::U32,
+        };
+        let mut idx = Vec::new();
+        self.read_elements(
+            what,
+            &sparse.indices().view(),
+            Layout {
+                offset: sparse.indices().offset(),
+                count: n,
+                width: 1,
+                t: idx_type,
+                normalized: false,
+            },
+            &mut idx,
+        )?;
+        let mut vals = Vec::new();
+        self.read_elements(
+            what,
+            &sparse.values().view(),
+            Layout {
+                offset: sparse.values().offset(),
+                count: n,
+                width,
+                t: acc.data_type(),
+                normalized: acc.normalized(),
+            },
+            &mut vals,
+        )?;
+        for (k, &i) in idx.iter().enumerate() {
+            let i = i as usize;
+            if i >= count {
+                return Err(bad(format!(
+                    "{what}: sparse index {i} out of range ({count} elements)"
+                )));
             }
+            out[i * width..(i + 1) * width].copy_from_slice(&vals[k * width..(k + 1) * width]);
         }
-        if let Some(p) = out.iter().position(|v| !v.is_finite()) {
-            return Err(bad(format!(
-                "{what}: element {} is not finite ({})",
-                p / width,
-                out[p]
-            )));
-        }
-        Ok((out, width))
+        Ok(())
     }
 
     fn indices(&self, acc: &gltf::Accessor, vertices: usize) -> Result<Vec<u32>> {
@@ -487,24 +557,7 @@ impl Loader<'_> {
             });
         }
         let skins = self.skins(nodes.len())?;
-        for p in &parts {
-            let Some(si) = p.skin else { continue };
-            let joints = skins[si].joints.len();
-            let mesh = &meshes[p.mesh];
-            let max = mesh
-                .influences
-                .iter()
-                .flat_map(|inf| inf.joints[..inf.count as usize].iter().copied())
-                .max();
-            if let Some(j) = max
-                && j as usize >= joints
-            {
-                return Err(bad(format!(
-                    "mesh '{}' uses joint {j} but skin {si} has {joints} joints",
-                    mesh.name
-                )));
-            }
-        }
+        check_joints(&parts, &meshes, &skins)?;
         let clips = self.clips(&nodes, &meshes, &parts)?;
         Ok(Scene {
             nodes,
@@ -580,138 +633,146 @@ impl Loader<'_> {
             .name()
             .map(str::to_string)
             .unwrap_or_else(|| format!("mesh{}", m.index()));
-        let mut positions: Vec<Vec3> = Vec::new();
-        let mut influences: Vec<Influence> = Vec::new();
-        let mut skinned = false;
-        let mut targets: Vec<Vec<Vec3>> = Vec::new();
-        let mut triangles: Vec<[u32; 3]> = Vec::new();
+        let mut gathered = Gathered::default();
         for prim in m.primitives() {
-            let mode = prim.mode();
-            if !matches!(
-                mode,
-                Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
-            ) {
-                self.warnings.push(format!(
-                    "mesh '{name}' primitive {}: mode {mode:?} is not triangles; skipped",
-                    prim.index()
-                ));
-                continue;
-            }
-            let pos_acc = prim.get(&gltf::Semantic::Positions).ok_or_else(|| {
-                bad(format!(
-                    "mesh '{name}' primitive {} has no POSITION",
-                    prim.index()
-                ))
-            })?;
-            let (pos, _) = self.floats(&pos_acc, &[Dimensions::Vec3])?;
-            let n = pos.len() / 3;
-            let base = positions.len() as u32;
-            positions.extend(pos.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])));
-            let idx = match prim.indices() {
-                Some(acc) => self.indices(&acc, n)?,
-                None => (0..n as u32).collect(),
-            };
-            let tri_list = strip_fan_to_list(mode, &idx);
-            triangles.extend(tri_list.into_iter().map(|t| t.map(|i| i + base)));
-            // Skin influences (JOINTS_0/WEIGHTS_0, and _1 when present).
-            let mut inf = vec![Influence::default(); n];
-            for set in 0..2u32 {
-                let (Some(ja), Some(wa)) = (
-                    prim.get(&gltf::Semantic::Joints(set)),
-                    prim.get(&gltf::Semantic::Weights(set)),
-                ) else {
-                    continue;
-                };
-                skinned = true;
-                let (j, _) = self.floats(&ja, &[Dimensions::Vec4])?;
-                let (w, _) = self.floats(&wa, &[Dimensions::Vec4])?;
-                if j.len() != n * 4 || w.len() != n * 4 {
-                    return Err(bad(format!(
-                        "mesh '{name}' primitive {}: JOINTS_{set}/WEIGHTS_{set} have {}/{} vertices, POSITION has {n}",
-                        prim.index(),
-                        j.len() / 4,
-                        w.len() / 4
-                    )));
-                }
-                for v in 0..n {
-                    for k in 0..4 {
-                        let weight = w[v * 4 + k];
-                        if weight > 0.0 {
-                            let slot = &mut inf[v];
-                            let c = slot.count as usize;
-                            slot.joints[c] = j[v * 4 + k] as u16;
-                            slot.weights[c] = weight;
-                            slot.count += 1;
-                        }
-                    }
-                }
-            }
-            for slot in &mut inf {
-                let sum: f32 = slot.weights[..slot.count as usize].iter().sum();
-                if sum > 0.0 {
-                    slot.weights.iter_mut().for_each(|w| *w /= sum);
-                }
-            }
-            influences.extend(inf);
-            // Morph targets: POSITION deltas only.
-            let prim_targets: Vec<_> = prim.morph_targets().collect();
-            if targets.is_empty() && !prim_targets.is_empty() {
-                targets = vec![vec![Vec3::ZERO; base as usize]; prim_targets.len()];
-            }
-            if prim_targets.len() != targets.len() {
-                return Err(bad(format!(
-                    "mesh '{name}': primitives have different morph target counts ({} and {})",
-                    targets.len(),
-                    prim_targets.len()
-                )));
-            }
-            for (k, t) in prim_targets.iter().enumerate() {
-                match t.positions() {
-                    Some(acc) => {
-                        let (d, _) = self.floats(&acc, &[Dimensions::Vec3])?;
-                        if d.len() != n * 3 {
-                            return Err(bad(format!(
-                                "mesh '{name}' morph target {k}: {} deltas for {n} vertices",
-                                d.len() / 3
-                            )));
-                        }
-                        targets[k].extend(d.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])));
-                    }
-                    None => targets[k].extend(std::iter::repeat_n(Vec3::ZERO, n)),
-                }
-            }
+            self.primitive(&name, &prim, &mut gathered)?;
         }
         let default_weights = m
             .weights()
             .map(<[f32]>::to_vec)
-            .unwrap_or_else(|| vec![0.0; targets.len()]);
+            .unwrap_or_else(|| vec![0.0; gathered.targets.len()]);
         if default_weights.iter().any(|w| !w.is_finite()) {
             return Err(bad(format!("mesh '{name}' has non-finite default weights")));
         }
-        // Weld, then close what is still open.
-        let input_vertices = positions.len();
-        let (reps, remap) = weld(&positions);
-        let mut tris: Vec<[u32; 3]> = triangles
-            .iter()
-            .map(|t| t.map(|i| remap[i as usize]))
-            .collect();
-        let repair = close(input_vertices, reps.len(), &mut tris);
-        Ok(Mesh {
-            name,
-            positions: reps.iter().map(|&i| positions[i]).collect(),
-            influences: if skinned {
-                reps.iter().map(|&i| influences[i]).collect()
-            } else {
-                Vec::new()
-            },
-            targets: targets
-                .iter()
-                .map(|t| reps.iter().map(|&i| t[i]).collect())
-                .collect(),
-            default_weights,
-            triangles: tris,
-            repair,
-        })
+        Ok(gathered.into_mesh(name, default_weights))
+    }
+
+    /// Appends one primitive's vertices, triangles, skin influences and morph
+    /// deltas; a primitive that is not triangles is skipped with a warning.
+    fn primitive(&mut self, name: &str, prim: &gltf::Primitive, into: &mut Gathered) -> Result<()> {
+        let mode = prim.mode();
+        if !matches!(
+            mode,
+            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
+        ) {
+            self.warnings.push(format!(
+                "mesh '{name}' primitive {}: mode {mode:?} is not triangles; skipped",
+                prim.index()
+            ));
+            return Ok(());
+        }
+        let pos_acc = prim.get(&gltf::Semantic::Positions).ok_or_else(|| {
+            bad(format!(
+                "mesh '{name}' primitive {} has no POSITION",
+                prim.index()
+            ))
+        })?;
+        let (pos, _) = self.floats(&pos_acc, &[Dimensions::Vec3])?;
+        let n = pos.len() / 3;
+        let base = into.positions.len() as u32;
+        into.positions
+            .extend(pos.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])));
+        let idx = match prim.indices() {
+            Some(acc) => self.indices(&acc, n)?,
+            None => (0..n as u32).collect(),
+        };
+        let tri_list = strip_fan_to_list(mode, &idx);
+        into.triangles
+            .extend(tri_list.into_iter().map(|t| t.map(|i| i + base)));
+        let (inf, skinned) = self.influences(name, prim, n)?;
+        into.skinned |= skinned;
+        into.influences.extend(inf);
+        self.morph_deltas(name, prim, n, base as usize, &mut into.targets)
+    }
+
+    /// Skin influences of a primitive's `n` vertices (JOINTS_0/WEIGHTS_0, and
+    /// _1 when present), weights normalised; `true` when it has any such set.
+    fn influences(
+        &self,
+        name: &str,
+        prim: &gltf::Primitive,
+        n: usize,
+    ) -> Result<(Vec<Influence>, bool)> {
+        let mut inf = vec![Influence::default(); n];
+        let mut skinned = false;
+        for set in 0..2u32 {
+            let (Some(ja), Some(wa)) = (
+                prim.get(&gltf::Semantic::Joints(set)),
+                prim.get(&gltf::Semantic::Weights(set)),
+            ) else {
+                continue;
+            };
+            skinned = true;
+            let (j, _) = self.floats(&ja, &[Dimensions::Vec4])?;
+            let (w, _) = self.floats(&wa, &[Dimensions::Vec4])?;
+            if j.len() != n * 4 || w.len() != n * 4 {
+                return Err(bad(format!(
+                    "mesh '{name}' primitive {}: JOINTS_{set}/WEIGHTS_{set} have {}/{} vertices, POSITION has {n}",
+                    prim.index(),
+                    j.len() / 4,
+                    w.len() / 4
+                )));
+            }
+            for v in 0..n {
+                for k in 0..4 {
+                    let weight = w[v * 4 + k];
+                    if weight > 0.0 {
+                        let slot = &mut inf[v];
+                        let c = slot.count as usize;
+                        slot.joints[c] = j[v * 4 + k] as u16;
+                        slot.weights[c] = weight;
+                        slot.count += 1;
+                    }
+                }
+            }
+        }
+        for slot in &mut inf {
+            let sum: f32 = slot.weights[..slot.count as usize].iter().sum();
+            if sum > 0.0 {
+                slot.weights.iter_mut().for_each(|w| *w /= sum);
+            }
+        }
+        Ok((inf, skinned))
+    }
+
+    /// Appends a primitive's morph target POSITION deltas (zeros for a target
+    /// without them) to `targets`; the first primitive with targets starts
+    /// them at zero for the `base` vertices before it.
+    fn morph_deltas(
+        &self,
+        name: &str,
+        prim: &gltf::Primitive,
+        n: usize,
+        base: usize,
+        targets: &mut Vec<Vec<Vec3>>,
+    ) -> Result<()> {
+        let prim_targets: Vec<_> = prim.morph_targets().collect();
+        if targets.is_empty() && !prim_targets.is_empty() {
+            *targets = vec![vec![Vec3::ZERO; base]; prim_targets.len()];
+        }
+        if prim_targets.len() != targets.len() {
+            return Err(bad(format!(
+                "mesh '{name}': primitives have different morph target counts ({} and {})",
+                targets.len(),
+                prim_targets.len()
+            )));
+        }
+        for (k, t) in prim_targets.iter().enumerate() {
+            match t.positions() {
+                Some(acc) => {
+                    let (d, _) = self.floats(&acc, &[Dimensions::Vec3])?;
+                    if d.len() != n * 3 {
+                        return Err(bad(format!(
+                            "mesh '{name}' morph target {k}: {} deltas for {n} vertices",
+                            d.len() / 3
+                        )));
+                    }
+                    targets[k].extend(d.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])));
+                }
+                None => targets[k].extend(std::iter::repeat_n(Vec3::ZERO, n)),
+            }
+        }
+        Ok(())
     }
 
     fn skins(&self, node_count: usize) -> Result<Vec<Skin>> {
@@ -749,12 +810,6 @@ impl Loader<'_> {
 
     fn clips(&mut self, nodes: &[Node], meshes: &[Mesh], parts: &[Part]) -> Result<Vec<Clip>> {
         let mut clips = Vec::new();
-        let morph_count = |node: usize| -> Option<usize> {
-            parts
-                .iter()
-                .find(|p| p.node == node)
-                .map(|p| meshes[p.mesh].targets.len())
-        };
         for anim in self.doc.animations() {
             let name = anim
                 .name()
@@ -762,89 +817,11 @@ impl Loader<'_> {
                 .unwrap_or_else(|| format!("clip{}", anim.index()));
             let mut channels = Vec::new();
             for ch in anim.channels() {
-                let node = ch.target().node().index();
-                if node >= nodes.len() {
-                    return Err(bad(format!(
-                        "clip '{name}': channel targets missing node {node}"
-                    )));
+                if let Some(c) = self.channel(&name, &ch, nodes.len(), meshes, parts)? {
+                    channels.push(c);
                 }
-                let sampler = ch.sampler();
-                let (times, _) = self.floats(&sampler.input(), &[Dimensions::Scalar])?;
-                if times.is_empty() {
-                    return Err(bad(format!("clip '{name}': a sampler has no keys")));
-                }
-                if let Some(k) = times.windows(2).position(|w| w[1] <= w[0]) {
-                    return Err(bad(format!(
-                        "clip '{name}': key times must increase, but key {} is {} after {}",
-                        k + 1,
-                        times[k + 1],
-                        times[k]
-                    )));
-                }
-                let property = match ch.target().property() {
-                    gltf::animation::Property::Translation => Property::Translation,
-                    gltf::animation::Property::Rotation => Property::Rotation,
-                    gltf::animation::Property::Scale => Property::Scale,
-                    gltf::animation::Property::MorphTargetWeights => Property::Weights,
-                };
-                let interpolation = match sampler.interpolation() {
-                    gltf::animation::Interpolation::Step => Interpolation::Step,
-                    gltf::animation::Interpolation::Linear => Interpolation::Linear,
-                    gltf::animation::Interpolation::CubicSpline => Interpolation::CubicSpline,
-                };
-                let dims: &[Dimensions] = match property {
-                    Property::Rotation => &[Dimensions::Vec4],
-                    Property::Weights => &[Dimensions::Scalar],
-                    _ => &[Dimensions::Vec3],
-                };
-                let (values, width0) = self.floats(&sampler.output(), dims)?;
-                let per_key = if interpolation == Interpolation::CubicSpline {
-                    3
-                } else {
-                    1
-                };
-                let width = match property {
-                    Property::Weights => {
-                        let Some(targets) = morph_count(node).filter(|&t| t > 0) else {
-                            self.warnings.push(format!(
-                                "clip '{name}': weights channel on node {node}, which has no morph targets; ignored"
-                            ));
-                            continue;
-                        };
-                        targets
-                    }
-                    _ => width0,
-                };
-                if values.len() != times.len() * per_key * width {
-                    return Err(bad(format!(
-                        "clip '{name}': sampler for node {node} {property:?} has {} values for {} keys (expected {})",
-                        values.len(),
-                        times.len(),
-                        times.len() * per_key * width
-                    )));
-                }
-                channels.push(Channel {
-                    node,
-                    property,
-                    interpolation,
-                    times,
-                    values,
-                    width,
-                });
             }
-            let start = channels
-                .iter()
-                .map(|c| c.times[0])
-                .fold(f32::INFINITY, f32::min);
-            let end = channels
-                .iter()
-                .map(|c| *c.times.last().unwrap_or(&0.0))
-                .fold(f32::NEG_INFINITY, f32::max);
-            let (start, end) = if channels.is_empty() {
-                (0.0, 0.0)
-            } else {
-                (start, end)
-            };
+            let (start, end) = span(&channels);
             clips.push(Clip {
                 name,
                 channels,
@@ -854,6 +831,148 @@ impl Loader<'_> {
         }
         Ok(clips)
     }
+
+    /// One animation channel of clip `name`, checked against its keys; `None`
+    /// (with a warning) for a weights channel on a node without morph targets.
+    fn channel(
+        &mut self,
+        name: &str,
+        ch: &gltf::animation::Channel,
+        node_count: usize,
+        meshes: &[Mesh],
+        parts: &[Part],
+    ) -> Result<Option<Channel>> {
+        let node = ch.target().node().index();
+        if node >= node_count {
+            return Err(bad(format!(
+                "clip '{name}': channel targets missing node {node}"
+            )));
+        }
+        let sampler = ch.sampler();
+        let times = self.key_times(name, &sampler)?;
+        let property = property_of(ch.target().property());
+        let interpolation = interpolation_of(sampler.interpolation());
+        let dims: &[Dimensions] = match property {
+            Property::Rotation => &[Dimensions::Vec4],
+            Property::Weights => &[Dimensions::Scalar],
+            _ => &[Dimensions::Vec3],
+        };
+        let (values, width0) = self.floats(&sampler.output(), dims)?;
+        let per_key = if interpolation == Interpolation::CubicSpline {
+            3
+        } else {
+            1
+        };
+        let width = match property {
+            Property::Weights => {
+                let Some(targets) = morph_count(meshes, parts, node).filter(|&t| t > 0) else {
+                    self.warnings.push(format!(
+                        "clip '{name}': weights channel on node {node}, which has no morph targets; ignored"
+                    ));
+                    return Ok(None);
+                };
+                targets
+            }
+            _ => width0,
+        };
+        if values.len() != times.len() * per_key * width {
+            return Err(bad(format!(
+                "clip '{name}': sampler for node {node} {property:?} has {} values for {} keys (expected {})",
+                values.len(),
+                times.len(),
+                times.len() * per_key * width
+            )));
+        }
+        Ok(Some(Channel {
+            node,
+            property,
+            interpolation,
+            times,
+            values,
+            width,
+        }))
+    }
+
+    /// A sampler's key times: at least one, strictly increasing.
+    fn key_times(&self, name: &str, sampler: &gltf::animation::Sampler) -> Result<Vec<f32>> {
+        let (times, _) = self.floats(&sampler.input(), &[Dimensions::Scalar])?;
+        if times.is_empty() {
+            return Err(bad(format!("clip '{name}': a sampler has no keys")));
+        }
+        if let Some(k) = times.windows(2).position(|w| w[1] <= w[0]) {
+            return Err(bad(format!(
+                "clip '{name}': key times must increase, but key {} is {} after {}",
+                k + 1,
+                times[k + 1],
+                times[k]
+            )));
+        }
+        Ok(times)
+    }
+}
+
+/// Every skinned part's mesh uses only joints its skin has.
+fn check_joints(parts: &[Part], meshes: &[Mesh], skins: &[Skin]) -> Result<()> {
+    for p in parts {
+        let Some(si) = p.skin else { continue };
+        let joints = skins[si].joints.len();
+        let mesh = &meshes[p.mesh];
+        let max = mesh
+            .influences
+            .iter()
+            .flat_map(|inf| inf.joints[..inf.count as usize].iter().copied())
+            .max();
+        if let Some(j) = max
+            && j as usize >= joints
+        {
+            return Err(bad(format!(
+                "mesh '{}' uses joint {j} but skin {si} has {joints} joints",
+                mesh.name
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Morph target count of the mesh on `node`, if a part puts one there.
+fn morph_count(meshes: &[Mesh], parts: &[Part], node: usize) -> Option<usize> {
+    parts
+        .iter()
+        .find(|p| p.node == node)
+        .map(|p| meshes[p.mesh].targets.len())
+}
+
+fn property_of(p: gltf::animation::Property) -> Property {
+    match p {
+        gltf::animation::Property::Translation => Property::Translation,
+        gltf::animation::Property::Rotation => Property::Rotation,
+        gltf::animation::Property::Scale => Property::Scale,
+        gltf::animation::Property::MorphTargetWeights => Property::Weights,
+    }
+}
+
+fn interpolation_of(i: gltf::animation::Interpolation) -> Interpolation {
+    match i {
+        gltf::animation::Interpolation::Step => Interpolation::Step,
+        gltf::animation::Interpolation::Linear => Interpolation::Linear,
+        gltf::animation::Interpolation::CubicSpline => Interpolation::CubicSpline,
+    }
+}
+
+/// First and last key time over a clip's channels; `(0, 0)` without channels.
+fn span(channels: &[Channel]) -> (f32, f32) {
+    if channels.is_empty() {
+        return (0.0, 0.0);
+    }
+    let start = channels
+        .iter()
+        .map(|c| c.times[0])
+        .fold(f32::INFINITY, f32::min);
+    let end = channels
+        .iter()
+        .map(|c| *c.times.last().unwrap_or(&0.0))
+        .fold(f32::NEG_INFINITY, f32::max);
+    (start, end)
 }
 
 fn strip_fan_to_list(mode: Mode, idx: &[u32]) -> Vec<[u32; 3]> {
