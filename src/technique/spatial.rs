@@ -86,6 +86,7 @@ impl Settings {
 /// As [`stamps`], or non-finite posed geometry.
 pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
     let t0 = std::time::Instant::now();
+    refuse_early(settings, input)?;
     let r = input.range;
     let n = ((r.to - r.from) * 60.0).ceil().clamp(1.0, 2000.0) as usize;
     let probe = pose::pose_stamps(input, &pose::probe_stamps(input, n));
@@ -139,6 +140,56 @@ pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
         stamps,
         ..Plan::new(frame)
     })
+}
+
+/// Refuses, from 16 chords of every part's path, a job whose copies will
+/// pass `max_copies` before anything expensive is sampled. With a relative
+/// spacing the count does not depend on the print frame, and a polyline
+/// through points of a path is never longer than the path, so a job that
+/// fits is never refused here.
+fn refuse_early(settings: &Settings, input: &Input) -> Result<()> {
+    let Spacing::Relative(f) = settings.spacing else {
+        return Ok(());
+    };
+    let (scene, r) = (input.scene, input.range);
+    let n = scene.parts.len();
+    let centre = |pts: &[Vec3], part: usize| {
+        let m = scene.meshes[scene.parts[part].mesh].positions.len();
+        pts[..m].iter().copied().sum::<Vec3>() / m as f32
+    };
+    let mut length = vec![0.0f64; n];
+    let mut prev: Option<Vec<Vec3>> = None;
+    let mut diagonal = vec![0.0f32; n];
+    for k in 0..=16 {
+        let t = r.from + (r.to - r.from) * k as f32 / 16.0;
+        let pose = scene.pose(input.clip, t);
+        let posed: Vec<Vec<Vec3>> = (0..n).map(|p| scene.posed_points(p, &pose)).collect();
+        let c: Vec<Vec3> = (0..n).map(|p| centre(&posed[p], p)).collect();
+        if k == 0 {
+            for (p, pts) in posed.iter().enumerate() {
+                let m = scene.meshes[scene.parts[p].mesh].positions.len();
+                let (a, b) = crate::frame::bounds_of(pts[..m].iter().copied());
+                diagonal[p] = a.distance(b);
+            }
+        }
+        if let Some(q) = &prev {
+            for p in 0..n {
+                length[p] += f64::from(c[p].distance(q[p]));
+            }
+        }
+        prev = Some(c);
+    }
+    let copies: f64 = (0..n)
+        .filter(|&p| diagonal[p] > 0.0)
+        .map(|p| (length[p] / f64::from(f * diagonal[p]) * (1.0 - 1e-6)).floor() + 1.0)
+        .sum();
+    if copies > settings.max_copies as f64 {
+        return Err(Error::Invalid(format!(
+            "spatial snapshot needs at least {copies:.0} copies, more than --max-copies {}; raise --spacing-rel or --max-copies",
+            settings.max_copies
+        )));
+    }
+    Ok(())
 }
 
 /// The motion of the parts, as the spacing needs it (print millimetres).
