@@ -119,13 +119,17 @@ pub fn run(file: &Path, table: &toml::Table, text: &str, quiet: bool) -> Result<
             );
         }
     }
-    let ls = futurist::vdb::LevelSet::from_mesh(
+    let mut ls = futurist::vdb::LevelSet::from_mesh(
         &points,
         &tris,
         voxel,
         futurist::vdb::DEFAULT_HALF_WIDTH,
     )?;
-    let mesh = futurist::mesh::TriMesh::from_level_set(&ls, 0.0)?;
+    let clean = futurist::mesh::solid::CleanSettings {
+        floor_mm3: futurist::finish::dust_floor(print.min_wall, voxel),
+        keep_cavities: false,
+    };
+    let (mesh, _) = futurist::mesh::solid::mesh_clean(&mut ls, &clean)?;
     let report = futurist::print::print_check(&mesh, &print)?;
     if let Some(why) = report.mesh.failure() {
         bail!("the composition failed the printability check ({why}); nothing written");

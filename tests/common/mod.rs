@@ -128,15 +128,16 @@ pub fn assert_sculpture(s: &futurist::sculpt::Sculpture, what: &str) -> Shells {
     );
     let mut bodies: Vec<f64> = Vec::new();
     let mut cavities: Vec<f64> = Vec::new();
-    for sh in shells(&s.mesh) {
-        if sh.volume > 0.0 {
-            bodies.push(sh.volume);
+    for v in stl_shell_volumes(&stl) {
+        if v > 0.0 {
+            bodies.push(v);
         } else {
-            cavities.push(-sh.volume);
+            cavities.push(-v);
         }
     }
     bodies.sort_by(|a, b| b.total_cmp(a));
     cavities.sort_by(|a, b| b.total_cmp(a));
+    assert_eq!(shells(&s.mesh).len(), bodies.len() + cavities.len(), "{what}: shells");
     assert_eq!(
         (s.report.mesh.bodies, s.report.mesh.cavities),
         (bodies.len(), cavities.len()),
@@ -154,4 +155,52 @@ pub fn assert_no_dust(sh: &Shells, what: &str) {
         .filter(|v| **v < DUST_MM3)
         .collect();
     assert!(specks.is_empty(), "{what}: dust shells (mm³) {specks:?}");
+}
+
+/// The signed volume of every connected shell of a binary STL, counted here
+/// without futurist's own mesh code: corners welded by their bits, shells by
+/// union-find over shared corners, volumes by the divergence theorem.
+pub fn stl_shell_volumes(stl: &[u8]) -> Vec<f64> {
+    let n = u32::from_le_bytes(stl[80..84].try_into().unwrap()) as usize;
+    assert_eq!(stl.len(), 84 + 50 * n, "binary STL length");
+    let mut ids: std::collections::HashMap<[u8; 12], usize> = std::collections::HashMap::new();
+    let mut points: Vec<[f64; 3]> = Vec::new();
+    let mut tris: Vec<[usize; 3]> = Vec::with_capacity(n);
+    for f in 0..n {
+        let mut t = [0; 3];
+        for (k, slot) in t.iter_mut().enumerate() {
+            let at = 84 + 50 * f + 12 + 12 * k;
+            let key: [u8; 12] = stl[at..at + 12].try_into().unwrap();
+            *slot = *ids.entry(key).or_insert_with(|| {
+                let c = |j: usize| f64::from(f32::from_le_bytes(key[4 * j..4 * j + 4].try_into().unwrap()));
+                points.push([c(0), c(1), c(2)]);
+                points.len() - 1
+            });
+        }
+        tris.push(t);
+    }
+    let mut parent: Vec<usize> = (0..points.len()).collect();
+    fn root(p: &mut [usize], mut x: usize) -> usize {
+        while p[x] != x {
+            p[x] = p[p[x]];
+            x = p[x];
+        }
+        x
+    }
+    for t in &tris {
+        let a = root(&mut parent, t[0]);
+        for &v in &t[1..] {
+            let b = root(&mut parent, v);
+            parent[b] = a;
+        }
+    }
+    let mut volume: std::collections::BTreeMap<usize, f64> = std::collections::BTreeMap::new();
+    for t in &tris {
+        let [a, b, c] = t.map(|i| points[i]);
+        let v = (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0])
+            + a[2] * (b[0] * c[1] - b[1] * c[0]))
+            / 6.0;
+        *volume.entry(root(&mut parent, t[0])).or_insert(0.0) += v;
+    }
+    volume.into_values().collect()
 }
