@@ -235,6 +235,27 @@ fn seeded_random_fields() {
 }
 
 #[test]
+fn nan_infinities_and_signed_zeros_are_meshed_too() {
+    let mut rng = Rng(31);
+    for case in 0..200 {
+        let dims = [8, 9, 7];
+        let vals: Vec<f32> = (0..8 * 9 * 7)
+            .map(|_| match rng.next() % 20 {
+                0 => f32::NAN,
+                1 => f32::INFINITY,
+                2 => f32::NEG_INFINITY,
+                3 => 0.0,
+                4 => -0.0,
+                5 => f32::MAX,
+                6 => -f32::MAX,
+                _ => rng.unit() - 0.5,
+            })
+            .collect();
+        run_dense(&format!("special values {case}"), dims, &vals, 0.3);
+    }
+}
+
+#[test]
 fn far_from_the_origin_vertices_stay_distinct_in_f32() {
     use futurist::mesh::field::MAX_COORD;
     let mut rng = Rng(99);

@@ -7,8 +7,9 @@
 //! OpenVDB) or a constant tile, inside or outside. The margin is always
 //! outside, and so is everything beyond the grid.
 //!
-//! Inside means `value < 0`, strictly: a value of exactly 0 (and a NaN, which
-//! the export replaces by +background) is outside, everywhere in the mesher.
+//! Inside means `value < 0`, strictly: a value of exactly 0 (also -0.0, and a
+//! NaN, which the export replaces by +background) is outside, everywhere in
+//! the mesher. Infinities become ±background.
 //!
 //! Every change made through [`Field::set`] is recorded, so that it can be
 //! written back into the level set ([`Field::changes`]).
@@ -87,8 +88,9 @@ impl Field {
         Ok(field)
     }
 
-    /// A field of the given leaves (every other block outside). Values that
-    /// are NaN become +`background`.
+    /// A field of the given leaves (every other block outside). A NaN
+    /// becomes +`background`, an infinity ±`background`: the signs stay, and
+    /// every interpolation is between finite values.
     ///
     /// # Errors
     /// A leaf origin not a multiple of 8, coordinates beyond ±[`MAX_COORD`],
@@ -150,11 +152,9 @@ impl Field {
         for l in sorted {
             let b = field.block_index_of(l.origin);
             field.blocks[b] = (field.values.len() / 512) as u32;
-            field.values.extend(
-                l.values
-                    .iter()
-                    .map(|&v| if v.is_nan() { background } else { v }),
-            );
+            field
+                .values
+                .extend(l.values.iter().map(|&v| sanitise(v, background)));
         }
         Ok(field)
     }
@@ -395,6 +395,16 @@ impl Field {
                 }
             }
         }
+    }
+}
+
+fn sanitise(v: f32, background: f32) -> f32 {
+    if v.is_nan() {
+        background
+    } else if v.is_infinite() {
+        background.copysign(v)
+    } else {
+        v
     }
 }
 
