@@ -11,7 +11,7 @@
 //! NaN, which the export replaces by +background) is outside, everywhere in
 //! the mesher. Infinities become ±background.
 //!
-//! Every change made through [`Field::set`] is recorded, so that it can be
+//! Every change the mesher makes (repair flips, cleaning) is recorded, so that it can be
 //! written back into the level set ([`Field::changes`]).
 
 use crate::error::{Error, Result};

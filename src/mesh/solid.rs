@@ -21,7 +21,13 @@
 //! # Limits
 //! - The repair can only add material, up to about one voxel where the
 //!   surface touched itself at a voxel edge or corner (two spheres touching
-//!   at a point become joined by a neck a voxel wide).
+//!   at a point become joined by a neck a voxel wide). So pieces that
+//!   `volumeToMesh` keeps apart as separate shells touching at an edge or a
+//!   corner become one body here (on the 6-copy Knight walk: 90 positive
+//!   shells there, 1 body and 12 dust pieces here).
+//! - The write-back sets values and signs, it does not re-distance: band
+//!   values around removed dust still say "surface near", without a sign
+//!   change. Rebuild the level set if distances matter afterwards.
 //! - No adaptivity: one vertex per surface cell, about twice as many
 //!   triangles as voxels on the surface. [`TriMesh::from_level_set`]
 //!   (OpenVDB `volumeToMesh`) remains for adaptive meshes, without the
