@@ -81,7 +81,10 @@ fn assert_guarantees(what: &str, mesh: &TriMesh, field: &Field, report: &CleanRe
     }
     // Every vertex strictly inside a cell (clamped to [0.02, 0.98]; f32
     // rounding far from the origin takes up to 0.008 of that).
+    // And that cell is a surface cell (its eight voxels not all on one side),
+    // a different one for every vertex.
     let vs = field.voxel_size();
+    let mut cells = std::collections::HashSet::new();
     for p in &mesh.positions {
         for &c in p {
             let f = (f64::from(c) / vs).rem_euclid(1.0);
@@ -90,6 +93,21 @@ fn assert_guarantees(what: &str, mesh: &TriMesh, field: &Field, report: &CleanRe
                 "{what}: vertex {p:?} on a cell boundary"
             );
         }
+        let cell = p.map(|c| (f64::from(c) / vs).floor() as i32);
+        let inside = (0..8)
+            .filter(|k| {
+                field.inside([
+                    cell[0] + (k & 1),
+                    cell[1] + ((k >> 1) & 1),
+                    cell[2] + ((k >> 2) & 1),
+                ])
+            })
+            .count();
+        assert!(
+            (1..8).contains(&inside),
+            "{what}: vertex {p:?} in a cell without a crossing"
+        );
+        assert!(cells.insert(cell), "{what}: two vertices in cell {cell:?}");
     }
 }
 
