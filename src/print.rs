@@ -160,7 +160,7 @@ pub fn print_check_metered(
 }
 
 /// The print report of `mesh` (whose check is `facts`) with the walls
-/// found by [`walls_of_mesh`] or [`walls_of_solid`]: adds the
+/// found by [`walls_of_mesh`]: adds the
 /// self-intersection and bed checks and words every problem.
 pub fn print_report(
     mesh: &TriMesh,
@@ -266,17 +266,6 @@ pub fn walls_of_mesh(
     let probed = probe_walls(&ls, min_wall)?;
     progress.span(0.85, 1.0);
     Ok(probed.and(ray_walls(mesh, min_wall)))
-}
-
-/// Walls thinner than `min_wall` in a solid whose level set is `ls` and
-/// whose mesh is `mesh` (what `sculpt` does, without rasterising its mesh
-/// again): the opening probe on `ls` itself, and inward rays against the
-/// mesh.
-///
-/// # Errors
-/// An OpenVDB failure.
-pub fn walls_of_solid(ls: &LevelSet, mesh: &TriMesh, min_wall: f32) -> crate::Result<Walls> {
-    Ok(probe_walls(ls, min_wall)?.and(ray_walls(mesh, min_wall)))
 }
 
 /// The opening probe's thin regions (see [`thin_wall_voxels`]).

@@ -54,7 +54,10 @@ fn techniques() -> Vec<(&'static str, Settings)> {
                 ..Default::default()
             })),
         ),
-        ("elastic", with(Technique::Elastic(elastic::Settings::default()))),
+        (
+            "elastic",
+            with(Technique::Elastic(elastic::Settings::default())),
+        ),
     ]
 }
 
@@ -68,7 +71,10 @@ fn assert_prints(model: &str, name: &str, s: &Settings) {
         // A fair refusal, made before the work: RecursiveSkeletons' 84
         // meshes split by joint need more copies than the default limit.
         Err(e) if e.to_string().contains("--max-copies") => {
-            assert!(started.elapsed().as_secs_f64() < 1.0, "{what}: late refusal");
+            assert!(
+                started.elapsed().as_secs_f64() < 1.0,
+                "{what}: late refusal"
+            );
             return;
         }
         Err(e) => panic!("{what}: {e}"),

@@ -3,8 +3,7 @@
 
 use super::Finishing;
 use crate::error::Result;
-use crate::mesh::check::check;
-use crate::print::{PrintReport, PrintSettings, Walls, print_report, walls_of_solid};
+use crate::print::{PrintReport, PrintSettings, print_check_metered};
 use crate::progress::{Progress, Timings};
 use crate::vdb::LevelSet;
 
@@ -41,11 +40,10 @@ pub fn thicken(ls: &mut LevelSet, thin_points: &[[f32; 3]], min_wall: f32) -> Re
     Ok(thin_points.len() as u64)
 }
 
-/// Meshes the solid and looks for thin walls on the solid itself (the
-/// opening probe on its own level set, rays against its mesh); when
-/// `thicken`, thickens what is thin on the level set and looks again, up to
-/// four rounds. The mesh checks (manifold, shells, self-intersection, bed)
-/// run once, on the final mesh. Returns that check and what thickening did.
+/// Meshes the solid and checks it with the check `futurist check` runs on
+/// the written file (so what `sculpt` reports is what `check` finds); when
+/// `thicken`, thickens on the level set what is thin and checks again, up to
+/// four rounds. Returns the last check and what thickening did.
 ///
 /// # Errors
 /// An OpenVDB failure, or a triangle budget no mesh meets.
@@ -65,29 +63,21 @@ pub fn check_and_thicken(
         timings.mesh += t.elapsed().as_secs_f64();
         let t = std::time::Instant::now();
         progress.begin("check");
-        let walls = if print.min_wall > 0.0 {
-            let (ls, mesh) = state.solid()?;
-            walls_of_solid(ls, mesh, print.min_wall)?
-        } else {
-            Walls::default()
-        };
+        let found = print_check_metered(state.mesh()?, print, progress)?;
         timings.check += t.elapsed().as_secs_f64();
         let rounds = thickening.map_or(0, |t| t.rounds);
-        if !thicken_walls || rounds == 4 || walls.points.is_empty() {
-            let t = std::time::Instant::now();
-            let mesh = state.mesh()?;
-            let found = print_report(mesh, check(mesh), print, walls);
-            timings.check += t.elapsed().as_secs_f64();
+        if !thicken_walls || rounds == 4 || !found.mesh.printable() || found.thin_points.is_empty()
+        {
             return Ok((found, thickening));
         }
         let t = std::time::Instant::now();
         progress.begin("thicken");
-        let grown = state.edit(|ls| thicken(ls, &walls.points, print.min_wall))?;
+        let grown = state.edit(|ls| thicken(ls, &found.thin_points, print.min_wall))?;
         timings.finish += t.elapsed().as_secs_f64();
         thickening = Some(Thickening {
             rounds: rounds + 1,
             voxels: thickening.map_or(0, |t| t.voxels) + grown,
-            thinnest_before: thickening.map_or(walls.thinnest, |t| t.thinnest_before),
+            thinnest_before: thickening.map_or(found.thinnest_wall, |t| t.thinnest_before),
         });
     }
 }

@@ -137,7 +137,11 @@ pub fn assert_sculpture(s: &futurist::sculpt::Sculpture, what: &str) -> Shells {
     }
     bodies.sort_by(|a, b| b.total_cmp(a));
     cavities.sort_by(|a, b| b.total_cmp(a));
-    assert_eq!(shells(&s.mesh).len(), bodies.len() + cavities.len(), "{what}: shells");
+    assert_eq!(
+        shells(&s.mesh).len(),
+        bodies.len() + cavities.len(),
+        "{what}: shells"
+    );
     assert_eq!(
         (s.report.mesh.bodies, s.report.mesh.cavities),
         (bodies.len(), cavities.len()),
@@ -172,7 +176,11 @@ pub fn stl_shell_volumes(stl: &[u8]) -> Vec<f64> {
             let at = 84 + 50 * f + 12 + 12 * k;
             let key: [u8; 12] = stl[at..at + 12].try_into().unwrap();
             *slot = *ids.entry(key).or_insert_with(|| {
-                let c = |j: usize| f64::from(f32::from_le_bytes(key[4 * j..4 * j + 4].try_into().unwrap()));
+                let c = |j: usize| {
+                    f64::from(f32::from_le_bytes(
+                        key[4 * j..4 * j + 4].try_into().unwrap(),
+                    ))
+                };
                 points.push([c(0), c(1), c(2)]);
                 points.len() - 1
             });
