@@ -261,7 +261,10 @@ pub fn walls_of_mesh(
     let tris: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
     // Shares of the check's time, as measured on large meshes.
     progress.span(0.1, 0.55);
-    let ls = LevelSet::from_mesh_metered(&pts, &tris, voxel, 3.0, progress)?;
+    // A one-voxel band: the probe re-distances the interior itself, so the
+    // rasteriser only has to give the sign and the zero crossing (measured:
+    // 2.4 s instead of 3.5 s on the 847k-triangle walk, probe 1.4 s not 2.2 s).
+    let ls = LevelSet::from_mesh_metered(&pts, &tris, voxel, 1.0, progress)?;
     progress.span(0.55, 0.85);
     let probed = probe_walls(&ls, min_wall)?;
     progress.span(0.85, 1.0);

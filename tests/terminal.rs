@@ -161,17 +161,14 @@ fn ctrl_c_while_writing_leaves_no_partial_output() {
     );
 }
 
-#[test]
-fn ctrl_c_while_computing_stops_at_once_and_writes_nothing() {
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("walk.3mf");
+/// Starts `futurist ARGS`, sends Ctrl-C 700 ms in (mid-computation: the
+/// job takes several seconds), and asserts it exits 130 within 2 s.
+fn interrupted_run(args: &[&str]) {
     let child = Command::new(env!("CARGO_BIN_EXE_futurist"))
-        .args(["sculpt", &walk(), "--count", "24", "--resolution", "400"])
-        .args(["-o", out.to_str().unwrap()])
+        .args(args)
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    // Mid-rasterisation: the job takes several seconds.
     std::thread::sleep(Duration::from_millis(700));
     let start = Instant::now();
     interrupt(&child);
@@ -187,6 +184,23 @@ fn ctrl_c_while_computing_stops_at_once_and_writes_nothing() {
         "took {:?}",
         start.elapsed()
     );
+}
+
+#[test]
+fn ctrl_c_while_computing_stops_at_once_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("walk.3mf");
+    let w = walk();
+    interrupted_run(&[
+        "sculpt",
+        &w,
+        "--count",
+        "24",
+        "--resolution",
+        "400",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(entries(dir.path()), Vec::<String>::new());
 }
 
@@ -202,22 +216,7 @@ fn ctrl_c_during_a_composition_writes_nothing() {
         ),
     )
     .unwrap();
-    let child = Command::new(env!("CARGO_BIN_EXE_futurist"))
-        .args(["sculpt", "--recipe", recipe.to_str().unwrap()])
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(Duration::from_millis(700));
-    let start = Instant::now();
-    interrupt(&child);
-    let o = child.wait_with_output().unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(130),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    assert!(start.elapsed() < Duration::from_secs(2));
+    interrupted_run(&["sculpt", "--recipe", recipe.to_str().unwrap()]);
     assert_eq!(entries(dir.path()), vec!["crowd.toml".to_string()]);
 }
 
