@@ -33,7 +33,12 @@ fn piece_and_stamp_counts_match_the_settings_and_stay_in_the_swept_box() {
         .unwrap();
         let r = s.report.exploded.as_ref().unwrap();
         if piece_size == 1 {
-            assert_eq!(r.pieces, tris);
+            // A piece per triangle, but for those whose blocks would be dust.
+            assert!(
+                r.pieces <= tris && r.pieces * 10 >= tris * 9,
+                "{} of {tris}",
+                r.pieces
+            );
         } else {
             assert!(
                 r.pieces >= tris / piece_size && r.pieces < tris,
@@ -172,7 +177,11 @@ fn whole_characters_at_full_resolution() {
     )
     .unwrap();
     assert!(s.report.mesh.printable(), "{:?}", s.report.mesh.failure());
-    assert_eq!(s.report.exploded.as_ref().unwrap().stamps, 4672 * 4);
+    // Every triangle is a piece, but for the few whose blocks would be dust
+    // (under 8 voxels with --min-wall 0), which grow into a neighbour.
+    let r = s.report.exploded.as_ref().unwrap();
+    assert!(r.pieces <= 4672 && r.pieces >= 4600, "{} pieces", r.pieces);
+    assert_eq!(r.stamps, r.pieces * 4);
     let fox = futurist::scene::load_path(&data("Fox/Fox.glb")).unwrap();
     let e = exploded::Settings {
         copies: 8,
@@ -190,4 +199,44 @@ fn whole_characters_at_full_resolution() {
     .unwrap();
     assert!(s.report.mesh.printable(), "{:?}", s.report.mesh.failure());
     assert_eq!(s.report.exploded.as_ref().unwrap().stamps, 576 * 8);
+}
+
+#[test]
+fn pieces_partition_the_surface_and_grow_until_their_blocks_print() {
+    let man = futurist::scene::load_path(&data("CesiumMan/CesiumMan.glb")).unwrap();
+    let mesh = &man.meshes[man.parts[0].mesh];
+    let pts = man.posed_points(0, &man.pose(Some(0), 0.0));
+    let area: Vec<f32> = mesh
+        .triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| pts[i as usize]);
+            0.5 * (b - a).cross(c - a).length()
+        })
+        .collect();
+    let mut sorted = area.clone();
+    sorted.sort_by(f32::total_cmp);
+    let floor = sorted[sorted.len() / 4];
+    let pieces = exploded::pieces(&man, 1, &[floor], std::slice::from_ref(&area));
+    let mut seen = vec![0u32; area.len()];
+    for p in &pieces {
+        for &t in &p.triangles {
+            seen[t as usize] += 1;
+        }
+    }
+    assert!(
+        seen.iter().all(|&n| n == 1),
+        "every triangle in exactly one piece"
+    );
+    let small = pieces
+        .iter()
+        .filter(|p| p.triangles.iter().map(|&t| area[t as usize]).sum::<f32>() < floor)
+        .count();
+    // A piece stays small only when its neighbours were all taken first.
+    assert!(
+        small * 100 < pieces.len(),
+        "{small} of {} pieces small",
+        pieces.len()
+    );
+    assert!(pieces.len() < area.len() && pieces.len() > area.len() / 4);
 }

@@ -86,6 +86,7 @@ pub fn sculpt_with_progress(scene: &Scene, s: &Settings, progress: &Progress) ->
         size: s.size,
         voxel: s.voxel()?,
         shell_part: &shell_part,
+        dust_floor: crate::finish::dust_floor(s.print.min_wall, s.voxel()?),
     };
     let mut timings = Timings::default();
     let t = Instant::now();

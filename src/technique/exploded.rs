@@ -106,6 +106,33 @@ pub struct ExplodedReport {
     pub thickness_mm: f32,
 }
 
+/// For every part, the least patch area (world units²) whose block of
+/// `thickness` mm is not dust (see [`Input::dust_floor`]), and every
+/// triangle's area at the start of the range. The print scale is
+/// estimated from 17 poses over the range.
+fn printable_areas(input: &Input, thickness: f32) -> Result<(Vec<f32>, Vec<Vec<f32>>)> {
+    let probe = super::pose::pose_stamps(input, &super::pose::probe_stamps(input, 16));
+    let scale = Frame::fit_points(probe.iter().flatten().copied(), input.size)?.scale;
+    let floor_mm2 = (input.dust_floor / f64::from(thickness)) as f32;
+    let scene = input.scene;
+    let pose = scene.pose(input.clip, input.range.from);
+    let areas = (0..scene.parts.len())
+        .map(|part| {
+            let pts = scene.posed_points(part, &pose);
+            scene.meshes[scene.parts[part].mesh]
+                .triangles
+                .iter()
+                .map(|t| {
+                    let [a, b, c] = t.map(|i| pts[i as usize]);
+                    0.5 * (b - a).cross(c - a).length()
+                })
+                .collect()
+        })
+        .collect();
+    let min_area = vec![floor_mm2 / (scale * scale); scene.parts.len()];
+    Ok((min_area, areas))
+}
+
 /// Each piece's vertices (indices into its part's mesh) and its triangles
 /// over them.
 fn piece_meshes(scene: &Scene, pieces: &[Piece]) -> Vec<(Vec<u32>, Vec<[u32; 3]>)> {
@@ -141,7 +168,10 @@ fn piece_meshes(scene: &Scene, pieces: &[Piece]) -> Vec<(Vec<u32>, Vec<[u32; 3]>
 pub fn plan(e: &Settings, input: &Input) -> Result<Plan> {
     e.validate()?;
     let scene = input.scene;
-    let pieces = pieces(scene, e.piece_size);
+    let min_thickness = (2.0 * input.voxel) as f32;
+    let thickness = e.thickness.max(min_thickness);
+    let (min_area, areas) = printable_areas(input, thickness)?;
+    let pieces = pieces(scene, e.piece_size, &min_area, &areas);
     let stamps = stamps(e, input.range, pieces.len())?;
     let local = piece_meshes(scene, &pieces);
     let posed: Vec<Vec<Vec3>> = stamps
@@ -158,17 +188,13 @@ pub fn plan(e: &Settings, input: &Input) -> Result<Plan> {
         })
         .collect();
     let frame = Frame::fit_points(posed.iter().flatten().copied(), input.size)?;
-    let min_thickness = (2.0 * input.voxel) as f32;
     let mut warnings = Vec::new();
-    let thickness = if e.thickness < min_thickness {
+    if e.thickness < min_thickness {
         warnings.push(format!(
             "--thickness {} mm is thinner than two voxels: blocks made {min_thickness:.3} mm thick so they show up",
             e.thickness
         ));
-        min_thickness
-    } else {
-        e.thickness
-    };
+    }
     let solids: Vec<Solid> = stamps
         .par_iter()
         .zip(&posed)
@@ -247,60 +273,131 @@ pub struct PieceStamp {
 }
 
 /// Breaks every part's surface into pieces of about `size` adjacent
-/// triangles (breadth-first growth over shared edges, in triangle order).
-pub fn pieces(scene: &Scene, size: usize) -> Vec<Piece> {
+/// triangles (breadth-first growth over shared edges, in triangle order),
+/// each grown further until its area (`areas[part][triangle]`) reaches
+/// `min_area[part]`, so that its block is not dust. A piece hemmed in by
+/// taken neighbours can stay smaller.
+pub fn pieces(scene: &Scene, size: usize, min_area: &[f32], areas: &[Vec<f32>]) -> Vec<Piece> {
     let size = size.max(1);
     let mut out = Vec::new();
     for (part, p) in scene.parts.iter().enumerate() {
         let tris = &scene.meshes[p.mesh].triangles;
-        if size == 1 {
+        let (floor, area) = (min_area.get(part).copied().unwrap_or(0.0), &areas[part]);
+        if size == 1 && area.iter().all(|&a| a >= floor) {
             out.extend((0..tris.len() as u32).map(|t| Piece {
                 part,
                 triangles: vec![t],
             }));
             continue;
         }
-        let mut by_edge: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
-        for (i, t) in tris.iter().enumerate() {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                by_edge
-                    .entry((a.min(b), a.max(b)))
-                    .or_default()
-                    .push(i as u32);
-            }
-        }
+        let by_edge = triangles_by_edge(tris);
         let mut taken = vec![false; tris.len()];
+        let mut patches = Vec::new();
         for seed in 0..tris.len() {
             if taken[seed] {
                 continue;
             }
-            let mut patch = Vec::with_capacity(size);
-            let mut queue = VecDeque::from([seed as u32]);
-            taken[seed] = true;
-            while let Some(t) = queue.pop_front() {
-                patch.push(t);
-                if patch.len() + queue.len() >= size {
-                    continue;
-                }
-                let tri = tris[t as usize];
-                for k in 0..3 {
-                    let (a, b) = (tri[k], tri[(k + 1) % 3]);
-                    for &n in &by_edge[&(a.min(b), a.max(b))] {
-                        if !taken[n as usize] && patch.len() + queue.len() < size {
-                            taken[n as usize] = true;
-                            queue.push_back(n);
-                        }
-                    }
-                }
-            }
-            out.push(Piece {
-                part,
-                triangles: patch,
-            });
+            let more = |n, a| n < size || a < floor;
+            patches.push(grow(seed as u32, tris, &by_edge, &mut taken, more, area));
         }
+        merge_small(&mut patches, tris, &by_edge, area, floor);
+        out.extend(
+            patches
+                .into_iter()
+                .filter(|p| !p.is_empty())
+                .map(|triangles| Piece { part, triangles }),
+        );
     }
     out
+}
+
+/// Merges every patch still under `floor` in area (hemmed in by patches
+/// grown first) into the patch of its first edge neighbour, in order.
+fn merge_small(
+    patches: &mut [Vec<u32>],
+    tris: &[[u32; 3]],
+    by_edge: &HashMap<(u32, u32), Vec<u32>>,
+    area: &[f32],
+    floor: f32,
+) {
+    let mut owner = vec![0usize; tris.len()];
+    for (i, p) in patches.iter().enumerate() {
+        for &t in p {
+            owner[t as usize] = i;
+        }
+    }
+    for i in 0..patches.len() {
+        let a: f32 = patches[i].iter().map(|&t| area[t as usize]).sum();
+        if a >= floor || patches[i].is_empty() {
+            continue;
+        }
+        let neighbour = patches[i].iter().find_map(|&t| {
+            let tri = tris[t as usize];
+            (0..3).find_map(|k| {
+                let (u, v) = (tri[k], tri[(k + 1) % 3]);
+                by_edge[&(u.min(v), u.max(v))]
+                    .iter()
+                    .map(|&n| owner[n as usize])
+                    .find(|&o| o != i)
+            })
+        });
+        if let Some(j) = neighbour {
+            let moved = std::mem::take(&mut patches[i]);
+            for &t in &moved {
+                owner[t as usize] = j;
+            }
+            patches[j].extend(moved);
+        }
+    }
+}
+
+/// The triangles on each undirected edge.
+fn triangles_by_edge(tris: &[[u32; 3]]) -> HashMap<(u32, u32), Vec<u32>> {
+    let mut by_edge: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
+    for (i, t) in tris.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            by_edge
+                .entry((a.min(b), a.max(b)))
+                .or_default()
+                .push(i as u32);
+        }
+    }
+    by_edge
+}
+
+/// A patch grown breadth-first from `seed` over untaken edge neighbours
+/// while `more(triangles, area)` holds for what it has taken so far.
+fn grow(
+    seed: u32,
+    tris: &[[u32; 3]],
+    by_edge: &HashMap<(u32, u32), Vec<u32>>,
+    taken: &mut [bool],
+    more: impl Fn(usize, f32) -> bool,
+    area: &[f32],
+) -> Vec<u32> {
+    let mut patch = Vec::new();
+    let mut queue = VecDeque::from([seed]);
+    taken[seed as usize] = true;
+    let mut held = (1usize, area[seed as usize]);
+    while let Some(t) = queue.pop_front() {
+        patch.push(t);
+        if !more(held.0, held.1) {
+            continue;
+        }
+        let tri = tris[t as usize];
+        for k in 0..3 {
+            let (a, b) = (tri[k], tri[(k + 1) % 3]);
+            for &n in &by_edge[&(a.min(b), a.max(b))] {
+                if !taken[n as usize] && more(held.0, held.1) {
+                    taken[n as usize] = true;
+                    held = (held.0 + 1, held.1 + area[n as usize]);
+                    queue.push_back(n);
+                }
+            }
+        }
+    }
+    patch
 }
 
 /// Every piece's copies: times and scales from the seeded generator.

@@ -121,6 +121,9 @@ pub struct Input<'a> {
     pub voxel: f64,
     /// For every part: rasterise it as a shell (it is open).
     pub shell_part: &'a [bool],
+    /// The least volume (mm³) a piece may have: smaller ones are dust,
+    /// removed before meshing (exploded pieces grow until they pass it).
+    pub dust_floor: f64,
 }
 
 /// One stamp as reported: part, time and where it landed.
