@@ -10,6 +10,7 @@
 //! and [`Sculpture::write`] refuses to write one that is not printable. Same
 //! scene + same settings = same mesh, bit for bit.
 
+pub mod place;
 mod report;
 mod settings;
 
@@ -224,15 +225,24 @@ impl Sculpture {
     /// Unknown extension; a mesh that is not printable ([`Error::NotPrintable`]);
     /// I/O errors. Nothing is left at `path` on error.
     pub fn write(&self, path: &Path) -> Result<()> {
-        let format = Format::from_path(path)?;
-        if let Some(why) = self.report.mesh.failure() {
-            return Err(Error::NotPrintable(why));
-        }
-        match format {
-            Format::Mesh(m) => export::write_atomic(path, &m.bytes(&self.mesh)),
-            Format::Vdb => {
-                export::write_atomic_with(path, |tmp| self.level_set.write_vdb(tmp, "futurist"))
-            }
-        }
+        write_solid(
+            path,
+            &self.mesh,
+            &self.level_set,
+            self.report.mesh.failure(),
+        )
+    }
+}
+
+/// Writes `mesh` (or, for `.vdb`, `ls`) to `path` atomically, unless
+/// `failure` says the mesh is not printable.
+fn write_solid(path: &Path, mesh: &TriMesh, ls: &LevelSet, failure: Option<String>) -> Result<()> {
+    let format = Format::from_path(path)?;
+    if let Some(why) = failure {
+        return Err(Error::NotPrintable(why));
+    }
+    match format {
+        Format::Mesh(m) => export::write_atomic(path, &m.bytes(mesh)),
+        Format::Vdb => export::write_atomic_with(path, |tmp| ls.write_vdb(tmp, "futurist")),
     }
 }
