@@ -193,9 +193,33 @@ pub fn label(field: &Field) -> Labels {
             leaf => node_base[b] + u32::from(local_labels[leaf as usize * 512 + l]),
         }
     };
+    let pairs = face_pairs(field, &node_base, &node_inside, &node_of);
+    let mut parent: Vec<u32> = (0..node_inside.len() as u32).collect();
+    for list in &pairs {
+        for &(a, b) in list {
+            union(&mut parent, a, b);
+        }
+    }
+    let (comp_of_node, components) = components_of(&mut parent, &node_inside, &node_voxels);
+    Labels {
+        node_base,
+        local: local_labels,
+        comp_of_node,
+        components,
+    }
+}
+
+/// The pairs of same-side nodes that touch across each block's +x, +y and
+/// +z faces, gathered per block in parallel (applied in block order).
+fn face_pairs(
+    field: &Field,
+    node_base: &[u32],
+    node_inside: &[bool],
+    node_of: &(dyn Fn(usize, usize) -> u32 + Sync),
+) -> Vec<Vec<(u32, u32)>> {
+    let nb = field.block_count();
     let total = node_inside.len() as u32;
-    // Joins across block faces, gathered in parallel, applied in order.
-    let pairs: Vec<Vec<(u32, u32)>> = (0..nb)
+    (0..nb)
         .into_par_iter()
         .map(|b| {
             let c = field.block_coords(b);
@@ -240,18 +264,21 @@ pub fn label(field: &Field) -> Labels {
             }
             out
         })
-        .collect();
-    let mut parent: Vec<u32> = (0..node_inside.len() as u32).collect();
-    for list in &pairs {
-        for &(a, b) in list {
-            union(&mut parent, a, b);
-        }
-    }
+        .collect()
+}
+
+/// Numbers the union-find's roots in node order: every node's component,
+/// and every component's side and voxel count.
+fn components_of(
+    parent: &mut [u32],
+    node_inside: &[bool],
+    node_voxels: &[u32],
+) -> (Vec<u32>, Vec<Component>) {
     let mut comp_of_root = vec![u32::MAX; parent.len()];
     let mut comp_of_node = vec![0u32; parent.len()];
     let mut components: Vec<Component> = Vec::new();
     for node in 0..parent.len() {
-        let r = find(&mut parent, node as u32) as usize;
+        let r = find(parent, node as u32) as usize;
         if comp_of_root[r] == u32::MAX {
             comp_of_root[r] = components.len() as u32;
             components.push(Component {
@@ -263,12 +290,7 @@ pub fn label(field: &Field) -> Labels {
         comp_of_node[node] = c;
         components[c as usize].voxels += u64::from(node_voxels[node]);
     }
-    Labels {
-        node_base,
-        local: local_labels,
-        comp_of_node,
-        components,
-    }
+    (comp_of_node, components)
 }
 
 /// Turns every voxel of the components marked in `flip` to the other side

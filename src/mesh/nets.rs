@@ -169,7 +169,6 @@ fn block_triangles(
         let below = (word & ((1u64 << (li & 63)) - 1)).count_ones() as u16;
         base[nb] + u32::from(bv.before[li >> 6] + below)
     };
-    let p = |i: u32| glam::Vec3::from(positions[i as usize]);
     let rows = sign_rows(&vals);
     for x in 0..8i32 {
         for y in 0..8i32 {
@@ -199,39 +198,43 @@ fn block_triangles(
                     if !a {
                         quad.reverse(); // inside at p + e: normal along -axis
                     }
-                    let [q0, q1, q2, q3] = quad.map(p);
-                    // Cosine between the two triangles' normals (f32 is
-                    // plenty to rank two splits; ties go to the shorter).
-                    let agree = |a: glam::Vec3, b: glam::Vec3, c: glam::Vec3, d: glam::Vec3| {
-                        let n1 = (b - a).cross(c - a);
-                        let n2 = (c - a).cross(d - a);
-                        n1.dot(n2)
-                            / (n1.length_squared() * n2.length_squared())
-                                .sqrt()
-                                .max(1e-30)
-                    };
-                    // Diagonal q0-q2 gives (q0 q1 q2) (q0 q2 q3); q1-q3 gives
-                    // (q1 q2 q3) (q1 q3 q0).
-                    let s02 = agree(q0, q1, q2, q3);
-                    let s13 = agree(q1, q2, q3, q0);
-                    let use02 = if (s02 - s13).abs() > 1e-5 {
-                        s02 > s13
-                    } else {
-                        q0.distance_squared(q2) <= q1.distance_squared(q3)
-                    };
-                    let [i0, i1, i2, i3] = quad;
-                    if use02 {
-                        tris.push([i0, i1, i2]);
-                        tris.push([i0, i2, i3]);
-                    } else {
-                        tris.push([i1, i2, i3]);
-                        tris.push([i1, i3, i0]);
-                    }
+                    tris.extend(split_quad(quad, positions));
                 }
             }
         }
     }
     tris
+}
+
+/// The two triangles of `quad` (wound as given), split along the diagonal
+/// whose triangles' normals agree best; ties go to the shorter diagonal.
+fn split_quad(quad: [u32; 4], positions: &[[f32; 3]]) -> [[u32; 3]; 2] {
+    let [q0, q1, q2, q3] = quad.map(|i| glam::Vec3::from(positions[i as usize]));
+    // Cosine between the two triangles' normals (f32 is plenty to rank two
+    // splits).
+    let agree = |a: glam::Vec3, b: glam::Vec3, c: glam::Vec3, d: glam::Vec3| {
+        let n1 = (b - a).cross(c - a);
+        let n2 = (c - a).cross(d - a);
+        n1.dot(n2)
+            / (n1.length_squared() * n2.length_squared())
+                .sqrt()
+                .max(1e-30)
+    };
+    // Diagonal q0-q2 gives (q0 q1 q2) (q0 q2 q3); q1-q3 gives (q1 q2 q3)
+    // (q1 q3 q0).
+    let s02 = agree(q0, q1, q2, q3);
+    let s13 = agree(q1, q2, q3, q0);
+    let use02 = if (s02 - s13).abs() > 1e-5 {
+        s02 > s13
+    } else {
+        q0.distance_squared(q2) <= q1.distance_squared(q3)
+    };
+    let [i0, i1, i2, i3] = quad;
+    if use02 {
+        [[i0, i1, i2], [i0, i2, i3]]
+    } else {
+        [[i1, i2, i3], [i1, i3, i0]]
+    }
 }
 
 /// Meshes the field. Call on a well-composed field (see
