@@ -47,7 +47,7 @@ fn piece_and_stamp_counts_match_the_settings_and_stay_in_the_swept_box() {
             );
         }
         assert_eq!(r.stamps, r.pieces * copies);
-        assert!(s.report.mesh.printable(), "{:?}", s.report.mesh.failure());
+        assert_sculpture(&s, "exploded #1");
         // The swept box: the fox over the whole clip, densely sampled, in the print frame.
         let clip = &scene.clips[2];
         let (mut lo, mut hi) = (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN));
@@ -89,7 +89,7 @@ fn same_seed_same_bytes_other_seed_other_arrangement() {
             },
         )
         .unwrap();
-        assert!(s.report.mesh.printable());
+        assert_sculpture(&s, "exploded #2");
         futurist::mesh::formats::stl_bytes(&s.mesh)
     };
     let a = run(7);
@@ -115,7 +115,7 @@ fn morph_target_and_skinned_models_explode_into_printable_solids() {
         },
     )
     .unwrap();
-    assert!(s.report.mesh.printable(), "{:?}", s.report.mesh.failure());
+    assert_sculpture(&s, "exploded #3");
     let stress = futurist::scene::load_path(&data("MorphStressTest/MorphStressTest.gltf")).unwrap();
     let e = exploded::Settings {
         copies: 2,
@@ -132,7 +132,7 @@ fn morph_target_and_skinned_models_explode_into_printable_solids() {
         },
     )
     .unwrap();
-    assert!(s.report.mesh.printable(), "{:?}", s.report.mesh.failure());
+    assert_sculpture(&s, "exploded #4");
 }
 
 #[test]
@@ -152,7 +152,7 @@ fn thin_blocks_are_clamped_and_said_so() {
         },
     )
     .unwrap();
-    assert!(s.report.mesh.printable());
+    assert_sculpture(&s, "exploded #5");
     let r = s.report.exploded.as_ref().unwrap();
     assert!((r.thickness_mm - 2.0 * s.report.voxel_mm as f32).abs() < 1e-4);
     assert!(s.report.warnings.iter().any(|w| w.contains("--thickness")));
@@ -176,7 +176,7 @@ fn whole_characters_at_full_resolution() {
         },
     )
     .unwrap();
-    assert!(s.report.mesh.printable(), "{:?}", s.report.mesh.failure());
+    assert_sculpture(&s, "exploded #6");
     // Every triangle is a piece, but for the few whose blocks would be dust
     // (under 8 voxels with --min-wall 0), which grow into a neighbour.
     let r = s.report.exploded.as_ref().unwrap();
@@ -197,7 +197,7 @@ fn whole_characters_at_full_resolution() {
         },
     )
     .unwrap();
-    assert!(s.report.mesh.printable(), "{:?}", s.report.mesh.failure());
+    assert_sculpture(&s, "exploded #7");
     assert_eq!(s.report.exploded.as_ref().unwrap().stamps, 576 * 8);
 }
 

@@ -117,7 +117,7 @@ fn bridging_joins_exploded_pieces() {
     let r = s.report.bridge.as_ref().unwrap();
     assert!(r.bodies_before > 1);
     assert_eq!(s.report.mesh.bodies, 1, "{r:?}");
-    assert!(s.report.mesh.printable());
+    assert_sculpture(&s, "printable #1");
 }
 
 /// Radius of the mesh's cross-section at x = `x`: the farthest vertex from the x axis near that plane.
@@ -180,7 +180,7 @@ fn smooth_union_neck_grows_with_the_blend_radius() {
     );
     for blend in [3.0f32, 6.0] {
         let s = run(blend);
-        assert!(s.report.mesh.printable(), "{:?}", s.report.mesh.failure());
+        assert_sculpture(&s, "printable #2");
         necks.push(neck(&s.mesh, mid, centre, v));
     }
     assert!(
@@ -311,7 +311,7 @@ fn futurist_outputs_pass_check() {
     ];
     for (i, (scene, settings)) in cases.into_iter().enumerate() {
         let s = sculpt(scene, &settings).unwrap();
-        assert!(s.report.mesh.printable(), "{:?}", s.report.mesh.failure());
+        assert_sculpture(&s, "printable #3");
         // What sculpt reports is what `check` finds on the written mesh.
         let again = print_check(&s.mesh, &PrintSettings::default()).unwrap();
         assert_eq!(again.problems, s.report.print.problems);

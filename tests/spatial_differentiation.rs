@@ -69,7 +69,7 @@ fn eased_motion_bunches_temporal_copies_but_not_spatial_ones() {
         },
     )
     .unwrap();
-    assert!(s.report.mesh.printable());
+    assert_sculpture(&s, "spatial_differentiation #1");
     let xs: Vec<f32> = s.report.stamps.iter().map(|s| s.centre_mm[0]).collect();
     let path = s.report.paths[0].length_mm;
     assert_eq!(
@@ -130,7 +130,7 @@ fn relative_spacing_gives_small_parts_more_copies() {
         },
     )
     .unwrap();
-    assert!(s.report.mesh.printable());
+    assert_sculpture(&s, "spatial_differentiation #2");
     let (big, small) = (
         s.report.copies_per_part[0] as f64,
         s.report.copies_per_part[1] as f64,
@@ -273,7 +273,7 @@ fn real_models_spatial_per_part_and_by_joints() {
         },
     )
     .unwrap();
-    assert!(s.report.mesh.printable(), "{:?}", s.report.mesh.failure());
+    assert_sculpture(&s, "spatial_differentiation #3");
     assert_eq!(s.report.copies_per_part.len(), robot.parts.len());
     assert!(s.report.copies_per_part.iter().all(|&c| c >= 1));
     // Feet travel further than the head: more copies.
@@ -297,7 +297,7 @@ fn real_models_spatial_per_part_and_by_joints() {
         },
     )
     .unwrap();
-    assert!(s.report.mesh.printable(), "{:?}", s.report.mesh.failure());
+    assert_sculpture(&s, "spatial_differentiation #4");
     assert!(
         s.report.parts.len() > 10,
         "CesiumMan has 19 joints: {} segments",
@@ -324,7 +324,7 @@ fn real_models_spatial_per_part_and_by_joints() {
         },
     )
     .unwrap();
-    assert!(s.report.mesh.printable(), "{:?}", s.report.mesh.failure());
+    assert_sculpture(&s, "spatial_differentiation #5");
 }
 
 #[test]
