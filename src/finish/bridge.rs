@@ -163,10 +163,11 @@ pub fn bridge(
         report.path_tubes = paths.len();
     }
     for _ in 0..3 {
-        if bodies(state.mesh()?).len() <= 1 {
+        // No segments: one body (or none) is left.
+        let segs = gap_segments(state.mesh()?);
+        if segs.is_empty() {
             break;
         }
-        let segs = gap_segments(state.mesh()?);
         report.gap_tubes += segs.len();
         state.union(tubes(&segs, radius, voxel, hw)?, blend)?;
     }

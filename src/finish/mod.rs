@@ -169,9 +169,8 @@ impl Finishing {
                 return ls.csg_union(other);
             }
             let hw = ls.half_width();
-            let mut wide = ls.try_clone()?;
-            smooth_union_into(&mut wide, &other, blend)?;
-            *ls = wide.rebuild(0.0, hw)?;
+            smooth_union_into(ls, &other, blend)?;
+            *ls = ls.rebuild(0.0, hw)?;
             Ok(())
         })
     }

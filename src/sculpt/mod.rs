@@ -80,14 +80,15 @@ pub fn sculpt_with_progress(scene: &Scene, s: &Settings, progress: &Progress) ->
         }
     };
     let shell_part = shell_parts(scene, s);
+    let voxel = s.voxel()?;
     let input = Input {
         scene,
         clip,
         range,
         size: s.size,
-        voxel: s.voxel()?,
+        voxel,
         shell_part: &shell_part,
-        dust_floor: crate::finish::dust_floor(s.print.min_wall, s.voxel()?),
+        dust_floor: crate::finish::dust_floor(s.print.min_wall, voxel),
     };
     let mut timings = Timings::default();
     let t = Instant::now();
