@@ -16,7 +16,6 @@
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetRebuild.h>
 #include <openvdb/tools/ParticlesToLevelSet.h>
-#include <openvdb/tools/FastSweeping.h>
 #include <cmath>
 
 #include <atomic>
@@ -159,47 +158,6 @@ void smooth_union(Grid& a, const Grid& b, float radius) {
       v -= h * h * k * 0.25f;
     }
     it.setValue(v);
-  }
-}
-
-// Thin walls: open (erode, then dilate) by `radius` and collect what went
-// missing far from what is left. The opened solid's distance is the eroded
-// solid's exact distance minus `radius`, so one rebuild suffices: a voxel is
-// removed far from the rest when eroded(x) > 2 radius. Returns the voxels'
-// coordinates and their depth inside the original surface.
-void thin_wall_probe(const Grid& grid, float radius, rust::Vec<int32_t>& ijk, rust::Vec<float>& depth) {
-  const auto& g = *grid.impl->ptr;
-  const float voxel = float(g.voxelSize()[0]);
-  // The erosion needs true distances a voxel past `radius` inside, and not
-  // every level set has them: a band may be shallower than that, spheres
-  // rasterised as particles leave their cores inactive, and a grid
-  // rasterised from overlapping meshes in one pass keeps small interior
-  // values along the internal faces. So activate the interior that deep and
-  // re-distance it from the zero crossing (fast sweeping), then erode by
-  // re-distancing again from the -radius crossing.
-  auto deep = g.deepCopy();
-  {
-    const int n = int(std::ceil(radius / voxel)) + 2;
-    openvdb::tools::dilateActiveValues(deep->tree(), n, openvdb::tools::NN_FACE_EDGE,
-                                       openvdb::tools::EXPAND_TILES);
-    auto was = g.getConstAccessor();
-    for (auto it = deep->tree().beginValueOn(); it; ++it) {
-      if (*it > 0.0f && !was.isValueOn(it.getCoord())) it.setValueOff();
-    }
-  }
-  auto sdf = openvdb::tools::sdfToSdf(*deep, 0.0f);
-  auto eroded = openvdb::tools::sdfToSdf(*sdf, -radius);
-  auto acc = eroded->getConstAccessor();
-  for (auto it = sdf->tree().cbeginValueOn(); it; ++it) {
-    const float v = *it;
-    if (v >= 0.0f) continue;
-    if (acc.getValue(it.getCoord()) > 2.0f * radius) {
-      const auto c = it.getCoord();
-      ijk.push_back(c.x());
-      ijk.push_back(c.y());
-      ijk.push_back(c.z());
-      depth.push_back(-v);
-    }
   }
 }
 

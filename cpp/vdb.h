@@ -31,7 +31,6 @@ std::unique_ptr<Grid> mesh_to_shell(rust::Slice<const float> points,
 std::unique_ptr<Grid> deep_copy(const Grid& grid);
 std::unique_ptr<Grid> rebuild(const Grid& grid, float isovalue, float half_width);
 void smooth_union(Grid& a, const Grid& b, float radius);
-void thin_wall_probe(const Grid& grid, float radius, rust::Vec<int32_t>& ijk, rust::Vec<float>& depth);
 std::unique_ptr<Grid> spheres_to_level_set(rust::Slice<const float> centres, rust::Slice<const float> radii,
                                            double voxel_size, float half_width);
 void offset_level_set(Grid& grid, float amount);

@@ -13,6 +13,7 @@ use anyhow::{Context, Result, bail};
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
 use futurist::compose::{Differentiate, KeepWhole, Strategy};
 use futurist::mesh::check::MeshReport;
+use futurist::mesh::units::Units;
 use futurist::print::PrintSettings;
 use futurist::progress::Progress;
 use futurist::sculpt::{self, BridgeFrom, Detail, OpenParts, PartsMode, Settings, Technique};
@@ -69,6 +70,12 @@ enum Command {
         /// Build volume XxYxZ in millimetres, e.g. 220x220x250.
         #[arg(long)]
         bed: Option<String>,
+        /// The unit the file is in (mesh files carry none; futurist works in millimetres).
+        #[arg(long, value_enum, default_value_t = Units::Mm)]
+        units: Units,
+        /// Multiply every coordinate by F (after --units).
+        #[arg(long, value_name = "F", default_value_t = 1.0)]
+        scale: f32,
     },
     /// Run many sculptures from a TOML job file, each with a manifest.
     #[command(
@@ -104,6 +111,12 @@ enum Command {
         /// Picture size in pixels.
         #[arg(long, default_value_t = 800)]
         pixels: u32,
+        /// The unit the file is in (mesh files carry none; futurist works in millimetres).
+        #[arg(long, value_enum, default_value_t = Units::Mm)]
+        units: Units,
+        /// Multiply every coordinate by F (after --units).
+        #[arg(long, value_name = "F", default_value_t = 1.0)]
+        scale: f32,
     },
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell).
     #[command(
@@ -470,7 +483,16 @@ fn dispatch(cli: &Cli) -> Result<i32> {
             json,
             min_wall,
             bed,
-        } => check_cmd(input, *json, *min_wall, bed.as_deref(), cli.quiet),
+            units,
+            scale,
+        } => check_cmd(
+            input,
+            *json,
+            *min_wall,
+            bed.as_deref(),
+            unit_factor(*units, *scale)?,
+            cli.quiet,
+        ),
         Command::Demo { out } => demo::run(out, cli.quiet),
         Command::Batch {
             jobs_file,
@@ -491,7 +513,16 @@ fn dispatch(cli: &Cli) -> Result<i32> {
             output,
             turntable,
             pixels,
-        } => render_cmd(input, output, *turntable, *pixels, cli.quiet),
+            units,
+            scale,
+        } => render_cmd(
+            input,
+            output,
+            *turntable,
+            *pixels,
+            unit_factor(*units, *scale)?,
+            cli.quiet,
+        ),
         Command::Completions { shell } => {
             clap_complete::generate(
                 *shell,
@@ -732,11 +763,37 @@ fn write_pictures(
     Ok(())
 }
 
+/// Millimetres per file unit, from `--units` and `--scale`.
+fn unit_factor(units: Units, scale: f32) -> Result<f32> {
+    if !(scale.is_finite() && scale > 0.0) {
+        bail!("--scale must be a positive number, got {scale}");
+    }
+    Ok(units.to_mm() * scale)
+}
+
+/// Reads a mesh file in `factor` millimetres per unit.
+fn read_scaled(input: &Path, factor: f32) -> Result<futurist::mesh::TriMesh> {
+    let mut mesh = futurist::mesh::formats::read_mesh(input)?;
+    if factor != 1.0 {
+        for p in &mut mesh.positions {
+            *p = p.map(|v| v * factor);
+        }
+    }
+    Ok(mesh)
+}
+
+/// The unit hint for a mesh, if its size looks like another unit.
+pub(crate) fn unit_hint(mesh: &futurist::mesh::TriMesh) -> Option<String> {
+    let (lo, hi) = mesh.bounds();
+    futurist::mesh::units::hint((0..3).map(|k| hi[k] - lo[k]).fold(0.0, f32::max))
+}
+
 fn render_cmd(
     input: &Path,
     output: &Path,
     turntable: Option<u32>,
     pixels: u32,
+    factor: f32,
     quiet: bool,
 ) -> Result<i32> {
     if output
@@ -756,9 +813,12 @@ fn render_cmd(
     let mesh = if is_vdb {
         futurist::mesh::TriMesh::from_level_set(&futurist::vdb::LevelSet::read_vdb(input)?, 0.0)?
     } else {
-        futurist::mesh::formats::read_mesh(input)?
+        read_scaled(input, factor)?
     };
     write_pictures(&mesh, output, turntable, pixels)?;
+    if let Some(h) = unit_hint(&mesh).filter(|_| !quiet) {
+        eprintln!("futurist: note: {h}");
+    }
     if !quiet {
         println!("rendered {} -> {}", input.display(), output.display());
     }
@@ -770,6 +830,7 @@ fn check_cmd(
     json: bool,
     min_wall: f32,
     bed: Option<&str>,
+    factor: f32,
     quiet: bool,
 ) -> Result<i32> {
     if !(min_wall.is_finite() && min_wall >= 0.0) {
@@ -782,18 +843,26 @@ fn check_cmd(
     let label = format!("checking {}", input.display());
     let r = bar::with_stages(quiet, &label, None, |progress| -> Result<_> {
         progress.begin("read");
-        let mesh = futurist::mesh::formats::read_mesh(input)?;
+        let mesh = read_scaled(input, factor)?;
         progress.begin("check");
-        Ok(futurist::print::print_check_metered(
-            &mesh, &settings, progress,
-        )?)
+        let hint = unit_hint(&mesh);
+        Ok((
+            futurist::print::print_check_metered(&mesh, &settings, progress)?,
+            hint,
+        ))
     })?;
+    let (r, hint) = r;
     if json {
-        println!("{}", serde_json::to_string_pretty(&r)?);
+        let mut v = serde_json::to_value(&r)?;
+        v["unit_hint"] = serde_json::json!(hint);
+        println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
         println!("{}: {}", input.display(), describe(&r.mesh));
         for p in &r.problems {
             println!("  problem: {p}");
+        }
+        if let Some(h) = &hint {
+            println!("  note: {h}");
         }
         println!(
             "  {}",

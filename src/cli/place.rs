@@ -149,6 +149,16 @@ pub fn run(file: &Path, table: &toml::Table, text: &str, quiet: bool) -> Result<
             println!("wrote {}: {}", o.display(), super::describe(&c.print.mesh));
         }
     }
+    let (lo, hi) = c.mesh.bounds();
+    let longest = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f32::max);
+    if !(futurist::mesh::units::SUSPICIOUSLY_SMALL_MM
+        ..=futurist::mesh::units::SUSPICIOUSLY_LARGE_MM)
+        .contains(&longest)
+    {
+        eprintln!(
+            "futurist: warning: the composition is {longest:.2} mm across: check the placements' scale_by (sculptures are sized in millimetres by size)"
+        );
+    }
     for p in &c.print.problems {
         eprintln!("futurist: warning: {p}");
     }

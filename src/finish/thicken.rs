@@ -3,7 +3,8 @@
 
 use super::Finishing;
 use crate::error::Result;
-use crate::print::{PrintReport, PrintSettings, print_check_metered};
+use crate::mesh::check::check;
+use crate::print::{PrintReport, PrintSettings, Walls, print_report, walls_of_mesh};
 use crate::progress::{Progress, Timings};
 use crate::vdb::LevelSet;
 
@@ -42,8 +43,9 @@ pub fn thicken(ls: &mut LevelSet, thin_points: &[[f32; 3]], min_wall: f32) -> Re
 
 /// Meshes the solid and checks it with the check `futurist check` runs on
 /// the written file (so what `sculpt` reports is what `check` finds); when
-/// `thicken`, thickens on the level set what is thin and checks again, up to
-/// four rounds. Returns the last check and what thickening did.
+/// `thicken`, thickens on the level set what is thin and checks the walls
+/// again, up to four rounds. The crossings and the bed are checked once, on
+/// the last mesh. Returns the last check and what thickening did.
 ///
 /// # Errors
 /// An OpenVDB failure, or a triangle budget no mesh meets.
@@ -63,21 +65,32 @@ pub fn check_and_thicken(
         timings.mesh += t.elapsed().as_secs_f64();
         let t = std::time::Instant::now();
         progress.begin("check");
-        let found = print_check_metered(state.mesh()?, print, progress)?;
-        timings.check += t.elapsed().as_secs_f64();
+        // Walls every round; the crossings and the bed once, on the last.
+        let mesh = state.mesh()?;
+        let facts = check(mesh);
+        let walls = if facts.printable() && print.min_wall > 0.0 {
+            walls_of_mesh(mesh, &facts, print.min_wall, progress)?
+        } else {
+            Walls::default()
+        };
         let rounds = thickening.map_or(0, |t| t.rounds);
-        if !thicken_walls || rounds == 4 || !found.mesh.printable() || found.thin_points.is_empty()
-        {
+        if !thicken_walls || rounds == 4 || !facts.printable() || walls.points.is_empty() {
+            let found = print_report(mesh, facts, print, walls);
+            progress.set(1.0);
+            timings.check += t.elapsed().as_secs_f64();
             return Ok((found, thickening));
         }
+        timings.check += t.elapsed().as_secs_f64();
+        let thin_points = walls.points;
+        let thinnest = walls.thinnest;
         let t = std::time::Instant::now();
         progress.begin("thicken");
-        let grown = state.edit(|ls| thicken(ls, &found.thin_points, print.min_wall))?;
+        let grown = state.edit(|ls| thicken(ls, &thin_points, print.min_wall))?;
         timings.finish += t.elapsed().as_secs_f64();
         thickening = Some(Thickening {
             rounds: rounds + 1,
             voxels: thickening.map_or(0, |t| t.voxels) + grown,
-            thinnest_before: thickening.map_or(found.thinnest_wall, |t| t.thinnest_before),
+            thinnest_before: thickening.map_or(thinnest, |t| t.thinnest_before),
         });
     }
 }

@@ -25,13 +25,16 @@ pub struct Bins {
     dims: UVec3,
     /// (cell key, triangle), sorted.
     pub entries: Vec<(u64, u32)>,
+    /// Each occupied cell's run of `entries` (a hash lookup, not a binary
+    /// search over millions of entries, per cell visited).
+    runs: std::collections::HashMap<u64, (u32, u32)>,
     /// Each triangle's bounding box.
     pub boxes: Vec<(DVec3, DVec3)>,
 }
 
 impl Bins {
     /// Bins `mesh` in cells of at least `min_cell` and `per_size` times the
-    /// mean triangle size (and at least 1/512 of the mesh's extent), larger
+    /// mean triangle size (the middle side of its box) (and at least 1/512 of the mesh's extent), larger
     /// still if the listing would pass 16 entries per triangle: memory stays
     /// linear in the mesh.
     pub fn new(mesh: &TriMesh, min_cell: f64, per_size: f64) -> Self {
@@ -54,7 +57,15 @@ impl Bins {
             (lo, hi)
         };
         let extent = (hi - lo).max(DVec3::splat(1e-9));
-        let mean_size = boxes.iter().map(|b| (b.1 - b.0).max_element()).sum::<f64>()
+        // A triangle's size is its box's middle side: a sliver's length
+        // would make cells that hold a whole thin rod.
+        let mean_size = boxes
+            .iter()
+            .map(|b| {
+                let e = b.1 - b.0;
+                e.x + e.y + e.z - e.max_element() - e.min_element()
+            })
+            .sum::<f64>()
             / boxes.len().max(1) as f64;
         // Bounded memory: a few huge triangles among many small ones (a base
         // plate under fine detail) would list each huge one in most cells, so
@@ -83,6 +94,7 @@ impl Bins {
             cell,
             dims,
             entries: Vec::new(),
+            runs: std::collections::HashMap::new(),
             boxes,
         };
         let mut entries: Vec<(u64, u32)> = Vec::with_capacity(bins.boxes.len() * 2);
@@ -97,8 +109,22 @@ impl Bins {
             }
         }
         entries.par_sort_unstable();
+        let mut start = 0usize;
+        while start < entries.len() {
+            let k = entries[start].0;
+            let end = start + entries[start..].iter().take_while(|e| e.0 == k).count();
+            bins.runs.insert(k, (start as u32, end as u32));
+            start = end;
+        }
         bins.entries = entries;
         bins
+    }
+
+    /// The triangles listed in the cell of key `k`.
+    fn cell(&self, k: u64) -> &[(u64, u32)] {
+        self.runs
+            .get(&k)
+            .map_or(&[], |&(a, b)| &self.entries[a as usize..b as usize])
     }
 
     /// The cell holding `q` (clamped into the grid).
@@ -119,13 +145,60 @@ impl Bins {
         for z in c0.z..=c1.z {
             for y in c0.y..=c1.y {
                 for x in c0.x..=c1.x {
-                    let k = self.key(UVec3::new(x, y, z));
-                    let start = self.entries.partition_point(|e| e.0 < k);
-                    for e in self.entries[start..].iter().take_while(|e| e.0 == k) {
+                    for e in self.cell(self.key(UVec3::new(x, y, z))) {
                         f(e.1);
                     }
                 }
             }
+        }
+    }
+}
+
+impl Bins {
+    /// Walks the cells a ray from `o` along unit `dir` crosses, nearest
+    /// first, out to `len`, calling `visit` with every triangle listed in
+    /// each; `visit` returns the nearest hit so far, and the walk stops once
+    /// the next cell starts beyond it (Amanatides and Woo's traversal). The
+    /// cost follows the distance to the first hit, not the length.
+    pub fn march(&self, o: DVec3, dir: DVec3, len: f64, mut visit: impl FnMut(u32) -> f64) {
+        let dims = self.dims.as_ivec3();
+        let mut c = self.cell_of(o).as_ivec3();
+        let step = glam::IVec3::new(
+            (dir.x > 0.0) as i32 - (dir.x < 0.0) as i32,
+            (dir.y > 0.0) as i32 - (dir.y < 0.0) as i32,
+            (dir.z > 0.0) as i32 - (dir.z < 0.0) as i32,
+        );
+        let corner = self.lo + c.as_dvec3() * self.cell;
+        let mut t_next = DVec3::ZERO;
+        let mut t_step = DVec3::ZERO;
+        for k in 0..3 {
+            (t_next[k], t_step[k]) = match step[k] {
+                1 => ((corner[k] + self.cell - o[k]) / dir[k], self.cell / dir[k]),
+                -1 => ((corner[k] - o[k]) / dir[k], -self.cell / dir[k]),
+                _ => (f64::INFINITY, f64::INFINITY),
+            };
+        }
+        let mut best = f64::INFINITY;
+        loop {
+            for e in self.cell(self.key(c.as_uvec3())) {
+                best = best.min(visit(e.1));
+            }
+            let exit = t_next.min_element();
+            if best <= exit || exit > len {
+                return;
+            }
+            let a = if t_next.x == exit {
+                0
+            } else if t_next.y == exit {
+                1
+            } else {
+                2
+            };
+            c[a] += step[a];
+            if c[a] < 0 || c[a] >= dims[a] {
+                return;
+            }
+            t_next[a] += t_step[a];
         }
     }
 }

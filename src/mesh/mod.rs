@@ -18,6 +18,7 @@ pub mod intersect;
 pub mod nets;
 pub mod solid;
 pub mod thickness;
+pub mod units;
 pub mod wellcomposed;
 
 use crate::error::Result;

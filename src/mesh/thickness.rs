@@ -67,40 +67,96 @@ pub struct ThinWalls {
 /// Every wall thinner than `limit` that an inward ray from a triangle's
 /// centre crosses, grouped as described in the module docs.
 pub fn thin_walls(mesh: &TriMesh, limit: f32) -> ThinWalls {
-    if limit.is_nan() || limit <= 0.0 || mesh.triangles.is_empty() {
+    thin_walls_from(mesh, limit, &vec![true; mesh.triangles.len()])
+}
+
+/// [`thin_walls`] with rays from the triangles marked in `from` only (the
+/// ones another test could not judge); only the triangles such a ray can
+/// reach are searched, so the cost follows the marked ones.
+pub fn thin_walls_from(mesh: &TriMesh, limit: f32, from: &[bool]) -> ThinWalls {
+    if limit.is_nan() || limit <= 0.0 || !from.contains(&true) {
         return ThinWalls::default();
     }
-    let limit = f64::from(limit);
-    let bins = Bins::new(mesh, limit, 1.0);
+    if from.iter().all(|f| *f) {
+        return rays(mesh, f64::from(limit), from);
+    }
+    let reach = reachable(mesh, f64::from(limit), from);
+    if reach.len() == mesh.triangles.len() {
+        return rays(mesh, f64::from(limit), from);
+    }
+    let sub = TriMesh {
+        positions: mesh.positions.clone(),
+        triangles: reach.iter().map(|&t| mesh.triangles[t as usize]).collect(),
+    };
+    let sub_from: Vec<bool> = reach.iter().map(|&t| from[t as usize]).collect();
+    rays(&sub, f64::from(limit), &sub_from)
+}
+
+/// The triangles whose boxes come within about `limit` of a marked one's.
+fn reachable(mesh: &TriMesh, limit: f64, from: &[bool]) -> Vec<u32> {
+    use std::collections::HashSet;
+    let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
+    let cell = |q: DVec3| (q / limit).floor().as_i64vec3();
+    let boxes = |t: &[u32; 3]| {
+        let [a, b, c] = t.map(p);
+        (cell(a.min(b).min(c)), cell(a.max(b).max(c)))
+    };
+    let mut marked: HashSet<glam::I64Vec3> = HashSet::new();
+    for (t, _) in mesh.triangles.iter().zip(from).filter(|(_, f)| **f) {
+        let (lo, hi) = boxes(t);
+        for z in lo.z - 1..=hi.z + 1 {
+            for y in lo.y - 1..=hi.y + 1 {
+                for x in lo.x - 1..=hi.x + 1 {
+                    marked.insert(glam::I64Vec3::new(x, y, z));
+                }
+            }
+        }
+    }
+    (0..mesh.triangles.len() as u32)
+        .filter(|&t| {
+            let (lo, hi) = boxes(&mesh.triangles[t as usize]);
+            let span = hi - lo + glam::I64Vec3::ONE;
+            span.x * span.y * span.z > 64
+                || (lo.z..=hi.z).any(|z| {
+                    (lo.y..=hi.y).any(|y| {
+                        (lo.x..=hi.x).any(|x| marked.contains(&glam::I64Vec3::new(x, y, z)))
+                    })
+                })
+        })
+        .collect()
+}
+
+/// One inward ray from each marked triangle's centre (see the module docs).
+fn rays(mesh: &TriMesh, limit: f64, from: &[bool]) -> ThinWalls {
+    // Cells of about two triangles: a ray walks the cells it crosses and
+    // stops at its first hit, so the cost follows the wall, not the limit.
+    let bins = Bins::new(mesh, 0.0, 2.0);
     let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
     let spans: Vec<ThinSpan> = (0..mesh.triangles.len() as u32)
         .into_par_iter()
         .filter_map(|ti| {
+            if !from[ti as usize] {
+                return None;
+            }
             let tri = mesh.triangles[ti as usize].map(p);
             let n = (tri[1] - tri[0]).cross(tri[2] - tri[0]);
             if n.length_squared() < 1e-30 {
                 return None;
             }
             let (o, dir) = ((tri[0] + tri[1] + tri[2]) / 3.0, -n.normalize());
-            let end = o + dir * limit;
-            let (lo, hi) = (o.min(end), o.max(end));
             let mut nearest: Option<(f64, DVec3)> = None;
-            bins.for_each_near(lo, hi, |other| {
-                if other == ti {
-                    return;
+            bins.march(o, dir, limit, |other| {
+                if other != ti {
+                    let t = mesh.triangles[other as usize].map(p);
+                    if let Some((d, nh)) = ray_hit(o, dir, t)
+                        && d > 1e-9 * limit
+                        && d < limit
+                        && nearest.is_none_or(|(m, _)| d < m)
+                    {
+                        nearest = Some((d, nh));
+                    }
                 }
-                let b = bins.boxes[other as usize];
-                if b.0.cmpgt(hi).any() || lo.cmpgt(b.1).any() {
-                    return;
-                }
-                let t = mesh.triangles[other as usize].map(p);
-                if let Some((d, nh)) = ray_hit(o, dir, t)
-                    && d > 1e-9 * limit
-                    && d < limit
-                    && nearest.is_none_or(|(m, _)| d < m)
-                {
-                    nearest = Some((d, nh));
-                }
+                nearest.map_or(f64::INFINITY, |(d, _)| d)
             });
             // The wall ends where the ray leaves through a surface facing
             // along it; a surface facing back means the mesh is not a clean

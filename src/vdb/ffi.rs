@@ -37,12 +37,6 @@ pub(crate) mod bridge {
         fn deep_copy(grid: &Grid) -> Result<UniquePtr<Grid>>;
         fn rebuild(grid: &Grid, isovalue: f32, half_width: f32) -> Result<UniquePtr<Grid>>;
         fn smooth_union(a: Pin<&mut Grid>, b: &Grid, radius: f32) -> Result<()>;
-        fn thin_wall_probe(
-            grid: &Grid,
-            radius: f32,
-            ijk: &mut Vec<i32>,
-            depth: &mut Vec<f32>,
-        ) -> Result<()>;
         fn spheres_to_level_set(
             centres: &[f32],
             radii: &[f32],

@@ -295,33 +295,6 @@ impl LevelSet {
         Ok(())
     }
 
-    /// Thin-wall probe: opens the solid by a ball of `radius` and returns the
-    /// voxels removed more than `radius` from what is left, each with its
-    /// depth inside the surface. A wall of thickness `t < 2 radius` is removed,
-    /// its deepest voxel about `t / 2` inside.
-    ///
-    /// Works on any level set of this crate: the interior is first activated
-    /// `radius` deep and re-distanced (fast sweeping), so a shallow band,
-    /// inactive sphere cores or one-pass rasterisation of overlapping meshes
-    /// do not read as thin; erosion is a second re-distancing.
-    ///
-    /// # Errors
-    /// A non-positive radius, or an OpenVDB exception.
-    pub fn thin_wall_probe(&self, radius: f32) -> Result<Vec<([i32; 3], f32)>> {
-        if !(radius.is_finite() && radius > 0.0) {
-            return Err(Error::Invalid(format!(
-                "wall probe radius must be positive, got {radius}"
-            )));
-        }
-        let (mut ijk, mut depth) = (Vec::new(), Vec::new());
-        bridge::thin_wall_probe(&self.grid, radius, &mut ijk, &mut depth)?;
-        Ok(ijk
-            .chunks_exact(3)
-            .map(|c| [c[0], c[1], c[2]])
-            .zip(depth)
-            .collect())
-    }
-
     /// Trilinear samples of the signed distance at world points (the band's
     /// background value, with the right sign, outside it).
     ///

@@ -5,7 +5,8 @@
 use crate::mesh::TriMesh;
 use crate::mesh::check::{MeshReport, check};
 use crate::progress::Progress;
-use crate::vdb::LevelSet;
+
+pub mod walls;
 
 /// What a printer needs beyond a valid mesh.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -78,58 +79,10 @@ pub fn parse_bed(s: &str) -> crate::Result<[f32; 3]> {
     }
 }
 
-/// Groups removed voxels into connected regions (26-neighbours); a region is
-/// a thin wall when it is more than noise (8 voxels or more, some voxel at
-/// least half a voxel deep) and its thickness, twice its deepest voxel, is
-/// under `min_wall` (with 5% for the rounding an opening does at edges).
-/// Returns the voxels of each thin wall and the thinnest wall.
-fn thin_wall_voxels(
-    removed: &[([i32; 3], f32)],
-    voxel: f32,
-    min_wall: f32,
-) -> (Vec<Vec<[i32; 3]>>, Option<f32>) {
-    use std::collections::HashMap;
-    let index: HashMap<[i32; 3], usize> =
-        removed.iter().enumerate().map(|(i, r)| (r.0, i)).collect();
-    let mut seen = vec![false; removed.len()];
-    let (mut regions, mut thinnest): (Vec<Vec<[i32; 3]>>, Option<f32>) = (Vec::new(), None);
-    for start in 0..removed.len() {
-        if seen[start] {
-            continue;
-        }
-        seen[start] = true;
-        let (mut stack, mut members, mut deepest) = (vec![start], Vec::new(), 0.0f32);
-        while let Some(i) = stack.pop() {
-            members.push(removed[i].0);
-            deepest = deepest.max(removed[i].1);
-            let c = removed[i].0;
-            for dz in -1..=1 {
-                for dy in -1..=1 {
-                    for dx in -1..=1 {
-                        if let Some(&j) = index.get(&[c[0] + dx, c[1] + dy, c[2] + dz])
-                            && !seen[j]
-                        {
-                            seen[j] = true;
-                            stack.push(j);
-                        }
-                    }
-                }
-            }
-        }
-        let thickness = 2.0 * deepest;
-        if members.len() >= 8 && deepest >= 0.5 * voxel && thickness < 0.95 * min_wall {
-            regions.push(members);
-            thinnest = Some(thinnest.map_or(thickness, |t: f32| t.min(thickness)));
-        }
-    }
-    (regions, thinnest)
-}
-
 /// Checks a mesh for printing. Walls are measured twice: an opening of the
-/// solid by a ball of `min_wall / 2` on a level set of the mesh at a voxel of
-/// `min_wall / 3` (coarser if needed for at most 400 voxels along the longest
-/// side and about 200 million in the band; finds thin
-/// regions of any shape down to about a voxel), and an inward ray from every
+/// solid by a ball of `min_wall / 2` on a distance field of the mesh at a
+/// voxel of about `min_wall / 3` (see [`walls`]; finds thin regions of any
+/// shape down to about a voxel), and an inward ray from every
 /// triangle against the mesh itself (exact, finds the sheets thinner than a
 /// voxel; see [`crate::mesh::thickness`]). The result depends on the mesh
 /// alone, so `futurist check` on a written file says what sculpt said.
@@ -242,52 +195,47 @@ impl Walls {
 }
 
 /// Walls thinner than `min_wall` in a mesh alone (what `futurist check`
-/// does): the opening probe on a level set of the mesh at `min_wall / 3`
-/// (coarser if needed for at most 400 voxels along the longest side and
-/// about 200 million in the band), and inward rays against the mesh.
+/// does): the wall probe of [`walls`] at the voxel [`walls::voxel_for`]
+/// chooses, and inward rays against the mesh.
 ///
 /// # Errors
-/// An OpenVDB failure.
+/// Cancellation.
 pub fn walls_of_mesh(
     mesh: &TriMesh,
     facts: &MeshReport,
     min_wall: f32,
     progress: &Progress,
 ) -> crate::Result<Walls> {
-    let longest = extent(facts).into_iter().fold(0.0, f32::max);
-    let voxel =
-        f64::from((min_wall / 3.0).max(longest / 400.0)).max((facts.area * 6.0 / 2.0e8).sqrt());
-    let pts: Vec<f32> = mesh.positions.iter().flatten().copied().collect();
-    let tris: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
-    // Shares of the check's time, as measured on large meshes.
-    progress.span(0.1, 0.55);
-    // A one-voxel band: the probe re-distances the interior itself, so the
-    // rasteriser only has to give the sign and the zero crossing (measured:
-    // 2.4 s instead of 3.5 s on the 847k-triangle walk, probe 1.4 s not 2.2 s).
-    let ls = LevelSet::from_mesh_metered(&pts, &tris, voxel, 1.0, progress)?;
-    progress.span(0.55, 0.85);
-    let probed = probe_walls(&ls, min_wall)?;
-    progress.span(0.85, 1.0);
-    Ok(probed.and(ray_walls(mesh, min_wall)))
-}
-
-/// The opening probe's thin regions (see [`thin_wall_voxels`]).
-fn probe_walls(ls: &LevelSet, min_wall: f32) -> crate::Result<Walls> {
-    let voxel = ls.voxel_size() as f32;
-    let probed = ls.thin_wall_probe(0.5 * min_wall)?;
-    let (regions, thinnest) = thin_wall_voxels(&probed, voxel, min_wall);
-    let points = regions
-        .iter()
-        .flatten()
-        .map(|c| c.map(|i| i as f32 * voxel))
-        .collect();
-    Ok(Walls { thinnest, points })
+    let voxel = walls::voxel_for(facts.bbox_min, facts.bbox_max, facts.area, min_wall);
+    progress.span(0.0, 0.7);
+    let probed = walls::probe(mesh, facts.bbox_min, facts.bbox_max, voxel, min_wall);
+    progress.checkpoint()?;
+    progress.span(0.7, 1.0);
+    let mut walls = Walls {
+        thinnest: probed.thinnest,
+        points: probed.points.clone(),
+    }
+    .and(ray_walls(mesh, min_wall, probed.voxel, &probed.ray_from));
+    // No ball of diameter `min_wall` fits in a solid smaller than that
+    // across: it is thin everywhere, even where it holds no voxel centre.
+    let smallest = extent(facts).into_iter().fold(f32::INFINITY, f32::min);
+    if smallest < 0.95 * min_wall {
+        walls.thinnest = Some(walls.thinnest.map_or(smallest, |t| t.min(smallest)));
+        if walls.points.is_empty() {
+            walls
+                .points
+                .push([0, 1, 2].map(|k| 0.5 * (facts.bbox_min[k] + facts.bbox_max[k])));
+        }
+    }
+    Ok(walls)
 }
 
 /// Sheets thinner than a probe's voxels vanish from its grid: the exact
-/// rays against the mesh see them.
-fn ray_walls(mesh: &TriMesh, min_wall: f32) -> Walls {
-    let rays = crate::mesh::thickness::thin_walls(mesh, 0.95 * min_wall);
+/// rays against the mesh see them. Walls of two voxels and more are the
+/// probe's, so the rays go no farther (their cost follows their length).
+fn ray_walls(mesh: &TriMesh, min_wall: f32, voxel: f64, from: &[bool]) -> Walls {
+    let limit = (0.95 * min_wall).min(2.0 * voxel as f32);
+    let rays = crate::mesh::thickness::thin_walls_from(mesh, limit, from);
     Walls {
         thinnest: rays.thinnest,
         points: rays.spans.iter().map(|sp| sp.middle).collect(),
