@@ -1,9 +1,10 @@
 //! The speed target: 24 copies of CesiumMan's walk at --resolution 400,
 //! posed, rasterised, meshed, checked and serialised to STL bytes.
-//! Compares, in one run, the two rasterisation strategies on the job Blender
+//! Compares, in one run, the default job (with the wall analysis and
+//! thickening rounds that `sculpt` runs unless told not to), the job Blender
 //! was timed on (geometry only: manifold and orientation checks, no wall
-//! analysis, as `--min-wall 0`), and the default job with the wall analysis
-//! (thin-wall opening, rays, thickening rounds) that `sculpt` runs unless told not to.
+//! analysis, as `--min-wall 0`), and that job with OpenVDB's rasterisation
+//! in one pass and copy by copy.
 //!
 //! Run: `cargo bench --bench temporal`.
 
@@ -33,12 +34,17 @@ fn bench(c: &mut Criterion) {
         bed: None,
     };
     for (name, strategy, print) in [
-        ("combined", Strategy::Combined, geometry_only),
-        ("per_copy", Strategy::PerCopy, geometry_only),
+        ("default", Strategy::Winding, base.print),
+        ("min_wall_0", Strategy::Winding, geometry_only),
         (
-            "combined_with_wall_analysis",
+            "min_wall_0_openvdb_combined",
             Strategy::Combined,
-            base.print,
+            geometry_only,
+        ),
+        (
+            "min_wall_0_openvdb_per_copy",
+            Strategy::PerCopy,
+            geometry_only,
         ),
     ] {
         let s = Settings {

@@ -13,6 +13,7 @@
 #include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/VolumeToMesh.h>
 #include <openvdb/tools/Prune.h>
+#include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetRebuild.h>
 #include <openvdb/tools/ParticlesToLevelSet.h>
@@ -356,6 +357,23 @@ void set_values(Grid& grid, rust::Slice<const int32_t> ijk, rust::Slice<const fl
     }
   }
   openvdb::tools::pruneLevelSet(g.tree());
+}
+
+std::unique_ptr<Grid> level_set_from_voxels(rust::Slice<const int32_t> ijk, rust::Slice<const float> values,
+                                            double voxel_size, float half_width) {
+  init_once();
+  auto grid = openvdb::createLevelSet<openvdb::FloatGrid>(voxel_size, half_width);
+  {
+    auto acc = grid->getAccessor();
+    for (size_t n = 0; n < values.size(); ++n) {
+      acc.setValueOn(openvdb::Coord(ijk[3 * n], ijk[3 * n + 1], ijk[3 * n + 2]), values[n]);
+    }
+  }
+  // The band is closed around every inside region: the flood gives the
+  // inactive voxels and tiles their sides.
+  openvdb::tools::signedFloodFill(grid->tree());
+  openvdb::tools::pruneLevelSet(grid->tree());
+  return wrap(grid);
 }
 
 rust::String openvdb_version() { return rust::String(openvdb::getLibraryVersionString()); }

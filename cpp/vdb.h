@@ -59,6 +59,8 @@ void leaf_nodes(const Grid& grid, rust::Vec<int32_t>& origins, rust::Vec<float>&
 void inside_at(const Grid& grid, rust::Slice<const int32_t> ijk, rust::Vec<uint8_t>& inside);
 void set_values(Grid& grid, rust::Slice<const int32_t> ijk, rust::Slice<const float> values,
                 rust::Slice<const uint8_t> active);
+std::unique_ptr<Grid> level_set_from_voxels(rust::Slice<const int32_t> ijk, rust::Slice<const float> values,
+                                            double voxel_size, float half_width);
 rust::String openvdb_version();
 
 }  // namespace futurist

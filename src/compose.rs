@@ -1,13 +1,16 @@
 //! Stamps to one level set.
 //!
 //! Each stamp is one part's closed solid posed at one time, already in the
-//! print frame. Closed solids are rasterised together: OpenVDB's
-//! `meshToVolume` decides inside/outside by flood fill, so overlapping,
+//! print frame. Closed solids are rasterised together, so overlapping,
 //! touching and separate closed shells all come out as their union in one
-//! pass ([`Strategy::Combined`], the default, measured faster than
-//! [`Strategy::PerCopy`], which rasterises each stamp alone and CSG-unions,
-//! kept for comparison in the benchmark). Parts left open after repair are
-//! rasterised as shells of thickness `shell` and unioned in.
+//! pass: by default ([`Strategy::Winding`], [`crate::raster::solids`])
+//! inside by winding number and distances only near the union's surface, so
+//! the cost follows what is kept (1.8 s for 24 copies of the walk at 400,
+//! against 3.2 s for OpenVDB's `meshToVolume` over the same triangles,
+//! [`Strategy::Combined`], and 7.4 s for [`Strategy::PerCopy`], which
+//! rasterises each stamp alone and CSG-unions; both kept for comparison in
+//! the benchmark). Parts left open after repair are rasterised as shells of
+//! thickness `shell` by OpenVDB and unioned in.
 
 use crate::error::{Error, Result};
 use crate::progress::Progress;
@@ -19,11 +22,25 @@ use crate::vdb::{self, LevelSet};
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum Strategy {
-    /// One `meshToVolume` over all stamps' triangles.
+    /// Inside by winding number, exact distances near the union's surface
+    /// only ([`crate::raster::solids`]): the cost follows what is kept.
     #[default]
+    Winding,
+    /// One `meshToVolume` over all stamps' triangles.
     Combined,
     /// One `meshToVolume` per stamp, then `csgUnion`.
     PerCopy,
+}
+
+impl Strategy {
+    /// The strategy for a group rasterised in one pass (per copy is
+    /// combined).
+    fn one_pass(self) -> Self {
+        match self {
+            Self::PerCopy => Self::Combined,
+            other => other,
+        }
+    }
 }
 
 /// One posed solid, in print-frame millimetres.
@@ -117,6 +134,23 @@ fn union_into(acc: &mut Option<LevelSet>, ls: LevelSet) -> Result<()> {
     }
 }
 
+impl Solid {
+    /// A closed mesh that encloses almost nothing (a strip whose hole was
+    /// filled: two faces back to back, thinner than half a voxel on
+    /// average) has no inside to rasterise: it is a sheet, given the
+    /// `shell` thickness like an open part.
+    pub fn is_sheet(&self, voxel: f64) -> bool {
+        let p = |i: u32| glam::Vec3::from_slice(&self.points[i as usize * 3..]).as_dvec3();
+        let (mut volume, mut area) = (0.0, 0.0);
+        for t in self.triangles.chunks_exact(3) {
+            let [a, b, c] = [p(t[0]), p(t[1]), p(t[2])];
+            volume += a.dot(b.cross(c)) / 6.0;
+            area += 0.5 * (b - a).cross(c - a).length();
+        }
+        area > 0.0 && volume.abs() < 0.25 * area * voxel
+    }
+}
+
 fn append(dst: &mut Solid, src: &Solid) {
     let base = (dst.points.len() / 3) as u32;
     dst.points.extend_from_slice(&src.points);
@@ -138,20 +172,31 @@ pub fn union_all(solids: &[Solid], s: &Settings, progress: &Progress) -> Result<
     let mut result: Option<LevelSet> = None;
     let mut add = |ls: LevelSet| union_into(&mut result, ls);
     match s.strategy {
-        Strategy::Combined => {
+        Strategy::Winding | Strategy::Combined => {
             let mut closed = Solid::default();
             let mut open = Solid::default();
             for x in solids {
-                append(if x.closed { &mut closed } else { &mut open }, x);
+                let solid = x.closed && !x.is_sheet(s.voxel);
+                append(if solid { &mut closed } else { &mut open }, x);
             }
             if !closed.triangles.is_empty() {
-                add(LevelSet::from_mesh_metered(
-                    &closed.points,
-                    &closed.triangles,
-                    s.voxel,
-                    s.half_width,
-                    progress,
-                )?)?;
+                add(if s.strategy == Strategy::Winding {
+                    crate::raster::solids::level_set(
+                        &closed.points,
+                        &closed.triangles,
+                        s.voxel,
+                        s.half_width,
+                        progress,
+                    )?
+                } else {
+                    LevelSet::from_mesh_metered(
+                        &closed.points,
+                        &closed.triangles,
+                        s.voxel,
+                        s.half_width,
+                        progress,
+                    )?
+                })?;
             }
             if !open.triangles.is_empty() {
                 add(LevelSet::shell_from_mesh_metered(
@@ -258,7 +303,7 @@ pub fn differentiate(
 ) -> Result<LevelSet> {
     let wide = Settings {
         half_width: cutter_half_width(d, s)?,
-        strategy: Strategy::Combined,
+        strategy: s.strategy.one_pass(),
         ..*s
     };
     let mut result: Option<LevelSet> = None;
@@ -309,7 +354,7 @@ pub fn union_smooth(
 ) -> Result<LevelSet> {
     let wide = Settings {
         half_width: vdb::widened_half_width(s.half_width, radius, s.voxel, "--blend")?,
-        strategy: Strategy::Combined,
+        strategy: s.strategy.one_pass(),
         ..*s
     };
     let mut acc: Option<LevelSet> = None;

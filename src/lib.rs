@@ -55,6 +55,7 @@ pub mod frame;
 pub mod mesh;
 pub mod print;
 pub mod progress;
+pub(crate) mod raster;
 pub mod render;
 pub mod scene;
 pub mod sculpt;

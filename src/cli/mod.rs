@@ -302,7 +302,7 @@ struct SculptArgs {
     /// Mesher adaptivity 0..1 (0 keeps every voxel's detail).
     #[arg(long, default_value_t = 0.0)]
     adaptivity: f64,
-    /// Rasterisation strategy (for benchmarking; results are the same solid).
+    /// Rasterisation strategy (for benchmarking; the same solid within a fraction of a voxel).
     #[arg(long, value_enum, default_value_t = Strategy::default(), hide = true)]
     strategy: Strategy,
     /// Write a preview picture of the sculpture.

@@ -1,7 +1,7 @@
 //! The wall probe: thin regions of a closed mesh found on a distance field of
 //! the mesh itself, built here in three exact steps and one search.
 //!
-//! 1. **Inside**, by winding number along z columns: every triangle adds +1
+//! 1. **Inside**, by winding number ([`crate::raster`]) along z columns: every triangle adds +1
 //!    (facing down) or -1 (facing up) to the voxel centres above the point
 //!    where it crosses a column; a centre is inside when the sum is
 //!    positive. Edge functions are evaluated the same way for the two
@@ -29,11 +29,13 @@
 //! dense grid of 8 bytes a voxel, at most [`MAX_VOXELS`] of them (the voxel
 //! grows to fit).
 
-use glam::{DVec2, DVec3};
+use glam::DVec3;
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::mesh::TriMesh;
+use crate::raster::{
+    Field, Grid, NONE, Only, band_distances, closest_on_triangle, neighbour_offsets, propagate,
+};
 
 /// The largest grid the probe allocates (voxels; 8 bytes each).
 pub const MAX_VOXELS: usize = 24_000_000;
@@ -79,48 +81,6 @@ pub struct Probed {
     /// inward: a sheet thinner than the grid may be there, for the rays.
     pub ray_from: Vec<bool>,
 }
-
-/// Voxel centres at `origin + h (i, j, k)`, `k` (z) fastest.
-struct Grid {
-    origin: DVec3,
-    h: f64,
-    n: [usize; 3],
-}
-
-impl Grid {
-    fn around(lo: [f32; 3], hi: [f32; 3], h: f64) -> Self {
-        let lo = DVec3::from(lo.map(f64::from));
-        let hi = DVec3::from(hi.map(f64::from));
-        let origin = lo - DVec3::splat(PAD as f64 * h);
-        let n = [0, 1, 2].map(|k| ((hi[k] - lo[k]) / h).ceil() as usize + 1 + 2 * PAD);
-        Self { origin, h, n }
-    }
-    fn len(&self) -> usize {
-        self.n[0] * self.n[1] * self.n[2]
-    }
-    fn index(&self, i: usize, j: usize, k: usize) -> usize {
-        (i * self.n[1] + j) * self.n[2] + k
-    }
-    fn coords(&self, idx: usize) -> [usize; 3] {
-        let k = idx % self.n[2];
-        let ij = idx / self.n[2];
-        [ij / self.n[1], ij % self.n[1], k]
-    }
-    /// A vertex in grid units (voxel centres at integers).
-    fn local(&self, p: [f32; 3]) -> DVec3 {
-        (DVec3::from(p.map(f64::from)) - self.origin) / self.h
-    }
-}
-
-/// The signed distance field the probe reads: negative inside, in voxels;
-/// `-inf` inside and `+inf` outside where no distance was computed.
-struct Field {
-    grid: Grid,
-    dist: Vec<f32>,
-    near: Vec<u32>,
-}
-
-const NONE: u32 = u32::MAX;
 
 impl Field {
     fn centre(&self, i: usize) -> DVec3 {
@@ -174,18 +134,14 @@ impl Field {
 /// Finds the thin walls of `mesh` (closed and consistently oriented; the
 /// caller checks that) at `min_wall`, on a grid of `voxel`.
 pub fn probe(mesh: &TriMesh, lo: [f32; 3], hi: [f32; 3], voxel: f64, min_wall: f32) -> Probed {
-    let grid = Grid::around(lo, hi, voxel);
+    let grid = Grid::around(lo, hi, voxel, PAD);
     let local: Vec<DVec3> = mesh.positions.iter().map(|p| grid.local(*p)).collect();
     let r = 0.5 * f64::from(min_wall) / voxel;
     // Voxels no layer reached are at least `deep` deep, past `r`.
     let deep = r.ceil() as usize + 1;
-    let mut field = Field {
-        dist: winding_inside(&grid, &local, &mesh.triangles),
-        near: vec![NONE; grid.len()],
-        grid,
-    };
-    band_distances(&mut field, &local, &mesh.triangles);
-    propagate_inward(&mut field, &local, &mesh.triangles, deep);
+    let mut field = Field::inside(grid, &local, &mesh.triangles);
+    band_distances(&mut field, &local, &mesh.triangles, Only::default());
+    propagate(&mut field, &local, &mesh.triangles, deep, false);
     middle_depths(&mut field, &local, &mesh.triangles, r);
     let thin = thin_voxels(&field, r, deep as f32);
     let (points, thinnest) = walls(&field, &thin, min_wall, &local, &mesh.triangles);
@@ -223,358 +179,6 @@ fn unseen_behind(field: &Field, local: &[DVec3], tris: &[[u32; 3]]) -> Vec<bool>
             !(field.dist[i] < 0.0 && depth >= 0.5)
         })
         .collect()
-}
-
-/// The canonical edge function of `p -> q` at `s`: the same number, negated,
-/// for `q -> p`, so two triangles sharing an edge agree exactly.
-fn edge(p: DVec2, q: DVec2, s: DVec2) -> f64 {
-    if (p.x, p.y) <= (q.x, q.y) {
-        (q.x - p.x) * (s.y - p.y) - (q.y - p.y) * (s.x - p.x)
-    } else {
-        -((p.x - q.x) * (s.y - q.y) - (p.y - q.y) * (s.x - q.x))
-    }
-}
-
-/// Whether a point on the edge of direction `d` (counter-clockwise order)
-/// belongs to this triangle: the opposite direction answers the opposite.
-fn owns(d: DVec2) -> bool {
-    d.y > 0.0 || (d.y == 0.0 && d.x < 0.0)
-}
-
-/// Where triangle `t` crosses the z columns: (column, z, winding change).
-fn column_crossings(grid: &Grid, v: [DVec3; 3], out: &mut Vec<(u32, f64, i8)>) {
-    let p = v.map(|q| q.truncate());
-    let area = (p[1] - p[0]).perp_dot(p[2] - p[0]);
-    if area == 0.0 || !area.is_finite() {
-        return; // seen edge-on from z: crosses no column's interior
-    }
-    let sgn = area.signum();
-    let dw: i8 = if area > 0.0 { -1 } else { 1 };
-    let edges = [(1, 2), (2, 0), (0, 1)]; // opposite vertex 0, 1, 2
-    let lo = p[0].min(p[1]).min(p[2]);
-    let hi = p[0].max(p[1]).max(p[2]);
-    let (i0, i1) = (
-        lo.x.ceil().max(0.0),
-        hi.x.floor().min(grid.n[0] as f64 - 1.0),
-    );
-    let (j0, j1) = (
-        lo.y.ceil().max(0.0),
-        hi.y.floor().min(grid.n[1] as f64 - 1.0),
-    );
-    if i0 > i1 || j0 > j1 {
-        return;
-    }
-    for j in j0 as usize..=j1 as usize {
-        let y = j as f64;
-        // The row's span, from the edges it crosses (widened; the edge
-        // functions decide exactly).
-        let (mut x0, mut x1) = (f64::INFINITY, f64::NEG_INFINITY);
-        for (a, b) in edges {
-            let (pa, pb) = (p[a], p[b]);
-            if (pa.y - y) * (pb.y - y) <= 0.0 {
-                let x = if pa.y == pb.y {
-                    x0 = x0.min(pa.x.min(pb.x));
-                    pa.x.max(pb.x)
-                } else {
-                    pa.x + (y - pa.y) / (pb.y - pa.y) * (pb.x - pa.x)
-                };
-                x0 = x0.min(x);
-                x1 = x1.max(x);
-            }
-        }
-        let from = (x0 - 1.0).ceil().max(i0) as usize;
-        let to = (x1 + 1.0).floor().min(i1);
-        if to < from as f64 {
-            continue;
-        }
-        for i in from..=to as usize {
-            let s = DVec2::new(i as f64, y);
-            let mut lam = [0.0; 3];
-            let mut covered = true;
-            for (o, (a, b)) in edges.into_iter().enumerate() {
-                let e = edge(p[a], p[b], s) * sgn;
-                if e < 0.0 || (e == 0.0 && !owns((p[b] - p[a]) * sgn)) {
-                    covered = false;
-                    break;
-                }
-                lam[o] = e;
-            }
-            if covered {
-                let z = (lam[0] * v[0].z + lam[1] * v[1].z + lam[2] * v[2].z) / (area * sgn);
-                out.push(((i * grid.n[1] + j) as u32, z, dw));
-            }
-        }
-    }
-}
-
-/// The field's signs: `-inf` at inside voxel centres, `+inf` elsewhere.
-fn winding_inside(grid: &Grid, local: &[DVec3], tris: &[[u32; 3]]) -> Vec<f32> {
-    let mut crossings: Vec<(u32, f64, i8)> = tris
-        .par_chunks(4096)
-        .map(|chunk| {
-            let mut out = Vec::new();
-            for t in chunk {
-                column_crossings(grid, t.map(|i| local[i as usize]), &mut out);
-            }
-            out
-        })
-        .flatten_iter()
-        .collect();
-    crossings
-        .par_sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(&b.2)));
-    let columns = grid.n[0] * grid.n[1];
-    let mut start = vec![0usize; columns + 1];
-    for c in &crossings {
-        start[c.0 as usize + 1] += 1;
-    }
-    for c in 0..columns {
-        start[c + 1] += start[c];
-    }
-    let mut dist = vec![f32::INFINITY; grid.len()];
-    dist.par_chunks_mut(grid.n[2])
-        .enumerate()
-        .for_each(|(c, column)| {
-            let list = &crossings[start[c]..start[c + 1]];
-            let (mut w, mut next) = (0i32, 0usize);
-            for (k, d) in column.iter_mut().enumerate() {
-                while next < list.len() && list[next].1 < k as f64 {
-                    w += i32::from(list[next].2);
-                    next += 1;
-                }
-                if w > 0 {
-                    *d = f32::NEG_INFINITY;
-                }
-            }
-        });
-    dist
-}
-
-/// The point of triangle `t` nearest `q` (Ericson's closest point).
-fn closest_on_triangle(q: DVec3, t: [DVec3; 3]) -> DVec3 {
-    let [a, b, c] = t;
-    let (ab, ac, ap) = (b - a, c - a, q - a);
-    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
-    if d1 <= 0.0 && d2 <= 0.0 {
-        return a;
-    }
-    let bp = q - b;
-    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
-    if d3 >= 0.0 && d4 <= d3 {
-        return b;
-    }
-    let vc = d1 * d4 - d3 * d2;
-    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        return a + ab * (d1 / (d1 - d3));
-    }
-    let cp = q - c;
-    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
-    if d6 >= 0.0 && d5 <= d6 {
-        return c;
-    }
-    let vb = d5 * d2 - d1 * d6;
-    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        return a + ac * (d2 / (d2 - d6));
-    }
-    let va = d3 * d6 - d5 * d4;
-    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
-        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
-    }
-    let denom = 1.0 / (va + vb + vc);
-    a + ab * (vb * denom) + ac * (vc * denom)
-}
-
-/// Squared distance from `q` to triangle `t`.
-fn point_triangle_sq(q: DVec3, t: [DVec3; 3]) -> f64 {
-    (q - closest_on_triangle(q, t)).length_squared()
-}
-
-/// Keeps the nearer of (`d`, `t`) and what is stored, ties to the lower
-/// triangle index (so the result does not depend on the order of work).
-fn keep(dist: &mut f32, near: &mut u32, d: f32, t: u32) {
-    let cur = dist.abs();
-    if d < cur || (d == cur && t < *near) {
-        *dist = if *dist < 0.0 { -d } else { d };
-        *near = t;
-    }
-}
-
-/// Slabs of this many x layers are filled in parallel.
-const SLAB: usize = 4;
-
-/// Exact distances at the voxel centres within a voxel of each triangle.
-fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3]]) {
-    let g = &field.grid;
-    let slabs = g.n[0].div_ceil(SLAB);
-    let mut lists: Vec<Vec<u32>> = vec![Vec::new(); slabs];
-    for (ti, t) in tris.iter().enumerate() {
-        let xs = t.map(|i| local[i as usize].x);
-        let lo = (xs[0].min(xs[1]).min(xs[2]) - 1.0).ceil().max(0.0) as usize;
-        let hi = ((xs[0].max(xs[1]).max(xs[2]) + 1.0).floor().max(0.0) as usize).min(g.n[0] - 1);
-        for list in lists.iter_mut().take(hi / SLAB + 1).skip(lo / SLAB) {
-            list.push(ti as u32);
-        }
-    }
-    let slab_len = SLAB * g.n[1] * g.n[2];
-    field
-        .dist
-        .par_chunks_mut(slab_len)
-        .zip(field.near.par_chunks_mut(slab_len))
-        .zip(lists.par_iter())
-        .enumerate()
-        .for_each(|(s, ((dist, near), list))| {
-            let x_range = (s * SLAB, (s * SLAB + SLAB).min(g.n[0]) - 1);
-            for &ti in list {
-                let v = tris[ti as usize].map(|i| local[i as usize]);
-                for_each_near_voxel(g, v, x_range, |idx, q| {
-                    let d = point_triangle_sq(q, v).sqrt() as f32;
-                    let o = idx - s * slab_len;
-                    keep(&mut dist[o], &mut near[o], d, ti);
-                });
-            }
-        });
-}
-
-/// Calls `f(index, centre)` for the voxel centres with x in `x_range` that
-/// lie within a voxel of triangle `v`'s plane and box (a superset of those
-/// within a voxel of the triangle).
-fn for_each_near_voxel(
-    g: &Grid,
-    v: [DVec3; 3],
-    x_range: (usize, usize),
-    mut f: impl FnMut(usize, DVec3),
-) {
-    let lo = v[0].min(v[1]).min(v[2]) - DVec3::ONE;
-    let hi = v[0].max(v[1]).max(v[2]) + DVec3::ONE;
-    let mut r0 = [0usize; 3];
-    let mut r1 = [0usize; 3];
-    for k in 0..3 {
-        let cap = if k == 0 { x_range } else { (0, g.n[k] - 1) };
-        let a = lo[k].ceil().max(cap.0 as f64);
-        let b = hi[k].floor().min(cap.1 as f64);
-        if a > b {
-            return;
-        }
-        (r0[k], r1[k]) = (a as usize, b as usize);
-    }
-    let n = (v[1] - v[0]).cross(v[2] - v[0]);
-    let m = if n.abs().max_element() > 0.0 {
-        n.abs().to_array().iter().enumerate().fold(
-            0,
-            |best, (k, a)| {
-                if *a > n.abs()[best] { k } else { best }
-            },
-        )
-    } else {
-        2 // a degenerate triangle: walk its box
-    };
-    let (u, w) = ((m + 1) % 3, (m + 2) % 3);
-    let d0 = n.dot(v[0]);
-    let half = if n[m] != 0.0 {
-        n.length() / n[m].abs()
-    } else {
-        0.0
-    };
-    let mut c = [0usize; 3];
-    for cu in r0[u]..=r1[u] {
-        for cw in r0[w]..=r1[w] {
-            let (mut a, mut b) = (r0[m], r1[m]);
-            if n[m] != 0.0 {
-                let t = (d0 - n[u] * cu as f64 - n[w] * cw as f64) / n[m];
-                a = a.max((t - half).ceil().max(0.0) as usize);
-                b = b.min((t + half).floor().max(0.0) as usize);
-            }
-            if a > b {
-                continue;
-            }
-            for cm in a..=b {
-                (c[u], c[w], c[m]) = (cu, cw, cm);
-                let q = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
-                f(g.index(c[0], c[1], c[2]), q);
-            }
-        }
-    }
-}
-
-/// The 26 neighbours' index offsets (the probe's grid has a padding of two
-/// voxels, and only inside voxels, never on the border, are expanded).
-fn neighbour_offsets(g: &Grid) -> Vec<isize> {
-    let (sy, sx) = (g.n[2] as isize, (g.n[1] * g.n[2]) as isize);
-    let mut out = Vec::with_capacity(26);
-    for dx in -1..=1isize {
-        for dy in -1..=1isize {
-            for dz in -1..=1isize {
-                if (dx, dy, dz) != (0, 0, 0) {
-                    out.push(dx * sx + dy * sy + dz);
-                }
-            }
-        }
-    }
-    out
-}
-
-/// Carries the nearest triangle `layers` voxels deeper into the solid.
-fn propagate_inward(field: &mut Field, local: &[DVec3], tris: &[[u32; 3]], layers: usize) {
-    let offsets = neighbour_offsets(&field.grid);
-    let mut front: Vec<usize> = (0..field.grid.len())
-        .into_par_iter()
-        .filter(|&i| field.dist[i] < 0.0 && field.near[i] != NONE)
-        .collect();
-    // Each voxel is claimed once, by whichever neighbour reaches it first;
-    // the layer is then sorted, so the work's order does not matter.
-    let claimed: Vec<AtomicBool> = (0..field.grid.len())
-        .into_par_iter()
-        .map(|i| AtomicBool::new(field.near[i] != NONE))
-        .collect();
-    for _ in 0..layers {
-        let (dist, near) = (&field.dist, &field.near);
-        let mut next: Vec<usize> = front
-            .par_iter()
-            .flat_map_iter(|&i| {
-                let claimed = &claimed;
-                offsets.iter().filter_map(move |o| {
-                    let j = i.wrapping_add_signed(*o);
-                    (dist[j] < 0.0 && near[j] == NONE && !claimed[j].swap(true, Ordering::Relaxed))
-                        .then_some(j)
-                })
-            })
-            .collect();
-        next.par_sort_unstable();
-        if next.is_empty() {
-            break;
-        }
-        let g = &field.grid;
-        let found: Vec<(f32, u32)> = next
-            .par_iter()
-            .map(|&j| {
-                let c = g.coords(j);
-                let q = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
-                let (mut d, mut t) = (f32::INFINITY, NONE);
-                // Neighbours mostly share their nearest triangles: each
-                // distinct one is measured once.
-                let mut tried = [NONE; 26];
-                let mut count = 0;
-                for o in &offsets {
-                    let n = near[j.wrapping_add_signed(*o)];
-                    if n == NONE || tried[..count].contains(&n) {
-                        continue;
-                    }
-                    tried[count] = n;
-                    count += 1;
-                    let v = tris[n as usize].map(|i| local[i as usize]);
-                    let e = point_triangle_sq(q, v).sqrt() as f32;
-                    if e < d || (e == d && n < t) {
-                        (d, t) = (e, n);
-                    }
-                }
-                (d, t)
-            })
-            .collect();
-        for (&j, (d, t)) in next.iter().zip(found) {
-            field.dist[j] = -d;
-            field.near[j] = t;
-        }
-        front = next;
-    }
 }
 
 /// Grid centres rarely fall on a wall's middle plane, so the deepest voxel
@@ -748,40 +352,6 @@ mod tests {
             [3, 7, 5],
         ];
         m
-    }
-
-    fn inside_count(m: &TriMesh, lo: [f32; 3], hi: [f32; 3], h: f64) -> usize {
-        let grid = Grid::around(lo, hi, h);
-        let local: Vec<DVec3> = m.positions.iter().map(|p| grid.local(*p)).collect();
-        let d = winding_inside(&grid, &local, &m.triangles);
-        d.iter().filter(|v| **v < 0.0).count()
-    }
-
-    #[test]
-    fn winding_counts_a_box_exactly() {
-        // Faces, edges and corners exactly on voxel centres: each centre on
-        // the surface is counted once (half-open along every axis).
-        let m = cuboid([0.0; 3], [4.0; 3]);
-        assert_eq!(inside_count(&m, [0.0; 3], [4.0; 3], 0.25), 16 * 16 * 16);
-        // Faces between centres: the centres strictly inside.
-        let m = cuboid([0.1, 0.2, 0.3], [3.1, 2.2, 1.3]);
-        assert_eq!(inside_count(&m, [0.0; 3], [4.0; 3], 0.25), 12 * 8 * 4);
-    }
-
-    #[test]
-    fn winding_counts_a_turned_box_by_its_volume() {
-        let mut m = cuboid([-2.0, -1.5, -1.0], [2.0, 1.5, 1.0]);
-        let (s, c) = 0.5f32.sin_cos();
-        for p in &mut m.positions {
-            let [x, y, z] = *p;
-            let (x, y) = (c * x - s * y, s * x + c * y);
-            let (y, z) = (c * y - s * z, s * y + c * z);
-            *p = [x, y, z];
-        }
-        let (lo, hi) = m.bounds();
-        let n = inside_count(&m, lo, hi, 0.05) as f64;
-        let expected = 24.0 / 0.05f64.powi(3);
-        assert!((n - expected).abs() < 0.01 * expected, "{n} for {expected}");
     }
 
     #[test]

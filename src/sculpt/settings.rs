@@ -116,7 +116,7 @@ impl Default for Settings {
             shell: DEFAULT_SHELL,
             half_width: crate::vdb::DEFAULT_HALF_WIDTH,
             adaptivity: 0.0,
-            strategy: Strategy::Combined,
+            strategy: Strategy::default(),
             parts: PartsMode::Nodes,
             differentiate: None,
             blend: 0.0,

@@ -74,6 +74,12 @@ pub(crate) mod bridge {
             values: &[f32],
             active: &[u8],
         ) -> Result<()>;
+        fn level_set_from_voxels(
+            ijk: &[i32],
+            values: &[f32],
+            voxel_size: f64,
+            half_width: f32,
+        ) -> Result<UniquePtr<Grid>>;
         fn openvdb_version() -> String;
     }
 }

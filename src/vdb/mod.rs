@@ -510,6 +510,35 @@ impl LevelSet {
     }
 }
 
+impl LevelSet {
+    /// A level set from its narrow band: the active voxels (index
+    /// coordinates) and their signed distances (world units, under
+    /// `half_width` voxels). The band must enclose every inside region; the
+    /// rest is filled by sign (OpenVDB's `signedFloodFill`).
+    ///
+    /// # Errors
+    /// A bad voxel size or half width, mismatched lengths, or an OpenVDB
+    /// exception.
+    pub fn from_band(
+        voxels: &[[i32; 3]],
+        values: &[f32],
+        voxel: f64,
+        half_width: f32,
+    ) -> Result<Self> {
+        check_mesh(&[], &[], voxel)?;
+        check_half_width(half_width)?;
+        if voxels.len() != values.len() || values.iter().any(|v| !v.is_finite()) {
+            return Err(Error::Invalid(
+                "a band needs one finite value per voxel".into(),
+            ));
+        }
+        let ijk: Vec<i32> = voxels.iter().flatten().copied().collect();
+        Ok(Self {
+            grid: bridge::level_set_from_voxels(&ijk, values, voxel, half_width)?,
+        })
+    }
+}
+
 fn check_half_width(half_width: f32) -> Result<()> {
     if !(half_width.is_finite() && (1.0..=64.0).contains(&half_width)) {
         return Err(Error::Invalid(format!(
