@@ -188,12 +188,24 @@ fn unseen_behind(field: &Field, local: &[DVec3], tris: &[[u32; 3]]) -> Vec<bool>
 /// found from its measured thickness, not from where the grid falls.
 fn middle_depths(field: &mut Field, local: &[DVec3], tris: &[[u32; 3]], r: f64) {
     let offsets = neighbour_offsets(&field.grid);
+    let g = &field.grid;
+    let (sy, sx) = (g.n[2] as isize, (g.n[1] * g.n[2]) as isize);
+    let faces = [sx, -sx, sy, -sy, 1, -1];
     let r = r as f32;
     let f = &*field;
     let deeper: Vec<(usize, f32)> = (0..f.dist.len())
         .into_par_iter()
         .filter(|&i| {
             f.near[i] != NONE && f.dist[i] < 0.0 && -f.dist[i] >= r - 1.0 && -f.dist[i] < r
+        })
+        // Only ridges: a voxel with a face neighbour most of a voxel deeper
+        // is on the way into a thicker part, not in a wall's middle.
+        .filter(|&i| {
+            let d = -f.dist[i];
+            !faces.iter().any(|o| {
+                let j = i.wrapping_add_signed(*o);
+                f.dist[j] < 0.0 && (f.near[j] == NONE || -f.dist[j] > d + 0.75)
+            })
         })
         .filter_map(|i| {
             let half = 0.5 * f.across(i, local, tris, &offsets)?;

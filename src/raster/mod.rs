@@ -81,6 +81,31 @@ impl Field {
         }
     }
 
+    /// The voxels with a face neighbour of the other sign, outside and
+    /// inside: the surface lies within a voxel of them.
+    pub fn surface_voxels(&self) -> (Vec<bool>, Vec<bool>) {
+        let g = &self.grid;
+        let (sy, sx) = (g.n[2], g.n[1] * g.n[2]);
+        let near: Vec<bool> = (0..g.len())
+            .into_par_iter()
+            .map(|i| {
+                let c = g.coords(i);
+                let inside = self.dist[i] < 0.0;
+                let differs = |j: usize| (self.dist[j] < 0.0) != inside;
+                [(0, sx), (1, sy), (2, 1)].iter().any(|&(k, s)| {
+                    (c[k] > 0 && differs(i - s)) || (c[k] + 1 < g.n[k] && differs(i + s))
+                })
+            })
+            .collect();
+        let outer = (0..g.len())
+            .map(|i| near[i] && self.dist[i] >= 0.0)
+            .collect();
+        let inner = (0..g.len())
+            .map(|i| near[i] && self.dist[i] < 0.0)
+            .collect();
+        (outer, inner)
+    }
+
     /// Whether voxel `i` is on the grid's outer layer (has no 26 neighbours).
     pub fn on_border(&self, i: usize) -> bool {
         let c = self.grid.coords(i);

@@ -167,7 +167,7 @@ fn tile_band(global: &[DVec3], tris: &[[u32; 3]], list: &[u32], t: [i64; 2], tl:
     // Outside voxels' nearest triangles are on the union's surface (a
     // nearer buried face would be behind it); inside ones measure to those
     // triangles only, not to faces buried inside other copies.
-    let (outer, inner) = surface_voxels(&field);
+    let (outer, inner) = field.surface_voxels();
     band_distances(
         &mut field,
         &local,
@@ -215,32 +215,6 @@ fn tile_band(global: &[DVec3], tris: &[[u32; 3]], list: &[u32], t: [i64; 2], tl:
                 })
         })
         .collect()
-}
-
-/// The voxels with a face neighbour of the other sign, outside and inside:
-/// the union's surface lies within a voxel of them, and only they take
-/// exact distances.
-fn surface_voxels(field: &Field) -> (Vec<bool>, Vec<bool>) {
-    let g = &field.grid;
-    let (sy, sx) = (g.n[2], g.n[1] * g.n[2]);
-    let near: Vec<bool> = (0..g.len())
-        .into_par_iter()
-        .map(|i| {
-            let c = g.coords(i);
-            let inside = field.dist[i] < 0.0;
-            let differs = |j: usize| (field.dist[j] < 0.0) != inside;
-            [(0, sx), (1, sy), (2, 1)].iter().any(|&(k, s)| {
-                (c[k] > 0 && differs(i - s)) || (c[k] + 1 < g.n[k] && differs(i + s))
-            })
-        })
-        .collect();
-    let outer = (0..g.len())
-        .map(|i| near[i] && field.dist[i] >= 0.0)
-        .collect();
-    let inner = (0..g.len())
-        .map(|i| near[i] && field.dist[i] < 0.0)
-        .collect();
-    (outer, inner)
 }
 
 #[cfg(test)]
