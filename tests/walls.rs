@@ -10,19 +10,6 @@ use futurist::print::{PrintSettings, print_check};
 
 mod common;
 
-/// A closed box, outward.
-fn cuboid(lo: [f32; 3], hi: [f32; 3]) -> TriMesh {
-    let s = futurist::synth::Shape::cuboid([0.5; 3]);
-    let mut m = TriMesh {
-        positions: s.positions,
-        triangles: s.indices.chunks(3).map(|t| [t[0], t[1], t[2]]).collect(),
-    };
-    for p in &mut m.positions {
-        *p = [0, 1, 2].map(|k| lo[k] + (p[k] + 0.5) * (hi[k] - lo[k]));
-    }
-    m
-}
-
 /// A closed cylinder along x: `n` sides, diameter `d`, length `len`.
 fn rod(n: u32, d: f32, len: f32) -> TriMesh {
     let mut m = TriMesh::default();
@@ -142,7 +129,7 @@ fn tessellations(m: TriMesh) -> [(&'static str, TriMesh); 4] {
 
 #[test]
 fn a_plate_is_thin_from_its_thickness_up_at_any_tessellation() {
-    for (what, m) in tessellations(cuboid([0.0; 3], [20.0, 20.0, 0.5])) {
+    for (what, m) in tessellations(TriMesh::cuboid([0.0; 3], [20.0, 20.0, 0.5])) {
         let found = assert_monotonic(&m, what);
         for (l, t) in LIMITS.iter().zip(&found) {
             if *l < 0.5 {
@@ -233,7 +220,7 @@ fn a_figure_smaller_than_the_limit_is_thin_everywhere() {
     // A block smaller than the limit in one direction, and one in every
     // direction: no ball of the limit fits, so they are thin.
     for (hi, what) in [([10.0, 10.0, 0.3], "sheet"), ([0.3, 0.3, 0.3], "speck")] {
-        let m = cuboid([0.0; 3], hi);
+        let m = TriMesh::cuboid([0.0; 3], hi);
         assert!(check(&m).printable());
         let t = walls(&m, 0.8).unwrap_or_else(|| panic!("a {what} passes 0.8 mm walls"));
         assert!((t - 0.3).abs() < 0.05, "{what}: {t}");
@@ -244,7 +231,7 @@ fn a_figure_smaller_than_the_limit_is_thin_everywhere() {
 fn check_hints_at_units_and_rescales() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("tiny.stl");
-    let m = cuboid([0.0; 3], [0.02, 0.02, 0.03]); // a 30 mm block in metres
+    let m = TriMesh::cuboid([0.0; 3], [0.02, 0.02, 0.03]); // a 30 mm block in metres
     std::fs::write(&path, futurist::mesh::formats::MeshFormat::Stl.bytes(&m)).unwrap();
     let p = path.to_str().unwrap();
     let o = common::futurist(&["check", p]);
@@ -265,6 +252,13 @@ fn check_hints_at_units_and_rescales() {
     assert!(r["unit_hint"].is_null(), "{r}");
     let v = r["mesh"]["volume"].as_f64().unwrap();
     assert!((v - 12_000.0).abs() < 1.0, "{v}");
+    let png = dir.path().join("tiny.png");
+    let o = common::futurist(&["render", p, "-o", png.to_str().unwrap(), "--pixels", "64"]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("--units m"),
+        "render gives the hint too"
+    );
     let o = common::futurist(&["check", p, "--scale", "0"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--scale"));

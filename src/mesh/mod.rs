@@ -34,6 +34,28 @@ pub struct TriMesh {
 }
 
 impl TriMesh {
+    /// A closed, outward box from `lo` to `hi` (12 triangles).
+    pub fn cuboid(lo: [f32; 3], hi: [f32; 3]) -> Self {
+        let corner = |k: usize| [0, 1, 2].map(|a| if k >> a & 1 == 0 { lo[a] } else { hi[a] });
+        Self {
+            positions: (0..8).map(corner).collect(),
+            triangles: vec![
+                [0, 2, 1],
+                [1, 2, 3],
+                [4, 5, 6],
+                [5, 7, 6],
+                [0, 1, 4],
+                [1, 5, 4],
+                [2, 6, 3],
+                [3, 6, 7],
+                [0, 4, 2],
+                [2, 4, 6],
+                [1, 3, 5],
+                [3, 7, 5],
+            ],
+        }
+    }
+
     /// Meshes the zero crossing of `ls` and winds it outward.
     ///
     /// Each of OpenVDB's quads (which wind inward) is reversed and split along

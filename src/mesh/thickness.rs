@@ -219,36 +219,9 @@ fn significant(mesh: &TriMesh, spans: Vec<ThinSpan>, min_area: f64) -> ThinWalls
 mod tests {
     use super::*;
 
-    fn slab(lo: [f32; 3], hi: [f32; 3]) -> TriMesh {
-        let v = |i: usize| {
-            [
-                if i & 1 == 0 { lo[0] } else { hi[0] },
-                if i & 2 == 0 { lo[1] } else { hi[1] },
-                if i & 4 == 0 { lo[2] } else { hi[2] },
-            ]
-        };
-        TriMesh {
-            positions: (0..8).map(v).collect(),
-            triangles: vec![
-                [0, 2, 1],
-                [1, 2, 3],
-                [4, 5, 6],
-                [5, 7, 6],
-                [0, 1, 4],
-                [1, 5, 4],
-                [2, 6, 3],
-                [3, 6, 7],
-                [0, 4, 2],
-                [2, 4, 6],
-                [1, 3, 5],
-                [3, 7, 5],
-            ],
-        }
-    }
-
     #[test]
     fn a_plate_is_as_thin_as_it_is() {
-        let plate = slab([0.0; 3], [20.0, 20.0, 0.2]);
+        let plate = TriMesh::cuboid([0.0; 3], [20.0, 20.0, 0.2]);
         assert!(super::super::check::check(&plate).printable());
         let walls = thin_walls(&plate, 0.8);
         assert_eq!(walls.thinnest, Some(0.2));
@@ -260,14 +233,14 @@ mod tests {
             assert!((s.middle[2] - 0.1).abs() < 1e-5, "{s:?}");
         }
         assert_eq!(
-            thin_walls(&slab([0.0; 3], [20.0, 20.0, 1.0]), 0.8),
+            thin_walls(&TriMesh::cuboid([0.0; 3], [20.0, 20.0, 1.0]), 0.8),
             ThinWalls::default()
         );
     }
 
     #[test]
     fn a_flipped_solid_says_nothing() {
-        let mut plate = slab([0.0; 3], [20.0, 20.0, 0.2]);
+        let mut plate = TriMesh::cuboid([0.0; 3], [20.0, 20.0, 0.2]);
         plate.triangles.iter_mut().for_each(|t| t.swap(1, 2));
         assert_eq!(thin_walls(&plate, 0.8), ThinWalls::default());
     }
@@ -276,12 +249,12 @@ mod tests {
     fn a_speck_is_a_point_and_a_tile_is_a_sheet() {
         // 0.3 x 0.3 x 0.2 mm: thin all round, but 0.42 mm² in all, under 2 x 0.8².
         assert_eq!(
-            thin_walls(&slab([0.0; 3], [0.3, 0.3, 0.2]), 0.8),
+            thin_walls(&TriMesh::cuboid([0.0; 3], [0.3, 0.3, 0.2]), 0.8),
             ThinWalls::default()
         );
         // A 1.2 x 1.2 mm tile of the same thickness is a sheet (2.88 mm² a side).
         assert_eq!(
-            thin_walls(&slab([0.0; 3], [1.2, 1.2, 0.2]), 0.8)
+            thin_walls(&TriMesh::cuboid([0.0; 3], [1.2, 1.2, 0.2]), 0.8)
                 .spans
                 .len(),
             4

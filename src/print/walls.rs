@@ -340,35 +340,9 @@ fn walls(
 mod tests {
     use super::*;
 
-    fn cuboid(lo: [f32; 3], hi: [f32; 3]) -> TriMesh {
-        let mut m = TriMesh::default();
-        for k in 0..8 {
-            m.positions.push([
-                if k & 1 == 0 { lo[0] } else { hi[0] },
-                if k & 2 == 0 { lo[1] } else { hi[1] },
-                if k & 4 == 0 { lo[2] } else { hi[2] },
-            ]);
-        }
-        m.triangles = vec![
-            [0, 2, 1],
-            [1, 2, 3],
-            [4, 5, 6],
-            [5, 7, 6],
-            [0, 1, 4],
-            [1, 5, 4],
-            [2, 6, 3],
-            [3, 6, 7],
-            [0, 4, 2],
-            [2, 4, 6],
-            [1, 3, 5],
-            [3, 7, 5],
-        ];
-        m
-    }
-
     #[test]
     fn a_plate_thinner_than_the_limit_is_one_wall_of_its_thickness() {
-        let m = cuboid([0.0; 3], [20.0, 20.0, 0.6]);
+        let m = TriMesh::cuboid([0.0; 3], [20.0, 20.0, 0.6]);
         let p = probe(&m, [0.0; 3], [20.0, 20.0, 0.6], 0.05, 0.8);
         let t = p.thinnest.expect("thin");
         assert!((t - 0.6).abs() < 0.06, "{t}");
@@ -378,7 +352,7 @@ mod tests {
 
     #[test]
     fn a_block_is_not_thin_at_its_edges_and_corners() {
-        let m = cuboid([0.0; 3], [10.0; 3]);
+        let m = TriMesh::cuboid([0.0; 3], [10.0; 3]);
         let p = probe(&m, [0.0; 3], [10.0; 3], 0.8 / 3.0, 0.8);
         assert!(p.thinnest.is_none(), "{:?} {}", p.thinnest, p.points.len());
     }

@@ -499,32 +499,6 @@ mod tests {
     use super::*;
     use crate::mesh::TriMesh;
 
-    fn cuboid(lo: [f32; 3], hi: [f32; 3]) -> TriMesh {
-        let mut m = TriMesh::default();
-        for k in 0..8 {
-            m.positions.push([
-                if k & 1 == 0 { lo[0] } else { hi[0] },
-                if k & 2 == 0 { lo[1] } else { hi[1] },
-                if k & 4 == 0 { lo[2] } else { hi[2] },
-            ]);
-        }
-        m.triangles = vec![
-            [0, 2, 1],
-            [1, 2, 3],
-            [4, 5, 6],
-            [5, 7, 6],
-            [0, 1, 4],
-            [1, 5, 4],
-            [2, 6, 3],
-            [3, 6, 7],
-            [0, 4, 2],
-            [2, 4, 6],
-            [1, 3, 5],
-            [3, 7, 5],
-        ];
-        m
-    }
-
     fn inside_count(m: &TriMesh, lo: [f32; 3], hi: [f32; 3], h: f64) -> usize {
         let grid = Grid::around(lo, hi, h, 2);
         let local: Vec<DVec3> = m.positions.iter().map(|p| grid.local(*p)).collect();
@@ -536,16 +510,16 @@ mod tests {
     fn winding_counts_a_box_exactly() {
         // Faces, edges and corners exactly on voxel centres: each centre on
         // the surface is counted once (half-open along every axis).
-        let m = cuboid([0.0; 3], [4.0; 3]);
+        let m = TriMesh::cuboid([0.0; 3], [4.0; 3]);
         assert_eq!(inside_count(&m, [0.0; 3], [4.0; 3], 0.25), 16 * 16 * 16);
         // Faces between centres: the centres strictly inside.
-        let m = cuboid([0.1, 0.2, 0.3], [3.1, 2.2, 1.3]);
+        let m = TriMesh::cuboid([0.1, 0.2, 0.3], [3.1, 2.2, 1.3]);
         assert_eq!(inside_count(&m, [0.0; 3], [4.0; 3], 0.25), 12 * 8 * 4);
     }
 
     #[test]
     fn winding_counts_a_turned_box_by_its_volume() {
-        let mut m = cuboid([-2.0, -1.5, -1.0], [2.0, 1.5, 1.0]);
+        let mut m = TriMesh::cuboid([-2.0, -1.5, -1.0], [2.0, 1.5, 1.0]);
         let (s, c) = 0.5f32.sin_cos();
         for p in &mut m.positions {
             let [x, y, z] = *p;
