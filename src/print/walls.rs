@@ -1,33 +1,37 @@
 //! The wall probe: thin regions of a closed mesh found on a distance field of
-//! the mesh itself, built here in three exact steps and one search.
+//! the mesh itself, built in exact steps ([`crate::raster`]) and one search.
 //!
-//! 1. **Inside**, by winding number ([`crate::raster`]) along z columns: every triangle adds +1
-//!    (facing down) or -1 (facing up) to the voxel centres above the point
-//!    where it crosses a column; a centre is inside when the sum is
-//!    positive. Edge functions are evaluated the same way for the two
-//!    triangles sharing an edge, with a top-left rule for ties, so a column
-//!    through an edge or a vertex is counted once: exact for any closed
-//!    mesh, whatever its tessellation.
+//! 1. **Inside**, by winding number along z columns: exact for any closed
+//!    mesh, whatever its tessellation (each column through an edge or a
+//!    vertex is counted once).
 //! 2. **Distance in a one-voxel band**: each voxel centre within a voxel of a
 //!    triangle gets its exact distance to the nearest such triangle.
 //! 3. **Distance inward**, layer by layer: each inside voxel takes the
 //!    nearest of its neighbours' nearest triangles, to a few voxels past the
 //!    probe radius (the closest-feature propagation of distance transforms).
-//! 4. **Opening**: with `r = min_wall / 2`, the voxels at least `r` deep are
-//!    the core; a voxel is thin when it is more than `2 r` from the core
-//!    (measured to the balls the core's depths guarantee), so rounded edges
-//!    and corners, which an opening also removes, are not walls. A solid
-//!    with no core at all is thin everywhere.
+//! 4. **Middles**: grid centres rarely fall on a wall's middle plane, so a
+//!    ridge voxel within a voxel of `r = min_wall / 2` takes half the
+//!    thickness measured across it as its depth (see [`Field::across`]).
+//! 5. **Opening**: the voxels at least `r` deep are the core; a voxel is thin
+//!    when it is more than `2 r` from the core (measured to the balls the
+//!    core's depths guarantee), so rounded edges and corners, which an
+//!    opening also removes, are not walls. A solid with no core at all is
+//!    thin everywhere.
 //!
 //! Thin voxels are grouped into regions (26-neighbours); a region is a wall
 //! when it is more than noise (8 voxels, some voxel half a voxel deep) and
-//! its thickness, twice its deepest voxel, is under `min_wall` (less 5% for
-//! the rounding of the grid). Sheets thinner than a voxel hold no voxel
-//! centre: the rays of [`crate::mesh::thickness`] see those.
+//! its thickness is under `min_wall` (less 5% for the grid's rounding): the
+//! median of the thicknesses measured across its middle voxels (a plate's
+//! thickness, a rod's diameter, a wedge's middle), or twice its deepest
+//! voxel where none faces another side. Sheets thinner than a voxel hold no
+//! voxel centre: the rays of [`crate::mesh::thickness`] see those, from the
+//! triangles behind which the grid shows no solid ([`Probed::ray_from`]).
 //!
-//! Cost: linear in the triangles and in the voxels of the band; memory is a
-//! dense grid of 8 bytes a voxel, at most [`MAX_VOXELS`] of them (the voxel
-//! grows to fit).
+//! What is thin at one limit is thin at every larger one on the test shapes
+//! (`tests/walls.rs`); the "2 r from the core" rule could in principle drop
+//! a fin whose length lies between two limits' `2 r`. Cost: linear in the
+//! triangles and in the voxels of the band; memory is a dense grid of 8
+//! bytes a voxel, at most [`MAX_VOXELS`] of them (the voxel grows to fit).
 
 use glam::DVec3;
 use rayon::prelude::*;

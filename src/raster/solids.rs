@@ -7,20 +7,20 @@
 //! interior faces, and nothing deep inside the union is computed.
 //!
 //! Work goes in tiles of columns (full height) with a margin as wide as the
-//! band, in parallel; each tile's dense arrays are a few tens of megabytes,
-//! whatever the resolution. The band is handed to OpenVDB, which fills the
+//! band, two at a time, each in parallel inside; a tile's dense arrays are
+//! under 50 MB whatever the resolution. The band is handed to OpenVDB, which fills the
 //! rest by sign.
 
 use glam::DVec3;
-use rayon::prelude::*;
 
 use super::{Field, Grid, NONE, Only, band_distances, propagate};
 use crate::error::{Error, Result};
 use crate::progress::Progress;
 use crate::vdb::LevelSet;
 
-/// Memory for one tile's arrays (voxels; 8 bytes each).
-const TILE_VOXELS: usize = 6_000_000;
+/// Memory for one tile's arrays (voxels; 8 bytes each, and 3 more for the
+/// masks).
+const TILE_VOXELS: usize = 4_000_000;
 
 /// Band voxels (index coordinates) and their signed distances (voxels).
 type Band = Vec<([i32; 3], f32)>;
@@ -86,17 +86,25 @@ pub fn level_set(
         nz,
         half_width,
     };
-    let bands: Vec<Result<Band>> = tiles
-        .par_iter()
-        .zip(lists.par_iter())
-        .map(|(t, list)| {
-            progress.checkpoint()?;
-            let band = tile_band(&global, &tris, list, *t, &tiling);
-            let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            progress.within(k as f32 / tiles.len() as f32);
-            Ok(band)
-        })
-        .collect();
+    // Two tiles at a time (one per core), each in parallel inside: at most
+    // two tiles' arrays alive, whatever the scheduling.
+    let one = |(t, list): (&[i64; 2], &Vec<u32>)| -> Result<Band> {
+        progress.checkpoint()?;
+        let band = tile_band(&global, &tris, list, *t, &tiling);
+        let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        progress.within(k as f32 / tiles.len() as f32);
+        Ok(band)
+    };
+    let mut bands: Vec<Result<Band>> = Vec::with_capacity(tiles.len());
+    let pairs: Vec<(&[i64; 2], &Vec<u32>)> = tiles.iter().zip(lists.iter()).collect();
+    for pair in pairs.chunks(2) {
+        if let [a, b] = pair {
+            let (x, y) = rayon::join(|| one(*a), || one(*b));
+            bands.extend([x, y]);
+        } else {
+            bands.extend(pair.iter().map(|a| one(*a)));
+        }
+    }
     let mut voxels = Vec::new();
     let mut values = Vec::new();
     for b in bands {
