@@ -8,26 +8,15 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use futurist::print::{PrintSettings, print_check};
-use futurist::sculpt::{Detail, Settings, Technique, sculpt};
-use futurist::technique::temporal::{self, Steps};
+use futurist::sculpt::{Settings, sculpt};
+
+mod common;
 
 fn bench(c: &mut Criterion) {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/CesiumMan/CesiumMan.glb"
-    );
-    let scene = futurist::scene::load_path(path.as_ref()).unwrap();
+    let scene = common::cesium_man();
     let s = Settings {
-        technique: Technique::Temporal(temporal::Settings {
-            steps: Steps::Count(24),
-            ..Default::default()
-        }),
-        detail: Detail::Resolution(400),
-        print: PrintSettings {
-            min_wall: 0.0,
-            bed: None,
-        },
-        ..Settings::default()
+        print: common::GEOMETRY_ONLY,
+        ..common::copies(24)
     };
     let walk = sculpt(&scene, &s).unwrap().mesh;
     let (lo, hi) = walk.bounds();

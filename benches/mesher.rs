@@ -9,27 +9,16 @@
 use criterion::{BatchSize, Criterion, criterion_group, criterion_main};
 use futurist::mesh::TriMesh;
 use futurist::mesh::solid::{CleanSettings, mesh_clean};
-use futurist::sculpt::{Detail, Settings, Technique, sculpt};
-use futurist::technique::temporal::{self, Steps};
+use futurist::sculpt::{Settings, sculpt};
+
+mod common;
 
 fn bench(c: &mut Criterion) {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/CesiumMan/CesiumMan.glb"
-    );
-    let scene = futurist::scene::load_path(path.as_ref()).unwrap();
+    let scene = common::cesium_man();
     let s = Settings {
-        technique: Technique::Temporal(temporal::Settings {
-            steps: Steps::Count(24),
-            ..Default::default()
-        }),
-        detail: Detail::Resolution(400),
-        print: futurist::print::PrintSettings {
-            min_wall: 0.0,
-            bed: None,
-        },
+        print: common::GEOMETRY_ONLY,
         thicken: false,
-        ..Settings::default()
+        ..common::copies(24)
     };
     let ls = sculpt(&scene, &s).unwrap().level_set;
     let settings = CleanSettings::default();

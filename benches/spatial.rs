@@ -6,12 +6,10 @@ use criterion::{Criterion, criterion_group, criterion_main};
 use futurist::sculpt::{Detail, PartsMode, Settings, Technique, sculpt};
 use futurist::technique::spatial::{self, Spacing};
 
+mod common;
+
 fn bench(c: &mut Criterion) {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/CesiumMan/CesiumMan.glb"
-    );
-    let scene = futurist::scene::load_path(path.as_ref()).unwrap();
+    let scene = common::cesium_man();
     let s = Settings {
         technique: Technique::Spatial(spatial::Settings {
             spacing: Spacing::Relative(0.5),

@@ -10,29 +10,16 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use futurist::compose::Strategy;
-use futurist::sculpt::{Detail, Settings, Technique, sculpt};
-use futurist::technique::temporal::{self, Steps};
+use futurist::sculpt::{Settings, sculpt};
+
+mod common;
 
 fn bench(c: &mut Criterion) {
-    let path = concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/tests/data/CesiumMan/CesiumMan.glb"
-    );
-    let scene = futurist::scene::load_path(path.as_ref()).unwrap();
-    let base = Settings {
-        technique: Technique::Temporal(temporal::Settings {
-            steps: Steps::Count(24),
-            ..Default::default()
-        }),
-        detail: Detail::Resolution(400),
-        ..Settings::default()
-    };
+    let scene = common::cesium_man();
+    let base = common::copies(24);
     let mut g = c.benchmark_group("cesium_walk_24_copies_res400");
     g.sample_size(10);
-    let geometry_only = futurist::print::PrintSettings {
-        min_wall: 0.0,
-        bed: None,
-    };
+    let geometry_only = common::GEOMETRY_ONLY;
     for (name, strategy, print) in [
         ("default", Strategy::Winding, base.print),
         ("min_wall_0", Strategy::Winding, geometry_only),
