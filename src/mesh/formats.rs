@@ -306,7 +306,11 @@ fn push_fan(idx: &[u32], f: &mut Vec<[u32; 3]>) {
 
 /// A binary little-endian PLY body.
 fn ply_binary(body: &[u8], h: &PlyHeader) -> Parsed {
-    let (mut v, mut f) = (Vec::with_capacity(h.vertices), Vec::with_capacity(h.faces));
+    // The header's counts are claims: reserve only what the body can hold.
+    let (mut v, mut f) = (
+        Vec::with_capacity(h.vertices.min(body.len() / (4 * h.vertex_props))),
+        Vec::with_capacity(h.faces.min(body.len() / 13)),
+    );
     let mut at = 0usize;
     let need = |at: usize, n: usize| {
         if at + n <= body.len() {
@@ -344,11 +348,18 @@ fn ply_binary(body: &[u8], h: &PlyHeader) -> Parsed {
 
 /// An ASCII PLY body.
 fn ply_ascii(text: &str, h: &PlyHeader) -> Parsed {
-    let (mut v, mut f) = (Vec::with_capacity(h.vertices), Vec::with_capacity(h.faces));
+    // The header's counts are claims: reserve only what the body can hold.
+    let (mut v, mut f) = (
+        Vec::with_capacity(h.vertices.min(text.len() / 6)),
+        Vec::with_capacity(h.faces.min(text.len() / 8)),
+    );
     let mut lines = text.lines();
-    for _ in 0..h.vertices {
+    for k in 0..h.vertices {
         let c: Vec<f32> = ply_numbers(lines.next(), 0, 3, "bad PLY vertex")?;
-        v.push([c[0], c[1], c[2]]);
+        let [x, y, z] = c[..] else {
+            return Err(format!("PLY vertex {k} has {} coordinates, not 3", c.len()));
+        };
+        v.push([x, y, z]);
     }
     for _ in 0..h.faces {
         let idx: Vec<u32> = ply_numbers(lines.next(), 1, usize::MAX, "bad PLY face")?;
@@ -652,6 +663,30 @@ pub fn glb_container(json: &serde_json::Value, bin: &[u8]) -> Vec<u8> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_ply_header_that_lies_gets_an_error_not_an_abort() {
+        let huge = "ply\nformat binary_little_endian 1.0\nelement vertex 1000000000000000\n\
+                    property float x\nproperty float y\nproperty float z\n\
+                    element face 1000000000000000\nproperty list uchar int vertex_indices\n\
+                    end_header\n";
+        let mut bytes = huge.as_bytes().to_vec();
+        bytes.extend([0u8; 24]);
+        assert_eq!(parse_ply(&bytes).unwrap_err(), "PLY body is truncated");
+        let ascii = huge.replace("binary_little_endian", "ascii");
+        assert_eq!(parse_ply(ascii.as_bytes()).unwrap_err(), "PLY truncated");
+    }
+
+    #[test]
+    fn an_ascii_ply_vertex_short_of_coordinates_is_an_error() {
+        let text = "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n\
+                    property float z\nelement face 0\nproperty list uchar int vertex_indices\n\
+                    end_header\n0 0 0\n1 2\n";
+        assert_eq!(
+            parse_ply(text.as_bytes()).unwrap_err(),
+            "PLY vertex 1 has 2 coordinates, not 3"
+        );
+    }
 
     #[test]
     fn crc_of_a_known_string() {
