@@ -3,8 +3,7 @@
 
 use super::Finishing;
 use crate::error::Result;
-use crate::mesh::check::check;
-use crate::print::{PrintReport, PrintSettings, Walls, print_report, walls_of_mesh};
+use crate::print::{PrintReport, PrintSettings, facts_and_walls, print_report};
 use crate::progress::{Progress, Timings};
 use crate::vdb::LevelSet;
 
@@ -67,12 +66,7 @@ pub fn check_and_thicken(
         progress.begin("check");
         // Walls every round; the crossings and the bed once, on the last.
         let mesh = state.mesh()?;
-        let facts = check(mesh);
-        let walls = if facts.printable() && print.min_wall > 0.0 {
-            walls_of_mesh(mesh, &facts, print.min_wall, progress)?
-        } else {
-            Walls::default()
-        };
+        let (facts, walls) = facts_and_walls(mesh, print, progress)?;
         let rounds = thickening.map_or(0, |t| t.rounds);
         if !thicken_walls || rounds == 4 || !facts.printable() || walls.points.is_empty() {
             let found = print_report(mesh, facts, print, walls);

@@ -102,14 +102,29 @@ pub fn print_check_metered(
     s: &PrintSettings,
     progress: &Progress,
 ) -> crate::Result<PrintReport> {
+    let (facts, walls) = facts_and_walls(mesh, s, progress)?;
+    progress.set(1.0);
+    Ok(print_report(mesh, facts, s, walls))
+}
+
+/// The mesh's check, and its walls when it is a valid solid and `s` asks
+/// for walls: the part of [`print_check`] that thickening repeats each
+/// round (the crossings and the bed are [`print_report`]'s, once).
+///
+/// # Errors
+/// Cancellation.
+pub fn facts_and_walls(
+    mesh: &TriMesh,
+    s: &PrintSettings,
+    progress: &Progress,
+) -> crate::Result<(MeshReport, Walls)> {
     let facts = check(mesh);
     let walls = if facts.printable() && s.min_wall > 0.0 {
         walls_of_mesh(mesh, &facts, s.min_wall, progress)?
     } else {
         Walls::default()
     };
-    progress.set(1.0);
-    Ok(print_report(mesh, facts, s, walls))
+    Ok((facts, walls))
 }
 
 /// The print report of `mesh` (whose check is `facts`) with the walls
@@ -208,14 +223,15 @@ pub fn walls_of_mesh(
 ) -> crate::Result<Walls> {
     let voxel = walls::voxel_for(facts.bbox_min, facts.bbox_max, facts.area, min_wall);
     progress.span(0.0, 0.7);
-    let probed = walls::probe(mesh, facts.bbox_min, facts.bbox_max, voxel, min_wall);
+    let walls::Probed {
+        voxel,
+        points,
+        thinnest,
+        ray_from,
+    } = walls::probe(mesh, facts.bbox_min, facts.bbox_max, voxel, min_wall);
     progress.checkpoint()?;
     progress.span(0.7, 1.0);
-    let mut walls = Walls {
-        thinnest: probed.thinnest,
-        points: probed.points.clone(),
-    }
-    .and(ray_walls(mesh, min_wall, probed.voxel, &probed.ray_from));
+    let mut walls = Walls { thinnest, points }.and(ray_walls(mesh, min_wall, voxel, &ray_from));
     // No ball of diameter `min_wall` fits in a solid smaller than that
     // across: it is thin everywhere, even where it holds no voxel centre.
     let smallest = extent(facts).into_iter().fold(f32::INFINITY, f32::min);
