@@ -52,6 +52,11 @@ pub struct Solid {
     pub triangles: Vec<u32>,
     /// True when the part is closed; false means rasterise as a shell.
     pub closed: bool,
+    /// The solid is this closed mesh dilated by `rounding` mm (0: the mesh
+    /// itself): every point of it lies in a ball of that radius inside it,
+    /// so no wall of it, or of its union with others, is thinner than twice
+    /// that. Rasterised by winding number whatever the strategy.
+    pub rounding: f32,
 }
 
 /// Settings of the compositor.
@@ -175,9 +180,24 @@ pub fn union_all(solids: &[Solid], s: &Settings, progress: &Progress) -> Result<
         Strategy::Winding | Strategy::Combined => {
             let mut closed = Solid::default();
             let mut open = Solid::default();
+            let mut rounded: std::collections::BTreeMap<u32, Solid> = Default::default();
             for x in solids {
+                if x.closed && x.rounding > 0.0 {
+                    append(rounded.entry(x.rounding.to_bits()).or_default(), x);
+                    continue;
+                }
                 let solid = x.closed && !x.is_sheet(s.voxel);
                 append(if solid { &mut closed } else { &mut open }, x);
+            }
+            for (bits, r) in &rounded {
+                add(crate::raster::solids::level_set(
+                    &r.points,
+                    &r.triangles,
+                    s.voxel,
+                    s.half_width,
+                    f64::from(f32::from_bits(*bits)),
+                    progress,
+                )?)?;
             }
             if !closed.triangles.is_empty() {
                 add(if s.strategy == Strategy::Winding {
@@ -186,6 +206,7 @@ pub fn union_all(solids: &[Solid], s: &Settings, progress: &Progress) -> Result<
                         &closed.triangles,
                         s.voxel,
                         s.half_width,
+                        0.0,
                         progress,
                     )?
                 } else {
@@ -214,7 +235,16 @@ pub fn union_all(solids: &[Solid], s: &Settings, progress: &Progress) -> Result<
             for (k, x) in copies.iter().enumerate() {
                 progress.checkpoint()?;
                 progress.part(k, copies.len());
-                add(if x.closed {
+                add(if x.closed && x.rounding > 0.0 {
+                    crate::raster::solids::level_set(
+                        &x.points,
+                        &x.triangles,
+                        s.voxel,
+                        s.half_width,
+                        x.rounding.into(),
+                        progress,
+                    )?
+                } else if x.closed {
                     LevelSet::from_mesh(&x.points, &x.triangles, s.voxel, s.half_width)?
                 } else {
                     LevelSet::shell_from_mesh(

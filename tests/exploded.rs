@@ -240,3 +240,48 @@ fn pieces_partition_the_surface_and_grow_until_their_blocks_print() {
     );
     assert!(pieces.len() < area.len() && pieces.len() > area.len() / 4);
 }
+
+/// At default settings the blocks are rounded by half `--min-wall` (cores
+/// dilated): nothing in them is thin, so the full wall check finds nothing
+/// and no thickening round runs; with thickening off they keep their sharp
+/// edges. Either way the blocks span the thickness asked for.
+#[test]
+fn blocks_are_printable_by_construction() {
+    let man = futurist::scene::load_path(&data("CesiumMan/CesiumMan.glb")).unwrap();
+    let e = exploded::Settings {
+        copies: 2,
+        ..Default::default()
+    };
+    let at = |settings: Settings| {
+        sculpt(
+            &man,
+            &Settings {
+                technique: exploded(e),
+                ..settings
+            },
+        )
+        .unwrap()
+    };
+    let rounded = at(Settings::default());
+    let shells = assert_sculpture(&rounded, "rounded blocks");
+    assert_no_dust(&shells, "rounded blocks");
+    let r = &rounded.report;
+    assert!(r.print.problems.is_empty(), "{:?}", r.print.problems);
+    assert_eq!(r.print.thinnest_wall, None, "a wall under --min-wall");
+    assert!(r.thickening.is_none(), "{:?}", r.thickening);
+    let sharp = at(Settings {
+        thicken: false,
+        ..Settings::default()
+    });
+    assert_sculpture(&sharp, "sharp blocks");
+    assert!(sharp.report.print.thinnest_wall.is_some_and(|t| t < 0.8));
+    // Rounding takes the blocks' edges and grows their rims by the same
+    // radius: the volume stays within a fifth, the bounds within a radius.
+    let (a, b) = (r.mesh.volume, sharp.report.mesh.volume);
+    assert!((a / b - 1.0).abs() < 0.2, "{a} vs {b}");
+    for k in 0..3 {
+        let (lo, hi) = (r.mesh.bbox_min[k], r.mesh.bbox_max[k]);
+        let (slo, shi) = (sharp.report.mesh.bbox_min[k], sharp.report.mesh.bbox_max[k]);
+        assert!((lo - slo).abs() < 0.6 && (hi - shi).abs() < 0.6, "axis {k}");
+    }
+}

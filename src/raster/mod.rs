@@ -106,6 +106,24 @@ impl Field {
         (outer, inner)
     }
 
+    /// Forgets the distances over `limit` (voxels): their voxels keep their
+    /// side and have no nearest triangle again.
+    pub fn forget_beyond(&mut self, limit: f32) {
+        self.dist
+            .par_iter_mut()
+            .zip(self.near.par_iter_mut())
+            .for_each(|(d, n)| {
+                if d.abs() > limit && *n != NONE {
+                    *d = if *d < 0.0 {
+                        f32::NEG_INFINITY
+                    } else {
+                        f32::INFINITY
+                    };
+                    *n = NONE;
+                }
+            });
+    }
+
     /// Whether voxel `i` is on the grid's outer layer (has no 26 neighbours).
     pub fn on_border(&self, i: usize) -> bool {
         let c = self.grid.coords(i);

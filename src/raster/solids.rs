@@ -36,20 +36,37 @@ struct Tiling {
     nz: usize,
     /// The band's half width (voxels).
     half_width: f32,
+    /// The dilation of the solids (voxels).
+    dilation: f32,
 }
 
 /// The level set of the union of closed meshes `points` (world units, xyz
-/// triples) / `triangles`, at `voxel`, with a band of `half_width` voxels.
+/// triples) / `triangles`, dilated by `dilation` (world units, 0 for none),
+/// at `voxel`, with a band of `half_width` voxels.
+///
+/// A dilation is exact whatever the solids' thickness: the distances are
+/// then measured from every voxel near a triangle, not only where the sign
+/// changes, so a core thinner than a voxel (no voxel centre inside it)
+/// still grows into a solid of `2 dilation`. Every point of the result lies
+/// in a ball of radius `dilation` inside it.
 ///
 /// # Errors
-/// Cancellation, coordinates beyond the index range, or an OpenVDB failure.
+/// Cancellation, coordinates beyond the index range, a negative or
+/// non-finite dilation, or an OpenVDB failure.
 pub fn level_set(
     points: &[f32],
     triangles: &[u32],
     voxel: f64,
     half_width: f32,
+    dilation: f64,
     progress: &Progress,
 ) -> Result<LevelSet> {
+    if !(dilation.is_finite() && dilation >= 0.0) {
+        return Err(Error::Invalid(format!(
+            "a dilation must be zero or positive, got {dilation}"
+        )));
+    }
+    let dilation = (dilation / voxel) as f32;
     let global: Vec<DVec3> = points
         .chunks_exact(3)
         .map(|p| DVec3::new(p[0].into(), p[1].into(), p[2].into()) / voxel)
@@ -58,7 +75,7 @@ pub fn level_set(
         .chunks_exact(3)
         .map(|t| [t[0], t[1], t[2]])
         .collect();
-    let margin = half_width.ceil() as i64 + 2;
+    let margin = (half_width + dilation).ceil() as i64 + 2;
     let (lo, hi) = global.iter().fold(
         (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)),
         |(a, b), p| (a.min(*p), b.max(*p)),
@@ -85,6 +102,7 @@ pub fn level_set(
         z0: lo.z,
         nz,
         half_width,
+        dilation,
     };
     // Two tiles at a time (one per core), each in parallel inside: at most
     // two tiles' arrays alive, whatever the scheduling.
@@ -172,14 +190,53 @@ fn tile_band(global: &[DVec3], tris: &[[u32; 3]], list: &[u32], t: [i64; 2], tl:
         n: [side, side, tl.nz],
     };
     let mut field = Field::inside(grid, &local, &own);
-    // Outside voxels' nearest triangles are on the union's surface (a
-    // nearer buried face would be behind it); inside ones measure to those
-    // triangles only, not to faces buried inside other copies.
-    let (outer, inner) = field.surface_voxels();
-    band_distances(
+    if tl.dilation > 0.0 {
+        // The dilated solid's surface is `dilation` from any triangle that
+        // no other copy buries: measure from every voxel near one (an
+        // outside voxel's nearest triangle is on the union's surface). A
+        // voxel within a voxel of its nearest triangle has measured it; one
+        // farther may not have (the walk covers a triangle's box, not its
+        // neighbourhood), so it is left to the propagation.
+        band_distances(&mut field, &local, &own, Only::default());
+        field.forget_beyond(1.0);
+    } else {
+        union_surface_distances(&mut field, &local, &own);
+    }
+    propagate(
         &mut field,
         &local,
         &own,
+        (half_width + tl.dilation).ceil() as usize + 1,
+        true,
+    );
+    let g = &field.grid;
+    let core = margin as usize..(margin + tile) as usize;
+    (0..g.len())
+        .filter_map(|i| {
+            let c = g.coords(i);
+            let d = field.dist[i] - tl.dilation;
+            (core.contains(&c[0])
+                && core.contains(&c[1])
+                && field.near[i] != NONE
+                && d.abs() < half_width)
+                .then(|| {
+                    let w = [0, 1, 2].map(|k| (offset[k] as i64 + c[k] as i64) as i32);
+                    (w, d)
+                })
+        })
+        .collect()
+}
+
+/// Exact distances at the voxels next to a change of sign. Outside voxels'
+/// nearest triangles are on the union's surface (a nearer buried face would
+/// be behind it); inside ones measure to those triangles only, not to faces
+/// buried inside other copies.
+fn union_surface_distances(field: &mut Field, local: &[DVec3], own: &[[u32; 3]]) {
+    let (outer, inner) = field.surface_voxels();
+    band_distances(
+        field,
+        local,
+        own,
         Only {
             voxels: Some(&outer),
             triangles: None,
@@ -192,37 +249,14 @@ fn tile_band(global: &[DVec3], tris: &[[u32; 3]], list: &[u32], t: [i64; 2], tl:
         }
     }
     band_distances(
-        &mut field,
-        &local,
-        &own,
+        field,
+        local,
+        own,
         Only {
             voxels: Some(&inner),
             triangles: Some(&surface),
         },
     );
-    propagate(
-        &mut field,
-        &local,
-        &own,
-        half_width.ceil() as usize + 1,
-        true,
-    );
-    let g = &field.grid;
-    let core = margin as usize..(margin + tile) as usize;
-    (0..g.len())
-        .filter_map(|i| {
-            let c = g.coords(i);
-            let d = field.dist[i];
-            (core.contains(&c[0])
-                && core.contains(&c[1])
-                && field.near[i] != NONE
-                && d.abs() < half_width)
-                .then(|| {
-                    let w = [0, 1, 2].map(|k| (offset[k] as i64 + c[k] as i64) as i32);
-                    (w, d)
-                })
-        })
-        .collect()
 }
 
 #[cfg(test)]
@@ -248,7 +282,7 @@ mod tests {
         let (points, tris) = two_balls();
         let voxel = 1.0 / 160.0; // 320 voxels across a ball: several tiles
         let p = Progress::new();
-        let ours = level_set(&points, &tris, voxel, 3.0, &p).unwrap();
+        let ours = level_set(&points, &tris, voxel, 3.0, 0.0, &p).unwrap();
         let theirs = LevelSet::from_mesh(&points, &tris, voxel, 3.0).unwrap();
         let (a, b) = (ours.volume().unwrap(), theirs.volume().unwrap());
         // Two unit balls 0.8 apart (less the polyhedron's shortfall).
@@ -256,8 +290,149 @@ mod tests {
         let analytic = 2.0 * 4.0 / 3.0 * std::f64::consts::PI - lens;
         assert!((a - b).abs() < 1e-3 * b, "{a} vs OpenVDB {b}");
         assert!((a - analytic).abs() < 5e-3 * analytic, "{a} vs {analytic}");
-        let again = level_set(&points, &tris, voxel, 3.0, &p).unwrap();
+        let again = level_set(&points, &tris, voxel, 3.0, 0.0, &p).unwrap();
         assert_eq!(again.active_voxel_count(), ours.active_voxel_count());
         assert_eq!(again.volume().unwrap(), a);
+    }
+}
+#[cfg(test)]
+mod dilation_tests {
+    use super::*;
+    use crate::mesh::TriMesh;
+
+    fn flat(m: &TriMesh) -> (Vec<f32>, Vec<u32>) {
+        (
+            m.positions.iter().flatten().copied().collect(),
+            m.triangles.iter().flatten().copied().collect(),
+        )
+    }
+
+    /// A box (axis-aligned, or turned so its thin sides are diagonal
+    /// slivers across the voxels) dilated by `r`: Steiner's formula.
+    #[test]
+    fn a_dilated_box_has_the_volume_of_its_minkowski_sum() {
+        let p = Progress::new();
+        for (lo, hi, r, turn) in [
+            ([0.0, 0.0, 0.0], [3.0, 2.0, 0.2], 0.4, 0.0f32),
+            ([0.1, 0.3, 0.05], [2.1, 1.3, 0.08], 0.4, 0.0),
+            ([0.0, 0.0, 0.0], [3.0, 2.0, 0.03], 0.3, 0.6),
+        ] {
+            let mut m = TriMesh::cuboid(lo, hi);
+            let (s, c) = turn.sin_cos();
+            for q in &mut m.positions {
+                let [x, y, z] = *q;
+                let (x, z) = (c * x - s * z, s * x + c * z);
+                let (y, z) = (c * y - s * z, s * y + c * z);
+                *q = [x, y, z];
+            }
+            let (points, tris) = flat(&m);
+            let ls = level_set(&points, &tris, 0.05, 3.0, r, &p).unwrap();
+            let [a, b, c] = [0, 1, 2].map(|k| f64::from(hi[k] - lo[k]));
+            let pi = std::f64::consts::PI;
+            let expected = a * b * c
+                + 2.0 * r * (a * b + b * c + c * a)
+                + pi * r * r * (a + b + c)
+                + 4.0 / 3.0 * pi * r.powi(3);
+            let v = ls.volume().unwrap();
+            assert!(
+                (v - expected).abs() < 0.01 * expected,
+                "{v} for {expected} (turned {turn})"
+            );
+            // Nothing but the dilated box: its bounds are the box's, r out.
+            let (blo, bhi) = m.bounds();
+            let mesh = ls.to_raw_mesh(0.0).unwrap();
+            for q in mesh.points.chunks_exact(3) {
+                for k in 0..3 {
+                    let slack = r as f32 + 0.05;
+                    assert!(q[k] > blo[k] - slack && q[k] < bhi[k] + slack, "{q:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_negative_dilation_is_refused() {
+        let m = TriMesh::cuboid([0.0; 3], [1.0; 3]);
+        let (points, tris) = flat(&m);
+        let p = Progress::new();
+        assert!(level_set(&points, &tris, 0.1, 3.0, -0.1, &p).is_err());
+        assert!(level_set(&points, &tris, 0.1, 3.0, f64::NAN, &p).is_err());
+    }
+
+    /// Many thin, overlapping, randomly turned plates (cores thinner than a
+    /// voxel, sliver sides whose boxes cross other plates' surroundings),
+    /// dilated: every point clearly inside or outside the true dilated
+    /// union is on its side in the level set.
+    #[test]
+    fn dilated_thin_plates_are_on_the_right_side_everywhere() {
+        let mut seed = 7u64;
+        let mut rnd = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let (voxel, r) = (0.05f32, 0.08f32);
+        let mut plates = Vec::new();
+        let (mut points, mut tris) = (Vec::new(), Vec::new());
+        for _ in 0..60 {
+            let c = glam::Vec3::new(rnd(), rnd(), rnd()) * 2.0;
+            let e = |rnd: &mut dyn FnMut() -> f32| {
+                glam::Vec3::new(rnd() - 0.5, rnd() - 0.5, rnd() - 0.5) * 1.5
+            };
+            let t = [c, c + e(&mut rnd), c + e(&mut rnd)];
+            let n = (t[1] - t[0]).cross(t[2] - t[0]).normalize();
+            let depth = 0.005 + 0.05 * rnd();
+            let base = (points.len() / 3) as u32;
+            for p in t.iter().chain(t.map(|p| p - n * depth).iter()) {
+                points.extend(p.to_array());
+            }
+            let b = base;
+            tris.extend([b, b + 1, b + 2, b + 5, b + 4, b + 3]);
+            for (i, j) in [(0, 1), (1, 2), (2, 0)] {
+                tris.extend([b + j, b + i, b + i + 3, b + j, b + i + 3, b + j + 3]);
+            }
+            plates.push((t, n, depth));
+        }
+        let ls = level_set(
+            &points,
+            &tris,
+            voxel.into(),
+            3.0,
+            r.into(),
+            &Progress::new(),
+        )
+        .unwrap();
+        let as_d = |v: glam::Vec3| DVec3::new(v.x.into(), v.y.into(), v.z.into());
+        let truth = |q: glam::Vec3| -> f32 {
+            let mut best = f32::MAX;
+            for k in 0..plates.len() {
+                for t in tris[k * 24..k * 24 + 24].chunks_exact(3) {
+                    let v = [0, 1, 2].map(|i| {
+                        let p = &points[t[i] as usize * 3..];
+                        as_d(glam::Vec3::new(p[0], p[1], p[2]))
+                    });
+                    best = best.min(crate::raster::point_triangle_sq(as_d(q), v).sqrt() as f32);
+                }
+            }
+            best
+        };
+        let mut wrong = 0;
+        let mut tested = 0;
+        for _ in 0..20000 {
+            let q = glam::Vec3::new(rnd(), rnd(), rnd()) * 2.6 - glam::Vec3::splat(0.3);
+            let d = truth(q);
+            // Outside every core (they are thinner than the margin here, so
+            // a point this far from their faces is outside them).
+            if d > 0.1 * voxel && (d - r).abs() > 0.5 * voxel {
+                tested += 1;
+                let v = ls.sample(&[q.to_array()]).unwrap()[0];
+                if (v < 0.0) != (d < r) {
+                    wrong += 1;
+                }
+            }
+        }
+        assert!(tested > 5000, "{tested}");
+        assert_eq!(wrong, 0, "{wrong} of {tested} points on the wrong side");
     }
 }

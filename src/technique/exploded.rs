@@ -161,7 +161,8 @@ fn piece_meshes(scene: &Scene, pieces: &[Piece]) -> Vec<(Vec<u32>, Vec<[u32; 3]>
 /// The plan: blocks over surface pieces, each at its own seeded times, in a
 /// frame fitted to every block; a blend group per copy index (the k-th copy
 /// of every piece together). Blocks thinner than two voxels are thickened
-/// to two, with a warning.
+/// to two, with a warning; with [`Input::rounding`] every block is rounded
+/// by it (see [`block`]).
 ///
 /// # Errors
 /// As [`stamps`], or non-finite posed geometry.
@@ -200,7 +201,13 @@ pub fn plan(e: &Settings, input: &Input) -> Result<Plan> {
         .zip(&posed)
         .map(|(st, pts)| {
             let mapped: Vec<Vec3> = pts.iter().map(|&p| frame.apply(p)).collect();
-            block(&mapped, &local[st.piece as usize].1, thickness, st.scale)
+            block(
+                &mapped,
+                &local[st.piece as usize].1,
+                thickness,
+                st.scale,
+                input.rounding,
+            )
         })
         .collect();
     let n = e.copies.max(1);
@@ -446,8 +453,20 @@ pub fn stamps(settings: &Settings, range: TimeRange, pieces: usize) -> Result<Ve
 }
 
 /// The closed block over a patch: `pts` are the patch's points (print mm),
-/// `tris` its triangles over them, extruded inward by `thickness`.
-pub fn block(pts: &[Vec3], tris: &[[u32; 3]], thickness: f32, scale: f32) -> Solid {
+/// `tris` its triangles over them, extruded inward by `thickness`, scaled
+/// by `scale` about its middle.
+///
+/// With `rounding` > 0 the block is made printable by construction: the
+/// solid returned is a *core*, to be dilated by `rounding` (see
+/// [`Solid::rounding`]), so its edges and tips are rounded with that radius
+/// and no wall of it is thinner than `2 rounding`. The core is the patch
+/// with its rim moved in by `rounding` ([`core_inset`]) and lowered by
+/// `rounding`, extruded by `thickness - 2 rounding`: the dilated block
+/// fills the sharp one but for its edges. A patch too small for that is
+/// inset by half its inradius only, and a block thinner than `2 rounding`
+/// keeps a core a tenth of its thickness, so such blocks grow (by less than
+/// `rounding`) instead of vanishing.
+pub fn block(pts: &[Vec3], tris: &[[u32; 3]], thickness: f32, scale: f32, rounding: f32) -> Solid {
     let normal: Vec3 = tris
         .iter()
         .map(|t| {
@@ -456,38 +475,78 @@ pub fn block(pts: &[Vec3], tris: &[[u32; 3]], thickness: f32, scale: f32) -> Sol
         .sum::<Vec3>()
         .normalize_or_zero();
     let n = pts.len() as u32;
-    let centre =
-        pts.iter().copied().sum::<Vec3>() / pts.len().max(1) as f32 - normal * (0.5 * thickness);
-    let place = |p: Vec3| centre + (p - centre) * scale;
+    let boundary = boundary_edges(tris);
+    let (middle, inset) = core_inset(pts, tris, &boundary, rounding);
+    let lowered = rounding.min(0.45 * thickness);
+    let depth = thickness - 2.0 * lowered;
+    let centre = middle - normal * (lowered + 0.5 * depth);
+    let place = |p: Vec3| {
+        let p = middle + (p - middle) * inset - normal * lowered;
+        centre + (p - centre) * scale
+    };
     let mut points: Vec<f32> = Vec::with_capacity(pts.len() * 6);
     for p in pts {
         points.extend(place(*p).to_array());
     }
     for p in pts {
-        points.extend(place(*p - normal * thickness).to_array());
+        points.extend(place(*p - normal * depth).to_array());
     }
     let mut triangles = Vec::with_capacity(tris.len() * 6 + 12);
-    let mut directed: HashMap<(u32, u32), ()> = HashMap::new();
     for t in tris {
         triangles.extend_from_slice(t);
         triangles.extend_from_slice(&[t[2] + n, t[1] + n, t[0] + n]);
-        for k in 0..3 {
-            directed.insert((t[k], t[(k + 1) % 3]), ());
-        }
     }
-    for t in tris {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            if !directed.contains_key(&(b, a)) {
-                triangles.extend_from_slice(&[b, a, a + n, b, a + n, b + n]);
-            }
-        }
+    for &(a, b) in &boundary {
+        triangles.extend_from_slice(&[b, a, a + n, b, a + n, b + n]);
     }
     Solid {
         points,
         triangles,
         closed: true,
+        rounding,
     }
+}
+
+/// Where to shrink the patch about, and by what factor, to move its rim in
+/// by `by` (at most half its inradius `2 area / perimeter`): a triangle
+/// about its incentre (its edges move in parallel, all by `by`), a larger
+/// patch about its centroid.
+fn core_inset(pts: &[Vec3], tris: &[[u32; 3]], boundary: &[(u32, u32)], by: f32) -> (Vec3, f32) {
+    let p = |i: u32| pts[i as usize];
+    let perimeter: f32 = boundary.iter().map(|&(a, b)| p(a).distance(p(b))).sum();
+    let (mut area, mut moment) = (0.0f32, Vec3::ZERO);
+    for t in tris {
+        let [a, b, c] = t.map(p);
+        let w = 0.5 * (b - a).cross(c - a).length();
+        area += w;
+        moment += w * (a + b + c) / 3.0;
+    }
+    let middle = match tris {
+        [[a, b, c]] => {
+            let [a, b, c] = [*a, *b, *c].map(p);
+            let (la, lb, lc) = (b.distance(c), c.distance(a), a.distance(b));
+            (la * a + lb * b + lc * c) / (la + lb + lc).max(f32::MIN_POSITIVE)
+        }
+        _ if area > 0.0 => moment / area,
+        _ => pts.iter().copied().sum::<Vec3>() / pts.len().max(1) as f32,
+    };
+    let inradius = 2.0 * area / perimeter.max(f32::MIN_POSITIVE);
+    if !(by > 0.0 && inradius > 0.0) {
+        return (middle, 1.0);
+    }
+    (middle, 1.0 - by.min(0.5 * inradius) / inradius)
+}
+
+/// The patch's boundary edges (directed as its triangles run), in order.
+fn boundary_edges(tris: &[[u32; 3]]) -> Vec<(u32, u32)> {
+    let directed: std::collections::HashSet<(u32, u32)> = tris
+        .iter()
+        .flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3])))
+        .collect();
+    tris.iter()
+        .flat_map(|t| (0..3).map(move |k| (t[k], t[(k + 1) % 3])))
+        .filter(|&(a, b)| !directed.contains(&(b, a)))
+        .collect()
 }
 
 #[cfg(test)]
@@ -498,7 +557,7 @@ mod tests {
     #[test]
     fn a_triangle_block_is_a_closed_prism_of_the_right_volume() {
         let pts = [Vec3::ZERO, Vec3::X * 2.0, Vec3::Y * 2.0];
-        let s = block(&pts, &[[0, 1, 2]], 0.5, 1.0);
+        let s = block(&pts, &[[0, 1, 2]], 0.5, 1.0, 0.0);
         let m = TriMesh {
             positions: s
                 .points

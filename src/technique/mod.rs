@@ -124,6 +124,10 @@ pub struct Input<'a> {
     /// The least volume (mm³) a piece may have: smaller ones are dust,
     /// removed before meshing (exploded pieces grow until they pass it).
     pub dust_floor: f64,
+    /// The radius (mm) of the ball every exploded block holds, so that no
+    /// wall is thinner than `--min-wall` by construction: half of it (and a
+    /// quarter voxel) when thin walls are thickened, 0 when they are kept.
+    pub rounding: f32,
 }
 
 /// One stamp as reported: part, time and where it landed.

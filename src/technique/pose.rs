@@ -85,6 +85,7 @@ pub fn solids_from_posed(
                     .collect(),
                 triangles,
                 closed: !shell,
+                rounding: 0.0,
             }
         })
         .collect();
