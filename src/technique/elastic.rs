@@ -301,6 +301,62 @@ impl Particles {
     }
 }
 
+/// The cells (of side `radius`) within a cell of a moving particle: a point
+/// outside them has no moving particle within `radius`, so whatever its
+/// nearest particle is, that particle is at rest.
+struct NearMotion {
+    origin: Vec3,
+    cell: f32,
+    dims: [usize; 3],
+    marked: Vec<bool>,
+}
+
+impl NearMotion {
+    fn new(points: &[Vec3], moving: impl Fn(usize) -> bool + Sync, radius: f32) -> Self {
+        let (lo, hi) = (0..points.len()).filter(|&i| moving(i)).fold(
+            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+            |(a, b), i| (a.min(points[i]), b.max(points[i])),
+        );
+        if lo.x > hi.x {
+            return Self {
+                origin: Vec3::ZERO,
+                cell: 1.0,
+                dims: [0; 3],
+                marked: Vec::new(),
+            };
+        }
+        let cell = radius.max((hi - lo).max_element() / 256.0);
+        let origin = lo - Vec3::splat(cell);
+        let dims = [0, 1, 2].map(|k| ((hi[k] - origin[k]) / cell).floor() as usize + 2);
+        let mut marked = vec![false; dims[0] * dims[1] * dims[2]];
+        for i in (0..points.len()).filter(|&i| moving(i)) {
+            let c = [0, 1, 2].map(|k| ((points[i][k] - origin[k]) / cell).floor() as usize);
+            for z in c[2] - 1..=c[2] + 1 {
+                for y in c[1] - 1..=c[1] + 1 {
+                    for x in c[0] - 1..=c[0] + 1 {
+                        marked[(z * dims[1] + y) * dims[0] + x] = true;
+                    }
+                }
+            }
+        }
+        Self {
+            origin,
+            cell,
+            dims,
+            marked,
+        }
+    }
+
+    fn near(&self, q: Vec3) -> bool {
+        let c = [0, 1, 2].map(|k| ((q[k] - self.origin[k]) / self.cell).floor());
+        if (0..3).any(|k| c[k] < 0.0 || c[k] >= self.dims[k] as f32) {
+            return false;
+        }
+        let [x, y, z] = c.map(|v| v as usize);
+        self.marked[(z * self.dims[1] + y) * self.dims[0] + x]
+    }
+}
+
 /// A uniform grid of points for nearest-point queries.
 struct PointGrid<'a> {
     points: &'a [Vec3],
@@ -441,12 +497,16 @@ pub fn stretch(
             .map(|i| (particles.position(traj, i, t1) - p0[i]) * steps as f32)
             .collect();
         let grid = PointGrid::new(&p0, 2.0 * voxel);
+        let near_motion = NearMotion::new(&p0, |i| vel[i] != Vec3::ZERO, radius);
         // The field reaches two voxels past the band, where RK2 looks ahead.
         let voxels = ls.active_voxels(2)?;
         let field: Vec<[f32; 3]> = voxels
             .par_iter()
             .map(|ijk| {
                 let q = Vec3::new(ijk[0] as f32, ijk[1] as f32, ijk[2] as f32) * voxel;
+                if !near_motion.near(q) {
+                    return [0.0; 3];
+                }
                 grid.nearest(q, radius)
                     .map_or([0.0; 3], |i| vel[i as usize].to_array())
             })
