@@ -31,3 +31,42 @@ pub const GEOMETRY_ONLY: futurist::print::PrintSettings = futurist::print::Print
     min_wall: 0.0,
     bed: None,
 };
+
+/// Benchmarks `base` as given (the default print settings) and with
+/// [`GEOMETRY_ONLY`], printing each one's stage times once.
+pub fn default_and_geometry_only(
+    c: &mut criterion::Criterion,
+    group: &str,
+    scene: &futurist::scene::Scene,
+    base: &Settings,
+) {
+    let mut g = c.benchmark_group(group);
+    g.sample_size(10);
+    for (name, print) in [("default", base.print), ("min_wall_0", GEOMETRY_ONLY)] {
+        let s = Settings {
+            print,
+            ..base.clone()
+        };
+        let one = futurist::sculpt::sculpt(scene, &s).unwrap();
+        let t = &one.report.timings;
+        eprintln!(
+            "{group}/{name}: pose {:.3}s rasterise {:.3}s advect {:.3}s mesh {:.3}s check {:.3}s finish {:.3}s; {} triangles, thickening {:?}",
+            t.pose,
+            t.rasterise,
+            t.advect,
+            t.mesh,
+            t.check,
+            t.finish,
+            one.report.mesh.triangles,
+            one.report.thickening
+        );
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let out = futurist::sculpt::sculpt(scene, &s).unwrap();
+                assert!(out.report.mesh.printable());
+                out.report.mesh.triangles
+            })
+        });
+    }
+    g.finish();
+}
