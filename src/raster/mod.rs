@@ -215,7 +215,7 @@ pub(crate) fn column_crossings(grid: &Grid, v: [DVec3; 3], out: &mut Vec<(u32, f
 
 /// The field's signs: `-inf` at inside voxel centres, `+inf` elsewhere.
 pub(crate) fn winding_inside(grid: &Grid, local: &[DVec3], tris: &[[u32; 3]]) -> Vec<f32> {
-    let mut crossings: Vec<(u32, f64, i8)> = tris
+    let crossings: Vec<(u32, f64, i8)> = tris
         .par_chunks(4096)
         .map(|chunk| {
             let mut out = Vec::new();
@@ -226,8 +226,8 @@ pub(crate) fn winding_inside(grid: &Grid, local: &[DVec3], tris: &[[u32; 3]]) ->
         })
         .flatten_iter()
         .collect();
-    crossings
-        .par_sort_unstable_by(|a, b| a.0.cmp(&b.0).then(a.1.total_cmp(&b.1)).then(a.2.cmp(&b.2)));
+    // Crossings by column (a counting sort: the order within a column does
+    // not matter, only which crossings lie below each centre).
     let columns = grid.n[0] * grid.n[1];
     let mut start = vec![0usize; columns + 1];
     for c in &crossings {
@@ -236,22 +236,38 @@ pub(crate) fn winding_inside(grid: &Grid, local: &[DVec3], tris: &[[u32; 3]]) ->
     for c in 0..columns {
         start[c + 1] += start[c];
     }
+    let mut by_column = vec![(0.0f64, 0i8); crossings.len()];
+    let mut fill = start.clone();
+    for &(c, z, w) in &crossings {
+        by_column[fill[c as usize]] = (z, w);
+        fill[c as usize] += 1;
+    }
+    let nz = grid.n[2];
     let mut dist = vec![f32::INFINITY; grid.len()];
-    dist.par_chunks_mut(grid.n[2])
-        .enumerate()
-        .for_each(|(c, column)| {
-            let list = &crossings[start[c]..start[c + 1]];
-            let (mut w, mut next) = (0i32, 0usize);
-            for (k, d) in column.iter_mut().enumerate() {
-                while next < list.len() && list[next].1 < k as f64 {
-                    w += i32::from(list[next].2);
-                    next += 1;
-                }
+    dist.par_chunks_mut(nz).enumerate().for_each_init(
+        Vec::new,
+        |steps: &mut Vec<i32>, (c, column)| {
+            let list = &by_column[start[c]..start[c + 1]];
+            if list.is_empty() {
+                return;
+            }
+            // The winding number at centre k counts the crossings below it
+            // (z < k): each one counts from centre floor(z) + 1 up.
+            steps.clear();
+            steps.resize(nz + 1, 0);
+            for &(z, w) in list {
+                let from = (z.floor() + 1.0).clamp(0.0, nz as f64) as usize;
+                steps[from] += i32::from(w);
+            }
+            let mut w = 0;
+            for (d, step) in column.iter_mut().zip(steps.iter()) {
+                w += step;
                 if w > 0 {
                     *d = f32::NEG_INFINITY;
                 }
             }
-        });
+        },
+    );
     dist
 }
 
@@ -345,12 +361,21 @@ pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3
             let x_range = (s * SLAB, (s * SLAB + SLAB).min(g.n[0]) - 1);
             for &ti in list {
                 let v = tris[ti as usize].map(|i| local[i as usize]);
+                // The distance to the triangle's plane is a lower bound: a
+                // voxel already nearer to another triangle than that (by
+                // more than rounding) would not change.
+                let unit = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero();
+                let offset = unit.dot(v[0]);
                 for_each_near_voxel(g, v, x_range, |idx, q| {
                     if only.voxels.is_some_and(|m| !m[idx]) {
                         return;
                     }
-                    let d = point_triangle_sq(q, v).sqrt() as f32;
                     let o = idx - s * slab_len;
+                    let plane = (unit.dot(q) - offset).abs() * (1.0 - 1e-12);
+                    if plane as f32 > dist[o].abs() {
+                        return;
+                    }
+                    let d = point_triangle_sq(q, v).sqrt() as f32;
                     keep(&mut dist[o], &mut near[o], d, ti);
                 });
             }
@@ -449,8 +474,10 @@ pub(crate) fn propagate(
         .into_par_iter()
         .filter(|&i| (outside || field.dist[i] < 0.0) && field.near[i] != NONE)
         .collect();
-    // Each voxel is claimed once, by whichever neighbour reaches it first;
-    // the layer is then sorted, so the work's order does not matter.
+    // Each voxel is claimed once, by whichever neighbour reaches it first:
+    // which one does not matter, as a voxel's distance is the least over all
+    // its neighbours' triangles, so the result does not depend on the order
+    // of the work (the layer's order varies, its members and values do not).
     let claimed: Vec<AtomicBool> = (0..field.grid.len())
         .into_par_iter()
         .map(|i| AtomicBool::new(field.near[i] != NONE))
@@ -458,7 +485,7 @@ pub(crate) fn propagate(
     for _ in 0..layers {
         let (dist, near) = (&field.dist, &field.near);
         let f = &*field;
-        let mut next: Vec<usize> = front
+        let next: Vec<usize> = front
             .par_iter()
             .filter(|&&i| !f.on_border(i))
             .flat_map_iter(|&i| {
@@ -473,7 +500,6 @@ pub(crate) fn propagate(
                 })
             })
             .collect();
-        next.par_sort_unstable();
         if next.is_empty() {
             break;
         }
