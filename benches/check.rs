@@ -18,7 +18,9 @@ fn bench(c: &mut Criterion) {
         print: common::GEOMETRY_ONLY,
         ..common::copies(24)
     };
-    let walk = sculpt(&scene, &s).unwrap().mesh;
+    let walk = sculpt(&scene, &s, &futurist::progress::Progress::new())
+        .unwrap()
+        .mesh;
     let (lo, hi) = walk.bounds();
     let f = 2.5 / (hi[2] - lo[2]);
     let mut tiny = walk.clone();
@@ -28,7 +30,12 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("check_845k_triangles");
     g.sample_size(10);
     for (name, mesh) in [("walk_100mm", &walk), ("walk_2.5mm", &tiny)] {
-        let r = print_check(mesh, &PrintSettings::default()).unwrap();
+        let r = print_check(
+            mesh,
+            &PrintSettings::default(),
+            &futurist::progress::Progress::new(),
+        )
+        .unwrap();
         eprintln!(
             "{name}: {} triangles, thinnest wall {:?}, problems {:?}",
             mesh.triangles.len(),
@@ -37,9 +44,13 @@ fn bench(c: &mut Criterion) {
         );
         g.bench_function(name, |b| {
             b.iter(|| {
-                print_check(mesh, &PrintSettings::default())
-                    .unwrap()
-                    .thin_voxels
+                print_check(
+                    mesh,
+                    &PrintSettings::default(),
+                    &futurist::progress::Progress::new(),
+                )
+                .unwrap()
+                .thin_voxels
             })
         });
     }

@@ -20,7 +20,9 @@ fn bench(c: &mut Criterion) {
         thicken: false,
         ..common::copies(24)
     };
-    let ls = sculpt(&scene, &s).unwrap().level_set;
+    let ls = sculpt(&scene, &s, &futurist::progress::Progress::new())
+        .unwrap()
+        .level_set;
     let settings = CleanSettings::default();
     let mut g = c.benchmark_group("cesium_walk_24_copies_res400_mesh");
     g.sample_size(20);

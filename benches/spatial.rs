@@ -24,7 +24,7 @@ fn bench(c: &mut Criterion) {
         thicken: false,
         ..Settings::default()
     };
-    let one = sculpt(&scene, &s).unwrap();
+    let one = sculpt(&scene, &s, &futurist::progress::Progress::new()).unwrap();
     let t = &one.report.timings;
     let total = t.stamps + t.pose + t.rasterise + t.mesh + t.check;
     eprintln!(
@@ -42,7 +42,13 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("cesium_spatial_joints_res400");
     g.sample_size(10);
     g.bench_function("sculpt", |b| {
-        b.iter(|| sculpt(&scene, &s).unwrap().report.mesh.triangles)
+        b.iter(|| {
+            sculpt(&scene, &s, &futurist::progress::Progress::new())
+                .unwrap()
+                .report
+                .mesh
+                .triangles
+        })
     });
     g.finish();
 }

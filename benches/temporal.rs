@@ -40,7 +40,7 @@ fn bench(c: &mut Criterion) {
             ..base.clone()
         };
         // Stage shares, printed once per strategy.
-        let one = sculpt(&scene, &s).unwrap();
+        let one = sculpt(&scene, &s, &futurist::progress::Progress::new()).unwrap();
         let t = &one.report.timings;
         eprintln!(
             "{name}: pose {:.3}s rasterise {:.3}s mesh {:.3}s check {:.3}s; {} triangles, {} active voxels",
@@ -53,7 +53,7 @@ fn bench(c: &mut Criterion) {
         );
         g.bench_function(name, |b| {
             b.iter(|| {
-                let out = sculpt(&scene, &s).unwrap();
+                let out = sculpt(&scene, &s, &futurist::progress::Progress::new()).unwrap();
                 assert!(out.report.mesh.printable());
                 futurist::mesh::formats::stl_bytes(&out.mesh).len()
             })

@@ -118,7 +118,9 @@ fn main() {
             Some(p) if p.is_file() => futurist::vdb::LevelSet::read_vdb(p).unwrap(),
             _ => {
                 let scene = futurist::scene::load_path(&data(file)).unwrap();
-                let ls = sculpt(&scene, &settings).unwrap().level_set;
+                let ls = sculpt(&scene, &settings, &futurist::progress::Progress::new())
+                    .unwrap()
+                    .level_set;
                 if let Some(p) = &cached {
                     std::fs::create_dir_all(p.parent().unwrap()).unwrap();
                     ls.write_vdb(p, name).unwrap();

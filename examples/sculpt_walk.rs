@@ -22,7 +22,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         detail: Detail::Resolution(200),
         ..Settings::default()
     };
-    let sculpture = sculpt(&scene, &settings)?;
+    let sculpture = sculpt(&scene, &settings, &futurist::progress::Progress::new())?;
     let m = &sculpture.report.mesh;
     if let Some(why) = m.failure() {
         return Err(format!("not printable: {why}").into());

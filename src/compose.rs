@@ -210,7 +210,7 @@ pub fn union_all(solids: &[Solid], s: &Settings, progress: &Progress) -> Result<
                         progress,
                     )?
                 } else {
-                    LevelSet::from_mesh_metered(
+                    LevelSet::from_mesh(
                         &closed.points,
                         &closed.triangles,
                         s.voxel,
@@ -220,7 +220,7 @@ pub fn union_all(solids: &[Solid], s: &Settings, progress: &Progress) -> Result<
                 })?;
             }
             if !open.triangles.is_empty() {
-                add(LevelSet::shell_from_mesh_metered(
+                add(LevelSet::shell_from_mesh(
                     &open.points,
                     &open.triangles,
                     s.voxel,
@@ -245,7 +245,13 @@ pub fn union_all(solids: &[Solid], s: &Settings, progress: &Progress) -> Result<
                         progress,
                     )?
                 } else if x.closed {
-                    LevelSet::from_mesh(&x.points, &x.triangles, s.voxel, s.half_width)?
+                    LevelSet::from_mesh(
+                        &x.points,
+                        &x.triangles,
+                        s.voxel,
+                        s.half_width,
+                        &crate::progress::Progress::new(),
+                    )?
                 } else {
                     LevelSet::shell_from_mesh(
                         &x.points,
@@ -253,6 +259,7 @@ pub fn union_all(solids: &[Solid], s: &Settings, progress: &Progress) -> Result<
                         s.voxel,
                         s.half_width,
                         radius,
+                        &crate::progress::Progress::new(),
                     )?
                 })?;
             }

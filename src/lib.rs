@@ -32,7 +32,7 @@
 //!     detail: Detail::Resolution(60),
 //!     ..Settings::default()
 //! };
-//! let sculpture = sculpt(&scene, &settings)?;
+//! let sculpture = sculpt(&scene, &settings, &futurist::progress::Progress::new())?;
 //! let mesh = &sculpture.report.mesh;
 //! assert!(mesh.printable() && mesh.bodies == 1);
 //! // Three balls less the two lenses where neighbours overlap.

@@ -34,6 +34,7 @@ fn separate_copies_have_the_analytic_volume_and_one_body_each() {
             technique: temporal(4),
             ..geometry_only()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     let m = &s.report.mesh;
@@ -84,6 +85,7 @@ fn overlapping_copies_match_the_analytic_union() {
                 technique: temporal(2),
                 ..geometry_only()
             },
+            &futurist::progress::Progress::new(),
         )
         .unwrap();
         let m = &s.report.mesh;
@@ -114,6 +116,7 @@ fn touching_copies_are_printable_with_twice_the_volume() {
             technique: temporal(2),
             ..geometry_only()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     let m = &s.report.mesh;
@@ -145,6 +148,7 @@ fn gltf_y_up_metres_become_z_up_millimetres() {
             size: 60.0,
             ..geometry_only()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     let m = &s.report.mesh;
@@ -167,6 +171,7 @@ fn gltf_y_up_metres_become_z_up_millimetres() {
             technique: temporal(3),
             ..geometry_only()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     let ys: Vec<f32> = s.report.stamps.iter().map(|st| st.centre_mm[1]).collect();
@@ -188,13 +193,14 @@ fn per_copy_and_combined_strategies_agree() {
         technique: temporal(5),
         ..geometry_only()
     };
-    let a = sculpt(&scene, &base).unwrap();
+    let a = sculpt(&scene, &base, &futurist::progress::Progress::new()).unwrap();
     let b = sculpt(
         &scene,
         &Settings {
             strategy: Strategy::PerCopy,
             ..base
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     let (va, vb) = (a.report.mesh.volume, b.report.mesh.volume);
@@ -216,8 +222,16 @@ fn the_same_input_and_settings_give_the_same_bytes() {
         technique: temporal(6),
         ..geometry_only()
     };
-    let a = futurist::mesh::formats::stl_bytes(&sculpt(&scene, &s).unwrap().mesh);
-    let b = futurist::mesh::formats::stl_bytes(&sculpt(&scene, &s).unwrap().mesh);
+    let a = futurist::mesh::formats::stl_bytes(
+        &sculpt(&scene, &s, &futurist::progress::Progress::new())
+            .unwrap()
+            .mesh,
+    );
+    let b = futurist::mesh::formats::stl_bytes(
+        &sculpt(&scene, &s, &futurist::progress::Progress::new())
+            .unwrap()
+            .mesh,
+    );
     assert!(a == b, "STL bytes differ between two runs");
 }
 
@@ -238,6 +252,7 @@ fn too_many_voxels_is_refused_naming_the_flag() {
             max_voxels: 1000,
             ..geometry_only()
         },
+        &futurist::progress::Progress::new(),
     )
     .err()
     .unwrap();

@@ -36,6 +36,7 @@ fn a_translating_sphere_stretches_back_by_k_times_v() {
                 detail: Detail::Resolution(100),
                 ..geometry_only()
             },
+            &futurist::progress::Progress::new(),
         )
         .unwrap();
         let m = &s.report.mesh;
@@ -105,6 +106,7 @@ fn a_part_at_rest_is_unchanged() {
             detail: Detail::Resolution(100),
             ..geometry_only()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     let e = s.report.elastic.as_ref().unwrap();
@@ -219,6 +221,7 @@ fn cesium_man_and_the_fox_stretch_into_printable_solids() {
                     detail: Detail::Resolution(150),
                     ..geometry_only()
                 },
+                &futurist::progress::Progress::new(),
             )
             .unwrap();
             assert!(

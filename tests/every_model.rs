@@ -66,7 +66,7 @@ fn assert_prints(model: &str, name: &str, s: &Settings) {
     let what = format!("{model} {name}");
     let scene = futurist::scene::load_path(&data(model)).unwrap();
     let started = std::time::Instant::now();
-    let sculpture = match sculpt(&scene, s) {
+    let sculpture = match sculpt(&scene, s, &futurist::progress::Progress::new()) {
         Ok(x) => x,
         // A fair refusal, made before the work: RecursiveSkeletons' 84
         // meshes split by joint need more copies than the default limit.

@@ -98,7 +98,12 @@ fn preview_shows_the_object() {
         None,
     )
     .unwrap();
-    let s = sculpt(&scene, &Settings::default()).unwrap();
+    let s = sculpt(
+        &scene,
+        &Settings::default(),
+        &futurist::progress::Progress::new(),
+    )
+    .unwrap();
     let img = render(
         &s.mesh,
         &View {

@@ -29,6 +29,7 @@ fn piece_and_stamp_counts_match_the_settings_and_stay_in_the_swept_box() {
                 detail: Detail::Resolution(200),
                 ..geometry_only()
             },
+            &futurist::progress::Progress::new(),
         )
         .unwrap();
         let r = s.report.exploded.as_ref().unwrap();
@@ -87,6 +88,7 @@ fn same_seed_same_bytes_other_seed_other_arrangement() {
                 detail: Detail::Resolution(150),
                 ..geometry_only()
             },
+            &futurist::progress::Progress::new(),
         )
         .unwrap();
         assert_sculpture(&s, "exploded #2");
@@ -113,6 +115,7 @@ fn morph_target_and_skinned_models_explode_into_printable_solids() {
             detail: Detail::Resolution(200),
             ..geometry_only()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     assert_sculpture(&s, "exploded #3");
@@ -130,6 +133,7 @@ fn morph_target_and_skinned_models_explode_into_printable_solids() {
             detail: Detail::Resolution(200),
             ..geometry_only()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     assert_sculpture(&s, "exploded #4");
@@ -150,6 +154,7 @@ fn thin_blocks_are_clamped_and_said_so() {
             detail: Detail::Resolution(150),
             ..geometry_only()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     assert_sculpture(&s, "exploded #5");
@@ -174,6 +179,7 @@ fn whole_characters_at_full_resolution() {
             detail: Detail::Resolution(400),
             ..geometry_only()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     assert_sculpture(&s, "exploded #6");
@@ -195,6 +201,7 @@ fn whole_characters_at_full_resolution() {
             detail: Detail::Resolution(400),
             ..geometry_only()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     assert_sculpture(&s, "exploded #7");
@@ -259,6 +266,7 @@ fn blocks_are_printable_by_construction() {
                 technique: exploded(e),
                 ..settings
             },
+            &futurist::progress::Progress::new(),
         )
         .unwrap()
     };

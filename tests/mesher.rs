@@ -431,7 +431,14 @@ fn two_spheres_touching_at_a_point() {
         for t in s.indices.chunks(3) {
             tris.extend_from_slice(&[t[0] + n, t[2] + n, t[1] + n]);
         }
-        let mut ls = LevelSet::from_mesh(&pts, &tris, voxel, 3.0).unwrap();
+        let mut ls = LevelSet::from_mesh(
+            &pts,
+            &tris,
+            voxel,
+            3.0,
+            &futurist::progress::Progress::new(),
+        )
+        .unwrap();
         let (mesh, report) = mesh_ls(&format!("icospheres touching at v{vi}"), &mut ls, &floor0());
         let exact = 2.0 * s.volume();
         assert!((mesh.signed_volume() - exact).abs() / exact < 0.03);
@@ -462,7 +469,9 @@ fn two_overlapping_tori_and_a_csg_difference() {
     ] {
         let (p2, t2) = torus(c, 10.0, 3.0, swap);
         let (pts, tris) = join(&p2, &t2);
-        let mut ls = LevelSet::from_mesh(&pts, &tris, 0.4, 3.0).unwrap();
+        let mut ls =
+            LevelSet::from_mesh(&pts, &tris, 0.4, 3.0, &futurist::progress::Progress::new())
+                .unwrap();
         let (mesh, report) = mesh_ls(what, &mut ls, &floor0());
         assert_eq!(report.bodies, bodies, "{what}");
         assert_eq!(check(&mesh).shells, bodies, "{what}");
@@ -475,9 +484,12 @@ fn two_overlapping_tori_and_a_csg_difference() {
             s.indices,
         )
     };
-    let mut a = LevelSet::from_mesh(&cp, &ct, 0.4, 3.0).unwrap();
-    a.csg_difference(LevelSet::from_mesh(&p1, &t1, 0.4, 3.0).unwrap())
-        .unwrap();
+    let mut a =
+        LevelSet::from_mesh(&cp, &ct, 0.4, 3.0, &futurist::progress::Progress::new()).unwrap();
+    a.csg_difference(
+        LevelSet::from_mesh(&p1, &t1, 0.4, 3.0, &futurist::progress::Progress::new()).unwrap(),
+    )
+    .unwrap();
     mesh_ls("box minus torus", &mut a, &floor0());
     let mut b = LevelSet::from_spheres(&[[0.0; 3]], &[8.0], 0.4, 3.0).unwrap();
     b.csg_difference(LevelSet::from_spheres(&[[7.9, 0.0, 0.0]], &[4.0], 0.4, 3.0).unwrap())

@@ -72,7 +72,9 @@ fn run(scale: f32, only: Option<usize>) {
             continue;
         }
         let scene = futurist::scene::load_path(&data(file)).unwrap();
-        let mut ls = sculpt(&scene, &settings).unwrap().level_set;
+        let mut ls = sculpt(&scene, &settings, &futurist::progress::Progress::new())
+            .unwrap()
+            .level_set;
         for keep_cavities in [false, true] {
             let s = CleanSettings {
                 floor_mm3: 1.0,

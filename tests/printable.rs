@@ -38,7 +38,7 @@ fn bridging_joins_separate_copies_into_one_body() {
         detail: Detail::Resolution(250),
         ..Settings::default()
     };
-    let apart = sculpt(&scene, &base).unwrap();
+    let apart = sculpt(&scene, &base, &futurist::progress::Progress::new()).unwrap();
     assert!(apart.report.mesh.bodies > 1);
     let radius = 1.5f32;
     let joined = sculpt(
@@ -47,6 +47,7 @@ fn bridging_joins_separate_copies_into_one_body() {
             bridge: Some(radius),
             ..base.clone()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     let m = &joined.report.mesh;
@@ -72,6 +73,7 @@ fn bridging_joins_separate_copies_into_one_body() {
             bridge_from: futurist::sculpt::BridgeFrom::Surface,
             ..base.clone()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     assert_eq!(surface.report.mesh.bodies, 1, "{:?}", surface.report.bridge);
@@ -87,6 +89,7 @@ fn bridging_joins_separate_copies_into_one_body() {
             base: Some(3.0),
             ..base
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     let b = &based.report.mesh;
@@ -112,6 +115,7 @@ fn bridging_joins_exploded_pieces() {
             detail: Detail::Resolution(200),
             ..Settings::default()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     let r = s.report.bridge.as_ref().unwrap();
@@ -148,6 +152,7 @@ fn smooth_union_neck_grows_with_the_blend_radius() {
                 detail: Detail::Resolution(250),
                 ..Settings::default()
             },
+            &futurist::progress::Progress::new(),
         )
         .unwrap()
     };
@@ -159,6 +164,7 @@ fn smooth_union_neck_grows_with_the_blend_radius() {
             detail: Detail::Resolution(250),
             ..Settings::default()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     assert!(
@@ -310,10 +316,15 @@ fn futurist_outputs_pass_check() {
         ),
     ];
     for (i, (scene, settings)) in cases.into_iter().enumerate() {
-        let s = sculpt(scene, &settings).unwrap();
+        let s = sculpt(scene, &settings, &futurist::progress::Progress::new()).unwrap();
         assert_sculpture(&s, "printable #3");
         // What sculpt reports is what `check` finds on the written mesh.
-        let again = print_check(&s.mesh, &PrintSettings::default()).unwrap();
+        let again = print_check(
+            &s.mesh,
+            &PrintSettings::default(),
+            &futurist::progress::Progress::new(),
+        )
+        .unwrap();
         assert_eq!(again.problems, s.report.print.problems);
         for p in &again.problems {
             assert!(
@@ -361,6 +372,7 @@ fn a_thin_plate_is_found_and_thickened_until_it_prints() {
             thicken: false,
             ..base.clone()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     let t = kept.report.print.thinnest_wall.expect("the plate is thin");
@@ -372,11 +384,16 @@ fn a_thin_plate_is_found_and_thickened_until_it_prints() {
             .iter()
             .any(|w| w.contains("--min-wall"))
     );
-    let again = print_check(&kept.mesh, &PrintSettings::default()).unwrap();
+    let again = print_check(
+        &kept.mesh,
+        &PrintSettings::default(),
+        &futurist::progress::Progress::new(),
+    )
+    .unwrap();
     assert!(!again.printable(), "check must see the plate too");
 
     let progress = futurist::progress::Progress::new();
-    let fixed = futurist::sculpt::sculpt_with_progress(&scene, &base, &progress).unwrap();
+    let fixed = futurist::sculpt::sculpt(&scene, &base, &progress).unwrap();
     let th = fixed.report.thickening.expect("thickened");
     assert!(th.rounds >= 1 && th.voxels > 0);
     // The stages a progress bar shows: each round re-meshes and re-checks.
@@ -404,7 +421,12 @@ fn a_thin_plate_is_found_and_thickened_until_it_prints() {
         "{:?}",
         fixed.report.print.problems
     );
-    let again = print_check(&fixed.mesh, &PrintSettings::default()).unwrap();
+    let again = print_check(
+        &fixed.mesh,
+        &PrintSettings::default(),
+        &futurist::progress::Progress::new(),
+    )
+    .unwrap();
     assert!(again.printable(), "{:?}", again.problems);
     assert_eq!(again.mesh.bodies, 1);
     // The plate became at least min_wall thick over its footprint (40 x 14.5
@@ -437,6 +459,7 @@ fn every_format_round_trips() {
             detail: Detail::Resolution(120),
             ..Settings::default()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     let m = &s.report.mesh;
@@ -529,13 +552,18 @@ fn max_triangles_reduces_and_rechecks() {
         detail: Detail::Resolution(200),
         ..Settings::default()
     };
-    let full = sculpt(&scene, &base).unwrap().report.mesh.triangles;
+    let full = sculpt(&scene, &base, &futurist::progress::Progress::new())
+        .unwrap()
+        .report
+        .mesh
+        .triangles;
     let s = sculpt(
         &scene,
         &Settings {
             max_triangles: Some(full / 3),
             ..base.clone()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     assert!(
@@ -551,6 +579,7 @@ fn max_triangles_reduces_and_rechecks() {
             max_triangles: Some(10),
             ..base
         },
+        &futurist::progress::Progress::new(),
     )
     .err()
     .unwrap();

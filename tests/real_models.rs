@@ -24,7 +24,8 @@ fn snapshot(
         detail: Detail::Resolution(resolution),
         ..geometry_only()
     };
-    let out = sculpt(&scene, &s).unwrap_or_else(|e| panic!("{file}: {e}"));
+    let out = sculpt(&scene, &s, &futurist::progress::Progress::new())
+        .unwrap_or_else(|e| panic!("{file}: {e}"));
     let m = &out.report.mesh;
     assert!(m.printable(), "{file}: {:?}", m.failure());
     // The checker in the report agrees with a fresh check of the mesh.

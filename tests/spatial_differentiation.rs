@@ -54,6 +54,7 @@ fn eased_motion_bunches_temporal_copies_but_not_spatial_ones() {
             }),
             ..geometry_only()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     let xs: Vec<f32> = t.report.stamps.iter().map(|s| s.centre_mm[0]).collect();
@@ -67,6 +68,7 @@ fn eased_motion_bunches_temporal_copies_but_not_spatial_ones() {
             technique: spatial(Spacing::Mm(12.0)),
             ..geometry_only()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     assert_sculpture(&s, "spatial_differentiation #1");
@@ -128,6 +130,7 @@ fn relative_spacing_gives_small_parts_more_copies() {
             detail: Detail::Resolution(200),
             ..geometry_only()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     assert_sculpture(&s, "spatial_differentiation #2");
@@ -191,6 +194,7 @@ fn differencing_two_balls_matches_the_analytic_volume() {
                 }),
                 ..geometry_only()
             },
+            &futurist::progress::Progress::new(),
         )
         .unwrap();
         let m = &s.report.mesh;
@@ -214,6 +218,7 @@ fn differencing_two_balls_matches_the_analytic_volume() {
             differentiate: Some(Differentiate::default()),
             ..geometry_only()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     let crescent = s.report.mesh.volume - ball(rm);
@@ -250,6 +255,7 @@ fn sliver_differences_stay_manifold() {
                 }),
                 ..geometry_only()
             },
+            &futurist::progress::Progress::new(),
         )
         .unwrap();
         assert!(
@@ -271,6 +277,7 @@ fn real_models_spatial_per_part_and_by_joints() {
             detail: Detail::Resolution(200),
             ..geometry_only()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     assert_sculpture(&s, "spatial_differentiation #3");
@@ -295,6 +302,7 @@ fn real_models_spatial_per_part_and_by_joints() {
             detail: Detail::Resolution(250),
             ..geometry_only()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     assert_sculpture(&s, "spatial_differentiation #4");
@@ -322,6 +330,7 @@ fn real_models_spatial_per_part_and_by_joints() {
             }),
             ..geometry_only()
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     assert_sculpture(&s, "spatial_differentiation #5");

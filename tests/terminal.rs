@@ -238,7 +238,7 @@ fn a_cancelled_library_job_stops_with_cancelled() {
             std::thread::sleep(Duration::from_millis(500));
             progress.cancel();
         });
-        let r = futurist::sculpt::sculpt_with_progress(&scene, &settings, &progress);
+        let r = futurist::sculpt::sculpt(&scene, &settings, &progress);
         assert!(
             matches!(r, Err(futurist::Error::Cancelled)),
             "{:?}",

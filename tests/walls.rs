@@ -94,6 +94,7 @@ fn walls(m: &TriMesh, min_wall: f32) -> Option<f32> {
             min_wall,
             bed: None,
         },
+        &futurist::progress::Progress::new(),
     )
     .unwrap();
     assert!(r.mesh.printable(), "{:?}", r.mesh.failure());
@@ -174,7 +175,9 @@ fn figure() -> TriMesh {
         detail: futurist::sculpt::Detail::Resolution(160),
         ..common::geometry_only()
     };
-    futurist::sculpt::sculpt(&scene, &settings).unwrap().mesh
+    futurist::sculpt::sculpt(&scene, &settings, &futurist::progress::Progress::new())
+        .unwrap()
+        .mesh
 }
 
 #[test]

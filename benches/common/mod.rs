@@ -47,7 +47,8 @@ pub fn default_and_geometry_only(
             print,
             ..base.clone()
         };
-        let one = futurist::sculpt::sculpt(scene, &s).unwrap();
+        let one =
+            futurist::sculpt::sculpt(scene, &s, &futurist::progress::Progress::new()).unwrap();
         let t = &one.report.timings;
         eprintln!(
             "{group}/{name}: pose {:.3}s rasterise {:.3}s advect {:.3}s mesh {:.3}s check {:.3}s finish {:.3}s; {} triangles, thickening {:?}",
@@ -62,7 +63,8 @@ pub fn default_and_geometry_only(
         );
         g.bench_function(name, |b| {
             b.iter(|| {
-                let out = futurist::sculpt::sculpt(scene, &s).unwrap();
+                let out = futurist::sculpt::sculpt(scene, &s, &futurist::progress::Progress::new())
+                    .unwrap();
                 assert!(out.report.mesh.printable());
                 out.report.mesh.triangles
             })

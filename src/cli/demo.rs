@@ -9,7 +9,7 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use futurist::render::{View, render};
-use futurist::sculpt::{Detail, Settings, Technique, sculpt_with_progress};
+use futurist::sculpt::{Detail, Settings, Technique, sculpt};
 use futurist::synth::{Object, Shape, Track, glb};
 use futurist::technique::temporal::{self, Steps};
 
@@ -162,8 +162,7 @@ fn make(
     let stl = out.join(format!("{name}.stl"));
     let png = out.join(format!("{name}.png"));
     let s = super::bar::with_stages(quiet, label, None, |progress| -> Result<_> {
-        let s = sculpt_with_progress(&scene, settings, progress)
-            .with_context(|| format!("demo '{name}'"))?;
+        let s = sculpt(&scene, settings, progress).with_context(|| format!("demo '{name}'"))?;
         progress.begin("write");
         s.write(&stl)?;
         progress.begin("preview");

@@ -678,7 +678,7 @@ fn write_sculpture_in(
     quiet: bool,
     progress: &Progress,
 ) -> Result<()> {
-    let sculpture = sculpt::sculpt_with_progress(scene, settings, progress)?;
+    let sculpture = sculpt::sculpt(scene, settings, progress)?;
     let rep = &sculpture.report;
     if !quiet {
         bar::above(|| {
@@ -847,7 +847,7 @@ fn check_cmd(
         progress.begin("check");
         let hint = unit_hint(&mesh);
         Ok((
-            futurist::print::print_check_metered(&mesh, &settings, progress)?,
+            futurist::print::print_check(&mesh, &settings, progress)?,
             hint,
         ))
     })?;

@@ -109,7 +109,7 @@ fn place_one(
     let scene = futurist::scene::load_path(args.input())?;
     let label = format!("place {} {}", i + 1, args.input().display());
     let s = super::bar::with_stages(quiet, &label, None, |progress| {
-        futurist::sculpt::sculpt_with_progress(&scene, &settings, progress)
+        futurist::sculpt::sculpt(&scene, &settings, progress)
     })
     .with_context(|| format!("place {}", i + 1))?;
     if !quiet {

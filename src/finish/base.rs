@@ -76,7 +76,10 @@ pub fn base(state: &mut Finishing, thickness: f32, radius: f32, blend: f32) -> R
             ]);
         }
     }
-    state.union(LevelSet::from_mesh(&pts, &tris, vox, hw)?, blend)?;
+    state.union(
+        LevelSet::from_mesh(&pts, &tris, vox, hw, &crate::progress::Progress::new())?,
+        blend,
+    )?;
     if !struts.is_empty() {
         state.union(tubes(&struts, radius, vox, hw)?, blend)?;
     }

@@ -86,18 +86,11 @@ pub fn parse_bed(s: &str) -> crate::Result<[f32; 3]> {
 /// triangle against the mesh itself (exact, finds the sheets thinner than a
 /// voxel; see [`crate::mesh::thickness`]). The result depends on the mesh
 /// alone, so `futurist check` on a written file says what sculpt said.
+/// Reports into `progress`'s current stage.
 ///
 /// # Errors
-/// An OpenVDB failure while probing walls.
-pub fn print_check(mesh: &TriMesh, s: &PrintSettings) -> crate::Result<PrintReport> {
-    print_check_metered(mesh, s, &Progress::new())
-}
-
-/// [`print_check`], reporting into `progress`'s current stage.
-///
-/// # Errors
-/// As [`print_check`].
-pub fn print_check_metered(
+/// Cancellation.
+pub fn print_check(
     mesh: &TriMesh,
     s: &PrintSettings,
     progress: &Progress,

@@ -283,7 +283,14 @@ mod tests {
         let voxel = 1.0 / 160.0; // 320 voxels across a ball: several tiles
         let p = Progress::new();
         let ours = level_set(&points, &tris, voxel, 3.0, 0.0, &p).unwrap();
-        let theirs = LevelSet::from_mesh(&points, &tris, voxel, 3.0).unwrap();
+        let theirs = LevelSet::from_mesh(
+            &points,
+            &tris,
+            voxel,
+            3.0,
+            &crate::progress::Progress::new(),
+        )
+        .unwrap();
         let (a, b) = (ours.volume().unwrap(), theirs.volume().unwrap());
         // Two unit balls 0.8 apart (less the polyhedron's shortfall).
         let lens = std::f64::consts::PI / 12.0 * (4.0 + 0.8) * (2.0f64 - 0.8).powi(2);

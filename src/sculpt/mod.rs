@@ -46,24 +46,17 @@ pub struct Sculpture {
     pub report: Report,
 }
 
-/// Makes the sculpture.
+/// Makes the sculpture, reporting its stages into `progress` (for a
+/// progress bar; [`Progress::new`] when nobody watches) and stopping with
+/// [`Error::Cancelled`] when it is cancelled: `pose`, `rasterise`, `advect`
+/// (elastic), `finish` (bridge, base), then `mesh` and `check`, and
+/// `thicken`, `mesh`, `check` for each round of thickening.
 ///
 /// # Errors
-/// Bad settings, an unknown clip, too many voxels, or an OpenVDB failure.
-/// A mesh that fails the checks is returned, not an error: see
-/// [`Sculpture::write`], which refuses it.
-pub fn sculpt(scene: &Scene, s: &Settings) -> Result<Sculpture> {
-    sculpt_with_progress(scene, s, &Progress::new())
-}
-
-/// [`sculpt`], reporting its stages into `progress` (for a progress bar):
-/// `pose`, `rasterise`, `advect` (elastic), `finish` (bridge, base), then
-/// `mesh` and `check`, and `thicken`, `mesh`, `check` for each round of
-/// thickening.
-///
-/// # Errors
-/// As [`sculpt`].
-pub fn sculpt_with_progress(scene: &Scene, s: &Settings, progress: &Progress) -> Result<Sculpture> {
+/// Bad settings, an unknown clip, too many voxels, cancellation, or an
+/// OpenVDB failure. A mesh that fails the checks is returned, not an
+/// error: see [`Sculpture::write`], which refuses it.
+pub fn sculpt(scene: &Scene, s: &Settings, progress: &Progress) -> Result<Sculpture> {
     s.validate()?;
     if scene.parts.is_empty() {
         return Err(Error::Invalid(

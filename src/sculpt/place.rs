@@ -91,13 +91,19 @@ pub fn compose_placed(
             "a composition needs at least one placed sculpture".into(),
         ));
     }
-    let mut level_set = LevelSet::from_mesh(&points, &tris, voxel, DEFAULT_HALF_WIDTH)?;
+    let mut level_set = LevelSet::from_mesh(
+        &points,
+        &tris,
+        voxel,
+        DEFAULT_HALF_WIDTH,
+        &crate::progress::Progress::new(),
+    )?;
     let clean = CleanSettings {
         floor_mm3: dust_floor(print.min_wall, voxel),
         keep_cavities: false,
     };
     let (mesh, cleaning) = mesh_clean(&mut level_set, &clean)?;
-    let print = print_check(&mesh, print)?;
+    let print = print_check(&mesh, print, &crate::progress::Progress::new())?;
     Ok(Composition {
         level_set,
         mesh,

@@ -98,29 +98,17 @@ fn check_mesh(points: &[f32], triangles: &[u32], voxel_size: f64) -> Result<()> 
 }
 
 impl LevelSet {
-    /// Rasterises a closed triangle mesh (world coordinates) into a level set.
+    /// Rasterises a closed triangle mesh (world coordinates) into a level
+    /// set, reporting OpenVDB's progress into the current part of
+    /// `progress`'s stage.
     ///
     /// Overlapping closed shells give their union. The sign is only correct for
     /// closed surfaces: close or thicken open ones first (see `scene::repair`).
     ///
     /// # Errors
-    /// Invalid input (non-finite point, index out of range, bad voxel size), or
-    /// an OpenVDB exception.
+    /// Invalid input (non-finite point, index out of range, bad voxel size),
+    /// cancellation, or an OpenVDB exception.
     pub fn from_mesh(
-        points: &[f32],
-        triangles: &[u32],
-        voxel_size: f64,
-        half_width: f32,
-    ) -> Result<Self> {
-        Self::from_mesh_metered(points, triangles, voxel_size, half_width, &Progress::new())
-    }
-
-    /// [`LevelSet::from_mesh`], reporting OpenVDB's progress into the
-    /// current part of `progress`'s stage.
-    ///
-    /// # Errors
-    /// As [`LevelSet::from_mesh`].
-    pub fn from_mesh_metered(
         points: &[f32],
         triangles: &[u32],
         voxel_size: f64,
@@ -135,32 +123,12 @@ impl LevelSet {
     }
 
     /// Rasterises the surface thickened by `radius` on both sides: a closed
-    /// solid shell around any triangle soup, open or not.
+    /// solid shell around any triangle soup, open or not; reports into
+    /// `progress`.
     ///
     /// # Errors
     /// As [`LevelSet::from_mesh`]; `radius` must be positive.
     pub fn shell_from_mesh(
-        points: &[f32],
-        triangles: &[u32],
-        voxel_size: f64,
-        half_width: f32,
-        radius: f32,
-    ) -> Result<Self> {
-        Self::shell_from_mesh_metered(
-            points,
-            triangles,
-            voxel_size,
-            half_width,
-            radius,
-            &Progress::new(),
-        )
-    }
-
-    /// [`LevelSet::shell_from_mesh`], reporting into `progress`.
-    ///
-    /// # Errors
-    /// As [`LevelSet::shell_from_mesh`].
-    pub fn shell_from_mesh_metered(
         points: &[f32],
         triangles: &[u32],
         voxel_size: f64,
