@@ -41,16 +41,7 @@ fn bench(c: &mut Criterion) {
         };
         // Stage shares, printed once per strategy.
         let one = sculpt(&scene, &s, &futurist::progress::Progress::new()).unwrap();
-        let t = &one.report.timings;
-        eprintln!(
-            "{name}: pose {:.3}s rasterise {:.3}s mesh {:.3}s check {:.3}s; {} triangles, {} active voxels",
-            t.pose,
-            t.rasterise,
-            t.mesh,
-            t.check,
-            one.report.mesh.triangles,
-            one.report.active_voxels
-        );
+        eprintln!("{name}: {}", common::stages(&one.report));
         g.bench_function(name, |b| {
             b.iter(|| {
                 let out = sculpt(&scene, &s, &futurist::progress::Progress::new()).unwrap();

@@ -49,18 +49,7 @@ pub fn default_and_geometry_only(
         };
         let one =
             futurist::sculpt::sculpt(scene, &s, &futurist::progress::Progress::new()).unwrap();
-        let t = &one.report.timings;
-        eprintln!(
-            "{group}/{name}: pose {:.3}s rasterise {:.3}s advect {:.3}s mesh {:.3}s check {:.3}s finish {:.3}s; {} triangles, thickening {:?}",
-            t.pose,
-            t.rasterise,
-            t.advect,
-            t.mesh,
-            t.check,
-            t.finish,
-            one.report.mesh.triangles,
-            one.report.thickening
-        );
+        eprintln!("{group}/{name}: {}", stages(&one.report));
         g.bench_function(name, |b| {
             b.iter(|| {
                 let out = futurist::sculpt::sculpt(scene, &s, &futurist::progress::Progress::new())
@@ -71,4 +60,21 @@ pub fn default_and_geometry_only(
         });
     }
     g.finish();
+}
+
+/// One line of a sculpture's stage times, triangles, band and thickening.
+pub fn stages(r: &futurist::sculpt::Report) -> String {
+    let t = &r.timings;
+    format!(
+        "pose {:.3}s rasterise {:.3}s advect {:.3}s mesh {:.3}s check {:.3}s finish {:.3}s; {} triangles, {} active voxels, thickening {:?}",
+        t.pose,
+        t.rasterise,
+        t.advect,
+        t.mesh,
+        t.check,
+        t.finish,
+        r.mesh.triangles,
+        r.active_voxels,
+        r.thickening
+    )
 }
