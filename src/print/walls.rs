@@ -144,7 +144,12 @@ pub fn probe(mesh: &TriMesh, lo: [f32; 3], hi: [f32; 3], voxel: f64, min_wall: f
     // Voxels no layer reached are at least `deep` deep, past `r`.
     let deep = r.ceil() as usize + 1;
     let mut field = Field::inside(grid, &local, &mesh.triangles);
-    band_distances(&mut field, &local, &mesh.triangles, Only::default());
+    // Walls are inside: the distances outside are never read.
+    let inside = Only {
+        inside: true,
+        ..Only::default()
+    };
+    band_distances(&mut field, &local, &mesh.triangles, inside);
     propagate(&mut field, &local, &mesh.triangles, deep, false);
     middle_depths(&mut field, &local, &mesh.triangles, r);
     let thin = thin_voxels(&field, r, deep as f32);

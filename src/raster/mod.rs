@@ -324,13 +324,15 @@ fn keep(dist: &mut f32, near: &mut u32, d: f32, t: u32) {
 const SLAB: usize = 4;
 
 /// Which voxels and triangles [`band_distances`] measures: all, or those
-/// marked.
+/// marked (and, with `inside`, only voxels inside the solid).
 #[derive(Clone, Copy, Default)]
 pub(crate) struct Only<'a> {
     /// The voxels to measure.
     pub voxels: Option<&'a [bool]>,
     /// The triangles to measure to.
     pub triangles: Option<&'a [bool]>,
+    /// Only the voxels inside the solid.
+    pub inside: bool,
 }
 
 /// Exact distances at the voxel centres within a voxel of each triangle
@@ -367,10 +369,10 @@ pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3
                 let unit = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero();
                 let offset = unit.dot(v[0]);
                 for_each_near_voxel(g, v, x_range, |idx, q| {
-                    if only.voxels.is_some_and(|m| !m[idx]) {
+                    let o = idx - s * slab_len;
+                    if only.voxels.is_some_and(|m| !m[idx]) || (only.inside && dist[o] >= 0.0) {
                         return;
                     }
-                    let o = idx - s * slab_len;
                     let plane = (unit.dot(q) - offset).abs() * (1.0 - 1e-12);
                     if plane as f32 > dist[o].abs() {
                         return;

@@ -239,7 +239,7 @@ fn union_surface_distances(field: &mut Field, local: &[DVec3], own: &[[u32; 3]])
         own,
         Only {
             voxels: Some(&outer),
-            triangles: None,
+            ..Only::default()
         },
     );
     let mut surface = vec![false; own.len()];
@@ -255,6 +255,7 @@ fn union_surface_distances(field: &mut Field, local: &[DVec3], own: &[[u32; 3]])
         Only {
             voxels: Some(&inner),
             triangles: Some(&surface),
+            ..Only::default()
         },
     );
 }
