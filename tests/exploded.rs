@@ -277,11 +277,14 @@ fn blocks_are_printable_by_construction() {
     assert!(r.print.problems.is_empty(), "{:?}", r.print.problems);
     assert_eq!(r.print.thinnest_wall, None, "a wall under --min-wall");
     assert!(r.thickening.is_none(), "{:?}", r.thickening);
+    let rounding = r.exploded.as_ref().unwrap().rounding_mm;
+    assert!((rounding - (0.4 + 0.25 * r.voxel_mm as f32)).abs() < 1e-5);
     let sharp = at(Settings {
         thicken: false,
         ..Settings::default()
     });
     assert_sculpture(&sharp, "sharp blocks");
+    assert_eq!(sharp.report.exploded.as_ref().unwrap().rounding_mm, 0.0);
     assert!(sharp.report.print.thinnest_wall.is_some_and(|t| t < 0.8));
     // Rounding takes the blocks' edges and grows their rims by the same
     // radius: the volume stays within a fifth, the bounds within a radius.

@@ -35,6 +35,19 @@ pub fn dust_floor(min_wall: f32, voxel: f64) -> f64 {
     (2.0 * f64::from(min_wall).powi(3)).max(8.0 * voxel.powi(3))
 }
 
+/// The radius (mm) a solid built printable by construction holds in every
+/// point (exploded blocks, see [`crate::compose::Solid::rounding`]): half
+/// `min_wall` and a quarter voxel, so the walls' sampling does not find a
+/// wall of exactly the limit thin; 0 when thin walls are kept or there is
+/// no limit.
+pub fn rounding(min_wall: f32, thicken: bool, voxel: f64) -> f32 {
+    if thicken && min_wall > 0.0 {
+        0.5 * min_wall + 0.25 * voxel as f32
+    } else {
+        0.0
+    }
+}
+
 /// A level set and, once asked for, its mesh: made once per change of the
 /// solid, so bridging, the base and the checks share it. The mesh is the
 /// guaranteed one ([`crate::mesh::solid`]): dust removed and cavities

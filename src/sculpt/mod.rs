@@ -82,18 +82,7 @@ pub fn sculpt(scene: &Scene, s: &Settings, progress: &Progress) -> Result<Sculpt
         voxel,
         shell_part: &shell_part,
         dust_floor: crate::finish::dust_floor(s.print.min_wall, voxel),
-        rounding: if s.thicken {
-            // A quarter voxel more, so the walls' sampling does not find
-            // a wall of exactly the limit thin.
-            0.5 * s.print.min_wall
-                + if s.print.min_wall > 0.0 {
-                    0.25 * voxel as f32
-                } else {
-                    0.0
-                }
-        } else {
-            0.0
-        },
+        rounding: crate::finish::rounding(s.print.min_wall, s.thicken, voxel),
     };
     let mut timings = Timings::default();
     let t = Instant::now();

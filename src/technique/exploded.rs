@@ -104,6 +104,9 @@ pub struct ExplodedReport {
     pub seed: u64,
     /// Block thickness used (mm), after clamping.
     pub thickness_mm: f32,
+    /// Radius (mm) the blocks' edges are rounded by, so that they print
+    /// (0: sharp).
+    pub rounding_mm: f32,
 }
 
 /// For every part, the least patch area (world units²) whose block of
@@ -221,6 +224,7 @@ pub fn plan(e: &Settings, input: &Input) -> Result<Plan> {
             stamps: stamps.len(),
             seed: e.seed,
             thickness_mm: thickness,
+            rounding_mm: input.rounding,
         }),
         stamps: stamps
             .iter()

@@ -125,8 +125,8 @@ pub struct Input<'a> {
     /// removed before meshing (exploded pieces grow until they pass it).
     pub dust_floor: f64,
     /// The radius (mm) of the ball every exploded block holds, so that no
-    /// wall is thinner than `--min-wall` by construction: half of it (and a
-    /// quarter voxel) when thin walls are thickened, 0 when they are kept.
+    /// wall is thinner than `--min-wall` by construction
+    /// ([`crate::finish::rounding`]).
     pub rounding: f32,
 }
 
