@@ -127,7 +127,7 @@ fn each_broken_file_gets_its_own_error() {
         (
             "garbage.glb",
             b"this is not a glTF file at all".to_vec(),
-            "invalid glTF",
+            "not a glTF or GLB file",
         ),
     ];
     for (name, bytes, needle) in &cases {
@@ -263,4 +263,303 @@ fn check_command_reports_faults_and_exit_codes() {
     let o = futurist(&["check", open.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stdout).contains("NOT printable"));
+}
+
+/// Edits the JSON the gltf crate used to index unchecked (it panicked, exit
+/// 101): each is now one line naming the field and its value.
+#[test]
+fn indices_and_enums_the_gltf_crate_would_follow_are_checked_first() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = ball_glb();
+    let (json, _) = split_glb(&good);
+    let accessors = json["accessors"].as_array().unwrap().len();
+    let nodes = json["nodes"].as_array().unwrap().len();
+    type Edit = Box<dyn Fn(&mut serde_json::Value)>;
+    let mut cases: Vec<(String, Edit, String)> = vec![
+        (
+            "no-accessors".into(),
+            Box::new(|j| {
+                j.as_object_mut().unwrap().remove("accessors");
+            }),
+            "but the file has no accessors".into(),
+        ),
+        (
+            "position-n".into(),
+            Box::new(move |j| {
+                j["meshes"][0]["primitives"][0]["attributes"]["POSITION"] =
+                    serde_json::json!(accessors)
+            }),
+            format!("attributes.POSITION is {accessors}, but there are only {accessors} accessors"),
+        ),
+        (
+            "channel-node".into(),
+            Box::new(move |j| {
+                j["animations"][0]["channels"][0]["target"]["node"] = serde_json::json!(nodes)
+            }),
+            format!("animations[0].channels[0].target.node is {nodes}"),
+        ),
+        (
+            "scene-2^32".into(),
+            Box::new(|j| j["scene"] = serde_json::json!(1u64 << 32)),
+            "scene is 4294967296, beyond the largest glTF index".into(),
+        ),
+        (
+            "children-2^32".into(),
+            Box::new(|j| j["nodes"][0]["children"] = serde_json::json!([(1u64 << 32) + 0])),
+            "nodes[0].children[0] is 4294967296".into(),
+        ),
+        (
+            "mesh-negative".into(),
+            Box::new(|j| j["nodes"][0]["mesh"] = serde_json::json!(-1)),
+            "nodes[0].mesh must be an index (a whole number from 0), got -1".into(),
+        ),
+        (
+            "view-string".into(),
+            Box::new(|j| j["accessors"][0]["bufferView"] = serde_json::json!("0")),
+            "accessors[0].bufferView must be an index".into(),
+        ),
+        (
+            "nodes-object".into(),
+            Box::new(|j| j["nodes"] = serde_json::json!({})),
+            "nodes must be an array".into(),
+        ),
+        (
+            "sampler".into(),
+            Box::new(|j| j["animations"][0]["channels"][0]["sampler"] = serde_json::json!(7)),
+            "animations[0].channels[0].sampler is 7".into(),
+        ),
+        (
+            "interpolation".into(),
+            Box::new(|j| {
+                j["animations"][0]["samplers"][0]["interpolation"] = serde_json::json!("SMOOTH")
+            }),
+            "interpolation is \"SMOOTH\"".into(),
+        ),
+    ];
+    for path in ["position", "", "foo", "pointer"] {
+        cases.push((
+            format!("path-{path}"),
+            Box::new(move |j| {
+                j["animations"][0]["channels"][0]["target"]["path"] = serde_json::json!(path)
+            }),
+            format!("animations[0].channels[0].target.path is \"{path}\""),
+        ));
+    }
+    for (name, edit, needle) in &cases {
+        let p = dir.path().join(format!("{name}.glb"));
+        std::fs::write(&p, edit_json(&good, edit)).unwrap();
+        fails(dir.path(), &p, &[], needle);
+        let o = futurist(&["inspect", p.to_str().unwrap()]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{name}: {err}");
+        assert_eq!(err.lines().count(), 1, "{name}: {err}");
+        assert!(
+            err.contains(needle.as_str()),
+            "{name}: {needle:?} not in {err}"
+        );
+        assert_eq!(err.matches("invalid glTF").count(), 1, "{name}: {err}");
+    }
+}
+
+/// The GLB container's lengths and chunks are checked before anything is parsed.
+#[test]
+fn glb_containers_that_lie_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let good = ball_glb();
+    let with = |at: usize, v: &[u8]| {
+        let mut b = good.clone();
+        b[at..at + v.len()].copy_from_slice(v);
+        b
+    };
+    let len = good.len() as u32;
+    let json_len = u32::from_le_bytes(good[12..16].try_into().unwrap());
+    let mut extra = good.clone();
+    extra.extend_from_slice(&[0; 8]);
+    let cases: Vec<(&str, Vec<u8>, String)> = vec![
+        (
+            "small",
+            with(8, &(len - 4).to_le_bytes()),
+            format!(
+                "GLB header declares {} bytes but the file has {len}",
+                len - 4
+            ),
+        ),
+        (
+            "tiny",
+            with(8, &4u32.to_le_bytes()),
+            "GLB header declares 4 bytes".into(),
+        ),
+        (
+            "large",
+            with(8, &(len + 4).to_le_bytes()),
+            format!(
+                "truncated GLB: header declares {} bytes, file has {len}",
+                len + 4
+            ),
+        ),
+        ("trailing", extra, "bytes after the end".into()),
+        (
+            "version",
+            with(4, &1u32.to_le_bytes()),
+            "GLB version 1".into(),
+        ),
+        (
+            "first-chunk",
+            with(16, b"BIN\0"),
+            "first chunk is BIN, it must be JSON".into(),
+        ),
+        (
+            "json-length",
+            with(12, &(json_len + 4).to_le_bytes()),
+            "GLB chunk 1 (of unknown type".into(),
+        ),
+        (
+            "json-overlong",
+            with(12, &(len).to_le_bytes()),
+            format!("GLB chunk 0 (JSON) declares {len} bytes"),
+        ),
+        (
+            "header",
+            good[..10].to_vec(),
+            "the header alone needs 12".into(),
+        ),
+        (
+            "second-chunk",
+            with(20 + json_len as usize + 4, b"JSON"),
+            "GLB chunk 1 is a second JSON chunk".into(),
+        ),
+    ];
+    for (name, bytes, needle) in &cases {
+        let p = dir.path().join(format!("{name}.glb"));
+        std::fs::write(&p, bytes).unwrap();
+        fails(dir.path(), &p, &[], needle);
+    }
+}
+
+/// A file that is not glTF says what it looks like, not "JSON error at line 1".
+#[test]
+fn files_that_are_not_gltf_say_what_they_look_like() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut stl = vec![0u8; 80];
+    stl.extend_from_slice(&1u32.to_le_bytes());
+    stl.extend_from_slice(&[0; 50]);
+    let mut png = b"\x89PNG\r\n\x1a\n".to_vec();
+    png.extend_from_slice(&[0; 64]);
+    let mut magic = ball_glb();
+    magic[3] = b'X';
+    let cases: Vec<(&str, Vec<u8>, &str)> = vec![
+        (
+            "png.glb",
+            png,
+            "not a glTF or GLB file (it starts like a PNG image)",
+        ),
+        (
+            "stl.glb",
+            stl,
+            "(it looks like a binary STL: use `futurist check`)",
+        ),
+        (
+            "ascii.gltf",
+            b"solid x\nfacet normal 0 0 1\nendsolid x\n".to_vec(),
+            "it looks like an ASCII STL",
+        ),
+        (
+            "magic.glb",
+            magic,
+            "a GLB starts with \"glTF\"; this file starts with bytes 67 6c 54 58",
+        ),
+        (
+            "random.glb",
+            vec![0xC8, 0x03, 0x99, 0x41, 0x00, 0xFE],
+            "starts with bytes c8 03 99 41",
+        ),
+        ("empty.gltf", Vec::new(), "the file is empty"),
+        (
+            "obj.gltf",
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n".to_vec(),
+            "an OBJ mesh",
+        ),
+        ("json.gltf", b"{\"asset\": ".to_vec(), "invalid glTF: "),
+        ("array.gltf", b"[1, 2]".to_vec(), "not a glTF or GLB file"),
+    ];
+    for (name, bytes, needle) in &cases {
+        let p = dir.path().join(name);
+        std::fs::write(&p, bytes).unwrap();
+        fails(dir.path(), &p, &[], needle);
+    }
+}
+
+/// `futurist check FILE`: one line on stderr, exit 1, nothing on stdout.
+fn check_fails(path: &Path, needle: &str) {
+    let o = futurist(&["check", path.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{path:?}: {err}");
+    assert_eq!(err.lines().count(), 1, "{path:?}: {err}");
+    assert!(err.starts_with("futurist: error: "), "{err}");
+    assert!(err.contains(needle), "{path:?}: {needle:?} not in {err}");
+    assert!(o.stdout.is_empty(), "{path:?}: stdout {:?}", o.stdout);
+}
+
+#[test]
+fn mesh_readers_refuse_unknown_ply_formats_and_non_finite_vertices() {
+    use futurist::mesh::TriMesh;
+    use futurist::mesh::formats::MeshFormat;
+    let dir = tempfile::tempdir().unwrap();
+    let cube = TriMesh::cuboid([0.0; 3], [10.0; 3]);
+    let ply = MeshFormat::Ply.bytes(&cube);
+    let header_end = ply.windows(11).position(|w| w == b"end_header\n").unwrap();
+    let header = String::from_utf8(ply[..header_end].to_vec()).unwrap();
+    for (format, needle) in [
+        (
+            "binary_middle_endian",
+            "PLY format binary_middle_endian is not supported",
+        ),
+        (
+            "binary_big_endian",
+            "PLY format binary_big_endian is not supported",
+        ),
+        ("utf16", "PLY format utf16 is not supported"),
+    ] {
+        let mut bytes = header.replace("binary_little_endian", format).into_bytes();
+        bytes.extend_from_slice(&ply[header_end..]);
+        let p = dir.path().join(format!("{format}.ply"));
+        std::fs::write(&p, bytes).unwrap();
+        check_fails(&p, needle);
+    }
+    let mut bytes = header
+        .replace("format binary_little_endian 1.0\n", "")
+        .into_bytes();
+    bytes.extend_from_slice(&ply[header_end..]);
+    let p = dir.path().join("no-format.ply");
+    std::fs::write(&p, bytes).unwrap();
+    check_fails(&p, "PLY header has no format line");
+
+    for bad in [f32::NAN, f32::INFINITY, f32::NEG_INFINITY] {
+        let mut m = cube.clone();
+        m.positions[3][1] = bad;
+        for (ext, format, needle) in [
+            ("stl", MeshFormat::Stl, "facet "),
+            (
+                "obj",
+                MeshFormat::Obj,
+                "vertex 4 (counting from 1, as OBJ faces do)",
+            ),
+            ("ply", MeshFormat::Ply, "vertex 3 (counting from 0"),
+            ("3mf", MeshFormat::ThreeMf, "vertex 3 (counting from 0"),
+        ] {
+            let p = dir.path().join(format!("bad.{ext}"));
+            std::fs::write(&p, format.bytes(&m)).unwrap();
+            check_fails(&p, needle);
+            check_fails(&p, "is not a finite number");
+        }
+        let ascii = format!(
+            "solid x\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\nvertex 0 {bad} 0\nendloop\nendfacet\nendsolid x\n"
+        );
+        let p = dir.path().join("ascii.stl");
+        std::fs::write(&p, ascii).unwrap();
+        check_fails(
+            &p,
+            "facet 1 corner 3 has a coordinate that is not a finite number",
+        );
+    }
 }

@@ -14,6 +14,7 @@ use glam::{Mat4, Quat, Vec3};
 use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Mode;
 
+use super::container;
 use super::repair::{close, weld};
 use super::sample::{Channel, Clip, Interpolation, Property};
 use super::{Influence, Mesh, Node, Part, Scene, Skin};
@@ -40,6 +41,7 @@ pub fn load_path(path: &Path) -> Result<Scene> {
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
     load_slice(&bytes, Some(&dir)).map_err(|e| match e {
         Error::Gltf(m) => Error::Gltf(format!("{}: {m}", path.display())),
+        Error::Invalid(m) => Error::Invalid(format!("{}: {m}", path.display())),
         other => other,
     })
 }
@@ -50,17 +52,29 @@ pub fn load_path(path: &Path) -> Result<Scene> {
 /// # Errors
 /// As [`load_path`].
 pub fn load_slice(bytes: &[u8], base_dir: Option<&Path>) -> Result<Scene> {
-    if bytes.starts_with(b"glTF") {
-        check_glb_header(bytes)?;
-    }
-    let doc = gltf::Gltf::from_slice(bytes).map_err(|e| bad(e.to_string()))?;
-    for ext in doc.extensions_required() {
-        if UNSUPPORTED.contains(&ext) {
-            return Err(bad(format!(
-                "requires extension {ext}, which futurist cannot decode"
-            )));
+    let split = container::split(bytes)?;
+    let value: serde_json::Value =
+        serde_json::from_slice(split.json).map_err(|e| bad(format!("JSON: {e}")))?;
+    if let Some(required) = value.get("extensionsRequired").and_then(|v| v.as_array()) {
+        for ext in required.iter().filter_map(serde_json::Value::as_str) {
+            if UNSUPPORTED.contains(&ext) {
+                return Err(bad(format!(
+                    "requires extension {ext}, which futurist cannot decode"
+                )));
+            }
         }
     }
+    // Every index is checked before the gltf crate follows any of them.
+    container::check_json(&value)?;
+    drop(value);
+    // From the text again, so that a type error names its line and column.
+    let root: gltf::json::Root =
+        serde_json::from_slice(split.json).map_err(|e| bad(format!("JSON: {e}")))?;
+    let document = gltf::Document::from_json(root).map_err(|e| bad(gltf_error(&e)))?;
+    let doc = gltf::Gltf {
+        document,
+        blob: split.bin.map(<[u8]>::to_vec),
+    };
     let buffers = resolve_buffers(&doc, base_dir)?;
     Loader {
         doc: &doc,
@@ -70,21 +84,21 @@ pub fn load_slice(bytes: &[u8], base_dir: Option<&Path>) -> Result<Scene> {
     .scene()
 }
 
-fn check_glb_header(bytes: &[u8]) -> Result<()> {
-    if bytes.len() < 20 {
-        return Err(bad(format!(
-            "truncated GLB: {} bytes, the header alone needs 20",
-            bytes.len()
-        )));
+/// The gltf crate's error on one line, without its own "invalid glTF:" prefix.
+fn gltf_error(e: &gltf::Error) -> String {
+    match e {
+        gltf::Error::Validation(errors) => {
+            let mut msg = match errors.first() {
+                Some((path, err)) => format!("{path}: {err}"),
+                None => "validation failed".into(),
+            };
+            if errors.len() > 1 {
+                msg.push_str(&format!(" (and {} more problems)", errors.len() - 1));
+            }
+            msg
+        }
+        other => other.to_string(),
     }
-    let declared = u32::from_le_bytes([bytes[8], bytes[9], bytes[10], bytes[11]]) as usize;
-    if declared > bytes.len() {
-        return Err(bad(format!(
-            "truncated GLB: header declares {declared} bytes, file has {}",
-            bytes.len()
-        )));
-    }
-    Ok(())
 }
 
 fn percent_decode(s: &str) -> Result<String> {

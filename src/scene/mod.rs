@@ -9,6 +9,7 @@
 //! posed points. Limits: only the POSITION morph attribute is used; KHR
 //! extensions that change geometry (Draco, meshopt, quantization) are refused.
 
+mod container;
 mod gltf;
 mod repair;
 mod sample;

@@ -1,0 +1,389 @@
+//! What is checked before the gltf crate sees a file: the GLB container, what
+//! a file that is not glTF at all looks like, and every index in the JSON
+//! against the array it points into. The crate indexes its arrays with the
+//! file's numbers unchecked in places (animation targets, the POSITION
+//! accessor's bounds, every `Index` it truncates to 32 bits), so nothing
+//! reaches it that could make it panic or read the wrong element.
+
+use serde_json::Value;
+
+use crate::error::{Error, Result};
+
+fn bad(msg: impl Into<String>) -> Error {
+    Error::Gltf(msg.into())
+}
+
+/// The JSON text and the BIN chunk (GLB) of a glTF file.
+pub(super) struct Split<'a> {
+    pub json: &'a [u8],
+    pub bin: Option<&'a [u8]>,
+}
+
+fn u32_at(b: &[u8], at: usize) -> u32 {
+    u32::from_le_bytes([b[at], b[at + 1], b[at + 2], b[at + 3]])
+}
+
+/// Splits a `.glb` (checking its container) or a `.gltf` (JSON text), or
+/// says what the file looks like instead.
+pub(super) fn split(bytes: &[u8]) -> Result<Split<'_>> {
+    if bytes.starts_with(b"glTF") {
+        return split_glb(bytes);
+    }
+    let text = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+    match text.iter().find(|b| !b.is_ascii_whitespace()) {
+        Some(b'{') => Ok(Split {
+            json: text,
+            bin: None,
+        }),
+        _ => Err(Error::Invalid(format!(
+            "not a glTF or GLB file ({})",
+            describe(bytes)
+        ))),
+    }
+}
+
+/// What a file that is neither GLB nor glTF JSON looks like, for the error.
+fn describe(b: &[u8]) -> String {
+    let starts = |magic: &[u8]| b.starts_with(magic);
+    let mesh = |what: &str| format!("it looks like {what}: use `futurist check`");
+    if b.iter().all(u8::is_ascii_whitespace) {
+        return if b.is_empty() {
+            "the file is empty".into()
+        } else {
+            "the file holds only whitespace".into()
+        };
+    }
+    if b.len() >= 84 && 84 + 50 * u64::from(u32_at(b, 80)) == b.len() as u64 {
+        return mesh("a binary STL");
+    }
+    let known: [(&[u8], &str); 9] = [
+        (b"\x89PNG", "it starts like a PNG image"),
+        (b"\xFF\xD8\xFF", "it starts like a JPEG image"),
+        (b"GIF8", "it starts like a GIF image"),
+        (b"\x1F\x8B", "it starts like a gzip archive"),
+        (b"%PDF", "it starts like a PDF document"),
+        (b"\x7FELF", "it starts like an executable"),
+        (b"solid", "it looks like an ASCII STL: use `futurist check`"),
+        (b"ply", "it looks like a PLY mesh: use `futurist check`"),
+        (
+            b"PK\x03\x04",
+            "it is a ZIP archive, such as a 3MF mesh: use `futurist check`",
+        ),
+    ];
+    if let Some((_, what)) = known.iter().find(|(m, _)| starts(m)) {
+        return (*what).into();
+    }
+    if let Ok(text) = std::str::from_utf8(b) {
+        let obj = text.lines().any(|l| {
+            let mut w = l.split_whitespace();
+            w.next() == Some("v") && w.count() >= 3
+        });
+        if obj {
+            return mesh("an OBJ mesh");
+        }
+        return "it is text, but glTF JSON starts with '{'".into();
+    }
+    let head: Vec<String> = b.iter().take(4).map(|x| format!("{x:02x}")).collect();
+    format!(
+        "a GLB starts with \"glTF\"; this file starts with bytes {}",
+        head.join(" ")
+    )
+}
+
+/// The chunks of a GLB file, every length checked against the file.
+fn split_glb(b: &[u8]) -> Result<Split<'_>> {
+    let len = b.len();
+    if len < 12 {
+        return Err(bad(format!(
+            "truncated GLB: {len} bytes, the header alone needs 12"
+        )));
+    }
+    let version = u32_at(b, 4);
+    if version != 2 {
+        return Err(bad(format!(
+            "GLB version {version}: futurist reads glTF 2.0 (GLB version 2)"
+        )));
+    }
+    let declared = u32_at(b, 8) as usize;
+    if declared > len {
+        return Err(bad(format!(
+            "truncated GLB: header declares {declared} bytes, file has {len}"
+        )));
+    }
+    if declared < len {
+        return Err(bad(format!(
+            "GLB header declares {declared} bytes but the file has {len} ({} bytes after the end)",
+            len - declared
+        )));
+    }
+    let mut chunks = Vec::new();
+    let mut at = 12usize;
+    while at < len {
+        if len - at < 8 {
+            return Err(bad(format!(
+                "GLB chunk {} at byte {at}: {} bytes left, a chunk header needs 8",
+                chunks.len(),
+                len - at
+            )));
+        }
+        let n = u32_at(b, at) as usize;
+        let kind = [b[at + 4], b[at + 5], b[at + 6], b[at + 7]];
+        let body = at + 8;
+        if n > len - body {
+            return Err(bad(format!(
+                "GLB chunk {} ({}) declares {n} bytes, only {} follow",
+                chunks.len(),
+                chunk_name(kind),
+                len - body
+            )));
+        }
+        chunks.push((kind, &b[body..body + n]));
+        at = body + n;
+    }
+    let Some(&(first, json)) = chunks.first() else {
+        return Err(bad(
+            "GLB has no chunks (a JSON chunk must follow the header)",
+        ));
+    };
+    if &first != b"JSON" {
+        return Err(bad(format!(
+            "GLB's first chunk is {}, it must be JSON",
+            chunk_name(first)
+        )));
+    }
+    let mut bin = None;
+    for (i, &(kind, data)) in chunks.iter().enumerate().skip(1) {
+        match &kind {
+            b"JSON" => return Err(bad(format!("GLB chunk {i} is a second JSON chunk"))),
+            b"BIN\0" if i == 1 => bin = Some(data),
+            b"BIN\0" => {
+                return Err(bad(format!(
+                    "GLB chunk {i} is BIN: only the second chunk may be BIN"
+                )));
+            }
+            // The specification: unknown chunk types are ignored.
+            _ => {}
+        }
+    }
+    Ok(Split { json, bin })
+}
+
+fn chunk_name(kind: [u8; 4]) -> String {
+    match &kind {
+        b"JSON" => "JSON".into(),
+        b"BIN\0" => "BIN".into(),
+        _ => format!(
+            "of unknown type {:?}",
+            String::from_utf8_lossy(&kind).trim_end_matches('\0')
+        ),
+    }
+}
+
+/// A short form of a JSON value for a message.
+fn show(v: &Value) -> String {
+    let s = v.to_string();
+    if s.chars().count() > 40 {
+        format!("{}…", s.chars().take(40).collect::<String>())
+    } else {
+        s
+    }
+}
+
+/// The top-level arrays: JSON name and singular noun.
+const ARRAYS: [(&str, &str); 14] = [
+    ("accessors", "accessor"),
+    ("animations", "animation"),
+    ("buffers", "buffer"),
+    ("bufferViews", "bufferView"),
+    ("cameras", "camera"),
+    ("images", "image"),
+    ("materials", "material"),
+    ("meshes", "mesh"),
+    ("nodes", "node"),
+    ("samplers", "sampler"),
+    ("scenes", "scene"),
+    ("skins", "skin"),
+    ("textures", "texture"),
+    ("extensionsRequired", "extension"),
+];
+
+/// Every place glTF 2.0 holds an index into a top-level array: a path
+/// (`*` every element of an array, `#` every value of an object) and the array.
+const REFS: [(&str, &str); 28] = [
+    ("scene", "scenes"),
+    ("scenes/*/nodes/*", "nodes"),
+    ("nodes/*/children/*", "nodes"),
+    ("nodes/*/mesh", "meshes"),
+    ("nodes/*/skin", "skins"),
+    ("nodes/*/camera", "cameras"),
+    ("meshes/*/primitives/*/attributes/#", "accessors"),
+    ("meshes/*/primitives/*/indices", "accessors"),
+    ("meshes/*/primitives/*/material", "materials"),
+    ("meshes/*/primitives/*/targets/*/#", "accessors"),
+    ("skins/*/inverseBindMatrices", "accessors"),
+    ("skins/*/joints/*", "nodes"),
+    ("skins/*/skeleton", "nodes"),
+    ("accessors/*/bufferView", "bufferViews"),
+    ("accessors/*/sparse/indices/bufferView", "bufferViews"),
+    ("accessors/*/sparse/values/bufferView", "bufferViews"),
+    ("bufferViews/*/buffer", "buffers"),
+    ("animations/*/channels/*/target/node", "nodes"),
+    ("animations/*/samplers/*/input", "accessors"),
+    ("animations/*/samplers/*/output", "accessors"),
+    ("textures/*/sampler", "samplers"),
+    ("textures/*/source", "images"),
+    ("images/*/bufferView", "bufferViews"),
+    (
+        "materials/*/pbrMetallicRoughness/baseColorTexture/index",
+        "textures",
+    ),
+    (
+        "materials/*/pbrMetallicRoughness/metallicRoughnessTexture/index",
+        "textures",
+    ),
+    ("materials/*/normalTexture/index", "textures"),
+    ("materials/*/occlusionTexture/index", "textures"),
+    ("materials/*/emissiveTexture/index", "textures"),
+];
+
+/// Calls `f(path, value)` for every value at `pattern` under `v`.
+fn visit<'v>(
+    v: &'v Value,
+    pattern: &[&str],
+    path: &mut String,
+    f: &mut dyn FnMut(&str, &'v Value) -> Result<()>,
+) -> Result<()> {
+    let Some((&seg, rest)) = pattern.split_first() else {
+        return f(path, v);
+    };
+    let len = path.len();
+    match seg {
+        "*" => {
+            for (i, e) in v.as_array().into_iter().flatten().enumerate() {
+                path.push_str(&format!("[{i}]"));
+                visit(e, rest, path, f)?;
+                path.truncate(len);
+            }
+        }
+        "#" => {
+            for (k, e) in v.as_object().into_iter().flatten() {
+                path.push_str(&format!(".{k}"));
+                visit(e, rest, path, f)?;
+                path.truncate(len);
+            }
+        }
+        key => {
+            if let Some(e) = v.get(key) {
+                if !path.is_empty() {
+                    path.push('.');
+                }
+                path.push_str(key);
+                visit(e, rest, path, f)?;
+                path.truncate(len);
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `v` is an index below `len` into an array of `noun`s.
+fn check_index(path: &str, v: &Value, len: usize, noun: &str) -> Result<()> {
+    let Some(i) = v.as_u64() else {
+        return Err(bad(format!(
+            "{path} must be an index (a whole number from 0), got {}",
+            show(v)
+        )));
+    };
+    if i > u64::from(u32::MAX) {
+        return Err(bad(format!(
+            "{path} is {i}, beyond the largest glTF index ({})",
+            u32::MAX
+        )));
+    }
+    if i >= len as u64 {
+        return Err(bad(match len {
+            0 => format!("{path} is {i}, but the file has no {noun}s"),
+            1 => format!("{path} is {i}, but there is only 1 {noun} (index 0)"),
+            _ => format!(
+                "{path} is {i}, but there are only {len} {noun}s (0 to {})",
+                len - 1
+            ),
+        }));
+    }
+    Ok(())
+}
+
+const PATHS: [&str; 4] = ["translation", "rotation", "scale", "weights"];
+const INTERPOLATIONS: [&str; 3] = ["LINEAR", "STEP", "CUBICSPLINE"];
+
+/// Checks every index and the enumerations the gltf crate unwraps unchecked.
+pub(super) fn check_json(root: &Value) -> Result<()> {
+    let Some(obj) = root.as_object() else {
+        return Err(bad(format!(
+            "the JSON is {}, a glTF file is an object",
+            show(root)
+        )));
+    };
+    let mut len = std::collections::HashMap::new();
+    for (name, noun) in ARRAYS {
+        match obj.get(name) {
+            None => {}
+            Some(Value::Array(a)) => {
+                len.insert(name, (a.len(), noun));
+            }
+            Some(other) => {
+                return Err(bad(format!("{name} must be an array, got {}", show(other))));
+            }
+        }
+    }
+    for (pattern, target) in REFS {
+        let segs: Vec<&str> = pattern.split('/').collect();
+        let (n, noun) = len.get(target).copied().unwrap_or((
+            0,
+            ARRAYS
+                .iter()
+                .find(|(a, _)| *a == target)
+                .map_or("item", |(_, n)| n),
+        ));
+        visit(root, &segs, &mut String::new(), &mut |path, v| {
+            check_index(path, v, n, noun)
+        })?;
+    }
+    // Channels index their own animation's samplers.
+    for (a, anim) in obj
+        .get("animations")
+        .and_then(Value::as_array)
+        .into_iter()
+        .flatten()
+        .enumerate()
+    {
+        let samplers = anim.get("samplers").and_then(Value::as_array);
+        for (s, sampler) in samplers.into_iter().flatten().enumerate() {
+            if let Some(v) = sampler.get("interpolation")
+                && !v.as_str().is_some_and(|s| INTERPOLATIONS.contains(&s))
+            {
+                return Err(bad(format!(
+                    "animations[{a}].samplers[{s}].interpolation is {}; glTF has LINEAR, STEP and CUBICSPLINE",
+                    show(v)
+                )));
+            }
+        }
+        let n = samplers.map_or(0, Vec::len);
+        let channels = anim.get("channels").and_then(Value::as_array);
+        for (c, ch) in channels.into_iter().flatten().enumerate() {
+            let at = format!("animations[{a}].channels[{c}]");
+            if let Some(v) = ch.get("sampler") {
+                check_index(&format!("{at}.sampler"), v, n, "animation sampler")?;
+            }
+            if let Some(v) = ch.get("target").and_then(|t| t.get("path"))
+                && !v.as_str().is_some_and(|s| PATHS.contains(&s))
+            {
+                return Err(bad(format!(
+                    "{at}.target.path is {}; futurist animates translation, rotation, scale and weights",
+                    show(v)
+                )));
+            }
+        }
+    }
+    Ok(())
+}
