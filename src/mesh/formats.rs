@@ -77,6 +77,20 @@ pub fn read_mesh(path: &Path) -> Result<TriMesh> {
             ));
         }
     };
+    if let Some(i) = positions
+        .iter()
+        .position(|p| p.iter().any(|c| !c.is_finite()))
+    {
+        let which = match format {
+            MeshFormat::Stl => format!("facet {} corner {}", i / 3 + 1, i % 3 + 1),
+            MeshFormat::Obj => format!("vertex {} (counting from 1, as OBJ faces do)", i + 1),
+            _ => format!("vertex {i} (counting from 0, as its triangles do)"),
+        };
+        let [x, y, z] = positions[i];
+        return Err(bad(format!(
+            "{which} has a coordinate that is not a finite number ({x}, {y}, {z})"
+        )));
+    }
     if let Some(t) = triangles
         .iter()
         .find(|t| t.iter().any(|&i| i as usize >= positions.len()))
@@ -264,28 +278,58 @@ struct PlyHeader {
 }
 
 fn ply_header(header: &str) -> std::result::Result<PlyHeader, String> {
-    let (mut nv, mut nf, mut binary) = (0usize, 0usize, false);
+    let (mut nv, mut nf, mut binary) = (0usize, 0usize, None);
     let mut vertex_props = 0usize;
-    let mut in_vertex = false;
+    // The element whose properties follow, and whether the face element is done.
+    let mut element = "";
+    let mut seen_face = false;
     for line in header.lines() {
         let w: Vec<&str> = line.split_whitespace().collect();
         match w.as_slice() {
-            ["format", f, ..] => binary = *f == "binary_little_endian",
+            ["format", "ascii", ..] => binary = Some(false),
+            ["format", "binary_little_endian", ..] => binary = Some(true),
+            ["format", f, ..] => {
+                return Err(format!(
+                    "PLY format {f} is not supported (futurist reads ascii and binary_little_endian)"
+                ));
+            }
             ["element", "vertex", n] => {
-                nv = n.parse().map_err(|_| "bad vertex count")?;
-                in_vertex = true;
+                nv = n
+                    .parse()
+                    .map_err(|_| format!("bad PLY vertex count {n:?}"))?;
+                element = "vertex";
             }
             ["element", "face", n] => {
-                nf = n.parse().map_err(|_| "bad face count")?;
-                in_vertex = false;
+                nf = n.parse().map_err(|_| format!("bad PLY face count {n:?}"))?;
+                element = "face";
+                seen_face = true;
             }
-            ["property", "float", ..] if in_vertex => vertex_props += 1,
-            ["property", t, ..] if in_vertex && *t != "float" => {
+            ["element", name, ..] if !seen_face => {
+                return Err(format!(
+                    "PLY element {name} before the faces is not supported (futurist reads vertex and face)"
+                ));
+            }
+            ["element", ..] => element = "ignored",
+            ["property", "float" | "float32", ..] if element == "vertex" => vertex_props += 1,
+            ["property", t, ..] if element == "vertex" => {
                 return Err(format!("PLY vertex property type {t} is not supported"));
+            }
+            [
+                "property",
+                "list",
+                "uchar" | "uint8",
+                "int" | "uint" | "int32" | "uint32",
+                "vertex_indices" | "vertex_index",
+            ] if element == "face" => {}
+            ["property", ..] if element == "face" => {
+                return Err(format!(
+                    "PLY face property {line:?} is not supported (futurist reads one list uchar int vertex_indices)"
+                ));
             }
             _ => {}
         }
     }
+    let binary = binary.ok_or("PLY header has no format line")?;
     if vertex_props < 3 {
         return Err("PLY vertices need float x, y, z".into());
     }
@@ -361,9 +405,14 @@ fn ply_ascii(text: &str, h: &PlyHeader) -> Parsed {
         };
         v.push([x, y, z]);
     }
-    for _ in 0..h.faces {
-        let idx: Vec<u32> = ply_numbers(lines.next(), 1, usize::MAX, "bad PLY face")?;
-        push_fan(&idx, &mut f);
+    for k in 0..h.faces {
+        let idx: Vec<u32> = ply_numbers(lines.next(), 0, usize::MAX, "bad PLY face")?;
+        if idx.first().is_none_or(|&n| n as usize != idx.len() - 1) {
+            return Err(format!(
+                "PLY face {k} does not hold the number of indices its count says"
+            ));
+        }
+        push_fan(&idx[1..], &mut f);
     }
     Ok((v, f))
 }
@@ -557,8 +606,12 @@ fn parse_3mf(bytes: &[u8]) -> Parsed {
         Some(u) => return Err(format!("unknown 3MF unit {u}")),
     };
     let (mut v, mut f) = (Vec::new(), Vec::new());
+    // The next '>' after each '<', found once for all the '<' before it (linear).
+    let mut end = 0;
     for (i, _) in text.match_indices('<') {
-        let end = i + text[i..].find('>').ok_or("unterminated XML tag")?;
+        if end <= i {
+            end = i + text[i..].find('>').ok_or("unterminated XML tag")?;
+        }
         let tag = &text[i..end];
         let num = |n: &str| attr(tag, n).ok_or_else(|| format!("{tag}: no {n}"));
         if tag.starts_with("<vertex ") {
