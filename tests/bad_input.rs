@@ -305,8 +305,8 @@ fn indices_and_enums_the_gltf_crate_would_follow_are_checked_first() {
         ),
         (
             "children-2^32".into(),
-            Box::new(|j| j["nodes"][0]["children"] = serde_json::json!([(1u64 << 32) + 0])),
-            "nodes[0].children[0] is 4294967296".into(),
+            Box::new(|j| j["nodes"][0]["children"] = serde_json::json!([(1u64 << 32) + 3])),
+            "nodes[0].children[0] is 4294967299".into(),
         ),
         (
             "mesh-negative".into(),

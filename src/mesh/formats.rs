@@ -578,6 +578,15 @@ fn three_mf_bytes(mesh: &TriMesh) -> Vec<u8> {
     ])
 }
 
+/// The start of an XML tag on one line, for a message.
+fn excerpt(tag: &str) -> String {
+    let one_line = tag.split_whitespace().collect::<Vec<_>>().join(" ");
+    match one_line.char_indices().nth(60) {
+        Some((at, _)) => format!("{}…", &one_line[..at]),
+        None => one_line,
+    }
+}
+
 /// Attribute `name="..."` of an XML start tag.
 fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
     let key = format!(" {name}=\"");
@@ -613,18 +622,20 @@ fn parse_3mf(bytes: &[u8]) -> Parsed {
             end = i + text[i..].find('>').ok_or("unterminated XML tag")?;
         }
         let tag = &text[i..end];
-        let num = |n: &str| attr(tag, n).ok_or_else(|| format!("{tag}: no {n}"));
+        let num = |n: &str| attr(tag, n).ok_or_else(|| format!("{}>: no {n}", excerpt(tag)));
         if tag.starts_with("<vertex ") {
             let c = |n: &str| -> std::result::Result<f32, String> {
                 num(n)?
                     .parse::<f32>()
                     .map(|x| x * scale)
-                    .map_err(|e| e.to_string())
+                    .map_err(|e| format!("3MF vertex {}: {n}: {e}", v.len()))
             };
             v.push([c("x")?, c("y")?, c("z")?]);
         } else if tag.starts_with("<triangle ") {
             let c = |n: &str| -> std::result::Result<u32, String> {
-                num(n)?.parse::<u32>().map_err(|e| e.to_string())
+                num(n)?
+                    .parse::<u32>()
+                    .map_err(|e| format!("3MF triangle {}: {n}: {e}", f.len()))
             };
             f.push([c("v1")?, c("v2")?, c("v3")?]);
         }
