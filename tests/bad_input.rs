@@ -336,6 +336,13 @@ fn indices_and_enums_the_gltf_crate_would_follow_are_checked_first() {
             "interpolation is \"SMOOTH\"".into(),
         ),
     ];
+    for (t, name) in [(5120, "I8"), (5122, "I16"), (5126, "F32")] {
+        cases.push((
+            format!("indices-{name}"),
+            Box::new(move |j| j["accessors"][1]["componentType"] = serde_json::json!(t)),
+            format!("accessor 1: indices must be unsigned integer scalars, not {name} Scalar"),
+        ));
+    }
     for path in ["position", "", "foo", "pointer"] {
         cases.push((
             format!("path-{path}"),

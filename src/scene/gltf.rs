@@ -471,10 +471,16 @@ impl Loader<'_> {
     }
 
     fn indices(&self, acc: &gltf::Accessor, vertices: usize) -> Result<Vec<u32>> {
-        if acc.data_type() == DataType::F32 || acc.dimensions() != Dimensions::Scalar {
+        if !matches!(
+            acc.data_type(),
+            DataType::U8 | DataType::U16 | DataType::U32
+        ) || acc.dimensions() != Dimensions::Scalar
+        {
             return Err(bad(format!(
-                "accessor {}: indices must be unsigned integer scalars",
-                acc.index()
+                "accessor {}: indices must be unsigned integer scalars, not {:?} {:?}",
+                acc.index(),
+                acc.data_type(),
+                acc.dimensions()
             )));
         }
         let view = acc.view().ok_or_else(|| {
@@ -503,9 +509,10 @@ impl Loader<'_> {
         for i in 0..count {
             let at = acc.offset() + i * stride;
             let b = &bytes[at..at + csize];
-            let v = match acc.data_type() {
-                DataType::U8 => u32::from(b[0]),
-                DataType::U16 => u32::from(u16::from_le_bytes([b[0], b[1]])),
+            // U8, U16 or U32 (checked above): the size says which.
+            let v = match b {
+                [x] => u32::from(*x),
+                [x, y] => u32::from(u16::from_le_bytes([*x, *y])),
                 _ => u32::from_le_bytes([b[0], b[1], b[2], b[3]]),
             };
             if v as usize >= vertices {
