@@ -14,23 +14,8 @@ use futurist::mesh::check::{check, vertex_shells};
 use futurist::mesh::field::Field;
 use futurist::mesh::solid::{CleanReport, CleanSettings, mesh_clean, mesh_field};
 use futurist::mesh::wellcomposed::critical_cells;
+use futurist::technique::exploded::Rng; // SplitMix64
 use futurist::vdb::LevelSet;
-
-/// SplitMix64.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    fn unit(&mut self) -> f32 {
-        (self.next() >> 40) as f32 / (1u64 << 24) as f32
-    }
-}
 
 fn floor0() -> CleanSettings {
     CleanSettings {
@@ -151,7 +136,7 @@ fn pattern(bits: u32, n: usize, rng: &mut Option<Rng>) -> Vec<f32> {
 fn all_256_configurations_of_one_cell() {
     for m in 0..256u32 {
         for seed in [None, Some(1), Some(2), Some(3)] {
-            let mut rng = seed.map(Rng);
+            let mut rng = seed.map(Rng::new);
             let vals = pattern(m, 8, &mut rng);
             let (_, r) = run_dense(&format!("cell {m:08b} {seed:?}"), [2, 2, 2], &vals, 1.0);
             assert_eq!(r.bodies, usize::from(m != 0), "cell {m:08b}");
@@ -163,7 +148,7 @@ fn all_256_configurations_of_one_cell() {
 fn all_4096_configurations_of_two_adjacent_cells() {
     for m in 0..4096u32 {
         for seed in [None, Some(u64::from(m) + 7)] {
-            let mut rng = seed.map(Rng);
+            let mut rng = seed.map(Rng::new);
             let vals = pattern(m, 12, &mut rng);
             for dims in [[2, 2, 3], [3, 2, 2]] {
                 run_dense(
@@ -179,13 +164,13 @@ fn all_4096_configurations_of_two_adjacent_cells() {
 
 #[test]
 fn seeded_random_fields() {
-    let mut rng = Rng(2024);
+    let mut rng = Rng::new(2024);
     for case in 0..3000 {
-        let n = 6 + (rng.next() % 5) as usize;
+        let n = 6 + (rng.next_u64() % 5) as usize;
         let dims = [
             n,
-            6 + (rng.next() % 5) as usize,
-            6 + (rng.next() % 5) as usize,
+            6 + (rng.next_u64() % 5) as usize,
+            6 + (rng.next_u64() % 5) as usize,
         ];
         let len = dims[0] * dims[1] * dims[2];
         let kind = case % 3;
@@ -197,7 +182,7 @@ fn seeded_random_fields() {
             }
             // Unions of random balls (some tiny, some touching).
             1 => {
-                let balls: Vec<([f32; 3], f32)> = (0..1 + rng.next() % 5)
+                let balls: Vec<([f32; 3], f32)> = (0..1 + rng.next_u64() % 5)
                     .map(|_| {
                         (
                             [0, 1, 2].map(|k| rng.unit() * dims[k] as f32),
@@ -228,7 +213,7 @@ fn seeded_random_fields() {
             }
             // Checkerboards of period 1 or 2, with a random hole pattern.
             _ => {
-                let period = 1 + (rng.next() % 2) as usize;
+                let period = 1 + (rng.next_u64() % 2) as usize;
                 (0..len)
                     .map(|i| {
                         let p = [
@@ -254,11 +239,11 @@ fn seeded_random_fields() {
 
 #[test]
 fn nan_infinities_and_signed_zeros_are_meshed_too() {
-    let mut rng = Rng(31);
+    let mut rng = Rng::new(31);
     for case in 0..200 {
         let dims = [8, 9, 7];
         let vals: Vec<f32> = (0..8 * 9 * 7)
-            .map(|_| match rng.next() % 20 {
+            .map(|_| match rng.next_u64() % 20 {
                 0 => f32::NAN,
                 1 => f32::INFINITY,
                 2 => f32::NEG_INFINITY,
@@ -276,7 +261,7 @@ fn nan_infinities_and_signed_zeros_are_meshed_too() {
 #[test]
 fn far_from_the_origin_vertices_stay_distinct_in_f32() {
     use futurist::mesh::field::MAX_COORD;
-    let mut rng = Rng(99);
+    let mut rng = Rng::new(99);
     let dims = [12, 12, 12];
     let vals: Vec<f32> = (0..12 * 12 * 12).map(|_| rng.unit() - 0.4).collect();
     for origin in [
@@ -299,7 +284,7 @@ fn far_from_the_origin_vertices_stay_distinct_in_f32() {
 
 #[test]
 fn same_field_same_bytes() {
-    let mut rng = Rng(5);
+    let mut rng = Rng::new(5);
     let dims = [30, 20, 25];
     let vals: Vec<f32> = (0..dims.iter().product::<usize>())
         .map(|_| rng.unit() - 0.45)
