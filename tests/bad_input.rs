@@ -336,6 +336,29 @@ fn indices_and_enums_the_gltf_crate_would_follow_are_checked_first() {
             "interpolation is \"SMOOTH\"".into(),
         ),
     ];
+    cases.push((
+        "zeros-1e9".into(),
+        Box::new(|j| {
+            let a = j["meshes"][0]["primitives"][0]["attributes"]["POSITION"]
+                .as_u64()
+                .unwrap() as usize;
+            let i = j["meshes"][0]["primitives"][0]["indices"].as_u64().unwrap() as usize;
+            let indices = serde_json::json!({
+                "bufferView": j["accessors"][i]["bufferView"],
+                "componentType": j["accessors"][i]["componentType"],
+            });
+            let acc = j["accessors"][a].as_object_mut().unwrap();
+            let view = acc.remove("bufferView").unwrap();
+            acc.remove("byteOffset");
+            acc.insert("count".into(), serde_json::json!(1_000_000_000u64));
+            // A billion zeros, one of them replaced: valid glTF, 12 GB.
+            acc.insert(
+                "sparse".into(),
+                serde_json::json!({"count": 1, "indices": indices, "values": {"bufferView": view}}),
+            );
+        }),
+        "has no bufferView and declares 1000000000 elements".into(),
+    ));
     for (t, name) in [(5120, "I8"), (5122, "I16"), (5126, "F32")] {
         cases.push((
             format!("indices-{name}"),

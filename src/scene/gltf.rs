@@ -27,6 +27,10 @@ const UNSUPPORTED: [&str; 3] = [
     "KHR_mesh_quantization",
 ];
 
+/// The most elements of an accessor without a bufferView (zeros that no
+/// byte of the file backs) futurist fills: 2^24, a 16-million-vertex mesh.
+pub const MAX_ZERO_ELEMENTS: usize = 1 << 24;
+
 fn bad(msg: impl Into<String>) -> Error {
     Error::Gltf(msg.into())
 }
@@ -387,7 +391,8 @@ impl Loader<'_> {
         Ok((out, width))
     }
 
-    /// The accessor's own (non-sparse) values: read from its view, or zeros without one.
+    /// The accessor's own (non-sparse) values: read from its view, or zeros
+    /// without one (at most [`MAX_ZERO_ELEMENTS`]).
     fn dense(&self, what: &str, acc: &gltf::Accessor, width: usize) -> Result<Vec<f32>> {
         let count = acc.count();
         let mut out = Vec::new();
@@ -404,7 +409,16 @@ impl Loader<'_> {
                 },
                 &mut out,
             )?,
-            None => out.resize(count * width, 0.0),
+            None => {
+                // Nothing in the file backs these zeros: bound them before
+                // allocating.
+                if count > MAX_ZERO_ELEMENTS {
+                    return Err(bad(format!(
+                        "{what} has no bufferView and declares {count} elements (all zeros until sparse values replace some); futurist fills at most {MAX_ZERO_ELEMENTS} per accessor"
+                    )));
+                }
+                out.resize(count * width, 0.0)
+            }
         }
         if out.len() != count * width {
             return Err(bad(format!(
