@@ -593,3 +593,30 @@ fn mesh_readers_refuse_unknown_ply_formats_and_non_finite_vertices() {
         );
     }
 }
+
+/// What glTF allows is not refused: `extras` may hold any JSON value
+/// (arrays, numbers, strings), on the root and on any object.
+#[test]
+fn extras_of_any_json_type_are_accepted() {
+    let good = ball_glb();
+    let odd = edit_json(&good, |j| {
+        j["extras"] = serde_json::json!([1, 2]);
+        j["nodes"][0]["extras"] = serde_json::json!(3);
+        j["meshes"][0]["extras"] = serde_json::json!("a note");
+        j["accessors"][0]["extras"] = serde_json::json!([{"k": null}]);
+        j["asset"]["extras"] = serde_json::json!(true);
+    });
+    let scene = futurist::scene::load_slice(&odd, None).unwrap();
+    let plain = futurist::scene::load_slice(&good, None).unwrap();
+    assert_eq!(scene.parts.len(), plain.parts.len());
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("extras.glb");
+    std::fs::write(&p, &odd).unwrap();
+    let o = futurist(&["inspect", p.to_str().unwrap()]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
