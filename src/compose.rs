@@ -183,21 +183,19 @@ pub fn union_all(solids: &[Solid], s: &Settings, progress: &Progress) -> Result<
             let mut rounded: std::collections::BTreeMap<u32, Solid> = Default::default();
             for x in solids {
                 if x.closed && x.rounding > 0.0 {
-                    append(rounded.entry(x.rounding.to_bits()).or_default(), x);
+                    let group = rounded.entry(x.rounding.to_bits()).or_insert(Solid {
+                        closed: true,
+                        rounding: x.rounding,
+                        ..Solid::default()
+                    });
+                    append(group, x);
                     continue;
                 }
                 let solid = x.closed && !x.is_sheet(s.voxel);
                 append(if solid { &mut closed } else { &mut open }, x);
             }
-            for (bits, r) in &rounded {
-                add(crate::raster::solids::level_set(
-                    &r.points,
-                    &r.triangles,
-                    s.voxel,
-                    s.half_width,
-                    f64::from(f32::from_bits(*bits)),
-                    progress,
-                )?)?;
+            for r in rounded.values() {
+                add(rounded_level_set(r, s, progress)?)?;
             }
             if !closed.triangles.is_empty() {
                 add(if s.strategy == Strategy::Winding {
@@ -236,22 +234,9 @@ pub fn union_all(solids: &[Solid], s: &Settings, progress: &Progress) -> Result<
                 progress.checkpoint()?;
                 progress.part(k, copies.len());
                 add(if x.closed && x.rounding > 0.0 {
-                    crate::raster::solids::level_set(
-                        &x.points,
-                        &x.triangles,
-                        s.voxel,
-                        s.half_width,
-                        x.rounding.into(),
-                        progress,
-                    )?
+                    rounded_level_set(x, s, progress)?
                 } else if x.closed {
-                    LevelSet::from_mesh(
-                        &x.points,
-                        &x.triangles,
-                        s.voxel,
-                        s.half_width,
-                        &crate::progress::Progress::new(),
-                    )?
+                    LevelSet::from_mesh(&x.points, &x.triangles, s.voxel, s.half_width, progress)?
                 } else {
                     LevelSet::shell_from_mesh(
                         &x.points,
@@ -259,13 +244,26 @@ pub fn union_all(solids: &[Solid], s: &Settings, progress: &Progress) -> Result<
                         s.voxel,
                         s.half_width,
                         radius,
-                        &crate::progress::Progress::new(),
+                        progress,
                     )?
                 })?;
             }
         }
     }
     result.ok_or_else(|| Error::Invalid("nothing to sculpt".into()))
+}
+
+/// A closed solid (or several appended, sharing one rounding) dilated by
+/// its [`Solid::rounding`], by winding number.
+fn rounded_level_set(x: &Solid, s: &Settings, progress: &Progress) -> Result<LevelSet> {
+    crate::raster::solids::level_set(
+        &x.points,
+        &x.triangles,
+        s.voxel,
+        s.half_width,
+        x.rounding.into(),
+        progress,
+    )
 }
 
 /// Estimated narrow-band voxels for rasterising `solids`: surface area over
