@@ -57,6 +57,11 @@ pub struct Solid {
     /// so no wall of it, or of its union with others, is thinner than twice
     /// that. Rasterised by winding number whatever the strategy.
     pub rounding: f32,
+    /// A sweep's interval ([`crate::technique::sweep`]): a closed mesh that
+    /// may overlap itself but whose winding number is never negative.
+    /// Rasterised by winding number whatever the strategy, and never taken
+    /// for a sheet however thin.
+    pub swept: bool,
 }
 
 /// Settings of the compositor.
@@ -101,7 +106,10 @@ pub fn compose(plan: &Plan, s: &Settings, progress: &Progress) -> Result<LevelSe
 /// # Errors
 /// A gap too wide for the band.
 pub fn estimate(plan: &Plan, s: &Settings) -> Result<u64> {
-    let mut estimated = estimate_voxels(&plan.solids, s);
+    let mut estimated = match plan.band_area {
+        Some(area) => band_voxels(area, &plan.solids, s),
+        None => estimate_voxels(&plan.solids, s),
+    };
     if let Some(d) = &s.differentiate {
         let hw = cutter_half_width(d, s)?;
         estimated = (estimated as f64 * f64::from(hw / s.half_width) * 2.0) as u64;
@@ -182,7 +190,12 @@ pub fn union_all(solids: &[Solid], s: &Settings, progress: &Progress) -> Result<
             let mut open = Solid::default();
             let mut rounded: std::collections::BTreeMap<u32, Solid> = Default::default();
             for x in solids {
-                if x.closed && x.rounding > 0.0 {
+                let by_winding = x.closed && (x.rounding > 0.0 || x.swept);
+                if by_winding && x.rounding == 0.0 && s.strategy == Strategy::Winding {
+                    append(&mut closed, x);
+                    continue;
+                }
+                if by_winding {
                     let group = rounded.entry(x.rounding.to_bits()).or_insert(Solid {
                         closed: true,
                         rounding: x.rounding,
@@ -233,7 +246,7 @@ pub fn union_all(solids: &[Solid], s: &Settings, progress: &Progress) -> Result<
             for (k, x) in copies.iter().enumerate() {
                 progress.checkpoint()?;
                 progress.part(k, copies.len());
-                add(if x.closed && x.rounding > 0.0 {
+                add(if x.closed && (x.rounding > 0.0 || x.swept) {
                     rounded_level_set(x, s, progress)?
                 } else if x.closed {
                     LevelSet::from_mesh(&x.points, &x.triangles, s.voxel, s.half_width, progress)?
@@ -269,7 +282,7 @@ fn rounded_level_set(x: &Solid, s: &Settings, progress: &Progress) -> Result<Lev
 /// Estimated narrow-band voxels for rasterising `solids`: surface area over
 /// voxel area, times the band's thickness in voxels (both sides), plus 20%.
 pub fn estimate_voxels(solids: &[Solid], s: &Settings) -> u64 {
-    let area: f64 = solids
+    let area = solids
         .iter()
         .map(|x| {
             x.triangles
@@ -281,6 +294,38 @@ pub fn estimate_voxels(solids: &[Solid], s: &Settings) -> u64 {
                 .sum::<f64>()
         })
         .sum();
+    band_voxels(area, solids, s)
+}
+
+/// Band voxels for a surface of `area` mm² (see [`estimate_voxels`]), and
+/// never more than the voxels of the solids' box with the band around it
+/// (a band cannot hold more voxels than there are).
+fn band_voxels(area: f64, solids: &[Solid], s: &Settings) -> u64 {
+    by_area(area, solids, s).min(box_voxels(solids, s))
+}
+
+/// The voxels of the box around all solids, widened by the band, the
+/// shells' thickness and the largest rounding.
+fn box_voxels(solids: &[Solid], s: &Settings) -> u64 {
+    let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
+    for p in solids.iter().flat_map(|x| x.points.chunks_exact(3)) {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    if lo[0] > hi[0] {
+        return 0;
+    }
+    let rounding = solids.iter().map(|x| x.rounding).fold(0.0f32, f32::max);
+    let pad = f64::from(s.half_width) + f64::from(s.shell.max(rounding)) / s.voxel + 2.0;
+    (0..3)
+        .map(|k| (f64::from(hi[k] - lo[k]) / s.voxel + 2.0 * pad + 1.0).ceil())
+        .product::<f64>()
+        .min(u64::MAX as f64) as u64
+}
+
+fn by_area(area: f64, solids: &[Solid], s: &Settings) -> u64 {
     let band = 2.0 * f64::from(s.half_width)
         + if solids.iter().any(|x| !x.closed) {
             f64::from(s.shell) / s.voxel

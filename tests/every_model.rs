@@ -1,14 +1,14 @@
 //! Printable by construction: every bundled model with every technique at
 //! default settings is written, printable, free of dust, and its body and
 //! cavity counts equal an independent count of the written file's shells.
-//! The sweep runs at a coarser resolution to keep the suite short; a few
+//! The model × technique matrix runs at a coarser resolution to keep the suite short; a few
 //! jobs run at full default resolution.
 
 mod common;
 
 use common::*;
 use futurist::sculpt::{Detail, PartsMode, Settings, Technique, sculpt};
-use futurist::technique::{elastic, exploded, spatial, temporal};
+use futurist::technique::{elastic, exploded, spatial, sweep, temporal};
 
 const MODELS: [&str; 12] = [
     "AnimatedMorphCube/AnimatedMorphCube.glb",
@@ -25,8 +25,9 @@ const MODELS: [&str; 12] = [
     "SimpleSkin/SimpleSkin.gltf",
 ];
 
-/// The four techniques as the issue names them: temporal `--count 8`,
-/// spatial `--parts joints`, exploded `--copies 3`, elastic; all else default.
+/// The techniques as the issues name them: temporal `--count 8`, spatial
+/// `--parts joints`, exploded `--copies 3`, elastic, the sweep; all else
+/// default.
 fn techniques() -> Vec<(&'static str, Settings)> {
     let with = |technique| Settings {
         technique,
@@ -58,6 +59,7 @@ fn techniques() -> Vec<(&'static str, Settings)> {
             "elastic",
             with(Technique::Elastic(elastic::Settings::default())),
         ),
+        ("sweep", with(Technique::Sweep(sweep::Settings::default()))),
     ]
 }
 

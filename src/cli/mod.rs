@@ -19,7 +19,7 @@ use futurist::progress::Progress;
 use futurist::sculpt::{self, BridgeFrom, Detail, OpenParts, PartsMode, Settings, Technique};
 use futurist::technique::spatial::{self, Spacing};
 use futurist::technique::temporal::{self, Steps};
-use futurist::technique::{elastic, exploded};
+use futurist::technique::{elastic, exploded, sweep};
 
 #[derive(Parser)]
 #[command(
@@ -148,11 +148,14 @@ enum TechniqueArg {
     Exploded,
     /// The surface at one time stretched back along its own motion.
     Elastic,
+    /// Everything the solids occupy at any instant of the range: the continuous trace.
+    Sweep,
 }
 
 /// The library's defaults, which the flags show.
 const EXPLODED: exploded::Settings = exploded::Settings::DEFAULT;
 const ELASTIC: elastic::Settings = elastic::Settings::DEFAULT;
+const SWEEP: sweep::Settings = sweep::Settings::DEFAULT;
 
 #[derive(clap::Args)]
 struct SculptArgs {
@@ -225,6 +228,15 @@ struct SculptArgs {
     /// Elastic: power on the stretch curve max(0, -cos θ).
     #[arg(long, default_value_t = ELASTIC.falloff, value_name = "P")]
     falloff: f32,
+    /// Sweep: how far (voxels) the motion between two samples may stray from a straight line.
+    #[arg(long, default_value_t = SWEEP.tolerance, value_name = "VOXELS")]
+    sweep_tolerance: f32,
+    /// Sweep: the trace thins with age, the oldest solid offset inward by MM (never below --min-wall).
+    #[arg(long, default_value_t = SWEEP.taper, value_name = "MM")]
+    taper: f32,
+    /// Sweep: which end of the trace --taper thins.
+    #[arg(long, value_enum, default_value_t = SWEEP.taper_to, value_name = "END")]
+    taper_to: sweep::TaperTo,
     /// Fuse copies with a smooth (filleted) union of this radius in mm.
     #[arg(long, default_value_t = 0.0, value_name = "MM")]
     blend: f32,
@@ -290,7 +302,7 @@ struct SculptArgs {
     /// Refuse jobs that need more narrow-band voxels than this.
     #[arg(long, default_value_t = sculpt::DEFAULT_MAX_VOXELS)]
     max_voxels: u64,
-    /// Refuse more copies than this [default: 10000; exploded: 2000000 blocks].
+    /// Refuse more copies than this [default: 10000; exploded: 2000000 blocks; sweep: 10000 samples].
     #[arg(long)]
     max_copies: Option<usize>,
     /// What to do with parts that are not closed.
@@ -371,6 +383,12 @@ impl SculptArgs {
                     stretch: self.stretch,
                     falloff: self.falloff,
                     fit: None,
+                }),
+                TechniqueArg::Sweep => Technique::Sweep(sweep::Settings {
+                    tolerance: self.sweep_tolerance,
+                    max_samples: self.max_copies.unwrap_or(SWEEP.max_samples),
+                    taper: self.taper,
+                    taper_to: self.taper_to,
                 }),
                 TechniqueArg::Exploded => Technique::Exploded(exploded::Settings {
                     piece_size: self.piece_size,
@@ -686,6 +704,22 @@ fn write_sculpture_in(
                 eprintln!("futurist: warning: {w}");
             }
         });
+        if let Some(s) = rep.sweep.as_ref().filter(|_| !args.json) {
+            let fastest = if s.fastest_mm_per_s > 0.0 {
+                format!(
+                    "fastest point {:.0} mm/s ({}, at {:.2} s)",
+                    s.fastest_mm_per_s, s.fastest_part, s.fastest_at_s
+                )
+            } else {
+                "nothing moves between samples".into()
+            };
+            bar::above(|| {
+                println!(
+                    "swept {} intervals between {} samples (within {:.3} mm); {fastest}",
+                    s.intervals, s.samples, s.tolerance_mm
+                )
+            });
+        }
     }
     if let Some(why) = rep.mesh.failure() {
         bail!("the mesh failed the printability check ({why}); nothing written");

@@ -33,7 +33,7 @@ pub struct ThinSpan {
 
 /// Möller–Trumbore: the distance along `dir` (unit) from `o` to triangle
 /// `t`, and the triangle's unnormalised normal, if the ray hits it.
-fn ray_hit(o: DVec3, dir: DVec3, t: [DVec3; 3]) -> Option<(f64, DVec3)> {
+pub(crate) fn ray_hit(o: DVec3, dir: DVec3, t: [DVec3; 3]) -> Option<(f64, DVec3)> {
     let (e1, e2) = (t[1] - t[0], t[2] - t[0]);
     let pv = dir.cross(e2);
     let det = e1.dot(pv);

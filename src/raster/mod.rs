@@ -147,15 +147,15 @@ fn owns(d: DVec2) -> bool {
     d.y > 0.0 || (d.y == 0.0 && d.x < 0.0)
 }
 
-/// Where triangle `t` crosses the z columns: (column, z, winding change).
-pub(crate) fn column_crossings(grid: &Grid, v: [DVec3; 3], out: &mut Vec<(u32, f64, i8)>) {
+/// Where triangle `t` crosses the z columns: `out(column, z, winding change)`.
+pub(crate) fn column_crossings(grid: &Grid, v: [DVec3; 3], mut out: impl FnMut(usize, f64, i32)) {
     let p = v.map(|q| q.truncate());
     let area = (p[1] - p[0]).perp_dot(p[2] - p[0]);
     if area == 0.0 || !area.is_finite() {
         return; // seen edge-on from z: crosses no column's interior
     }
     let sgn = area.signum();
-    let dw: i8 = if area > 0.0 { -1 } else { 1 };
+    let dw: i32 = if area > 0.0 { -1 } else { 1 };
     let edges = [(1, 2), (2, 0), (0, 1)]; // opposite vertex 0, 1, 2
     let lo = p[0].min(p[1]).min(p[2]);
     let hi = p[0].max(p[1]).max(p[2]);
@@ -207,67 +207,46 @@ pub(crate) fn column_crossings(grid: &Grid, v: [DVec3; 3], out: &mut Vec<(u32, f
             }
             if covered {
                 let z = (lam[0] * v[0].z + lam[1] * v[1].z + lam[2] * v[2].z) / (area * sgn);
-                out.push(((i * grid.n[1] + j) as u32, z, dw));
+                out(i * grid.n[1] + j, z, dw);
             }
         }
     }
 }
 
 /// The field's signs: `-inf` at inside voxel centres, `+inf` elsewhere.
+///
+/// Each crossing adds its winding change at the first centre above it, in
+/// one integer per voxel (so memory follows the grid, not how many copies
+/// overlap; integer sums do not depend on the order of the work), and a
+/// running sum up each column gives the winding number.
 pub(crate) fn winding_inside(grid: &Grid, local: &[DVec3], tris: &[[u32; 3]]) -> Vec<f32> {
-    let crossings: Vec<(u32, f64, i8)> = tris
-        .par_chunks(4096)
-        .map(|chunk| {
-            let mut out = Vec::new();
-            for t in chunk {
-                column_crossings(grid, t.map(|i| local[i as usize]), &mut out);
-            }
-            out
-        })
-        .flatten_iter()
-        .collect();
-    // Crossings by column (a counting sort: the order within a column does
-    // not matter, only which crossings lie below each centre).
-    let columns = grid.n[0] * grid.n[1];
-    let mut start = vec![0usize; columns + 1];
-    for c in &crossings {
-        start[c.0 as usize + 1] += 1;
-    }
-    for c in 0..columns {
-        start[c + 1] += start[c];
-    }
-    let mut by_column = vec![(0.0f64, 0i8); crossings.len()];
-    let mut fill = start.clone();
-    for &(c, z, w) in &crossings {
-        by_column[fill[c as usize]] = (z, w);
-        fill[c as usize] += 1;
-    }
+    use std::sync::atomic::AtomicI32;
     let nz = grid.n[2];
-    let mut dist = vec![f32::INFINITY; grid.len()];
-    dist.par_chunks_mut(nz).enumerate().for_each_init(
-        Vec::new,
-        |steps: &mut Vec<i32>, (c, column)| {
-            let list = &by_column[start[c]..start[c + 1]];
-            if list.is_empty() {
-                return;
-            }
-            // The winding number at centre k counts the crossings below it
-            // (z < k): each one counts from centre floor(z) + 1 up.
-            steps.clear();
-            steps.resize(nz + 1, 0);
-            for &(z, w) in list {
+    let steps: Vec<AtomicI32> = (0..grid.len()).map(|_| AtomicI32::new(0)).collect();
+    tris.par_chunks(1024).for_each(|chunk| {
+        for t in chunk {
+            column_crossings(grid, t.map(|i| local[i as usize]), |c, z, w| {
+                // The winding number at centre k counts the crossings below
+                // it (z < k): this one counts from centre floor(z) + 1 up.
                 let from = (z.floor() + 1.0).clamp(0.0, nz as f64) as usize;
-                steps[from] += i32::from(w);
-            }
+                if from < nz {
+                    steps[c * nz + from].fetch_add(w, Ordering::Relaxed);
+                }
+            });
+        }
+    });
+    let mut dist = vec![f32::INFINITY; grid.len()];
+    dist.par_chunks_mut(nz)
+        .zip(steps.par_chunks(nz))
+        .for_each(|(column, steps)| {
             let mut w = 0;
-            for (d, step) in column.iter_mut().zip(steps.iter()) {
-                w += step;
+            for (d, step) in column.iter_mut().zip(steps) {
+                w += step.load(Ordering::Relaxed);
                 if w > 0 {
                     *d = f32::NEG_INFINITY;
                 }
             }
-        },
-    );
+        });
     dist
 }
 
@@ -341,9 +320,20 @@ pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3
     let g = &field.grid;
     let slabs = g.n[0].div_ceil(SLAB);
     let mut lists: Vec<Vec<u32>> = vec![Vec::new(); slabs];
+    // Triangles with no marked voxel near them (buried in the union) are
+    // not walked: a coarse map of the marked voxels answers for their box.
+    let bricks = only.voxels.map(|m| Bricks::of(g, m));
     for (ti, t) in tris.iter().enumerate() {
         if only.triangles.is_some_and(|m| !m[ti]) {
             continue;
+        }
+        if let Some(b) = &bricks {
+            let v = t.map(|i| local[i as usize]);
+            let lo = v[0].min(v[1]).min(v[2]) - DVec3::ONE;
+            let hi = v[0].max(v[1]).max(v[2]) + DVec3::ONE;
+            if !b.any_in(lo, hi) {
+                continue;
+            }
         }
         let xs = t.map(|i| local[i as usize].x);
         let lo = (xs[0].min(xs[1]).min(xs[2]) - 1.0).ceil().max(0.0) as usize;
@@ -364,17 +354,19 @@ pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3
             for &ti in list {
                 let v = tris[ti as usize].map(|i| local[i as usize]);
                 // The distance to the triangle's plane is a lower bound: a
-                // voxel already nearer to another triangle than that (by
-                // more than rounding) would not change.
+                // voxel already as near to another triangle as that (less
+                // rounding) would not change, since a slab's triangles come
+                // in increasing order and ties go to the lower (copies lying
+                // on one another cost one distance, not one each).
                 let unit = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero();
                 let offset = unit.dot(v[0]);
-                for_each_near_voxel(g, v, x_range, |idx, q| {
+                for_each_near_voxel(g, v, x_range, bricks.as_ref(), |idx, q| {
                     let o = idx - s * slab_len;
                     if only.voxels.is_some_and(|m| !m[idx]) || (only.inside && dist[o] >= 0.0) {
                         return;
                     }
                     let plane = (unit.dot(q) - offset).abs() * (1.0 - 1e-12);
-                    if plane as f32 > dist[o].abs() {
+                    if plane as f32 >= dist[o].abs() {
                         return;
                     }
                     let d = point_triangle_sq(q, v).sqrt() as f32;
@@ -384,13 +376,62 @@ pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3
         });
 }
 
+/// Which bricks of `BRICK`³ voxels hold a marked voxel.
+struct Bricks {
+    n: [usize; 3],
+    marked: Vec<bool>,
+}
+
+/// Edge of a [`Bricks`] cell (voxels).
+const BRICK: usize = 4;
+
+impl Bricks {
+    fn of(g: &Grid, mask: &[bool]) -> Self {
+        let n = g.n.map(|k| k.div_ceil(BRICK));
+        let marked: Vec<std::sync::atomic::AtomicBool> = (0..n[0] * n[1] * n[2])
+            .map(|_| AtomicBool::new(false))
+            .collect();
+        mask.par_iter().enumerate().for_each(|(i, m)| {
+            if *m {
+                let c = g.coords(i);
+                let b = ((c[0] / BRICK) * n[1] + c[1] / BRICK) * n[2] + c[2] / BRICK;
+                marked[b].store(true, Ordering::Relaxed);
+            }
+        });
+        Self {
+            n,
+            marked: marked.into_iter().map(AtomicBool::into_inner).collect(),
+        }
+    }
+
+    /// Whether a marked voxel may lie in the box `lo..hi` (grid units).
+    fn any_in(&self, lo: DVec3, hi: DVec3) -> bool {
+        let r = |k: usize| {
+            let a = (lo[k].ceil().max(0.0) as usize) / BRICK;
+            let b = ((hi[k].floor().max(0.0) as usize) / BRICK).min(self.n[k] - 1);
+            (a, b)
+        };
+        let (x, y, z) = (r(0), r(1), r(2));
+        (x.0..=x.1).any(|i| {
+            (y.0..=y.1)
+                .any(|j| (z.0..=z.1).any(|k| self.marked[(i * self.n[1] + j) * self.n[2] + k]))
+        })
+    }
+}
+
 /// Calls `f(index, centre)` for the voxel centres with x in `x_range` that
 /// lie within a voxel of triangle `v`'s plane and box (a superset of those
 /// within a voxel of the triangle).
+///
+/// With `bricks`, blocks of `BRICK` x `BRICK` columns (across the plane)
+/// whose bricks along the slab hold no marked voxel are passed over whole:
+/// a large triangle buried in the union costs its area in bricks, not in
+/// voxels.
 fn for_each_near_voxel(
     g: &Grid,
     v: [DVec3; 3],
     x_range: (usize, usize),
+    bricks: Option<&Bricks>,
     mut f: impl FnMut(usize, DVec3),
 ) {
     let lo = v[0].min(v[1]).min(v[2]) - DVec3::ONE;
@@ -424,22 +465,58 @@ fn for_each_near_voxel(
     } else {
         0.0
     };
+    // The slab's extent along m over columns cu, cw (inclusive ranges).
+    let span = |cu: (usize, usize), cw: (usize, usize)| -> Option<(usize, usize)> {
+        let (mut a, mut b) = (r0[m], r1[m]);
+        if n[m] != 0.0 {
+            let at = |x: usize, y: usize| (d0 - n[u] * x as f64 - n[w] * y as f64) / n[m];
+            let ts = [
+                at(cu.0, cw.0),
+                at(cu.0, cw.1),
+                at(cu.1, cw.0),
+                at(cu.1, cw.1),
+            ];
+            let lo = ts.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = ts.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            a = a.max((lo - half).ceil().max(0.0) as usize);
+            b = b.min((hi + half).floor().max(0.0) as usize);
+        }
+        (a <= b).then_some((a, b))
+    };
     let mut c = [0usize; 3];
-    for cu in r0[u]..=r1[u] {
-        for cw in r0[w]..=r1[w] {
-            let (mut a, mut b) = (r0[m], r1[m]);
-            if n[m] != 0.0 {
-                let t = (d0 - n[u] * cu as f64 - n[w] * cw as f64) / n[m];
-                a = a.max((t - half).ceil().max(0.0) as usize);
-                b = b.min((t + half).floor().max(0.0) as usize);
+    let mut walk = |us: (usize, usize), ws: (usize, usize)| {
+        for cu in us.0..=us.1 {
+            for cw in ws.0..=ws.1 {
+                let Some((a, b)) = span((cu, cu), (cw, cw)) else {
+                    continue;
+                };
+                for cm in a..=b {
+                    (c[u], c[w], c[m]) = (cu, cw, cm);
+                    let q = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
+                    f(g.index(c[0], c[1], c[2]), q);
+                }
             }
-            if a > b {
+        }
+    };
+    let Some(bricks) = bricks else {
+        walk((r0[u], r1[u]), (r0[w], r1[w]));
+        return;
+    };
+    let blocks = |k: usize| {
+        (r0[k] / BRICK..=r1[k] / BRICK)
+            .map(move |b| ((b * BRICK).max(r0[k]), (b * BRICK + BRICK - 1).min(r1[k])))
+    };
+    for us in blocks(u) {
+        for ws in blocks(w) {
+            let Some((a, b)) = span(us, ws) else {
                 continue;
-            }
-            for cm in a..=b {
-                (c[u], c[w], c[m]) = (cu, cw, cm);
-                let q = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
-                f(g.index(c[0], c[1], c[2]), q);
+            };
+            let (mut lo, mut hi) = (DVec3::ZERO, DVec3::ZERO);
+            (lo[u], hi[u]) = (us.0 as f64, us.1 as f64);
+            (lo[w], hi[w]) = (ws.0 as f64, ws.1 as f64);
+            (lo[m], hi[m]) = (a as f64, b as f64);
+            if bricks.any_in(lo, hi) {
+                walk(us, ws);
             }
         }
     }

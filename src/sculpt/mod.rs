@@ -21,6 +21,7 @@ pub use crate::progress::Timings;
 pub use crate::technique::elastic::ElasticReport;
 pub use crate::technique::exploded::ExplodedReport;
 pub use crate::technique::pose::BridgeFrom;
+pub use crate::technique::sweep::SweepReport;
 pub use crate::technique::{StampReport, Technique};
 pub use report::{PartReport, Report};
 pub use settings::{
@@ -81,6 +82,8 @@ pub fn sculpt(scene: &Scene, s: &Settings, progress: &Progress) -> Result<Sculpt
         size: s.size,
         voxel,
         shell_part: &shell_part,
+        shell: s.shell,
+        min_wall: s.print.min_wall,
         dust_floor: crate::finish::dust_floor(s.print.min_wall, voxel),
         rounding: crate::finish::rounding(s.print.min_wall, s.thicken, voxel),
     };

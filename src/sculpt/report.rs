@@ -10,6 +10,7 @@ use crate::scene::{Repair, Scene};
 use crate::technique::elastic::ElasticReport;
 use crate::technique::exploded::ExplodedReport;
 use crate::technique::spatial::PathReport;
+use crate::technique::sweep::SweepReport;
 use crate::technique::{Input, Plan, StampReport, TimeRange};
 
 use super::Settings;
@@ -62,6 +63,8 @@ pub struct Report {
     pub paths: Vec<PathReport>,
     /// Exploded snapshots: pieces, stamps and seed.
     pub exploded: Option<ExplodedReport>,
+    /// The sweep: samples, intervals, the fastest point.
+    pub sweep: Option<SweepReport>,
     /// Motion elasticity: lag and advection.
     pub elastic: Option<ElasticReport>,
     /// Bridging, if asked for.
@@ -129,6 +132,7 @@ pub fn assemble(facts: Facts, plan: Plan, finished: &Finished) -> Report {
         paths: plan.paths,
         elastic: facts.elastic,
         exploded: plan.exploded,
+        sweep: plan.sweep,
         bridge: finished.bridge.clone(),
         base: finished.base.clone(),
         thickening: finished.thickening,

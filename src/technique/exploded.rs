@@ -508,6 +508,7 @@ pub fn block(pts: &[Vec3], tris: &[[u32; 3]], thickness: f32, scale: f32, roundi
         triangles,
         closed: true,
         rounding,
+        swept: false,
     }
 }
 

@@ -12,6 +12,7 @@ pub mod elastic;
 pub mod exploded;
 pub mod pose;
 pub mod spatial;
+pub mod sweep;
 pub mod temporal;
 
 use crate::compose::Solid;
@@ -49,6 +50,8 @@ pub enum Technique {
     Elastic(elastic::Settings),
     /// Surface pieces as blocks, each at its own seeded random times.
     Exploded(exploded::Settings),
+    /// Everything the solids occupy at any instant of the range.
+    Sweep(sweep::Settings),
 }
 
 impl Default for Technique {
@@ -65,6 +68,7 @@ impl Technique {
             Technique::Spatial(_) => "spatial",
             Technique::Elastic(_) => "elastic",
             Technique::Exploded(_) => "exploded",
+            Technique::Sweep(_) => "sweep",
         }
     }
 
@@ -78,6 +82,7 @@ impl Technique {
             Technique::Spatial(t) => t.validate(),
             Technique::Elastic(t) => t.validate(),
             Technique::Exploded(t) => t.validate(),
+            Technique::Sweep(t) => t.validate(),
         }
     }
 
@@ -92,6 +97,7 @@ impl Technique {
             Technique::Spatial(t) => spatial::plan(t, input),
             Technique::Elastic(t) => elastic::plan(t, input),
             Technique::Exploded(t) => exploded::plan(t, input),
+            Technique::Sweep(t) => sweep::plan(t, input),
         }
     }
 
@@ -121,6 +127,10 @@ pub struct Input<'a> {
     pub voxel: f64,
     /// For every part: rasterise it as a shell (it is open).
     pub shell_part: &'a [bool],
+    /// Wall thickness (mm) of the shells open parts become.
+    pub shell: f32,
+    /// The thinnest printable wall (mm; 0: no limit).
+    pub min_wall: f32,
     /// The least volume (mm³) a piece may have: smaller ones are dust,
     /// removed before meshing (exploded pieces grow until they pass it).
     pub dust_floor: f64,
@@ -145,9 +155,10 @@ pub struct StampReport {
 
 /// What a technique hands the compositor: solids and how to group them.
 pub struct Plan {
-    /// One posed solid per stamp, print frame (mm).
+    /// One posed solid per stamp, print frame (mm), then any solids that
+    /// are no stamp (a sweep's intervals).
     pub solids: Vec<Solid>,
-    /// The stamp of each solid.
+    /// The stamp of each of the first `stamps.len()` solids.
     pub stamps: Vec<Stamp>,
     /// Stamps as reported (empty where there are too many to list).
     pub stamp_reports: Vec<StampReport>,
@@ -166,6 +177,12 @@ pub struct Plan {
     pub paths: Vec<spatial::PathReport>,
     /// Exploded snapshots: pieces and blocks.
     pub exploded: Option<exploded::ExplodedReport>,
+    /// The sweep: samples, intervals and speed.
+    pub sweep: Option<sweep::SweepReport>,
+    /// The area (mm²) the level set's band can follow, where it is much
+    /// less than the solids' (a sweep's solids are mostly buried); `None`:
+    /// the solids' area.
+    pub band_area: Option<f64>,
     /// Seconds spent choosing times (apart from posing).
     pub stepping: f64,
     /// Warnings (clamped settings and the like).
@@ -186,6 +203,8 @@ impl Plan {
             advection: None,
             paths: Vec::new(),
             exploded: None,
+            sweep: None,
+            band_area: None,
             stepping: 0.0,
             warnings: Vec::new(),
         }

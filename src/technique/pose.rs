@@ -86,6 +86,7 @@ pub fn solids_from_posed(
                 triangles,
                 closed: !shell,
                 rounding: 0.0,
+                swept: false,
             }
         })
         .collect();
