@@ -269,22 +269,37 @@ impl Image {
     /// # Errors
     /// Encoder failure.
     pub fn png_bytes(&self) -> Result<Vec<u8>> {
-        let mut out = Vec::new();
-        {
-            let mut enc = png::Encoder::new(&mut out, self.size, self.size);
-            enc.set_color(png::ColorType::Rgb);
-            enc.set_depth(png::BitDepth::Eight);
-            let mut w = enc
-                .write_header()
-                .map_err(|e| Error::Invalid(format!("PNG: {e}")))?;
-            w.write_image_data(&self.rgb)
-                .map_err(|e| Error::Invalid(format!("PNG: {e}")))?;
-        }
-        Ok(out)
+        encode_png(self.size, self.size, &self.rgb)
     }
 
     /// Fraction of pixels covered by the object.
     pub fn coverage(&self) -> f64 {
         self.covered as f64 / (f64::from(self.size) * f64::from(self.size))
     }
+}
+
+/// PNG bytes of a `width` x `height` RGB picture (rows from the top), as
+/// [`Image::png_bytes`] writes them: deterministic, 8-bit RGB.
+///
+/// # Errors
+/// `rgb` is not `width * height * 3` bytes, or the encoder fails.
+pub fn encode_png(width: u32, height: u32, rgb: &[u8]) -> Result<Vec<u8>> {
+    if rgb.len() as u64 != u64::from(width) * u64::from(height) * 3 {
+        return Err(Error::Invalid(format!(
+            "PNG: {} bytes for a {width} x {height} RGB picture",
+            rgb.len()
+        )));
+    }
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, width, height);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut w = enc
+            .write_header()
+            .map_err(|e| Error::Invalid(format!("PNG: {e}")))?;
+        w.write_image_data(rgb)
+            .map_err(|e| Error::Invalid(format!("PNG: {e}")))?;
+    }
+    Ok(out)
 }

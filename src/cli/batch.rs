@@ -158,7 +158,8 @@ fn combine(
     Job { index, name, table }
 }
 
-fn sha256_file(path: &Path) -> Result<String> {
+/// Hex SHA-256 of a file.
+pub(crate) fn sha256_file(path: &Path) -> Result<String> {
     let bytes = std::fs::read(path).with_context(|| format!("reading {}", path.display()))?;
     Ok(Sha256::digest(&bytes)
         .iter()
@@ -167,7 +168,7 @@ fn sha256_file(path: &Path) -> Result<String> {
 }
 
 /// A path from a job file: relative ones are taken from the file's folder.
-fn resolve(dir: &Path, s: &str) -> PathBuf {
+pub(crate) fn resolve(dir: &Path, s: &str) -> PathBuf {
     if Path::new(s).is_relative() {
         dir.join(s)
     } else {
@@ -176,7 +177,7 @@ fn resolve(dir: &Path, s: &str) -> PathBuf {
 }
 
 /// The paths a job's table names as outputs.
-fn outputs_of(table: &toml::Table, dir: &Path) -> Vec<PathBuf> {
+pub(crate) fn outputs_of(table: &toml::Table, dir: &Path) -> Vec<PathBuf> {
     let resolve = |s: &str| resolve(dir, s);
     match table.get("output") {
         Some(toml::Value::String(s)) => vec![resolve(s)],
@@ -185,15 +186,84 @@ fn outputs_of(table: &toml::Table, dir: &Path) -> Vec<PathBuf> {
     }
 }
 
-fn manifest_path(first_output: &Path) -> PathBuf {
+/// The preview pictures a job's table names: `preview`, or with
+/// `turntable = N` its N numbered views (`stem_01.png`, …), as `sculpt`
+/// writes them.
+pub(crate) fn previews_of(table: &toml::Table, dir: &Path) -> Vec<PathBuf> {
+    let Some(p) = table.get("preview").and_then(|v| v.as_str()) else {
+        return Vec::new();
+    };
+    let p = resolve(dir, p);
+    match table.get("turntable").and_then(toml::Value::as_integer) {
+        Some(n) if n > 0 => {
+            let stem = p
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            (1..=n.min(1000))
+                .map(|k| p.with_file_name(format!("{stem}_{k:02}.png")))
+                .collect()
+        }
+        _ => vec![p],
+    }
+}
+
+/// The folders a job's outputs, preview and report go into.
+fn folders_of(table: &toml::Table, dir: &Path) -> Vec<PathBuf> {
+    let mut files = outputs_of(table, dir);
+    files.extend(previews_of(table, dir));
+    for key in ["report", "save_recipe"] {
+        if let Some(s) = table.get(key).and_then(|v| v.as_str()) {
+            files.push(resolve(dir, s));
+        }
+    }
+    let mut dirs: Vec<PathBuf> = files
+        .iter()
+        .filter_map(|f| f.parent())
+        .filter(|d| !d.as_os_str().is_empty())
+        .map(Path::to_path_buf)
+        .collect();
+    dirs.sort();
+    dirs.dedup();
+    dirs
+}
+
+/// `OUTPUT.manifest.json` beside a job's first output.
+pub(crate) fn manifest_path(first_output: &Path) -> PathBuf {
+    sidecar(first_output, "manifest.json")
+}
+
+/// `OUTPUT.failed.json` beside a job's first output: why its last run failed
+/// (removed when it next succeeds).
+pub(crate) fn failure_path(first_output: &Path) -> PathBuf {
+    sidecar(first_output, "failed.json")
+}
+
+fn sidecar(first_output: &Path, suffix: &str) -> PathBuf {
     let name = first_output
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    first_output.with_file_name(format!("{name}.manifest.json"))
+    first_output.with_file_name(format!("{name}.{suffix}"))
 }
 
-fn manifest(job: &Job, dir: &Path) -> Result<serde_json::Value> {
+/// Input SHA-256s, computed once per file however many jobs read it.
+#[derive(Default)]
+pub(crate) struct InputHashes(std::collections::HashMap<PathBuf, Result<String, String>>);
+
+impl InputHashes {
+    fn get(&mut self, path: &Path) -> Result<String> {
+        self.0
+            .entry(path.to_path_buf())
+            .or_insert_with(|| sha256_file(path).map_err(|e| format!("{e:#}")))
+            .clone()
+            .map_err(anyhow::Error::msg)
+    }
+}
+
+/// What a manifest records about the job itself (compared by `--resume`
+/// and `--collect`; outputs and timings are added after the run).
+fn manifest(job: &Job, dir: &Path, inputs: &mut InputHashes) -> Result<serde_json::Value> {
     let input = match job.table.get("input") {
         Some(toml::Value::String(s)) => resolve(dir, s),
         _ => bail!("job '{}' has no input", job.name),
@@ -201,7 +271,7 @@ fn manifest(job: &Job, dir: &Path) -> Result<serde_json::Value> {
     Ok(serde_json::json!({
         "name": job.name,
         "input": input.display().to_string(),
-        "input_sha256": sha256_file(&input)?,
+        "input_sha256": inputs.get(&input)?,
         "recipe": serde_json::to_value(&job.table)?,
         "seed": job.table.get("seed").and_then(|v| v.as_integer()).unwrap_or(1),
         "futurist": env!("CARGO_PKG_VERSION"),
@@ -209,33 +279,88 @@ fn manifest(job: &Job, dir: &Path) -> Result<serde_json::Value> {
     }))
 }
 
-/// True when the job's manifest matches what it would be now and every
-/// output is there with the recorded hash.
-fn up_to_date(job: &Job, dir: &Path) -> bool {
+/// A job's state on disk, as `--resume` and `--collect` judge it.
+pub(crate) enum State {
+    /// Manifest matches the job and every output and preview has its recorded hash.
+    Done(serde_json::Value),
+    /// A manifest exists but no longer matches: why, and the manifest.
+    Stale(String, serde_json::Value),
+    /// The last run failed: the error.
+    Failed(String),
+    /// Never run (no manifest, no failure record).
+    Missing,
+}
+
+/// The state of `job`: compares its manifest (input hash, recipe, versions,
+/// the outputs' and previews' hashes) with what it would be now.
+pub(crate) fn state(job: &Job, dir: &Path, inputs: &mut InputHashes) -> State {
     let outs = outputs_of(&job.table, dir);
     let Some(first) = outs.first() else {
-        return false;
+        return State::Failed("the job names no output".into());
     };
+    let now = manifest(job, dir, inputs);
+    if let Ok(text) = std::fs::read_to_string(failure_path(first))
+        && let Ok(rec) = serde_json::from_str::<serde_json::Value>(&text)
+    {
+        let error = rec["error"].as_str().unwrap_or("failed").to_string();
+        return match &now {
+            Ok(now) if now["recipe"] != rec["recipe"] => State::Stale(
+                format!("failed with other settings and not run since ({error})"),
+                rec,
+            ),
+            _ => State::Failed(error),
+        };
+    }
     let Ok(text) = std::fs::read_to_string(manifest_path(first)) else {
-        return false;
+        return State::Missing;
     };
     let Ok(old) = serde_json::from_str::<serde_json::Value>(&text) else {
-        return false;
+        return State::Stale("its manifest is not valid JSON".into(), serde_json::Value::Null);
     };
-    let Ok(now) = manifest(job, dir) else {
-        return false;
+    let now = match now {
+        Ok(now) => now,
+        Err(e) => return State::Stale(format!("{e:#}"), old),
     };
-    for k in ["input_sha256", "recipe", "futurist", "openvdb"] {
-        if old[k] != now[k] {
-            return false;
+    let why = [
+        ("input_sha256", "the input changed"),
+        ("recipe", "the recipe changed"),
+        ("futurist", "another futurist version made it"),
+        ("openvdb", "another OpenVDB version made it"),
+    ]
+    .into_iter()
+    .find(|(k, _)| old[k] != now[k]);
+    if let Some((_, why)) = why {
+        return State::Stale(why.into(), old);
+    }
+    let previews = previews_of(&job.table, dir);
+    for (key, files) in [("outputs", &outs), ("previews", &previews)] {
+        let recorded = old[key].as_array().map_or(&[][..], Vec::as_slice);
+        if key == "outputs" && recorded.len() != files.len() {
+            return State::Stale("its outputs changed".into(), old);
+        }
+        for (k, f) in files.iter().enumerate() {
+            let want = recorded.get(k).and_then(|o| o["sha256"].as_str());
+            match sha256_file(f) {
+                Err(_) => return State::Stale(format!("{} is missing", f.display()), old),
+                Ok(h) if Some(h.as_str()) != want => {
+                    return State::Stale(format!("{} was changed since", f.display()), old);
+                }
+                Ok(_) => {}
+            }
         }
     }
-    old["outputs"].as_array().is_some_and(|a| {
-        a.len() == outs.len()
-            && a.iter().all(|o| {
-                let p = PathBuf::from(o["path"].as_str().unwrap_or(""));
-                sha256_file(&p).ok().as_deref() == o["sha256"].as_str()
-            })
+    State::Done(old)
+}
+
+/// The mesh facts a manifest and the index carry.
+pub(crate) fn mesh_facts(m: &futurist::mesh::check::MeshReport) -> serde_json::Value {
+    let size: Vec<f32> = (0..3).map(|k| m.bbox_max[k] - m.bbox_min[k]).collect();
+    serde_json::json!({
+        "triangles": m.triangles,
+        "bodies": m.bodies,
+        "cavities": m.cavities,
+        "volume_mm3": m.volume,
+        "size_mm": size,
     })
 }
 
@@ -246,6 +371,66 @@ fn run_job(
     dir: &Path,
     progress: &futurist::progress::Progress,
 ) -> Result<()> {
+    let t = std::time::Instant::now();
+    let outs = outputs_of(&job.table, dir);
+    let first = outs.first().context("the job names no output")?;
+    // The folders the job's templates name are made here (a lone `sculpt`
+    // refuses a missing folder instead).
+    for d in folders_of(&job.table, dir) {
+        std::fs::create_dir_all(&d)
+            .with_context(|| format!("creating output folder {}", d.display()))?;
+    }
+    let mut inputs = InputHashes::default();
+    let result = sculpt_job(job, file, text, dir, progress).and_then(|reports| {
+        let mut m = manifest(job, dir, &mut inputs)?;
+        let hashed = |files: &[PathBuf]| -> Result<serde_json::Value> {
+            files
+                .iter()
+                .map(|o| {
+                    Ok(serde_json::json!({"path": o.display().to_string(), "sha256": sha256_file(o)?}))
+                })
+                .collect::<Result<_>>()
+        };
+        m["outputs"] = hashed(&outs)?;
+        m["previews"] = hashed(&previews_of(&job.table, dir))?;
+        m["mesh"] = reports.first().map_or(serde_json::Value::Null, mesh_facts);
+        m["seconds"] = serde_json::json!((t.elapsed().as_secs_f64() * 100.0).round() / 100.0);
+        futurist::mesh::export::write_atomic(
+            &manifest_path(first),
+            serde_json::to_string_pretty(&m)?.as_bytes(),
+        )?;
+        Ok(())
+    });
+    match &result {
+        Ok(()) => {
+            let _ = std::fs::remove_file(failure_path(first));
+        }
+        Err(e) if !matches!(e.downcast_ref(), Some(futurist::Error::Cancelled)) => {
+            // Best effort: a folder that cannot be written to loses the
+            // record, and `--collect` then calls the job missing.
+            let rec = serde_json::json!({
+                "name": job.name,
+                "recipe": serde_json::to_value(&job.table).unwrap_or_default(),
+                "error": format!("{e:#}").replace('\n', " "),
+                "futurist": env!("CARGO_PKG_VERSION"),
+            });
+            if let Ok(bytes) = serde_json::to_vec_pretty(&rec) {
+                let _ = futurist::mesh::export::write_atomic(&failure_path(first), &bytes);
+            }
+        }
+        Err(_) => {}
+    }
+    result
+}
+
+/// Parses a job's table as `sculpt`'s flags and runs it: each mesh's check.
+fn sculpt_job(
+    job: &Job,
+    file: &Path,
+    text: &str,
+    dir: &Path,
+    progress: &futurist::progress::Progress,
+) -> Result<Vec<futurist::mesh::check::MeshReport>> {
     let mut argv = vec![
         "futurist".to_string(),
         "sculpt".to_string(),
@@ -266,35 +451,10 @@ fn run_job(
     let super::Command::Sculpt(args) = &cli.command else {
         bail!("not a sculpt job")
     };
-    super::sculpt_cmd(args, true, Some(progress))?;
-    let outs = outputs_of(&job.table, dir);
-    let mut m = manifest(job, dir)?;
-    m["outputs"] = serde_json::Value::Array(
-        outs.iter()
-            .map(|o| {
-                Ok(serde_json::json!({"path": o.display().to_string(), "sha256": sha256_file(o)?}))
-            })
-            .collect::<Result<_>>()?,
-    );
-    let first = outs.first().context("job has no output")?;
-    futurist::mesh::export::write_atomic(
-        &manifest_path(first),
-        serde_json::to_string_pretty(&m)?.as_bytes(),
-    )?;
-    Ok(())
-}
-
-/// Parses `I/N` (1-based).
-fn parse_shard(s: &str) -> Result<(usize, usize)> {
-    let (i, n) = s.split_once('/').context("--shard takes I/N, e.g. 2/8")?;
-    let (i, n): (usize, usize) = (
-        i.trim().parse().context("--shard I/N: I is not a number")?,
-        n.trim().parse().context("--shard I/N: N is not a number")?,
-    );
-    if n == 0 || i == 0 || i > n {
-        bail!("--shard {s}: need 1 <= I <= N");
+    if args.sequence {
+        bail!("a batch job cannot be an elastic --sequence (one manifest per output); run it with sculpt");
     }
-    Ok((i, n))
+    super::sculpt_meshes(args, true, Some(progress))
 }
 
 /// A job's result: (index, name, status, detail).
@@ -316,6 +476,7 @@ struct Queue<'a> {
     /// Jobs running now, for the bar: (name, progress).
     running: Mutex<Vec<(String, Arc<Progress>)>>,
     results: Mutex<Vec<Outcome>>,
+    inputs: Mutex<InputHashes>,
 }
 
 impl Queue<'_> {
@@ -378,7 +539,10 @@ impl Queue<'_> {
     /// Runs one job, or skips it when resuming and it is up to date: (status, detail).
     fn attempt(&self, job: &Job, progress: &Progress) -> (&'static str, String) {
         let t = std::time::Instant::now();
-        if self.resume && up_to_date(job, self.dir) {
+        if self.resume
+            && let Ok(mut inputs) = self.inputs.lock()
+            && matches!(state(job, self.dir, &mut inputs), State::Done(_))
+        {
             return ("skipped", "up to date".to_string());
         }
         match run_job(job, self.file, self.text, self.dir, progress) {
@@ -391,38 +555,77 @@ impl Queue<'_> {
     }
 }
 
-/// Runs a batch; returns the exit code.
-pub fn run(
-    file: &Path,
-    jobs_at_once: usize,
-    resume: bool,
-    shard: Option<&str>,
-    json: bool,
-    quiet: bool,
-) -> Result<i32> {
+/// What `futurist batch` was asked to do.
+pub struct Options<'a> {
+    /// Jobs at once.
+    pub jobs_at_once: usize,
+    /// Skip jobs that are up to date.
+    pub resume: bool,
+    /// `--shard`: `I/N`, `auto` or `auto/N`.
+    pub shard: Option<&'a str>,
+    /// Only list this shard's jobs.
+    pub list: bool,
+    /// `--collect`, into this folder (None: the job file's).
+    pub collect: Option<Option<&'a Path>>,
+    /// JSON on stdout.
+    pub json: bool,
+    /// Nothing but errors.
+    pub quiet: bool,
+}
+
+/// Runs a batch (or lists or collects it); returns the exit code.
+pub fn run(file: &Path, o: &Options) -> Result<i32> {
     let (doc, text) = recipe::read(file)?;
     let dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
     let all = expand(&doc, file)?;
-    let (si, sn) = shard.map(parse_shard).transpose()?.unwrap_or((1, 1));
+    if let Some(into) = o.collect {
+        let into = into.map_or_else(|| dir.clone(), Path::to_path_buf);
+        return super::collect::run(file, &doc, &all, &dir, &into, o.json, o.quiet);
+    }
+    let shard = o
+        .shard
+        .map(super::shard::from_env)
+        .transpose()?
+        .unwrap_or_else(super::shard::Shard::all);
+    let mine: Vec<&Job> = all.iter().filter(|j| shard.owns(j.index)).collect();
+    let shard_json = serde_json::json!({
+        "index": shard.index + 1, "count": shard.count, "source": shard.source,
+    });
+    if o.list {
+        if o.json {
+            let list: Vec<_> = mine
+                .iter()
+                .map(|j| serde_json::json!({"index": j.index, "name": j.name}))
+                .collect();
+            let v = serde_json::json!({"shard": shard_json, "jobs": list, "of": all.len()});
+            println!("{}", serde_json::to_string_pretty(&v)?);
+        } else {
+            for j in &mine {
+                println!("{} {}", j.index, j.name);
+            }
+        }
+        return Ok(0);
+    }
     let queue = Queue {
-        jobs: all.iter().filter(|j| j.index % sn == si - 1).collect(),
+        jobs: mine,
         file,
         text: &text,
         dir: &dir,
-        resume,
-        chatty: !quiet && !json,
+        resume: o.resume,
+        chatty: !o.quiet && !o.json,
         next: AtomicUsize::new(0),
         done: AtomicUsize::new(0),
         failures: AtomicUsize::new(0),
         running: Mutex::new(Vec::new()),
         results: Mutex::new(Vec::new()),
+        inputs: Mutex::new(InputHashes::default()),
     };
     super::bar::show(
-        quiet || json,
+        o.quiet || o.json,
         |t| queue.bar_line(t),
         || {
             std::thread::scope(|s| {
-                for _ in 0..jobs_at_once.clamp(1, 64) {
+                for _ in 0..o.jobs_at_once.clamp(1, 64) {
                     s.spawn(|| queue.work());
                 }
             });
@@ -432,17 +635,19 @@ pub fn run(
     let mut results = queue.results.into_inner().expect("results");
     results.sort_by_key(|r| r.0);
     let failed = results.iter().filter(|r| r.2 == "failed").count();
-    if json {
+    if o.json {
         let list: Vec<_> = results
             .iter()
             .map(|r| serde_json::json!({"index": r.0, "name": r.1, "status": r.2, "detail": r.3}))
             .collect();
         println!(
             "{}",
-            serde_json::to_string_pretty(&serde_json::json!({"jobs": list, "failed": failed}))?
+            serde_json::to_string_pretty(
+                &serde_json::json!({"jobs": list, "failed": failed, "shard": shard_json})
+            )?
         );
-    } else if !quiet {
-        print_summary(file, &results, (si, sn), mine, all.len());
+    } else if !o.quiet {
+        print_summary(file, &results, &shard, mine, all.len());
     }
     Ok(if failed == 0 { 0 } else { 1 })
 }
@@ -451,17 +656,20 @@ pub fn run(
 fn print_summary(
     file: &Path,
     results: &[Outcome],
-    (si, sn): (usize, usize),
+    shard: &super::shard::Shard,
     mine: usize,
     all: usize,
 ) {
     let count = |s: &str| results.iter().filter(|r| r.2 == s).count();
     println!(
-        "batch {}: {} ok, {} skipped, {} failed (shard {si}/{sn}, {} of {} jobs)",
+        "batch {}: {} ok, {} skipped, {} failed (shard {}/{} from {}, {} of {} jobs)",
         file.display(),
         count("ok"),
         count("skipped"),
         count("failed"),
+        shard.index + 1,
+        shard.count,
+        shard.source,
         mine,
         all
     );

@@ -6,6 +6,10 @@ mod demo;
 mod inspect;
 mod place;
 mod recipe;
+mod shard;
+mod sheet;
+mod collect;
+mod gallery;
 
 use std::path::{Path, PathBuf};
 
@@ -77,9 +81,9 @@ enum Command {
         #[arg(long, value_name = "F", default_value_t = 1.0)]
         scale: f32,
     },
-    /// Run many sculptures from a TOML job file, each with a manifest.
+    /// Run many sculptures from a TOML job file, each with a manifest; collect them into a gallery.
     #[command(
-        after_help = "Job file:\n  [base]\n  input = \"walk.glb\"\n  technique = \"exploded\"\n  [sweep]\n  seed = [1, 2, 3]\n  [[job]]\n  name = \"walk\"\n  output = \"out/{name}-{seed}.stl\"\n\nExample:\n  futurist batch jobs.toml --jobs 2 --resume --shard 1/4"
+        after_help = "Job file:\n  [base]\n  input = \"walk.glb\"\n  technique = \"exploded\"\n  [sweep]\n  seed = [1, 2, 3]\n  [[job]]\n  name = \"walk\"\n  output = \"out/{name}-{seed}.stl\"\n\n--shard auto reads the shard from Slurm (SLURM_ARRAY_TASK_ID, SLURM_ARRAY_TASK_MIN,\nSLURM_ARRAY_TASK_COUNT), a Kubernetes indexed Job (JOB_COMPLETION_INDEX, with the count from\nauto/N or FUTURIST_SHARD_COUNT) or GNU parallel (PARALLEL_SEQ, PARALLEL_JOBSLOTS).\n\nExamples:\n  futurist batch jobs.toml --jobs 2 --resume --shard 1/4\n  futurist batch jobs.toml --resume --shard auto\n  futurist batch jobs.toml --collect"
     )]
     Batch {
         /// The job file.
@@ -90,9 +94,18 @@ enum Command {
         /// Skip jobs whose manifest matches (same input, recipe, versions and outputs).
         #[arg(long)]
         resume: bool,
-        /// Run every N-th job, starting at the I-th (1-based): I/N.
-        #[arg(long, value_name = "I/N")]
+        /// This process's part: I/N (every N-th job from the I-th, 1-based), or auto / auto/N from the scheduler.
+        #[arg(long, value_name = "I/N|auto[/N]")]
         shard: Option<String>,
+        /// Print the jobs this shard would run (index and name) and stop.
+        #[arg(long, conflicts_with = "collect")]
+        list: bool,
+        /// Run nothing: read every job's manifest, report what is missing, failed or stale, and write index.json, gallery.html and contact-sheet.png.
+        #[arg(long, conflicts_with_all = ["shard", "resume"])]
+        collect: bool,
+        /// Where --collect writes (default: the job file's folder; created if missing).
+        #[arg(long, value_name = "DIR", requires = "collect")]
+        collect_dir: Option<PathBuf>,
         /// A JSON summary on stdout.
         #[arg(long)]
         json: bool,
@@ -499,14 +512,21 @@ fn dispatch(cli: &Cli) -> Result<i32> {
             jobs,
             resume,
             shard,
+            list,
+            collect,
+            collect_dir,
             json,
         } => batch::run(
             jobs_file,
-            *jobs,
-            *resume,
-            shard.as_deref(),
-            *json,
-            cli.quiet,
+            &batch::Options {
+                jobs_at_once: *jobs,
+                resume: *resume,
+                shard: shard.as_deref(),
+                list: *list,
+                collect: collect.then_some(collect_dir.as_deref()),
+                json: *json,
+                quiet: cli.quiet,
+            },
         ),
         Command::Render {
             input,
@@ -580,6 +600,16 @@ pub(crate) fn check_outputs(input: &Path, outputs: &[PathBuf]) -> Result<()> {
 
 /// `futurist sculpt`; `progress` is given when a batch runs the job.
 fn sculpt_cmd(args: &SculptArgs, quiet: bool, progress: Option<&Progress>) -> Result<i32> {
+    sculpt_meshes(args, quiet, progress).map(|_| 0)
+}
+
+/// `futurist sculpt`'s work: the check of each mesh written (one, or one per
+/// frame of an elastic `--sequence`).
+fn sculpt_meshes(
+    args: &SculptArgs,
+    quiet: bool,
+    progress: Option<&Progress>,
+) -> Result<Vec<MeshReport>> {
     check_outputs(args.input(), &args.outputs)?;
     for side in [&args.report, &args.preview].into_iter().flatten() {
         futurist::mesh::export::refuse_overwriting(side, args.input())?;
@@ -593,13 +623,14 @@ fn sculpt_cmd(args: &SculptArgs, quiet: bool, progress: Option<&Progress>) -> Re
     let scene = futurist::scene::load_path(args.input())?;
     let settings = args.settings()?;
     if args.sequence {
+        let mut reports = Vec::new();
         for (k, frame) in sculpt::elastic_sequence(&scene, &settings, args.fps)?
             .iter()
             .enumerate()
         {
             let number = |p: &Path| numbered(p, k + 1);
             let outputs: Vec<PathBuf> = args.outputs.iter().map(|o| number(o)).collect();
-            write_sculpture(
+            reports.push(write_sculpture(
                 args,
                 &scene,
                 frame,
@@ -608,11 +639,11 @@ fn sculpt_cmd(args: &SculptArgs, quiet: bool, progress: Option<&Progress>) -> Re
                 args.preview.as_deref().map(number).as_deref(),
                 quiet,
                 progress,
-            )?;
+            )?);
         }
-        return Ok(0);
+        return Ok(reports);
     }
-    write_sculpture(
+    Ok(vec![write_sculpture(
         args,
         &scene,
         &settings,
@@ -621,8 +652,7 @@ fn sculpt_cmd(args: &SculptArgs, quiet: bool, progress: Option<&Progress>) -> Re
         args.preview.as_deref(),
         quiet,
         progress,
-    )?;
-    Ok(0)
+    )?])
 }
 
 /// `out.stl` -> `out_0007.stl`.
@@ -640,7 +670,7 @@ fn numbered(p: &Path, k: usize) -> PathBuf {
 
 /// Sculpts once and writes outputs, preview and report, with a progress bar
 /// on a terminal. `progress`, if given, is reported into instead (a batch
-/// shows it in its own bar).
+/// shows it in its own bar). Returns the written mesh's check.
 #[allow(clippy::too_many_arguments)]
 fn write_sculpture(
     args: &SculptArgs,
@@ -651,7 +681,7 @@ fn write_sculpture(
     preview: Option<&Path>,
     quiet: bool,
     progress: Option<&Progress>,
-) -> Result<()> {
+) -> Result<MeshReport> {
     let label = format!(
         "{} {}",
         if args.sequence { "frame" } else { "sculpting" },
@@ -677,7 +707,7 @@ fn write_sculpture_in(
     preview: Option<&Path>,
     quiet: bool,
     progress: &Progress,
-) -> Result<()> {
+) -> Result<MeshReport> {
     let sculpture = sculpt::sculpt(scene, settings, progress)?;
     let rep = &sculpture.report;
     if !quiet {
@@ -720,7 +750,7 @@ fn write_sculpture_in(
         }))?;
         futurist::mesh::export::write_atomic(r, &json)?;
     }
-    Ok(())
+    Ok(rep.mesh.clone())
 }
 
 /// One picture, or `n` around the object numbered `stem_01.png`, ...
