@@ -80,7 +80,36 @@ pub fn expand(doc: &toml::Table, file: &Path) -> Result<Vec<Job>> {
             out.push(combine(out.len(), j, job, &base, &sweep, c));
         }
     }
+    distinct_outputs(&out, file)?;
     Ok(out)
+}
+
+/// Refuses two jobs that write the same file (they would overwrite each
+/// other's output and manifest): usually an output template without
+/// `{name}` or a swept key.
+fn distinct_outputs(jobs: &[Job], file: &Path) -> Result<()> {
+    let dir = file.parent().unwrap_or(Path::new(""));
+    let mut seen: std::collections::HashMap<PathBuf, &Job> = std::collections::HashMap::new();
+    for job in jobs {
+        let mut files = outputs_of(&job.table, dir);
+        files.extend(previews_of(&job.table, dir));
+        for f in files {
+            if let Some(other) = seen.insert(f.clone(), job)
+                && other.index != job.index
+            {
+                bail!(
+                    "{}: jobs '{}' (index {}) and '{}' (index {}) both write {}: put {{name}} or the swept keys in the output template",
+                    file.display(),
+                    other.name,
+                    other.index,
+                    job.name,
+                    job.index,
+                    f.display()
+                );
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The `[[job]]` tables; one empty job when there are none.
@@ -315,7 +344,10 @@ pub(crate) fn state(job: &Job, dir: &Path, inputs: &mut InputHashes) -> State {
         return State::Missing;
     };
     let Ok(old) = serde_json::from_str::<serde_json::Value>(&text) else {
-        return State::Stale("its manifest is not valid JSON".into(), serde_json::Value::Null);
+        return State::Stale(
+            "its manifest is not valid JSON".into(),
+            serde_json::Value::Null,
+        );
     };
     let now = match now {
         Ok(now) => now,
@@ -452,7 +484,9 @@ fn sculpt_job(
         bail!("not a sculpt job")
     };
     if args.sequence {
-        bail!("a batch job cannot be an elastic --sequence (one manifest per output); run it with sculpt");
+        bail!(
+            "a batch job cannot be an elastic --sequence (one manifest per output); run it with sculpt"
+        );
     }
     super::sculpt_meshes(args, true, Some(progress))
 }
@@ -661,17 +695,22 @@ fn print_summary(
     all: usize,
 ) {
     let count = |s: &str| results.iter().filter(|r| r.2 == s).count();
+    let part = if shard.count == 1 && shard.source == super::shard::Shard::all().source {
+        format!("all {all} jobs")
+    } else {
+        format!(
+            "shard {}/{} from {}: {mine} of {all} jobs",
+            shard.index + 1,
+            shard.count,
+            shard.source
+        )
+    };
     println!(
-        "batch {}: {} ok, {} skipped, {} failed (shard {}/{} from {}, {} of {} jobs)",
+        "batch {}: {} ok, {} skipped, {} failed ({part})",
         file.display(),
         count("ok"),
         count("skipped"),
         count("failed"),
-        shard.index + 1,
-        shard.count,
-        shard.source,
-        mine,
-        all
     );
     for f in results.iter().filter(|r| r.2 == "failed") {
         println!("  failed: {}: {}", f.1, f.3);

@@ -190,18 +190,14 @@ fn show(v: &toml::Value) -> String {
     }
 }
 
+/// Setting keys and their values, as shown.
+type Settings = BTreeMap<String, String>;
+
 /// The settings that vary: keys other than file names that some job gives
 /// another value than the first job (keys every job gives the same value
 /// are the effective base). Per job, its value of each such key (a key the
 /// job leaves at its default is absent); and `[base]`'s values of them.
-fn varying(
-    doc: &toml::Table,
-    jobs: &[Job],
-) -> (
-    Vec<BTreeMap<String, String>>,
-    Vec<String>,
-    BTreeMap<String, String>,
-) {
+fn varying(doc: &toml::Table, jobs: &[Job]) -> (Vec<Settings>, Vec<String>, Settings) {
     let base = doc.get("base").and_then(|b| b.as_table());
     let mut keys: Vec<&String> = jobs.iter().flat_map(|j| j.table.keys()).collect();
     keys.sort();
@@ -243,9 +239,7 @@ fn file_ref(into: &Path, p: &Path) -> FileRef {
 fn recipe_for(table: &toml::Table, dir: &Path, folder: &Path) -> toml::Table {
     let path_keys = ["input", "output", "preview", "report", "save_recipe"];
     let moved = |v: &toml::Value| match v {
-        toml::Value::String(s) => {
-            toml::Value::String(relative(folder, &batch::resolve(dir, s)))
-        }
+        toml::Value::String(s) => toml::Value::String(relative(folder, &batch::resolve(dir, s))),
         other => other.clone(),
     };
     table
@@ -327,7 +321,8 @@ fn entry(
         (own.iter().map(|p| file_ref(into, p)).collect(), false)
     } else if has_outputs {
         let p = into.join("previews").join(format!("{stem}.png"));
-        if render_preview(&outputs, &p)? {
+        // An output that cannot be read (a stale job's damaged file) gets no picture.
+        if render_preview(&outputs, &p).unwrap_or(false) {
             (vec![file_ref(into, &p)], true)
         } else {
             (Vec::new(), false)
@@ -387,7 +382,11 @@ pub fn run(
     json: bool,
     quiet: bool,
 ) -> Result<i32> {
-    for d in [into.to_path_buf(), into.join("recipes"), into.join("previews")] {
+    for d in [
+        into.to_path_buf(),
+        into.join("recipes"),
+        into.join("previews"),
+    ] {
         std::fs::create_dir_all(&d).with_context(|| format!("creating {}", d.display()))?;
     }
     let (settings, axes, base) = varying(doc, jobs);
@@ -506,9 +505,18 @@ mod tests {
 
     #[test]
     fn relative_paths() {
-        assert_eq!(relative(Path::new("/a/b"), Path::new("/a/b/c/d.stl")), "c/d.stl");
-        assert_eq!(relative(Path::new("/a/b"), Path::new("/a/x.stl")), "../x.stl");
-        assert_eq!(relative(Path::new("/a/b/"), Path::new("/a/b/./c/../d")), "d");
+        assert_eq!(
+            relative(Path::new("/a/b"), Path::new("/a/b/c/d.stl")),
+            "c/d.stl"
+        );
+        assert_eq!(
+            relative(Path::new("/a/b"), Path::new("/a/x.stl")),
+            "../x.stl"
+        );
+        assert_eq!(
+            relative(Path::new("/a/b/"), Path::new("/a/b/./c/../d")),
+            "d"
+        );
         assert_eq!(relative(Path::new(""), Path::new("out/a.stl")), "out/a.stl");
         assert_eq!(slug("walk / run?"), "walk---run-");
         assert_eq!(slug("..."), "job");

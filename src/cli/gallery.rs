@@ -60,7 +60,7 @@ fn grouped(n: u64) -> String {
     let s = n.to_string();
     let mut out = String::new();
     for (i, c) in s.chars().enumerate() {
-        if i > 0 && (s.len() - i) % 3 == 0 {
+        if i > 0 && (s.len() - i).is_multiple_of(3) {
             out.push('\u{202F}');
         }
         out.push(c);
@@ -243,9 +243,7 @@ fn card(out: &mut String, e: &Entry, index: &Index) {
     let size: Option<Vec<f64>> = facts
         .and_then(|m| m["size_mm"].as_array())
         .map(|a| a.iter().filter_map(|v| v.as_f64()).collect());
-    let longest = size
-        .as_ref()
-        .map(|s| s.iter().copied().fold(0.0, f64::max));
+    let longest = size.as_ref().map(|s| s.iter().copied().fold(0.0, f64::max));
     let _ = write!(
         out,
         "<article class=\"card {}\" data-index=\"{}\" data-name=\"{}\" data-status=\"{}\"",
@@ -298,7 +296,11 @@ fn card(out: &mut String, e: &Entry, index: &Index) {
             );
         }
         if frames.len() > 1 {
-            let _ = write!(out, "<span class=\"tt\">turntable · {}</span>", frames.len());
+            let _ = write!(
+                out,
+                "<span class=\"tt\">turntable · {}</span>",
+                frames.len()
+            );
         }
     }
     out.push_str("</div>\n<div class=\"body\">\n");
@@ -335,10 +337,10 @@ fn card(out: &mut String, e: &Entry, index: &Index) {
             .unwrap_or_default();
         let _ = writeln!(
             out,
-            "<p class=\"facts\">{bodies} bod{} · {size} mm · {} triangles · {:.0} mm³</p>",
+            "<p class=\"facts\">{bodies} bod{} · {size} mm · {} triangles · {} mm³</p>",
             if bodies == 1 { "y" } else { "ies" },
             grouped(m["triangles"].as_u64().unwrap_or(0)),
-            m["volume_mm3"].as_f64().unwrap_or(0.0)
+            grouped(m["volume_mm3"].as_f64().unwrap_or(0.0).max(0.0).round() as u64)
         );
     }
     if let Some(d) = &e.detail {
@@ -466,7 +468,10 @@ mod tests {
 
     #[test]
     fn escaping_and_links() {
-        assert_eq!(esc("<a href=\"x\">&'"), "&lt;a href=&quot;x&quot;&gt;&amp;&#39;");
+        assert_eq!(
+            esc("<a href=\"x\">&'"),
+            "&lt;a href=&quot;x&quot;&gt;&amp;&#39;"
+        );
         assert_eq!(href("out/a b#1.stl"), "out/a%20b%231.stl");
         assert_eq!(href("../é.png"), "../%C3%A9.png");
         assert_eq!(grouped(1234567), "1\u{202F}234\u{202F}567");

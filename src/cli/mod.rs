@@ -2,14 +2,14 @@
 
 mod bar;
 mod batch;
+mod collect;
 mod demo;
+mod gallery;
 mod inspect;
 mod place;
 mod recipe;
 mod shard;
 mod sheet;
-mod collect;
-mod gallery;
 
 use std::path::{Path, PathBuf};
 

@@ -19,9 +19,11 @@
 //! | GNU parallel | `PARALLEL_SEQ` − 1 (`{#}` is 1-based) | `auto/N`, `FUTURIST_SHARD_COUNT` or `PARALLEL_JOBSLOTS` |
 //!
 //! A count given as `auto/N` or `FUTURIST_SHARD_COUNT` must agree with
-//! Slurm's own; with GNU parallel, `PARALLEL_JOBSLOTS` (`-j`) is the count
-//! only when neither is given, which is right only when there are as many
-//! inputs as slots (`seq 4 | parallel -j4 …`). Limits, each refused with the
+//! Slurm's own. GNU parallel exports `PARALLEL_SEQ` but not the number of
+//! inputs (version 20221122, Debian 12's, exports no `PARALLEL_JOBSLOTS`
+//! either; it is read, when some wrapper sets it, only if no count is
+//! given): give the count, `parallel -j2 -n0 futurist batch F --shard auto/4
+//! ::: 1 2 3 4` (`-n0`: the inputs only number the shards). Limits, each refused with the
 //! variables and values named: an array that is not an evenly stepped range
 //! (`--array=1,3,8`), an index at or past the count, variables of more than
 //! one scheduler at once, a value that is not a whole number.
@@ -110,7 +112,11 @@ pub fn from_env(spec: &str) -> Result<Shard> {
 
 /// `--shard auto[/N]`.
 fn auto(spec: &str, given: Option<usize>, env: &dyn Fn(&str) -> Option<String>) -> Result<Shard> {
-    let get = |k: &str| env(k).map(|v| v.trim().to_string()).filter(|v| !v.is_empty());
+    let get = |k: &str| {
+        env(k)
+            .map(|v| v.trim().to_string())
+            .filter(|v| !v.is_empty())
+    };
     let num = |k: &str| -> Result<Option<usize>> {
         match get(k) {
             None => Ok(None),
@@ -184,7 +190,7 @@ fn auto(spec: &str, given: Option<usize>, env: &dyn Fn(&str) -> Option<String>) 
         }
         if seq > count {
             bail!(
-                "--shard {spec}: PARALLEL_SEQ={seq} is past {what}: give parallel as many inputs as shards (seq N | parallel -jJ futurist batch FILE --shard auto/N)"
+                "--shard {spec}: PARALLEL_SEQ={seq} is past {what}: give parallel as many inputs as shards (parallel -jJ -n0 futurist batch FILE --shard auto/N ::: 1 .. N)"
             );
         }
         (seq - 1, count, format!("PARALLEL_SEQ={seq}, {what}"))
@@ -194,7 +200,9 @@ fn auto(spec: &str, given: Option<usize>, env: &dyn Fn(&str) -> Option<String>) 
         );
     };
     if index >= count {
-        bail!("--shard {spec}: index {index} (0-based, from {source}) is not below the count {count}");
+        bail!(
+            "--shard {spec}: index {index} (0-based, from {source}) is not below the count {count}"
+        );
     }
     Ok(Shard {
         index,
@@ -233,7 +241,7 @@ fn slurm(
             count - 1
         );
     }
-    if (id - min) % step != 0 {
+    if !(id - min).is_multiple_of(step) {
         bail!(
             "--shard {spec}: SLURM_ARRAY_TASK_ID={id} is not on the array's step (SLURM_ARRAY_TASK_MIN={min}, SLURM_ARRAY_TASK_STEP={step})"
         );
@@ -297,7 +305,11 @@ mod tests {
         assert_eq!((s.index, s.count), (2, 3));
         let s = with(&[("PARALLEL_SEQ", "3"), ("PARALLEL_JOBSLOTS", "4")], "auto").unwrap();
         assert_eq!((s.index, s.count), (2, 4));
-        let s = with(&[("PARALLEL_SEQ", "6"), ("PARALLEL_JOBSLOTS", "2")], "auto/8").unwrap();
+        let s = with(
+            &[("PARALLEL_SEQ", "6"), ("PARALLEL_JOBSLOTS", "2")],
+            "auto/8",
+        )
+        .unwrap();
         assert_eq!((s.index, s.count), (5, 8));
     }
 
@@ -305,7 +317,11 @@ mod tests {
     fn refusals_name_the_variables() {
         let e = |vars: &[(&str, &str)], spec: &str| with(vars, spec).unwrap_err().to_string();
         let none = e(&[], "auto");
-        for v in ["SLURM_ARRAY_TASK_ID", "JOB_COMPLETION_INDEX", "PARALLEL_SEQ"] {
+        for v in [
+            "SLURM_ARRAY_TASK_ID",
+            "JOB_COMPLETION_INDEX",
+            "PARALLEL_SEQ",
+        ] {
             assert!(none.contains(v), "{none}");
         }
         assert!(e(&[("JOB_COMPLETION_INDEX", "1")], "auto").contains("FUTURIST_SHARD_COUNT"));
@@ -338,7 +354,10 @@ mod tests {
             )
             .contains("SLURM_ARRAY_TASK_ID=x")
         );
-        let both = e(&[slurm[0], slurm[1], slurm[2], ("PARALLEL_SEQ", "1")], "auto");
+        let both = e(
+            &[slurm[0], slurm[1], slurm[2], ("PARALLEL_SEQ", "1")],
+            "auto",
+        );
         assert!(both.contains("more than one"), "{both}");
         assert!(e(&[("PARALLEL_SEQ", "5"), ("PARALLEL_JOBSLOTS", "4")], "auto").contains("past"));
         assert!(e(&[("PARALLEL_SEQ", "1")], "auto").contains("PARALLEL_JOBSLOTS"));
@@ -350,7 +369,7 @@ mod tests {
     #[test]
     fn shards_partition_exactly() {
         for n in 1..=7 {
-            let mut seen = vec![0; 20];
+            let mut seen = [0; 20];
             for i in 0..n {
                 let s = Shard {
                     index: i,

@@ -56,7 +56,11 @@ const FONT: [[u8; 5]; 95] = [
 /// The glyph for `c` (`?` for anything outside printable ASCII).
 fn glyph(c: char) -> [u8; 5] {
     let k = c as u32;
-    let k = if (32..127).contains(&k) { k } else { '?' as u32 };
+    let k = if (32..127).contains(&k) {
+        k
+    } else {
+        '?' as u32
+    };
     FONT[(k - 32) as usize]
 }
 
@@ -134,8 +138,8 @@ impl Canvas {
                 for sy in y0..y1 {
                     for sx in x0..x1 {
                         let k = (sy * sw + sx) * 3;
-                        for c in 0..3 {
-                            sum[c] += u64::from(src.rgb[k + c]);
+                        for (c, total) in sum.iter_mut().enumerate() {
+                            *total += u64::from(src.rgb[k + c]);
                         }
                     }
                 }
@@ -160,7 +164,10 @@ pub fn read_png(path: &Path) -> Result<Canvas> {
         .with_context(|| format!("{}: not a readable PNG", path.display()))?;
     let (w, h) = (reader.info().width, reader.info().height);
     if u64::from(w) * u64::from(h) > 64 << 20 {
-        bail!("{}: {w} x {h} pixels is too large a preview", path.display());
+        bail!(
+            "{}: {w} x {h} pixels is too large a preview",
+            path.display()
+        );
     }
     let size = reader
         .output_buffer_size()
@@ -211,7 +218,11 @@ fn fit(name: &str, max: usize) -> String {
         name.to_string()
     } else {
         let keep = max.saturating_sub(2);
-        name.chars().take(keep).chain("..".chars()).take(max).collect()
+        name.chars()
+            .take(keep)
+            .chain("..".chars())
+            .take(max)
+            .collect()
     }
 }
 
