@@ -447,11 +447,33 @@ fn shards_one_after_another_then_collect_equal_one_unsharded_run() {
         sha256_hex(&std::fs::read(&out).unwrap()),
         jobs[4]["outputs"][0]["sha256"].as_str().unwrap()
     );
-    // Collecting again changes nothing.
+    // Collecting again changes nothing, and keeps the previews it rendered
+    // (the same file, not a new one) while their outputs are unchanged.
+    use std::os::unix::fs::MetadataExt;
+    let inode = |p: &Path| std::fs::metadata(p).unwrap().ino();
+    let kept = a.join("previews/0000-still-1.png");
+    let redrawn = a.join("previews/0001-still-2.png");
+    let (kept_before, redrawn_before) = (inode(&kept), inode(&redrawn));
+    std::fs::write(&redrawn, b"not a picture").unwrap();
     let before = files_under(a);
     let o = run_with(a, &["batch", "jobs.toml", "--collect", "-q"], &[]);
     assert!(o.status.success());
-    assert!(files_under(a) == before, "a second collect changed files");
+    let after = files_under(a);
+    assert_eq!(
+        inode(&kept),
+        kept_before,
+        "an unchanged preview was rendered again"
+    );
+    assert_ne!(inode(&redrawn), redrawn_before);
+    for (k, v) in &after {
+        if k != "previews/0001-still-2.png" {
+            assert!(before[k] == *v, "a second collect changed {k}");
+        }
+    }
+    assert_eq!(
+        after["previews/0001-still-2.png"], fb["previews/0001-still-2.png"],
+        "a damaged preview is drawn again"
+    );
     // A single sculpt still refuses a missing folder.
     let o = run_with(a, &["sculpt", "ball.glb", "-o", "nowhere/x.stl", "-q"], &[]);
     assert_eq!(o.status.code(), Some(1));
@@ -536,6 +558,28 @@ fn a_failed_job_shows_in_the_index_the_gallery_and_the_contact_sheet() {
         .map(|j| j["name"].as_str().unwrap())
         .collect();
     assert_eq!(ran, ["three", "broken"]);
+    // A failed job whose settings changed since is stale, not failed: it has
+    // not been run as it stands.
+    let text = std::fs::read_to_string(d.join("jobs.toml")).unwrap();
+    std::fs::write(
+        d.join("jobs.toml"),
+        text.replace(
+            "input = \"broken.glb\"",
+            "input = \"broken.glb\"\ncount = 2",
+        ),
+    )
+    .unwrap();
+    let o = run_with(d, &["batch", "jobs.toml", "--collect", "--json"], &[]);
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let p = &r["problems"][0];
+    assert_eq!(
+        (p["name"].as_str(), p["status"].as_str()),
+        (Some("broken"), Some("stale"))
+    );
+    assert!(
+        p["detail"].as_str().unwrap().contains("other settings"),
+        "{p}"
+    );
 }
 
 fn decode(p: &Path) -> (u32, u32, Vec<u8>) {

@@ -6,6 +6,18 @@
 //! (e.g. `seed = [1, 2, 3]`, `clip = ["Walk", "Run"]`). `{name}`, `{index}` and
 //! `{KEY}` in string values are replaced by the job's name, index and values.
 //! Jobs run `--jobs N` at a time; one failure never stops the others.
+//!
+//! Guarantees: the expanded list is the same for the same file (jobs in
+//! file order, each with every sweep combination); two jobs that would
+//! write the same output or preview are refused before anything runs; the
+//! folders a job's outputs, preview and report name are created; a job that
+//! succeeds leaves `OUTPUT.manifest.json` (inputs', outputs' and previews'
+//! SHA-256, recipe, versions, mesh facts, run time) and removes any
+//! `OUTPUT.failed.json`, one that fails leaves that record with its error
+//! (best effort: a folder that cannot be written to keeps none). `--shard`
+//! picks this process's part (see `shard.rs`), `--collect` reads them all
+//! back (see `collect.rs`). Limits: an elastic `--sequence` job is refused
+//! (its numbered outputs have no single manifest).
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -223,13 +235,17 @@ pub(crate) fn previews_of(table: &toml::Table, dir: &Path) -> Vec<PathBuf> {
         return Vec::new();
     };
     let p = resolve(dir, p);
-    match table.get("turntable").and_then(toml::Value::as_integer) {
+    let views = table.get("turntable").and_then(|v| {
+        v.as_integer()
+            .or_else(|| v.as_str().and_then(|s| s.trim().parse().ok()))
+    });
+    match views {
         Some(n) if n > 0 => {
             let stem = p
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_default();
-            (1..=n.min(1000))
+            (1..=n.min(10_000))
                 .map(|k| p.with_file_name(format!("{stem}_{k:02}.png")))
                 .collect()
         }
@@ -276,12 +292,15 @@ fn sidecar(first_output: &Path, suffix: &str) -> PathBuf {
     first_output.with_file_name(format!("{name}.{suffix}"))
 }
 
-/// Input SHA-256s, computed once per file however many jobs read it.
+/// File SHA-256s, computed once per file however many jobs read it (an
+/// input many jobs share; an output `--collect` checks and then lists).
+/// Only for files that do not change while it lives.
 #[derive(Default)]
-pub(crate) struct InputHashes(std::collections::HashMap<PathBuf, Result<String, String>>);
+pub(crate) struct Hashes(std::collections::HashMap<PathBuf, Result<String, String>>);
 
-impl InputHashes {
-    fn get(&mut self, path: &Path) -> Result<String> {
+impl Hashes {
+    /// The file's SHA-256.
+    pub(crate) fn get(&mut self, path: &Path) -> Result<String> {
         self.0
             .entry(path.to_path_buf())
             .or_insert_with(|| sha256_file(path).map_err(|e| format!("{e:#}")))
@@ -292,7 +311,7 @@ impl InputHashes {
 
 /// What a manifest records about the job itself (compared by `--resume`
 /// and `--collect`; outputs and timings are added after the run).
-fn manifest(job: &Job, dir: &Path, inputs: &mut InputHashes) -> Result<serde_json::Value> {
+fn manifest(job: &Job, dir: &Path, inputs: &mut Hashes) -> Result<serde_json::Value> {
     let input = match job.table.get("input") {
         Some(toml::Value::String(s)) => resolve(dir, s),
         _ => bail!("job '{}' has no input", job.name),
@@ -322,7 +341,7 @@ pub(crate) enum State {
 
 /// The state of `job`: compares its manifest (input hash, recipe, versions,
 /// the outputs' and previews' hashes) with what it would be now.
-pub(crate) fn state(job: &Job, dir: &Path, inputs: &mut InputHashes) -> State {
+pub(crate) fn state(job: &Job, dir: &Path, inputs: &mut Hashes) -> State {
     let outs = outputs_of(&job.table, dir);
     let Some(first) = outs.first() else {
         return State::Failed("the job names no output".into());
@@ -372,7 +391,7 @@ pub(crate) fn state(job: &Job, dir: &Path, inputs: &mut InputHashes) -> State {
         }
         for (k, f) in files.iter().enumerate() {
             let want = recorded.get(k).and_then(|o| o["sha256"].as_str());
-            match sha256_file(f) {
+            match inputs.get(f) {
                 Err(_) => return State::Stale(format!("{} is missing", f.display()), old),
                 Ok(h) if Some(h.as_str()) != want => {
                     return State::Stale(format!("{} was changed since", f.display()), old);
@@ -412,7 +431,7 @@ fn run_job(
         std::fs::create_dir_all(&d)
             .with_context(|| format!("creating output folder {}", d.display()))?;
     }
-    let mut inputs = InputHashes::default();
+    let mut inputs = Hashes::default();
     let result = sculpt_job(job, file, text, dir, progress).and_then(|reports| {
         let mut m = manifest(job, dir, &mut inputs)?;
         let hashed = |files: &[PathBuf]| -> Result<serde_json::Value> {
@@ -510,7 +529,7 @@ struct Queue<'a> {
     /// Jobs running now, for the bar: (name, progress).
     running: Mutex<Vec<(String, Arc<Progress>)>>,
     results: Mutex<Vec<Outcome>>,
-    inputs: Mutex<InputHashes>,
+    inputs: Mutex<Hashes>,
 }
 
 impl Queue<'_> {
@@ -652,7 +671,7 @@ pub fn run(file: &Path, o: &Options) -> Result<i32> {
         failures: AtomicUsize::new(0),
         running: Mutex::new(Vec::new()),
         results: Mutex::new(Vec::new()),
-        inputs: Mutex::new(InputHashes::default()),
+        inputs: Mutex::new(Hashes::default()),
     };
     super::bar::show(
         o.quiet || o.json,

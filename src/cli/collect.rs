@@ -17,12 +17,14 @@
 //!   (`futurist sculpt --recipe recipes/0003-walk.toml` makes it again);
 //! - `previews/NNNN-NAME.png`: a 320-pixel picture of the first output for
 //!   a job whose recipe names no `preview` (STL, 3MF, OBJ, PLY or VDB; a GLB
-//!   output gets none).
+//!   output gets none), kept from the previous collect while the job's
+//!   outputs and the picture are what its `index.json` recorded.
 //!
 //! Guarantees: every file is written atomically; for the same job file and
 //! the same outputs the files are the same bytes, apart from `seconds` in
-//! the index, however the batch was sharded and wherever
-//! the collect folder is (paths are relative to it). A partly finished
+//! the index, however the batch was sharded and wherever the collect
+//! folder is (paths are relative to it; a failed job's error message may
+//! name an absolute path). A partly finished
 //! batch is collected too: what is missing, failed or stale is listed and
 //! the exit code is 1. Limits: paths are made relative lexically
 //! (symbolic links are not followed); files of jobs no longer in the job
@@ -35,7 +37,7 @@ use std::path::{Component, Path, PathBuf};
 use anyhow::{Context, Result};
 use serde::Serialize;
 
-use super::batch::{self, InputHashes, Job, State};
+use super::batch::{self, Hashes, Job, State};
 use super::sheet::{self, Cell};
 
 /// A file the index links to, with its hash (None: it is not there).
@@ -227,11 +229,56 @@ fn varying(doc: &toml::Table, jobs: &[Job]) -> (Vec<Settings>, Vec<String>, Sett
 }
 
 /// A file's reference, relative to `into`, with its hash.
-fn file_ref(into: &Path, p: &Path) -> FileRef {
+fn file_ref(into: &Path, p: &Path, hashes: &mut Hashes) -> FileRef {
     FileRef {
         path: relative(into, p),
-        sha256: batch::sha256_file(p).ok(),
+        sha256: hashes.get(p).ok(),
     }
+}
+
+/// The previous collect's entries (from its `index.json`), by index and
+/// name: a preview it rendered is kept when the job's outputs and the
+/// picture are still what it recorded.
+type Previous = std::collections::HashMap<(usize, String), serde_json::Value>;
+
+fn previous(into: &Path) -> Previous {
+    let Ok(text) = std::fs::read_to_string(into.join("index.json")) else {
+        return Previous::new();
+    };
+    let Ok(old) = serde_json::from_str::<serde_json::Value>(&text) else {
+        return Previous::new();
+    };
+    old["jobs"]
+        .as_array()
+        .map(|jobs| {
+            jobs.iter()
+                .filter_map(|j| {
+                    let key = (
+                        j["index"].as_u64()? as usize,
+                        j["name"].as_str()?.to_string(),
+                    );
+                    Some((key, j.clone()))
+                })
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+/// True when `old` (a previous entry) rendered the preview at `rel`, from
+/// the same outputs, and the picture is unchanged.
+fn reusable(
+    old: Option<&serde_json::Value>,
+    outputs: &[FileRef],
+    rel: &str,
+    sha: Option<&str>,
+) -> bool {
+    let Some(old) = old else { return false };
+    let same_outputs = serde_json::to_value(outputs).ok().as_ref() == Some(&old["outputs"]);
+    old["preview_by_collect"] == true
+        && same_outputs
+        && old["preview"][0]["path"] == rel
+        && sha.is_some()
+        && old["preview"][0]["sha256"].as_str() == sha
 }
 
 /// The job's recipe with file keys made relative to `folder` (where the
@@ -293,9 +340,10 @@ fn entry(
     dir: &Path,
     into: &Path,
     settings: BTreeMap<String, String>,
-    inputs: &mut InputHashes,
+    hashes: &mut Hashes,
+    previous: &Previous,
 ) -> Result<Entry> {
-    let st = batch::state(job, dir, inputs);
+    let st = batch::state(job, dir, hashes);
     let outputs = batch::outputs_of(&job.table, dir);
     let stem = format!("{:04}-{}", job.index, slug(&job.name));
     let recipe_path = into.join("recipes").join(format!("{stem}.toml"));
@@ -316,14 +364,24 @@ fn entry(
         State::Missing => ("missing", None, None),
     };
     let has_outputs = manifest.is_some() && outputs.iter().all(|o| o.is_file());
+    let output_refs: Vec<FileRef> = outputs.iter().map(|o| file_ref(into, o, hashes)).collect();
     let own = batch::previews_of(&job.table, dir);
     let (preview, by_collect) = if !own.is_empty() && own.iter().all(|p| p.is_file()) {
-        (own.iter().map(|p| file_ref(into, p)).collect(), false)
+        (
+            own.iter().map(|p| file_ref(into, p, hashes)).collect(),
+            false,
+        )
     } else if has_outputs {
         let p = into.join("previews").join(format!("{stem}.png"));
+        let rel = relative(into, &p);
+        let old = previous.get(&(job.index, job.name.clone()));
+        let kept = p.is_file() && {
+            let sha = batch::sha256_file(&p).ok();
+            reusable(old, &output_refs, &rel, sha.as_deref())
+        };
         // An output that cannot be read (a stale job's damaged file) gets no picture.
-        if render_preview(&outputs, &p).unwrap_or(false) {
-            (vec![file_ref(into, &p)], true)
+        if kept || render_preview(&outputs, &p).unwrap_or(false) {
+            (vec![file_ref(into, &p, hashes)], true)
         } else {
             (Vec::new(), false)
         }
@@ -354,7 +412,7 @@ fn entry(
             .unwrap_or(1),
         settings,
         recipe_file: relative(into, &recipe_path),
-        outputs: outputs.iter().map(|o| file_ref(into, o)).collect(),
+        outputs: output_refs,
         preview,
         preview_by_collect: by_collect,
         mesh,
@@ -390,11 +448,12 @@ pub fn run(
         std::fs::create_dir_all(&d).with_context(|| format!("creating {}", d.display()))?;
     }
     let (settings, axes, base) = varying(doc, jobs);
-    let mut inputs = InputHashes::default();
+    let mut hashes = Hashes::default();
+    let previous = previous(into);
     let entries = jobs
         .iter()
         .zip(settings)
-        .map(|(j, s)| entry(j, dir, into, s, &mut inputs))
+        .map(|(j, s)| entry(j, dir, into, s, &mut hashes, &previous))
         .collect::<Result<Vec<_>>>()?;
     let count = |s: &str| entries.iter().filter(|e| e.status == s).count();
     let counts = Counts {

@@ -83,7 +83,7 @@ enum Command {
     },
     /// Run many sculptures from a TOML job file, each with a manifest; collect them into a gallery.
     #[command(
-        after_help = "Job file:\n  [base]\n  input = \"walk.glb\"\n  technique = \"exploded\"\n  [sweep]\n  seed = [1, 2, 3]\n  [[job]]\n  name = \"walk\"\n  output = \"out/{name}-{seed}.stl\"\n\n--shard auto reads the shard from Slurm (SLURM_ARRAY_TASK_ID, SLURM_ARRAY_TASK_MIN,\nSLURM_ARRAY_TASK_COUNT), a Kubernetes indexed Job (JOB_COMPLETION_INDEX, with the count from\nauto/N or FUTURIST_SHARD_COUNT) or GNU parallel (PARALLEL_SEQ, PARALLEL_JOBSLOTS).\n\nExamples:\n  futurist batch jobs.toml --jobs 2 --resume --shard 1/4\n  futurist batch jobs.toml --resume --shard auto\n  futurist batch jobs.toml --collect"
+        after_help = "Job file:\n  [base]\n  input = \"walk.glb\"\n  technique = \"exploded\"\n  [sweep]\n  seed = [1, 2, 3]\n  [[job]]\n  name = \"walk\"\n  output = \"out/{name}-{seed}.stl\"\n\n--shard auto reads the shard from Slurm (SLURM_ARRAY_TASK_ID, SLURM_ARRAY_TASK_MIN,\nSLURM_ARRAY_TASK_COUNT), a Kubernetes indexed Job (JOB_COMPLETION_INDEX, with the count from\nauto/N or FUTURIST_SHARD_COUNT) or GNU parallel (PARALLEL_SEQ, with the count from auto/N\nor FUTURIST_SHARD_COUNT).\n\nExamples:\n  futurist batch jobs.toml --jobs 2 --resume --shard 1/4\n  futurist batch jobs.toml --resume --shard auto\n  futurist batch jobs.toml --collect"
     )]
     Batch {
         /// The job file.
