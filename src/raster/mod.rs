@@ -147,8 +147,14 @@ fn owns(d: DVec2) -> bool {
     d.y > 0.0 || (d.y == 0.0 && d.x < 0.0)
 }
 
-/// Where triangle `t` crosses the z columns: `out(column, z, winding change)`.
-pub(crate) fn column_crossings(grid: &Grid, v: [DVec3; 3], mut out: impl FnMut(usize, f64, i32)) {
+/// Where triangle `t` crosses the z columns with x index in `xs`
+/// (inclusive): `out(column, z, winding change)`.
+pub(crate) fn column_crossings(
+    grid: &Grid,
+    v: [DVec3; 3],
+    xs: (usize, usize),
+    mut out: impl FnMut(usize, f64, i32),
+) {
     let p = v.map(|q| q.truncate());
     let area = (p[1] - p[0]).perp_dot(p[2] - p[0]);
     if area == 0.0 || !area.is_finite() {
@@ -160,8 +166,8 @@ pub(crate) fn column_crossings(grid: &Grid, v: [DVec3; 3], mut out: impl FnMut(u
     let lo = p[0].min(p[1]).min(p[2]);
     let hi = p[0].max(p[1]).max(p[2]);
     let (i0, i1) = (
-        lo.x.ceil().max(0.0),
-        hi.x.floor().min(grid.n[0] as f64 - 1.0),
+        lo.x.ceil().max(xs.0 as f64),
+        hi.x.floor().min(grid.n[0] as f64 - 1.0).min(xs.1 as f64),
     );
     let (j0, j1) = (
         lo.y.ceil().max(0.0),
@@ -216,34 +222,54 @@ pub(crate) fn column_crossings(grid: &Grid, v: [DVec3; 3], mut out: impl FnMut(u
 /// The field's signs: `-inf` at inside voxel centres, `+inf` elsewhere.
 ///
 /// Each crossing adds its winding change at the first centre above it, in
-/// one integer per voxel (so memory follows the grid, not how many copies
-/// overlap; integer sums do not depend on the order of the work), and a
-/// running sum up each column gives the winding number.
+/// the field itself (small integers, exact in `f32`), and a running sum up
+/// each column gives the winding number: no memory beyond the field, and
+/// none that grows with how many copies overlap. Slabs of x layers are
+/// filled in parallel, each from the triangles that reach it, so the sums
+/// do not depend on the order of the work.
 pub(crate) fn winding_inside(grid: &Grid, local: &[DVec3], tris: &[[u32; 3]]) -> Vec<f32> {
-    use std::sync::atomic::AtomicI32;
-    let nz = grid.n[2];
-    let steps: Vec<AtomicI32> = (0..grid.len()).map(|_| AtomicI32::new(0)).collect();
-    tris.par_chunks(1024).for_each(|chunk| {
-        for t in chunk {
-            column_crossings(grid, t.map(|i| local[i as usize]), |c, z, w| {
-                // The winding number at centre k counts the crossings below
-                // it (z < k): this one counts from centre floor(z) + 1 up.
-                let from = (z.floor() + 1.0).clamp(0.0, nz as f64) as usize;
-                if from < nz {
-                    steps[c * nz + from].fetch_add(w, Ordering::Relaxed);
-                }
-            });
+    let (nx, ny, nz) = (grid.n[0], grid.n[1], grid.n[2]);
+    let slabs = nx.div_ceil(SLAB);
+    let mut lists: Vec<Vec<u32>> = vec![Vec::new(); slabs];
+    for (ti, t) in tris.iter().enumerate() {
+        let xs = t.map(|i| local[i as usize].x);
+        let lo = xs[0].min(xs[1]).min(xs[2]).ceil().max(0.0) as usize;
+        let hi = xs[0].max(xs[1]).max(xs[2]).floor();
+        if hi < 0.0 || lo >= nx {
+            continue;
         }
-    });
-    let mut dist = vec![f32::INFINITY; grid.len()];
-    dist.par_chunks_mut(nz)
-        .zip(steps.par_chunks(nz))
-        .for_each(|(column, steps)| {
-            let mut w = 0;
-            for (d, step) in column.iter_mut().zip(steps) {
-                w += step.load(Ordering::Relaxed);
-                if w > 0 {
-                    *d = f32::NEG_INFINITY;
+        let hi = (hi as usize).min(nx - 1);
+        for list in lists.iter_mut().take(hi / SLAB + 1).skip(lo / SLAB) {
+            list.push(ti as u32);
+        }
+    }
+    let mut dist = vec![0.0f32; grid.len()];
+    dist.par_chunks_mut(SLAB * ny * nz)
+        .zip(lists.par_iter())
+        .enumerate()
+        .for_each(|(s, (slab, list))| {
+            let x0 = s * SLAB;
+            let x1 = (x0 + SLAB).min(nx) - 1;
+            for &ti in list {
+                let v = tris[ti as usize].map(|i| local[i as usize]);
+                column_crossings(grid, v, (x0, x1), |c, z, w| {
+                    // The winding number at centre k counts the crossings
+                    // below it (z < k): this one counts from floor(z) + 1 up.
+                    let from = (z.floor() + 1.0).clamp(0.0, nz as f64) as usize;
+                    if from < nz {
+                        slab[(c - x0 * ny) * nz + from] += w as f32;
+                    }
+                });
+            }
+            for column in slab.chunks_mut(nz) {
+                let mut w = 0.0;
+                for d in column {
+                    w += *d;
+                    *d = if w > 0.0 {
+                        f32::NEG_INFINITY
+                    } else {
+                        f32::INFINITY
+                    };
                 }
             }
         });
@@ -483,40 +509,45 @@ fn for_each_near_voxel(
         }
         (a <= b).then_some((a, b))
     };
+    // Blocks of columns: one for the whole range, or BRICK x BRICK ones
+    // passed over when no brick along their slab is marked.
+    let step = if bricks.is_some() {
+        BRICK
+    } else {
+        usize::MAX / 4
+    };
+    let block = |k: usize, b: usize| ((b * step).max(r0[k]), (b * step + step - 1).min(r1[k]));
     let mut c = [0usize; 3];
-    let mut walk = |us: (usize, usize), ws: (usize, usize)| {
-        for cu in us.0..=us.1 {
-            for cw in ws.0..=ws.1 {
-                let Some((a, b)) = span((cu, cu), (cw, cw)) else {
+    for bu in r0[u] / step..=r1[u] / step {
+        let us = block(u, bu);
+        for bw in r0[w] / step..=r1[w] / step {
+            let ws = block(w, bw);
+            if let Some(bricks) = bricks {
+                let Some((a, b)) = span(us, ws) else {
                     continue;
                 };
-                for cm in a..=b {
-                    (c[u], c[w], c[m]) = (cu, cw, cm);
-                    let q = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
-                    f(g.index(c[0], c[1], c[2]), q);
+                let (mut lo, mut hi) = (DVec3::ZERO, DVec3::ZERO);
+                (lo[u], hi[u]) = (us.0 as f64, us.1 as f64);
+                (lo[w], hi[w]) = (ws.0 as f64, ws.1 as f64);
+                (lo[m], hi[m]) = (a as f64, b as f64);
+                if !bricks.any_in(lo, hi) {
+                    continue;
                 }
             }
-        }
-    };
-    let Some(bricks) = bricks else {
-        walk((r0[u], r1[u]), (r0[w], r1[w]));
-        return;
-    };
-    let blocks = |k: usize| {
-        (r0[k] / BRICK..=r1[k] / BRICK)
-            .map(move |b| ((b * BRICK).max(r0[k]), (b * BRICK + BRICK - 1).min(r1[k])))
-    };
-    for us in blocks(u) {
-        for ws in blocks(w) {
-            let Some((a, b)) = span(us, ws) else {
-                continue;
-            };
-            let (mut lo, mut hi) = (DVec3::ZERO, DVec3::ZERO);
-            (lo[u], hi[u]) = (us.0 as f64, us.1 as f64);
-            (lo[w], hi[w]) = (ws.0 as f64, ws.1 as f64);
-            (lo[m], hi[m]) = (a as f64, b as f64);
-            if bricks.any_in(lo, hi) {
-                walk(us, ws);
+            for cu in us.0..=us.1 {
+                for cw in ws.0..=ws.1 {
+                    let (mut a, mut b) = (r0[m], r1[m]);
+                    if n[m] != 0.0 {
+                        let t = (d0 - n[u] * cu as f64 - n[w] * cw as f64) / n[m];
+                        a = a.max((t - half).ceil().max(0.0) as usize);
+                        b = b.min((t + half).floor().max(0.0) as usize);
+                    }
+                    for cm in a..=b {
+                        (c[u], c[w], c[m]) = (cu, cw, cm);
+                        let q = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
+                        f(g.index(c[0], c[1], c[2]), q);
+                    }
+                }
             }
         }
     }
