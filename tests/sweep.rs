@@ -370,3 +370,123 @@ fn a_taper_deeper_than_the_solid_keeps_a_printable_core_and_says_so() {
     );
     assert!(s.report.sweep.as_ref().unwrap().taper_clamped > 0);
 }
+
+/// The sweep composes with the rest of the pipeline: parts by joint, a
+/// blend, bridging, a base, every output format, a preview, a report and a
+/// recipe that reproduces it.
+#[test]
+fn the_sweep_composes_with_parts_blend_bridge_base_and_every_format() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = |f: &str| dir.path().join(f).display().to_string();
+    let input = data("RiggedSimple/RiggedSimple.glb").display().to_string();
+    let mut args = vec![
+        "sculpt",
+        &input,
+        "--technique",
+        "sweep",
+        "--parts",
+        "joints",
+        "--blend",
+        "0.8",
+        "--bridge",
+        "--base",
+        "--taper",
+        "1",
+        "--resolution",
+        "100",
+    ];
+    let outs: Vec<String> = ["stl", "3mf", "glb", "ply", "obj"]
+        .iter()
+        .map(|e| d(&format!("swept.{e}")))
+        .collect();
+    for o in &outs {
+        args.extend(["-o", o]);
+    }
+    let (preview, report, recipe) = (d("swept.png"), d("swept.json"), d("swept.toml"));
+    args.extend([
+        "--preview",
+        &preview,
+        "--report",
+        &report,
+        "--save-recipe",
+        &recipe,
+    ]);
+    let out = futurist(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        stdout.contains("swept ") && stdout.contains("fastest point"),
+        "{stdout}"
+    );
+    for o in &outs {
+        if o.ends_with(".glb") {
+            // Read back as a scene: one closed part.
+            let scene = futurist::scene::load_path(o.as_ref()).unwrap();
+            assert_eq!(scene.parts.len(), 1, "{o}");
+            assert!(scene.meshes[0].repair.was_closed(), "{o}");
+            continue;
+        }
+        let m =
+            futurist::mesh::check::check(&futurist::mesh::formats::read_mesh(o.as_ref()).unwrap());
+        assert!(m.printable(), "{o}: {:?}", m.failure());
+        assert_eq!(m.bodies, 1, "{o}");
+    }
+    assert!(std::fs::metadata(&preview).unwrap().len() > 1000);
+    let r: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    let r = &r["report"];
+    assert!(
+        r["sweep"]["samples"].as_u64().unwrap() > 2,
+        "{}",
+        r["sweep"]
+    );
+    assert!(r["parts"].as_array().unwrap().len() > 1, "a sweep per part");
+    assert!(r["base"].is_object() && r["bridge"].is_object());
+    // The saved recipe makes the same sculpture.
+    let again = d("again.stl");
+    let out = futurist(&["sculpt", "--recipe", &recipe, "-o", &again, "-q"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(
+        std::fs::read(&again).unwrap(),
+        std::fs::read(&outs[0]).unwrap()
+    );
+}
+
+#[test]
+fn bad_sweep_settings_are_refused_in_one_line() {
+    let input = data("Fox/Fox.glb").display().to_string();
+    for (flags, says) in [
+        (
+            vec!["--sweep-tolerance", "0"],
+            "--sweep-tolerance must be positive",
+        ),
+        (vec!["--taper=-1"], "--taper"),
+        (vec!["--differentiate"], "not sweep"),
+        (vec!["--max-copies", "3"], "--max-copies"),
+    ] {
+        let mut args = vec![
+            "sculpt",
+            &input,
+            "--technique",
+            "sweep",
+            "-o",
+            "/tmp/never.stl",
+        ];
+        args.extend(flags.iter().copied());
+        let out = futurist(&args);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{flags:?}: {err}");
+        assert!(
+            err.contains(says) && err.trim().lines().count() == 1,
+            "{flags:?}: {err}"
+        );
+        assert!(!std::path::Path::new("/tmp/never.stl").exists());
+    }
+}
