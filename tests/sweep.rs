@@ -20,6 +20,17 @@ fn run(objects: &[Object], s: &Settings) -> Sculpture {
     sculpt(&scene, s, &Progress::new()).unwrap()
 }
 
+/// The geometry-only sweep of `objects`.
+fn swept(objects: &[Object]) -> Sculpture {
+    run(
+        objects,
+        &Settings {
+            technique: sweep(),
+            ..geometry_only()
+        },
+    )
+}
+
 /// mm³ per m³ in the report's print frame.
 fn cubic_scale(s: &Sculpture) -> f64 {
     f64::from(s.report.frame.scale).powi(3)
@@ -32,13 +43,7 @@ fn capsule(r: f64, l: f64) -> f64 {
 #[test]
 fn a_translating_sphere_sweeps_a_capsule() {
     let (r, l) = (0.1f32, 1.0f32);
-    let s = run(
-        &[moving_sphere(r, &[(0.0, [0.0; 3]), (1.0, [l, 0.0, 0.0])])],
-        &Settings {
-            technique: sweep(),
-            ..geometry_only()
-        },
-    );
+    let s = swept(&[moving_sphere(r, &[(0.0, [0.0; 3]), (1.0, [l, 0.0, 0.0])])]);
     let sh = assert_sculpture(&s, "capsule");
     assert_no_dust(&sh, "capsule");
     assert_eq!(sh.bodies.len(), 1, "{sh:?}");
@@ -67,30 +72,18 @@ fn an_eased_motion_sweeps_the_same_capsule_without_gaps() {
         .map(|&(t, x)| (t, [x * l, 0.0, 0.0]))
         .collect();
     let ball = moving_sphere(r, &keys);
-    let swept = run(
-        std::slice::from_ref(&ball),
-        &Settings {
-            technique: sweep(),
-            ..geometry_only()
-        },
-    );
-    let sh = assert_sculpture(&swept, "eased capsule");
+    let traced = swept(std::slice::from_ref(&ball));
+    let sh = assert_sculpture(&traced, "eased capsule");
     assert_no_dust(&sh, "eased capsule");
     assert_eq!(sh.bodies.len(), 1, "{sh:?}");
-    let expected = capsule(r.into(), l.into()) * cubic_scale(&swept);
-    let v = swept.report.mesh.volume;
+    let expected = capsule(r.into(), l.into()) * cubic_scale(&traced);
+    let v = traced.report.mesh.volume;
     assert!((v - expected).abs() < 0.02 * expected, "{v} vs {expected}");
-    let constant = run(
-        &[moving_sphere(r, &[(0.0, [0.0; 3]), (1.0, [l, 0.0, 0.0])])],
-        &Settings {
-            technique: sweep(),
-            ..geometry_only()
-        },
-    );
+    let constant = swept(&[moving_sphere(r, &[(0.0, [0.0; 3]), (1.0, [l, 0.0, 0.0])])]);
     let c = constant.report.mesh.volume;
     assert!((v - c).abs() < 0.005 * c, "eased {v} vs constant speed {c}");
     // As many snapshots at equal times as the sweep took samples: apart.
-    let samples = swept.report.sweep.as_ref().unwrap().samples;
+    let samples = traced.report.sweep.as_ref().unwrap().samples;
     let snaps = run(
         &[ball],
         &Settings {
@@ -132,13 +125,7 @@ fn a_bar_turning_a_quarter_turn_sweeps_a_quarter_disc_with_its_ends() {
             interpolation: "LINEAR",
         }),
     };
-    let s = run(
-        &[object],
-        &Settings {
-            technique: sweep(),
-            ..geometry_only()
-        },
-    );
+    let s = swept(&[object]);
     let sh = assert_sculpture(&s, "quarter turn");
     assert_no_dust(&sh, "quarter turn");
     assert_eq!(sh.bodies.len(), 1, "{sh:?}");
@@ -198,13 +185,7 @@ fn a_step_key_is_not_swept_across() {
     if let Some(t) = ball.track.as_mut() {
         t.interpolation = "STEP";
     }
-    let s = run(
-        &[ball],
-        &Settings {
-            technique: sweep(),
-            ..geometry_only()
-        },
-    );
+    let s = swept(&[ball]);
     let sh = assert_sculpture(&s, "step");
     assert_eq!(sh.bodies.len(), 2, "{sh:?}");
     let rep = s.report.sweep.as_ref().unwrap();
@@ -294,13 +275,7 @@ fn a_tapered_sweep_of_a_ball_is_the_hull_of_its_end_balls() {
     assert!((hull_of_two_balls(0.1, 0.1, 1.0) - capsule(0.1, 1.0)).abs() < 1e-12);
     let (r, l) = (0.1f32, 1.0f32);
     let ball = moving_sphere(r, &[(0.0, [0.0; 3]), (1.0, [l, 0.0, 0.0])]);
-    let plain = run(
-        std::slice::from_ref(&ball),
-        &Settings {
-            technique: sweep(),
-            ..geometry_only()
-        },
-    );
+    let plain = swept(std::slice::from_ref(&ball));
     let k = f64::from(plain.report.frame.scale); // mm per m
     let taper_mm = 0.5 * f64::from(r) * k; // half the radius at the start
     for (to, r0, r1) in [
