@@ -221,58 +221,73 @@ pub(crate) fn column_crossings(
 
 /// The field's signs: `-inf` at inside voxel centres, `+inf` elsewhere.
 ///
-/// Each crossing adds its winding change at the first centre above it, in
-/// the field itself (small integers, exact in `f32`), and a running sum up
-/// each column gives the winding number: no memory beyond the field, and
-/// none that grows with how many copies overlap. Slabs of x layers are
-/// filled in parallel, each from the triangles that reach it, so the sums
-/// do not depend on the order of the work.
+/// Each crossing is kept as its column and the first centre above it with
+/// its winding change, in 8 bytes, sorted by column (a counting sort: the
+/// order within a column does not matter), and a running sum up each
+/// column that has any gives the winding number.
 pub(crate) fn winding_inside(grid: &Grid, local: &[DVec3], tris: &[[u32; 3]]) -> Vec<f32> {
-    let (nx, ny, nz) = (grid.n[0], grid.n[1], grid.n[2]);
-    let slabs = nx.div_ceil(SLAB);
-    let mut lists: Vec<Vec<u32>> = vec![Vec::new(); slabs];
-    for (ti, t) in tris.iter().enumerate() {
-        let xs = t.map(|i| local[i as usize].x);
-        let lo = xs[0].min(xs[1]).min(xs[2]).ceil().max(0.0) as usize;
-        let hi = xs[0].max(xs[1]).max(xs[2]).floor();
-        if hi < 0.0 || lo >= nx {
-            continue;
-        }
-        let hi = (hi as usize).min(nx - 1);
-        for list in lists.iter_mut().take(hi / SLAB + 1).skip(lo / SLAB) {
-            list.push(ti as u32);
-        }
-    }
-    let mut dist = vec![0.0f32; grid.len()];
-    dist.par_chunks_mut(SLAB * ny * nz)
-        .zip(lists.par_iter())
-        .enumerate()
-        .for_each(|(s, (slab, list))| {
-            let x0 = s * SLAB;
-            let x1 = (x0 + SLAB).min(nx) - 1;
-            for &ti in list {
-                let v = tris[ti as usize].map(|i| local[i as usize]);
-                column_crossings(grid, v, (x0, x1), |c, z, w| {
-                    // The winding number at centre k counts the crossings
-                    // below it (z < k): this one counts from floor(z) + 1 up.
-                    let from = (z.floor() + 1.0).clamp(0.0, nz as f64) as usize;
-                    if from < nz {
-                        slab[(c - x0 * ny) * nz + from] += w as f32;
-                    }
-                });
+    let (nx, nz) = (grid.n[0], grid.n[2]);
+    // (column, (first centre above + 1) x winding change).
+    let crossings: Vec<(u32, i32)> = tris
+        .par_chunks(4096)
+        .map(|chunk| {
+            let mut out = Vec::new();
+            for t in chunk {
+                column_crossings(
+                    grid,
+                    t.map(|i| local[i as usize]),
+                    (0, nx - 1),
+                    |c, z, w| {
+                        // The winding number at centre k counts the crossings
+                        // below it (z < k): this one counts from floor(z) + 1 up.
+                        let from = (z.floor() + 1.0).clamp(0.0, nz as f64) as i32;
+                        if (from as usize) < nz {
+                            out.push((c as u32, (from + 1) * w));
+                        }
+                    },
+                );
             }
-            for column in slab.chunks_mut(nz) {
-                let mut w = 0.0;
-                for d in column {
-                    w += *d;
-                    *d = if w > 0.0 {
-                        f32::NEG_INFINITY
-                    } else {
-                        f32::INFINITY
-                    };
+            out
+        })
+        .flatten_iter()
+        .collect();
+    let columns = grid.n[0] * grid.n[1];
+    let mut start = vec![0usize; columns + 1];
+    for c in &crossings {
+        start[c.0 as usize + 1] += 1;
+    }
+    for c in 0..columns {
+        start[c + 1] += start[c];
+    }
+    let mut by_column = vec![0i32; crossings.len()];
+    let mut fill = start.clone();
+    for &(c, v) in &crossings {
+        by_column[fill[c as usize]] = v;
+        fill[c as usize] += 1;
+    }
+    drop(crossings);
+    let mut dist = vec![f32::INFINITY; grid.len()];
+    dist.par_chunks_mut(nz).enumerate().for_each_init(
+        Vec::new,
+        |steps: &mut Vec<i32>, (c, column)| {
+            let list = &by_column[start[c]..start[c + 1]];
+            if list.is_empty() {
+                return;
+            }
+            steps.clear();
+            steps.resize(nz, 0);
+            for &v in list {
+                steps[(v.unsigned_abs() - 1) as usize] += v.signum();
+            }
+            let mut w = 0;
+            for (d, step) in column.iter_mut().zip(steps.iter()) {
+                w += step;
+                if w > 0 {
+                    *d = f32::NEG_INFINITY;
                 }
             }
-        });
+        },
+    );
     dist
 }
 
@@ -414,19 +429,29 @@ const BRICK: usize = 4;
 impl Bricks {
     fn of(g: &Grid, mask: &[bool]) -> Self {
         let n = g.n.map(|k| k.div_ceil(BRICK));
-        let marked: Vec<std::sync::atomic::AtomicBool> = (0..n[0] * n[1] * n[2])
-            .map(|_| AtomicBool::new(false))
+        // One x layer of bricks per task; voxels walked in order (no
+        // divisions per voxel).
+        let layers: Vec<Vec<bool>> = (0..n[0])
+            .into_par_iter()
+            .map(|bx| {
+                let mut marked = vec![false; n[1] * n[2]];
+                for x in bx * BRICK..(bx * BRICK + BRICK).min(g.n[0]) {
+                    for y in 0..g.n[1] {
+                        let row = &mask[g.index(x, y, 0)..g.index(x, y, 0) + g.n[2]];
+                        let b = (y / BRICK) * n[2];
+                        for (z, m) in row.iter().enumerate() {
+                            if *m {
+                                marked[b + z / BRICK] = true;
+                            }
+                        }
+                    }
+                }
+                marked
+            })
             .collect();
-        mask.par_iter().enumerate().for_each(|(i, m)| {
-            if *m {
-                let c = g.coords(i);
-                let b = ((c[0] / BRICK) * n[1] + c[1] / BRICK) * n[2] + c[2] / BRICK;
-                marked[b].store(true, Ordering::Relaxed);
-            }
-        });
         Self {
             n,
-            marked: marked.into_iter().map(AtomicBool::into_inner).collect(),
+            marked: layers.concat(),
         }
     }
 
