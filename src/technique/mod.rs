@@ -155,10 +155,12 @@ pub struct StampReport {
 
 /// What a technique hands the compositor: solids and how to group them.
 pub struct Plan {
-    /// One posed solid per stamp, print frame (mm), then any solids that
-    /// are no stamp (a sweep's intervals).
+    /// What is rasterised, print frame (mm): for the snapshots one posed
+    /// solid per stamp, in the stamps' order; for a sweep, each run's first
+    /// solid and its swept solid, part by part.
     pub solids: Vec<Solid>,
-    /// The stamp of each of the first `stamps.len()` solids.
+    /// The parts and times the plan posed (what bridging follows and the
+    /// report counts); for the snapshots, stamp `i` is solid `i`.
     pub stamps: Vec<Stamp>,
     /// Stamps as reported (empty where there are too many to list).
     pub stamp_reports: Vec<StampReport>,
