@@ -620,3 +620,40 @@ fn extras_of_any_json_type_are_accepted() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// Names in a file and file names on the command line cannot drive the
+/// terminal: control characters come out escaped, in every line futurist
+/// prints (summary, warnings, errors), and a long name is cut short.
+#[test]
+fn control_characters_in_names_are_escaped_everywhere() {
+    let dir = tempfile::tempdir().unwrap();
+    let evil = "\u{1b}[31mred\u{7}\r\nforged line";
+    let bytes = edit_json(&ball_glb(), |j| {
+        j["nodes"][0]["name"] = evil.into();
+        j["animations"][0]["name"] = format!("{evil}{}", "x".repeat(500)).into();
+    });
+    let input = dir.path().join("names.glb");
+    std::fs::write(&input, bytes).unwrap();
+    let out = futurist(&["inspect", input.to_str().unwrap()]);
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(!text.contains('\u{1b}') && !text.contains('\u{7}') && !text.contains('\r'));
+    assert!(
+        text.contains("\\u{1b}[31mred\\u{7}\\r\\nforged line"),
+        "{text}"
+    );
+    assert!(
+        text.contains('…') && !text.contains(&"x".repeat(200)),
+        "{text}"
+    );
+    // An error naming such a file: one line, escaped.
+    let missing = dir.path().join("\u{1b}]0;title\u{7}.glb");
+    let out = futurist(&["inspect", missing.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        !err.contains('\u{1b}') && err.trim().lines().count() == 1,
+        "{err:?}"
+    );
+    assert!(err.contains("\\u{1b}]0;title\\u{7}"), "{err}");
+}

@@ -602,7 +602,7 @@ impl Queue<'_> {
             Ok(()) => ("ok", format!("{:.1} s", t.elapsed().as_secs_f64())),
             Err(e) => {
                 self.failures.fetch_add(1, Ordering::SeqCst);
-                ("failed", format!("{e:#}").replace('\n', " "))
+                ("failed", super::one_line(&format!("{e:#}")))
             }
         }
     }

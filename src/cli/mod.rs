@@ -457,7 +457,7 @@ pub fn run() -> i32 {
         return match place::run(Path::new(file), &table, &text, quiet) {
             Ok(code) => code,
             Err(e) => {
-                eprintln!("futurist: error: {}", format!("{e:#}").replace('\n', " "));
+                eprintln!("futurist: error: {}", one_line(&format!("{e:#}")));
                 1
             }
         };
@@ -465,7 +465,7 @@ pub fn run() -> i32 {
     let argv = match recipe::expand(std::env::args().collect()) {
         Ok(a) => a,
         Err(e) => {
-            eprintln!("futurist: error: {}", format!("{e:#}").replace('\n', " "));
+            eprintln!("futurist: error: {}", one_line(&format!("{e:#}")));
             return 1;
         }
     };
@@ -489,15 +489,14 @@ pub fn run() -> i32 {
         if let Err(e) =
             futurist::mesh::export::write_atomic(path, format!("{header}{text}").as_bytes())
         {
-            eprintln!("futurist: error: {e}");
+            eprintln!("futurist: error: {}", one_line(&e.to_string()));
             return 1;
         }
     }
     match dispatch(&cli) {
         Ok(code) => code,
         Err(e) => {
-            let msg = format!("{e:#}").replace('\n', " ");
-            eprintln!("futurist: error: {msg}");
+            eprintln!("futurist: error: {}", one_line(&format!("{e:#}")));
             1
         }
     }
@@ -597,6 +596,19 @@ pub(crate) fn describe(m: &MeshReport) -> String {
             Some(f) => format!("NOT printable: {f}"),
         }
     )
+}
+
+/// An error as one line: line breaks as spaces, other control characters
+/// (from a file name or a name in a file) escaped, so that the message can
+/// neither break the line nor drive the terminal.
+pub(crate) fn one_line(msg: &str) -> String {
+    msg.chars()
+        .map(|c| match c {
+            '\n' | '\r' => " ".to_string(),
+            c if c.is_control() => c.escape_default().to_string(),
+            c => c.to_string(),
+        })
+        .collect()
 }
 
 /// Validates outputs before any work: known formats, not the input, distinct.

@@ -584,7 +584,7 @@ impl Loader<'_> {
             parts.push(Part {
                 name: n
                     .name()
-                    .map(str::to_string)
+                    .map(display_name)
                     .unwrap_or_else(|| meshes[slot].name.clone()),
                 node: i,
                 mesh: slot,
@@ -613,7 +613,7 @@ impl Loader<'_> {
                 Node {
                     name: n
                         .name()
-                        .map(str::to_string)
+                        .map(display_name)
                         .unwrap_or_else(|| format!("node{}", n.index())),
                     translation: Vec3::from(t),
                     rotation: Quat::from_array(r).normalize(),
@@ -666,7 +666,7 @@ impl Loader<'_> {
     fn mesh(&mut self, m: &gltf::Mesh) -> Result<Mesh> {
         let name = m
             .name()
-            .map(str::to_string)
+            .map(display_name)
             .unwrap_or_else(|| format!("mesh{}", m.index()));
         let mut gathered = Gathered::default();
         for prim in m.primitives() {
@@ -848,7 +848,7 @@ impl Loader<'_> {
         for anim in self.doc.animations() {
             let name = anim
                 .name()
-                .map(str::to_string)
+                .map(display_name)
                 .unwrap_or_else(|| format!("clip{}", anim.index()));
             let mut channels = Vec::new();
             for ch in anim.channels() {
@@ -1026,6 +1026,25 @@ fn strip_fan_to_list(mode: Mode, idx: &[u32]) -> Vec<[u32; 3]> {
             .collect(),
         _ => idx.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
     }
+}
+
+/// A name from the file as futurist shows it everywhere (summaries,
+/// warnings, errors, reports): control characters escaped, so that a name
+/// cannot drive the terminal, and at most 120 characters.
+pub(crate) fn display_name(s: &str) -> String {
+    let mut out = String::new();
+    for (k, c) in s.chars().enumerate() {
+        if k == 120 {
+            out.push('…');
+            break;
+        }
+        if c.is_control() {
+            out.extend(c.escape_default());
+        } else {
+            out.push(c);
+        }
+    }
+    out
 }
 
 #[cfg(test)]
