@@ -153,14 +153,48 @@ impl Solid {
     /// average) has no inside to rasterise: it is a sheet, given the
     /// `shell` thickness like an open part.
     pub fn is_sheet(&self, voxel: f64) -> bool {
-        let p = |i: u32| glam::Vec3::from_slice(&self.points[i as usize * 3..]).as_dvec3();
-        let (mut volume, mut area) = (0.0, 0.0);
-        for t in self.triangles.chunks_exact(3) {
-            let [a, b, c] = [p(t[0]), p(t[1]), p(t[2])];
-            volume += a.dot(b.cross(c)) / 6.0;
-            area += 0.5 * (b - a).cross(c - a).length();
-        }
+        let volume: f64 = self
+            .triangles
+            .chunks_exact(3)
+            .map(|t| {
+                let [a, b, c] = [0, 1, 2].map(|k| self.point(t[k]));
+                a.dot(b.cross(c)) / 6.0
+            })
+            .sum();
+        let area = self.area();
         area > 0.0 && volume.abs() < 0.25 * area * voxel
+    }
+
+    /// Point `i`.
+    pub fn point(&self, i: u32) -> glam::DVec3 {
+        glam::Vec3::from_slice(&self.points[i as usize * 3..]).as_dvec3()
+    }
+
+    /// Surface area (mm²).
+    pub fn area(&self) -> f64 {
+        self.triangles
+            .chunks_exact(3)
+            .map(|t| {
+                let [a, b, c] = [0, 1, 2].map(|k| self.point(t[k]));
+                0.5 * (b - a).cross(c - a).length()
+            })
+            .sum()
+    }
+
+    /// The solid as a triangle mesh.
+    pub fn to_mesh(&self) -> crate::mesh::TriMesh {
+        crate::mesh::TriMesh {
+            positions: self
+                .points
+                .chunks_exact(3)
+                .map(|q| [q[0], q[1], q[2]])
+                .collect(),
+            triangles: self
+                .triangles
+                .chunks_exact(3)
+                .map(|t| [t[0], t[1], t[2]])
+                .collect(),
+        }
     }
 }
 
@@ -282,18 +316,7 @@ fn rounded_level_set(x: &Solid, s: &Settings, progress: &Progress) -> Result<Lev
 /// Estimated narrow-band voxels for rasterising `solids`: surface area over
 /// voxel area, times the band's thickness in voxels (both sides), plus 20%.
 pub fn estimate_voxels(solids: &[Solid], s: &Settings) -> u64 {
-    let area = solids
-        .iter()
-        .map(|x| {
-            x.triangles
-                .chunks_exact(3)
-                .map(|t| {
-                    let p = |i: u32| glam::Vec3::from_slice(&x.points[i as usize * 3..]).as_dvec3();
-                    0.5 * (p(t[1]) - p(t[0])).cross(p(t[2]) - p(t[0])).length()
-                })
-                .sum::<f64>()
-        })
-        .sum();
+    let area = solids.iter().map(Solid::area).sum();
     band_voxels(area, solids, s)
 }
 

@@ -557,25 +557,13 @@ fn boundary_edges(tris: &[[u32; 3]]) -> Vec<(u32, u32)> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mesh::{TriMesh, check::check};
+    use crate::mesh::check::check;
 
     #[test]
     fn a_triangle_block_is_a_closed_prism_of_the_right_volume() {
         let pts = [Vec3::ZERO, Vec3::X * 2.0, Vec3::Y * 2.0];
         let s = block(&pts, &[[0, 1, 2]], 0.5, 1.0, 0.0);
-        let m = TriMesh {
-            positions: s
-                .points
-                .chunks_exact(3)
-                .map(|c| [c[0], c[1], c[2]])
-                .collect(),
-            triangles: s
-                .triangles
-                .chunks_exact(3)
-                .map(|c| [c[0], c[1], c[2]])
-                .collect(),
-        };
-        let r = check(&m);
+        let r = check(&s.to_mesh());
         assert!(r.printable(), "{r:?}");
         assert!((r.volume - 2.0 * 0.5).abs() < 1e-5, "{}", r.volume);
         // Extruded inward: below the face (normal +z).

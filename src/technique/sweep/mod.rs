@@ -230,7 +230,7 @@ pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
             };
             for i in keep {
                 let solid = samples[i * parts + p].clone();
-                band_area += area_of(&solid);
+                band_area += solid.area();
                 groups[p].push(solids.len());
                 solids.push(solid);
             }
@@ -475,12 +475,8 @@ struct Swept {
 /// moving triangles are all hulls (it has no inside to face from).
 fn sweep_interval(a: &Solid, b: &Solid, open: bool, still: f32) -> Swept {
     let n = a.points.len() / 3;
-    let p = |s: &Solid, i: u32| {
-        let q = &s.points[i as usize * 3..i as usize * 3 + 3];
-        DVec3::new(q[0].into(), q[1].into(), q[2].into())
-    };
-    let p0: Vec<DVec3> = (0..n as u32).map(|i| p(a, i)).collect();
-    let p1: Vec<DVec3> = (0..n as u32).map(|i| p(b, i)).collect();
+    let p0: Vec<DVec3> = (0..n as u32).map(|i| a.point(i)).collect();
+    let p1: Vec<DVec3> = (0..n as u32).map(|i| b.point(i)).collect();
     let mut out = Swept {
         triangles: Vec::new(),
         facing_set: vec![false; a.triangles.len() / 3],
@@ -644,16 +640,4 @@ fn facing_of(t: [u32; 3], p0: &[DVec3], v: &[DVec3; 3]) -> Option<bool> {
 
 fn tri_area(a: DVec3, b: DVec3, c: DVec3) -> f64 {
     0.5 * (b - a).cross(c - a).length()
-}
-
-/// A solid's surface area (mm²).
-fn area_of(s: &Solid) -> f64 {
-    let p = |i: u32| {
-        let q = &s.points[i as usize * 3..i as usize * 3 + 3];
-        DVec3::new(q[0].into(), q[1].into(), q[2].into())
-    };
-    s.triangles
-        .chunks_exact(3)
-        .map(|t| tri_area(p(t[0]), p(t[1]), p(t[2])))
-        .sum()
 }

@@ -46,11 +46,7 @@ pub fn offset_inward(s: &mut Solid, offset: f64, min_wall: f64) -> Tapered {
         return out;
     }
     let n = s.points.len() / 3;
-    let p: Vec<DVec3> = s
-        .points
-        .chunks_exact(3)
-        .map(|q| DVec3::new(q[0].into(), q[1].into(), q[2].into()))
-        .collect();
+    let p: Vec<DVec3> = (0..n as u32).map(|i| s.point(i)).collect();
     let mut normals = vec![DVec3::ZERO; n];
     for t in s.triangles.chunks_exact(3) {
         let [a, b, c] = [t[0], t[1], t[2]].map(|i| p[i as usize]);
@@ -59,18 +55,7 @@ pub fn offset_inward(s: &mut Solid, offset: f64, min_wall: f64) -> Tapered {
             normals[i as usize] += w;
         }
     }
-    let mesh = TriMesh {
-        positions: s
-            .points
-            .chunks_exact(3)
-            .map(|q| [q[0], q[1], q[2]])
-            .collect(),
-        triangles: s
-            .triangles
-            .chunks_exact(3)
-            .map(|t| [t[0], t[1], t[2]])
-            .collect(),
-    };
+    let mesh = s.to_mesh();
     let bins = Bins::new(&mesh, 0.0, 2.0);
     let reach = 2.0 * offset + min_wall;
     let moved: Vec<(DVec3, f64)> = {
