@@ -170,6 +170,8 @@ pub struct Timings {
     pub mesh: f64,
     /// Checking.
     pub check: f64,
+    /// Time as colour: timing the vertices or cutting the bands.
+    pub colour: f64,
 }
 
 #[cfg(test)]

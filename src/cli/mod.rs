@@ -15,6 +15,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
+use futurist::colour::{Colouring, DEFAULT_BANDS};
 use futurist::compose::{Differentiate, KeepWhole, Strategy};
 use futurist::mesh::check::MeshReport;
 use futurist::mesh::units::Units;
@@ -163,6 +164,39 @@ enum TechniqueArg {
     Elastic,
     /// Everything the solids occupy at any instant of the range: the continuous trace.
     Sweep,
+}
+
+/// `--colour bands N` (as the flag reads aloud) is `--colour bands --bands N`.
+fn colour_shorthand(args: Vec<String>) -> Vec<String> {
+    let mut out = Vec::with_capacity(args.len() + 1);
+    let mut it = args.into_iter().peekable();
+    while let Some(a) = it.next() {
+        let bands = a == "--colour=bands"
+            || (a == "--colour" && it.peek().is_some_and(|v| v == "bands"));
+        out.push(a.clone());
+        if !bands {
+            continue;
+        }
+        if a == "--colour" {
+            out.extend(it.next());
+        }
+        if let Some(n) = it.next_if(|v| v.parse::<usize>().is_ok()) {
+            out.extend(["--bands".to_string(), n]);
+        }
+    }
+    out
+}
+
+/// How the output shows time (the library's [`Colouring`], without the
+/// band count, which is `--bands`).
+#[derive(Clone, Copy, ValueEnum)]
+enum ColourArg {
+    /// One colour.
+    None,
+    /// Every vertex coloured by its time.
+    Time,
+    /// The solid cut by time into --bands solids.
+    Bands,
 }
 
 /// The library's defaults, which the flags show.
@@ -330,6 +364,16 @@ struct SculptArgs {
     /// Rasterisation strategy (for benchmarking; the same solid within a fraction of a voxel).
     #[arg(long, value_enum, default_value_t = Strategy::default(), hide = true)]
     strategy: Strategy,
+    /// Time as colour: `time` colours every vertex by when the motion put it there (3MF, GLB, PLY, OBJ);
+    /// `bands` cuts the solid by time into --bands solids, one part each (3MF) or one STL each.
+    #[arg(long, value_enum, default_value_t = ColourArg::None, value_name = "MODE")]
+    colour: ColourArg,
+    /// With --colour bands: how many bands (also `--colour bands N`).
+    #[arg(long, value_name = "N", default_value_t = DEFAULT_BANDS)]
+    bands: usize,
+    /// The gradient for --colour: viridis, magma, cividis, plasma, or a ramp "#RRGGBB,#RRGGBB".
+    #[arg(long, value_name = "NAME", default_value = futurist::sculpt::DEFAULT_PALETTE)]
+    palette: String,
     /// Write a preview picture of the sculpture.
     #[arg(long, value_name = "FILE.png")]
     preview: Option<PathBuf>,
@@ -415,6 +459,12 @@ impl SculptArgs {
                         .unwrap_or(exploded::Settings::default().max_copies),
                 }),
             },
+            colour: match self.colour {
+                ColourArg::None => Colouring::None,
+                ColourArg::Time => Colouring::Time,
+                ColourArg::Bands => Colouring::Bands(self.bands),
+            },
+            palette: self.palette.clone(),
             parts: self.parts,
             differentiate: self.differentiate.then_some(Differentiate {
                 keep_whole: self.keep_whole,
@@ -462,7 +512,7 @@ pub fn run() -> i32 {
             }
         };
     }
-    let argv = match recipe::expand(std::env::args().collect()) {
+    let argv = match recipe::expand(colour_shorthand(std::env::args().collect())) {
         Ok(a) => a,
         Err(e) => {
             eprintln!("futurist: error: {}", one_line(&format!("{e:#}")));

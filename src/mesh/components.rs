@@ -329,6 +329,37 @@ pub fn flip_components(field: &mut Field, labels: &Labels, flip: &[bool]) -> u64
     changed
 }
 
+/// For every component of `labels`: the smallest value among its voxels
+/// (an inside tile's voxels count as -background, an outside tile's as
+/// +background) and where it is (index coordinates; the first such voxel in
+/// block order).
+pub fn deepest(field: &Field, labels: &Labels) -> Vec<(f32, [i32; 3])> {
+    let bg = field.background;
+    let mut out = vec![(f32::INFINITY, [0; 3]); labels.components.len()];
+    let mut visit = |c: u32, v: f32, ijk: [i32; 3]| {
+        let e = &mut out[c as usize];
+        if v < e.0 {
+            *e = (v, ijk);
+        }
+    };
+    for b in 0..field.block_count() {
+        let o = field.block_origin(field.block_coords(b));
+        match field.blocks[b] {
+            code @ (OUT | IN) => {
+                let v = if code == IN { -bg } else { bg };
+                visit(labels.component(field, b, 0), v, o);
+            }
+            leaf => {
+                for l in 0..512 {
+                    let v = field.values[leaf as usize * 512 + l];
+                    visit(labels.component(field, b, l), v, voxel_at(o, l));
+                }
+            }
+        }
+    }
+    out
+}
+
 /// What [`clean`] did, in voxels.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Cleaned {

@@ -25,12 +25,13 @@ pub use crate::technique::sweep::SweepReport;
 pub use crate::technique::{StampReport, Technique};
 pub use report::{PartReport, Report};
 pub use settings::{
-    DEFAULT_MAX_VOXELS, DEFAULT_SHELL, DEFAULT_SIZE, DEFAULT_VOXEL, Detail, MAX_FRAMES, OpenParts,
+    DEFAULT_MAX_VOXELS, DEFAULT_PALETTE, DEFAULT_SHELL, DEFAULT_SIZE, DEFAULT_VOXEL, Detail, MAX_FRAMES, OpenParts,
     PartsMode, Settings, elastic_sequence, time_range,
 };
 
 use crate::error::{Error, Result};
-use crate::mesh::formats::MeshFormat;
+use crate::colour::palette::{Palette, Rgb};
+use crate::mesh::formats::{MeshFormat, Part};
 use crate::mesh::{TriMesh, export};
 use crate::progress::Progress;
 use crate::scene::Scene;
@@ -43,6 +44,10 @@ pub struct Sculpture {
     pub level_set: LevelSet,
     /// Its outward triangle mesh (print frame, mm).
     pub mesh: TriMesh,
+    /// The time of every vertex of `mesh` (`--colour time`).
+    pub times: Option<Vec<f32>>,
+    /// The sculpture cut into time bands (`--colour bands N`).
+    pub bands: Vec<crate::colour::bands::Band>,
     /// What was done and found.
     pub report: Report,
 }
@@ -79,6 +84,7 @@ pub fn sculpt(scene: &Scene, s: &Settings, progress: &Progress) -> Result<Sculpt
         scene,
         clip,
         range,
+        breaks: s.colour.breaks(range),
         size: s.size,
         voxel,
         shell_part: &shell_part,
@@ -108,6 +114,10 @@ pub fn sculpt(scene: &Scene, s: &Settings, progress: &Progress) -> Result<Sculpt
         progress,
         &mut timings,
     )?;
+    let t = Instant::now();
+    let cs = s.compose()?;
+    let coloured = crate::colour::colour(&plan, &finished, &colour_input(&input, s, &cs), progress)?;
+    timings.colour = t.elapsed().as_secs_f64();
     let facts = report::Facts {
         input: &input,
         settings: s,
@@ -115,12 +125,38 @@ pub fn sculpt(scene: &Scene, s: &Settings, progress: &Progress) -> Result<Sculpt
         elastic: composed.elastic,
         timings,
     };
-    let report = report::assemble(facts, plan, &finished);
+    let report = report::assemble(facts, plan, &finished, &coloured);
     Ok(Sculpture {
         level_set: finished.level_set,
         mesh: finished.mesh,
+        times: coloured.times,
+        bands: coloured.bands,
         report,
     })
+}
+
+/// What the colour stage needs: the reach of its search covers how far the
+/// surface may lie from the solid it came from (half a shell, an exploded
+/// block's rounding, a wall thickened to `--min-wall`), plus two voxels.
+fn colour_input<'a>(
+    input: &Input,
+    s: &Settings,
+    compose: &'a crate::compose::Settings,
+) -> crate::colour::ColourInput<'a> {
+    let shell = if input.shell_part.iter().any(|&o| o) {
+        0.5 * input.shell
+    } else {
+        0.0
+    };
+    let offset = shell.max(input.rounding).max(0.5 * input.min_wall);
+    crate::colour::ColourInput {
+        colouring: s.colour,
+        range: input.range,
+        compose,
+        min_wall: input.min_wall,
+        floor_mm3: input.dust_floor,
+        reach: f64::from(offset) + 2.0 * input.voxel,
+    }
 }
 
 /// The composed level set, before finishing.
@@ -222,13 +258,102 @@ impl Sculpture {
     /// # Errors
     /// Unknown extension; a mesh that is not printable ([`Error::NotPrintable`]);
     /// I/O errors. Nothing is left at `path` on error.
+    ///
+    /// With time as colour: `--colour time` writes vertex colours (not
+    /// STL, which holds none); `--colour bands` writes one object of a part
+    /// per band (3MF, GLB, OBJ; PLY as one mesh coloured by band), or for
+    /// STL the whole sculpture at `path` and each band beside it
+    /// ([`Sculpture::band_paths`]). A `.vdb` is always the whole level set.
     pub fn write(&self, path: &Path) -> Result<()> {
-        write_solid(
-            path,
-            &self.mesh,
-            &self.level_set,
-            self.report.mesh.failure(),
-        )
+        let format = Format::from_path(path)?;
+        if let Some(why) = self.report.mesh.failure() {
+            return Err(Error::NotPrintable(why));
+        }
+        if let Some((k, b)) = self
+            .bands
+            .iter()
+            .enumerate()
+            .find(|(_, b)| !b.print.printable())
+        {
+            return Err(Error::NotPrintable(format!(
+                "band {} {}",
+                k + 1,
+                b.print.problems.join("; ")
+            )));
+        }
+        let m = match format {
+            Format::Vdb => {
+                return export::write_atomic_with(path, |tmp| {
+                    self.level_set.write_vdb(tmp, "futurist")
+                });
+            }
+            Format::Mesh(m) => m,
+        };
+        let palette = Palette::parse(&self.report.settings.palette)?;
+        if !self.bands.is_empty() {
+            let colours = palette.bands(self.bands.len());
+            let parts: Vec<Part> = self
+                .bands
+                .iter()
+                .zip(&colours)
+                .enumerate()
+                .map(|(k, (b, &colour))| Part {
+                    name: format!("band {} ({:.2}-{:.2} s)", k + 1, b.from, b.to),
+                    mesh: &b.mesh,
+                    colour,
+                })
+                .collect();
+            if m != MeshFormat::Stl {
+                return export::write_atomic(path, &m.parts_bytes(&parts)?);
+            }
+            for (p, part) in self.band_paths(path).iter().zip(&parts) {
+                export::write_atomic(p, &m.bytes(part.mesh))?;
+            }
+        } else if let Some(times) = &self.times {
+            let colours = crate::colour::paint(times, self.report.time_range, &palette);
+            let base = palette.at(0.5);
+            return export::write_atomic(path, &m.coloured_bytes(&self.mesh, &colours, base)?);
+        }
+        export::write_atomic(path, &m.bytes(&self.mesh))
+    }
+
+    /// The files a band's STL goes to beside `path` (`out_band1.stl`, ...);
+    /// empty without bands or for other formats.
+    pub fn band_paths(&self, path: &Path) -> Vec<std::path::PathBuf> {
+        match MeshFormat::from_path(path) {
+            Some(MeshFormat::Stl) if !self.bands.is_empty() => {
+                crate::mesh::formats::band_paths(path, self.bands.len())
+            }
+            _ => Vec::new(),
+        }
+    }
+
+    /// The mesh a preview shows and the colour of each of its vertices: the
+    /// sculpture coloured by time, its bands each in its colour, or the
+    /// plain sculpture (`None`).
+    ///
+    /// # Errors
+    /// A palette that does not parse.
+    pub fn preview(&self) -> Result<(std::borrow::Cow<'_, TriMesh>, Option<Vec<Rgb>>)> {
+        let palette = Palette::parse(&self.report.settings.palette)?;
+        if !self.bands.is_empty() {
+            let colours = palette.bands(self.bands.len());
+            let mut mesh = TriMesh::default();
+            let mut per_vertex = Vec::new();
+            for (b, &c) in self.bands.iter().zip(&colours) {
+                let base = mesh.positions.len() as u32;
+                mesh.positions.extend(&b.mesh.positions);
+                mesh.triangles
+                    .extend(b.mesh.triangles.iter().map(|t| t.map(|i| i + base)));
+                per_vertex.extend(std::iter::repeat_n(c, b.mesh.positions.len()));
+            }
+            return Ok((std::borrow::Cow::Owned(mesh), Some(per_vertex)));
+        }
+        let colours = self
+            .times
+            .as_ref()
+            .map(|t| crate::colour::paint(t, self.report.time_range, &palette));
+        Ok((std::borrow::Cow::Borrowed(&self.mesh), colours))
     }
 }
 

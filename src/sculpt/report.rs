@@ -81,6 +81,8 @@ pub struct Report {
     pub print: PrintReport,
     /// The checked mesh.
     pub mesh: MeshReport,
+    /// Time as colour, if asked for: the palette's range, the bands.
+    pub colour: Option<crate::colour::ColourReport>,
     /// Stage timings (s).
     pub timings: Timings,
     /// Warnings from loading and sculpting.
@@ -103,7 +105,12 @@ pub struct Facts<'a> {
 
 /// The report of a sculpture: warnings in the order loading, technique,
 /// finishing and parts gave them.
-pub fn assemble(facts: Facts, plan: Plan, finished: &Finished) -> Report {
+pub fn assemble(
+    facts: Facts,
+    plan: Plan,
+    finished: &Finished,
+    coloured: &crate::colour::Coloured,
+) -> Report {
     let (input, s) = (facts.input, facts.settings);
     let scene = input.scene;
     let mut warnings = scene.warnings.clone();
@@ -140,6 +147,7 @@ pub fn assemble(facts: Facts, plan: Plan, finished: &Finished) -> Report {
         adaptivity: finished.adaptivity,
         mesh: finished.print.mesh.clone(),
         print: finished.print.clone(),
+        colour: crate::colour::ColourReport::of(coloured, s.colour, &s.palette, input.range),
         timings: facts.timings,
         warnings,
     }

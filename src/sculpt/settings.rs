@@ -2,6 +2,7 @@
 //! and their validation: [`Settings::validate`] checks every setting before
 //! any work starts, so a bad value costs nothing.
 
+use crate::colour::Colouring;
 use crate::compose::{Differentiate, Strategy};
 use crate::error::{Error, Result};
 use crate::print::PrintSettings;
@@ -42,6 +43,9 @@ pub enum OpenParts {
     /// Make every open part a shell of `shell` mm.
     Shell,
 }
+
+/// The palette colours and bands are drawn from when none is named.
+pub const DEFAULT_PALETTE: &str = "viridis";
 
 /// Every choice of one sculpture.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -88,6 +92,11 @@ pub struct Settings {
     pub thicken: bool,
     /// Reduce the mesh to at most this many triangles.
     pub max_triangles: Option<usize>,
+    /// Time as colour: per-vertex colours, or the solid cut into bands.
+    pub colour: Colouring,
+    /// The gradient colours and bands are drawn from (a name, or
+    /// `#RRGGBB,#RRGGBB`).
+    pub palette: String,
 }
 
 /// Default `max_voxels`: about 8 GB of peak memory, a third of a 24 GB machine.
@@ -126,6 +135,8 @@ impl Default for Settings {
             print: PrintSettings::default(),
             thicken: true,
             max_triangles: None,
+            colour: Colouring::None,
+            palette: DEFAULT_PALETTE.into(),
         }
     }
 }
@@ -138,6 +149,14 @@ impl Settings {
     /// its rule.
     pub fn validate(&self) -> Result<()> {
         Error::require_positive("--size", self.size)?;
+        self.colour.validate()?;
+        if matches!(self.colour, Colouring::Bands(_))
+            && matches!(self.technique, Technique::Elastic(_))
+        {
+            return Err(Error::Invalid(
+                "--colour bands: motion elasticity is one stretched surface with no copies to band; use --colour time".into(),
+            ));
+        }
         Error::require_positive("--shell", self.shell)?;
         Error::require_non_negative("--blend", self.blend)?;
         Error::require_non_negative("--min-wall", self.print.min_wall)?;

@@ -111,6 +111,20 @@ impl Advection {
     }
 }
 
+impl Advection {
+    /// Where every particle ends up after the stretch (print mm), and the
+    /// time it shows there: `at` less its lag.
+    pub fn lagged_points(&self) -> (Vec<Vec3>, Vec<f32>) {
+        let p = &self.particles;
+        let points = (0..p.lag.len())
+            .into_par_iter()
+            .map(|i| p.position(&self.trajectories, i, 1.0))
+            .collect();
+        let times = p.lag.iter().map(|l| self.at - l).collect();
+        (points, times)
+    }
+}
+
 /// The plan: every part at `at` (default the end of the range) in a frame
 /// fitted to the motion over the lag window (or `fit`), with surface
 /// particles whose lags the compositor applies by advection.

@@ -121,6 +121,10 @@ pub struct Input<'a> {
     pub clip: Option<usize>,
     /// The time range.
     pub range: TimeRange,
+    /// Times the plan must not smear a solid across (the boundaries of
+    /// time bands, [`crate::colour::bands`]): a sweep samples there and
+    /// starts a new run; empty when there are no bands.
+    pub breaks: Vec<f32>,
     /// Longest side of the result (mm).
     pub size: f32,
     /// Voxel edge (mm).
@@ -151,6 +155,39 @@ pub struct StampReport {
     pub time: f32,
     /// Centre of the stamp's bounding box in the print frame (mm).
     pub centre_mm: [f32; 3],
+}
+
+/// When a solid's surface was where it is (clip seconds), for time as
+/// colour ([`crate::colour`]): one time for the whole solid (a copy, a
+/// block), or one per point (a sweep's run, whose points are its samples).
+#[derive(Debug, Clone, PartialEq)]
+pub enum SolidTime {
+    /// Every point at this time.
+    At(f32),
+    /// Point `i` at `times[i]` (as many as the solid's points).
+    Points(Vec<f32>),
+}
+
+impl SolidTime {
+    /// The time of point `i`.
+    pub fn of_point(&self, i: u32) -> f32 {
+        match self {
+            Self::At(t) => *t,
+            Self::Points(t) => t[i as usize],
+        }
+    }
+
+    /// The earliest and latest time.
+    pub fn span(&self) -> (f32, f32) {
+        match self {
+            Self::At(t) => (*t, *t),
+            Self::Points(t) => t
+                .iter()
+                .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &x| {
+                    (a.min(x), b.max(x))
+                }),
+        }
+    }
 }
 
 /// What a technique hands the compositor: solids and how to group them.
@@ -185,6 +222,9 @@ pub struct Plan {
     /// less than the solids' (a sweep's solids are mostly buried); `None`:
     /// the solids' area.
     pub band_area: Option<f64>,
+    /// When each solid was there, one per solid; empty: solid `i` is at
+    /// stamp `i`'s time (the snapshots).
+    pub times: Vec<SolidTime>,
     /// Seconds spent choosing times (apart from posing).
     pub stepping: f64,
     /// Warnings (clamped settings and the like).
@@ -207,8 +247,30 @@ impl Plan {
             exploded: None,
             sweep: None,
             band_area: None,
+            times: Vec::new(),
             stepping: 0.0,
             warnings: Vec::new(),
+        }
+    }
+}
+
+impl Plan {
+    /// When point `point` of solid `solid` was there (see [`Plan::times`]).
+    pub fn time_of(&self, solid: usize, point: u32) -> f32 {
+        match self.times.get(solid) {
+            Some(t) => t.of_point(point),
+            None => self.stamps.get(solid).map_or(0.0, |s| s.time),
+        }
+    }
+
+    /// The earliest and latest time of solid `solid`.
+    pub fn span_of(&self, solid: usize) -> (f32, f32) {
+        match self.times.get(solid) {
+            Some(t) => t.span(),
+            None => {
+                let t = self.time_of(solid, 0);
+                (t, t)
+            }
         }
     }
 }

@@ -50,7 +50,7 @@ use std::collections::HashMap;
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 
-use super::{Input, Plan, Stamp, TimeRange, pose};
+use super::{Input, Plan, SolidTime, Stamp, TimeRange, pose};
 use crate::compose::Solid;
 use crate::error::{Error, Result};
 use crate::frame::Frame;
@@ -214,11 +214,16 @@ pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
     let mut solids = Vec::new();
     let mut groups: Vec<Vec<usize>> = vec![Vec::new(); parts];
     let mut band_area = 0.0;
+    let mut solid_times = Vec::new();
+    let is_break = |t: f32| input.breaks.contains(&t);
     let mut first = 0;
     while first < times.len() {
         let mut last = first;
         while last + 1 < times.len() && !sampling.jumps[last] {
             last += 1;
+            if is_break(times[last]) {
+                break;
+            }
         }
         for p in 0..parts {
             // Open parts keep every sample: their hulls are dilated, but the
@@ -233,6 +238,7 @@ pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
                 band_area += solid.area();
                 groups[p].push(solids.len());
                 solids.push(solid);
+                solid_times.push(SolidTime::At(times[i]));
             }
             if last > first {
                 let run: Vec<&Swept> = (first..last).map(|i| by_job[&(i, p)]).collect();
@@ -244,12 +250,24 @@ pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
                 };
                 band_area += run.iter().map(|s| s.band_area).sum::<f64>();
                 if !solid.triangles.is_empty() {
+                    let n = samples[first * parts + p].points.len() / 3;
                     groups[p].push(solids.len());
                     solids.push(solid);
+                    solid_times.push(SolidTime::Points(
+                        (first..=last)
+                            .flat_map(|i| std::iter::repeat_n(times[i], n))
+                            .collect(),
+                    ));
                 }
             }
         }
-        first = last + 1;
+        // A run that ends at a band's boundary is followed by one that
+        // starts there; one that ends at a jump, by the sample after it.
+        first = if last > first && last + 1 < times.len() && !sampling.jumps[last] {
+            last
+        } else {
+            last + 1
+        };
     }
     let mut warnings = Vec::new();
     if tapered.clamped > 0 {
@@ -276,6 +294,7 @@ pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
         stepping,
         stamps,
         band_area: Some(band_area),
+        times: solid_times,
         sweep: Some(report),
         warnings,
         ..Plan::new(frame)
@@ -345,6 +364,7 @@ fn sample_times(input: &Input, tol: f64, max_samples: usize) -> Result<Sampling>
             .collect()
     };
     let mut breaks = vec![from, to];
+    breaks.extend(input.breaks.iter().filter(|&&t| t > from && t < to));
     let mut step_keys = Vec::new();
     if let Some(clip) = input.clip.and_then(|c| scene.clips.get(c)) {
         for ch in &clip.channels {
