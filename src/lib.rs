@@ -48,6 +48,7 @@
 //!
 //! The stages and which module owns what: `ARCHITECTURE.md`.
 
+pub mod colour;
 pub mod compose;
 pub mod error;
 pub mod finish;

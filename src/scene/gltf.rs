@@ -1031,7 +1031,7 @@ fn strip_fan_to_list(mode: Mode, idx: &[u32]) -> Vec<[u32; 3]> {
 /// A name from the file as futurist shows it everywhere (summaries,
 /// warnings, errors, reports): control characters escaped, so that a name
 /// cannot drive the terminal, and at most 120 characters.
-pub(crate) fn display_name(s: &str) -> String {
+pub fn display_name(s: &str) -> String {
     let mut out = String::new();
     for (k, c) in s.chars().enumerate() {
         if k == 120 {
