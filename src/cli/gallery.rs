@@ -27,18 +27,7 @@ use super::collect::{Entry, Index};
 
 /// Escapes text for HTML content and attribute values.
 fn esc(s: &str) -> String {
-    let mut out = String::with_capacity(s.len());
-    for c in s.chars() {
-        match c {
-            '&' => out.push_str("&amp;"),
-            '<' => out.push_str("&lt;"),
-            '>' => out.push_str("&gt;"),
-            '"' => out.push_str("&quot;"),
-            '\'' => out.push_str("&#39;"),
-            c => out.push(c),
-        }
-    }
-    out
+    futurist::mesh::formats::escape_markup(s, "&#39;")
 }
 
 /// A relative path as a URL: every byte but unreserved characters and `/`

@@ -2,14 +2,42 @@
 //! millimetre), OBJ, binary PLY, GLB (metres, +Y up, with normals and accessor
 //! bounds). Writers are deterministic; readers weld bit-identical positions so
 //! that what is checked is what a slicer sees.
+//!
+//! Colour ([`MeshFormat::coloured_bytes`], [`MeshFormat::parts_bytes`]):
+//! every format but STL holds it. GLB stores `COLOR_0` as float RGB in
+//! linear light (as glTF defines it; converted from and back to the same
+//! 8-bit sRGB), 3MF a materials-extension colour group (optional, so readers
+//! without the extension still load the geometry, with the base material's
+//! colour), PLY `uchar red green blue`, OBJ the common `v x y z r g b`.
+//! Several parts in one file: a 3MF object made of components (one mesh
+//! object per part, as PrusaSlicer, OrcaSlicer and Bambu Studio load a
+//! multi-material object), a GLB node per part, OBJ `o` groups, and for PLY
+//! one mesh coloured by part. Readers accept all of this (colours are read
+//! past, not returned); [`read_mesh_parts`] gives a 3MF's parts one by one.
+//! Limits: 3MF reading applies build-item and component transforms but
+//! knows no other extension (beam lattices, slices) and returns no colour.
 
 use std::collections::HashMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use glam::Vec3;
 
 use super::TriMesh;
+use crate::colour::palette::{hex_string, srgb_to_linear};
 use crate::error::{Error, Result};
+
+pub use crate::colour::palette::Rgb;
+
+/// One solid of a multi-part output.
+#[derive(Debug, Clone)]
+pub struct Part<'a> {
+    /// Its name in the file (3MF object, GLB node and material, OBJ group).
+    pub name: String,
+    /// The solid (print frame, millimetres, +Z up).
+    pub mesh: &'a TriMesh,
+    /// Its colour.
+    pub colour: Rgb,
+}
 
 /// A mesh format, chosen by file extension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -50,57 +78,254 @@ impl MeshFormat {
             Self::Glb => glb_bytes(mesh),
         }
     }
+
+    /// Whether the format holds vertex colours (all but STL).
+    pub fn holds_colour(self) -> bool {
+        self != Self::Stl
+    }
+
+    /// File bytes of `mesh` with one colour per vertex. `base` is the one
+    /// colour for readers that ignore per-vertex colour (3MF's base
+    /// material; the other formats have no such fallback and ignore it).
+    /// GLB: `COLOR_0` (float RGB, linear light) and a white material so
+    /// that it shows; PLY: `uchar red green blue` after `x y z`; OBJ:
+    /// `v x y z r g b` (0..1, 6 decimals); 3MF: a materials-extension colour
+    /// group (one `m:color` per distinct colour, per-vertex `p1 p2 p3`) and a
+    /// core base material.
+    ///
+    /// # Errors
+    /// STL (it holds no colour), or not one colour per vertex.
+    pub fn coloured_bytes(self, mesh: &TriMesh, colours: &[Rgb], base: Rgb) -> Result<Vec<u8>> {
+        if self == Self::Stl {
+            return Err(Error::Invalid(
+                "STL holds no colour: write .3mf, .glb, .ply or .obj, or use --colour bands N (one STL per band)".into(),
+            ));
+        }
+        if colours.len() != mesh.positions.len() {
+            return Err(Error::Invalid(format!(
+                "{} colours for a mesh of {} vertices: give one colour per vertex",
+                colours.len(),
+                mesh.positions.len()
+            )));
+        }
+        Ok(match self {
+            Self::Stl => unreachable!("refused above"),
+            Self::ThreeMf => three_mf_coloured(mesh, colours, base),
+            Self::Obj => obj_text(&[(None, mesh, Some(colours))]),
+            Self::Ply => ply_with(mesh, Some(colours)),
+            Self::Glb => glb_file(
+                &[GlbMesh {
+                    name: "sculpture",
+                    mesh,
+                    colours: Some(colours),
+                    material: Some(0),
+                }],
+                &[glb_material("vertex colour", [1.0; 3])],
+                None,
+            ),
+        })
+    }
+
+    /// Several solids in one file, each with its colour. 3MF: one object
+    /// made of `parts.len()` components, the way PrusaSlicer, OrcaSlicer
+    /// and Bambu Studio load a multi-material object (a named mesh object
+    /// per part with its base material, one components object, one build
+    /// item); GLB: a node per part under one root node, each with its mesh
+    /// and a material of its colour; OBJ: an `o name` group per part, with
+    /// vertex colours; PLY: one mesh, its vertices coloured by part.
+    ///
+    /// # Errors
+    /// STL (write one STL per part, see [`band_paths`]), or no parts.
+    pub fn parts_bytes(self, parts: &[Part]) -> Result<Vec<u8>> {
+        if self == Self::Stl {
+            return Err(Error::Invalid(
+                "STL holds one uncoloured solid: write one STL per part (see band_paths), or use .3mf, .glb, .ply or .obj".into(),
+            ));
+        }
+        if parts.is_empty() {
+            return Err(Error::Invalid("no parts to write".into()));
+        }
+        let per_vertex: Vec<Vec<Rgb>> = parts
+            .iter()
+            .map(|p| vec![p.colour; p.mesh.positions.len()])
+            .collect();
+        Ok(match self {
+            Self::Stl => unreachable!("refused above"),
+            Self::ThreeMf => three_mf_parts(parts),
+            Self::Obj => obj_text(
+                &parts
+                    .iter()
+                    .zip(&per_vertex)
+                    .map(|(p, c)| (Some(p.name.as_str()), p.mesh, Some(&c[..])))
+                    .collect::<Vec<_>>(),
+            ),
+            Self::Ply => {
+                let mut all = TriMesh::default();
+                for p in parts {
+                    let at = all.positions.len() as u32;
+                    all.positions.extend_from_slice(&p.mesh.positions);
+                    all.triangles
+                        .extend(p.mesh.triangles.iter().map(|t| t.map(|i| i + at)));
+                }
+                ply_with(&all, Some(&per_vertex.concat()))
+            }
+            Self::Glb => {
+                let meshes: Vec<GlbMesh> = parts
+                    .iter()
+                    .enumerate()
+                    .map(|(k, p)| GlbMesh {
+                        name: &p.name,
+                        mesh: p.mesh,
+                        colours: None,
+                        material: Some(k),
+                    })
+                    .collect();
+                let materials: Vec<serde_json::Value> = parts
+                    .iter()
+                    .map(|p| glb_material(&p.name, p.colour.map(srgb_to_linear)))
+                    .collect();
+                glb_file(&meshes, &materials, Some("sculpture"))
+            }
+        })
+    }
+}
+
+/// `out_band1.stl`, `out_band2.stl`, … beside `path` for `n` parts: the
+/// stem of `path`, `_band` and k from 1, and its extension.
+pub fn band_paths(path: &Path, n: usize) -> Vec<PathBuf> {
+    let stem = path.file_stem().unwrap_or_default();
+    (1..=n)
+        .map(|k| {
+            let mut name = stem.to_os_string();
+            name.push(format!("_band{k}"));
+            if let Some(e) = path.extension() {
+                name.push(".");
+                name.push(e);
+            }
+            path.with_file_name(name)
+        })
+        .collect()
 }
 
 /// Positions and triangles as a reader found them, or what was wrong.
 type Parsed = std::result::Result<(Vec<[f32; 3]>, Vec<[u32; 3]>), String>;
 
+/// One mesh as a reader found it: a name, positions and triangles (indices
+/// into this part's positions).
+#[derive(Debug)]
+struct RawPart {
+    name: String,
+    positions: Vec<[f32; 3]>,
+    triangles: Vec<[u32; 3]>,
+}
+
 /// Reads any supported mesh file (STL, 3MF, OBJ, PLY), welding
 /// bit-identical positions the same way for every format (as a slicer
-/// does): triangles that collapse are kept, so the check counts them.
+/// does): triangles that collapse are kept, so the check counts them. A 3MF
+/// of several objects (or of components) gives all of them in one mesh.
 ///
 /// # Errors
 /// Unknown extension, unreadable or malformed file.
 pub fn read_mesh(path: &Path) -> Result<TriMesh> {
+    let parts = read_parts(path)?;
+    if let [one] = &parts[..] {
+        return Ok(TriMesh::weld(&one.positions, &one.triangles));
+    }
+    let (mut positions, mut triangles) = (Vec::new(), Vec::new());
+    for p in &parts {
+        let at = positions.len() as u32;
+        positions.extend_from_slice(&p.positions);
+        triangles.extend(p.triangles.iter().map(|t| t.map(|i| i + at)));
+    }
+    Ok(TriMesh::weld(&positions, &triangles))
+}
+
+/// The solids of a mesh file, each welded as [`read_mesh`] welds: a 3MF
+/// gives one entry per mesh object its build places (through components,
+/// whose transforms are applied), named after the object (or `object ID`);
+/// every other format one entry named after the file's stem.
+///
+/// # Errors
+/// As [`read_mesh`].
+pub fn read_mesh_parts(path: &Path) -> Result<Vec<(String, TriMesh)>> {
+    Ok(read_parts(path)?
+        .into_iter()
+        .map(|p| (p.name, TriMesh::weld(&p.positions, &p.triangles)))
+        .collect())
+}
+
+/// The parts of a mesh file, their coordinates finite and their indices
+/// in range.
+fn read_parts(path: &Path) -> Result<Vec<RawPart>> {
     let bad = |m: String| Error::Invalid(format!("{}: {m}", path.display()));
     let format = MeshFormat::from_path(path)
         .ok_or_else(|| bad("unknown mesh format (use .stl, .3mf, .obj or .ply)".into()))?;
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    let (positions, triangles) = match format {
-        MeshFormat::Stl => parse_stl(&bytes).map_err(bad)?,
-        MeshFormat::ThreeMf => parse_3mf(&bytes).map_err(bad)?,
-        MeshFormat::Obj => parse_obj(&bytes).map_err(bad)?,
-        MeshFormat::Ply => parse_ply(&bytes).map_err(bad)?,
+    let whole = |parsed: Parsed| {
+        parsed.map(|(positions, triangles)| {
+            let name = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            vec![RawPart {
+                name,
+                positions,
+                triangles,
+            }]
+        })
+    };
+    let parts = match format {
+        MeshFormat::Stl => whole(parse_stl(&bytes)),
+        MeshFormat::ThreeMf => parse_3mf(&bytes).and_then(|p| {
+            if p.is_empty() {
+                whole(Ok(Default::default()))
+            } else {
+                Ok(p)
+            }
+        }),
+        MeshFormat::Obj => whole(parse_obj(&bytes)),
+        MeshFormat::Ply => whole(parse_ply(&bytes)),
         MeshFormat::Glb => {
             return Err(bad(
                 "reading GLB meshes back is not supported by check; use futurist inspect".into(),
             ));
         }
-    };
-    if let Some(i) = positions
-        .iter()
-        .position(|p| p.iter().any(|c| !c.is_finite()))
-    {
-        let which = match format {
-            MeshFormat::Stl => format!("facet {} corner {}", i / 3 + 1, i % 3 + 1),
-            MeshFormat::Obj => format!("vertex {} (counting from 1, as OBJ faces do)", i + 1),
-            _ => format!("vertex {i} (counting from 0, as its triangles do)"),
+    }
+    .map_err(bad)?;
+    let several = parts.len() > 1;
+    for part in &parts {
+        let (positions, triangles) = (&part.positions, &part.triangles);
+        // Which part, when there are several (3MF objects).
+        let whose = if several {
+            format!("object {:?}: ", part.name)
+        } else {
+            String::new()
         };
-        let [x, y, z] = positions[i];
-        return Err(bad(format!(
-            "{which} has a coordinate that is not a finite number ({x}, {y}, {z})"
-        )));
+        if let Some(i) = positions
+            .iter()
+            .position(|p| p.iter().any(|c| !c.is_finite()))
+        {
+            let which = match format {
+                MeshFormat::Stl => format!("facet {} corner {}", i / 3 + 1, i % 3 + 1),
+                MeshFormat::Obj => format!("vertex {} (counting from 1, as OBJ faces do)", i + 1),
+                _ => format!("vertex {i} (counting from 0, as its triangles do)"),
+            };
+            let [x, y, z] = positions[i];
+            return Err(bad(format!(
+                "{whose}{which} has a coordinate that is not a finite number ({x}, {y}, {z})"
+            )));
+        }
+        if let Some(t) = triangles
+            .iter()
+            .find(|t| t.iter().any(|&i| i as usize >= positions.len()))
+        {
+            return Err(bad(format!(
+                "{whose}face {t:?} refers past the {} vertices",
+                positions.len()
+            )));
+        }
     }
-    if let Some(t) = triangles
-        .iter()
-        .find(|t| t.iter().any(|&i| i as usize >= positions.len()))
-    {
-        return Err(bad(format!(
-            "face {t:?} refers past the {} vertices",
-            positions.len()
-        )));
-    }
-    Ok(TriMesh::weld(&positions, &triangles))
+    Ok(parts)
 }
 
 /// Binary STL bytes: a fixed 80-byte header, facet normals from the winding.
@@ -181,16 +406,48 @@ fn parse_stl(bytes: &[u8]) -> Parsed {
 }
 
 fn obj_bytes(mesh: &TriMesh) -> Vec<u8> {
+    obj_text(&[(None, mesh, None)])
+}
+
+/// An OBJ group: its name (none: no `o` line), its mesh, its vertex colours.
+type ObjPart<'a> = (Option<&'a str>, &'a TriMesh, Option<&'a [Rgb]>);
+
+/// OBJ text of meshes, each under `o name` when it has one, with `v x y z r
+/// g b` vertex colours when it has them.
+fn obj_text(parts: &[ObjPart]) -> Vec<u8> {
     use std::fmt::Write;
-    let mut s = String::with_capacity(mesh.positions.len() * 36 + mesh.triangles.len() * 24);
+    let (nv, nt) = parts.iter().fold((0, 0), |(v, t), p| {
+        (v + p.1.positions.len(), t + p.1.triangles.len())
+    });
+    let mut s = String::with_capacity(nv * 60 + nt * 24);
     s.push_str("# futurist OBJ, units: millimetres, +Z up\n");
-    for p in &mesh.positions {
-        let _ = writeln!(s, "v {} {} {}", p[0], p[1], p[2]);
-    }
-    for t in &mesh.triangles {
-        let _ = writeln!(s, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1);
+    let mut at = 1;
+    for &(name, mesh, colours) in parts {
+        if let Some(n) = name {
+            let _ = writeln!(s, "o {}", one_line_name(n));
+        }
+        for (k, p) in mesh.positions.iter().enumerate() {
+            let _ = write!(s, "v {} {} {}", p[0], p[1], p[2]);
+            if let Some(c) = colours {
+                let [r, g, b] = c[k].map(|v| f32::from(v) / 255.0);
+                let _ = write!(s, " {r:.6} {g:.6} {b:.6}");
+            }
+            s.push('\n');
+        }
+        for t in &mesh.triangles {
+            let _ = writeln!(s, "f {} {} {}", t[0] + at, t[1] + at, t[2] + at);
+        }
+        at += mesh.positions.len() as u32;
     }
     s.into_bytes()
+}
+
+/// A name on one line, for formats whose names end at the line's end:
+/// control characters as `_`.
+fn one_line_name(name: &str) -> String {
+    name.chars()
+        .map(|c| if c.is_control() { '_' } else { c })
+        .collect()
 }
 
 fn parse_obj(bytes: &[u8]) -> Parsed {
@@ -232,15 +489,29 @@ fn parse_obj(bytes: &[u8]) -> Parsed {
 }
 
 fn ply_bytes(mesh: &TriMesh) -> Vec<u8> {
+    ply_with(mesh, None)
+}
+
+/// Binary PLY bytes, with `uchar red green blue` after `x y z` when there
+/// are colours (one per vertex).
+fn ply_with(mesh: &TriMesh, colours: Option<&[Rgb]>) -> Vec<u8> {
     let header = format!(
-        "ply\nformat binary_little_endian 1.0\ncomment futurist, units: millimetres, +Z up\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\nelement face {}\nproperty list uchar uint vertex_indices\nend_header\n",
+        "ply\nformat binary_little_endian 1.0\ncomment futurist, units: millimetres, +Z up\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\n{}element face {}\nproperty list uchar uint vertex_indices\nend_header\n",
         mesh.positions.len(),
+        if colours.is_some() {
+            "property uchar red\nproperty uchar green\nproperty uchar blue\n"
+        } else {
+            ""
+        },
         mesh.triangles.len()
     );
     let mut out = header.into_bytes();
-    for p in &mesh.positions {
+    for (k, p) in mesh.positions.iter().enumerate() {
         for c in p {
             out.extend_from_slice(&c.to_le_bytes());
+        }
+        if let Some(c) = colours {
+            out.extend_from_slice(&c[k]);
         }
     }
     for t in &mesh.triangles {
@@ -273,13 +544,34 @@ struct PlyHeader {
     vertices: usize,
     faces: usize,
     binary: bool,
-    /// Float properties per vertex (x, y, z first).
-    vertex_props: usize,
+    /// Each vertex property's size in bytes, in order.
+    vertex_sizes: Vec<usize>,
+    /// Which vertex properties are x, y and z, and whether each is a double.
+    xyz: [(usize, bool); 3],
+}
+
+impl PlyHeader {
+    /// Bytes per vertex in a binary body.
+    fn stride(&self) -> usize {
+        self.vertex_sizes.iter().sum()
+    }
+}
+
+/// The size in bytes of a PLY scalar type.
+fn ply_size(t: &str) -> Option<usize> {
+    match t {
+        "char" | "int8" | "uchar" | "uint8" => Some(1),
+        "short" | "int16" | "ushort" | "uint16" => Some(2),
+        "int" | "int32" | "uint" | "uint32" | "float" | "float32" => Some(4),
+        "double" | "float64" => Some(8),
+        _ => None,
+    }
 }
 
 fn ply_header(header: &str) -> std::result::Result<PlyHeader, String> {
     let (mut nv, mut nf, mut binary) = (0usize, 0usize, None);
-    let mut vertex_props = 0usize;
+    let mut vertex_sizes = Vec::new();
+    let mut xyz = [None; 3];
     // The element whose properties follow, and whether the face element is done.
     let mut element = "";
     let mut seen_face = false;
@@ -310,9 +602,19 @@ fn ply_header(header: &str) -> std::result::Result<PlyHeader, String> {
                 ));
             }
             ["element", ..] => element = "ignored",
-            ["property", "float" | "float32", ..] if element == "vertex" => vertex_props += 1,
-            ["property", t, ..] if element == "vertex" => {
-                return Err(format!("PLY vertex property type {t} is not supported"));
+            ["property", "list", ..] if element == "vertex" => {
+                return Err("PLY vertex list properties are not supported".into());
+            }
+            ["property", t, name, ..] if element == "vertex" => {
+                let size = ply_size(t)
+                    .ok_or_else(|| format!("PLY vertex property type {t} is not supported"))?;
+                if let Some(axis) = ["x", "y", "z"].iter().position(|a| a == name) {
+                    if size < 4 {
+                        return Err(format!("PLY vertex {name} is {t}, not float or double"));
+                    }
+                    xyz[axis] = Some((vertex_sizes.len(), size == 8));
+                }
+                vertex_sizes.push(size);
             }
             [
                 "property",
@@ -330,14 +632,15 @@ fn ply_header(header: &str) -> std::result::Result<PlyHeader, String> {
         }
     }
     let binary = binary.ok_or("PLY header has no format line")?;
-    if vertex_props < 3 {
+    let [Some(x), Some(y), Some(z)] = xyz else {
         return Err("PLY vertices need float x, y, z".into());
-    }
+    };
     Ok(PlyHeader {
         vertices: nv,
         faces: nf,
         binary,
-        vertex_props,
+        vertex_sizes,
+        xyz: [x, y, z],
     })
 }
 
@@ -350,9 +653,14 @@ fn push_fan(idx: &[u32], f: &mut Vec<[u32; 3]>) {
 
 /// A binary little-endian PLY body.
 fn ply_binary(body: &[u8], h: &PlyHeader) -> Parsed {
+    let stride = h.stride();
+    // Byte offsets of x, y and z in a vertex.
+    let offsets = h
+        .xyz
+        .map(|(k, double)| (h.vertex_sizes[..k].iter().sum::<usize>(), double));
     // The header's counts are claims: reserve only what the body can hold.
     let (mut v, mut f) = (
-        Vec::with_capacity(h.vertices.min(body.len() / (4 * h.vertex_props))),
+        Vec::with_capacity(h.vertices.min(body.len() / stride.max(1))),
         Vec::with_capacity(h.faces.min(body.len() / 13)),
     );
     let mut at = 0usize;
@@ -363,11 +671,19 @@ fn ply_binary(body: &[u8], h: &PlyHeader) -> Parsed {
             Err("PLY body is truncated".to_string())
         }
     };
-    let rd = |at: usize| f32::from_le_bytes([body[at], body[at + 1], body[at + 2], body[at + 3]]);
+    let rd = |at: usize, double: bool| {
+        if double {
+            let mut b = [0u8; 8];
+            b.copy_from_slice(&body[at..at + 8]);
+            f64::from_le_bytes(b) as f32
+        } else {
+            f32::from_le_bytes([body[at], body[at + 1], body[at + 2], body[at + 3]])
+        }
+    };
     for _ in 0..h.vertices {
-        need(at, 4 * h.vertex_props)?;
-        v.push([rd(at), rd(at + 4), rd(at + 8)]);
-        at += 4 * h.vertex_props;
+        need(at, stride)?;
+        v.push(offsets.map(|(o, double)| rd(at + o, double)));
+        at += stride;
     }
     for _ in 0..h.faces {
         need(at, 1)?;
@@ -398,12 +714,28 @@ fn ply_ascii(text: &str, h: &PlyHeader) -> Parsed {
         Vec::with_capacity(h.faces.min(text.len() / 8)),
     );
     let mut lines = text.lines();
+    let n = h.vertex_sizes.len();
     for k in 0..h.vertices {
-        let c: Vec<f32> = ply_numbers(lines.next(), 0, 3, "bad PLY vertex")?;
-        let [x, y, z] = c[..] else {
-            return Err(format!("PLY vertex {k} has {} coordinates, not 3", c.len()));
+        let words: Vec<&str> = lines
+            .next()
+            .ok_or("PLY truncated")?
+            .split_whitespace()
+            .collect();
+        if words.len() < n {
+            return Err(format!(
+                "PLY vertex {k} has {} values, not the {n} its properties say",
+                words.len()
+            ));
+        }
+        let c = |(i, double): (usize, bool)| {
+            let parsed = if double {
+                words[i].parse::<f64>().map(|c| c as f32).ok()
+            } else {
+                words[i].parse::<f32>().ok()
+            };
+            parsed.ok_or_else(|| "bad PLY vertex".to_string())
         };
-        v.push([x, y, z]);
+        v.push([c(h.xyz[0])?, c(h.xyz[1])?, c(h.xyz[2])?]);
     }
     for k in 0..h.faces {
         let idx: Vec<u32> = ply_numbers(lines.next(), 0, usize::MAX, "bad PLY face")?;
@@ -498,8 +830,12 @@ fn zip(entries: &[(&str, Vec<u8>)]) -> Vec<u8> {
     out
 }
 
-/// Entries of a ZIP archive (stored or deflated).
-fn unzip(bytes: &[u8]) -> std::result::Result<HashMap<String, Vec<u8>>, String> {
+/// Entries of a ZIP archive (stored or deflated), by name: what a 3MF
+/// package holds.
+///
+/// # Errors
+/// Not a ZIP archive, truncated, or an entry packed another way.
+pub fn unzip(bytes: &[u8]) -> std::result::Result<HashMap<String, Vec<u8>>, String> {
     let u16_at = |a: usize| {
         bytes
             .get(a..a + 2)
@@ -549,10 +885,36 @@ fn unzip(bytes: &[u8]) -> std::result::Result<HashMap<String, Vec<u8>>, String> 
 }
 
 fn three_mf_bytes(mesh: &TriMesh) -> Vec<u8> {
+    let mut model = model_start(mesh.positions.len(), mesh.triangles.len(), false);
+    mesh_object(&mut model, "<object id=\"1\" type=\"model\">", mesh, None);
+    three_mf_package(model, 1)
+}
+
+/// The 3MF materials extension's namespace (colour groups).
+const MATERIALS_NS: &str = "http://schemas.microsoft.com/3dmanufacturing/material/2015/02";
+
+/// A 3MF model's text up to its first resource, with room for `vertices`
+/// and `triangles`; with the materials namespace as `m` when asked (not a
+/// required extension: readers without it load the geometry).
+fn model_start(vertices: usize, triangles: usize, materials: bool) -> String {
+    let mut model = String::with_capacity(vertices * 48 + triangles * 70 + 512);
+    model.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<model unit=\"millimeter\" xml:lang=\"en-US\" xmlns=\"http://schemas.microsoft.com/3dmanufacturing/core/2015/02\"");
+    if materials {
+        model.push_str(" xmlns:m=\"");
+        model.push_str(MATERIALS_NS);
+        model.push('"');
+    }
+    model.push_str(">\n<metadata name=\"Application\">futurist</metadata>\n<resources>\n");
+    model
+}
+
+/// A mesh object: `open` (its start tag), its vertices and triangles, and
+/// with `colours` = (colour group id, each vertex's index in it) each
+/// triangle's per-vertex colours.
+fn mesh_object(model: &mut String, open: &str, mesh: &TriMesh, colours: Option<(u32, &[u32])>) {
     use std::fmt::Write;
-    let mut model =
-        String::with_capacity(mesh.positions.len() * 48 + mesh.triangles.len() * 40 + 512);
-    model.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<model unit=\"millimeter\" xml:lang=\"en-US\" xmlns=\"http://schemas.microsoft.com/3dmanufacturing/core/2015/02\">\n<metadata name=\"Application\">futurist</metadata>\n<resources>\n<object id=\"1\" type=\"model\">\n<mesh>\n<vertices>\n");
+    model.push_str(open);
+    model.push_str("\n<mesh>\n<vertices>\n");
     for p in &mesh.positions {
         let _ = writeln!(
             model,
@@ -562,13 +924,43 @@ fn three_mf_bytes(mesh: &TriMesh) -> Vec<u8> {
     }
     model.push_str("</vertices>\n<triangles>\n");
     for t in &mesh.triangles {
-        let _ = writeln!(
+        let _ = write!(
             model,
-            "<triangle v1=\"{}\" v2=\"{}\" v3=\"{}\"/>",
+            "<triangle v1=\"{}\" v2=\"{}\" v3=\"{}\"",
             t[0], t[1], t[2]
         );
+        if let Some((pid, index)) = colours {
+            let [a, b, c] = t.map(|i| index[i as usize]);
+            let _ = write!(model, " pid=\"{pid}\" p1=\"{a}\" p2=\"{b}\" p3=\"{c}\"");
+        }
+        model.push_str("/>\n");
     }
-    model.push_str("</triangles>\n</mesh>\n</object>\n</resources>\n<build>\n<item objectid=\"1\"/>\n</build>\n</model>\n");
+    model.push_str("</triangles>\n</mesh>\n</object>\n");
+}
+
+/// A core base-material group `id`: one `base` per (name, colour).
+fn base_materials(model: &mut String, id: u32, bases: &[(&str, Rgb)]) {
+    use std::fmt::Write;
+    let _ = writeln!(model, "<basematerials id=\"{id}\">");
+    for (name, colour) in bases {
+        let _ = writeln!(
+            model,
+            "<base name=\"{}\" displaycolor=\"{}\"/>",
+            xml_escape(name),
+            hex_string(*colour)
+        );
+    }
+    model.push_str("</basematerials>\n");
+}
+
+/// The package of a 3MF `model` whose resources are written: the build of
+/// object `item`, the content types and the start relationship, zipped.
+fn three_mf_package(mut model: String, item: u32) -> Vec<u8> {
+    use std::fmt::Write;
+    let _ = write!(
+        model,
+        "</resources>\n<build>\n<item objectid=\"{item}\"/>\n</build>\n</model>\n"
+    );
     let types = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Types xmlns=\"http://schemas.openxmlformats.org/package/2006/content-types\"><Default Extension=\"rels\" ContentType=\"application/vnd.openxmlformats-package.relationships+xml\"/><Default Extension=\"model\" ContentType=\"application/vnd.ms-package.3dmanufacturing-3dmodel+xml\"/></Types>\n";
     let rels = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Relationships xmlns=\"http://schemas.openxmlformats.org/package/2006/relationships\"><Relationship Target=\"/3D/3dmodel.model\" Id=\"rel0\" Type=\"http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel\"/></Relationships>\n";
     zip(&[
@@ -576,6 +968,130 @@ fn three_mf_bytes(mesh: &TriMesh) -> Vec<u8> {
         ("_rels/.rels", rels.as_bytes().to_vec()),
         ("3D/3dmodel.model", model.into_bytes()),
     ])
+}
+
+/// A 3MF of `mesh` with per-vertex colours: base materials (id 1, the one
+/// `base` colour, the object's), a colour group (id 2, each distinct colour
+/// once, in order of first use) and the object (id 3).
+fn three_mf_coloured(mesh: &TriMesh, colours: &[Rgb], base: Rgb) -> Vec<u8> {
+    use std::fmt::Write;
+    let mut distinct: Vec<Rgb> = Vec::new();
+    let mut seen: HashMap<Rgb, u32> = HashMap::new();
+    let index: Vec<u32> = colours
+        .iter()
+        .map(|&c| {
+            *seen.entry(c).or_insert_with(|| {
+                distinct.push(c);
+                distinct.len() as u32 - 1
+            })
+        })
+        .collect();
+    let mut model = model_start(mesh.positions.len(), mesh.triangles.len(), true);
+    base_materials(&mut model, 1, &[("base", base)]);
+    model.push_str("<m:colorgroup id=\"2\">\n");
+    for &c in &distinct {
+        let _ = writeln!(model, "<m:color color=\"{}\"/>", hex_string(c));
+    }
+    model.push_str("</m:colorgroup>\n");
+    mesh_object(
+        &mut model,
+        "<object id=\"3\" type=\"model\" pid=\"1\" pindex=\"0\">",
+        mesh,
+        Some((2, &index)),
+    );
+    three_mf_package(model, 3)
+}
+
+/// A 3MF of one object made of `parts`: base materials (id 1, a base per
+/// part), a mesh object per part (ids 2, 3, …, each with its base), and
+/// the object of their components, which the build places.
+fn three_mf_parts(parts: &[Part]) -> Vec<u8> {
+    use std::fmt::Write;
+    let (nv, nt) = parts.iter().fold((0, 0), |(v, t), p| {
+        (v + p.mesh.positions.len(), t + p.mesh.triangles.len())
+    });
+    let mut model = model_start(nv, nt, false);
+    let bases: Vec<(&str, Rgb)> = parts.iter().map(|p| (p.name.as_str(), p.colour)).collect();
+    base_materials(&mut model, 1, &bases);
+    for (k, p) in parts.iter().enumerate() {
+        let open = format!(
+            "<object id=\"{}\" type=\"model\" name=\"{}\" pid=\"1\" pindex=\"{k}\">",
+            k + 2,
+            xml_escape(&p.name)
+        );
+        mesh_object(&mut model, &open, p.mesh, None);
+    }
+    let whole = parts.len() as u32 + 2;
+    let _ = writeln!(
+        model,
+        "<object id=\"{whole}\" type=\"model\" name=\"sculpture\">\n<components>"
+    );
+    for k in 0..parts.len() {
+        let _ = writeln!(model, "<component objectid=\"{}\"/>", k + 2);
+    }
+    model.push_str("</components>\n</object>\n");
+    three_mf_package(model, whole)
+}
+
+/// `s` as XML or HTML text and attribute values: `& < > "` as entities
+/// and `'` as `apostrophe` (`&apos;` for XML, `&#39;` for HTML 4 too).
+pub fn escape_markup(s: &str, apostrophe: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str(apostrophe),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// A name as 3MF attribute text: markup escaped, control characters (not
+/// allowed in XML 1.0) as `_`.
+fn xml_escape(s: &str) -> String {
+    escape_markup(&one_line_name(s), "&apos;")
+}
+
+/// XML attribute text as the string it stands for (the five named
+/// entities and numeric references).
+fn xml_unescape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    let mut rest = s;
+    while let Some(i) = rest.find('&') {
+        out.push_str(&rest[..i]);
+        rest = &rest[i..];
+        let Some(end) = rest.find(';') else { break };
+        let entity = &rest[1..end];
+        let c = match entity {
+            "amp" => Some('&'),
+            "lt" => Some('<'),
+            "gt" => Some('>'),
+            "quot" => Some('"'),
+            "apos" => Some('\''),
+            _ => entity
+                .strip_prefix("#x")
+                .map(|h| u32::from_str_radix(h, 16))
+                .or_else(|| entity.strip_prefix('#').map(str::parse))
+                .and_then(|n| n.ok())
+                .and_then(char::from_u32),
+        };
+        match c {
+            Some(c) => {
+                out.push(c);
+                rest = &rest[end + 1..];
+            }
+            None => {
+                out.push('&');
+                rest = &rest[1..];
+            }
+        }
+    }
+    out.push_str(rest);
+    out
 }
 
 /// The start of an XML tag on one line, for a message.
@@ -594,7 +1110,55 @@ fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
     Some(&tag[start..start + tag[start..].find('"')?])
 }
 
-fn parse_3mf(bytes: &[u8]) -> Parsed {
+/// A 3MF object as read: its name and its mesh, or its components (object
+/// ids with their transforms).
+#[derive(Default)]
+struct Object3mf {
+    id: u32,
+    name: Option<String>,
+    positions: Vec<[f32; 3]>,
+    triangles: Vec<[u32; 3]>,
+    components: Vec<(u32, Option<[f32; 12]>)>,
+}
+
+/// The most vertices the parts of a 3MF may hold together once its
+/// components are expanded (a few objects referencing each other many
+/// times over would otherwise make billions).
+const MAX_3MF_VERTICES: u64 = 1 << 27;
+
+/// How deep 3MF components may nest.
+const MAX_3MF_DEPTH: usize = 32;
+
+/// How many vertices object `id` places, components expanded (`counts`
+/// remembers each object's).
+fn vertices_3mf(
+    objects: &HashMap<u32, &Object3mf>,
+    id: u32,
+    depth: usize,
+    counts: &mut HashMap<u32, u64>,
+) -> std::result::Result<u64, String> {
+    if let Some(&n) = counts.get(&id) {
+        return Ok(n);
+    }
+    let o = objects
+        .get(&id)
+        .ok_or_else(|| format!("3MF refers to object {id}, which is not defined"))?;
+    if depth > MAX_3MF_DEPTH {
+        return Err(format!(
+            "3MF components nest deeper than {MAX_3MF_DEPTH} levels at object {id} (a cycle?)"
+        ));
+    }
+    let mut n = o.positions.len() as u64;
+    for &(child, _) in &o.components {
+        n = n.saturating_add(vertices_3mf(objects, child, depth + 1, counts)?);
+    }
+    counts.insert(id, n);
+    Ok(n)
+}
+
+/// The mesh objects a 3MF's build places, components expanded and their
+/// transforms applied, in millimetres.
+fn parse_3mf(bytes: &[u8]) -> std::result::Result<Vec<RawPart>, String> {
     let entries = unzip(bytes)?;
     let (name, model) = entries
         .iter()
@@ -614,7 +1178,8 @@ fn parse_3mf(bytes: &[u8]) -> Parsed {
         Some("foot") => 304.8,
         Some(u) => return Err(format!("unknown 3MF unit {u}")),
     };
-    let (mut v, mut f) = (Vec::new(), Vec::new());
+    let mut objects: Vec<Object3mf> = Vec::new();
+    let mut items: Vec<(u32, Option<[f32; 12]>)> = Vec::new();
     // The next '>' after each '<', found once for all the '<' before it (linear).
     let mut end = 0;
     for (i, _) in text.match_indices('<') {
@@ -623,76 +1188,280 @@ fn parse_3mf(bytes: &[u8]) -> Parsed {
         }
         let tag = &text[i..end];
         let num = |n: &str| attr(tag, n).ok_or_else(|| format!("{}>: no {n}", excerpt(tag)));
+        let id = |n: &str| -> std::result::Result<u32, String> {
+            num(n)?
+                .parse::<u32>()
+                .map_err(|e| format!("{}>: {n}: {e}", excerpt(tag)))
+        };
+        let transform = || match attr(tag, "transform") {
+            None => Ok(None),
+            Some(t) => transform_3mf(t).map_err(|e| format!("{}>: {e}", excerpt(tag))),
+        };
+        if tag.starts_with("<object ") {
+            objects.push(Object3mf {
+                id: id("id")?,
+                name: attr(tag, "name").map(xml_unescape),
+                ..Object3mf::default()
+            });
+            continue;
+        } else if tag.starts_with("<item ") {
+            items.push((id("objectid")?, transform()?));
+            continue;
+        }
+        // Vertices before any object (not valid 3MF) are read as one of their own.
+        let current = |objects: &mut Vec<Object3mf>| {
+            if objects.is_empty() {
+                objects.push(Object3mf::default());
+            }
+            objects.len() - 1
+        };
         if tag.starts_with("<vertex ") {
+            let k = current(&mut objects);
+            let o = &mut objects[k];
             let c = |n: &str| -> std::result::Result<f32, String> {
                 num(n)?
                     .parse::<f32>()
-                    .map(|x| x * scale)
-                    .map_err(|e| format!("3MF vertex {}: {n}: {e}", v.len()))
+                    .map_err(|e| format!("3MF vertex {}: {n}: {e}", o.positions.len()))
             };
-            v.push([c("x")?, c("y")?, c("z")?]);
+            let p = [c("x")?, c("y")?, c("z")?];
+            o.positions.push(p);
         } else if tag.starts_with("<triangle ") {
+            let k = current(&mut objects);
+            let o = &mut objects[k];
             let c = |n: &str| -> std::result::Result<u32, String> {
                 num(n)?
                     .parse::<u32>()
-                    .map_err(|e| format!("3MF triangle {}: {n}: {e}", f.len()))
+                    .map_err(|e| format!("3MF triangle {}: {n}: {e}", o.triangles.len()))
             };
-            f.push([c("v1")?, c("v2")?, c("v3")?]);
+            let t = [c("v1")?, c("v2")?, c("v3")?];
+            o.triangles.push(t);
+        } else if tag.starts_with("<component ") {
+            let k = current(&mut objects);
+            let c = (id("objectid")?, transform()?);
+            objects[k].components.push(c);
         }
     }
-    Ok((v, f))
+    let mut by_id = HashMap::new();
+    for o in &objects {
+        if by_id.insert(o.id, o).is_some() {
+            return Err(format!("3MF object id {} is defined twice", o.id));
+        }
+    }
+    // Without a build, every mesh object as it is.
+    if items.is_empty() {
+        items = objects
+            .iter()
+            .filter(|o| o.components.is_empty())
+            .map(|o| (o.id, None))
+            .collect();
+    }
+    let mut counts = HashMap::new();
+    let mut total = 0u64;
+    for &(id, _) in &items {
+        total = total.saturating_add(vertices_3mf(&by_id, id, 0, &mut counts)?);
+    }
+    if total > MAX_3MF_VERTICES {
+        return Err(format!(
+            "3MF components place {total} vertices in all, more than the {MAX_3MF_VERTICES} futurist reads"
+        ));
+    }
+    let mut parts = Vec::new();
+    for &(id, t) in &items {
+        let mut chain: Vec<[f32; 12]> = t.into_iter().collect();
+        expand_3mf(&by_id, id, &mut chain, &mut parts)?;
+    }
+    for p in &mut parts {
+        for v in &mut p.positions {
+            *v = v.map(|c| c * scale);
+        }
+    }
+    Ok(parts)
+}
+
+/// Appends object `id`'s meshes to `parts`, placed by `chain` (the
+/// transforms from the build item inwards).
+fn expand_3mf(
+    objects: &HashMap<u32, &Object3mf>,
+    id: u32,
+    chain: &mut Vec<[f32; 12]>,
+    parts: &mut Vec<RawPart>,
+) -> std::result::Result<(), String> {
+    // Checked by `vertices_3mf` before.
+    let o = objects[&id];
+    if o.components.is_empty() {
+        let mut positions = o.positions.clone();
+        // Innermost transform first.
+        for m in chain.iter().rev() {
+            for p in &mut positions {
+                let [x, y, z] = *p;
+                *p = [0, 1, 2].map(|k| x * m[k] + y * m[3 + k] + z * m[6 + k] + m[9 + k]);
+            }
+        }
+        parts.push(RawPart {
+            name: o.name.clone().unwrap_or_else(|| format!("object {id}")),
+            positions,
+            triangles: o.triangles.clone(),
+        });
+        return Ok(());
+    }
+    for &(child, t) in &o.components {
+        let depth = chain.len();
+        chain.extend(t);
+        expand_3mf(objects, child, chain, parts)?;
+        chain.truncate(depth);
+    }
+    Ok(())
+}
+
+/// 3MF's identity transform.
+const IDENTITY_3MF: [f32; 12] = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0];
+
+/// A 3MF `transform` (12 numbers, row vectors: the last three are the
+/// translation); the identity as `None`.
+fn transform_3mf(t: &str) -> std::result::Result<Option<[f32; 12]>, String> {
+    let m: Vec<f32> = t
+        .split_whitespace()
+        .map(str::parse)
+        .collect::<std::result::Result<_, _>>()
+        .map_err(|e| format!("transform: {e}"))?;
+    let m: [f32; 12] = m
+        .try_into()
+        .map_err(|m: Vec<f32>| format!("transform has {} numbers, not 12", m.len()))?;
+    if m.iter().any(|c| !c.is_finite()) {
+        return Err("transform has a number that is not finite".into());
+    }
+    Ok((m != IDENTITY_3MF).then_some(m))
 }
 
 fn glb_bytes(mesh: &TriMesh) -> Vec<u8> {
+    glb_file(
+        &[GlbMesh {
+            name: "sculpture",
+            mesh,
+            colours: None,
+            material: None,
+        }],
+        &[],
+        None,
+    )
+}
+
+/// One glTF mesh of a GLB file.
+struct GlbMesh<'a> {
+    name: &'a str,
+    mesh: &'a TriMesh,
+    /// Per-vertex colours, written as `COLOR_0` (float RGB, linear light).
+    colours: Option<&'a [Rgb]>,
+    /// Its material, an index into the file's materials.
+    material: Option<usize>,
+}
+
+/// A plastic-looking glTF material of linear-light colour `rgb`.
+fn glb_material(name: &str, rgb: [f32; 3]) -> serde_json::Value {
+    serde_json::json!({
+        "name": name,
+        "pbrMetallicRoughness": {
+            "baseColorFactor": [rgb[0], rgb[1], rgb[2], 1.0],
+            "metallicFactor": 0.0,
+            "roughnessFactor": 0.9,
+        },
+    })
+}
+
+/// A GLB of `meshes` (print frame in, glTF frame out), a node each: the
+/// scene's nodes, or the children of one node named `root`.
+fn glb_file(meshes: &[GlbMesh], materials: &[serde_json::Value], root: Option<&str>) -> Vec<u8> {
     // Print frame (mm, +Z up) -> glTF (m, +Y up): (x, y, z) -> (x, z, -y) / 1000.
     let to_gltf = |p: [f32; 3]| Vec3::new(p[0], p[2], -p[1]) * 0.001;
-    let pos: Vec<Vec3> = mesh.positions.iter().map(|&p| to_gltf(p)).collect();
-    let mut normals = vec![Vec3::ZERO; pos.len()];
-    for t in &mesh.triangles {
-        let n = (pos[t[1] as usize] - pos[t[0] as usize])
-            .cross(pos[t[2] as usize] - pos[t[0] as usize]);
-        for &i in t {
-            normals[i as usize] += n;
+    let mut bin: Vec<u8> = Vec::new();
+    let (mut views, mut accessors, mut gltf_meshes) = (Vec::new(), Vec::new(), Vec::new());
+    // A buffer view of what `bin` gained since `start`.
+    let view = |bin: &Vec<u8>, start: usize, target: u32| serde_json::json!({"buffer": 0, "byteOffset": start, "byteLength": bin.len() - start, "target": target});
+    for m in meshes {
+        let (mesh, first) = (m.mesh, accessors.len());
+        let pos: Vec<Vec3> = mesh.positions.iter().map(|&p| to_gltf(p)).collect();
+        let mut normals = vec![Vec3::ZERO; pos.len()];
+        for t in &mesh.triangles {
+            let n = (pos[t[1] as usize] - pos[t[0] as usize])
+                .cross(pos[t[2] as usize] - pos[t[0] as usize]);
+            for &i in t {
+                normals[i as usize] += n;
+            }
         }
+        let normals: Vec<Vec3> = normals
+            .iter()
+            .map(|n| n.try_normalize().unwrap_or(Vec3::Y))
+            .collect();
+        let (lo, hi) = pos.iter().fold(
+            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+            |(a, b), &p| (a.min(p), b.max(p)),
+        );
+        bin.reserve(pos.len() * 36 + mesh.triangles.len() * 12);
+        let mut start = bin.len();
+        for p in &pos {
+            bin.extend(p.to_array().iter().flat_map(|c| c.to_le_bytes()));
+        }
+        views.push(view(&bin, start, 34962));
+        accessors.push(serde_json::json!({"bufferView": views.len() - 1, "componentType": 5126, "count": pos.len(), "type": "VEC3", "min": lo.to_array(), "max": hi.to_array()}));
+        let mut attributes = serde_json::json!({"POSITION": first, "NORMAL": first + 1});
+        let mut vec3s = vec![normals];
+        if let Some(c) = m.colours {
+            attributes["COLOR_0"] = serde_json::json!(first + 2);
+            vec3s.push(
+                c.iter()
+                    .map(|c| Vec3::from(c.map(srgb_to_linear)))
+                    .collect(),
+            );
+        }
+        for v in vec3s {
+            start = bin.len();
+            for n in &v {
+                bin.extend(n.to_array().iter().flat_map(|c| c.to_le_bytes()));
+            }
+            views.push(view(&bin, start, 34962));
+            accessors.push(serde_json::json!({"bufferView": views.len() - 1, "componentType": 5126, "count": pos.len(), "type": "VEC3"}));
+        }
+        start = bin.len();
+        for t in &mesh.triangles {
+            bin.extend(t.iter().flat_map(|i| i.to_le_bytes()));
+        }
+        views.push(view(&bin, start, 34963));
+        accessors.push(serde_json::json!({"bufferView": views.len() - 1, "componentType": 5125, "count": mesh.triangles.len() * 3, "type": "SCALAR"}));
+        let mut primitive = serde_json::json!({"attributes": attributes, "indices": accessors.len() - 1, "mode": 4});
+        if let Some(k) = m.material {
+            primitive["material"] = serde_json::json!(k);
+        }
+        gltf_meshes.push(serde_json::json!({"name": m.name, "primitives": [primitive]}));
     }
-    let normals: Vec<Vec3> = normals
+    let mut nodes: Vec<serde_json::Value> = meshes
         .iter()
-        .map(|n| n.try_normalize().unwrap_or(Vec3::Y))
+        .enumerate()
+        .map(|(k, m)| serde_json::json!({"mesh": k, "name": m.name}))
         .collect();
-    let (lo, hi) = pos.iter().fold(
-        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-        |(a, b), &p| (a.min(p), b.max(p)),
-    );
-    let mut bin: Vec<u8> = Vec::with_capacity(pos.len() * 24 + mesh.triangles.len() * 12);
-    for p in &pos {
-        bin.extend(p.to_array().iter().flat_map(|c| c.to_le_bytes()));
+    if let Some(name) = root {
+        nodes.insert(
+            0,
+            serde_json::json!({"name": name, "children": (1..=meshes.len()).collect::<Vec<_>>()}),
+        );
     }
-    let nrm_at = bin.len();
-    for n in &normals {
-        bin.extend(n.to_array().iter().flat_map(|c| c.to_le_bytes()));
-    }
-    let idx_at = bin.len();
-    for t in &mesh.triangles {
-        bin.extend(t.iter().flat_map(|i| i.to_le_bytes()));
-    }
-    let doc = serde_json::json!({
+    let scene: Vec<usize> = if root.is_some() {
+        vec![0]
+    } else {
+        (0..meshes.len()).collect()
+    };
+    let mut doc = serde_json::json!({
         "asset": {"version": "2.0", "generator": "futurist"},
         "scene": 0,
-        "scenes": [{"nodes": [0]}],
-        "nodes": [{"mesh": 0, "name": "sculpture"}],
-        "meshes": [{"name": "sculpture", "primitives": [{"attributes": {"POSITION": 0, "NORMAL": 1}, "indices": 2, "mode": 4}]}],
+        "scenes": [{"nodes": scene}],
+        "nodes": nodes,
+        "meshes": gltf_meshes,
         "buffers": [{"byteLength": bin.len()}],
-        "bufferViews": [
-            {"buffer": 0, "byteOffset": 0, "byteLength": nrm_at, "target": 34962},
-            {"buffer": 0, "byteOffset": nrm_at, "byteLength": idx_at - nrm_at, "target": 34962},
-            {"buffer": 0, "byteOffset": idx_at, "byteLength": bin.len() - idx_at, "target": 34963},
-        ],
-        "accessors": [
-            {"bufferView": 0, "componentType": 5126, "count": pos.len(), "type": "VEC3", "min": lo.to_array(), "max": hi.to_array()},
-            {"bufferView": 1, "componentType": 5126, "count": pos.len(), "type": "VEC3"},
-            {"bufferView": 2, "componentType": 5125, "count": mesh.triangles.len() * 3, "type": "SCALAR"},
-        ],
+        "bufferViews": views,
+        "accessors": accessors,
     });
+    if !materials.is_empty() {
+        doc["materials"] = serde_json::json!(materials);
+    }
     glb_container(&doc, &bin)
 }
 
@@ -748,8 +1517,104 @@ mod tests {
                     end_header\n0 0 0\n1 2\n";
         assert_eq!(
             parse_ply(text.as_bytes()).unwrap_err(),
-            "PLY vertex 1 has 2 coordinates, not 3"
+            "PLY vertex 1 has 2 values, not the 3 its properties say"
         );
+    }
+
+    /// A 3MF package of `resources` and `build` (model text between them).
+    fn package(resources: &str, build: &str) -> Vec<u8> {
+        let mut model = model_start(0, 0, false);
+        model.push_str(resources);
+        let mut bytes = three_mf_package(model, 0);
+        if !build.is_empty() {
+            let mut m = unzip(&bytes).unwrap();
+            let text = String::from_utf8(m.remove("3D/3dmodel.model").unwrap()).unwrap();
+            let text = text.replace("<item objectid=\"0\"/>", build);
+            bytes = zip(&[("3D/3dmodel.model", text.into_bytes())]);
+        }
+        bytes
+    }
+
+    fn triangle_object(id: u32, name: &str) -> String {
+        let mut s = String::new();
+        let mesh = TriMesh {
+            positions: vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 2.0, 0.0]],
+            triangles: vec![[0, 1, 2]],
+        };
+        let open = format!(
+            "<object id=\"{id}\" type=\"model\" name=\"{}\">",
+            xml_escape(name)
+        );
+        mesh_object(&mut s, &open, &mesh, None);
+        s
+    }
+
+    #[test]
+    fn three_mf_components_and_items_are_placed_by_their_transforms() {
+        let res = format!(
+            "{}<object id=\"2\" type=\"model\"><components>\
+             <component objectid=\"1\" transform=\"0 1 0 -1 0 0 0 0 1 10 0 0\"/>\
+             <component objectid=\"1\"/></components></object>\n",
+            triangle_object(1, "a&b \"c\"")
+        );
+        let parts = parse_3mf(&package(
+            &res,
+            "<item objectid=\"2\" transform=\"1 0 0 0 1 0 0 0 1 0 0 5\"/>",
+        ))
+        .unwrap();
+        assert_eq!(parts.len(), 2);
+        assert_eq!(parts[0].name, "a&b \"c\"");
+        // Rotated a quarter turn about z, moved 10 in x, then the item's 5 in z.
+        assert_eq!(
+            parts[0].positions,
+            [[10.0, 0.0, 5.0], [10.0, 1.0, 5.0], [8.0, 0.0, 5.0]]
+        );
+        assert_eq!(
+            parts[1].positions,
+            [[0.0, 0.0, 5.0], [1.0, 0.0, 5.0], [0.0, 2.0, 5.0]]
+        );
+    }
+
+    #[test]
+    fn three_mf_cycles_missing_objects_and_twice_defined_ids_are_errors() {
+        let cycle = "<object id=\"1\" type=\"model\"><components><component objectid=\"2\"/></components></object>\
+                     <object id=\"2\" type=\"model\"><components><component objectid=\"1\"/></components></object>";
+        let e = parse_3mf(&package(cycle, "<item objectid=\"1\"/>")).unwrap_err();
+        assert!(e.contains("nest deeper than 32"), "{e}");
+        let e =
+            parse_3mf(&package(&triangle_object(1, "x"), "<item objectid=\"7\"/>")).unwrap_err();
+        assert_eq!(e, "3MF refers to object 7, which is not defined");
+        let twice = format!("{}{}", triangle_object(1, "x"), triangle_object(1, "y"));
+        let e = parse_3mf(&package(&twice, "")).unwrap_err();
+        assert_eq!(e, "3MF object id 1 is defined twice");
+        let e = parse_3mf(&package(
+            &triangle_object(1, "x"),
+            "<item objectid=\"1\" transform=\"1 0 0\"/>",
+        ))
+        .unwrap_err();
+        assert!(e.ends_with("transform has 3 numbers, not 12"), "{e}");
+        // Doubling at each of 30 levels: a billion copies, refused.
+        let mut bomb = triangle_object(1, "x");
+        for id in 2..32 {
+            bomb.push_str(&format!(
+                "<object id=\"{id}\" type=\"model\"><components><component objectid=\"{0}\"/><component objectid=\"{0}\"/></components></object>",
+                id - 1
+            ));
+        }
+        let e = parse_3mf(&package(&bomb, "<item objectid=\"31\"/>")).unwrap_err();
+        assert_eq!(
+            e,
+            "3MF components place 3221225472 vertices in all, more than the 134217728 futurist reads"
+        );
+    }
+
+    #[test]
+    fn xml_names_round_trip() {
+        for s in ["plain", "a&b<c>\"d\" 'e'", "&amp; literal", "tab\there"] {
+            let back = xml_unescape(&xml_escape(s));
+            assert_eq!(back, s.replace('\t', "_"));
+        }
+        assert_eq!(xml_unescape("&#65;&#x42;&bogus;&"), "AB&bogus;&");
     }
 
     #[test]
