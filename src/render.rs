@@ -1,10 +1,13 @@
 //! Preview pictures: a small software renderer (orthographic camera from the
 //! front-right and above, smooth Lambert shading with a key and a fill light,
 //! a ground plane with the object's shadow). Deterministic: the same mesh and
-//! view give the same PNG bytes.
+//! view give the same PNG bytes. [`render_coloured`] shades the same way
+//! with per-vertex colours (interpolated across each triangle like the
+//! normal, in sRGB) in place of the grey albedo.
 
 use glam::{Vec2, Vec3};
 
+use crate::colour::palette::Rgb;
 use crate::error::{Error, Result};
 use crate::mesh::TriMesh;
 
@@ -42,13 +45,28 @@ pub struct Image {
 struct Raster {
     depth: Vec<f32>,
     normal: Vec<Vec3>,
+    /// Interpolated vertex colours, when there are any.
+    colour: Vec<Vec3>,
 }
 
-/// Rasterises triangles given in screen space (x, y pixels, z depth, smaller nearer).
-fn raster(size: usize, pts: &[Vec3], normals: &[Vec3], tris: &[[u32; 3]]) -> Raster {
+/// Rasterises triangles given in screen space (x, y pixels, z depth,
+/// smaller nearer), interpolating `normals` and `colours` (per vertex, or
+/// empty for none).
+fn raster(
+    size: usize,
+    pts: &[Vec3],
+    normals: &[Vec3],
+    colours: &[Vec3],
+    tris: &[[u32; 3]],
+) -> Raster {
     let mut r = Raster {
         depth: vec![f32::INFINITY; size * size],
         normal: vec![Vec3::ZERO; size * size],
+        colour: if colours.is_empty() {
+            Vec::new()
+        } else {
+            vec![Vec3::ZERO; size * size]
+        },
     };
     for t in tris {
         let [a, b, c] = t.map(|i| pts[i as usize]);
@@ -77,6 +95,10 @@ fn raster(size: usize, pts: &[Vec3], normals: &[Vec3], tris: &[[u32; 3]]) -> Ras
                         let [na, nb, nc] = t.map(|i| normals[i as usize]);
                         r.normal[k] = (na * w0 + nb * w1 + nc * w2).normalize_or_zero();
                     }
+                    if !colours.is_empty() {
+                        let [ca, cb, cc] = t.map(|i| colours[i as usize]);
+                        r.colour[k] = ca * w0 + cb * w1 + cc * w2;
+                    }
                 }
             }
         }
@@ -89,11 +111,33 @@ fn raster(size: usize, pts: &[Vec3], normals: &[Vec3], tris: &[[u32; 3]]) -> Ras
 /// # Errors
 /// An empty mesh or a view with zero pixels.
 pub fn render(mesh: &TriMesh, view: &View) -> Result<Image> {
+    render_coloured(mesh, None, view)
+}
+
+/// As [`render`], with `colours` (one per vertex) in place of the grey:
+/// each pixel's colour is interpolated from its triangle's corners like its
+/// normal, then shaded the same way.
+///
+/// # Errors
+/// As [`render`], or not one colour per vertex.
+pub fn render_coloured(mesh: &TriMesh, colours: Option<&[Rgb]>, view: &View) -> Result<Image> {
     if mesh.triangles.is_empty() || view.pixels == 0 || view.pixels > 8192 {
         return Err(Error::Invalid(
             "nothing to render (empty mesh or a picture size outside 1..=8192)".into(),
         ));
     }
+    if let Some(c) = colours.filter(|c| c.len() != mesh.positions.len()) {
+        return Err(Error::Invalid(format!(
+            "{} colours for a mesh of {} vertices: give one colour per vertex",
+            c.len(),
+            mesh.positions.len()
+        )));
+    }
+    let albedo: Vec<Vec3> = colours
+        .unwrap_or_default()
+        .iter()
+        .map(|c| Vec3::from(c.map(|v| f32::from(v) / 255.0)))
+        .collect();
     let size = view.pixels as usize;
     let (lo, hi) = mesh.bounds();
     let (lo, hi) = (Vec3::from(lo), Vec3::from(hi));
@@ -106,7 +150,7 @@ pub fn render(mesh: &TriMesh, view: &View) -> Result<Image> {
         .iter()
         .map(|&p| camera.to_screen(Vec3::from(p)))
         .collect();
-    let object = raster(size, &screen, &normals, &mesh.triangles);
+    let object = raster(size, &screen, &normals, &albedo, &mesh.triangles);
     let key = Vec3::new(-0.45, -0.6, 0.95).normalize();
     let fill = Vec3::new(0.7, 0.2, 0.4).normalize();
     let ground = Ground::new(mesh, key, centre, radius * 4.0, lo.z);
@@ -122,7 +166,7 @@ pub fn render(mesh: &TriMesh, view: &View) -> Result<Image> {
                 let n = object.normal[k];
                 let n = if n.dot(camera.eye) < 0.0 { -n } else { n };
                 let light = 0.22 + 0.7 * n.dot(key).max(0.0) + 0.25 * n.dot(fill).max(0.0);
-                base * light.min(1.25)
+                object.colour.get(k).copied().unwrap_or(base) * light.min(1.25)
             } else {
                 ground.behind(&camera, x, y)
             };
@@ -227,7 +271,7 @@ impl Ground {
             })
             .collect();
         Self {
-            shadow: raster(SHADOW_RES, &pts, &[], &mesh.triangles),
+            shadow: raster(SHADOW_RES, &pts, &[], &[], &mesh.triangles),
             centre,
             span,
             z,

@@ -806,17 +806,26 @@ fn write_pictures(
     turntable: Option<u32>,
     pixels: u32,
 ) -> Result<()> {
-    use futurist::render::{View, render};
+    write_pictures_coloured(mesh, None, path, turntable, pixels)
+}
+
+/// As [`write_pictures`], the mesh in `colours` (one per vertex) when given.
+pub(crate) fn write_pictures_coloured(
+    mesh: &futurist::mesh::TriMesh,
+    colours: Option<&[futurist::colour::palette::Rgb]>,
+    path: &Path,
+    turntable: Option<u32>,
+    pixels: u32,
+) -> Result<()> {
+    use futurist::render::{View, render_coloured};
+    let render = |view: &View| render_coloured(mesh, colours, view);
     match turntable {
         None => futurist::mesh::export::write_atomic(
             path,
-            &render(
-                mesh,
-                &View {
-                    pixels,
-                    ..View::default()
-                },
-            )?
+            &render(&View {
+                pixels,
+                ..View::default()
+            })?
             .png_bytes()?,
         )?,
         Some(0) => bail!("--turntable needs at least 1 view"),
@@ -832,7 +841,7 @@ fn write_pictures(
                     .map(|s| s.to_string_lossy().into_owned())
                     .unwrap_or_default();
                 let p = path.with_file_name(format!("{stem}_{:02}.png", k + 1));
-                futurist::mesh::export::write_atomic(&p, &render(mesh, &view)?.png_bytes()?)?;
+                futurist::mesh::export::write_atomic(&p, &render(&view)?.png_bytes()?)?;
             }
         }
     }
