@@ -859,12 +859,17 @@ fn unit_factor(units: Units, scale: f32) -> Result<f32> {
 /// Reads a mesh file in `factor` millimetres per unit.
 fn read_scaled(input: &Path, factor: f32) -> Result<futurist::mesh::TriMesh> {
     let mut mesh = futurist::mesh::formats::read_mesh(input)?;
+    scale_mesh(&mut mesh, factor);
+    Ok(mesh)
+}
+
+/// Multiplies every coordinate by `factor`.
+fn scale_mesh(mesh: &mut futurist::mesh::TriMesh, factor: f32) {
     if factor != 1.0 {
         for p in &mut mesh.positions {
             *p = p.map(|v| v * factor);
         }
     }
-    Ok(mesh)
 }
 
 /// The unit hint for a mesh, if its size looks like another unit.
@@ -926,19 +931,76 @@ fn check_cmd(
         bed: bed.map(futurist::print::parse_bed).transpose()?,
     };
     let label = format!("checking {}", input.display());
-    let r = bar::with_stages(quiet, &label, None, |progress| -> Result<_> {
+    let checked = bar::with_stages(quiet, &label, None, |progress| -> Result<_> {
         progress.begin("read");
-        let mesh = read_scaled(input, factor)?;
+        let mut parts = futurist::mesh::formats::read_mesh_parts(input)?;
+        let mut all = futurist::mesh::TriMesh::default();
+        for (_, mesh) in &mut parts {
+            scale_mesh(mesh, factor);
+            all.positions.extend_from_slice(&mesh.positions);
+        }
         progress.begin("check");
-        let hint = unit_hint(&mesh);
-        Ok((
-            futurist::print::print_check(&mesh, &settings, progress)?,
-            hint,
-        ))
+        let reports = parts
+            .iter()
+            .map(|(name, mesh)| {
+                futurist::print::print_check(mesh, &settings, progress).map(|r| (name.clone(), r))
+            })
+            .collect::<futurist::Result<Vec<_>>>()?;
+        Ok((reports, unit_hint(&all)))
     })?;
-    let (r, hint) = r;
+    let (reports, hint) = checked;
+    let printable = reports.iter().all(|(_, r)| r.printable());
+    if let [(_, r)] = &reports[..] {
+        print_check_report(input, r, hint.as_deref(), json)?;
+        return Ok(if printable { 0 } else { 1 });
+    }
     if json {
-        let mut v = serde_json::to_value(&r)?;
+        let parts = reports
+            .iter()
+            .map(|(name, r)| {
+                let mut v = serde_json::to_value(r)?;
+                v["name"] = serde_json::json!(name);
+                Ok(v)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let v = serde_json::json!({"parts": parts, "printable": printable, "unit_hint": hint});
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!("{}: {} parts", input.display(), reports.len());
+        for (k, (name, r)) in reports.iter().enumerate() {
+            let name = futurist::scene::display_name(name);
+            println!("  part {} \"{name}\": {}", k + 1, describe(&r.mesh));
+            for p in &r.problems {
+                println!("    problem: {p}");
+            }
+        }
+        if let Some(h) = &hint {
+            println!("  note: {h}");
+        }
+        let failing: Vec<String> = reports
+            .iter()
+            .enumerate()
+            .filter(|(_, (_, r))| !r.printable())
+            .map(|(k, _)| (k + 1).to_string())
+            .collect();
+        if failing.is_empty() {
+            println!("  printable (every part)");
+        } else {
+            println!("  NOT printable (part {})", failing.join(", "));
+        }
+    }
+    Ok(if printable { 0 } else { 1 })
+}
+
+/// `futurist check`'s output for a file of one solid.
+fn print_check_report(
+    input: &Path,
+    r: &futurist::print::PrintReport,
+    hint: Option<&str>,
+    json: bool,
+) -> Result<()> {
+    if json {
+        let mut v = serde_json::to_value(r)?;
         v["unit_hint"] = serde_json::json!(hint);
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
@@ -946,7 +1008,7 @@ fn check_cmd(
         for p in &r.problems {
             println!("  problem: {p}");
         }
-        if let Some(h) = &hint {
+        if let Some(h) = hint {
             println!("  note: {h}");
         }
         println!(
@@ -958,5 +1020,5 @@ fn check_cmd(
             }
         );
     }
-    Ok(if r.printable() { 0 } else { 1 })
+    Ok(())
 }
