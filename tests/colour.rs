@@ -285,3 +285,67 @@ fn bands_of_elasticity_are_refused() {
     let msg = e.err().expect("refused").to_string();
     assert!(msg.contains("--colour time") && !msg.contains('\n'), "{msg}");
 }
+
+#[test]
+fn the_command_line_writes_colours_and_bands_and_refuses_colour_in_stl() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("ball.glb");
+    std::fs::write(&input, glb(&rolling())).unwrap();
+    let at = |f: &str| dir.path().join(f).display().to_string();
+    let input = input.display().to_string();
+    // Colour into STL: refused before any work, nothing written.
+    let out = futurist(&["sculpt", &input, "-o", &at("c.stl"), "--colour", "time"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert!(err.contains("STL holds no colour") && err.lines().count() == 1, "{err}");
+    assert!(!dir.path().join("c.stl").exists());
+    // A palette that does not exist: refused before any work.
+    let out = futurist(&["sculpt", &input, "-o", &at("c.ply"), "--colour", "time", "--palette", "rainbow"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--palette"));
+    // Colour by time into PLY and GLB, with a coloured preview.
+    let out = futurist(&[
+        "sculpt", &input, "-o", &at("c.ply"), "-o", &at("c.glb"), "--colour", "time",
+        "--palette", "#000000,#ffffff", "--preview", &at("c.png"), "--min-wall", "0",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("coloured by time"), "{text}");
+    // The GLB's colours, read by the gltf crate: grey rising with x.
+    let g = gltf::Gltf::from_slice(&std::fs::read(at("c.glb")).unwrap()).unwrap();
+    let blob = g.blob.clone().unwrap();
+    let prim = g.document.meshes().next().unwrap().primitives().next().unwrap();
+    let reader = prim.reader(|_| Some(&blob[..]));
+    let pos: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
+    let grey: Vec<f64> = reader
+        .read_colors(0)
+        .expect("COLOR_0")
+        .into_rgb_f32()
+        .map(|c| f64::from(c[0]))
+        .collect();
+    assert_eq!(pos.len(), grey.len());
+    // glTF's +Y up, metres: the motion's x is still x.
+    let x: Vec<f64> = pos.iter().map(|p| f64::from(p[0])).collect();
+    assert!(rank_correlation(&x, &grey) > 0.95);
+    // Bands: a 3MF of parts and one STL per band beside the whole.
+    let out = futurist(&[
+        "sculpt", &input, "-o", &at("b.3mf"), "-o", &at("b.stl"), "--colour", "bands", "3",
+        "--min-wall", "0",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let parts = futurist::mesh::formats::read_mesh_parts(std::path::Path::new(&at("b.3mf"))).unwrap();
+    assert_eq!(parts.len(), 3);
+    let whole = futurist::mesh::formats::read_mesh(std::path::Path::new(&at("b.stl"))).unwrap();
+    let sum: f64 = parts.iter().map(|p| check(&p.1).volume).sum();
+    let v = check(&whole).volume;
+    assert!((sum - v).abs() < 0.005 * v, "{sum} against {v}");
+    for k in 1..=3 {
+        let band = futurist::mesh::formats::read_mesh(std::path::Path::new(&at(&format!("b_band{k}.stl")))).unwrap();
+        let (c, p) = (check(&band), check(&parts[k - 1].1));
+        assert!(c.printable() && p.printable(), "band {k}");
+        assert_eq!(c.triangles, p.triangles, "band {k}: the STL and the 3MF part differ");
+        assert!((c.volume - p.volume).abs() < 1e-3 * c.volume, "band {k}");
+    }
+    let out = futurist(&["check", &at("b.3mf"), "--min-wall", "0"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stdout));
+}

@@ -700,8 +700,12 @@ fn sculpt_meshes(
             );
         }
     }
-    let scene = futurist::scene::load_path(args.input())?;
     let settings = args.settings()?;
+    settings.validate()?;
+    for o in &args.outputs {
+        futurist::colour::check_output(o, settings.colour)?;
+    }
+    let scene = futurist::scene::load_path(args.input())?;
     if args.sequence {
         let mut reports = Vec::new();
         for (k, frame) in sculpt::elastic_sequence(&scene, &settings, args.fps)?
@@ -816,6 +820,11 @@ fn write_sculpture_in(
     if let Some(why) = rep.mesh.failure() {
         bail!("the mesh failed the printability check ({why}); nothing written");
     }
+    if !quiet && !args.json {
+        for line in colour_lines(&sculpture) {
+            bar::above(|| println!("{line}"));
+        }
+    }
     progress.begin("write");
     for (k, o) in outputs.iter().enumerate() {
         progress.part(k, outputs.len());
@@ -824,6 +833,10 @@ fn write_sculpture_in(
             .with_context(|| format!("writing {}", o.display()))?;
         if !quiet && !args.json {
             bar::above(|| println!("wrote {}: {}", o.display(), describe(&rep.mesh)));
+            for (b, p) in sculpture.bands.iter().zip(sculpture.band_paths(o)) {
+                let c = futurist::mesh::check::check(&b.mesh);
+                bar::above(|| println!("wrote {}: {}", p.display(), describe(&c)));
+            }
         }
     }
     if args.json {
@@ -836,7 +849,8 @@ fn write_sculpture_in(
     }
     if let Some(p) = preview {
         progress.begin("preview");
-        write_pictures(&sculpture.mesh, p, args.turntable, 800)?;
+        let (mesh, colours) = sculpture.preview()?;
+        write_pictures_coloured(&mesh, colours.as_deref(), p, args.turntable, 800)?;
     }
     if let Some(r) = report {
         let json = serde_json::to_vec_pretty(&serde_json::json!({
@@ -849,6 +863,35 @@ fn write_sculpture_in(
     Ok(rep.mesh.clone())
 }
 
+/// What time as colour made, one line each: the palette's range, or every
+/// band with its span, volume and pieces.
+fn colour_lines(s: &sculpt::Sculpture) -> Vec<String> {
+    let Some(c) = &s.report.colour else {
+        return Vec::new();
+    };
+    let mut lines = Vec::new();
+    if let Some((lo, hi)) = c.vertex_times_s {
+        lines.push(format!(
+            "coloured by time in {}: {:.2} s to {:.2} s (vertices from {lo:.2} s to {hi:.2} s)",
+            c.palette, c.from_s, c.to_s
+        ));
+    }
+    if !c.bands.is_empty() {
+        lines.push(format!("{} bands by time in {}:", c.bands.len(), c.palette));
+    }
+    for b in &c.bands {
+        let merged = match b.pieces_merged_in {
+            0 => String::new(),
+            n => format!(", {n} thin piece(s) from a neighbour"),
+        };
+        lines.push(format!(
+            "  band {}: {:.2} s to {:.2} s, {:.1} mm³ in {} piece(s){merged}",
+            b.band, b.from_s, b.to_s, b.volume_mm3, b.bodies
+        ));
+    }
+    lines
+}
+
 /// One picture, or `n` around the object numbered `stem_01.png`, ...
 fn write_pictures(
     mesh: &futurist::mesh::TriMesh,
@@ -856,17 +899,26 @@ fn write_pictures(
     turntable: Option<u32>,
     pixels: u32,
 ) -> Result<()> {
-    use futurist::render::{View, render};
+    write_pictures_coloured(mesh, None, path, turntable, pixels)
+}
+
+/// As [`write_pictures`], the mesh in `colours` (one per vertex) when given.
+pub(crate) fn write_pictures_coloured(
+    mesh: &futurist::mesh::TriMesh,
+    colours: Option<&[futurist::colour::palette::Rgb]>,
+    path: &Path,
+    turntable: Option<u32>,
+    pixels: u32,
+) -> Result<()> {
+    use futurist::render::{View, render_coloured};
+    let render = |view: &View| render_coloured(mesh, colours, view);
     match turntable {
         None => futurist::mesh::export::write_atomic(
             path,
-            &render(
-                mesh,
-                &View {
-                    pixels,
-                    ..View::default()
-                },
-            )?
+            &render(&View {
+                pixels,
+                ..View::default()
+            })?
             .png_bytes()?,
         )?,
         Some(0) => bail!("--turntable needs at least 1 view"),
@@ -882,7 +934,7 @@ fn write_pictures(
                     .map(|s| s.to_string_lossy().into_owned())
                     .unwrap_or_default();
                 let p = path.with_file_name(format!("{stem}_{:02}.png", k + 1));
-                futurist::mesh::export::write_atomic(&p, &render(mesh, &view)?.png_bytes()?)?;
+                futurist::mesh::export::write_atomic(&p, &render(&view)?.png_bytes()?)?;
             }
         }
     }
@@ -900,12 +952,17 @@ fn unit_factor(units: Units, scale: f32) -> Result<f32> {
 /// Reads a mesh file in `factor` millimetres per unit.
 fn read_scaled(input: &Path, factor: f32) -> Result<futurist::mesh::TriMesh> {
     let mut mesh = futurist::mesh::formats::read_mesh(input)?;
+    scale_mesh(&mut mesh, factor);
+    Ok(mesh)
+}
+
+/// Multiplies every coordinate by `factor`.
+fn scale_mesh(mesh: &mut futurist::mesh::TriMesh, factor: f32) {
     if factor != 1.0 {
         for p in &mut mesh.positions {
             *p = p.map(|v| v * factor);
         }
     }
-    Ok(mesh)
 }
 
 /// The unit hint for a mesh, if its size looks like another unit.
@@ -967,19 +1024,76 @@ fn check_cmd(
         bed: bed.map(futurist::print::parse_bed).transpose()?,
     };
     let label = format!("checking {}", input.display());
-    let r = bar::with_stages(quiet, &label, None, |progress| -> Result<_> {
+    let checked = bar::with_stages(quiet, &label, None, |progress| -> Result<_> {
         progress.begin("read");
-        let mesh = read_scaled(input, factor)?;
+        let mut parts = futurist::mesh::formats::read_mesh_parts(input)?;
+        let mut all = futurist::mesh::TriMesh::default();
+        for (_, mesh) in &mut parts {
+            scale_mesh(mesh, factor);
+            all.positions.extend_from_slice(&mesh.positions);
+        }
         progress.begin("check");
-        let hint = unit_hint(&mesh);
-        Ok((
-            futurist::print::print_check(&mesh, &settings, progress)?,
-            hint,
-        ))
+        let reports = parts
+            .iter()
+            .map(|(name, mesh)| {
+                futurist::print::print_check(mesh, &settings, progress).map(|r| (name.clone(), r))
+            })
+            .collect::<futurist::Result<Vec<_>>>()?;
+        Ok((reports, unit_hint(&all)))
     })?;
-    let (r, hint) = r;
+    let (reports, hint) = checked;
+    let printable = reports.iter().all(|(_, r)| r.printable());
+    if let [(_, r)] = &reports[..] {
+        print_check_report(input, r, hint.as_deref(), json)?;
+        return Ok(if printable { 0 } else { 1 });
+    }
     if json {
-        let mut v = serde_json::to_value(&r)?;
+        let parts = reports
+            .iter()
+            .map(|(name, r)| {
+                let mut v = serde_json::to_value(r)?;
+                v["name"] = serde_json::json!(name);
+                Ok(v)
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let v = serde_json::json!({"parts": parts, "printable": printable, "unit_hint": hint});
+        println!("{}", serde_json::to_string_pretty(&v)?);
+    } else {
+        println!("{}: {} parts", input.display(), reports.len());
+        for (k, (name, r)) in reports.iter().enumerate() {
+            let name = futurist::scene::display_name(name);
+            println!("  part {} \"{name}\": {}", k + 1, describe(&r.mesh));
+            for p in &r.problems {
+                println!("    problem: {p}");
+            }
+        }
+        if let Some(h) = &hint {
+            println!("  note: {h}");
+        }
+        let failing: Vec<String> = reports
+            .iter()
+            .enumerate()
+            .filter(|(_, (_, r))| !r.printable())
+            .map(|(k, _)| (k + 1).to_string())
+            .collect();
+        if failing.is_empty() {
+            println!("  printable (every part)");
+        } else {
+            println!("  NOT printable (part {})", failing.join(", "));
+        }
+    }
+    Ok(if printable { 0 } else { 1 })
+}
+
+/// `futurist check`'s output for a file of one solid.
+fn print_check_report(
+    input: &Path,
+    r: &futurist::print::PrintReport,
+    hint: Option<&str>,
+    json: bool,
+) -> Result<()> {
+    if json {
+        let mut v = serde_json::to_value(r)?;
         v["unit_hint"] = serde_json::json!(hint);
         println!("{}", serde_json::to_string_pretty(&v)?);
     } else {
@@ -987,7 +1101,7 @@ fn check_cmd(
         for p in &r.problems {
             println!("  problem: {p}");
         }
-        if let Some(h) = &hint {
+        if let Some(h) = hint {
             println!("  note: {h}");
         }
         println!(
@@ -999,5 +1113,5 @@ fn check_cmd(
             }
         );
     }
-    Ok(if r.printable() { 0 } else { 1 })
+    Ok(())
 }

@@ -1,9 +1,21 @@
 //! Time as colour: every point of the output knows when the animation put it
 //! there ([`time`]), and the solid can be partitioned by time into bands for
-//! printers with several materials ([`bands`]).
+//! printers with several materials ([`bands`]); [`palette`] maps a time to
+//! an sRGB colour.
 //!
 //! Nothing of this is computed unless [`Colouring`] asks for it: the plain
 //! path rasterises, meshes and checks exactly as before.
+//!
+//! Colours are 8-bit sRGB ([`palette::Rgb`]) everywhere in the library; a
+//! format whose colours are linear (glTF) is converted when written, with
+//! [`palette::srgb_to_linear`] and back with [`palette::linear_to_srgb`], so
+//! that a round trip gives the same bytes. The writers that store colours
+//! are in [`crate::mesh::formats`] ([`MeshFormat::coloured_bytes`] and
+//! [`MeshFormat::parts_bytes`]); the coloured preview is
+//! [`crate::render::render_coloured`].
+//!
+//! [`MeshFormat::coloured_bytes`]: crate::mesh::formats::MeshFormat::coloured_bytes
+//! [`MeshFormat::parts_bytes`]: crate::mesh::formats::MeshFormat::parts_bytes
 
 pub mod bands;
 pub mod palette;
@@ -142,7 +154,8 @@ pub fn colour(
                 }
                 None => time::Sources::from_plan(plan),
             };
-            let times = time::vertex_times(&finished.mesh, &sources, c.reach, c.range.from);
+            let tie = 0.5 * finished.level_set.voxel_size();
+            let times = time::vertex_times(&finished.mesh, &sources, c.reach, tie, c.range.from);
             Ok(Coloured {
                 times: Some(times),
                 bands: Vec::new(),

@@ -7,7 +7,10 @@
 //! surface passed it, interpolated across the interval), and for motion
 //! elasticity the surface particles where the advection left them, each at
 //! its lagged time. A vertex takes the time of the nearest point of the
-//! nearest source triangle within `reach` (barycentric on that triangle).
+//! nearest source triangle within `reach` (barycentric on that triangle);
+//! where several sources lie within `tie` of the nearest (copies whose
+//! surfaces coincide to within the mesher's half voxel, as a looping walk's
+//! first and last), the latest of them, as the bands choose.
 //!
 //! # Guarantees and limits
 //! - Exact where the output lies on a source surface: the nearest source
@@ -92,9 +95,16 @@ impl Sources {
 }
 
 /// The time of every vertex of `mesh` (see the module's doc): from the
-/// nearest source within `reach` (mm), else along the mesh from the nearest
-/// timed vertex; `fallback` for a body with none.
-pub fn vertex_times(mesh: &TriMesh, sources: &Sources, reach: f64, fallback: f32) -> Vec<f32> {
+/// nearest source within `reach` (mm) — the latest of those within `tie`
+/// (mm) of the nearest —, else along the mesh from the nearest timed
+/// vertex; `fallback` for a body with none.
+pub fn vertex_times(
+    mesh: &TriMesh,
+    sources: &Sources,
+    reach: f64,
+    tie: f64,
+    fallback: f32,
+) -> Vec<f32> {
     if sources.is_empty() {
         return vec![fallback; mesh.positions.len()];
     }
@@ -102,23 +112,30 @@ pub fn vertex_times(mesh: &TriMesh, sources: &Sources, reach: f64, fallback: f32
     let direct: Vec<Option<f32>> = mesh
         .positions
         .par_iter()
-        .map(|p| {
+        .map_init(Vec::new, |near: &mut Vec<(f64, f32)>, p| {
             let q = DVec3::from(p.map(f64::from));
             let r = DVec3::splat(reach);
-            let mut best: Option<(f64, u32, f32)> = None;
+            near.clear();
             bins.for_each_near(q - r, q + r, |t| {
+                let (lo, hi) = bins.boxes[t as usize];
+                if (lo - q).max(q - hi).max(DVec3::ZERO).length_squared() > reach * reach {
+                    return;
+                }
                 let (d, time) = sources.nearest_on(t, q);
-                // Nearest first, then the lower index: the same answer
-                // whatever order the cells list triangles in.
-                let better = match best {
-                    None => true,
-                    Some((bd, bt, _)) => d < bd || (d == bd && t < bt),
-                };
-                if d <= reach && better {
-                    best = Some((d, t, time));
+                if d <= reach {
+                    near.push((d, time));
                 }
             });
-            best.map(|b| b.2)
+            // The latest of the surfaces within `tie` of the nearest: where
+            // two copies' surfaces lie closer than the mesher can tell
+            // apart, the later one (as the bands have it), not a speckle
+            // of both. A maximum: the same whatever order cells list
+            // triangles in.
+            let nearest = near.iter().map(|n| n.0).fold(f64::INFINITY, f64::min);
+            near.iter()
+                .filter(|n| n.0 <= nearest + tie)
+                .map(|n| n.1)
+                .reduce(f32::max)
         })
         .collect();
     spread_along_edges(mesh, direct, fallback)
@@ -267,12 +284,12 @@ mod tests {
             mesh.triangles.push([a, c, b]);
             mesh.triangles.push([b, c, d]);
         }
-        let t = vertex_times(&mesh, &sources, 0.5, -1.0);
+        let t = vertex_times(&mesh, &sources, 0.5, 0.0, -1.0);
         for (k, &x) in xs.iter().enumerate().take(5) {
             assert!((t[2 * k] - x / 10.0).abs() < 1e-5, "{x}: {}", t[2 * k]);
         }
         // Past the wall's end: the time of the last timed vertex.
         assert!((t[10] - 1.0).abs() < 1e-5 && (t[12] - 1.0).abs() < 1e-5);
-        assert_eq!(t, vertex_times(&mesh, &sources, 0.5, -1.0));
+        assert_eq!(t, vertex_times(&mesh, &sources, 0.5, 0.0, -1.0));
     }
 }

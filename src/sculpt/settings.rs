@@ -150,6 +150,7 @@ impl Settings {
     pub fn validate(&self) -> Result<()> {
         Error::require_positive("--size", self.size)?;
         self.colour.validate()?;
+        crate::colour::palette::Palette::parse(&self.palette)?;
         if matches!(self.colour, Colouring::Bands(_))
             && matches!(self.technique, Technique::Elastic(_))
         {
