@@ -10,7 +10,7 @@ use futurist::mesh::check::check;
 use futurist::progress::Progress;
 use futurist::sculpt::{Sculpture, Settings, Technique, sculpt};
 use futurist::synth::{Object, glb};
-use futurist::technique::{elastic, spatial, sweep, temporal};
+use futurist::technique::{elastic, exploded, spatial, sweep, temporal};
 use futurist::vdb::LevelSet;
 
 fn run(objects: &[Object], s: &Settings) -> Sculpture {
@@ -20,7 +20,10 @@ fn run(objects: &[Object], s: &Settings) -> Sculpture {
 
 /// A ball of radius 0.1 m moving 1 m along +x in a second.
 fn rolling() -> Vec<Object> {
-    vec![moving_sphere(0.1, &[(0.0, [0.0; 3]), (1.0, [1.0, 0.0, 0.0])])]
+    vec![moving_sphere(
+        0.1,
+        &[(0.0, [0.0; 3]), (1.0, [1.0, 0.0, 0.0])],
+    )]
 }
 
 fn temporal(n: usize) -> Technique {
@@ -52,7 +55,11 @@ fn rank_correlation(a: &[f64], b: &[f64]) -> f64 {
     let (ra, rb) = (ranks(a), ranks(b));
     let n = a.len() as f64;
     let mean = (n - 1.0) / 2.0;
-    let cov: f64 = ra.iter().zip(&rb).map(|(x, y)| (x - mean) * (y - mean)).sum();
+    let cov: f64 = ra
+        .iter()
+        .zip(&rb)
+        .map(|(x, y)| (x - mean) * (y - mean))
+        .sum();
     let var = |r: &[f64]| r.iter().map(|x| (x - mean).powi(2)).sum::<f64>();
     cov / (var(&ra) * var(&rb)).sqrt()
 }
@@ -66,7 +73,10 @@ fn assert_times_follow_x(s: &Sculpture, what: &str) {
     let rho = rank_correlation(&x, &t);
     assert!(rho > 0.95, "{what}: rank correlation {rho}");
     let (lo, hi) = s.report.colour.as_ref().unwrap().vertex_times_s.unwrap();
-    assert!(lo >= -1e-4 && hi <= 1.0 + 1e-4 && hi - lo > 0.9, "{what}: {lo}..{hi}");
+    assert!(
+        lo >= -1e-4 && hi <= 1.0 + 1e-4 && hi - lo > 0.9,
+        "{what}: {lo}..{hi}"
+    );
 }
 
 #[test]
@@ -74,6 +84,13 @@ fn a_ball_moving_along_x_gets_times_rising_with_x() {
     for (what, technique) in [
         ("temporal", temporal(8)),
         ("sweep", Technique::Sweep(sweep::Settings::default())),
+        (
+            "exploded",
+            Technique::Exploded(exploded::Settings {
+                copies: 3,
+                ..exploded::Settings::default()
+            }),
+        ),
         (
             "spatial",
             Technique::Spatial(spatial::Settings {
@@ -173,7 +190,12 @@ fn assert_partition(s: &Sculpture, what: &str) -> Vec<f64> {
     for (i, b) in s.bands.iter().enumerate() {
         let c = check(&b.mesh);
         assert!(c.printable(), "{what} band {}: {:?}", i + 1, c.failure());
-        assert!(b.print.printable(), "{what} band {}: {:?}", i + 1, b.print.problems);
+        assert!(
+            b.print.printable(),
+            "{what} band {}: {:?}",
+            i + 1,
+            b.print.problems
+        );
         assert!(c.volume > 0.0);
         volumes.push(c.volume);
     }
@@ -283,7 +305,10 @@ fn bands_of_elasticity_are_refused() {
         &Progress::new(),
     );
     let msg = e.err().expect("refused").to_string();
-    assert!(msg.contains("--colour time") && !msg.contains('\n'), "{msg}");
+    assert!(
+        msg.contains("--colour time") && !msg.contains('\n'),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -297,24 +322,59 @@ fn the_command_line_writes_colours_and_bands_and_refuses_colour_in_stl() {
     let out = futurist(&["sculpt", &input, "-o", &at("c.stl"), "--colour", "time"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
-    assert!(err.contains("STL holds no colour") && err.lines().count() == 1, "{err}");
+    assert!(
+        err.contains("STL holds no colour") && err.lines().count() == 1,
+        "{err}"
+    );
     assert!(!dir.path().join("c.stl").exists());
     // A palette that does not exist: refused before any work.
-    let out = futurist(&["sculpt", &input, "-o", &at("c.ply"), "--colour", "time", "--palette", "rainbow"]);
+    let out = futurist(&[
+        "sculpt",
+        &input,
+        "-o",
+        &at("c.ply"),
+        "--colour",
+        "time",
+        "--palette",
+        "rainbow",
+    ]);
     assert_eq!(out.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&out.stderr).contains("--palette"));
     // Colour by time into PLY and GLB, with a coloured preview.
     let out = futurist(&[
-        "sculpt", &input, "-o", &at("c.ply"), "-o", &at("c.glb"), "--colour", "time",
-        "--palette", "#000000,#ffffff", "--preview", &at("c.png"), "--min-wall", "0",
+        "sculpt",
+        &input,
+        "-o",
+        &at("c.ply"),
+        "-o",
+        &at("c.glb"),
+        "--colour",
+        "time",
+        "--palette",
+        "#000000,#ffffff",
+        "--preview",
+        &at("c.png"),
+        "--min-wall",
+        "0",
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("coloured by time"), "{text}");
     // The GLB's colours, read by the gltf crate: grey rising with x.
     let g = gltf::Gltf::from_slice(&std::fs::read(at("c.glb")).unwrap()).unwrap();
     let blob = g.blob.clone().unwrap();
-    let prim = g.document.meshes().next().unwrap().primitives().next().unwrap();
+    let prim = g
+        .document
+        .meshes()
+        .next()
+        .unwrap()
+        .primitives()
+        .next()
+        .unwrap();
     let reader = prim.reader(|_| Some(&blob[..]));
     let pos: Vec<[f32; 3]> = reader.read_positions().unwrap().collect();
     let grey: Vec<f64> = reader
@@ -329,23 +389,47 @@ fn the_command_line_writes_colours_and_bands_and_refuses_colour_in_stl() {
     assert!(rank_correlation(&x, &grey) > 0.95);
     // Bands: a 3MF of parts and one STL per band beside the whole.
     let out = futurist(&[
-        "sculpt", &input, "-o", &at("b.3mf"), "-o", &at("b.stl"), "--colour", "bands", "3",
-        "--min-wall", "0",
+        "sculpt",
+        &input,
+        "-o",
+        &at("b.3mf"),
+        "-o",
+        &at("b.stl"),
+        "--colour",
+        "bands",
+        "3",
+        "--min-wall",
+        "0",
     ]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    let parts = futurist::mesh::formats::read_mesh_parts(std::path::Path::new(&at("b.3mf"))).unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let parts =
+        futurist::mesh::formats::read_mesh_parts(std::path::Path::new(&at("b.3mf"))).unwrap();
     assert_eq!(parts.len(), 3);
     let whole = futurist::mesh::formats::read_mesh(std::path::Path::new(&at("b.stl"))).unwrap();
     let sum: f64 = parts.iter().map(|p| check(&p.1).volume).sum();
     let v = check(&whole).volume;
     assert!((sum - v).abs() < 0.005 * v, "{sum} against {v}");
     for k in 1..=3 {
-        let band = futurist::mesh::formats::read_mesh(std::path::Path::new(&at(&format!("b_band{k}.stl")))).unwrap();
+        let band = futurist::mesh::formats::read_mesh(std::path::Path::new(&at(&format!(
+            "b_band{k}.stl"
+        ))))
+        .unwrap();
         let (c, p) = (check(&band), check(&parts[k - 1].1));
         assert!(c.printable() && p.printable(), "band {k}");
-        assert_eq!(c.triangles, p.triangles, "band {k}: the STL and the 3MF part differ");
+        assert_eq!(
+            c.triangles, p.triangles,
+            "band {k}: the STL and the 3MF part differ"
+        );
         assert!((c.volume - p.volume).abs() < 1e-3 * c.volume, "band {k}");
     }
     let out = futurist(&["check", &at("b.3mf"), "--min-wall", "0"]);
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stdout));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
 }

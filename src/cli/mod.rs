@@ -171,8 +171,8 @@ fn colour_shorthand(args: Vec<String>) -> Vec<String> {
     let mut out = Vec::with_capacity(args.len() + 1);
     let mut it = args.into_iter().peekable();
     while let Some(a) = it.next() {
-        let bands = a == "--colour=bands"
-            || (a == "--colour" && it.peek().is_some_and(|v| v == "bands"));
+        let bands =
+            a == "--colour=bands" || (a == "--colour" && it.peek().is_some_and(|v| v == "bands"));
         out.push(a.clone());
         if !bands {
             continue;
@@ -871,9 +871,15 @@ fn colour_lines(s: &sculpt::Sculpture) -> Vec<String> {
     };
     let mut lines = Vec::new();
     if let Some((lo, hi)) = c.vertex_times_s {
+        let legend: Vec<String> = c
+            .legend
+            .iter()
+            .map(|(t, hex)| format!("{t:.2} s {hex}"))
+            .collect();
         lines.push(format!(
-            "coloured by time in {}: {:.2} s to {:.2} s (vertices from {lo:.2} s to {hi:.2} s)",
-            c.palette, c.from_s, c.to_s
+            "coloured by time in {} ({}); vertices from {lo:.2} s to {hi:.2} s",
+            c.palette,
+            legend.join(", ")
         ));
     }
     if !c.bands.is_empty() {
@@ -885,8 +891,8 @@ fn colour_lines(s: &sculpt::Sculpture) -> Vec<String> {
             n => format!(", {n} thin piece(s) from a neighbour"),
         };
         lines.push(format!(
-            "  band {}: {:.2} s to {:.2} s, {:.1} mm³ in {} piece(s){merged}",
-            b.band, b.from_s, b.to_s, b.volume_mm3, b.bodies
+            "  band {} ({}): {:.2} s to {:.2} s, {:.1} mm³ in {} piece(s){merged}",
+            b.band, b.colour, b.from_s, b.to_s, b.volume_mm3, b.bodies
         ));
     }
     lines

@@ -106,6 +106,12 @@ fn place_one(
         bail!("not a sculpt recipe")
     };
     let settings = args.settings()?;
+    if settings.colour != futurist::colour::Colouring::None {
+        bail!(
+            "place {}: --colour is not supported in a composition of [[place]] sculptures (colour each one on its own)",
+            i + 1
+        );
+    }
     let scene = futurist::scene::load_path(args.input())?;
     let label = format!("place {} {}", i + 1, args.input().display());
     let s = super::bar::with_stages(quiet, &label, None, |progress| {

@@ -260,7 +260,7 @@ pub fn from_matches(m: &ArgMatches, dir: &Path) -> toml::Table {
         // Options that only go with a flag are saved when given.
         if matches!(
             key.as_str(),
-            "base_thickness" | "gap" | "keep_whole" | "turntable"
+            "base_thickness" | "bands" | "gap" | "keep_whole" | "turntable"
         ) && m.value_source(id) == Some(clap::parser::ValueSource::DefaultValue)
         {
             continue;

@@ -259,7 +259,10 @@ fn merge_thin_pieces(sets: &mut [Option<LevelSet>], s: &BandSettings) -> Result<
         // Each thin piece goes to the neighbour whose solid is nearest its
         // deepest voxel.
         let voxel = ls.voxel_size() as f32;
-        let at: Vec<[f32; 3]> = deepest.iter().map(|d| d.1.map(|c| c as f32 * voxel)).collect();
+        let at: Vec<[f32; 3]> = deepest
+            .iter()
+            .map(|d| d.1.map(|c| c as f32 * voxel))
+            .collect();
         let near = |j: Option<usize>| -> Result<Vec<f32>> {
             match j.and_then(|j| sets.get(j)).and_then(Option::as_ref) {
                 Some(nb) => nb.sample(&at),
@@ -268,13 +271,15 @@ fn merge_thin_pieces(sets: &mut [Option<LevelSet>], s: &BandSettings) -> Result<
         };
         let (before, after) = (near(k.checked_sub(1))?, near(Some(k + 1))?);
         let dest: Vec<Option<usize>> = (0..thin.len())
-            .map(|c| match (thin[c], before[c].is_finite(), after[c].is_finite()) {
-                (false, _, _) | (true, false, false) => None,
-                (true, true, false) => Some(k - 1),
-                (true, false, true) => Some(k + 1),
-                (true, true, true) if before[c] <= after[c] => Some(k - 1),
-                _ => Some(k + 1),
-            })
+            .map(
+                |c| match (thin[c], before[c].is_finite(), after[c].is_finite()) {
+                    (false, _, _) | (true, false, false) => None,
+                    (true, true, false) => Some(k - 1),
+                    (true, false, true) => Some(k + 1),
+                    (true, true, true) if before[c] <= after[c] => Some(k - 1),
+                    _ => Some(k + 1),
+                },
+            )
             .collect();
         let mut keep = field.clone();
         let moving: Vec<bool> = dest.iter().map(Option::is_some).collect();

@@ -191,6 +191,9 @@ pub struct ColourReport {
     pub to_s: f32,
     /// The earliest and latest time a vertex got (`--colour time`).
     pub vertex_times_s: Option<(f32, f32)>,
+    /// What the colours mean (`--colour time`): five times from the
+    /// palette's start to its end, each with its colour (`#RRGGBB`).
+    pub legend: Vec<(f32, String)>,
     /// Every band, in time order.
     pub bands: Vec<BandReport>,
 }
@@ -204,6 +207,8 @@ pub struct BandReport {
     pub from_s: f32,
     /// End of its span (s).
     pub to_s: f32,
+    /// Its colour (`#RRGGBB`), as the 3MF, GLB and preview show it.
+    pub colour: String,
     /// Volume (mm³).
     pub volume_mm3: f64,
     /// Separate pieces.
@@ -234,14 +239,28 @@ impl ColourReport {
                     (a.min(x), b.max(x))
                 })
         });
+        let p = palette::Palette::parse(palette).unwrap_or_default();
+        let legend = match coloured.times {
+            Some(_) => (0..5)
+                .map(|k| {
+                    let u = k as f32 / 4.0;
+                    let t = range.from + (range.to - range.from) * u;
+                    (t, palette::hex_string(p.at(u)))
+                })
+                .collect(),
+            None => Vec::new(),
+        };
+        let colours = p.bands(coloured.bands.len());
         let bands = coloured
             .bands
             .iter()
+            .zip(&colours)
             .enumerate()
-            .map(|(i, b)| BandReport {
+            .map(|(i, (b, &c))| BandReport {
                 band: i + 1,
                 from_s: b.from,
                 to_s: b.to,
+                colour: palette::hex_string(c),
                 volume_mm3: b.volume_mm3,
                 bodies: b.bodies,
                 pieces_merged_in: b.merged_in,
@@ -255,6 +274,7 @@ impl ColourReport {
             from_s: range.from,
             to_s: range.to,
             vertex_times_s,
+            legend,
             bands,
         })
     }

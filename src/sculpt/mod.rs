@@ -25,12 +25,12 @@ pub use crate::technique::sweep::SweepReport;
 pub use crate::technique::{StampReport, Technique};
 pub use report::{PartReport, Report};
 pub use settings::{
-    DEFAULT_MAX_VOXELS, DEFAULT_PALETTE, DEFAULT_SHELL, DEFAULT_SIZE, DEFAULT_VOXEL, Detail, MAX_FRAMES, OpenParts,
-    PartsMode, Settings, elastic_sequence, time_range,
+    DEFAULT_MAX_VOXELS, DEFAULT_PALETTE, DEFAULT_SHELL, DEFAULT_SIZE, DEFAULT_VOXEL, Detail,
+    MAX_FRAMES, OpenParts, PartsMode, Settings, elastic_sequence, time_range,
 };
 
-use crate::error::{Error, Result};
 use crate::colour::palette::{Palette, Rgb};
+use crate::error::{Error, Result};
 use crate::mesh::formats::{MeshFormat, Part};
 use crate::mesh::{TriMesh, export};
 use crate::progress::Progress;
@@ -116,7 +116,8 @@ pub fn sculpt(scene: &Scene, s: &Settings, progress: &Progress) -> Result<Sculpt
     )?;
     let t = Instant::now();
     let cs = s.compose()?;
-    let coloured = crate::colour::colour(&plan, &finished, &colour_input(&input, s, &cs), progress)?;
+    let coloured =
+        crate::colour::colour(&plan, &finished, &colour_input(&input, s, &cs), progress)?;
     timings.colour = t.elapsed().as_secs_f64();
     let facts = report::Facts {
         input: &input,
