@@ -134,6 +134,12 @@ impl MeshFormat {
     /// and a material of its colour; OBJ: an `o name` group per part, with
     /// vertex colours; PLY: one mesh, its vertices coloured by part.
     ///
+    /// Limit (measured): lib3mf 2.5 reads the 3MF in strict mode without a
+    /// warning, but PrusaSlicer 2.5, lacking its own metadata, loads each
+    /// component as an object of its own; its command line then drops each
+    /// onto the bed (its window offers one multi-part object when the parts
+    /// sit at different heights).
+    ///
     /// # Errors
     /// STL (write one STL per part, see [`band_paths`]), or no parts.
     pub fn parts_bytes(self, parts: &[Part]) -> Result<Vec<u8>> {
