@@ -59,7 +59,7 @@ fn demo_writes_printable_sculptures_and_previews() {
     for entry in std::fs::read_dir(&out).unwrap() {
         let p = entry.unwrap().path();
         match p.extension().and_then(|e| e.to_str()) {
-            Some("stl") => {
+            Some("stl" | "3mf") => {
                 stls += 1;
                 let r = futurist(&["check", p.to_str().unwrap()]);
                 assert_eq!(

@@ -8,7 +8,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result};
-use futurist::render::{View, render};
+use futurist::render::{View, render_coloured};
 use futurist::sculpt::{Detail, Settings, Technique, sculpt};
 use futurist::synth::{Object, Shape, Track, glb};
 use futurist::technique::temporal::{self, Steps};
@@ -137,6 +137,17 @@ fn demo_jobs() -> Vec<(&'static str, Vec<u8>, Settings)> {
             },
         ),
         (
+            "swinging-arm-swept-in-time",
+            swinging_arm(),
+            Settings {
+                technique: Technique::Sweep(futurist::technique::sweep::Settings::default()),
+                size: 100.0,
+                detail: Detail::Resolution(300),
+                colour: futurist::colour::Colouring::Time,
+                ..Settings::default()
+            },
+        ),
+        (
             "cesium-walk",
             CESIUM_MAN.to_vec(),
             Settings {
@@ -149,7 +160,8 @@ fn demo_jobs() -> Vec<(&'static str, Vec<u8>, Settings)> {
     ]
 }
 
-/// Sculpts one demo into `out`: `NAME.stl` and its preview `NAME.png`.
+/// Sculpts one demo into `out`: `NAME.stl` (`NAME.3mf`, with its colours,
+/// when coloured) and its preview `NAME.png`.
 fn make(
     out: &Path,
     label: &str,
@@ -159,14 +171,19 @@ fn make(
     quiet: bool,
 ) -> Result<()> {
     let scene = futurist::scene::load_slice(bytes, None)?;
-    let stl = out.join(format!("{name}.stl"));
+    let ext = match settings.colour {
+        futurist::colour::Colouring::None => "stl",
+        _ => "3mf",
+    };
+    let stl = out.join(format!("{name}.{ext}"));
     let png = out.join(format!("{name}.png"));
     let s = super::bar::with_stages(quiet, label, None, |progress| -> Result<_> {
         let s = sculpt(&scene, settings, progress).with_context(|| format!("demo '{name}'"))?;
         progress.begin("write");
         s.write(&stl)?;
         progress.begin("preview");
-        let image = render(&s.mesh, &View::default())?;
+        let (mesh, colours) = s.preview()?;
+        let image = render_coloured(&mesh, colours.as_deref(), &View::default())?;
         futurist::mesh::export::write_atomic(&png, &image.png_bytes()?)?;
         Ok(s)
     })?;
