@@ -472,10 +472,14 @@ fn colour_ok(c: &str) -> bool {
         && c[1..].bytes().all(|b| b.is_ascii_hexdigit())
 }
 
+/// PrusaSlicer's account of an object's parts, beside a multi-part 3MF.
+const SLIC3R_CONFIG: &str = "Metadata/Slic3r_PE_model.config";
+
 /// Unzips a 3MF, checks its package and model structure, returns the model.
 fn checked_3mf(bytes: &[u8]) -> Model {
     let entries = formats::unzip(bytes).unwrap();
-    let names: HashSet<&str> = entries.keys().map(String::as_str).collect();
+    let mut names: HashSet<&str> = entries.keys().map(String::as_str).collect();
+    let config = names.remove(SLIC3R_CONFIG);
     assert_eq!(
         names,
         HashSet::from(["[Content_Types].xml", "_rels/.rels", "3D/3dmodel.model"])
@@ -499,6 +503,8 @@ fn checked_3mf(bytes: &[u8]) -> Model {
         defaults["model"],
         "application/vnd.ms-package.3dmanufacturing-3dmodel+xml"
     );
+    // Every part of the package has a content type.
+    assert_eq!(defaults.get("config"), config.then_some(&"application/xml"));
     let rels = tags(std::str::from_utf8(&entries["_rels/.rels"]).unwrap());
     let start: Vec<&Tag> = rels
         .iter()
@@ -591,7 +597,9 @@ fn checked_3mf(bytes: &[u8]) -> Model {
                         .or(m.bases.get(&pid))
                         .expect("triangle pid names a resource defined before its object")
                         .len() as u32;
-                    let p = [num(t, "p1"), num(t, "p2"), num(t, "p3")];
+                    // Without p2 and p3, p1 is the whole triangle's.
+                    let p1 = num(t, "p1");
+                    let p = ["p1", "p2", "p3"].map(|k| t.attrs.get(k).map_or(p1, |_| num(t, k)));
                     assert!(p.iter().all(|&i| i < n), "{p:?} of {n}");
                     obj.3.push(p);
                 }
@@ -655,7 +663,7 @@ fn a_coloured_3mf_is_valid_core_and_materials() {
 }
 
 #[test]
-fn a_multi_part_3mf_is_one_object_of_components_and_reads_back_part_by_part() {
+fn a_multi_part_3mf_is_one_object_of_prusaslicer_volumes_and_reads_back_part_by_part() {
     let boxes = three_boxes();
     let parts = parts_of(&boxes);
     let bytes = MeshFormat::ThreeMf.parts_bytes(&parts).unwrap();
@@ -663,18 +671,70 @@ fn a_multi_part_3mf_is_one_object_of_components_and_reads_back_part_by_part() {
     assert_eq!(m.bases.len(), 1);
     let bases = m.bases.values().next().unwrap();
     assert_eq!(bases.len(), 3);
-    assert_eq!(m.meshes.len(), 3);
-    assert_eq!(m.components.len(), 1);
-    let (whole, children) = m.components.iter().next().unwrap();
-    assert_eq!(m.build, [*whole], "one build item: the components object");
-    assert_eq!(children.len(), 3);
-    for ((child, part), base) in children.iter().zip(&parts).zip(bases) {
-        let (name, v, t, _) = &m.meshes[child];
-        assert_eq!(name.as_deref(), Some(part.name.as_str()));
-        assert_eq!((v, t), (&part.mesh.positions, &part.mesh.triangles));
+    for (base, part) in bases.iter().zip(&parts) {
         let c = part.colour;
         assert_eq!(base, &format!("#{:02X}{:02X}{:02X}", c[0], c[1], c[2]));
     }
+    // One mesh object holding the parts one after the other, built once.
+    assert!(m.components.is_empty());
+    assert_eq!(m.meshes.len(), 1);
+    let (&id, (name, v, t, p)) = m.meshes.iter().next().unwrap();
+    assert_eq!(m.build, [id]);
+    assert_eq!(name.as_deref(), Some("sculpture"));
+    let (mut at, mut expected) = (0, Vec::new());
+    for part in &parts {
+        assert_eq!(
+            &v[at..at + part.mesh.positions.len()],
+            &part.mesh.positions[..]
+        );
+        expected.extend(part.mesh.triangles.iter().map(|t| t.map(|i| i + at as u32)));
+        at += part.mesh.positions.len();
+    }
+    assert_eq!((v.len(), t), (at, &expected));
+    assert_eq!(p.len(), t.len(), "every triangle has its part's base");
+
+    // PrusaSlicer's config: the object's volumes cover its triangles once, in order.
+    let entries = formats::unzip(&bytes).unwrap();
+    let config = tags(std::str::from_utf8(&entries[SLIC3R_CONFIG]).unwrap());
+    let objects: Vec<&Tag> = config.iter().filter(|t| t.name == "object").collect();
+    assert_eq!(objects.len(), 1);
+    assert_eq!(objects[0].attrs["id"], id.to_string());
+    let mut volumes: Vec<(usize, usize, HashMap<&str, &str>)> = Vec::new();
+    for tag in &config {
+        match tag.name.as_str() {
+            "volume" => {
+                let n = |k: &str| tag.attrs[k].parse::<usize>().unwrap();
+                volumes.push((n("firstid"), n("lastid"), HashMap::new()));
+            }
+            "metadata" if tag.attrs["type"] == "volume" => {
+                let meta = &mut volumes.last_mut().expect("metadata in a volume").2;
+                meta.insert(&tag.attrs["key"], &tag.attrs["value"]);
+            }
+            "metadata" => assert_eq!(
+                (tag.attrs["type"].as_str(), tag.attrs["key"].as_str()),
+                ("object", "name")
+            ),
+            _ => {}
+        }
+    }
+    assert_eq!(volumes.len(), parts.len());
+    let mut next = 0;
+    for (k, ((first, last, meta), part)) in volumes.iter().zip(&parts).enumerate() {
+        assert_eq!(*first, next, "volume {k} starts where the one before ended");
+        assert_eq!(last + 1 - first, part.mesh.triangles.len());
+        assert_eq!(meta["name"], part.name);
+        assert_eq!(meta["volume_type"], "ModelPart");
+        assert!(p[*first..=*last].iter().all(|&q| q == [k as u32; 3]));
+        next = last + 1;
+    }
+    assert_eq!(next, t.len(), "the volumes cover every triangle");
+    // Orca and Bambu Studio read it with PrusaSlicer's loader: an
+    // Application naming PrusaSlicer, no model relationships.
+    let model = std::str::from_utf8(&entries["3D/3dmodel.model"]).unwrap();
+    let (_, app) = model.split_once("<metadata name=\"Application\">").unwrap();
+    assert!(app.split('<').next().unwrap().contains("PrusaSlicer"));
+    assert!(!entries.contains_key("3D/_rels/3dmodel.model.rels"));
+
     let dir = tempfile::tempdir().unwrap();
     let path = write_temp(&dir, "parts.3mf", &bytes);
     let read = formats::read_mesh_parts(&path).unwrap();
@@ -684,6 +744,11 @@ fn a_multi_part_3mf_is_one_object_of_components_and_reads_back_part_by_part() {
     }
     let whole = formats::read_mesh(&path).unwrap();
     assert_eq!(whole.triangles.len(), 36);
+    let empty = TriMesh::default();
+    let mut with_empty = parts.clone();
+    with_empty[1].mesh = &empty;
+    let e = MeshFormat::ThreeMf.parts_bytes(&with_empty).unwrap_err();
+    assert!(e.to_string().contains("\"band2\" has no triangles"), "{e}");
 }
 
 #[test]

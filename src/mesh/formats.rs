@@ -9,11 +9,13 @@
 //! 8-bit sRGB), 3MF a materials-extension colour group (optional, so readers
 //! without the extension still load the geometry, with the base material's
 //! colour), PLY `uchar red green blue`, OBJ the common `v x y z r g b`.
-//! Several parts in one file: a 3MF object made of components (one mesh
-//! object per part, as PrusaSlicer, OrcaSlicer and Bambu Studio load a
-//! multi-material object), a GLB node per part, OBJ `o` groups, and for PLY
-//! one mesh coloured by part. Readers accept all of this (colours are read
-//! past, not returned); [`read_mesh_parts`] gives a 3MF's parts one by one.
+//! Several parts in one file: a 3MF object whose mesh holds every part,
+//! with PrusaSlicer's volume ranges beside it (one object of N parts in
+//! PrusaSlicer, and through its loader in OrcaSlicer and Bambu Studio), a
+//! GLB node per part, OBJ `o` groups, and for PLY one mesh coloured by
+//! part. Readers accept all of this (colours are read past, not returned);
+//! [`read_mesh_parts`] gives a 3MF's parts one by one (its objects, its
+//! components, or the volumes of `Metadata/Slic3r_PE_model.config`).
 //! Limits: 3MF reading applies build-item and component transforms but
 //! knows no other extension (beam lattices, slices) and returns no colour.
 
@@ -126,22 +128,38 @@ impl MeshFormat {
         })
     }
 
-    /// Several solids in one file, each with its colour. 3MF: one object
-    /// made of `parts.len()` components, the way PrusaSlicer, OrcaSlicer
-    /// and Bambu Studio load a multi-material object (a named mesh object
-    /// per part with its base material, one components object, one build
-    /// item); GLB: a node per part under one root node, each with its mesh
-    /// and a material of its colour; OBJ: an `o name` group per part, with
-    /// vertex colours; PLY: one mesh, its vertices coloured by part.
+    /// Several solids in one file, each with its colour. GLB: a node per
+    /// part under one root node, each with its mesh and a material of its
+    /// colour; OBJ: an `o name` group per part, with vertex colours; PLY:
+    /// one mesh, its vertices coloured by part.
     ///
-    /// Limit (measured): lib3mf 2.5 reads the 3MF in strict mode without a
-    /// warning, but PrusaSlicer 2.5, lacking its own metadata, loads each
-    /// component as an object of its own; its command line then drops each
-    /// onto the bed (its window offers one multi-part object when the parts
-    /// sit at different heights).
+    /// 3MF: one object (core 3MF) whose mesh holds the parts one after the
+    /// other, each triangle coloured by its part's base material, and
+    /// `Metadata/Slic3r_PE_model.config`, PrusaSlicer's own account of an
+    /// object's parts: a `volume` per part with its range of triangles
+    /// (`firstid`..=`lastid`) and its name. What each reader makes of it:
+    /// - PrusaSlicer 2.5 (run: `--info`, `--export-3mf`, `--export-gcode`):
+    ///   one object of `parts.len()` named parts in place; it drops the
+    ///   object, not each part, onto the bed. It ignores the colours; the
+    ///   user picks an extruder per part. (Components without this config,
+    ///   the former output, gave an object per part, each dropped.)
+    /// - OrcaSlicer and Bambu Studio (read in their source, not run): both
+    ///   send a 3MF whose `Application` metadata contains "PrusaSlicer" and
+    ///   that has no `3D/_rels/3dmodel.model.rels` to their copy of
+    ///   PrusaSlicer's loader (`PrusaFileParser::check_3mf_from_prusa`), so
+    ///   the same one object of parts, a filament per part; hence the
+    ///   "PrusaSlicer-compatible" `Application`. Their own layout
+    ///   (components in a production-extension model file, with
+    ///   `Metadata/model_settings.config`) would cost PrusaSlicer the one
+    ///   object, so it is not written.
+    /// - lib3mf 2.5 (run): valid in strict mode, no warning; one mesh
+    ///   object with per-triangle base materials (the config is a package
+    ///   part it does not read).
+    /// - [`read_mesh_parts`]: the parts again, split by the volume ranges.
     ///
     /// # Errors
-    /// STL (write one STL per part, see [`band_paths`]), or no parts.
+    /// STL (write one STL per part, see [`band_paths`]), no parts, or for
+    /// 3MF a part without triangles (a volume range cannot be empty).
     pub fn parts_bytes(self, parts: &[Part]) -> Result<Vec<u8>> {
         if self == Self::Stl {
             return Err(Error::Invalid(
@@ -150,6 +168,14 @@ impl MeshFormat {
         }
         if parts.is_empty() {
             return Err(Error::Invalid("no parts to write".into()));
+        }
+        if self == Self::ThreeMf
+            && let Some(p) = parts.iter().find(|p| p.mesh.triangles.is_empty())
+        {
+            return Err(Error::Invalid(format!(
+                "part {:?} has no triangles: a 3MF part (a PrusaSlicer volume) needs at least one",
+                p.name
+            )));
         }
         let per_vertex: Vec<Vec<Rgb>> = parts
             .iter()
@@ -165,16 +191,7 @@ impl MeshFormat {
                     .map(|(p, c)| (Some(p.name.as_str()), p.mesh, Some(&c[..])))
                     .collect::<Vec<_>>(),
             ),
-            Self::Ply => {
-                let mut all = TriMesh::default();
-                for p in parts {
-                    let at = all.positions.len() as u32;
-                    all.positions.extend_from_slice(&p.mesh.positions);
-                    all.triangles
-                        .extend(p.mesh.triangles.iter().map(|t| t.map(|i| i + at)));
-                }
-                ply_with(&all, Some(&per_vertex.concat()))
-            }
+            Self::Ply => ply_with(&joined(parts), Some(&per_vertex.concat())),
             Self::Glb => {
                 let meshes: Vec<GlbMesh> = parts
                     .iter()
@@ -194,6 +211,19 @@ impl MeshFormat {
             }
         })
     }
+}
+
+/// The parts as one mesh: their vertices and triangles one part after the
+/// other, in order.
+fn joined(parts: &[Part]) -> TriMesh {
+    let mut all = TriMesh::default();
+    for p in parts {
+        let at = all.positions.len() as u32;
+        all.positions.extend_from_slice(&p.mesh.positions);
+        all.triangles
+            .extend(p.mesh.triangles.iter().map(|t| t.map(|i| i + at)));
+    }
+    all
 }
 
 /// `out_band1.stl`, `out_band2.stl`, … beside `path` for `n` parts: the
@@ -891,9 +921,19 @@ pub fn unzip(bytes: &[u8]) -> std::result::Result<HashMap<String, Vec<u8>>, Stri
 }
 
 fn three_mf_bytes(mesh: &TriMesh) -> Vec<u8> {
-    let mut model = model_start(mesh.positions.len(), mesh.triangles.len(), false);
-    mesh_object(&mut model, "<object id=\"1\" type=\"model\">", mesh, None);
-    three_mf_package(model, 1)
+    let mut model = model_start(
+        mesh.positions.len(),
+        mesh.triangles.len(),
+        false,
+        "futurist",
+    );
+    mesh_object(
+        &mut model,
+        "<object id=\"1\" type=\"model\">",
+        mesh,
+        Props::None,
+    );
+    three_mf_package(model, 1, &[])
 }
 
 /// The 3MF materials extension's namespace (colour groups).
@@ -901,8 +941,9 @@ const MATERIALS_NS: &str = "http://schemas.microsoft.com/3dmanufacturing/materia
 
 /// A 3MF model's text up to its first resource, with room for `vertices`
 /// and `triangles`; with the materials namespace as `m` when asked (not a
-/// required extension: readers without it load the geometry).
-fn model_start(vertices: usize, triangles: usize, materials: bool) -> String {
+/// required extension: readers without it load the geometry) and
+/// `application` as the `Application` metadata.
+fn model_start(vertices: usize, triangles: usize, materials: bool, application: &str) -> String {
     let mut model = String::with_capacity(vertices * 48 + triangles * 70 + 512);
     model.push_str("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<model unit=\"millimeter\" xml:lang=\"en-US\" xmlns=\"http://schemas.microsoft.com/3dmanufacturing/core/2015/02\"");
     if materials {
@@ -910,14 +951,28 @@ fn model_start(vertices: usize, triangles: usize, materials: bool) -> String {
         model.push_str(MATERIALS_NS);
         model.push('"');
     }
-    model.push_str(">\n<metadata name=\"Application\">futurist</metadata>\n<resources>\n");
+    model.push_str(">\n<metadata name=\"Application\">");
+    model.push_str(&xml_escape(application));
+    model.push_str("</metadata>\n<resources>\n");
     model
 }
 
-/// A mesh object: `open` (its start tag), its vertices and triangles, and
-/// with `colours` = (colour group id, each vertex's index in it) each
-/// triangle's per-vertex colours.
-fn mesh_object(model: &mut String, open: &str, mesh: &TriMesh, colours: Option<(u32, &[u32])>) {
+/// The properties of a mesh object's triangles.
+#[derive(Clone, Copy)]
+enum Props<'a> {
+    /// None (the object's, if any).
+    None,
+    /// Per vertex: (property group id, each vertex's index in it), as
+    /// `p1 p2 p3`.
+    PerVertex(u32, &'a [u32]),
+    /// Per triangle: (property group id, each triangle's index in it), as
+    /// `p1`.
+    PerTriangle(u32, &'a [u32]),
+}
+
+/// A mesh object: `open` (its start tag), its vertices and triangles, with
+/// their properties `props`.
+fn mesh_object(model: &mut String, open: &str, mesh: &TriMesh, props: Props) {
     use std::fmt::Write;
     model.push_str(open);
     model.push_str("\n<mesh>\n<vertices>\n");
@@ -929,15 +984,21 @@ fn mesh_object(model: &mut String, open: &str, mesh: &TriMesh, colours: Option<(
         );
     }
     model.push_str("</vertices>\n<triangles>\n");
-    for t in &mesh.triangles {
+    for (k, t) in mesh.triangles.iter().enumerate() {
         let _ = write!(
             model,
             "<triangle v1=\"{}\" v2=\"{}\" v3=\"{}\"",
             t[0], t[1], t[2]
         );
-        if let Some((pid, index)) = colours {
-            let [a, b, c] = t.map(|i| index[i as usize]);
-            let _ = write!(model, " pid=\"{pid}\" p1=\"{a}\" p2=\"{b}\" p3=\"{c}\"");
+        match props {
+            Props::None => {}
+            Props::PerVertex(pid, index) => {
+                let [a, b, c] = t.map(|i| index[i as usize]);
+                let _ = write!(model, " pid=\"{pid}\" p1=\"{a}\" p2=\"{b}\" p3=\"{c}\"");
+            }
+            Props::PerTriangle(pid, index) => {
+                let _ = write!(model, " pid=\"{pid}\" p1=\"{}\"", index[k]);
+            }
         }
         model.push_str("/>\n");
     }
@@ -960,20 +1021,30 @@ fn base_materials(model: &mut String, id: u32, bases: &[(&str, Rgb)]) {
 }
 
 /// The package of a 3MF `model` whose resources are written: the build of
-/// object `item`, the content types and the start relationship, zipped.
-fn three_mf_package(mut model: String, item: u32) -> Vec<u8> {
+/// object `item`, the content types and the start relationship, and the
+/// `extra` entries (XML, as `.config` files are), zipped.
+fn three_mf_package(mut model: String, item: u32, extra: &[(&str, Vec<u8>)]) -> Vec<u8> {
     use std::fmt::Write;
     let _ = write!(
         model,
         "</resources>\n<build>\n<item objectid=\"{item}\"/>\n</build>\n</model>\n"
     );
-    let types = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Types xmlns=\"http://schemas.openxmlformats.org/package/2006/content-types\"><Default Extension=\"rels\" ContentType=\"application/vnd.openxmlformats-package.relationships+xml\"/><Default Extension=\"model\" ContentType=\"application/vnd.ms-package.3dmanufacturing-3dmodel+xml\"/></Types>\n";
+    let config = if extra.is_empty() {
+        ""
+    } else {
+        "<Default Extension=\"config\" ContentType=\"application/xml\"/>"
+    };
+    let types = format!(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Types xmlns=\"http://schemas.openxmlformats.org/package/2006/content-types\"><Default Extension=\"rels\" ContentType=\"application/vnd.openxmlformats-package.relationships+xml\"/><Default Extension=\"model\" ContentType=\"application/vnd.ms-package.3dmanufacturing-3dmodel+xml\"/>{config}</Types>\n"
+    );
     let rels = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<Relationships xmlns=\"http://schemas.openxmlformats.org/package/2006/relationships\"><Relationship Target=\"/3D/3dmodel.model\" Id=\"rel0\" Type=\"http://schemas.microsoft.com/3dmanufacturing/2013/01/3dmodel\"/></Relationships>\n";
-    zip(&[
-        ("[Content_Types].xml", types.as_bytes().to_vec()),
+    let mut entries = vec![
+        ("[Content_Types].xml", types.into_bytes()),
         ("_rels/.rels", rels.as_bytes().to_vec()),
         ("3D/3dmodel.model", model.into_bytes()),
-    ])
+    ];
+    entries.extend(extra.iter().cloned());
+    zip(&entries)
 }
 
 /// A 3MF of `mesh` with per-vertex colours: base materials (id 1, the one
@@ -992,7 +1063,7 @@ fn three_mf_coloured(mesh: &TriMesh, colours: &[Rgb], base: Rgb) -> Vec<u8> {
             })
         })
         .collect();
-    let mut model = model_start(mesh.positions.len(), mesh.triangles.len(), true);
+    let mut model = model_start(mesh.positions.len(), mesh.triangles.len(), true, "futurist");
     base_materials(&mut model, 1, &[("base", base)]);
     model.push_str("<m:colorgroup id=\"2\">\n");
     for &c in &distinct {
@@ -1003,40 +1074,59 @@ fn three_mf_coloured(mesh: &TriMesh, colours: &[Rgb], base: Rgb) -> Vec<u8> {
         &mut model,
         "<object id=\"3\" type=\"model\" pid=\"1\" pindex=\"0\">",
         mesh,
-        Some((2, &index)),
+        Props::PerVertex(2, &index),
     );
-    three_mf_package(model, 3)
+    three_mf_package(model, 3, &[])
 }
 
-/// A 3MF of one object made of `parts`: base materials (id 1, a base per
-/// part), a mesh object per part (ids 2, 3, …, each with its base), and
-/// the object of their components, which the build places.
+/// Where PrusaSlicer keeps its account of each object's parts (volumes).
+const SLIC3R_MODEL_CONFIG: &str = "Metadata/Slic3r_PE_model.config";
+
+/// The `Application` of a multi-part 3MF: OrcaSlicer and Bambu Studio give
+/// a 3MF whose `Application` contains "PrusaSlicer" to PrusaSlicer's
+/// loader, the one that reads [`SLIC3R_MODEL_CONFIG`].
+const PARTS_APPLICATION: &str = "futurist (PrusaSlicer-compatible multi-part object)";
+
+/// A 3MF of one object made of `parts` (none empty): base materials (id 1,
+/// a base per part), the object (id 2, named "sculpture") whose mesh holds
+/// the parts in order, each triangle with its part's base, and
+/// [`SLIC3R_MODEL_CONFIG`] naming each part's range of triangles.
 fn three_mf_parts(parts: &[Part]) -> Vec<u8> {
     use std::fmt::Write;
-    let (nv, nt) = parts.iter().fold((0, 0), |(v, t), p| {
-        (v + p.mesh.positions.len(), t + p.mesh.triangles.len())
-    });
-    let mut model = model_start(nv, nt, false);
+    let all = joined(parts);
+    let mut model = model_start(
+        all.positions.len(),
+        all.triangles.len(),
+        false,
+        PARTS_APPLICATION,
+    );
     let bases: Vec<(&str, Rgb)> = parts.iter().map(|p| (p.name.as_str(), p.colour)).collect();
     base_materials(&mut model, 1, &bases);
-    for (k, p) in parts.iter().enumerate() {
-        let open = format!(
-            "<object id=\"{}\" type=\"model\" name=\"{}\" pid=\"1\" pindex=\"{k}\">",
-            k + 2,
+    let base_of: Vec<u32> = (0u32..)
+        .zip(parts)
+        .flat_map(|(k, p)| std::iter::repeat_n(k, p.mesh.triangles.len()))
+        .collect();
+    mesh_object(
+        &mut model,
+        "<object id=\"2\" type=\"model\" name=\"sculpture\" pid=\"1\" pindex=\"0\">",
+        &all,
+        Props::PerTriangle(1, &base_of),
+    );
+    let mut config = String::from(
+        "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<config>\n <object id=\"2\" instances_count=\"1\">\n  <metadata type=\"object\" key=\"name\" value=\"sculpture\"/>\n",
+    );
+    let mut first = 0;
+    for p in parts {
+        let last = first + p.mesh.triangles.len() - 1;
+        let _ = write!(
+            config,
+            "  <volume firstid=\"{first}\" lastid=\"{last}\">\n   <metadata type=\"volume\" key=\"name\" value=\"{}\"/>\n   <metadata type=\"volume\" key=\"volume_type\" value=\"ModelPart\"/>\n  </volume>\n",
             xml_escape(&p.name)
         );
-        mesh_object(&mut model, &open, p.mesh, None);
+        first = last + 1;
     }
-    let whole = parts.len() as u32 + 2;
-    let _ = writeln!(
-        model,
-        "<object id=\"{whole}\" type=\"model\" name=\"sculpture\">\n<components>"
-    );
-    for k in 0..parts.len() {
-        let _ = writeln!(model, "<component objectid=\"{}\"/>", k + 2);
-    }
-    model.push_str("</components>\n</object>\n");
-    three_mf_package(model, whole)
+    config.push_str(" </object>\n</config>\n");
+    three_mf_package(model, 2, &[(SLIC3R_MODEL_CONFIG, config.into_bytes())])
 }
 
 /// `s` as XML or HTML text and attribute values: `& < > "` as entities
@@ -1127,6 +1217,72 @@ struct Object3mf {
     components: Vec<(u32, Option<[f32; 12]>)>,
 }
 
+/// A part of a mesh object as PrusaSlicer's config names it: its triangles
+/// `first..=last` and its name, if given.
+#[derive(Debug, PartialEq)]
+struct Volume3mf {
+    first: usize,
+    last: usize,
+    name: Option<String>,
+}
+
+/// The tags of an XML text in order, each from its `<` up to (not with)
+/// the next `>`.
+fn xml_tags(text: &str) -> impl Iterator<Item = std::result::Result<&str, String>> + '_ {
+    // The next '>' after each '<', found once for all the '<' before it (linear).
+    let mut end = 0;
+    text.match_indices('<').map(move |(i, _)| {
+        if end <= i {
+            end = i + text[i..].find('>').ok_or("unterminated XML tag")?;
+        }
+        Ok(&text[i..end])
+    })
+}
+
+/// The volumes of [`SLIC3R_MODEL_CONFIG`] by object id, in order: each
+/// `<volume firstid lastid>` of an `<object id>`, named by its
+/// `<metadata type="volume" key="name" value>`.
+fn volumes_3mf(text: &str) -> std::result::Result<HashMap<u32, Vec<Volume3mf>>, String> {
+    let mut out: HashMap<u32, Vec<Volume3mf>> = HashMap::new();
+    let mut object = None;
+    for tag in xml_tags(text) {
+        let tag = tag?;
+        let num = |n: &str| -> std::result::Result<usize, String> {
+            attr(tag, n)
+                .ok_or_else(|| format!("{SLIC3R_MODEL_CONFIG}: {}>: no {n}", excerpt(tag)))?
+                .parse()
+                .map_err(|e| format!("{SLIC3R_MODEL_CONFIG}: {}>: {n}: {e}", excerpt(tag)))
+        };
+        if tag.starts_with("<object ") {
+            let id = u32::try_from(num("id")?).map_err(|e| e.to_string())?;
+            if out.insert(id, Vec::new()).is_some() {
+                return Err(format!("{SLIC3R_MODEL_CONFIG}: object {id} twice"));
+            }
+            object = Some(id);
+        } else if tag.starts_with("<volume ") {
+            let id = object
+                .ok_or_else(|| format!("{SLIC3R_MODEL_CONFIG}: a volume outside any object"))?;
+            let (first, last) = (num("firstid")?, num("lastid")?);
+            out.entry(id).or_default().push(Volume3mf {
+                first,
+                last,
+                name: None,
+            });
+        } else if tag.starts_with("<metadata ")
+            && attr(tag, "type") == Some("volume")
+            && attr(tag, "key") == Some("name")
+        {
+            let volume = object
+                .and_then(|id| out.get_mut(&id))
+                .and_then(|v| v.last_mut());
+            if let (Some(v), Some(name)) = (volume, attr(tag, "value")) {
+                v.name = Some(xml_unescape(name));
+            }
+        }
+    }
+    Ok(out)
+}
+
 /// The most vertices the parts of a 3MF may hold together once its
 /// components are expanded (a few objects referencing each other many
 /// times over would otherwise make billions).
@@ -1184,15 +1340,16 @@ fn parse_3mf(bytes: &[u8]) -> std::result::Result<Vec<RawPart>, String> {
         Some("foot") => 304.8,
         Some(u) => return Err(format!("unknown 3MF unit {u}")),
     };
+    let volumes = match entries.get(SLIC3R_MODEL_CONFIG) {
+        None => HashMap::new(),
+        Some(c) => volumes_3mf(
+            std::str::from_utf8(c).map_err(|_| format!("{SLIC3R_MODEL_CONFIG} is not UTF-8"))?,
+        )?,
+    };
     let mut objects: Vec<Object3mf> = Vec::new();
     let mut items: Vec<(u32, Option<[f32; 12]>)> = Vec::new();
-    // The next '>' after each '<', found once for all the '<' before it (linear).
-    let mut end = 0;
-    for (i, _) in text.match_indices('<') {
-        if end <= i {
-            end = i + text[i..].find('>').ok_or("unterminated XML tag")?;
-        }
-        let tag = &text[i..end];
+    for tag in xml_tags(text) {
+        let tag = tag?;
         let num = |n: &str| attr(tag, n).ok_or_else(|| format!("{}>: no {n}", excerpt(tag)));
         let id = |n: &str| -> std::result::Result<u32, String> {
             num(n)?
@@ -1271,10 +1428,24 @@ fn parse_3mf(bytes: &[u8]) -> std::result::Result<Vec<RawPart>, String> {
             "3MF components place {total} vertices in all, more than the {MAX_3MF_VERTICES} futurist reads"
         ));
     }
+    for (id, v) in &volumes {
+        let Some(o) = by_id.get(id) else { continue };
+        if let Some(v) = v
+            .iter()
+            .find(|v| v.first > v.last || v.last >= o.triangles.len())
+        {
+            return Err(format!(
+                "{SLIC3R_MODEL_CONFIG}: object {id} has a volume of triangles {}..={}, but {} triangles",
+                v.first,
+                v.last,
+                o.triangles.len()
+            ));
+        }
+    }
     let mut parts = Vec::new();
     for &(id, t) in &items {
         let mut chain: Vec<[f32; 12]> = t.into_iter().collect();
-        expand_3mf(&by_id, id, &mut chain, &mut parts)?;
+        expand_3mf(&by_id, &volumes, id, &mut chain, &mut parts)?;
     }
     for p in &mut parts {
         for v in &mut p.positions {
@@ -1285,9 +1456,11 @@ fn parse_3mf(bytes: &[u8]) -> std::result::Result<Vec<RawPart>, String> {
 }
 
 /// Appends object `id`'s meshes to `parts`, placed by `chain` (the
-/// transforms from the build item inwards).
+/// transforms from the build item inwards): a mesh object as one part, or
+/// as a part per volume when `volumes` (checked in range) has its own.
 fn expand_3mf(
     objects: &HashMap<u32, &Object3mf>,
+    volumes: &HashMap<u32, Vec<Volume3mf>>,
     id: u32,
     chain: &mut Vec<[f32; 12]>,
     parts: &mut Vec<RawPart>,
@@ -1295,25 +1468,51 @@ fn expand_3mf(
     // Checked by `vertices_3mf` before.
     let o = objects[&id];
     if o.components.is_empty() {
-        let mut positions = o.positions.clone();
-        // Innermost transform first.
-        for m in chain.iter().rev() {
-            for p in &mut positions {
-                let [x, y, z] = *p;
-                *p = [0, 1, 2].map(|k| x * m[k] + y * m[3 + k] + z * m[6 + k] + m[9 + k]);
+        let place = |mut positions: Vec<[f32; 3]>| {
+            // Innermost transform first.
+            for m in chain.iter().rev() {
+                for p in &mut positions {
+                    let [x, y, z] = *p;
+                    *p = [0, 1, 2].map(|k| x * m[k] + y * m[3 + k] + z * m[6 + k] + m[9 + k]);
+                }
             }
+            positions
+        };
+        let name = o.name.clone().unwrap_or_else(|| format!("object {id}"));
+        let Some(split) = volumes.get(&id).filter(|v| !v.is_empty()) else {
+            parts.push(RawPart {
+                name,
+                positions: place(o.positions.clone()),
+                triangles: o.triangles.clone(),
+            });
+            return Ok(());
+        };
+        for (k, v) in split.iter().enumerate() {
+            // As PrusaSlicer takes a volume: its triangles (in range, checked
+            // before) and the vertices from the lowest to the highest they use.
+            let triangles = &o.triangles[v.first..=v.last];
+            let (lo, hi) = triangles
+                .iter()
+                .flatten()
+                .fold((u32::MAX, 0), |(lo, hi), &i| (lo.min(i), hi.max(i)));
+            let from = (lo as usize).min(o.positions.len());
+            let to = (hi as usize + 1).clamp(from, o.positions.len());
+            parts.push(RawPart {
+                name: v
+                    .name
+                    .clone()
+                    .unwrap_or_else(|| format!("{name} part {}", k + 1)),
+                positions: place(o.positions[from..to].to_vec()),
+                // An index past the end stays past it, for the check.
+                triangles: triangles.iter().map(|t| t.map(|i| i - lo)).collect(),
+            });
         }
-        parts.push(RawPart {
-            name: o.name.clone().unwrap_or_else(|| format!("object {id}")),
-            positions,
-            triangles: o.triangles.clone(),
-        });
         return Ok(());
     }
     for &(child, t) in &o.components {
         let depth = chain.len();
         chain.extend(t);
-        expand_3mf(objects, child, chain, parts)?;
+        expand_3mf(objects, volumes, child, chain, parts)?;
         chain.truncate(depth);
     }
     Ok(())
@@ -1529,9 +1728,9 @@ mod tests {
 
     /// A 3MF package of `resources` and `build` (model text between them).
     fn package(resources: &str, build: &str) -> Vec<u8> {
-        let mut model = model_start(0, 0, false);
+        let mut model = model_start(0, 0, false, "futurist");
         model.push_str(resources);
-        let mut bytes = three_mf_package(model, 0);
+        let mut bytes = three_mf_package(model, 0, &[]);
         if !build.is_empty() {
             let mut m = unzip(&bytes).unwrap();
             let text = String::from_utf8(m.remove("3D/3dmodel.model").unwrap()).unwrap();
@@ -1551,7 +1750,7 @@ mod tests {
             "<object id=\"{id}\" type=\"model\" name=\"{}\">",
             xml_escape(name)
         );
-        mesh_object(&mut s, &open, &mesh, None);
+        mesh_object(&mut s, &open, &mesh, Props::None);
         s
     }
 
@@ -1612,6 +1811,57 @@ mod tests {
             e,
             "3MF components place 3221225472 vertices in all, more than the 134217728 futurist reads"
         );
+    }
+
+    #[test]
+    fn prusaslicer_volumes_split_a_mesh_object_and_must_be_in_range() {
+        // Two triangles on vertices 0..3 and 3..6; the item moves them 5 up.
+        let corners = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
+        let mesh = TriMesh {
+            positions: [0.0, 1.0]
+                .into_iter()
+                .flat_map(|z| corners.map(|[x, y]| [x, y, z]))
+                .collect(),
+            triangles: vec![[0, 1, 2], [3, 4, 5]],
+        };
+        let with = |volumes: &str| {
+            let mut model = model_start(6, 2, false, PARTS_APPLICATION);
+            let open = "<object id=\"4\" type=\"model\" name=\"w\">";
+            mesh_object(&mut model, open, &mesh, Props::None);
+            let config = format!("<config><object id=\"4\">{volumes}</object></config>");
+            let bytes = three_mf_package(model, 4, &[(SLIC3R_MODEL_CONFIG, config.into_bytes())]);
+            let entries = unzip(&bytes).unwrap();
+            let text = std::str::from_utf8(&entries["3D/3dmodel.model"]).unwrap();
+            let moved = text.replace(
+                "<item objectid=\"4\"/>",
+                "<item objectid=\"4\" transform=\"1 0 0 0 1 0 0 0 1 0 0 5\"/>",
+            );
+            parse_3mf(&zip(&[
+                ("3D/3dmodel.model", moved.into_bytes()),
+                (SLIC3R_MODEL_CONFIG, entries[SLIC3R_MODEL_CONFIG].clone()),
+            ]))
+        };
+        let parts = with(
+            "<volume firstid=\"0\" lastid=\"0\"><metadata type=\"volume\" key=\"name\" value=\"a &amp; b\"/></volume>\
+             <volume firstid=\"1\" lastid=\"1\"></volume>",
+        )
+        .unwrap();
+        let names: Vec<&str> = parts.iter().map(|p| p.name.as_str()).collect();
+        assert_eq!(names, ["a & b", "w part 2"]);
+        assert_eq!(parts[1].triangles, [[0, 1, 2]]);
+        assert_eq!(
+            parts[1].positions,
+            [[0.0, 0.0, 6.0], [1.0, 0.0, 6.0], [0.0, 1.0, 6.0]]
+        );
+        // No volume of its own: the object whole.
+        assert_eq!(with("").unwrap().len(), 1);
+        let e = with("<volume firstid=\"1\" lastid=\"2\"/>").unwrap_err();
+        assert_eq!(
+            e,
+            "Metadata/Slic3r_PE_model.config: object 4 has a volume of triangles 1..=2, but 2 triangles"
+        );
+        let e = with("<volume firstid=\"0\"/>").unwrap_err();
+        assert!(e.ends_with(": no lastid"), "{e}");
     }
 
     #[test]
