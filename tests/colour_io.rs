@@ -1,7 +1,8 @@
 //! Time as colour, the output side (#15): palettes, coloured and multi-part
 //! writers read back by other readers (the gltf crate, ply-rs) and by ours,
 //! a structural check of the 3MF against the core and materials specs, the
-//! band file names, the coloured preview and `futurist check` on parts.
+//! band file names, the coloured preview, `futurist check` on parts, and
+//! colours read back (`read_mesh_coloured`) and rendered by `futurist render`.
 
 use std::collections::{HashMap, HashSet};
 use std::process::Command;
@@ -43,7 +44,7 @@ fn to_srgb(l: f32) -> u8 {
 fn coloured_box() -> (TriMesh, Vec<Rgb>) {
     let mesh = TriMesh::cuboid([1.0, 2.0, 3.0], [11.5, 22.25, 33.0]);
     let colours = (0..8u8)
-        .map(|k| [k * 30, 255 - k * 20, (k * 77) % 251])
+        .map(|k| [k * 30, 255 - k * 20, (u16::from(k) * 77 % 251) as u8])
         .collect();
     (mesh, colours)
 }
@@ -835,4 +836,205 @@ fn check_reports_each_part_of_a_multi_part_3mf() {
     assert_eq!(code, 0, "{out}");
     assert_eq!(out.lines().count(), 2, "{out}");
     assert!(out.ends_with(": 12 triangles, volume 200.0 mm³, 1 body, bbox 10.0 x 5.0 x 4.0 mm, closed, manifold, outward: printable\n  printable\n"), "{out}");
+}
+
+/// What `read_mesh_coloured` gives for `bytes` written as `name`.
+fn read_coloured(name: &str, bytes: &[u8]) -> (TriMesh, Option<Vec<Rgb>>) {
+    let dir = tempfile::tempdir().unwrap();
+    formats::read_mesh_coloured(&write_temp(&dir, name, bytes)).unwrap()
+}
+
+/// The formats that hold colour and that futurist reads, with a file name for each.
+const COLOURED: [(MeshFormat, &str); 3] = [
+    (MeshFormat::Ply, "c.ply"),
+    (MeshFormat::Obj, "c.obj"),
+    (MeshFormat::ThreeMf, "c.3mf"),
+];
+
+#[test]
+fn coloured_files_read_back_with_their_colours_per_vertex() {
+    let (mesh, colours) = coloured_box();
+    for (format, name) in COLOURED {
+        let bytes = format.coloured_bytes(&mesh, &colours, [9, 9, 9]).unwrap();
+        let (back, c) = read_coloured(name, &bytes);
+        assert_eq!(back, mesh, "{name}");
+        assert_eq!(c.as_deref(), Some(&colours[..]), "{name}");
+        // The geometry alone (for check) is what it was.
+        let dir = tempfile::tempdir().unwrap();
+        let plain = formats::read_mesh(&write_temp(&dir, name, &bytes)).unwrap();
+        assert_eq!(plain, mesh, "{name}");
+        // A file without colours gives none.
+        let uncoloured = read_coloured(name, &format.bytes(&mesh));
+        assert_eq!(uncoloured, (mesh.clone(), None), "{name}");
+    }
+    let stl = MeshFormat::Stl.bytes(&mesh);
+    // STL holds none (its corners weld in another order).
+    assert_eq!(read_coloured("c.stl", &stl).1, None);
+}
+
+#[test]
+fn parts_read_back_in_their_colours_and_a_shared_vertex_takes_the_first_parts() {
+    let boxes = three_boxes();
+    let parts = parts_of(&boxes);
+    let expected: Vec<Rgb> = parts.iter().flat_map(|p| [p.colour; 8]).collect();
+    for (format, name) in COLOURED {
+        let (back, c) = read_coloured(name, &format.parts_bytes(&parts).unwrap());
+        assert_eq!(back.positions.len(), 24, "{name}");
+        assert_eq!(c.as_deref(), Some(&expected[..]), "{name}");
+    }
+    // Two boxes sharing the face x = 10: its 4 vertices weld into one, in
+    // the colour of the first part (the first corner in file order).
+    let touching = [
+        TriMesh::cuboid([0.0; 3], [10.0, 5.0, 5.0]),
+        TriMesh::cuboid([10.0, 0.0, 0.0], [20.0, 5.0, 5.0]),
+    ];
+    let parts = parts_of(&touching);
+    for (format, name) in COLOURED {
+        let (back, c) = read_coloured(name, &format.parts_bytes(&parts).unwrap());
+        let c = c.unwrap_or_else(|| panic!("{name}: no colours"));
+        assert_eq!(back.positions.len(), 12, "{name}");
+        for (p, c) in back.positions.iter().zip(&c) {
+            let part = usize::from(p[0] > 10.0);
+            assert_eq!(*c, parts[part].colour, "{name}: vertex {p:?}");
+        }
+    }
+}
+
+#[test]
+fn ply_float_and_ascii_colours_read_and_a_partly_coloured_obj_has_none() {
+    let (mesh, colours) = coloured_box();
+    let ply = |format: &str, colour: &str, value: &dyn Fn(u8) -> String| {
+        let mut s = format!(
+            "ply\nformat {format} 1.0\nelement vertex 8\nproperty float x\nproperty float y\n\
+             property float z\nproperty {colour} red\nproperty {colour} green\n\
+             property {colour} blue\nelement face 12\nproperty list uchar int vertex_indices\n\
+             end_header\n"
+        );
+        for (p, c) in mesh.positions.iter().zip(&colours) {
+            let [r, g, b] = c.map(value);
+            s += &format!("{} {} {} {r} {g} {b}\n", p[0], p[1], p[2]);
+        }
+        for t in &mesh.triangles {
+            s += &format!("3 {} {} {}\n", t[0], t[1], t[2]);
+        }
+        s
+    };
+    let unit = |v: u8| format!("{:.6}", f32::from(v) / 255.0);
+    for (colour, value) in [
+        ("uchar", &(|v: u8| v.to_string()) as &dyn Fn(u8) -> String),
+        ("float", &unit),
+        ("double", &unit),
+    ] {
+        let text = ply("ascii", colour, value);
+        let (back, c) = read_coloured("a.ply", text.as_bytes());
+        assert_eq!(back, mesh, "{colour}");
+        assert_eq!(c.as_deref(), Some(&colours[..]), "{colour}");
+    }
+    // Binary float channels.
+    let text = ply("ascii", "float", &unit);
+    let header = text.split_inclusive("end_header\n").next().unwrap();
+    let mut bin = header.replace("ascii", "binary_little_endian").into_bytes();
+    for (p, c) in mesh.positions.iter().zip(&colours) {
+        for v in p.iter().chain(&c.map(|v| f32::from(v) / 255.0)) {
+            bin.extend(v.to_le_bytes());
+        }
+    }
+    for t in &mesh.triangles {
+        bin.push(3);
+        for i in t {
+            bin.extend(i.to_le_bytes());
+        }
+    }
+    let (back, c) = read_coloured("b.ply", &bin);
+    assert_eq!(back, mesh);
+    assert_eq!(c.as_deref(), Some(&colours[..]));
+    // An OBJ with a vertex without colours has none.
+    let obj = MeshFormat::Obj
+        .coloured_bytes(&mesh, &colours, [0; 3])
+        .unwrap();
+    let text = String::from_utf8(obj).unwrap();
+    let v1 = text.lines().find(|l| l.starts_with("v ")).unwrap();
+    let bare = v1.split(' ').take(4).collect::<Vec<_>>().join(" ");
+    let partly = text.replacen(v1, &bare, 1);
+    assert_eq!(read_coloured("p.obj", partly.as_bytes()), (mesh, None));
+}
+
+/// The pixels of `image` near pure red and near pure blue.
+fn reds_and_blues(image: &futurist::render::Image) -> (usize, usize) {
+    let near = |a: u8, b: u8, c: u8| a > 60 && u16::from(a) > 3 * u16::from(b.max(c));
+    image.rgb.chunks(3).fold((0, 0), |(r, b), p| {
+        (
+            r + usize::from(near(p[0], p[1], p[2])),
+            b + usize::from(near(p[2], p[0], p[1])),
+        )
+    })
+}
+
+fn futurist_render(input: &std::path::Path, output: &std::path::Path, extra: &[&str]) {
+    let out = Command::new(env!("CARGO_BIN_EXE_futurist"))
+        .args(["--quiet", "render"])
+        .arg(input)
+        .arg("-o")
+        .arg(output)
+        .args(["--pixels", "160"])
+        .args(extra)
+        .output()
+        .unwrap();
+    // Quiet: nothing on stderr unless it failed.
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert_eq!((out.status.code(), stderr.as_ref()), (Some(0), ""));
+}
+
+#[test]
+fn render_shows_a_files_colours_and_an_uncoloured_file_as_before() {
+    use futurist::render::{View, render, render_coloured};
+    // A bar coloured along x by the ramp from red to blue.
+    let palette = Palette::parse("#FF0000,#0000FF").unwrap();
+    let mesh = TriMesh::cuboid([0.0; 3], [60.0, 10.0, 10.0]);
+    let colours: Vec<Rgb> = mesh
+        .positions
+        .iter()
+        .map(|p| palette.at(p[0] / 60.0))
+        .collect();
+    assert_eq!(
+        (palette.at(0.0), palette.at(1.0)),
+        ([255, 0, 0], [0, 0, 255])
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let ply = write_temp(
+        &dir,
+        "bar.ply",
+        &MeshFormat::Ply
+            .coloured_bytes(&mesh, &colours, [0; 3])
+            .unwrap(),
+    );
+    let view = |k: u32, n: u32| View {
+        pixels: 160,
+        azimuth: View::default().azimuth + 360.0 * k as f32 / n as f32,
+        ..View::default()
+    };
+    let png = dir.path().join("bar.png");
+    futurist_render(&ply, &png, &[]);
+    let expected = render_coloured(&mesh, Some(&colours), &view(0, 1)).unwrap();
+    assert_eq!(std::fs::read(&png).unwrap(), expected.png_bytes().unwrap());
+    let (reds, blues) = reds_and_blues(&expected);
+    let covered = expected.covered as usize;
+    assert!(
+        reds * 8 > covered && blues * 8 > covered,
+        "{reds} red, {blues} blue of {covered}"
+    );
+    let grey = render(&mesh, &view(0, 1)).unwrap();
+    assert_eq!(reds_and_blues(&grey), (0, 0));
+    // A turntable, each view in colour.
+    futurist_render(&ply, &dir.path().join("turn.png"), &["--turntable", "2"]);
+    for k in 0..2 {
+        let got = std::fs::read(dir.path().join(format!("turn_0{}.png", k + 1))).unwrap();
+        let expected = render_coloured(&mesh, Some(&colours), &view(k, 2)).unwrap();
+        assert_eq!(got, expected.png_bytes().unwrap(), "view {k}");
+    }
+    // An uncoloured STL: the grey picture, byte for byte.
+    let stl = write_temp(&dir, "bar.stl", &MeshFormat::Stl.bytes(&mesh));
+    let plain = dir.path().join("plain.png");
+    futurist_render(&stl, &plain, &[]);
+    assert_eq!(std::fs::read(&plain).unwrap(), grey.png_bytes().unwrap());
 }

@@ -15,6 +15,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
+use futurist::colour::palette::Rgb;
 use futurist::colour::{Colouring, DEFAULT_BANDS};
 use futurist::compose::{Differentiate, KeepWhole, Strategy};
 use futurist::mesh::check::MeshReport;
@@ -111,7 +112,7 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-    /// Render a preview picture of a mesh (STL, 3MF, OBJ, PLY) or a level set (.vdb).
+    /// Render a preview picture of a mesh (STL, 3MF, OBJ, PLY; in its colours, if any) or a level set (.vdb).
     #[command(after_help = "Example:\n  futurist render walk.stl -o walk.png --turntable 8")]
     Render {
         /// A mesh file.
@@ -898,20 +899,11 @@ fn colour_lines(s: &sculpt::Sculpture) -> Vec<String> {
     lines
 }
 
-/// One picture, or `n` around the object numbered `stem_01.png`, ...
-fn write_pictures(
-    mesh: &futurist::mesh::TriMesh,
-    path: &Path,
-    turntable: Option<u32>,
-    pixels: u32,
-) -> Result<()> {
-    write_pictures_coloured(mesh, None, path, turntable, pixels)
-}
-
-/// As [`write_pictures`], the mesh in `colours` (one per vertex) when given.
+/// One picture, or `n` around the object numbered `stem_01.png`, ..., the
+/// mesh in `colours` (one per vertex) when given, else grey.
 pub(crate) fn write_pictures_coloured(
     mesh: &futurist::mesh::TriMesh,
-    colours: Option<&[futurist::colour::palette::Rgb]>,
+    colours: Option<&[Rgb]>,
     path: &Path,
     turntable: Option<u32>,
     pixels: u32,
@@ -955,11 +947,12 @@ fn unit_factor(units: Units, scale: f32) -> Result<f32> {
     Ok(units.to_mm() * scale)
 }
 
-/// Reads a mesh file in `factor` millimetres per unit.
-fn read_scaled(input: &Path, factor: f32) -> Result<futurist::mesh::TriMesh> {
-    let mut mesh = futurist::mesh::formats::read_mesh(input)?;
+/// Reads a mesh file in `factor` millimetres per unit, with its vertex
+/// colours if it has them (PLY, OBJ, 3MF).
+fn read_scaled(input: &Path, factor: f32) -> Result<(futurist::mesh::TriMesh, Option<Vec<Rgb>>)> {
+    let (mut mesh, colours) = futurist::mesh::formats::read_mesh_coloured(input)?;
     scale_mesh(&mut mesh, factor);
-    Ok(mesh)
+    Ok((mesh, colours))
 }
 
 /// Multiplies every coordinate by `factor`.
@@ -999,12 +992,13 @@ fn render_cmd(
         .extension()
         .and_then(|e| e.to_str())
         .is_some_and(|e| e.eq_ignore_ascii_case("vdb"));
-    let mesh = if is_vdb {
-        futurist::mesh::TriMesh::from_level_set(&futurist::vdb::LevelSet::read_vdb(input)?, 0.0)?
+    let (mesh, colours) = if is_vdb {
+        let set = futurist::vdb::LevelSet::read_vdb(input)?;
+        (futurist::mesh::TriMesh::from_level_set(&set, 0.0)?, None)
     } else {
         read_scaled(input, factor)?
     };
-    write_pictures(&mesh, output, turntable, pixels)?;
+    write_pictures_coloured(&mesh, colours.as_deref(), output, turntable, pixels)?;
     if let Some(h) = unit_hint(&mesh).filter(|_| !quiet) {
         eprintln!("futurist: note: {h}");
     }

@@ -13,11 +13,13 @@
 //! with PrusaSlicer's volume ranges beside it (one object of N parts in
 //! PrusaSlicer, and through its loader in OrcaSlicer and Bambu Studio), a
 //! GLB node per part, OBJ `o` groups, and for PLY one mesh coloured by
-//! part. Readers accept all of this (colours are read past, not returned);
-//! [`read_mesh_parts`] gives a 3MF's parts one by one (its objects, its
-//! components, or the volumes of `Metadata/Slic3r_PE_model.config`).
-//! Limits: 3MF reading applies build-item and component transforms but
-//! knows no other extension (beam lattices, slices) and returns no colour.
+//! part. Readers accept all of this: [`read_mesh`] reads past the colours,
+//! [`read_mesh_coloured`] returns them per vertex (PLY, OBJ, 3MF colour
+//! groups and base materials); [`read_mesh_parts`] gives a 3MF's parts one
+//! by one (its objects, its components, or the volumes of
+//! `Metadata/Slic3r_PE_model.config`). Limits: 3MF reading applies
+//! build-item and component transforms but knows no other extension (beam
+//! lattices, slices, textures).
 
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -243,16 +245,38 @@ pub fn band_paths(path: &Path, n: usize) -> Vec<PathBuf> {
         .collect()
 }
 
-/// Positions and triangles as a reader found them, or what was wrong.
-type Parsed = std::result::Result<(Vec<[f32; 3]>, Vec<[u32; 3]>), String>;
+/// Positions, triangles and vertex colours (when every vertex has one) as
+/// a reader found them, or what was wrong.
+type Parsed = std::result::Result<(Vec<[f32; 3]>, Vec<[u32; 3]>, Option<Vec<Rgb>>), String>;
 
 /// One mesh as a reader found it: a name, positions and triangles (indices
-/// into this part's positions).
+/// into this part's positions), and each triangle's corner colours when
+/// every corner has one.
 #[derive(Debug)]
 struct RawPart {
     name: String,
     positions: Vec<[f32; 3]>,
     triangles: Vec<[u32; 3]>,
+    colours: Option<Vec<[Rgb; 3]>>,
+}
+
+/// Per-vertex colours as per-corner colours of `triangles`; none when a
+/// corner's vertex has none (an index out of range, refused later).
+fn corner_colours(triangles: &[[u32; 3]], colours: Option<Vec<Rgb>>) -> Option<Vec<[Rgb; 3]>> {
+    let colours = colours?;
+    triangles
+        .iter()
+        .map(|t| {
+            let [a, b, c] = t.map(|i| colours.get(i as usize).copied());
+            Some([a?, b?, c?])
+        })
+        .collect()
+}
+
+/// A colour channel of 0..1 as 8 bits; none when it is not a number.
+fn unit_channel(v: f64) -> Option<u8> {
+    v.is_finite()
+        .then(|| (v.clamp(0.0, 1.0) * 255.0).round() as u8)
 }
 
 /// Reads any supported mesh file (STL, 3MF, OBJ, PLY), welding
@@ -263,17 +287,61 @@ struct RawPart {
 /// # Errors
 /// Unknown extension, unreadable or malformed file.
 pub fn read_mesh(path: &Path) -> Result<TriMesh> {
+    Ok(weld_parts(&read_parts(path)?))
+}
+
+/// As [`read_mesh`], with one colour per vertex of the welded mesh when
+/// the file gives every triangle corner a colour: PLY `red green blue`
+/// (uchar, or float 0..1), OBJ `v x y z r g b` (0..1; a vertex without
+/// them: no colours), 3MF triangle properties (`pid`, `p1 p2 p3`, or the
+/// object's `pid`/`pindex`) into a materials-extension `colorgroup` or a
+/// core `basematerials` group (its `displaycolor`), which covers the
+/// PrusaSlicer multi-part layout of [`MeshFormat::parts_bytes`]. Any
+/// other property (textures, composites) or a corner without one: no
+/// colours. Colours are 8-bit sRGB (alpha dropped).
+///
+/// Welding merges corners of one position that may differ in colour (3MF
+/// colours corners, not vertices; parts sharing a face share its
+/// vertices): a welded vertex takes the colour of its first corner in
+/// file order (triangle by triangle, `v1 v2 v3`).
+///
+/// # Errors
+/// As [`read_mesh`]; colours never make a readable file an error.
+pub fn read_mesh_coloured(path: &Path) -> Result<(TriMesh, Option<Vec<Rgb>>)> {
     let parts = read_parts(path)?;
-    if let [one] = &parts[..] {
-        return Ok(TriMesh::weld(&one.positions, &one.triangles));
+    let mesh = weld_parts(&parts);
+    let colours = parts
+        .iter()
+        .map(|p| p.colours.as_deref())
+        .collect::<Option<Vec<_>>>()
+        .map(|per_part| {
+            let mut out: Vec<Option<Rgb>> = vec![None; mesh.positions.len()];
+            // The weld keeps every triangle, in order.
+            for (t, c) in mesh.triangles.iter().zip(per_part.into_iter().flatten()) {
+                for (&i, &c) in t.iter().zip(c) {
+                    if let Some(slot) = out.get_mut(i as usize) {
+                        slot.get_or_insert(c);
+                    }
+                }
+            }
+            // Every welded vertex is some triangle's corner.
+            out.into_iter().map(Option::unwrap_or_default).collect()
+        });
+    Ok((mesh, colours))
+}
+
+/// The parts one after the other, welded as one mesh.
+fn weld_parts(parts: &[RawPart]) -> TriMesh {
+    if let [one] = parts {
+        return TriMesh::weld(&one.positions, &one.triangles);
     }
     let (mut positions, mut triangles) = (Vec::new(), Vec::new());
-    for p in &parts {
+    for p in parts {
         let at = positions.len() as u32;
         positions.extend_from_slice(&p.positions);
         triangles.extend(p.triangles.iter().map(|t| t.map(|i| i + at)));
     }
-    Ok(TriMesh::weld(&positions, &triangles))
+    TriMesh::weld(&positions, &triangles)
 }
 
 /// The solids of a mesh file, each welded as [`read_mesh`] welds: a 3MF
@@ -298,13 +366,14 @@ fn read_parts(path: &Path) -> Result<Vec<RawPart>> {
         .ok_or_else(|| bad("unknown mesh format (use .stl, .3mf, .obj or .ply)".into()))?;
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
     let whole = |parsed: Parsed| {
-        parsed.map(|(positions, triangles)| {
+        parsed.map(|(positions, triangles, colours)| {
             let name = path
                 .file_stem()
                 .map(|s| s.to_string_lossy().into_owned())
                 .unwrap_or_default();
             vec![RawPart {
                 name,
+                colours: corner_colours(&triangles, colours),
                 positions,
                 triangles,
             }]
@@ -438,7 +507,7 @@ fn parse_stl(bytes: &[u8]) -> Parsed {
     let triangles = (0..corners.len() as u32 / 3)
         .map(|f| [3 * f, 3 * f + 1, 3 * f + 2])
         .collect();
-    Ok((corners, triangles))
+    Ok((corners, triangles, None))
 }
 
 fn obj_bytes(mesh: &TriMesh) -> Vec<u8> {
@@ -489,11 +558,14 @@ fn one_line_name(name: &str) -> String {
 fn parse_obj(bytes: &[u8]) -> Parsed {
     let text = std::str::from_utf8(bytes).map_err(|_| "OBJ is not UTF-8 text".to_string())?;
     let (mut v, mut f) = (Vec::new(), Vec::new());
+    // `v x y z r g b` colours, while every vertex so far has them.
+    let mut colours = Some(Vec::new());
     for (n, line) in text.lines().enumerate() {
         let mut w = line.split_whitespace();
         match w.next() {
             Some("v") => {
                 let c: Vec<f32> = w
+                    .by_ref()
                     .take(3)
                     .map(str::parse)
                     .collect::<std::result::Result<_, _>>()
@@ -502,6 +574,16 @@ fn parse_obj(bytes: &[u8]) -> Parsed {
                     return Err(format!("line {}: vertex needs x y z", n + 1));
                 }
                 v.push([c[0], c[1], c[2]]);
+                let rgb: Vec<Option<u8>> = w
+                    .map(|t| t.parse::<f64>().ok().and_then(unit_channel))
+                    .collect();
+                colours = colours.and_then(|mut all: Vec<Rgb>| {
+                    let [Some(r), Some(g), Some(b)] = rgb[..] else {
+                        return None;
+                    };
+                    all.push([r, g, b]);
+                    Some(all)
+                });
             }
             Some("f") => {
                 let idx: Vec<u32> = w
@@ -521,7 +603,7 @@ fn parse_obj(bytes: &[u8]) -> Parsed {
             _ => {}
         }
     }
-    Ok((v, f))
+    Ok((v, f, colours))
 }
 
 fn ply_bytes(mesh: &TriMesh) -> Vec<u8> {
@@ -584,6 +666,20 @@ struct PlyHeader {
     vertex_sizes: Vec<usize>,
     /// Which vertex properties are x, y and z, and whether each is a double.
     xyz: [(usize, bool); 3],
+    /// Which vertex properties are red, green and blue, with their type,
+    /// when all three are there as uchar, float or double.
+    rgb: Option<[(usize, PlyChannel); 3]>,
+}
+
+/// How a PLY colour channel is stored.
+#[derive(Clone, Copy)]
+enum PlyChannel {
+    /// uchar, 0..255.
+    Byte,
+    /// float, 0..1.
+    Float,
+    /// double, 0..1.
+    Double,
 }
 
 impl PlyHeader {
@@ -608,6 +704,7 @@ fn ply_header(header: &str) -> std::result::Result<PlyHeader, String> {
     let (mut nv, mut nf, mut binary) = (0usize, 0usize, None);
     let mut vertex_sizes = Vec::new();
     let mut xyz = [None; 3];
+    let mut rgb = [None; 3];
     // The element whose properties follow, and whether the face element is done.
     let mut element = "";
     let mut seen_face = false;
@@ -650,6 +747,15 @@ fn ply_header(header: &str) -> std::result::Result<PlyHeader, String> {
                     }
                     xyz[axis] = Some((vertex_sizes.len(), size == 8));
                 }
+                if let Some(channel) = ["red", "green", "blue"].iter().position(|c| c == name) {
+                    rgb[channel] = match *t {
+                        "uchar" | "uint8" => Some(PlyChannel::Byte),
+                        "float" | "float32" => Some(PlyChannel::Float),
+                        "double" | "float64" => Some(PlyChannel::Double),
+                        _ => None,
+                    }
+                    .map(|c| (vertex_sizes.len(), c));
+                }
                 vertex_sizes.push(size);
             }
             [
@@ -677,6 +783,10 @@ fn ply_header(header: &str) -> std::result::Result<PlyHeader, String> {
         binary,
         vertex_sizes,
         xyz: [x, y, z],
+        rgb: match rgb {
+            [Some(r), Some(g), Some(b)] => Some([r, g, b]),
+            _ => None,
+        },
     })
 }
 
@@ -691,9 +801,9 @@ fn push_fan(idx: &[u32], f: &mut Vec<[u32; 3]>) {
 fn ply_binary(body: &[u8], h: &PlyHeader) -> Parsed {
     let stride = h.stride();
     // Byte offsets of x, y and z in a vertex.
-    let offsets = h
-        .xyz
-        .map(|(k, double)| (h.vertex_sizes[..k].iter().sum::<usize>(), double));
+    let offset = |k: usize| h.vertex_sizes[..k].iter().sum::<usize>();
+    let offsets = h.xyz.map(|(k, double)| (offset(k), double));
+    let rgb_offsets = h.rgb.map(|rgb| rgb.map(|(k, c)| (offset(k), c)));
     // The header's counts are claims: reserve only what the body can hold.
     let (mut v, mut f) = (
         Vec::with_capacity(h.vertices.min(body.len() / stride.max(1))),
@@ -716,9 +826,21 @@ fn ply_binary(body: &[u8], h: &PlyHeader) -> Parsed {
             f32::from_le_bytes([body[at], body[at + 1], body[at + 2], body[at + 3]])
         }
     };
+    let mut colours = rgb_offsets.map(|_| Vec::with_capacity(v.capacity()));
     for _ in 0..h.vertices {
         need(at, stride)?;
         v.push(offsets.map(|(o, double)| rd(at + o, double)));
+        if let (Some(all), Some(rgb)) = (&mut colours, rgb_offsets) {
+            let channel = |(o, c): (usize, PlyChannel)| match c {
+                PlyChannel::Byte => Some(body[at + o]),
+                PlyChannel::Float => unit_channel(rd(at + o, false).into()),
+                PlyChannel::Double => unit_channel(rd(at + o, true).into()),
+            };
+            match rgb.map(channel) {
+                [Some(r), Some(g), Some(b)] => all.push([r, g, b]),
+                _ => colours = None,
+            }
+        }
         at += stride;
     }
     for _ in 0..h.faces {
@@ -739,7 +861,7 @@ fn ply_binary(body: &[u8], h: &PlyHeader) -> Parsed {
         at += 4 * k;
         push_fan(&idx, &mut f);
     }
-    Ok((v, f))
+    Ok((v, f, colours))
 }
 
 /// An ASCII PLY body.
@@ -749,6 +871,7 @@ fn ply_ascii(text: &str, h: &PlyHeader) -> Parsed {
         Vec::with_capacity(h.vertices.min(text.len() / 6)),
         Vec::with_capacity(h.faces.min(text.len() / 8)),
     );
+    let mut colours = h.rgb.map(|_| Vec::with_capacity(v.capacity()));
     let mut lines = text.lines();
     let n = h.vertex_sizes.len();
     for k in 0..h.vertices {
@@ -772,6 +895,16 @@ fn ply_ascii(text: &str, h: &PlyHeader) -> Parsed {
             parsed.ok_or_else(|| "bad PLY vertex".to_string())
         };
         v.push([c(h.xyz[0])?, c(h.xyz[1])?, c(h.xyz[2])?]);
+        if let (Some(all), Some(rgb)) = (&mut colours, h.rgb) {
+            let channel = |(i, c): (usize, PlyChannel)| match c {
+                PlyChannel::Byte => words[i].parse::<u8>().ok(),
+                _ => words[i].parse::<f64>().ok().and_then(unit_channel),
+            };
+            match rgb.map(channel) {
+                [Some(r), Some(g), Some(b)] => all.push([r, g, b]),
+                _ => colours = None,
+            }
+        }
     }
     for k in 0..h.faces {
         let idx: Vec<u32> = ply_numbers(lines.next(), 0, usize::MAX, "bad PLY face")?;
@@ -782,7 +915,7 @@ fn ply_ascii(text: &str, h: &PlyHeader) -> Parsed {
         }
         push_fan(&idx[1..], &mut f);
     }
-    Ok((v, f))
+    Ok((v, f, colours))
 }
 
 /// Up to `take` numbers of an ASCII PLY line after its first `skip` words.
@@ -1215,6 +1348,35 @@ struct Object3mf {
     positions: Vec<[f32; 3]>,
     triangles: Vec<[u32; 3]>,
     components: Vec<(u32, Option<[f32; 12]>)>,
+    /// The object's property (`pid`, `pindex`), for triangles without their own.
+    property: (Option<u32>, Option<u32>),
+    /// Each triangle's corner colours, while every triangle so far has them.
+    colours: Option<Vec<[Rgb; 3]>>,
+}
+
+/// A colour as 3MF writes it, `#RRGGBB` or `#RRGGBBAA` (alpha dropped).
+fn colour_3mf(s: &str) -> Option<Rgb> {
+    let hex = s.trim().strip_prefix('#')?;
+    if !(hex.len() == 6 || hex.len() == 8) || !hex.is_ascii() {
+        return None;
+    }
+    let byte = |k: usize| u8::from_str_radix(&hex[2 * k..2 * k + 2], 16).ok();
+    Some([byte(0)?, byte(1)?, byte(2)?])
+}
+
+/// Whether a tag closes an element, and the element's name without its
+/// namespace prefix (`<m:color` as `color`).
+fn element_3mf(tag: &str) -> (bool, &str) {
+    let name = tag.trim_start_matches('<');
+    let (closing, name) = match name.strip_prefix('/') {
+        Some(n) => (true, n),
+        None => (false, name),
+    };
+    let name = name
+        .split(|c: char| c.is_whitespace() || c == '/')
+        .next()
+        .unwrap_or("");
+    (closing, name.rsplit(':').next().unwrap_or(name))
 }
 
 /// A part of a mesh object as PrusaSlicer's config names it: its triangles
@@ -1348,8 +1510,32 @@ fn parse_3mf(bytes: &[u8]) -> std::result::Result<Vec<RawPart>, String> {
     };
     let mut objects: Vec<Object3mf> = Vec::new();
     let mut items: Vec<(u32, Option<[f32; 12]>)> = Vec::new();
+    // Colour groups (base materials, colour groups) by id, and the one open.
+    let mut groups: HashMap<u32, Vec<Option<Rgb>>> = HashMap::new();
+    let mut group = None;
     for tag in xml_tags(text) {
         let tag = tag?;
+        match element_3mf(tag) {
+            (false, "basematerials" | "colorgroup") => {
+                group = attr(tag, "id").and_then(|i| i.parse::<u32>().ok());
+                if let Some(g) = group {
+                    groups.insert(g, Vec::new());
+                }
+                continue;
+            }
+            (true, "basematerials" | "colorgroup") => {
+                group = None;
+                continue;
+            }
+            (false, e @ ("base" | "color")) => {
+                let key = if e == "base" { "displaycolor" } else { "color" };
+                if let Some(g) = group.and_then(|g| groups.get_mut(&g)) {
+                    g.push(attr(tag, key).and_then(colour_3mf));
+                }
+                continue;
+            }
+            _ => {}
+        }
         let num = |n: &str| attr(tag, n).ok_or_else(|| format!("{}>: no {n}", excerpt(tag)));
         let id = |n: &str| -> std::result::Result<u32, String> {
             num(n)?
@@ -1361,9 +1547,12 @@ fn parse_3mf(bytes: &[u8]) -> std::result::Result<Vec<RawPart>, String> {
             Some(t) => transform_3mf(t).map_err(|e| format!("{}>: {e}", excerpt(tag))),
         };
         if tag.starts_with("<object ") {
+            let property = |n: &str| attr(tag, n).and_then(|v| v.parse::<u32>().ok());
             objects.push(Object3mf {
                 id: id("id")?,
                 name: attr(tag, "name").map(xml_unescape),
+                property: (property("pid"), property("pindex")),
+                colours: Some(Vec::new()),
                 ..Object3mf::default()
             });
             continue;
@@ -1398,6 +1587,21 @@ fn parse_3mf(bytes: &[u8]) -> std::result::Result<Vec<RawPart>, String> {
             };
             let t = [c("v1")?, c("v2")?, c("v3")?];
             o.triangles.push(t);
+            if o.colours.is_some() {
+                // The triangle's own property, else its object's; p2 and p3 default to p1.
+                let own = |n: &str| attr(tag, n).and_then(|v| v.parse::<u32>().ok());
+                let in_group = own("pid").or(o.property.0).and_then(|g| groups.get(&g));
+                let p1 = own("p1").or(o.property.1);
+                let corner = |p: Option<u32>| in_group?.get(p? as usize).copied().flatten();
+                let rgb = [p1, own("p2").or(p1), own("p3").or(p1)].map(corner);
+                o.colours = match (o.colours.take(), rgb) {
+                    (Some(mut all), [Some(a), Some(b), Some(c)]) => {
+                        all.push([a, b, c]);
+                        Some(all)
+                    }
+                    _ => None,
+                };
+            }
         } else if tag.starts_with("<component ") {
             let k = current(&mut objects);
             let c = (id("objectid")?, transform()?);
@@ -1484,6 +1688,7 @@ fn expand_3mf(
                 name,
                 positions: place(o.positions.clone()),
                 triangles: o.triangles.clone(),
+                colours: o.colours.clone(),
             });
             return Ok(());
         };
@@ -1505,6 +1710,8 @@ fn expand_3mf(
                 positions: place(o.positions[from..to].to_vec()),
                 // An index past the end stays past it, for the check.
                 triangles: triangles.iter().map(|t| t.map(|i| i - lo)).collect(),
+                // One colour per triangle read, so in range too.
+                colours: o.colours.as_ref().map(|c| c[v.first..=v.last].to_vec()),
             });
         }
         return Ok(());
@@ -1752,6 +1959,76 @@ mod tests {
         );
         mesh_object(&mut s, &open, &mesh, Props::None);
         s
+    }
+
+    /// The corner colours of a 3MF's one part: `resources` then an object
+    /// (id 9, its start tag's extra attributes `object`) of two triangles
+    /// with the attributes `a` and `b`.
+    fn colours_3mf(resources: &str, object: &str, a: &str, b: &str) -> Option<Vec<[Rgb; 3]>> {
+        let res = format!(
+            "{resources}<object id=\"9\" type=\"model\"{object}><mesh><vertices>\
+             <vertex x=\"0\" y=\"0\" z=\"0\"/><vertex x=\"1\" y=\"0\" z=\"0\"/>\
+             <vertex x=\"0\" y=\"1\" z=\"0\"/><vertex x=\"0\" y=\"0\" z=\"1\"/>\
+             </vertices><triangles><triangle v1=\"0\" v2=\"1\" v3=\"2\"{a}/>\
+             <triangle v1=\"0\" v2=\"3\" v3=\"1\"{b}/></triangles></mesh></object>\n"
+        );
+        let mut parts = parse_3mf(&package(&res, "<item objectid=\"9\"/>")).unwrap();
+        assert_eq!(parts.len(), 1);
+        assert_eq!(parts[0].triangles.len(), 2, "geometry is read either way");
+        parts.remove(0).colours
+    }
+
+    #[test]
+    fn three_mf_colours_come_from_triangle_or_object_properties_or_not_at_all() {
+        let bases = "<basematerials id=\"1\"><base name=\"a\" displaycolor=\"#FF000080\"/>\
+                     <base name=\"b\" displaycolor=\"#00ff00\"/></basematerials>";
+        let group = "<q:colorgroup id=\"2\"><q:color color=\"#0000FF\"/>\
+                     <q:color color=\"#102030\"/></q:colorgroup>";
+        let (r, g, b, c) = ([255, 0, 0], [0, 255, 0], [0, 0, 255], [16, 32, 48]);
+        let both = format!("{bases}{group}");
+        // The object's default for a triangle without its own; p2, p3 default to p1.
+        assert_eq!(
+            colours_3mf(
+                &both,
+                " pid=\"1\" pindex=\"1\"",
+                "",
+                " pid=\"2\" p1=\"1\" p3=\"0\""
+            ),
+            Some(vec![[g; 3], [c, c, b]])
+        );
+        assert_eq!(
+            colours_3mf(
+                &both,
+                "",
+                " pid=\"1\" p1=\"0\"",
+                " pid=\"2\" p1=\"0\" p2=\"1\" p3=\"1\""
+            ),
+            Some(vec![[r; 3], [b, c, c]])
+        );
+        // A corner without a colour: none, and no error.
+        for (res, object, a, b) in [
+            (&both[..], "", "", " pid=\"1\" p1=\"0\""),
+            (&both, " pid=\"1\" pindex=\"0\"", "", " pid=\"2\" p1=\"2\""),
+            (&both, " pid=\"7\" pindex=\"0\"", "", ""),
+            (
+                "<basematerials id=\"1\"><base name=\"x\" displaycolor=\"red\"/></basematerials>",
+                " pid=\"1\" pindex=\"0\"",
+                "",
+                "",
+            ),
+            (
+                "<m:texture2dgroup id=\"1\" texid=\"5\"><m:tex2coord u=\"0\" v=\"0\"/></m:texture2dgroup>",
+                " pid=\"1\" pindex=\"0\"",
+                "",
+                "",
+            ),
+        ] {
+            assert_eq!(
+                colours_3mf(res, object, a, b),
+                None,
+                "{object} {a} {b} {res}"
+            );
+        }
     }
 
     #[test]
