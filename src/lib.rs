@@ -52,6 +52,7 @@ pub mod compose;
 pub mod error;
 pub mod finish;
 pub mod frame;
+pub mod limits;
 pub mod mesh;
 pub mod print;
 pub mod progress;

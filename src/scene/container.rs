@@ -35,10 +35,23 @@ pub(super) fn split(bytes: &[u8]) -> Result<Split<'_>> {
             json: text,
             bin: None,
         }),
-        _ => Err(Error::Invalid(format!(
-            "not a glTF or GLB file ({})",
-            describe(bytes)
-        ))),
+        _ => Err(not_gltf(bytes)),
+    }
+}
+
+fn not_gltf(bytes: &[u8]) -> Error {
+    Error::Invalid(format!("not a glTF or GLB file ({})", describe(bytes)))
+}
+
+/// Refuses the first bytes of a stream when they cannot start a glTF or GLB
+/// file, so that the rest (`/dev/zero` has no end) is not read.
+pub(super) fn sniff(head: &[u8]) -> Result<()> {
+    let text = head.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(head);
+    let glb = head.starts_with(b"glTF") || b"glTF".starts_with(head);
+    match text.iter().find(|b| !b.is_ascii_whitespace()) {
+        _ if glb => Ok(()),
+        None | Some(b'{') => Ok(()),
+        Some(_) => Err(not_gltf(head)),
     }
 }
 
@@ -73,7 +86,9 @@ fn describe(b: &[u8]) -> String {
     if let Some((_, what)) = known.iter().find(|(m, _)| starts(m)) {
         return (*what).into();
     }
-    if let Ok(text) = std::str::from_utf8(b) {
+    if let Ok(text) = std::str::from_utf8(b)
+        && !text.contains('\0')
+    {
         let obj = text.lines().any(|l| {
             let mut w = l.split_whitespace();
             w.next() == Some("v") && w.count() >= 3

@@ -19,6 +19,7 @@ use super::repair::{close, weld};
 use super::sample::{Channel, Clip, Interpolation, Property};
 use super::{Influence, Mesh, Node, Part, Scene, Skin};
 use crate::error::{Error, Result};
+use crate::limits::{self, Limits};
 
 /// Geometry extensions futurist cannot decode; a file that requires one is refused.
 const UNSUPPORTED: [&str; 3] = [
@@ -35,27 +36,51 @@ fn bad(msg: impl Into<String>) -> Error {
     Error::Gltf(msg.into())
 }
 
-/// Loads a `.glb` or `.gltf` file. External buffers resolve relative to its folder.
+/// Loads a `.glb` or `.gltf` file. External buffers resolve relative to its
+/// folder. The limits are [`Limits::from_env`]'s.
 ///
 /// # Errors
 /// Unreadable file, malformed glTF, buffers outside the folder, data out of
-/// range, non-finite values, node cycles, non-increasing key times.
+/// range, non-finite values, node cycles, non-increasing key times, a
+/// [`Limits`] passed.
 pub fn load_path(path: &Path) -> Result<Scene> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    load_path_with(path, &Limits::from_env()?)
+}
+
+/// As [`load_path`], with the given limits.
+///
+/// # Errors
+/// As [`load_path`].
+pub fn load_path_with(path: &Path, limits: &Limits) -> Result<Scene> {
+    let sniff = |head: &[u8]| container::sniff(head).map_err(|e| naming(path, e));
+    let bytes = limits::read_input(path, limits, Some(&sniff))?;
     let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-    load_slice(&bytes, Some(&dir)).map_err(|e| match e {
+    load_slice_with(&bytes, Some(&dir), limits).map_err(|e| naming(path, e))
+}
+
+/// `e` with the file's name in front.
+fn naming(path: &Path, e: Error) -> Error {
+    match e {
         Error::Gltf(m) => Error::Gltf(format!("{}: {m}", path.display())),
         Error::Invalid(m) => Error::Invalid(format!("{}: {m}", path.display())),
         other => other,
-    })
+    }
 }
 
 /// Loads glTF from memory. With `base_dir` `None`, only GLB-embedded and
-/// `data:` buffers are allowed.
+/// `data:` buffers are allowed. The limits are [`Limits::from_env`]'s.
 ///
 /// # Errors
 /// As [`load_path`].
 pub fn load_slice(bytes: &[u8], base_dir: Option<&Path>) -> Result<Scene> {
+    load_slice_with(bytes, base_dir, &Limits::from_env()?)
+}
+
+/// As [`load_slice`], with the given limits.
+///
+/// # Errors
+/// As [`load_path`].
+pub fn load_slice_with(bytes: &[u8], base_dir: Option<&Path>, limits: &Limits) -> Result<Scene> {
     let split = container::split(bytes)?;
     let value: serde_json::Value =
         serde_json::from_slice(split.json).map_err(|e| bad(format!("JSON: {e}")))?;
@@ -70,6 +95,11 @@ pub fn load_slice(bytes: &[u8], base_dir: Option<&Path>) -> Result<Scene> {
     }
     // Every index is checked before the gltf crate follows any of them.
     container::check_json(&value)?;
+    let nodes = value
+        .get("nodes")
+        .and_then(|n| n.as_array())
+        .map_or(0, Vec::len);
+    limits::check_count(nodes, limits.nodes, "nodes", "NODES")?;
     drop(value);
     // From the text again, so that a type error names its line and column.
     let root: gltf::json::Root =
@@ -79,11 +109,12 @@ pub fn load_slice(bytes: &[u8], base_dir: Option<&Path>) -> Result<Scene> {
         document,
         blob: split.bin.map(<[u8]>::to_vec),
     };
-    let buffers = resolve_buffers(&doc, base_dir)?;
+    let buffers = resolve_buffers(&doc, base_dir, limits)?;
     Loader {
         doc: &doc,
         buffers,
         warnings: Vec::new(),
+        limits: *limits,
     }
     .scene()
 }
@@ -154,7 +185,11 @@ fn safe_relative(dir: &Path, uri: &str) -> Result<PathBuf> {
     Ok(dir.join(rel))
 }
 
-fn resolve_buffers<'a>(doc: &'a gltf::Gltf, base_dir: Option<&Path>) -> Result<Vec<Cow<'a, [u8]>>> {
+fn resolve_buffers<'a>(
+    doc: &'a gltf::Gltf,
+    base_dir: Option<&Path>,
+    limits: &Limits,
+) -> Result<Vec<Cow<'a, [u8]>>> {
     let mut out = Vec::new();
     for buf in doc.buffers() {
         let data: Cow<[u8]> = match buf.source() {
@@ -188,8 +223,13 @@ fn resolve_buffers<'a>(doc: &'a gltf::Gltf, base_dir: Option<&Path>) -> Result<V
                     ))
                 })?;
                 let path = safe_relative(dir, uri)?;
-                Cow::Owned(std::fs::read(&path).map_err(|e| {
-                    bad(format!("buffer {} ({}): {e}", buf.index(), path.display()))
+                Cow::Owned(limits::read_input(&path, limits, None).map_err(|e| {
+                    bad(format!(
+                        "buffer {} ({}): {}",
+                        buf.index(),
+                        path.display(),
+                        io_cause(e)
+                    ))
                 })?)
             }
         };
@@ -220,6 +260,16 @@ struct Loader<'a> {
     doc: &'a gltf::Gltf,
     buffers: Vec<Cow<'a, [u8]>>,
     warnings: Vec<String>,
+    limits: Limits,
+}
+
+/// An error reading an external buffer, without the path the message
+/// already names.
+fn io_cause(e: Error) -> String {
+    match e {
+        Error::Io { err, .. } => err.to_string(),
+        other => other.to_string(),
+    }
 }
 
 fn component_size(t: DataType) -> usize {
@@ -557,6 +607,7 @@ impl Loader<'_> {
         let mut stack: Vec<usize> = roots.iter().rev().copied().collect();
         let mut mesh_slot: HashMap<usize, usize> = HashMap::new();
         let mut meshes = Vec::new();
+        let mut triangles = 0usize;
         while let Some(i) = stack.pop() {
             let n = self.doc.nodes().nth(i).expect("validated node index");
             stack.extend(
@@ -590,6 +641,14 @@ impl Loader<'_> {
                 mesh: slot,
                 skin: n.skin().map(|s| s.index()),
             });
+            // Instances count: each is posed and rasterised.
+            triangles = triangles.saturating_add(meshes[slot].solid_triangle_count());
+            limits::check_count(
+                triangles,
+                self.limits.triangles,
+                "triangles in the scene's parts (or more)",
+                "TRIANGLES",
+            )?;
         }
         let skins = self.skins(nodes.len())?;
         check_joints(&parts, &meshes, &skins)?;
@@ -638,28 +697,7 @@ impl Loader<'_> {
                 )));
             }
         }
-        for i in 0..nodes.len() {
-            for c in nodes[i].children.clone() {
-                if let Some(p) = nodes[c].parent {
-                    return Err(bad(format!("node {c} has two parents ({p} and {i})")));
-                }
-                nodes[c].parent = Some(i);
-            }
-        }
-        // A cycle is a node whose parent chain never ends.
-        for start in 0..nodes.len() {
-            let mut cur = start;
-            let mut steps = 0;
-            while let Some(p) = nodes[cur].parent {
-                cur = p;
-                steps += 1;
-                if steps > nodes.len() {
-                    return Err(bad(format!(
-                        "node hierarchy has a cycle through node {start}"
-                    )));
-                }
-            }
-        }
+        link_parents(&mut nodes, self.limits.depth)?;
         Ok(nodes)
     }
 
@@ -845,6 +883,7 @@ impl Loader<'_> {
 
     fn clips(&mut self, nodes: &[Node], meshes: &[Mesh], parts: &[Part]) -> Result<Vec<Clip>> {
         let mut clips = Vec::new();
+        let mut keys = 0usize;
         for anim in self.doc.animations() {
             let name = anim
                 .name()
@@ -853,6 +892,13 @@ impl Loader<'_> {
             let mut channels = Vec::new();
             for ch in anim.channels() {
                 if let Some(c) = self.channel(&name, &ch, nodes.len(), meshes, parts)? {
+                    keys = keys.saturating_add(c.times.len());
+                    limits::check_count(
+                        keys,
+                        self.limits.keyframes,
+                        "keyframes (or more)",
+                        "KEYFRAMES",
+                    )?;
                     channels.push(c);
                 }
             }
@@ -944,6 +990,60 @@ impl Loader<'_> {
         }
         Ok(times)
     }
+}
+
+/// Sets every node's parent, refusing a node with two parents, a cycle, or a
+/// hierarchy more than `max_depth` levels deep. Linear in the node count:
+/// each node's depth is found once, from the nearest ancestor already known.
+fn link_parents(nodes: &mut [Node], max_depth: usize) -> Result<()> {
+    for i in 0..nodes.len() {
+        for c in nodes[i].children.clone() {
+            if let Some(p) = nodes[c].parent {
+                return Err(bad(format!("node {c} has two parents ({p} and {i})")));
+            }
+            nodes[c].parent = Some(i);
+        }
+    }
+    // Levels from the root (a root is 1); 0 not known yet.
+    const ON_WALK: usize = usize::MAX;
+    let mut depth = vec![0usize; nodes.len()];
+    let mut walk = Vec::new();
+    for start in 0..nodes.len() {
+        let (mut cur, mut base) = (start, 0);
+        loop {
+            match depth[cur] {
+                0 => {
+                    depth[cur] = ON_WALK;
+                    walk.push(cur);
+                    match nodes[cur].parent {
+                        Some(p) => cur = p,
+                        None => break,
+                    }
+                }
+                ON_WALK => {
+                    return Err(bad(format!(
+                        "node hierarchy has a cycle through node {cur}"
+                    )));
+                }
+                known => {
+                    base = known;
+                    break;
+                }
+            }
+        }
+        for (k, &n) in walk.iter().rev().enumerate() {
+            depth[n] = base + k + 1;
+        }
+        walk.clear();
+        if depth[start] > max_depth {
+            return Err(limits::exceeded(
+                &format!("node {start} is {} levels deep", depth[start]),
+                format!("{max_depth} levels"),
+                "DEPTH",
+            ));
+        }
+    }
+    Ok(())
 }
 
 /// Every skinned part's mesh uses only joints its skin has.
