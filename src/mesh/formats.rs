@@ -10,6 +10,7 @@ use glam::Vec3;
 
 use super::TriMesh;
 use crate::error::{Error, Result};
+use crate::limits::Limits;
 
 /// A mesh format, chosen by file extension.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -57,18 +58,28 @@ type Parsed = std::result::Result<(Vec<[f32; 3]>, Vec<[u32; 3]>), String>;
 
 /// Reads any supported mesh file (STL, 3MF, OBJ, PLY), welding
 /// bit-identical positions the same way for every format (as a slicer
-/// does): triangles that collapse are kept, so the check counts them.
+/// does): triangles that collapse are kept, so the check counts them. The
+/// limits are [`Limits::from_env`]'s.
 ///
 /// # Errors
-/// Unknown extension, unreadable or malformed file.
+/// Unknown extension, unreadable or malformed file, a [`Limits`] passed.
 pub fn read_mesh(path: &Path) -> Result<TriMesh> {
+    read_mesh_with(path, &Limits::from_env()?)
+}
+
+/// As [`read_mesh`], with the given limits: the file's size, what a 3MF
+/// inflates to, and the triangles.
+///
+/// # Errors
+/// As [`read_mesh`].
+pub fn read_mesh_with(path: &Path, limits: &Limits) -> Result<TriMesh> {
     let bad = |m: String| Error::Invalid(format!("{}: {m}", path.display()));
     let format = MeshFormat::from_path(path)
         .ok_or_else(|| bad("unknown mesh format (use .stl, .3mf, .obj or .ply)".into()))?;
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = crate::limits::read_input(path, limits, None)?;
     let (positions, triangles) = match format {
         MeshFormat::Stl => parse_stl(&bytes).map_err(bad)?,
-        MeshFormat::ThreeMf => parse_3mf(&bytes).map_err(bad)?,
+        MeshFormat::ThreeMf => parse_3mf(&bytes, limits.inflated_bytes).map_err(bad)?,
         MeshFormat::Obj => parse_obj(&bytes).map_err(bad)?,
         MeshFormat::Ply => parse_ply(&bytes).map_err(bad)?,
         MeshFormat::Glb => {
@@ -91,6 +102,8 @@ pub fn read_mesh(path: &Path) -> Result<TriMesh> {
             "{which} has a coordinate that is not a finite number ({x}, {y}, {z})"
         )));
     }
+    crate::limits::check_count(triangles.len(), limits.triangles, "triangles", "TRIANGLES")
+        .map_err(|e| bad(e.to_string()))?;
     if let Some(t) = triangles
         .iter()
         .find(|t| t.iter().any(|&i| i as usize >= positions.len()))
@@ -498,8 +511,15 @@ fn zip(entries: &[(&str, Vec<u8>)]) -> Vec<u8> {
     out
 }
 
-/// Entries of a ZIP archive (stored or deflated).
-fn unzip(bytes: &[u8]) -> std::result::Result<HashMap<String, Vec<u8>>, String> {
+/// The entries of a ZIP archive (stored or deflated) whose names `want`
+/// accepts. Nothing is inflated past the size the directory declares for
+/// it, and the declared sizes together may not pass `limit` bytes: both are
+/// checked before inflating, so a small archive cannot fill memory.
+fn unzip(
+    bytes: &[u8],
+    want: &dyn Fn(&str) -> bool,
+    limit: u64,
+) -> std::result::Result<HashMap<String, Vec<u8>>, String> {
     let u16_at = |a: usize| {
         bytes
             .get(a..a + 2)
@@ -518,6 +538,7 @@ fn unzip(bytes: &[u8]) -> std::result::Result<HashMap<String, Vec<u8>>, String> 
         .ok_or("not a ZIP archive (3MF files are ZIP)")?;
     let (count, mut at) = (u16_at(eocd + 10)?, u32_at(eocd + 16)?);
     let mut out = HashMap::new();
+    let mut inflated = 0u64;
     for _ in 0..count {
         if u32_at(at)? != 0x0201_4b50 {
             return Err("bad ZIP central directory".into());
@@ -533,19 +554,57 @@ fn unzip(bytes: &[u8]) -> std::result::Result<HashMap<String, Vec<u8>>, String> 
             String::from_utf8_lossy(bytes.get(at + 46..at + 46 + nlen).ok_or("truncated ZIP")?)
                 .into_owned();
         at += 46 + nlen + xlen + clen;
+        if !want(&name) {
+            continue;
+        }
+        if [csize, usize_, local].contains(&0xFFFF_FFFF) {
+            return Err(format!(
+                "{name} is a ZIP64 entry (over 4 GB), which futurist does not read"
+            ));
+        }
+        inflated += usize_ as u64;
+        if inflated > limit {
+            return Err(crate::limits::exceeded(
+                &format!("{name} inflates to {} MB", inflated.div_ceil(1 << 20)),
+                format!("{} MB per archive", limit >> 20),
+                "INFLATED_MB",
+            )
+            .to_string());
+        }
         let data_at = local + 30 + u16_at(local + 26)? + u16_at(local + 28)?;
         let raw = bytes
             .get(data_at..data_at + csize)
             .ok_or("truncated ZIP entry")?;
-        let data = match method {
-            0 => raw.to_vec(),
-            8 => miniz_oxide::inflate::decompress_to_vec_with_limit(raw, usize_.max(1) * 2 + 1024)
-                .map_err(|e| format!("bad deflate data in {name}: {e:?}"))?,
-            m => return Err(format!("ZIP method {m} in {name} is not supported")),
-        };
-        out.insert(name, data);
+        out.insert(name.clone(), entry_data(&name, method, raw, usize_)?);
     }
     Ok(out)
+}
+
+/// A ZIP entry's bytes, which must be the `size` its directory declares.
+fn entry_data(
+    name: &str,
+    method: usize,
+    raw: &[u8],
+    size: usize,
+) -> std::result::Result<Vec<u8>, String> {
+    let data = match method {
+        0 => raw.to_vec(),
+        8 => miniz_oxide::inflate::decompress_to_vec_with_limit(raw, size).map_err(|e| {
+            if e.status == miniz_oxide::inflate::TINFLStatus::HasMoreOutput {
+                format!("{name} inflates past the {size} bytes its ZIP directory declares")
+            } else {
+                format!("bad deflate data in {name}: {:?}", e.status)
+            }
+        })?,
+        m => return Err(format!("ZIP method {m} in {name} is not supported")),
+    };
+    if data.len() != size {
+        return Err(format!(
+            "{name} holds {} bytes, its ZIP directory declares {size}",
+            data.len()
+        ));
+    }
+    Ok(data)
 }
 
 fn three_mf_bytes(mesh: &TriMesh) -> Vec<u8> {
@@ -594,8 +653,8 @@ fn attr<'a>(tag: &'a str, name: &str) -> Option<&'a str> {
     Some(&tag[start..start + tag[start..].find('"')?])
 }
 
-fn parse_3mf(bytes: &[u8]) -> Parsed {
-    let entries = unzip(bytes)?;
+fn parse_3mf(bytes: &[u8], inflated: u64) -> Parsed {
+    let entries = unzip(bytes, &|n| n.ends_with(".model"), inflated)?;
     let (name, model) = entries
         .iter()
         .filter(|(n, _)| n.ends_with(".model"))
@@ -763,7 +822,7 @@ mod tests {
             ("a.txt", b"hello hello hello".to_vec()),
             ("b/c", vec![7; 1000]),
         ]);
-        let m = unzip(&z).unwrap();
+        let m = unzip(&z, &|_| true, u64::MAX).unwrap();
         assert_eq!(m["a.txt"], b"hello hello hello");
         assert_eq!(m["b/c"], vec![7; 1000]);
     }
