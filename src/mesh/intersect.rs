@@ -62,17 +62,42 @@ pub fn triangles_intersect(a: [DVec3; 3], b: [DVec3; 3]) -> bool {
     }
 }
 
-/// Number of intersecting triangle pairs, counting at most `limit`.
+/// Number of intersecting triangle pairs, counting at most `limit`. Time
+/// is not bounded on a hostile mesh (many distinct triangles in one cell):
+/// [`self_intersections_within`] is.
 pub fn self_intersections(mesh: &TriMesh, limit: usize) -> usize {
-    let n = mesh.triangles.len();
-    if n < 2 {
-        return 0;
+    self_intersections_within(mesh, limit, u64::MAX).unwrap_or(limit)
+}
+
+/// The candidate pairs [`self_intersections_within`] tests at most for a
+/// mesh of `triangles`: 64 a triangle and 10^8 more (about a second), far
+/// above what a mesh of about one triangle per cell needs.
+pub fn pair_budget(triangles: usize) -> u64 {
+    64 * triangles as u64 + 100_000_000
+}
+
+/// Triangles that repeat an earlier one's three vertices: a copy crosses
+/// what its original crosses, so only the first is tested.
+fn repeats(mesh: &TriMesh) -> Vec<bool> {
+    let key = |t: [u32; 3]| {
+        let mut k = t;
+        k.sort_unstable();
+        k
+    };
+    let mut order: Vec<u32> = (0..mesh.triangles.len() as u32).collect();
+    order.par_sort_by_key(|&i| (key(mesh.triangles[i as usize]), i));
+    let mut repeat = vec![false; mesh.triangles.len()];
+    for w in order.windows(2) {
+        if key(mesh.triangles[w[0] as usize]) == key(mesh.triangles[w[1] as usize]) {
+            repeat[w[1] as usize] = true;
+        }
     }
-    let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
-    // About one triangle per cell.
-    let bins = Bins::new(mesh, 0.0, 1.5);
-    let (entries, boxes) = (&bins.entries, &bins.boxes);
-    let mut groups: Vec<(usize, usize)> = Vec::new();
+    repeat
+}
+
+/// The runs of `entries` that share a cell and hold two or more triangles.
+fn cell_groups(entries: &[(u64, u32)]) -> Vec<(usize, usize)> {
+    let mut groups = Vec::new();
     let mut i = 0;
     while i < entries.len() {
         let mut j = i + 1;
@@ -83,6 +108,36 @@ pub fn self_intersections(mesh: &TriMesh, limit: usize) -> usize {
             groups.push((i, j));
         }
         i = j;
+    }
+    groups
+}
+
+/// As [`self_intersections`], or `None` when the grid holds more than
+/// `budget` candidate pairs (triangles crowded into few cells), before any
+/// is tested. Repeated triangles (the same three vertices) count once.
+pub fn self_intersections_within(mesh: &TriMesh, limit: usize, budget: u64) -> Option<usize> {
+    let n = mesh.triangles.len();
+    if n < 2 {
+        return Some(0);
+    }
+    let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
+    // About one triangle per cell.
+    let bins = Bins::new(mesh, 0.0, 1.5);
+    let repeat = repeats(mesh);
+    let entries: Vec<(u64, u32)> = bins
+        .entries
+        .iter()
+        .copied()
+        .filter(|e| !repeat[e.1 as usize])
+        .collect();
+    let boxes = &bins.boxes;
+    let groups = cell_groups(&entries);
+    let pairs: u64 = groups
+        .iter()
+        .map(|&(s, e)| ((e - s) as u64).saturating_mul((e - s - 1) as u64) / 2)
+        .fold(0, u64::saturating_add);
+    if pairs > budget {
+        return None;
     }
     let found = std::sync::atomic::AtomicUsize::new(0);
     groups.par_iter().for_each(|&(s, e)| {
@@ -111,7 +166,7 @@ pub fn self_intersections(mesh: &TriMesh, limit: usize) -> usize {
             }
         }
     });
-    found.into_inner().min(limit)
+    Some(found.into_inner().min(limit))
 }
 
 #[cfg(test)]

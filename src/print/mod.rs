@@ -133,11 +133,18 @@ pub fn print_report(
     if let Some(f) = facts.failure() {
         problems.push(f);
     }
+    let budget = crate::mesh::intersect::pair_budget(facts.triangles);
     let self_intersections = if facts.triangles > 0 {
-        crate::mesh::intersect::self_intersections(mesh, 1000)
+        crate::mesh::intersect::self_intersections_within(mesh, 1000, budget)
     } else {
-        0
+        Some(0)
     };
+    if self_intersections.is_none() {
+        problems.push(format!(
+            "triangles too crowded to test for crossings (more than {budget} pairs share grid cells)"
+        ));
+    }
+    let self_intersections = self_intersections.unwrap_or(0);
     if self_intersections > 0 {
         problems.push(format!(
             "{self_intersections} pairs of triangles cross each other (self-intersection)"
