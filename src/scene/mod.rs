@@ -251,6 +251,31 @@ impl Scene {
         }
     }
 
+    /// [`Scene::posed_points`] of each `(part, time)` of `wanted`, in its
+    /// order, posing the scene once per distinct time (a pose costs the
+    /// node count, so one per stamp would cost parts × nodes a frame).
+    pub fn posed_many(&self, clip: Option<usize>, wanted: &[(usize, f32)]) -> Vec<Vec<Vec3>> {
+        let mut order: Vec<usize> = (0..wanted.len()).collect();
+        order.sort_by(|&a, &b| wanted[a].1.total_cmp(&wanted[b].1));
+        let runs: Vec<&[usize]> = order
+            .chunk_by(|&a, &b| wanted[a].1.to_bits() == wanted[b].1.to_bits())
+            .collect();
+        let done: Vec<Vec<(usize, Vec<Vec3>)>> = runs
+            .par_iter()
+            .map(|run| {
+                let pose = self.pose(clip, wanted[run[0]].1);
+                run.iter()
+                    .map(|&k| (k, self.posed_points(wanted[k].0, &pose)))
+                    .collect()
+            })
+            .collect();
+        let mut out = vec![Vec::new(); wanted.len()];
+        for (k, pts) in done.into_iter().flatten() {
+            out[k] = pts;
+        }
+        out
+    }
+
     /// Points of part `part`'s closed solid at `pose`, world space: the posed
     /// welded vertices followed by one centre point per filled hole.
     pub fn posed_points(&self, part: usize, pose: &Pose) -> Vec<Vec3> {

@@ -125,9 +125,13 @@ pub fn assemble(facts: Facts, plan: Plan, finished: &Finished) -> Report {
         estimated_voxels: facts.estimated_voxels,
         active_voxels: finished.level_set.active_voxel_count(),
         parts,
-        copies_per_part: (0..scene.parts.len())
-            .map(|p| plan.stamps.iter().filter(|st| st.part == p).count())
-            .collect(),
+        copies_per_part: plan
+            .stamps
+            .iter()
+            .fold(vec![0; scene.parts.len()], |mut n, st| {
+                n[st.part] += 1;
+                n
+            }),
         stamps: plan.stamp_reports,
         paths: plan.paths,
         elastic: facts.elastic,

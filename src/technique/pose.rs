@@ -3,20 +3,16 @@
 //! paths parts follow between their stamps (for bridging).
 
 use glam::Vec3;
-use rayon::prelude::*;
 
 use super::{Input, Stamp, StampReport};
 use crate::compose::Solid;
 use crate::frame::Frame;
 
 /// Every stamp's part posed at its time (world space; surface vertices
-/// first, then the hole-filling points), in parallel.
+/// first, then the hole-filling points), in parallel, one pose per time.
 pub fn pose_stamps(input: &Input, stamps: &[Stamp]) -> Vec<Vec<Vec3>> {
-    let scene = input.scene;
-    stamps
-        .par_iter()
-        .map(|st| scene.posed_points(st.part, &scene.pose(input.clip, st.time)))
-        .collect()
+    let wanted: Vec<(usize, f32)> = stamps.iter().map(|st| (st.part, st.time)).collect();
+    input.scene.posed_many(input.clip, &wanted)
 }
 
 /// Stamps of every part at `n + 1` equally spaced times over the range
