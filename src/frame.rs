@@ -45,13 +45,19 @@ impl Frame {
     /// refusing non-finite ones, which a broken skin or animation makes.
     ///
     /// # Errors
-    /// [`Error::Invalid`] when a point is not finite.
+    /// [`Error::Invalid`] when a point is not finite, or when every point is
+    /// at one place (the parts have no size: a node scaled to 0).
     pub fn fit_points(points: impl Iterator<Item = Vec3>, size: f32) -> Result<Self> {
         let (lo, hi) = bounds_of(points);
         if !(lo.is_finite() && hi.is_finite()) {
             return Err(Error::Invalid(
                 "posed geometry is not finite (bad skin or animation data)".into(),
             ));
+        }
+        if lo == hi {
+            return Err(Error::Invalid(format!(
+                "nothing to sculpt: every posed point is at one place ({lo}), so the parts have no size (a node scaled to 0?)"
+            )));
         }
         Ok(Self::fit(lo, hi, size))
     }

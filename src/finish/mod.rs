@@ -14,8 +14,9 @@ pub mod thicken;
 use glam::Vec3;
 
 use crate::compose::smooth_union_into;
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::mesh::TriMesh;
+use crate::mesh::check::MeshReport;
 use crate::mesh::solid::{CleanReport, CleanSettings, mesh_clean};
 use crate::print::{PrintReport, PrintSettings};
 use crate::progress::{Progress, Timings};
@@ -230,6 +231,32 @@ pub struct Finished {
     pub cleaning: Cleaning,
 }
 
+/// Why a finished sculpture is no sculpture at all (no triangles, no body,
+/// or less volume than the dust floor), in words; `None` when it is one.
+fn nothing_left(mesh: &MeshReport, cleaned: &Cleaning, voxel: f64) -> Option<String> {
+    let floor = cleaned.floor_mm3;
+    let dust = if cleaned.dust_removed > 0 {
+        format!(
+            ": {} pieces ({:.3} mm³ in all) were each below the dust floor of {floor:.3} mm³ and removed",
+            cleaned.dust_removed, cleaned.dust_volume_mm3
+        )
+    } else {
+        String::new()
+    };
+    if mesh.triangles == 0 {
+        return Some(format!(
+            "nothing is left of the sculpture{dust}; the posed parts enclose no volume at voxels of {voxel} mm (flat, or scaled to 0?)"
+        ));
+    }
+    if mesh.bodies == 0 || mesh.volume < floor {
+        return Some(format!(
+            "the sculpture has {} bodies and {:.3} mm³, less than the dust floor of {floor:.3} mm³{dust}",
+            mesh.bodies, mesh.volume
+        ));
+    }
+    None
+}
+
 /// Bridges (along `paths` first), adds the base, meshes, checks and
 /// thickens; times go into `timings` (`finish`, `mesh`, `check`).
 ///
@@ -264,6 +291,9 @@ pub fn finish(
     let (print, thickening) =
         thicken::check_and_thicken(&mut state, &s.print, s.thicken, progress, timings)?;
     state.mesh()?;
+    if let Some(why) = nothing_left(&print.mesh, &state.cleaned, state.ls.voxel_size()) {
+        return Err(Error::NotPrintable(why));
+    }
     Ok(Finished {
         mesh: state.mesh.take().unwrap_or_default(),
         adaptivity: state.adaptivity_used,
