@@ -17,6 +17,9 @@ fn bad(msg: impl Into<String>) -> Error {
 pub(super) struct Split<'a> {
     pub json: &'a [u8],
     pub bin: Option<&'a [u8]>,
+    /// What the container did not do as its specification says but could
+    /// be read anyway (a chunk not padded to 4 bytes), for the scene's warnings.
+    pub notes: Vec<String>,
 }
 
 fn u32_at(b: &[u8], at: usize) -> u32 {
@@ -34,6 +37,7 @@ pub(super) fn split(bytes: &[u8]) -> Result<Split<'_>> {
         Some(b'{') => Ok(Split {
             json: text,
             bin: None,
+            notes: Vec::new(),
         }),
         _ => Err(not_gltf(bytes)),
     }
@@ -180,7 +184,30 @@ fn split_glb(b: &[u8]) -> Result<Split<'_>> {
             _ => {}
         }
     }
-    Ok(Split { json, bin })
+    Ok(Split {
+        json,
+        bin,
+        notes: unaligned(&chunks),
+    })
+}
+
+/// A note per chunk whose length is not a multiple of 4. The specification
+/// requires every chunk to start and end 4-byte aligned and lets readers
+/// refuse a file that is not; futurist copies the bytes it reads, so it
+/// reads such a file and says so.
+fn unaligned(chunks: &[([u8; 4], &[u8])]) -> Vec<String> {
+    chunks
+        .iter()
+        .enumerate()
+        .filter(|(_, (_, data))| data.len() % 4 != 0)
+        .map(|(i, (kind, data))| {
+            format!(
+                "GLB chunk {i} ({}) is {} bytes, not a multiple of 4 as the GLB specification requires; read anyway",
+                chunk_name(*kind),
+                data.len()
+            )
+        })
+        .collect()
 }
 
 fn chunk_name(kind: [u8; 4]) -> String {

@@ -113,7 +113,7 @@ pub fn load_slice_with(bytes: &[u8], base_dir: Option<&Path>, limits: &Limits) -
     Loader {
         doc: &doc,
         buffers,
-        warnings: Vec::new(),
+        warnings: split.notes,
         limits: *limits,
     }
     .scene()
