@@ -56,7 +56,7 @@ impl Frame {
         }
         if lo == hi {
             return Err(Error::Invalid(format!(
-                "nothing to sculpt: every posed point is at one place ({lo}), so the parts have no size (a node scaled to 0?)"
+                "nothing to sculpt: every posed point is at one place ({lo}), so the parts have no size (a node scaled to 0, or morph weights that swamp the mesh?)"
             )));
         }
         Ok(Self::fit(lo, hi, size))

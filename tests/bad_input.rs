@@ -657,3 +657,483 @@ fn control_characters_in_names_are_escaped_everywhere() {
     );
     assert!(err.contains("\\u{1b}]0;title\\u{7}"), "{err}");
 }
+
+// ---- Limits, bounded time and memory (#17) ----
+
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+use futurist::synth::{Object, Shape};
+use serde_json::json;
+
+/// Runs futurist with `env` added, under an address-space cap of `mb` MB
+/// (an input that made it allocate gigabytes would abort, not exit 1).
+fn run_capped(args: &[&str], env: &[(&str, &str)], mb: u64) -> (Output, Duration) {
+    use std::os::unix::process::CommandExt;
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_futurist"));
+    cmd.args(args).envs(env.iter().copied());
+    let bytes = mb << 20;
+    // SAFETY: setrlimit is async-signal-safe; nothing else runs in the child.
+    unsafe {
+        cmd.pre_exec(move || {
+            let l = libc::rlimit {
+                rlim_cur: bytes,
+                rlim_max: bytes,
+            };
+            if libc::setrlimit(libc::RLIMIT_AS, &l) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            Ok(())
+        });
+    }
+    let t = Instant::now();
+    let o = cmd.output().expect("run futurist");
+    (o, t.elapsed())
+}
+
+/// Exit 1 and one error line holding every needle.
+fn refused(o: &Output, needles: &[&str]) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "stderr {err}");
+    assert_eq!(err.lines().count(), 1, "one line expected: {err}");
+    assert!(err.starts_with("futurist: error: "), "{err}");
+    for n in needles {
+        assert!(err.contains(n), "{n:?} not in {err}");
+    }
+}
+
+/// A GLB with one 10 cm box (no animation), as JSON and BIN to edit.
+fn box_parts() -> (serde_json::Value, Vec<u8>) {
+    let glb = glb(&[Object {
+        name: "box".into(),
+        shape: Shape::cuboid([0.05; 3]),
+        translation: [0.0; 3],
+        track: None,
+    }]);
+    let (mut json, bin) = split_glb(&glb);
+    json.as_object_mut().unwrap().remove("animations");
+    (json, bin)
+}
+
+/// `n` nodes in one chain from node 0, the box on the last.
+fn chain(n: usize) -> Vec<u8> {
+    let (mut json, bin) = box_parts();
+    let nodes: Vec<_> = (0..n)
+        .map(|i| {
+            if i + 1 < n {
+                json!({ "children": [i + 1] })
+            } else {
+                json!({ "mesh": 0 })
+            }
+        })
+        .collect();
+    json["nodes"] = json!(nodes);
+    json["scenes"] = json!([{ "nodes": [0] }]);
+    json["scene"] = json!(0);
+    pack_glb(&json, &bin)
+}
+
+#[test]
+fn deep_node_chains_load_in_linear_time_and_depth_is_limited() {
+    let dir = tempfile::tempdir().unwrap();
+    let deep = dir.path().join("deep.glb");
+    std::fs::write(&deep, chain(100_000)).unwrap();
+    // Was 57 s (a parent walk from every node); linear, it is about 0.5 s.
+    let (o, took) = run_capped(&["inspect", deep.to_str().unwrap()], &[], 2048);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        took < Duration::from_secs(10),
+        "100 000-deep chain took {took:?}"
+    );
+    let deeper = dir.path().join("deeper.glb");
+    std::fs::write(&deeper, chain(100_001)).unwrap();
+    let (o, _) = run_capped(&["inspect", deeper.to_str().unwrap()], &[], 2048);
+    refused(
+        &o,
+        &[
+            "100001 levels deep",
+            "the limit is 100000 levels",
+            "FUTURIST_MAX_DEPTH=N",
+        ],
+    );
+    let (o, _) = run_capped(
+        &["inspect", deep.to_str().unwrap()],
+        &[("FUTURIST_MAX_NODES", "50000")],
+        2048,
+    );
+    refused(
+        &o,
+        &["100000 nodes; the limit is 50000", "FUTURIST_MAX_NODES=N"],
+    );
+    // The same limits through the library.
+    let limits = futurist::limits::Limits {
+        depth: 10,
+        ..Default::default()
+    };
+    assert!(futurist::scene::load_slice_with(&chain(10), None, &limits).is_ok());
+    let e = futurist::scene::load_slice_with(&chain(11), None, &limits).unwrap_err();
+    assert!(e.to_string().contains("FUTURIST_MAX_DEPTH"), "{e}");
+}
+
+#[test]
+fn many_parts_are_posed_once_per_time() {
+    let (mut json, bin) = box_parts();
+    let n = 20_000;
+    let nodes: Vec<_> = (0..n)
+        .map(|i| json!({ "mesh": 0, "translation": [(i % 150) as f32 * 0.2, 0.0, (i / 150) as f32 * 0.2] }))
+        .collect();
+    json["nodes"] = json!(nodes);
+    json["scenes"] = json!([{ "nodes": (0..n).collect::<Vec<_>>() }]);
+    let scene = futurist::scene::load_slice(&pack_glb(&json, &bin), None).unwrap();
+    assert_eq!(scene.parts.len(), n);
+    let wanted: Vec<(usize, f32)> = (0..24)
+        .flat_map(|k| (0..n).map(move |p| (p, k as f32 / 24.0)))
+        .collect();
+    // One whole-scene pose per stamp was 480 000 poses of 20 000 nodes.
+    let t = Instant::now();
+    let posed = scene.posed_many(None, &wanted);
+    assert!(t.elapsed() < Duration::from_secs(10), "{:?}", t.elapsed());
+    for k in [0, 7, 123_456, wanted.len() - 1] {
+        let (part, time) = wanted[k];
+        assert_eq!(posed[k], scene.posed_points(part, &scene.pose(None, time)));
+    }
+}
+
+#[test]
+fn limits_are_named_and_raised_by_their_settings() {
+    let dir = tempfile::tempdir().unwrap();
+    let ball = dir.path().join("ball.glb");
+    std::fs::write(&ball, ball_glb()).unwrap();
+    let b = ball.to_str().unwrap();
+    let cases: [(&str, &str, &[&str]); 4] = [
+        (
+            "FUTURIST_MAX_TRIANGLES",
+            "1000",
+            &[
+                "triangles in the scene's parts",
+                "the limit is 1000",
+                "FUTURIST_MAX_TRIANGLES=N",
+            ],
+        ),
+        (
+            "FUTURIST_MAX_KEYFRAMES",
+            "1",
+            &["2 keyframes", "the limit is 1 ", "FUTURIST_MAX_KEYFRAMES=N"],
+        ),
+        (
+            "FUTURIST_MAX_INPUT_MB",
+            "0",
+            &[
+                "ball.glb is 1 MB; the limit is 0 MB per input file",
+                "FUTURIST_MAX_INPUT_MB=N",
+            ],
+        ),
+        (
+            "FUTURIST_MAX_NODES",
+            "lots",
+            &["FUTURIST_MAX_NODES must be a whole number, got \"lots\""],
+        ),
+    ];
+    for (var, value, needles) in cases {
+        for cmd in ["inspect", "sculpt"] {
+            let out = dir.path().join("out.stl");
+            let (o, _) = run_capped(
+                &[cmd, b, "-o", out.to_str().unwrap()][..if cmd == "inspect" { 2 } else { 4 }],
+                &[(var, value)],
+                4096,
+            );
+            refused(&o, needles);
+            assert!(!out.exists(), "{var}: output written");
+        }
+    }
+    // Raised, the same file goes through.
+    let (o, _) = run_capped(&["inspect", b], &[("FUTURIST_MAX_TRIANGLES", "6000")], 4096);
+    assert_eq!(o.status.code(), Some(0));
+    // Mesh files too.
+    let stl = dir.path().join("ball.stl");
+    let mesh = futurist::mesh::TriMesh {
+        positions: Shape::icosphere(10.0, 2).positions,
+        triangles: Shape::icosphere(10.0, 2)
+            .indices
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+            .collect(),
+    };
+    std::fs::write(&stl, futurist::mesh::formats::MeshFormat::Stl.bytes(&mesh)).unwrap();
+    let (o, _) = run_capped(
+        &["check", stl.to_str().unwrap()],
+        &[("FUTURIST_MAX_TRIANGLES", "100")],
+        4096,
+    );
+    refused(
+        &o,
+        &[
+            "320 triangles; the limit is 100",
+            "FUTURIST_MAX_TRIANGLES=N",
+        ],
+    );
+}
+
+#[test]
+fn endless_and_unbacked_inputs_are_refused_in_bounded_memory() {
+    // /dev/zero has no end: it grew to 10 GB before; now its first bytes are enough.
+    let (o, took) = run_capped(&["inspect", "/dev/zero"], &[], 1024);
+    refused(
+        &o,
+        &["not a glTF or GLB file", "starts with bytes 00 00 00 00"],
+    );
+    assert!(took < Duration::from_secs(10), "{took:?}");
+    // A sparse POSITION accessor of a billion zeros no byte of the file
+    // backs: 12 GB if it were filled.
+    let dir = tempfile::tempdir().unwrap();
+    let (mut json, bin) = box_parts();
+    json["accessors"][0] = json!({
+        "componentType": 5126, "count": 1_000_000_000u64, "type": "VEC3",
+        "min": [0, 0, 0], "max": [1, 1, 1],
+        "sparse": { "count": 1, "indices": { "bufferView": 1, "componentType": 5125 },
+                    "values": { "bufferView": 0 } }
+    });
+    let p = dir.path().join("sparse.glb");
+    std::fs::write(&p, pack_glb(&json, &bin)).unwrap();
+    let out = dir.path().join("x.stl");
+    let (o, _) = run_capped(
+        &["sculpt", p.to_str().unwrap(), "-o", out.to_str().unwrap()],
+        &[],
+        1024,
+    );
+    refused(&o, &["declares 1000000000 elements", "at most 16777216"]);
+    assert!(!out.exists());
+}
+
+/// A ZIP archive of deflated `(name, data, declared size)` entries, the
+/// declared uncompressed size written as given (so it can lie).
+fn zip_with(entries: &[(&str, Vec<u8>, u32)]) -> Vec<u8> {
+    let (mut out, mut central) = (Vec::new(), Vec::new());
+    let u16s = |v: &mut Vec<u8>, xs: &[u16]| xs.iter().for_each(|x| v.extend(x.to_le_bytes()));
+    let u32s = |v: &mut Vec<u8>, xs: &[u32]| xs.iter().for_each(|x| v.extend(x.to_le_bytes()));
+    for (name, data, size) in entries {
+        let packed = miniz_oxide::deflate::compress_to_vec(data, 1);
+        let (at, n) = (out.len() as u32, name.len() as u16);
+        u32s(&mut out, &[0x0403_4b50]);
+        u16s(&mut out, &[20, 0, 8, 0, 0]);
+        u32s(&mut out, &[0, packed.len() as u32, *size]);
+        u16s(&mut out, &[n, 0]);
+        out.extend(name.as_bytes());
+        out.extend(&packed);
+        u32s(&mut central, &[0x0201_4b50]);
+        u16s(&mut central, &[20, 20, 0, 8, 0, 0]);
+        u32s(&mut central, &[0, packed.len() as u32, *size]);
+        u16s(&mut central, &[n, 0, 0, 0, 0]);
+        u32s(&mut central, &[0, at]);
+        central.extend(name.as_bytes());
+    }
+    let (cd_at, cd_len, k) = (out.len() as u32, central.len() as u32, entries.len() as u16);
+    out.extend(&central);
+    u32s(&mut out, &[0x0605_4b50]);
+    u16s(&mut out, &[0, 0, k, k]);
+    u32s(&mut out, &[cd_len, cd_at]);
+    u16s(&mut out, &[0]);
+    out
+}
+
+/// A 3MF model of a 10 mm cube with `pad` bytes of whitespace inside.
+fn cube_model(pad: usize) -> Vec<u8> {
+    let cube = Shape::cuboid([5.0; 3]);
+    let mut xml = String::from(
+        "<?xml version=\"1.0\"?><model unit=\"millimeter\"><resources><object id=\"1\"><mesh><vertices>",
+    );
+    for p in &cube.positions {
+        xml += &format!("<vertex x=\"{}\" y=\"{}\" z=\"{}\"/>", p[0], p[1], p[2]);
+    }
+    xml += "</vertices><triangles>";
+    xml += &" ".repeat(pad);
+    for t in cube.indices.chunks_exact(3) {
+        xml += &format!(
+            "<triangle v1=\"{}\" v2=\"{}\" v3=\"{}\"/>",
+            t[0], t[1], t[2]
+        );
+    }
+    xml += "</triangles></mesh></object></resources><build><item objectid=\"1\"/></build></model>";
+    xml.into_bytes()
+}
+
+#[test]
+fn zip_bombs_are_refused_before_inflating() {
+    let dir = tempfile::tempdir().unwrap();
+    let write = |name: &str, entries: &[(&str, Vec<u8>, u32)]| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, zip_with(entries)).unwrap();
+        p
+    };
+    let good = cube_model(0);
+    let n = good.len() as u32;
+    let ok = write("ok.3mf", &[("3D/3dmodel.model", good.clone(), n)]);
+    let (o, _) = run_capped(&["check", ok.to_str().unwrap()], &[], 1024);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    // 64 MB of whitespace in a small archive, over a 16 MB limit: refused
+    // from the directory, before inflating.
+    let bomb = cube_model(64 << 20);
+    let size = bomb.len() as u32;
+    let big = write("bomb.3mf", &[("3D/3dmodel.model", bomb, size)]);
+    assert!(std::fs::metadata(&big).unwrap().len() < 1 << 20);
+    let (o, _) = run_capped(
+        &["check", big.to_str().unwrap()],
+        &[("FUTURIST_MAX_INFLATED_MB", "16")],
+        1024,
+    );
+    refused(
+        &o,
+        &[
+            "3D/3dmodel.model inflates to 65 MB; the limit is 16 MB per archive",
+            "FUTURIST_MAX_INFLATED_MB=N",
+        ],
+    );
+    // A directory that understates the size: inflating stops at it.
+    let liar = write("liar.3mf", &[("3D/3dmodel.model", cube_model(64 << 20), n)]);
+    let (o, _) = run_capped(&["check", liar.to_str().unwrap()], &[], 1024);
+    refused(
+        &o,
+        &[&format!(
+            "inflates past the {n} bytes its ZIP directory declares"
+        )],
+    );
+    // ... or overstates it.
+    let short = write("short.3mf", &[("3D/3dmodel.model", good, n + 1)]);
+    let (o, _) = run_capped(&["check", short.to_str().unwrap()], &[], 1024);
+    refused(
+        &o,
+        &[&format!(
+            "holds {n} bytes, its ZIP directory declares {}",
+            n + 1
+        )],
+    );
+}
+
+#[test]
+fn duplicate_and_crowded_triangles_are_checked_in_bounded_time() {
+    use futurist::mesh::TriMesh;
+    use futurist::mesh::intersect::{pair_budget, self_intersections_within};
+    // 300 000 copies of one triangle: repeats are tested once, so there is
+    // no candidate pair at all (it was 4.5 * 10^10 pairs).
+    let dup = TriMesh {
+        positions: vec![[0.0; 3], [10.0, 0.0, 0.0], [0.0, 10.0, 0.0]],
+        triangles: vec![[0, 1, 2]; 300_000],
+    };
+    assert_eq!(self_intersections_within(&dup, 1000, 0), Some(0));
+    let dir = tempfile::tempdir().unwrap();
+    let stl = dir.path().join("dup.stl");
+    std::fs::write(&stl, futurist::mesh::formats::MeshFormat::Stl.bytes(&dup)).unwrap();
+    let (o, took) = run_capped(&["check", stl.to_str().unwrap()], &[], 2048);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("NOT printable"));
+    assert!(took < Duration::from_secs(10), "{took:?}");
+    // 20 000 distinct slivers crowded into one cell (a far triangle makes
+    // the grid coarse): 2 * 10^8 pairs, refused before any is tested.
+    let mut crowded = TriMesh {
+        positions: vec![[1000.0, 0.0, 0.0], [1001.0, 0.0, 0.0], [1000.0, 1.0, 0.0]],
+        triangles: vec![[0, 1, 2]],
+    };
+    for i in 0..20_000u32 {
+        let x = i as f32 * 1e-4;
+        crowded
+            .positions
+            .extend([[x, 0.0, 0.0], [x, 1e-3, 0.0], [x, 0.0, 1e-3]]);
+        crowded.triangles.push([3 * i + 3, 3 * i + 4, 3 * i + 5]);
+    }
+    let t = Instant::now();
+    let budget = pair_budget(crowded.triangles.len());
+    assert_eq!(self_intersections_within(&crowded, 1000, budget), None);
+    assert!(t.elapsed() < Duration::from_secs(10));
+    let report = futurist::print::print_check(
+        &crowded,
+        &futurist::print::PrintSettings {
+            min_wall: 0.0,
+            bed: None,
+        },
+        &futurist::progress::Progress::default(),
+    )
+    .unwrap();
+    assert!(
+        report
+            .problems
+            .iter()
+            .any(|p| p.contains("too crowded to test for crossings")),
+        "{:?}",
+        report.problems
+    );
+}
+
+#[test]
+fn unaligned_glb_chunks_are_read_with_a_warning() {
+    // The specification asks for 4-byte aligned chunks and lets readers
+    // refuse others; futurist reads them (it copies every value it reads)
+    // and says so.
+    let (json, bin) = box_parts();
+    let mut text = serde_json::to_vec(&json).unwrap();
+    if text.len() % 4 == 0 {
+        text.push(b' ');
+    }
+    let mut body = Vec::new();
+    body.extend((text.len() as u32).to_le_bytes());
+    body.extend(b"JSON");
+    body.extend(&text);
+    body.extend((bin.len() as u32).to_le_bytes());
+    body.extend(b"BIN\0");
+    body.extend(&bin);
+    let mut file = b"glTF".to_vec();
+    file.extend(2u32.to_le_bytes());
+    file.extend((12 + body.len() as u32).to_le_bytes());
+    file.extend(body);
+    let scene = futurist::scene::load_slice(&file, None).unwrap();
+    assert_eq!(scene.parts.len(), 1);
+    let note = format!(
+        "GLB chunk 0 (JSON) is {} bytes, not a multiple of 4 as the GLB specification requires; read anyway",
+        text.len()
+    );
+    assert_eq!(scene.warnings, vec![note]);
+}
+
+#[test]
+fn sculptures_of_no_size_are_refused_with_a_reason() {
+    let dir = tempfile::tempdir().unwrap();
+    // A node scaled to 0: every posed point at one place.
+    let (mut json, bin) = box_parts();
+    json["nodes"][0]["scale"] = json!([0.0, 0.0, 0.0]);
+    let p = dir.path().join("scale0.glb");
+    std::fs::write(&p, pack_glb(&json, &bin)).unwrap();
+    fails(dir.path(), &p, &[], "every posed point is at one place");
+    // Morph weights of 1e38 on a target that moves every vertex by 1 m.
+    let (mut json, mut bin) = box_parts();
+    let at = bin.len();
+    let deltas: Vec<u8> = (0..8)
+        .flat_map(|_| [1f32, 1.0, 1.0])
+        .flat_map(f32::to_le_bytes)
+        .collect();
+    bin.extend(&deltas);
+    json["buffers"][0]["byteLength"] = json!(bin.len());
+    let views = json["bufferViews"].as_array().unwrap().len();
+    json["bufferViews"]
+        .as_array_mut()
+        .unwrap()
+        .push(json!({ "buffer": 0, "byteOffset": at, "byteLength": deltas.len() }));
+    let accessors = json["accessors"].as_array().unwrap().len();
+    json["accessors"].as_array_mut().unwrap().push(json!({
+        "bufferView": views, "componentType": 5126, "count": 8, "type": "VEC3",
+        "min": [1, 1, 1], "max": [1, 1, 1]
+    }));
+    json["meshes"][0]["primitives"][0]["targets"] = json!([{ "POSITION": accessors }]);
+    json["meshes"][0]["weights"] = json!([1e38]);
+    let p = dir.path().join("morph.glb");
+    std::fs::write(&p, pack_glb(&json, &bin)).unwrap();
+    fails(dir.path(), &p, &[], "every posed point is at one place");
+}

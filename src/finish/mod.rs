@@ -305,3 +305,42 @@ pub fn finish(
         cleaning: state.cleaned,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::check::check;
+
+    #[test]
+    fn nothing_left_says_why() {
+        let dust = Cleaning {
+            dust_removed: 3,
+            dust_volume_mm3: 0.002,
+            floor_mm3: 0.5,
+            ..Cleaning::default()
+        };
+        let empty = nothing_left(&check(&TriMesh::default()), &dust, 0.25).unwrap();
+        assert!(empty.starts_with("nothing is left of the sculpture: 3 pieces (0.002 mm³ in all) were each below the dust floor of 0.500 mm³"), "{empty}");
+        assert!(empty.contains("voxels of 0.25 mm"), "{empty}");
+        // A 1 mm cube under a 2 mm³ floor.
+        let shape = crate::synth::Shape::cuboid([0.5; 3]);
+        let cube = TriMesh {
+            positions: shape.positions,
+            triangles: shape
+                .indices
+                .chunks_exact(3)
+                .map(|t| [t[0], t[1], t[2]])
+                .collect(),
+        };
+        let floor = Cleaning {
+            floor_mm3: 2.0,
+            ..Cleaning::default()
+        };
+        let small = nothing_left(&check(&cube), &floor, 0.1).unwrap();
+        assert!(
+            small.contains("1 bodies and 1.000 mm³, less than the dust floor of 2.000 mm³"),
+            "{small}"
+        );
+        assert_eq!(nothing_left(&check(&cube), &Cleaning::default(), 0.1), None);
+    }
+}

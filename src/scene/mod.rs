@@ -15,7 +15,7 @@ mod repair;
 mod sample;
 mod segment;
 
-pub use self::gltf::{load_path, load_slice};
+pub use self::gltf::{load_path, load_path_with, load_slice, load_slice_with};
 pub use repair::Repair;
 pub use sample::{Channel, Clip, Interpolation, Property};
 
