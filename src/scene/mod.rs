@@ -255,25 +255,37 @@ impl Scene {
     /// order, posing the scene once per distinct time (a pose costs the
     /// node count, so one per stamp would cost parts × nodes a frame).
     pub fn posed_many(&self, clip: Option<usize>, wanted: &[(usize, f32)]) -> Vec<Vec<Vec3>> {
+        self.map_posed(clip, wanted, |_, pts| pts)
+    }
+
+    /// `f(k, points)` for each `(part, time)` `wanted[k]`, in its order, where
+    /// `points` are [`Scene::posed_points`]; the scene is posed once per
+    /// distinct time, in parallel.
+    pub fn map_posed<T: Send>(
+        &self,
+        clip: Option<usize>,
+        wanted: &[(usize, f32)],
+        f: impl Fn(usize, Vec<Vec3>) -> T + Sync,
+    ) -> Vec<T> {
         let mut order: Vec<usize> = (0..wanted.len()).collect();
         order.sort_by(|&a, &b| wanted[a].1.total_cmp(&wanted[b].1));
         let runs: Vec<&[usize]> = order
             .chunk_by(|&a, &b| wanted[a].1.to_bits() == wanted[b].1.to_bits())
             .collect();
-        let done: Vec<Vec<(usize, Vec<Vec3>)>> = runs
+        let done: Vec<Vec<(usize, T)>> = runs
             .par_iter()
             .map(|run| {
                 let pose = self.pose(clip, wanted[run[0]].1);
                 run.iter()
-                    .map(|&k| (k, self.posed_points(wanted[k].0, &pose)))
+                    .map(|&k| (k, f(k, self.posed_points(wanted[k].0, &pose))))
                     .collect()
             })
             .collect();
-        let mut out = vec![Vec::new(); wanted.len()];
-        for (k, pts) in done.into_iter().flatten() {
-            out[k] = pts;
+        let mut slots: Vec<Option<T>> = (0..wanted.len()).map(|_| None).collect();
+        for (k, v) in done.into_iter().flatten() {
+            slots[k] = Some(v);
         }
-        out
+        slots.into_iter().flatten().collect()
     }
 
     /// Points of part `part`'s closed solid at `pose`, world space: the posed

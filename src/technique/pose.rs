@@ -102,30 +102,25 @@ pub enum BridgeFrom {
     Surface,
 }
 
-/// The sorted, distinct times at which `part` is stamped.
-fn times_of(stamps: &[Stamp], part: usize) -> Vec<f32> {
-    let mut times: Vec<f32> = stamps
-        .iter()
-        .filter(|st| st.part == part)
-        .map(|st| st.time)
-        .collect();
-    times.sort_by(f32::total_cmp);
-    times.dedup();
+/// The sorted, distinct times at which each of `parts` parts is stamped.
+fn times_by_part(stamps: &[Stamp], parts: usize) -> Vec<Vec<f32>> {
+    let mut times = vec![Vec::new(); parts];
+    for st in stamps {
+        times[st.part].push(st.time);
+    }
+    for t in &mut times {
+        t.sort_by(f32::total_cmp);
+        t.dedup();
+    }
     times
 }
 
-/// The surface vertices whose paths the tubes of `part` follow: the furthest
-/// ahead and behind along its overall motion, and the lowest.
-fn tracked_vertices(input: &Input, frame: &Frame, part: usize, times: &[f32]) -> Vec<usize> {
-    let (Some(&a), Some(&b)) = (times.first(), times.last()) else {
-        return Vec::new();
-    };
-    let (p0, p1) = (
-        surface(input, frame, part, a),
-        surface(input, frame, part, b),
-    );
+/// The surface vertices whose paths the tubes of a part follow, from its
+/// surface `p0` at its first stamp and `p1` at its last (print frame): the
+/// furthest ahead and behind along its overall motion, and the lowest.
+fn tracked_vertices(p0: &[Vec3], p1: &[Vec3]) -> Vec<usize> {
     let mean = |v: &[Vec3]| v.iter().copied().sum::<Vec3>() / v.len().max(1) as f32;
-    let dir = (mean(&p1) - mean(&p0)).normalize_or(Vec3::X);
+    let dir = (mean(p1) - mean(p0)).normalize_or(Vec3::X);
     let by = |f: &dyn Fn(Vec3) -> f32| {
         (0..p0.len())
             .max_by(|&i, &j| f(p0[i]).total_cmp(&f(p0[j])))
@@ -136,35 +131,68 @@ fn tracked_vertices(input: &Input, frame: &Frame, part: usize, times: &[f32]) ->
     v
 }
 
+/// Each `(part, time)` of `wanted` as its surface vertices in the print
+/// frame, given to `f` with the part; posed once per distinct time.
+fn map_surfaces<T: Send>(
+    input: &Input,
+    frame: &Frame,
+    wanted: &[(usize, f32)],
+    f: impl Fn(usize, &[Vec3]) -> T + Sync,
+) -> Vec<T> {
+    let scene = input.scene;
+    scene.map_posed(input.clip, wanted, |k, pts| {
+        let part = wanted[k].0;
+        let n = scene.meshes[scene.parts[part].mesh].positions.len();
+        let surface: Vec<Vec3> = pts[..n].iter().map(|&p| frame.apply(p)).collect();
+        f(part, &surface)
+    })
+}
+
+/// Per part, the vertices its tubes follow: none for [`BridgeFrom::Centre`]
+/// (the centre is followed), else [`tracked_vertices`].
+fn tracks(input: &Input, frame: &Frame, times: &[Vec<f32>], from: BridgeFrom) -> Vec<Vec<usize>> {
+    if from == BridgeFrom::Centre {
+        return vec![Vec::new(); times.len()];
+    }
+    let ends: Vec<(usize, f32)> = times
+        .iter()
+        .enumerate()
+        .filter_map(|(p, t)| Some([(p, *t.first()?), (p, *t.last()?)]))
+        .flatten()
+        .collect();
+    let surfaces = map_surfaces(input, frame, &ends, |_, s| s.to_vec());
+    let mut out = vec![Vec::new(); times.len()];
+    for (k, pair) in surfaces.chunks_exact(2).enumerate() {
+        out[ends[2 * k].0] = tracked_vertices(&pair[0], &pair[1]);
+    }
+    out
+}
+
 /// The paths (print mm) each part follows between its consecutive stamps,
-/// 24 segments per interval: its centre's, or three surface points'.
+/// 24 segments per interval: its centre's, or three surface points'. Every
+/// sample is posed with the others of its time, once.
 pub fn motion_paths(
     input: &Input,
     stamps: &[Stamp],
     frame: &Frame,
     from: BridgeFrom,
 ) -> Vec<Vec<Vec3>> {
+    let times = times_by_part(stamps, input.scene.parts.len());
+    let tracked = tracks(input, frame, &times, from);
+    let mut wanted = Vec::new();
+    for (part, t) in times.iter().enumerate() {
+        for w in t.windows(2) {
+            wanted.extend((0..=24).map(|k| (part, w[0] + (w[1] - w[0]) * k as f32 / 24.0)));
+        }
+    }
+    let points = map_surfaces(input, frame, &wanted, |part, pts| match from {
+        BridgeFrom::Centre => vec![pts.iter().copied().sum::<Vec3>() / pts.len().max(1) as f32],
+        BridgeFrom::Surface => tracked[part].iter().map(|&i| pts[i]).collect(),
+    });
     let mut out = Vec::new();
-    for part in 0..input.scene.parts.len() {
-        let times = times_of(stamps, part);
-        let tracked = match from {
-            BridgeFrom::Centre => None,
-            BridgeFrom::Surface => Some(tracked_vertices(input, frame, part, &times)),
-        };
-        let points = |t: f32| -> Vec<Vec3> {
-            let pts = surface(input, frame, part, t);
-            match &tracked {
-                None => vec![pts.iter().copied().sum::<Vec3>() / pts.len().max(1) as f32],
-                Some(v) => v.iter().map(|&i| pts[i]).collect(),
-            }
-        };
-        for w in times.windows(2) {
-            let samples: Vec<Vec<Vec3>> = (0..=24)
-                .map(|k| points(w[0] + (w[1] - w[0]) * k as f32 / 24.0))
-                .collect();
-            for track in 0..samples[0].len() {
-                out.push(samples.iter().map(|s| s[track]).collect());
-            }
+    for samples in points.chunks_exact(25) {
+        for track in 0..samples[0].len() {
+            out.push(samples.iter().map(|s| s[track]).collect());
         }
     }
     out
