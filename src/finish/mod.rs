@@ -243,9 +243,14 @@ fn nothing_left(mesh: &MeshReport, cleaned: &Cleaning, voxel: f64) -> Option<Str
     } else {
         String::new()
     };
+    if mesh.triangles == 0 && cleaned.dust_removed > 0 {
+        return Some(format!(
+            "nothing is left of the sculpture{dust} (voxels of {voxel} mm)"
+        ));
+    }
     if mesh.triangles == 0 {
         return Some(format!(
-            "nothing is left of the sculpture{dust}; the posed parts enclose no volume at voxels of {voxel} mm (flat, or scaled to 0?)"
+            "nothing is left of the sculpture: the posed parts enclose no volume at voxels of {voxel} mm (flat, or scaled to 0?)"
         ));
     }
     if mesh.bodies == 0 || mesh.volume < floor {
@@ -321,7 +326,15 @@ mod tests {
         };
         let empty = nothing_left(&check(&TriMesh::default()), &dust, 0.25).unwrap();
         assert!(empty.starts_with("nothing is left of the sculpture: 3 pieces (0.002 mm³ in all) were each below the dust floor of 0.500 mm³"), "{empty}");
-        assert!(empty.contains("voxels of 0.25 mm"), "{empty}");
+        assert!(
+            empty.ends_with("and removed (voxels of 0.25 mm)"),
+            "{empty}"
+        );
+        let none = nothing_left(&check(&TriMesh::default()), &Cleaning::default(), 0.25).unwrap();
+        assert!(
+            none.contains("enclose no volume at voxels of 0.25 mm"),
+            "{none}"
+        );
         // A 1 mm cube under a 2 mm³ floor.
         let shape = crate::synth::Shape::cuboid([0.5; 3]);
         let cube = TriMesh {
