@@ -3,7 +3,7 @@
 //!
 //! | limit | default | raised with |
 //! |---|---|---|
-//! | bytes of an input file (glTF, GLB, external buffer, mesh) | 1024 MB | `FUTURIST_MAX_INPUT_MB` |
+//! | bytes of an input: a mesh file, or a glTF file and its external buffers together | 1024 MB | `FUTURIST_MAX_INPUT_MB` |
 //! | bytes a ZIP (3MF) entry inflates to, over the archive | 1024 MB | `FUTURIST_MAX_INFLATED_MB` |
 //! | glTF nodes | 1 000 000 | `FUTURIST_MAX_NODES` |
 //! | glTF node depth (levels from a root, the root is 1) | 100 000 | `FUTURIST_MAX_DEPTH` |
@@ -28,7 +28,8 @@ use crate::error::{Error, Result};
 /// The limits in force; [`Limits::default`] holds the documented defaults.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Limits {
-    /// Most bytes read from one input file.
+    /// Most bytes read for one input (a glTF file's external buffers count
+    /// with it).
     pub input_bytes: u64,
     /// Most bytes inflated from one ZIP (3MF) archive.
     pub inflated_bytes: u64,

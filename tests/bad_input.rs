@@ -854,6 +854,36 @@ fn limits_are_named_and_raised_by_their_settings() {
     // Raised, the same file goes through.
     let (o, _) = run_capped(&["inspect", b], &[("FUTURIST_MAX_TRIANGLES", "6000")], 4096);
     assert_eq!(o.status.code(), Some(0));
+    // A .gltf and its external buffers count together: two 1 MB buffers
+    // (the same file twice) pass a 2 MB limit at the second.
+    let (mut json, bin) = box_parts();
+    std::fs::write(dir.path().join("box.bin"), &bin).unwrap();
+    std::fs::write(dir.path().join("pad.bin"), vec![0u8; 1 << 20]).unwrap();
+    json["buffers"] = json!([
+        { "uri": "box.bin", "byteLength": bin.len() },
+        { "uri": "pad.bin", "byteLength": 1 << 20 },
+        { "uri": "pad.bin", "byteLength": 1 << 20 }
+    ]);
+    let gltf = dir.path().join("split.gltf");
+    std::fs::write(&gltf, serde_json::to_vec(&json).unwrap()).unwrap();
+    let g = gltf.to_str().unwrap();
+    let (o, _) = run_capped(&["inspect", g], &[("FUTURIST_MAX_INPUT_MB", "3")], 4096);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let (o, _) = run_capped(&["inspect", g], &[("FUTURIST_MAX_INPUT_MB", "2")], 4096);
+    refused(
+        &o,
+        &[
+            "buffer 2 (",
+            "pad.bin) takes the file and its buffers past 2 MB",
+            "the limit is 2 MB for a file and its buffers together",
+            "FUTURIST_MAX_INPUT_MB=N",
+        ],
+    );
     // Mesh files too.
     let stl = dir.path().join("ball.stl");
     let mesh = futurist::mesh::TriMesh {

@@ -109,7 +109,7 @@ pub fn load_slice_with(bytes: &[u8], base_dir: Option<&Path>, limits: &Limits) -
         document,
         blob: split.bin.map(<[u8]>::to_vec),
     };
-    let buffers = resolve_buffers(&doc, base_dir, limits)?;
+    let buffers = resolve_buffers(&doc, base_dir, limits, bytes.len())?;
     Loader {
         doc: &doc,
         buffers,
@@ -185,12 +185,53 @@ fn safe_relative(dir: &Path, uri: &str) -> Result<PathBuf> {
     Ok(dir.join(rel))
 }
 
+/// External buffer `index` at `uri` under `dir`, read within what is left
+/// of the input limit after `used` bytes (the file and earlier buffers).
+fn external_buffer(
+    index: usize,
+    dir: Option<&Path>,
+    uri: &str,
+    limits: &Limits,
+    used: u64,
+) -> Result<Vec<u8>> {
+    let dir = dir.ok_or_else(|| {
+        bad(format!(
+            "buffer {index} is an external file ({uri:?}) but no folder was given"
+        ))
+    })?;
+    let path = safe_relative(dir, uri)?;
+    let left = Limits {
+        input_bytes: limits.input_bytes.saturating_sub(used),
+        ..*limits
+    };
+    let mb = limits.input_bytes >> 20;
+    limits::read_input(&path, &left, None).map_err(|e| match e {
+        Error::Invalid(_) => limits::exceeded(
+            &format!(
+                "buffer {index} ({}) takes the file and its buffers past {mb} MB",
+                path.display()
+            ),
+            format!("{mb} MB for a file and its buffers together"),
+            "INPUT_MB",
+        ),
+        e => bad(format!(
+            "buffer {index} ({}): {}",
+            path.display(),
+            io_cause(e)
+        )),
+    })
+}
+
+/// Every buffer's bytes; a `.gltf` and its external buffers together stay
+/// within the input limit, counting the file's own `file_bytes`.
 fn resolve_buffers<'a>(
     doc: &'a gltf::Gltf,
     base_dir: Option<&Path>,
     limits: &Limits,
+    file_bytes: usize,
 ) -> Result<Vec<Cow<'a, [u8]>>> {
     let mut out = Vec::new();
+    let mut used = file_bytes as u64;
     for buf in doc.buffers() {
         let data: Cow<[u8]> = match buf.source() {
             gltf::buffer::Source::Bin => Cow::Borrowed(doc.blob.as_deref().ok_or_else(|| {
@@ -216,21 +257,9 @@ fn resolve_buffers<'a>(
                 )
             }
             gltf::buffer::Source::Uri(uri) => {
-                let dir = base_dir.ok_or_else(|| {
-                    bad(format!(
-                        "buffer {} is an external file ({uri:?}) but no folder was given",
-                        buf.index()
-                    ))
-                })?;
-                let path = safe_relative(dir, uri)?;
-                Cow::Owned(limits::read_input(&path, limits, None).map_err(|e| {
-                    bad(format!(
-                        "buffer {} ({}): {}",
-                        buf.index(),
-                        path.display(),
-                        io_cause(e)
-                    ))
-                })?)
+                let data = external_buffer(buf.index(), base_dir, uri, limits, used)?;
+                used += data.len() as u64;
+                Cow::Owned(data)
             }
         };
         if data.len() < buf.length() {
