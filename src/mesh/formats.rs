@@ -29,6 +29,7 @@ use glam::Vec3;
 use super::TriMesh;
 use crate::colour::palette::{hex_string, srgb_to_linear};
 use crate::error::{Error, Result};
+use crate::limits::Limits;
 
 pub use crate::colour::palette::Rgb;
 
@@ -283,11 +284,21 @@ fn unit_channel(v: f64) -> Option<u8> {
 /// bit-identical positions the same way for every format (as a slicer
 /// does): triangles that collapse are kept, so the check counts them. A 3MF
 /// of several objects (or of components) gives all of them in one mesh.
+/// The limits are [`Limits::from_env`]'s.
 ///
 /// # Errors
-/// Unknown extension, unreadable or malformed file.
+/// Unknown extension, unreadable or malformed file, a [`Limits`] passed.
 pub fn read_mesh(path: &Path) -> Result<TriMesh> {
-    Ok(weld_parts(&read_parts(path)?))
+    read_mesh_with(path, &Limits::from_env()?)
+}
+
+/// As [`read_mesh`], with the given limits: the file's size, what a 3MF
+/// inflates to, and the triangles.
+///
+/// # Errors
+/// As [`read_mesh`].
+pub fn read_mesh_with(path: &Path, limits: &Limits) -> Result<TriMesh> {
+    Ok(weld_parts(&read_parts(path, limits)?))
 }
 
 /// As [`read_mesh`], with one colour per vertex of the welded mesh when
@@ -308,7 +319,7 @@ pub fn read_mesh(path: &Path) -> Result<TriMesh> {
 /// # Errors
 /// As [`read_mesh`]; colours never make a readable file an error.
 pub fn read_mesh_coloured(path: &Path) -> Result<(TriMesh, Option<Vec<Rgb>>)> {
-    let parts = read_parts(path)?;
+    let parts = read_parts(path, &Limits::from_env()?)?;
     let mesh = weld_parts(&parts);
     let colours = parts
         .iter()
@@ -352,19 +363,19 @@ fn weld_parts(parts: &[RawPart]) -> TriMesh {
 /// # Errors
 /// As [`read_mesh`].
 pub fn read_mesh_parts(path: &Path) -> Result<Vec<(String, TriMesh)>> {
-    Ok(read_parts(path)?
+    Ok(read_parts(path, &Limits::from_env()?)?
         .into_iter()
         .map(|p| (p.name, TriMesh::weld(&p.positions, &p.triangles)))
         .collect())
 }
 
-/// The parts of a mesh file, their coordinates finite and their indices
-/// in range.
-fn read_parts(path: &Path) -> Result<Vec<RawPart>> {
+/// The parts of a mesh file, their coordinates finite, their indices in
+/// range and their triangles within `limits`.
+fn read_parts(path: &Path, limits: &Limits) -> Result<Vec<RawPart>> {
     let bad = |m: String| Error::Invalid(format!("{}: {m}", path.display()));
     let format = MeshFormat::from_path(path)
         .ok_or_else(|| bad("unknown mesh format (use .stl, .3mf, .obj or .ply)".into()))?;
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = crate::limits::read_input(path, limits, None)?;
     let whole = |parsed: Parsed| {
         parsed.map(|(positions, triangles, colours)| {
             let name = path
@@ -381,7 +392,7 @@ fn read_parts(path: &Path) -> Result<Vec<RawPart>> {
     };
     let parts = match format {
         MeshFormat::Stl => whole(parse_stl(&bytes)),
-        MeshFormat::ThreeMf => parse_3mf(&bytes).and_then(|p| {
+        MeshFormat::ThreeMf => parse_3mf(&bytes, limits.inflated_bytes).and_then(|p| {
             if p.is_empty() {
                 whole(Ok(Default::default()))
             } else {
@@ -430,6 +441,9 @@ fn read_parts(path: &Path) -> Result<Vec<RawPart>> {
             )));
         }
     }
+    let total: usize = parts.iter().map(|p| p.triangles.len()).sum();
+    crate::limits::check_count(total, limits.triangles, "triangles", "TRIANGLES")
+        .map_err(|e| bad(e.to_string()))?;
     Ok(parts)
 }
 
@@ -1000,11 +1014,24 @@ fn zip(entries: &[(&str, Vec<u8>)]) -> Vec<u8> {
 }
 
 /// Entries of a ZIP archive (stored or deflated), by name: what a 3MF
-/// package holds.
+/// package holds, within the default inflation limit.
 ///
 /// # Errors
-/// Not a ZIP archive, truncated, or an entry packed another way.
+/// Not a ZIP archive, truncated, an entry packed another way, or more than
+/// the limit inflated.
 pub fn unzip(bytes: &[u8]) -> std::result::Result<HashMap<String, Vec<u8>>, String> {
+    unzip_within(bytes, &|_| true, Limits::default().inflated_bytes)
+}
+
+/// The entries of a ZIP archive (stored or deflated) whose names `want`
+/// accepts. Nothing is inflated past the size the directory declares for
+/// it, and the declared sizes together may not pass `limit` bytes: both are
+/// checked before inflating, so a small archive cannot fill memory.
+fn unzip_within(
+    bytes: &[u8],
+    want: &dyn Fn(&str) -> bool,
+    limit: u64,
+) -> std::result::Result<HashMap<String, Vec<u8>>, String> {
     let u16_at = |a: usize| {
         bytes
             .get(a..a + 2)
@@ -1023,6 +1050,7 @@ pub fn unzip(bytes: &[u8]) -> std::result::Result<HashMap<String, Vec<u8>>, Stri
         .ok_or("not a ZIP archive (3MF files are ZIP)")?;
     let (count, mut at) = (u16_at(eocd + 10)?, u32_at(eocd + 16)?);
     let mut out = HashMap::new();
+    let mut inflated = 0u64;
     for _ in 0..count {
         if u32_at(at)? != 0x0201_4b50 {
             return Err("bad ZIP central directory".into());
@@ -1038,19 +1066,57 @@ pub fn unzip(bytes: &[u8]) -> std::result::Result<HashMap<String, Vec<u8>>, Stri
             String::from_utf8_lossy(bytes.get(at + 46..at + 46 + nlen).ok_or("truncated ZIP")?)
                 .into_owned();
         at += 46 + nlen + xlen + clen;
+        if !want(&name) {
+            continue;
+        }
+        if [csize, usize_, local].contains(&0xFFFF_FFFF) {
+            return Err(format!(
+                "{name} is a ZIP64 entry (over 4 GB), which futurist does not read"
+            ));
+        }
+        inflated += usize_ as u64;
+        if inflated > limit {
+            return Err(crate::limits::exceeded(
+                &format!("{name} inflates to {} MB", inflated.div_ceil(1 << 20)),
+                format!("{} MB per archive", limit >> 20),
+                "INFLATED_MB",
+            )
+            .to_string());
+        }
         let data_at = local + 30 + u16_at(local + 26)? + u16_at(local + 28)?;
         let raw = bytes
             .get(data_at..data_at + csize)
             .ok_or("truncated ZIP entry")?;
-        let data = match method {
-            0 => raw.to_vec(),
-            8 => miniz_oxide::inflate::decompress_to_vec_with_limit(raw, usize_.max(1) * 2 + 1024)
-                .map_err(|e| format!("bad deflate data in {name}: {e:?}"))?,
-            m => return Err(format!("ZIP method {m} in {name} is not supported")),
-        };
-        out.insert(name, data);
+        out.insert(name.clone(), entry_data(&name, method, raw, usize_)?);
     }
     Ok(out)
+}
+
+/// A ZIP entry's bytes, which must be the `size` its directory declares.
+fn entry_data(
+    name: &str,
+    method: usize,
+    raw: &[u8],
+    size: usize,
+) -> std::result::Result<Vec<u8>, String> {
+    let data = match method {
+        0 => raw.to_vec(),
+        8 => miniz_oxide::inflate::decompress_to_vec_with_limit(raw, size).map_err(|e| {
+            if e.status == miniz_oxide::inflate::TINFLStatus::HasMoreOutput {
+                format!("{name} inflates past the {size} bytes its ZIP directory declares")
+            } else {
+                format!("bad deflate data in {name}: {:?}", e.status)
+            }
+        })?,
+        m => return Err(format!("ZIP method {m} in {name} is not supported")),
+    };
+    if data.len() != size {
+        return Err(format!(
+            "{name} holds {} bytes, its ZIP directory declares {size}",
+            data.len()
+        ));
+    }
+    Ok(data)
 }
 
 fn three_mf_bytes(mesh: &TriMesh) -> Vec<u8> {
@@ -1482,8 +1548,12 @@ fn vertices_3mf(
 
 /// The mesh objects a 3MF's build places, components expanded and their
 /// transforms applied, in millimetres.
-fn parse_3mf(bytes: &[u8]) -> std::result::Result<Vec<RawPart>, String> {
-    let entries = unzip(bytes)?;
+fn parse_3mf(bytes: &[u8], inflated: u64) -> std::result::Result<Vec<RawPart>, String> {
+    let entries = unzip_within(
+        bytes,
+        &|n| n.ends_with(".model") || n == SLIC3R_MODEL_CONFIG,
+        inflated,
+    )?;
     let (name, model) = entries
         .iter()
         .filter(|(n, _)| n.ends_with(".model"))
@@ -1972,7 +2042,7 @@ mod tests {
              </vertices><triangles><triangle v1=\"0\" v2=\"1\" v3=\"2\"{a}/>\
              <triangle v1=\"0\" v2=\"3\" v3=\"1\"{b}/></triangles></mesh></object>\n"
         );
-        let mut parts = parse_3mf(&package(&res, "<item objectid=\"9\"/>")).unwrap();
+        let mut parts = parse_3mf(&package(&res, "<item objectid=\"9\"/>"), u64::MAX).unwrap();
         assert_eq!(parts.len(), 1);
         assert_eq!(parts[0].triangles.len(), 2, "geometry is read either way");
         parts.remove(0).colours
@@ -2039,10 +2109,13 @@ mod tests {
              <component objectid=\"1\"/></components></object>\n",
             triangle_object(1, "a&b \"c\"")
         );
-        let parts = parse_3mf(&package(
-            &res,
-            "<item objectid=\"2\" transform=\"1 0 0 0 1 0 0 0 1 0 0 5\"/>",
-        ))
+        let parts = parse_3mf(
+            &package(
+                &res,
+                "<item objectid=\"2\" transform=\"1 0 0 0 1 0 0 0 1 0 0 5\"/>",
+            ),
+            u64::MAX,
+        )
         .unwrap();
         assert_eq!(parts.len(), 2);
         assert_eq!(parts[0].name, "a&b \"c\"");
@@ -2061,18 +2134,24 @@ mod tests {
     fn three_mf_cycles_missing_objects_and_twice_defined_ids_are_errors() {
         let cycle = "<object id=\"1\" type=\"model\"><components><component objectid=\"2\"/></components></object>\
                      <object id=\"2\" type=\"model\"><components><component objectid=\"1\"/></components></object>";
-        let e = parse_3mf(&package(cycle, "<item objectid=\"1\"/>")).unwrap_err();
+        let e = parse_3mf(&package(cycle, "<item objectid=\"1\"/>"), u64::MAX).unwrap_err();
         assert!(e.contains("nest deeper than 32"), "{e}");
-        let e =
-            parse_3mf(&package(&triangle_object(1, "x"), "<item objectid=\"7\"/>")).unwrap_err();
+        let e = parse_3mf(
+            &package(&triangle_object(1, "x"), "<item objectid=\"7\"/>"),
+            u64::MAX,
+        )
+        .unwrap_err();
         assert_eq!(e, "3MF refers to object 7, which is not defined");
         let twice = format!("{}{}", triangle_object(1, "x"), triangle_object(1, "y"));
-        let e = parse_3mf(&package(&twice, "")).unwrap_err();
+        let e = parse_3mf(&package(&twice, ""), u64::MAX).unwrap_err();
         assert_eq!(e, "3MF object id 1 is defined twice");
-        let e = parse_3mf(&package(
-            &triangle_object(1, "x"),
-            "<item objectid=\"1\" transform=\"1 0 0\"/>",
-        ))
+        let e = parse_3mf(
+            &package(
+                &triangle_object(1, "x"),
+                "<item objectid=\"1\" transform=\"1 0 0\"/>",
+            ),
+            u64::MAX,
+        )
         .unwrap_err();
         assert!(e.ends_with("transform has 3 numbers, not 12"), "{e}");
         // Doubling at each of 30 levels: a billion copies, refused.
@@ -2083,7 +2162,7 @@ mod tests {
                 id - 1
             ));
         }
-        let e = parse_3mf(&package(&bomb, "<item objectid=\"31\"/>")).unwrap_err();
+        let e = parse_3mf(&package(&bomb, "<item objectid=\"31\"/>"), u64::MAX).unwrap_err();
         assert_eq!(
             e,
             "3MF components place 3221225472 vertices in all, more than the 134217728 futurist reads"
@@ -2113,10 +2192,13 @@ mod tests {
                 "<item objectid=\"4\"/>",
                 "<item objectid=\"4\" transform=\"1 0 0 0 1 0 0 0 1 0 0 5\"/>",
             );
-            parse_3mf(&zip(&[
-                ("3D/3dmodel.model", moved.into_bytes()),
-                (SLIC3R_MODEL_CONFIG, entries[SLIC3R_MODEL_CONFIG].clone()),
-            ]))
+            parse_3mf(
+                &zip(&[
+                    ("3D/3dmodel.model", moved.into_bytes()),
+                    (SLIC3R_MODEL_CONFIG, entries[SLIC3R_MODEL_CONFIG].clone()),
+                ]),
+                u64::MAX,
+            )
         };
         let parts = with(
             "<volume firstid=\"0\" lastid=\"0\"><metadata type=\"volume\" key=\"name\" value=\"a &amp; b\"/></volume>\
@@ -2161,7 +2243,7 @@ mod tests {
             ("a.txt", b"hello hello hello".to_vec()),
             ("b/c", vec![7; 1000]),
         ]);
-        let m = unzip(&z).unwrap();
+        let m = unzip_within(&z, &|_| true, u64::MAX).unwrap();
         assert_eq!(m["a.txt"], b"hello hello hello");
         assert_eq!(m["b/c"], vec![7; 1000]);
     }

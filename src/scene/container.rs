@@ -17,6 +17,9 @@ fn bad(msg: impl Into<String>) -> Error {
 pub(super) struct Split<'a> {
     pub json: &'a [u8],
     pub bin: Option<&'a [u8]>,
+    /// What the container did not do as its specification says but could
+    /// be read anyway (a chunk not padded to 4 bytes), for the scene's warnings.
+    pub notes: Vec<String>,
 }
 
 fn u32_at(b: &[u8], at: usize) -> u32 {
@@ -34,11 +37,25 @@ pub(super) fn split(bytes: &[u8]) -> Result<Split<'_>> {
         Some(b'{') => Ok(Split {
             json: text,
             bin: None,
+            notes: Vec::new(),
         }),
-        _ => Err(Error::Invalid(format!(
-            "not a glTF or GLB file ({})",
-            describe(bytes)
-        ))),
+        _ => Err(not_gltf(bytes)),
+    }
+}
+
+fn not_gltf(bytes: &[u8]) -> Error {
+    Error::Invalid(format!("not a glTF or GLB file ({})", describe(bytes)))
+}
+
+/// Refuses the first bytes of a stream when they cannot start a glTF or GLB
+/// file, so that the rest (`/dev/zero` has no end) is not read.
+pub(super) fn sniff(head: &[u8]) -> Result<()> {
+    let text = head.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(head);
+    let glb = head.starts_with(b"glTF") || b"glTF".starts_with(head);
+    match text.iter().find(|b| !b.is_ascii_whitespace()) {
+        _ if glb => Ok(()),
+        None | Some(b'{') => Ok(()),
+        Some(_) => Err(not_gltf(head)),
     }
 }
 
@@ -73,7 +90,9 @@ fn describe(b: &[u8]) -> String {
     if let Some((_, what)) = known.iter().find(|(m, _)| starts(m)) {
         return (*what).into();
     }
-    if let Ok(text) = std::str::from_utf8(b) {
+    if let Ok(text) = std::str::from_utf8(b)
+        && !text.contains('\0')
+    {
         let obj = text.lines().any(|l| {
             let mut w = l.split_whitespace();
             w.next() == Some("v") && w.count() >= 3
@@ -165,7 +184,30 @@ fn split_glb(b: &[u8]) -> Result<Split<'_>> {
             _ => {}
         }
     }
-    Ok(Split { json, bin })
+    Ok(Split {
+        json,
+        bin,
+        notes: unaligned(&chunks),
+    })
+}
+
+/// A note per chunk whose length is not a multiple of 4. The specification
+/// requires every chunk to start and end 4-byte aligned and lets readers
+/// refuse a file that is not; futurist copies the bytes it reads, so it
+/// reads such a file and says so.
+fn unaligned(chunks: &[([u8; 4], &[u8])]) -> Vec<String> {
+    chunks
+        .iter()
+        .enumerate()
+        .filter(|(_, (_, data))| data.len() % 4 != 0)
+        .map(|(i, (kind, data))| {
+            format!(
+                "GLB chunk {i} ({}) is {} bytes, not a multiple of 4 as the GLB specification requires; read anyway",
+                chunk_name(*kind),
+                data.len()
+            )
+        })
+        .collect()
 }
 
 fn chunk_name(kind: [u8; 4]) -> String {
