@@ -58,6 +58,19 @@ impl Colouring {
         }
     }
 
+    /// The voxels a job holds at its peak, from the `composed` voxels of
+    /// its sculpture: with `n` bands, the unions of later bands (about half
+    /// the sculpture each, on average) and the bands themselves (the
+    /// sculpture again, with the boundaries between them) are held
+    /// together, `(n + 4) / 2` times as many, so `--max-voxels` refuses
+    /// before any of them is made.
+    pub fn voxel_factor(&self, composed: u64) -> u64 {
+        match *self {
+            Self::Bands(n) => composed.saturating_mul(n as u64 + 4) / 2,
+            _ => composed,
+        }
+    }
+
     /// The times between bands over `range` (evenly spaced; none unless
     /// bands are asked for).
     pub fn breaks(&self, range: TimeRange) -> Vec<f32> {

@@ -176,7 +176,7 @@ fn compose(
     timings: &mut Timings,
 ) -> Result<Composed> {
     let cs = s.compose()?;
-    let estimated_voxels = crate::compose::estimate(plan, &cs)?;
+    let estimated_voxels = s.colour.voxel_factor(crate::compose::estimate(plan, &cs)?);
     if estimated_voxels > s.max_voxels {
         return Err(Error::TooManyVoxels {
             estimated: estimated_voxels,
