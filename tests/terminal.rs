@@ -252,3 +252,25 @@ fn a_cancelled_library_job_stops_with_cancelled() {
         start.elapsed()
     );
 }
+
+#[test]
+fn output_into_a_closed_pipe_ends_quietly_without_a_panic() {
+    use std::process::{Command, Stdio};
+    let mut child = Command::new(env!("CARGO_BIN_EXE_futurist"))
+        .args([
+            "inspect",
+            common::data("RecursiveSkeletons/RecursiveSkeletons.glb")
+                .to_str()
+                .unwrap(),
+        ])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // The reader goes away before anything is read (`futurist inspect | head`).
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+    assert_ne!(out.status.code(), Some(101), "{err}");
+}
