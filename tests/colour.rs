@@ -311,6 +311,15 @@ fn bands_of_elasticity_are_refused() {
     );
 }
 
+/// Asserts that the command succeeded, showing its errors if not.
+fn assert_ran(out: &std::process::Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 #[test]
 fn the_command_line_writes_colours_and_bands_and_refuses_colour_in_stl() {
     let dir = tempfile::tempdir().unwrap();
@@ -357,11 +366,7 @@ fn the_command_line_writes_colours_and_bands_and_refuses_colour_in_stl() {
         "--min-wall",
         "0",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ran(&out);
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(text.contains("coloured by time"), "{text}");
     // The GLB's colours, read by the gltf crate: grey rising with x.
@@ -401,11 +406,7 @@ fn the_command_line_writes_colours_and_bands_and_refuses_colour_in_stl() {
         "--min-wall",
         "0",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ran(&out);
     let parts =
         futurist::mesh::formats::read_mesh_parts(std::path::Path::new(&at("b.3mf"))).unwrap();
     assert_eq!(parts.len(), 3);
