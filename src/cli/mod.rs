@@ -835,8 +835,7 @@ fn write_sculpture_in(
         if !quiet && !args.json {
             bar::above(|| println!("wrote {}: {}", o.display(), describe(&rep.mesh)));
             for (b, p) in sculpture.bands.iter().zip(sculpture.band_paths(o)) {
-                let c = futurist::mesh::check::check(&b.mesh);
-                bar::above(|| println!("wrote {}: {}", p.display(), describe(&c)));
+                bar::above(|| println!("wrote {}: {}", p.display(), describe(&b.print.mesh)));
             }
         }
     }

@@ -41,7 +41,7 @@
 //!   covers is in `i + 1`'s band.
 
 use crate::compose::{self, Solid};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::mesh::TriMesh;
 use crate::mesh::components;
 use crate::mesh::field::Field;
@@ -174,13 +174,10 @@ pub fn partition(
     s: &BandSettings,
     progress: &Progress,
 ) -> Result<Vec<Band>> {
-    if plan.advection.is_some() {
-        return Err(Error::Invalid(
-            "--colour bands: motion elasticity is one stretched surface with no copies to band; use --colour time".into(),
-        ));
-    }
     let n = s.count;
-    let breaks = crate::colour::Colouring::Bands(n).breaks(s.range);
+    let colouring = crate::colour::Colouring::Bands(n);
+    colouring.check_bands_of(plan.advection.is_some())?;
+    let breaks = colouring.breaks(s.range);
     let band = band_of_solids(plan, &breaks);
     let voxel = sculpture.voxel_size() as f32;
     let later = later_unions(plan, &band, n, s.compose, voxel, progress)?;
@@ -204,15 +201,14 @@ pub fn partition(
         if mesh.triangles.is_empty() {
             continue;
         }
-        let span = s.range.to - s.range.from;
         let own = crate::print::PrintSettings {
             min_wall: 0.0,
             bed: None,
         };
         let print = crate::print::print_check(&mesh, &own, progress)?;
         bands.push(Band {
-            from: s.range.from + span * k as f32 / n as f32,
-            to: s.range.from + span * (k + 1) as f32 / n as f32,
+            from: k.checked_sub(1).map_or(s.range.from, |i| breaks[i]),
+            to: breaks.get(k).copied().unwrap_or(s.range.to),
             level_set: ls,
             mesh,
             merged_in: merged[k],

@@ -58,6 +58,20 @@ impl Colouring {
         }
     }
 
+    /// Refuses bands of motion elasticity (checked with the settings, and
+    /// again by [`bands::partition`] for a library caller).
+    ///
+    /// # Errors
+    /// Bands asked of a plan with advection.
+    pub fn check_bands_of(&self, elastic: bool) -> Result<()> {
+        if matches!(self, Self::Bands(_)) && elastic {
+            return Err(Error::Invalid(
+                "--colour bands: motion elasticity is one stretched surface with no copies to band; use --colour time".into(),
+            ));
+        }
+        Ok(())
+    }
+
     /// The voxels a job holds at its peak, from the `composed` voxels of
     /// its sculpture: with `n` bands, the unions of later bands (about half
     /// the sculpture each, on average) and the bands themselves (the
@@ -107,13 +121,10 @@ pub fn paint(times: &[f32], range: TimeRange, palette: &palette::Palette) -> Vec
 /// # Errors
 /// `--colour time` with an STL output.
 pub fn check_output(path: &std::path::Path, colouring: Colouring) -> Result<()> {
-    let stl = crate::mesh::formats::MeshFormat::from_path(path)
-        == Some(crate::mesh::formats::MeshFormat::Stl);
-    if stl && colouring == Colouring::Time {
-        return Err(Error::Invalid(format!(
-            "{}: STL holds no colour; write .3mf, .glb, .ply or .obj, or use --colour bands N (one STL per band)",
-            path.display()
-        )));
+    use crate::mesh::formats::{MeshFormat, NO_COLOUR};
+    let holds = MeshFormat::from_path(path).is_none_or(MeshFormat::holds_colour);
+    if !holds && colouring == Colouring::Time {
+        return Err(Error::Invalid(format!("{}: {NO_COLOUR}", path.display())));
     }
     Ok(())
 }

@@ -60,6 +60,10 @@ pub enum MeshFormat {
     Glb,
 }
 
+/// Why colour cannot go into a format that holds none (STL), and what to
+/// do instead.
+pub const NO_COLOUR: &str = "STL holds no colour: write .3mf, .glb, .ply or .obj, or use --colour bands N (one STL per band)";
+
 impl MeshFormat {
     /// The format for a path's extension, if it is a mesh format.
     pub fn from_path(path: &Path) -> Option<Self> {
@@ -86,6 +90,7 @@ impl MeshFormat {
 
     /// Whether the format holds vertex colours (all but STL).
     pub fn holds_colour(self) -> bool {
+        // What a format that cannot is told: [`NO_COLOUR`].
         self != Self::Stl
     }
 
@@ -101,10 +106,8 @@ impl MeshFormat {
     /// # Errors
     /// STL (it holds no colour), or not one colour per vertex.
     pub fn coloured_bytes(self, mesh: &TriMesh, colours: &[Rgb], base: Rgb) -> Result<Vec<u8>> {
-        if self == Self::Stl {
-            return Err(Error::Invalid(
-                "STL holds no colour: write .3mf, .glb, .ply or .obj, or use --colour bands N (one STL per band)".into(),
-            ));
+        if !self.holds_colour() {
+            return Err(Error::Invalid(NO_COLOUR.into()));
         }
         if colours.len() != mesh.positions.len() {
             return Err(Error::Invalid(format!(

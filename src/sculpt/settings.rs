@@ -151,13 +151,8 @@ impl Settings {
         Error::require_positive("--size", self.size)?;
         self.colour.validate()?;
         crate::colour::palette::Palette::parse(&self.palette)?;
-        if matches!(self.colour, Colouring::Bands(_))
-            && matches!(self.technique, Technique::Elastic(_))
-        {
-            return Err(Error::Invalid(
-                "--colour bands: motion elasticity is one stretched surface with no copies to band; use --colour time".into(),
-            ));
-        }
+        self.colour
+            .check_bands_of(matches!(self.technique, Technique::Elastic(_)))?;
         Error::require_positive("--shell", self.shell)?;
         Error::require_non_negative("--blend", self.blend)?;
         Error::require_non_negative("--min-wall", self.print.min_wall)?;
