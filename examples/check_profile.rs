@@ -1,52 +1,76 @@
-//! Wall-clock time of each part of `futurist check` on a mesh file:
+//! Wall-clock and CPU time of each part of `futurist check` on a mesh file:
 //! `cargo run --release --example check_profile -- FILE.stl [MIN_WALL]`.
+//! The CPU time (all threads, from /proc) is steadier than the wall clock
+//! on a shared machine.
 use std::time::Instant;
+
+/// CPU seconds this process has used (user + system, all threads).
+fn cpu() -> f64 {
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    // Fields after the command's closing parenthesis: utime is the 12th.
+    let rest = stat.rsplit_once(')').map_or("", |r| r.1);
+    let f: Vec<f64> = rest
+        .split_whitespace()
+        .skip(11)
+        .take(2)
+        .filter_map(|x| x.parse().ok())
+        .collect();
+    f.iter().sum::<f64>() / 100.0
+}
+
+/// Runs `f`, printing its wall and CPU time after `what`.
+fn timed<T>(what: &str, f: impl FnOnce() -> T, say: impl FnOnce(&T) -> String) -> T {
+    let (t, c) = (Instant::now(), cpu());
+    let r = f();
+    println!(
+        "{what:<20} {:.3} s wall {:.2} s cpu  {}",
+        t.elapsed().as_secs_f64(),
+        cpu() - c,
+        say(&r)
+    );
+    r
+}
+
 fn main() {
     let mut args = std::env::args().skip(1);
     let p = args.next().expect("a mesh file");
     let min_wall: f32 = args.next().map_or(0.8, |s| s.parse().unwrap());
-    let t = Instant::now();
-    let mesh = futurist::mesh::formats::read_mesh(p.as_ref()).unwrap();
-    println!(
-        "read {:.3} s, {} tris",
-        t.elapsed().as_secs_f64(),
-        mesh.triangles.len()
+    let mesh = timed(
+        "read",
+        || futurist::mesh::formats::read_mesh(p.as_ref()).unwrap(),
+        |m| format!("{} triangles", m.triangles.len()),
     );
-    let t = Instant::now();
-    let facts = futurist::mesh::check::check(&mesh);
-    println!("facts {:.3} s", t.elapsed().as_secs_f64());
-    let t = Instant::now();
-    let n = futurist::mesh::intersect::self_intersections(&mesh, 1000);
-    println!(
-        "self-intersections {:.3} s ({n})",
-        t.elapsed().as_secs_f64()
+    let facts = timed(
+        "facts",
+        || futurist::mesh::check::check(&mesh),
+        |_| String::new(),
     );
-    bins_time(&mesh);
-    let t = Instant::now();
-    let r = futurist::mesh::thickness::thin_walls(&mesh, 0.95 * min_wall);
-    println!("rays {:.3} s ({:?})", t.elapsed().as_secs_f64(), r.thinnest);
-    let t = Instant::now();
-    let w = futurist::print::walls_of_mesh(
-        &mesh,
-        &facts,
-        min_wall,
-        &futurist::progress::Progress::new(),
-    )
-    .unwrap();
-    println!(
-        "walls_of_mesh {:.3} s ({:?}, {} points)",
-        t.elapsed().as_secs_f64(),
-        w.thinnest,
-        w.points.len()
+    timed(
+        "self-intersections",
+        || futurist::mesh::intersect::self_intersections(&mesh, 1000),
+        |n| format!("{n}"),
     );
-}
-#[allow(dead_code)]
-fn bins_time(mesh: &futurist::mesh::TriMesh) {
-    let t = Instant::now();
-    let b = futurist::mesh::bins::Bins::new(mesh, 0.0, 2.0);
-    println!(
-        "bins {:.3} s, {} entries",
-        t.elapsed().as_secs_f64(),
-        b.entries.len()
+    timed(
+        "bins",
+        || futurist::mesh::bins::Bins::new(&mesh, 0.0, 2.0),
+        |b| format!("{} entries", b.entries.len()),
+    );
+    timed(
+        "rays (all)",
+        || futurist::mesh::thickness::thin_walls(&mesh, 0.95 * min_wall),
+        |r| format!("{:?}", r.thinnest),
+    );
+    timed(
+        "walls_of_mesh",
+        || {
+            futurist::print::walls_of_mesh(
+                &mesh,
+                &facts,
+                min_wall,
+                &futurist::progress::Progress::new(),
+            )
+            .unwrap()
+        },
+        |w| format!("{:?}, {} points", w.thinnest, w.points.len()),
     );
 }

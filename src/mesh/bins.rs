@@ -11,9 +11,10 @@ use super::TriMesh;
 /// The cell of a grid from `lo` in cells of `cell`, `dims` of them, that
 /// holds `q` (clamped into the grid).
 fn cell_index(lo: DVec3, cell: f64, dims: UVec3, q: DVec3) -> UVec3 {
+    // Truncation is the floor of a non-negative number (and a NaN goes
+    // to 0), without a libm call per axis.
     ((q - lo) / cell)
         .max(DVec3::ZERO)
-        .floor()
         .as_uvec3()
         .min(dims - UVec3::ONE)
 }
@@ -23,14 +24,50 @@ pub struct Bins {
     lo: DVec3,
     cell: f64,
     dims: UVec3,
-    /// (cell key, triangle), sorted.
-    pub entries: Vec<(u64, u32)>,
+    /// (cell key, triangle), sorted. Keys fit 32 bits: the grid has at most
+    /// 513 cells a side.
+    pub entries: Vec<(u32, u32)>,
     /// Each occupied cell's run of `entries` (a hash lookup, not a binary
-    /// search over millions of entries, per cell visited).
-    runs: std::collections::HashMap<u64, (u32, u32)>,
+    /// search over millions of entries, per cell visited), built on the
+    /// first lookup: a caller that only walks `entries` never pays for it.
+    runs: std::sync::OnceLock<CellRuns>,
     /// Each triangle's bounding box.
     pub boxes: Vec<(DVec3, DVec3)>,
 }
+
+/// Runs of `entries` by cell key.
+type CellRuns = std::collections::HashMap<u32, (u32, u32), BuildKeyHasher>;
+
+/// A multiplicative hash for the cell keys (and other small integer keys):
+/// deterministic, and a few cycles where SipHash takes tens.
+#[derive(Default, Clone, Copy)]
+pub struct KeyHasher(u64);
+
+impl std::hash::Hasher for KeyHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+    fn write_u32(&mut self, v: u32) {
+        self.write_u64(u64::from(v));
+    }
+    fn write_i64(&mut self, v: i64) {
+        self.write_u64(v as u64);
+    }
+    fn write_u64(&mut self, v: u64) {
+        // Fibonacci hashing of the running state and the word, high bits
+        // folded down (hashbrown takes its buckets from the low bits).
+        let h = (self.0.rotate_left(5) ^ v).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        self.0 = h ^ (h >> 32);
+    }
+}
+
+/// Builds [`KeyHasher`]s.
+pub type BuildKeyHasher = std::hash::BuildHasherDefault<KeyHasher>;
 
 impl Bins {
     /// Bins `mesh` in cells of at least `min_cell` and `per_size` times the
@@ -41,7 +78,7 @@ impl Bins {
         let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
         let boxes: Vec<(DVec3, DVec3)> = mesh
             .triangles
-            .iter()
+            .par_iter()
             .map(|t| {
                 let [a, b, c] = t.map(p);
                 (a.min(b).min(c), a.max(b).max(c))
@@ -77,7 +114,7 @@ impl Bins {
         let dims = loop {
             let dims = (extent / cell).floor().as_uvec3() + UVec3::ONE;
             let listed: u64 = boxes
-                .iter()
+                .par_iter()
                 .map(|b| {
                     let span = cell_index(lo, cell, dims, b.1) - cell_index(lo, cell, dims, b.0)
                         + UVec3::ONE;
@@ -94,35 +131,47 @@ impl Bins {
             cell,
             dims,
             entries: Vec::new(),
-            runs: std::collections::HashMap::new(),
+            runs: std::sync::OnceLock::new(),
             boxes,
         };
-        let mut entries: Vec<(u64, u32)> = Vec::with_capacity(bins.boxes.len() * 2);
-        for (ti, b) in bins.boxes.iter().enumerate() {
-            let (c0, c1) = (bins.cell_of(b.0), bins.cell_of(b.1));
-            for z in c0.z..=c1.z {
-                for y in c0.y..=c1.y {
-                    for x in c0.x..=c1.x {
-                        entries.push((bins.key(UVec3::new(x, y, z)), ti as u32));
-                    }
-                }
-            }
-        }
+        let b = &bins;
+        let mut entries: Vec<(u32, u32)> = b
+            .boxes
+            .par_iter()
+            .enumerate()
+            .flat_map_iter(|(ti, bx)| {
+                let (c0, c1) = (b.cell_of(bx.0), b.cell_of(bx.1));
+                (c0.z..=c1.z).flat_map(move |z| {
+                    (c0.y..=c1.y).flat_map(move |y| {
+                        (c0.x..=c1.x).map(move |x| (b.key(UVec3::new(x, y, z)), ti as u32))
+                    })
+                })
+            })
+            .collect();
         entries.par_sort_unstable();
-        let mut start = 0usize;
-        while start < entries.len() {
-            let k = entries[start].0;
-            let end = start + entries[start..].iter().take_while(|e| e.0 == k).count();
-            bins.runs.insert(k, (start as u32, end as u32));
-            start = end;
-        }
         bins.entries = entries;
         bins
     }
 
+    /// The runs of equal keys in `entries`.
+    fn runs(&self) -> &CellRuns {
+        self.runs.get_or_init(|| {
+            let e = &self.entries;
+            let mut runs = CellRuns::default();
+            let mut start = 0usize;
+            while start < e.len() {
+                let k = e[start].0;
+                let end = start + e[start..].iter().take_while(|x| x.0 == k).count();
+                runs.insert(k, (start as u32, end as u32));
+                start = end;
+            }
+            runs
+        })
+    }
+
     /// The triangles listed in the cell of key `k`.
-    fn cell(&self, k: u64) -> &[(u64, u32)] {
-        self.runs
+    fn cell(&self, k: u32) -> &[(u32, u32)] {
+        self.runs()
             .get(&k)
             .map_or(&[], |&(a, b)| &self.entries[a as usize..b as usize])
     }
@@ -133,9 +182,8 @@ impl Bins {
     }
 
     /// The sort key of a cell.
-    pub fn key(&self, c: UVec3) -> u64 {
-        (u64::from(c.z) * u64::from(self.dims.y) + u64::from(c.y)) * u64::from(self.dims.x)
-            + u64::from(c.x)
+    pub fn key(&self, c: UVec3) -> u32 {
+        (c.z * self.dims.y + c.y) * self.dims.x + c.x
     }
 
     /// Calls `f` with every triangle listed in a cell that the box

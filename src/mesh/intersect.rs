@@ -96,7 +96,7 @@ fn repeats(mesh: &TriMesh) -> Vec<bool> {
 }
 
 /// The runs of `entries` that share a cell and hold two or more triangles.
-fn cell_groups(entries: &[(u64, u32)]) -> Vec<(usize, usize)> {
+fn cell_groups(entries: &[(u32, u32)]) -> Vec<(usize, usize)> {
     let mut groups = Vec::new();
     let mut i = 0;
     while i < entries.len() {
@@ -122,14 +122,10 @@ pub fn self_intersections_within(mesh: &TriMesh, limit: usize, budget: u64) -> O
     }
     let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
     // About one triangle per cell.
-    let bins = Bins::new(mesh, 0.0, 1.5);
+    let mut bins = Bins::new(mesh, 0.0, 1.5);
     let repeat = repeats(mesh);
-    let entries: Vec<(u64, u32)> = bins
-        .entries
-        .iter()
-        .copied()
-        .filter(|e| !repeat[e.1 as usize])
-        .collect();
+    let mut entries = std::mem::take(&mut bins.entries);
+    entries.retain(|e| !repeat[e.1 as usize]);
     let boxes = &bins.boxes;
     let groups = cell_groups(&entries);
     let pairs: u64 = groups

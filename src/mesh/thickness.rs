@@ -95,13 +95,14 @@ pub fn thin_walls_from(mesh: &TriMesh, limit: f32, from: &[bool]) -> ThinWalls {
 /// The triangles whose boxes come within about `limit` of a marked one's.
 fn reachable(mesh: &TriMesh, limit: f64, from: &[bool]) -> Vec<u32> {
     use std::collections::HashSet;
+    type Cells = HashSet<glam::I64Vec3, super::bins::BuildKeyHasher>;
     let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
     let cell = |q: DVec3| (q / limit).floor().as_i64vec3();
     let boxes = |t: &[u32; 3]| {
         let [a, b, c] = t.map(p);
         (cell(a.min(b).min(c)), cell(a.max(b).max(c)))
     };
-    let mut marked: HashSet<glam::I64Vec3> = HashSet::new();
+    let mut marked = Cells::default();
     for (t, _) in mesh.triangles.iter().zip(from).filter(|(_, f)| **f) {
         let (lo, hi) = boxes(t);
         for z in lo.z - 1..=hi.z + 1 {
@@ -113,6 +114,7 @@ fn reachable(mesh: &TriMesh, limit: f64, from: &[bool]) -> Vec<u32> {
         }
     }
     (0..mesh.triangles.len() as u32)
+        .into_par_iter()
         .filter(|&t| {
             let (lo, hi) = boxes(&mesh.triangles[t as usize]);
             let span = hi - lo + glam::I64Vec3::ONE;

@@ -125,6 +125,7 @@ impl Field {
     }
 
     /// Whether voxel `i` is on the grid's outer layer (has no 26 neighbours).
+    #[allow(dead_code)]
     pub fn on_border(&self, i: usize) -> bool {
         let c = self.grid.coords(i);
         (0..3).any(|k| c[k] == 0 || c[k] + 1 == self.grid.n[k])
@@ -564,8 +565,8 @@ fn for_each_near_voxel(
                     let (mut a, mut b) = (r0[m], r1[m]);
                     if n[m] != 0.0 {
                         let t = (d0 - n[u] * cu as f64 - n[w] * cw as f64) / n[m];
-                        a = a.max((t - half).ceil().max(0.0) as usize);
-                        b = b.min((t + half).floor().max(0.0) as usize);
+                        a = a.max(ceil_i(t - half).max(0) as usize);
+                        b = b.min(floor_i(t + half).max(0) as usize);
                     }
                     for cm in a..=b {
                         (c[u], c[w], c[m]) = (cu, cw, cm);
@@ -576,6 +577,20 @@ fn for_each_near_voxel(
             }
         }
     }
+}
+
+/// `x.floor()` as an integer, without the libm call that `f64::floor` is on
+/// baseline x86-64 (it runs once per column of every triangle's band).
+/// Exact for |x| < 2^63.
+fn floor_i(x: f64) -> i64 {
+    let t = x as i64;
+    t - i64::from((t as f64) > x)
+}
+
+/// `x.ceil()` as an integer, as [`floor_i`].
+fn ceil_i(x: f64) -> i64 {
+    let t = x as i64;
+    t + i64::from((t as f64) < x)
 }
 
 /// The 26 neighbours' index offsets (valid for voxels off the border).
@@ -617,19 +632,40 @@ pub(crate) fn propagate(
         .into_par_iter()
         .map(|i| AtomicBool::new(field.near[i] != NONE))
         .collect();
+    // Each neighbour's offset with its step along each axis: a voxel's
+    // coordinates are divided out once, its neighbours' follow by addition.
+    let steps: Vec<(isize, [i64; 3])> = {
+        let mut out = Vec::with_capacity(26);
+        let mut k = 0;
+        for dx in -1..=1i64 {
+            for dy in -1..=1i64 {
+                for dz in -1..=1i64 {
+                    if (dx, dy, dz) != (0, 0, 0) {
+                        out.push((offsets[k], [dx, dy, dz]));
+                        k += 1;
+                    }
+                }
+            }
+        }
+        out
+    };
+    let n = field.grid.n.map(|x| x as i64);
+    let border = move |c: [i64; 3]| (0..3).any(|k| c[k] == 0 || c[k] + 1 == n[k]);
     for _ in 0..layers {
         let (dist, near) = (&field.dist, &field.near);
-        let f = &*field;
+        let g = &field.grid;
         let next: Vec<usize> = front
             .par_iter()
-            .filter(|&&i| !f.on_border(i))
             .flat_map_iter(|&i| {
+                let c = g.coords(i).map(|x| x as i64);
                 let claimed = &claimed;
-                offsets.iter().filter_map(move |o| {
+                let steps = if border(c) { &steps[..0] } else { &steps[..] };
+                steps.iter().filter_map(move |(o, d)| {
                     let j = i.wrapping_add_signed(*o);
                     ((outside || dist[j] < 0.0)
                         && near[j] == NONE
-                        && !f.on_border(j)
+                        && !border([c[0] + d[0], c[1] + d[1], c[2] + d[2]])
+                        && !claimed[j].load(Ordering::Relaxed)
                         && !claimed[j].swap(true, Ordering::Relaxed))
                     .then_some(j)
                 })
