@@ -18,7 +18,7 @@ use crate::technique::Plan;
 use crate::vdb::{self, LevelSet};
 
 /// How stamps are turned into one level set.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum Strategy {
@@ -359,7 +359,7 @@ fn by_area(area: f64, solids: &[Solid], s: &Settings) -> u64 {
 }
 
 /// Which copy of a sequence stays whole in surface differentiation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum KeepWhole {

@@ -1,6 +1,12 @@
 //! The library's one error type. Every variant names the broken invariant and
 //! the values involved, so the CLI can print it as a single line.
+//!
+//! Settings are named by their recipe keys (`count`, `bridge_radius`, …;
+//! see [`crate::sculpt::recipe::Recipe`]), never by a command-line flag:
+//! [`Error::describe`] lets a front end name them its own way (the CLI
+//! says `--count`, `--bridge-radius`), and `Display` names them by key.
 
+use std::fmt::Write as _;
 use std::path::PathBuf;
 
 /// Everything that can go wrong in futurist's library.
@@ -17,14 +23,35 @@ pub enum Error {
     /// The glTF file is malformed or uses something futurist refuses.
     #[error("invalid glTF: {0}")]
     Gltf(String),
+    /// A setting breaks its rule (checked before any work; see
+    /// [`crate::sculpt::Settings::validate`]).
+    #[error("{}", self.describe(&|s| s.to_string()))]
+    Setting {
+        /// The setting, by its recipe key (`count`, `min_wall`, …).
+        setting: &'static str,
+        /// The rule it breaks.
+        rule: Rule,
+        /// The value it has, as given (empty when the rule names no value).
+        value: String,
+    },
+    /// A recipe that cannot be read (see
+    /// [`crate::sculpt::recipe::Recipe::from_toml`]).
+    #[error(transparent)]
+    Recipe(#[from] RecipeError),
+    /// One placement of a composition is refused
+    /// ([`crate::sculpt::place::compose_placed`]).
+    #[error("{}", self.describe(&|s| s.to_string()))]
+    Placement {
+        /// Which (1-based).
+        index: usize,
+        /// Why.
+        error: Box<Error>,
+    },
     /// A request that cannot be satisfied (bad option value, unknown clip, …).
     #[error("{0}")]
     Invalid(String),
-    /// The job would need more voxels than allowed.
-    #[error(
-        "this sculpture needs about {estimated} voxels, more than --max-voxels {limit}; \
-         lower --resolution, raise --voxel, or raise --max-voxels"
-    )]
+    /// The job would need more voxels than allowed (`max_voxels`).
+    #[error("{}", self.describe(&|s| s.to_string()))]
     TooManyVoxels {
         /// Estimated narrow-band voxel count.
         estimated: u64,
@@ -42,29 +69,146 @@ pub enum Error {
     NotPrintable(String),
 }
 
+/// The rule an [`Error::Setting`] breaks. Rules that name another setting
+/// hold its recipe key.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Rule {
+    /// A finite number above zero.
+    Positive,
+    /// A finite number, zero or above.
+    NonNegative,
+    /// A whole number at least this.
+    AtLeast(u64),
+    /// A number in `lo..=hi`.
+    Between(f64, f64),
+    /// A number in `[0, 1)`.
+    Fraction,
+    /// A finite time in seconds.
+    Time,
+    /// A finite number.
+    Finite,
+    /// A positive number of seconds.
+    PositiveSeconds,
+    /// Cannot be given together with this other setting.
+    Excludes(&'static str),
+    /// Given without the setting it goes with (`base_thickness` without
+    /// `base`).
+    Requires(&'static str),
+    /// Works only with these techniques (a phrase, e.g. "temporal and
+    /// spatial snapshots"), not with the one chosen.
+    Techniques {
+        /// The techniques it works with.
+        allowed: &'static str,
+        /// The technique chosen.
+        chosen: &'static str,
+    },
+    /// A value this setting cannot read: what it expects (e.g.
+    /// "XxYxZ in millimetres, e.g. 220x220x250").
+    Format(String),
+    /// A dilation (mm) wider than the narrow band can hold at this voxel.
+    BandTooWide {
+        /// The dilation in voxels.
+        voxels: f64,
+        /// The voxel edge (mm).
+        voxel: f64,
+        /// The most voxels a band can hold for it.
+        most: f64,
+    },
+}
+
+/// Why a recipe could not be read. `line` is the line of the recipe text
+/// the problem is on (0 when the recipe came without its text).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RecipeError {
+    /// The text is not TOML (the toml crate's message).
+    #[error("{}{message}", at_line(*line))]
+    Syntax {
+        /// Line.
+        line: usize,
+        /// The parser's message.
+        message: String,
+    },
+    /// A key that names no setting.
+    #[error(
+        "{}unknown key '{key}' (a recipe's keys are the settings' names, e.g. count, spacing_rel)",
+        at_line(*line)
+    )]
+    UnknownKey {
+        /// The key.
+        key: String,
+        /// Line.
+        line: usize,
+    },
+    /// A value of the wrong kind for its key.
+    #[error("{}'{key}': {message}", at_line(*line))]
+    BadValue {
+        /// The key.
+        key: String,
+        /// Line.
+        line: usize,
+        /// What is wrong with the value.
+        message: String,
+    },
+    /// A placement key (`offset`, `rotate_z`, `scale_by`) in a recipe that
+    /// places nothing, or `place` inside a `[[place]]` table.
+    #[error(
+        "{}'{key}' belongs in a [[place]] table of a composition",
+        at_line(*line)
+    )]
+    Misplaced {
+        /// The key.
+        key: String,
+        /// Line.
+        line: usize,
+    },
+    /// A key the recipe must give for what is asked of it.
+    #[error("the recipe gives no {key}")]
+    Missing {
+        /// The key (`input`, `output`).
+        key: &'static str,
+    },
+}
+
+fn at_line(line: usize) -> String {
+    if line == 0 {
+        String::new()
+    } else {
+        format!("line {line}: ")
+    }
+}
+
 /// Result alias for the library.
 pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
     /// `Ok(())` when `value` is finite and positive, else
-    /// `{what} must be positive, got {value}` (`what` names the flag).
-    pub(crate) fn require_positive(what: &str, value: f32) -> Result<()> {
+    /// [`Error::Setting`] with [`Rule::Positive`].
+    pub(crate) fn require_positive(setting: &'static str, value: f32) -> Result<()> {
         if value.is_finite() && value > 0.0 {
             return Ok(());
         }
-        Err(Error::Invalid(format!(
-            "{what} must be positive, got {value}"
-        )))
+        Err(Self::setting(setting, Rule::Positive, value))
     }
 
     /// As [`Error::require_positive`], zero allowed.
-    pub(crate) fn require_non_negative(what: &str, value: f32) -> Result<()> {
+    pub(crate) fn require_non_negative(setting: &'static str, value: f32) -> Result<()> {
         if value.is_finite() && value >= 0.0 {
             return Ok(());
         }
-        Err(Error::Invalid(format!(
-            "{what} must be zero or positive, got {value}"
-        )))
+        Err(Self::setting(setting, Rule::NonNegative, value))
+    }
+
+    /// [`Error::Setting`] for `setting`, whose value is `value`.
+    pub(crate) fn setting(
+        setting: &'static str,
+        rule: Rule,
+        value: impl std::fmt::Display,
+    ) -> Self {
+        Error::Setting {
+            setting,
+            rule,
+            value: value.to_string(),
+        }
     }
 
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
@@ -73,6 +217,64 @@ impl Error {
             err: source,
         }
     }
+
+    /// The one-line message, with every setting named by `name` (given a
+    /// recipe key such as `min_wall`, a front end returns what its users
+    /// type, e.g. `--min-wall`). `Display` is this with the keys as they are.
+    pub fn describe(&self, name: &dyn Fn(&str) -> String) -> String {
+        match self {
+            Error::Setting {
+                setting,
+                rule,
+                value,
+            } => describe_rule(&name(setting), rule, value, name),
+            Error::TooManyVoxels { estimated, limit } => format!(
+                "this sculpture needs about {estimated} voxels, more than {} {limit}; \
+                 lower {}, raise {}, or raise {}",
+                name("max_voxels"),
+                name("resolution"),
+                name("voxel"),
+                name("max_voxels")
+            ),
+            Error::Placement { index, error } => {
+                format!("place {index}: {}", error.describe(name))
+            }
+            other => other.to_string(),
+        }
+    }
+}
+
+/// `{setting} {rule}` in words.
+fn describe_rule(setting: &str, rule: &Rule, value: &str, name: &dyn Fn(&str) -> String) -> String {
+    let mut s = String::from(setting);
+    let _ = match rule {
+        Rule::Positive => write!(s, " must be positive, got {value}"),
+        Rule::NonNegative => write!(s, " must be zero or positive, got {value}"),
+        Rule::AtLeast(n) => write!(s, " must be at least {n}, got {value}"),
+        Rule::Between(lo, hi) => write!(s, " must be between {lo} and {hi}, got {value}"),
+        Rule::Fraction => write!(s, " must be in [0, 1), got {value}"),
+        Rule::Time => write!(s, " must be a time in seconds, got {value}"),
+        Rule::Finite => write!(s, " must be finite, got {value}"),
+        Rule::PositiveSeconds => write!(s, " must be a positive number of seconds, got {value}"),
+        Rule::Excludes(other) => write!(s, " cannot be used with {}", name(other)),
+        Rule::Requires(other) => write!(s, " goes with {}", name(other)),
+        Rule::Techniques { allowed, chosen } => {
+            write!(s, " works with {allowed}, not {chosen}")
+        }
+        Rule::Format(expected) => write!(s, " {value:?}: expected {expected}"),
+        Rule::BandTooWide {
+            voxels,
+            voxel,
+            most,
+        } => write!(
+            s,
+            " {value} mm is {voxels:.0} voxels of {voxel} mm, more than the {most:.0} voxels \
+             ({:.3} mm) a band can hold; lower {setting} or raise {}",
+            most * voxel,
+            name("voxel")
+        ),
+    };
+    s
 }
 
 impl From<cxx::Exception> for Error {

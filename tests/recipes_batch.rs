@@ -325,3 +325,82 @@ fn a_composition_places_several_sculptures_in_one_output() {
     assert!((ext(1) - 40.0).abs() < 1.0, "y extent {}", ext(1));
     assert!(ext(0) > 60.0 && ext(0) < 70.0, "x extent {}", ext(0));
 }
+
+/// The library reads a recipe as the command line does: the recipe file,
+/// and the recipe `--save-recipe` wrote, sculpted through
+/// `Recipe::sculpt` give the command line's bytes.
+#[test]
+fn a_recipe_loaded_by_the_library_makes_the_command_line_s_bytes() {
+    use futurist::sculpt::recipe::Recipe;
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    ball(d, "ball.glb", 0.6);
+    let text = "input = \"ball.glb\"\noutput = \"cli.stl\"\ntechnique = \"spatial\"\nspacing_rel = 1\nresolution = 100\nmin_wall = \"0\"\nbridge = true\n";
+    std::fs::write(d.join("r.toml"), text).unwrap();
+    let saved = d.join("saved.toml");
+    ok(&[
+        "sculpt",
+        "--recipe",
+        d.join("r.toml").to_str().unwrap(),
+        "--save-recipe",
+        saved.to_str().unwrap(),
+        "-q",
+    ]);
+    let cli = std::fs::read(d.join("cli.stl")).unwrap();
+    for (k, text) in [text.to_string(), std::fs::read_to_string(&saved).unwrap()]
+        .iter()
+        .enumerate()
+    {
+        let recipe = Recipe::from_toml(text, d).unwrap();
+        assert_eq!(recipe.output, vec![d.join("cli.stl")]);
+        let sculpture = recipe.sculpt(&futurist::progress::Progress::new()).unwrap();
+        let out = d.join(format!("lib{k}.stl"));
+        sculpture.write(&out).unwrap();
+        assert_eq!(std::fs::read(&out).unwrap(), cli, "recipe {k}:\n{text}");
+    }
+    // What the command line saved names every setting, defaults included.
+    let saved = std::fs::read_to_string(&saved).unwrap();
+    for line in [
+        "spacing_rel = 1.0",
+        "bridge = true",
+        "bridge_radius = 1.5",
+        "size = 100.0",
+    ] {
+        assert!(saved.contains(line), "{line} missing:\n{saved}");
+    }
+}
+
+/// A flag given over a recipe replaces the recipe's way of saying the same
+/// thing (`--every` over `count`); both in one recipe are refused, named
+/// by their flags.
+#[test]
+fn a_flag_over_a_recipe_replaces_its_alternative() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    ball(d, "ball.glb", 0.6);
+    let r = d.join("r.toml");
+    std::fs::write(
+        &r,
+        "input = \"ball.glb\"\noutput = \"a.stl\"\ncount = 9\nresolution = 60\nmin_wall = 0\n",
+    )
+    .unwrap();
+    let o = ok(&[
+        "sculpt",
+        "--recipe",
+        r.to_str().unwrap(),
+        "--every",
+        "0.5",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["report"]["stamps"].as_array().unwrap().len(), 3, "{v}");
+    std::fs::write(
+        &r,
+        "input = \"ball.glb\"\noutput = \"a.stl\"\ncount = 9\nevery = 0.5\n",
+    )
+    .unwrap();
+    let o = futurist(&["sculpt", "--recipe", r.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--every cannot be used with --count"), "{err}");
+}

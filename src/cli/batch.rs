@@ -24,7 +24,6 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
 use anyhow::{Context, Result, bail};
-use clap::CommandFactory;
 use futurist::progress::Progress;
 use sha2::{Digest, Sha256};
 
@@ -482,32 +481,13 @@ fn sculpt_job(
     dir: &Path,
     progress: &futurist::progress::Progress,
 ) -> Result<Vec<futurist::mesh::check::MeshReport>> {
-    let mut argv = vec![
-        "futurist".to_string(),
-        "sculpt".to_string(),
-        "--quiet".to_string(),
-    ];
-    argv.extend(recipe::table_to_flags(&job.table, file, text, dir, &[])?);
-    let command = super::Cli::command().mut_subcommand("sculpt", |c| c.args_override_self(true));
-    let m = command.try_get_matches_from(&argv).map_err(|e| {
-        anyhow::anyhow!(
-            e.to_string()
-                .lines()
-                .next()
-                .unwrap_or("bad job")
-                .to_string()
-        )
-    })?;
-    let cli = <super::Cli as clap::FromArgMatches>::from_arg_matches(&m)?;
-    let super::Command::Sculpt(args) = &cli.command else {
-        bail!("not a sculpt job")
-    };
+    let args = recipe::from_table(&job.table, file, text, dir)?;
     if args.sequence {
         bail!(
             "a batch job cannot be an elastic --sequence (one manifest per output); run it with sculpt"
         );
     }
-    super::sculpt_meshes(args, true, Some(progress))
+    super::sculpt_meshes(&args, true, Some(progress))
 }
 
 /// A job's result: (index, name, status, detail).
@@ -602,7 +582,7 @@ impl Queue<'_> {
             Ok(()) => ("ok", format!("{:.1} s", t.elapsed().as_secs_f64())),
             Err(e) => {
                 self.failures.fetch_add(1, Ordering::SeqCst);
-                ("failed", super::one_line(&format!("{e:#}")))
+                ("failed", super::one_line(&super::message(&e)))
             }
         }
     }
@@ -628,7 +608,7 @@ pub struct Options<'a> {
 
 /// Runs a batch (or lists or collects it); returns the exit code.
 pub fn run(file: &Path, o: &Options) -> Result<i32> {
-    let (doc, text) = recipe::read(file)?;
+    let (doc, text) = recipe::read_toml(file)?;
     let dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
     let all = expand(&doc, file)?;
     if let Some(into) = o.collect {

@@ -14,18 +14,17 @@ mod sheet;
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
-use clap::{CommandFactory, FromArgMatches, Parser, Subcommand, ValueEnum};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
+use futurist::colour::DEFAULT_BANDS;
 use futurist::colour::palette::Rgb;
-use futurist::colour::{Colouring, DEFAULT_BANDS};
-use futurist::compose::{Differentiate, KeepWhole, Strategy};
+use futurist::compose::{KeepWhole, Strategy};
 use futurist::mesh::check::MeshReport;
 use futurist::mesh::units::Units;
 use futurist::print::PrintSettings;
 use futurist::progress::Progress;
-use futurist::sculpt::{self, BridgeFrom, Detail, OpenParts, PartsMode, Settings, Technique};
-use futurist::technique::spatial::{self, Spacing};
-use futurist::technique::temporal::{self, Steps};
-use futurist::technique::{elastic, exploded, sweep};
+use futurist::sculpt::recipe::Recipe;
+use futurist::sculpt::{self, BridgeFrom, OpenParts, PartsMode, Settings};
+use futurist::technique::{self as technique, elastic, exploded, sweep};
 
 #[derive(Parser)]
 #[command(
@@ -153,20 +152,6 @@ enum Command {
     },
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-enum TechniqueArg {
-    /// Copies at equal time steps.
-    Temporal,
-    /// Copies at equal distances along each part's own path.
-    Spatial,
-    /// Surface pieces as blocks, each at its own seeded random times.
-    Exploded,
-    /// The surface at one time stretched back along its own motion.
-    Elastic,
-    /// Everything the solids occupy at any instant of the range: the continuous trace.
-    Sweep,
-}
-
 /// `--colour bands N` (as the flag reads aloud) is `--colour bands --bands N`.
 fn colour_shorthand(args: Vec<String>) -> Vec<String> {
     let mut out = Vec::with_capacity(args.len() + 1);
@@ -188,33 +173,26 @@ fn colour_shorthand(args: Vec<String>) -> Vec<String> {
     out
 }
 
-/// How the output shows time (the library's [`Colouring`], without the
-/// band count, which is `--bands`).
-#[derive(Clone, Copy, ValueEnum)]
-enum ColourArg {
-    /// One colour.
-    None,
-    /// Every vertex coloured by its time.
-    Time,
-    /// The solid cut by time into --bands solids.
-    Bands,
-}
-
 /// The library's defaults, which the flags show.
 const EXPLODED: exploded::Settings = exploded::Settings::DEFAULT;
 const ELASTIC: elastic::Settings = elastic::Settings::DEFAULT;
 const SWEEP: sweep::Settings = sweep::Settings::DEFAULT;
 
+/// `sculpt`'s flags: each long flag is a recipe key ([`Recipe::keys`], `-`
+/// for `_`). They are read from the parsed matches into a [`Recipe`]
+/// ([`recipe::of_flags`], the flags given only), so the fields other than
+/// `recipe` are here for parsing and help, not read.
 #[derive(clap::Args)]
+#[allow(dead_code)]
 struct SculptArgs {
     /// A .glb or .gltf file.
-    #[arg(value_name = "INPUT", required_unless_present = "input_flag")]
+    #[arg(value_name = "INPUT", required_unless_present_any = ["input_flag", "recipe"])]
     input_pos: Option<PathBuf>,
     /// The input, as a recipe gives it (same as the positional INPUT).
     #[arg(long = "input", hide = true, value_name = "FILE")]
     input_flag: Option<PathBuf>,
     /// Output file(s): .stl, .3mf, .obj, .ply, .glb (meshes) or .vdb (level set). Repeatable.
-    #[arg(short, long = "output", required = true)]
+    #[arg(short, long = "output", required_unless_present = "recipe")]
     outputs: Vec<PathBuf>,
     /// Read the choices from a TOML recipe (keys = long flag names); flags given here override it.
     #[arg(long, value_name = "FILE.toml")]
@@ -226,8 +204,8 @@ struct SculptArgs {
     #[arg(long)]
     json: bool,
     /// Technique.
-    #[arg(long, value_enum, default_value = "temporal")]
-    technique: TechniqueArg,
+    #[arg(long, value_enum, default_value_t = technique::Kind::default())]
+    technique: technique::Kind,
     /// Number of copies (first and last at the ends of the range).
     #[arg(long, conflicts_with = "every")]
     count: Option<usize>,
@@ -256,7 +234,7 @@ struct SculptArgs {
     #[arg(long, value_enum, default_value_t = EXPLODED.timing)]
     timing: exploded::Timing,
     /// Exploded: scale each copy by a random factor in 1 ± F.
-    #[arg(long, default_value_t = 0.0, value_name = "F")]
+    #[arg(long, default_value_t = EXPLODED.scale_jitter, value_name = "F")]
     scale_jitter: f32,
     /// Random seed (exploded timing and jitter).
     #[arg(long, default_value_t = EXPLODED.seed)]
@@ -268,7 +246,7 @@ struct SculptArgs {
     #[arg(long)]
     sequence: bool,
     /// Elastic: frames per second for --sequence.
-    #[arg(long, default_value_t = 24.0)]
+    #[arg(long, default_value_t = sculpt::DEFAULT_FPS)]
     fps: f32,
     /// Elastic: seconds of lag where the surface faces straight back from the motion.
     #[arg(long, default_value_t = ELASTIC.stretch, value_name = "SECONDS")]
@@ -286,7 +264,7 @@ struct SculptArgs {
     #[arg(long, value_enum, default_value_t = SWEEP.taper_to, value_name = "END")]
     taper_to: sweep::TaperTo,
     /// Fuse copies with a smooth (filleted) union of this radius in mm.
-    #[arg(long, default_value_t = 0.0, value_name = "MM")]
+    #[arg(long, default_value_t = Settings::default().blend, value_name = "MM")]
     blend: f32,
     /// Join separate bodies into one piece with tubes along the motion.
     #[arg(long)]
@@ -325,7 +303,7 @@ struct SculptArgs {
     #[arg(
         long,
         value_name = "MM",
-        default_value_t = 0.0,
+        default_value_t = futurist::compose::Differentiate::default().gap,
         requires = "differentiate"
     )]
     gap: f32,
@@ -360,15 +338,15 @@ struct SculptArgs {
     #[arg(long, default_value_t = sculpt::DEFAULT_SHELL, value_name = "MM")]
     shell: f32,
     /// Mesher adaptivity 0..1 (0 keeps every voxel's detail).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = Settings::default().adaptivity)]
     adaptivity: f64,
     /// Rasterisation strategy (for benchmarking; the same solid within a fraction of a voxel).
     #[arg(long, value_enum, default_value_t = Strategy::default(), hide = true)]
     strategy: Strategy,
     /// Time as colour: `time` colours every vertex by when the motion put it there (3MF, GLB, PLY, OBJ);
     /// `bands` cuts the solid by time into --bands solids, one part each (3MF) or one STL each.
-    #[arg(long, value_enum, default_value_t = ColourArg::None, value_name = "MODE")]
-    colour: ColourArg,
+    #[arg(long, value_enum, default_value_t = futurist::colour::Mode::default(), value_name = "MODE")]
+    colour: futurist::colour::Mode,
     /// With --colour bands: how many bands (also `--colour bands N`).
     #[arg(long, value_name = "N", default_value_t = DEFAULT_BANDS)]
     bands: usize,
@@ -386,107 +364,6 @@ struct SculptArgs {
     report: Option<PathBuf>,
 }
 
-impl SculptArgs {
-    fn input(&self) -> &Path {
-        self.input_pos
-            .as_deref()
-            .or(self.input_flag.as_deref())
-            .unwrap_or(Path::new(""))
-    }
-
-    fn settings(&self) -> Result<Settings> {
-        let steps = match (self.count, self.every) {
-            (_, Some(s)) => Steps::Every(s),
-            (Some(n), None) => Steps::Count(n),
-            (None, None) => temporal::Settings::default().steps,
-        };
-        Ok(Settings {
-            blend: self.blend,
-            bridge: self.bridge.then_some(self.bridge_radius),
-            bridge_from: self.bridge_from,
-            base: self.base.then_some(self.base_thickness),
-            print: futurist::print::PrintSettings {
-                min_wall: self.min_wall,
-                bed: self
-                    .bed
-                    .as_deref()
-                    .map(futurist::print::parse_bed)
-                    .transpose()?,
-            },
-            thicken: !self.keep_thin,
-            max_triangles: self.max_triangles,
-            clip: self.clip.clone(),
-            from: self.from,
-            to: self.to,
-            technique: match self.technique {
-                TechniqueArg::Temporal => Technique::Temporal(temporal::Settings {
-                    steps,
-                    max_copies: self
-                        .max_copies
-                        .unwrap_or(temporal::Settings::default().max_copies),
-                }),
-                TechniqueArg::Spatial => Technique::Spatial(spatial::Settings {
-                    spacing: match (self.spacing, self.spacing_rel) {
-                        (Some(mm), _) => Spacing::Mm(mm),
-                        (None, Some(f)) => Spacing::Relative(f),
-                        (None, None) => spatial::Settings::default().spacing,
-                    },
-                    max_copies: self
-                        .max_copies
-                        .unwrap_or(spatial::Settings::default().max_copies),
-                    ..spatial::Settings::default()
-                }),
-                TechniqueArg::Elastic => Technique::Elastic(elastic::Settings {
-                    at: self.at,
-                    stretch: self.stretch,
-                    falloff: self.falloff,
-                    fit: None,
-                }),
-                TechniqueArg::Sweep => Technique::Sweep(sweep::Settings {
-                    tolerance: self.sweep_tolerance,
-                    max_samples: self.max_copies.unwrap_or(SWEEP.max_samples),
-                    taper: self.taper,
-                    taper_to: self.taper_to,
-                }),
-                TechniqueArg::Exploded => Technique::Exploded(exploded::Settings {
-                    piece_size: self.piece_size,
-                    thickness: self.thickness,
-                    copies: self.copies,
-                    timing: self.timing,
-                    scale_jitter: self.scale_jitter,
-                    seed: self.seed,
-                    max_copies: self
-                        .max_copies
-                        .unwrap_or(exploded::Settings::default().max_copies),
-                }),
-            },
-            colour: match self.colour {
-                ColourArg::None => Colouring::None,
-                ColourArg::Time => Colouring::Time,
-                ColourArg::Bands => Colouring::Bands(self.bands),
-            },
-            palette: self.palette.clone(),
-            parts: self.parts,
-            differentiate: self.differentiate.then_some(Differentiate {
-                keep_whole: self.keep_whole,
-                gap: self.gap,
-            }),
-            size: self.size,
-            detail: match (self.voxel, self.resolution) {
-                (_, Some(n)) => Detail::Resolution(n),
-                (Some(v), None) => Detail::Voxel(v),
-                (None, None) => Settings::default().detail,
-            },
-            max_voxels: self.max_voxels,
-            open: self.open,
-            shell: self.shell,
-            adaptivity: self.adaptivity,
-            strategy: self.strategy,
-            ..Settings::default()
-        })
-    }
-}
-
 /// Runs the CLI; returns the process exit code.
 pub fn run() -> i32 {
     // Ctrl-C: stop every job, remove half-written temporary files, exit 130.
@@ -496,30 +373,7 @@ pub fn run() -> i32 {
         eprintln!("futurist: interrupted; no partial output was left");
         std::process::exit(130);
     });
-    // A recipe with [[place]] tables is a composition of several sculptures.
-    let raw: Vec<String> = std::env::args().collect();
-    if raw.get(1).map(String::as_str) == Some("sculpt")
-        && let Some(i) = raw.iter().position(|a| a == "--recipe")
-        && let Some(file) = raw.get(i + 1)
-        && let Ok((table, text)) = recipe::read(Path::new(file))
-        && table.contains_key("place")
-    {
-        let quiet = raw.iter().any(|a| a == "-q" || a == "--quiet");
-        return match place::run(Path::new(file), &table, &text, quiet) {
-            Ok(code) => code,
-            Err(e) => {
-                eprintln!("futurist: error: {}", one_line(&format!("{e:#}")));
-                1
-            }
-        };
-    }
-    let argv = match recipe::expand(colour_shorthand(std::env::args().collect())) {
-        Ok(a) => a,
-        Err(e) => {
-            eprintln!("futurist: error: {}", one_line(&format!("{e:#}")));
-            return 1;
-        }
-    };
+    let argv = colour_shorthand(std::env::args().collect());
     let command = Cli::command().mut_subcommand("sculpt", |c| c.args_override_self(true));
     let parsed = command
         .try_get_matches_from(&argv)
@@ -531,26 +385,59 @@ pub fn run() -> i32 {
             return if e.use_stderr() { 2 } else { 0 };
         }
     };
-    if let (Command::Sculpt(args), Some(("sculpt", m))) = (&cli.command, matches.subcommand())
-        && let Some(path) = &args.save_recipe
-    {
-        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        let text = toml::to_string(&recipe::from_matches(m, &dir)).unwrap_or_default();
-        let header = "# futurist sculpt recipe: keys are the long flag names; paths are relative to this file's folder.\n";
-        if let Err(e) =
-            futurist::mesh::export::write_atomic(path, format!("{header}{text}").as_bytes())
-        {
-            eprintln!("futurist: error: {}", one_line(&e.to_string()));
-            return 1;
-        }
-    }
-    match dispatch(&cli) {
+    let result = match (&cli.command, matches.subcommand()) {
+        (Command::Sculpt(args), Some(("sculpt", m))) => sculpt_entry(args, m, cli.quiet),
+        _ => dispatch(&cli),
+    };
+    match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("futurist: error: {}", one_line(&format!("{e:#}")));
+            eprintln!("futurist: error: {}", one_line(&message(&e)));
             1
         }
     }
+}
+
+/// An error as the command line says it: every setting the library names
+/// by its recipe key named by its flag (`min_wall` -> `--min-wall`), the
+/// causes after their contexts.
+pub(crate) fn message(e: &anyhow::Error) -> String {
+    e.chain()
+        .map(|c| match c.downcast_ref::<futurist::Error>() {
+            Some(f) => recipe::describe(f),
+            None => c.to_string(),
+        })
+        .collect::<Vec<_>>()
+        .join(": ")
+}
+
+/// `futurist sculpt`: the recipe file (if any) with the flags given over
+/// it, saved if asked, then one sculpture, a sequence or a composition.
+fn sculpt_entry(args: &SculptArgs, m: &clap::ArgMatches, quiet: bool) -> Result<i32> {
+    let flags = recipe::of_flags(m)?;
+    let recipe = match &args.recipe {
+        Some(file) => recipe::read(file)?.overlay(&flags)?,
+        None => flags,
+    };
+    if !recipe.place.is_empty() {
+        let file = args.recipe.as_deref().unwrap_or(Path::new(""));
+        return place::run(file, &recipe, quiet);
+    }
+    for (what, missing) in [
+        ("INPUT", recipe.input.is_none()),
+        ("-o/--output", recipe.output.is_empty()),
+    ] {
+        if missing {
+            eprintln!(
+                "futurist: error: sculpt needs {what} (on the command line or in the recipe)"
+            );
+            return Ok(2);
+        }
+    }
+    if let Some(path) = &recipe.save_recipe {
+        recipe::save(&recipe, path)?;
+    }
+    sculpt_cmd(&recipe, quiet, None)
 }
 
 fn dispatch(cli: &Cli) -> Result<i32> {
@@ -558,7 +445,7 @@ fn dispatch(cli: &Cli) -> Result<i32> {
         Command::Inspect { input, json, parts } => {
             inspect::run(input, *json, matches!(parts, PartsMode::Joints))
         }
-        Command::Sculpt(args) => sculpt_cmd(args, cli.quiet, None),
+        Command::Sculpt(_) => unreachable!("sculpt runs through sculpt_entry"),
         Command::Check {
             input,
             json,
@@ -680,21 +567,22 @@ pub(crate) fn check_outputs(input: &Path, outputs: &[PathBuf]) -> Result<()> {
 }
 
 /// `futurist sculpt`; `progress` is given when a batch runs the job.
-fn sculpt_cmd(args: &SculptArgs, quiet: bool, progress: Option<&Progress>) -> Result<i32> {
-    sculpt_meshes(args, quiet, progress).map(|_| 0)
+fn sculpt_cmd(recipe: &Recipe, quiet: bool, progress: Option<&Progress>) -> Result<i32> {
+    sculpt_meshes(recipe, quiet, progress).map(|_| 0)
 }
 
 /// `futurist sculpt`'s work: the check of each mesh written (one, or one per
 /// frame of an elastic `--sequence`).
 fn sculpt_meshes(
-    args: &SculptArgs,
+    args: &Recipe,
     quiet: bool,
     progress: Option<&Progress>,
 ) -> Result<Vec<MeshReport>> {
-    check_outputs(args.input(), &args.outputs)?;
+    let input = args.input()?;
+    check_outputs(input, &args.output)?;
     for side in [&args.report, &args.preview].into_iter().flatten() {
-        futurist::mesh::export::refuse_overwriting(side, args.input())?;
-        if args.outputs.contains(side) {
+        futurist::mesh::export::refuse_overwriting(side, input)?;
+        if args.output.contains(side) {
             bail!(
                 "{} is given both as an output and as a report or preview",
                 side.display()
@@ -702,19 +590,15 @@ fn sculpt_meshes(
         }
     }
     let settings = args.settings()?;
-    settings.validate()?;
-    for o in &args.outputs {
+    for o in &args.output {
         futurist::colour::check_output(o, settings.colour)?;
     }
-    let scene = futurist::scene::load_path(args.input())?;
+    let scene = futurist::scene::load_path(input)?;
     if args.sequence {
         let mut reports = Vec::new();
-        for (k, frame) in sculpt::elastic_sequence(&scene, &settings, args.fps)?
-            .iter()
-            .enumerate()
-        {
+        for (k, frame) in args.frames(&scene)?.iter().enumerate() {
             let number = |p: &Path| numbered(p, k + 1);
-            let outputs: Vec<PathBuf> = args.outputs.iter().map(|o| number(o)).collect();
+            let outputs: Vec<PathBuf> = args.output.iter().map(|o| number(o)).collect();
             reports.push(write_sculpture(
                 args,
                 &scene,
@@ -732,7 +616,7 @@ fn sculpt_meshes(
         args,
         &scene,
         &settings,
-        &args.outputs,
+        &args.output,
         args.report.as_deref(),
         args.preview.as_deref(),
         quiet,
@@ -758,7 +642,7 @@ fn numbered(p: &Path, k: usize) -> PathBuf {
 /// shows it in its own bar). Returns the written mesh's check.
 #[allow(clippy::too_many_arguments)]
 fn write_sculpture(
-    args: &SculptArgs,
+    args: &Recipe,
     scene: &futurist::scene::Scene,
     settings: &Settings,
     outputs: &[PathBuf],
@@ -771,7 +655,7 @@ fn write_sculpture(
         "{} {}",
         if args.sequence { "frame" } else { "sculpting" },
         outputs.first().and_then(|o| o.file_name()).map_or_else(
-            || args.input().display().to_string(),
+            || args.input.clone().unwrap_or_default().display().to_string(),
             |n| n.to_string_lossy().into_owned()
         )
     );
@@ -784,7 +668,7 @@ fn write_sculpture(
 
 #[allow(clippy::too_many_arguments)]
 fn write_sculpture_in(
-    args: &SculptArgs,
+    args: &Recipe,
     scene: &futurist::scene::Scene,
     settings: &Settings,
     outputs: &[PathBuf],
@@ -841,7 +725,7 @@ fn write_sculpture_in(
     }
     if args.json {
         let text = serde_json::to_string_pretty(&serde_json::json!({
-            "input": args.input().display().to_string(),
+            "input": args.input.clone().unwrap_or_default().display().to_string(),
             "outputs": outputs,
             "report": rep,
         }))?;
@@ -854,7 +738,7 @@ fn write_sculpture_in(
     }
     if let Some(r) = report {
         let json = serde_json::to_vec_pretty(&serde_json::json!({
-            "input": args.input().display().to_string(),
+            "input": args.input.clone().unwrap_or_default().display().to_string(),
             "outputs": outputs.iter().map(|o| o.display().to_string()).collect::<Vec<_>>(),
             "report": rep,
         }))?;

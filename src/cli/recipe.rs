@@ -1,295 +1,158 @@
-//! Recipes: every `sculpt` choice in a TOML file whose keys are the long flag
-//! names (`input = "walk.glb"`, `technique = "spatial"`, `spacing_rel = 0.5`).
-//! A recipe becomes flags in front of the command line's own, so the command
-//! line overrides it and every value goes through the same validation.
-//! Relative paths in a recipe are relative to the recipe's folder.
+//! Recipes on the command line: the library's [`Recipe`] read from a file,
+//! built from the flags given (each long flag is its key, `-` for `_`), the
+//! flags put over the file ([`Recipe::overlay`]), and saved. The library
+//! names settings by their keys; [`describe`] names them by their flags.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
-use anyhow::{Context, Result, bail};
+use anyhow::{Context, Result};
+use clap::parser::ValueSource;
 use clap::{ArgAction, ArgMatches, CommandFactory};
+use futurist::error::RecipeError;
+use futurist::sculpt::recipe::Recipe;
 
-/// Keys whose values are paths.
-const PATH_KEYS: [&str; 5] = ["input", "output", "report", "preview", "save_recipe"];
+/// The header of a saved recipe.
+const HEADER: &str = "# futurist sculpt recipe: keys are the long flag names; paths are relative to this file's folder.\n";
 
-/// The long names `sculpt` accepts, with underscores (TOML style).
-pub fn known_keys() -> Vec<String> {
-    let cmd = super::Cli::command();
-    let sculpt = cmd.find_subcommand("sculpt").expect("sculpt subcommand");
-    sculpt
-        .get_arguments()
-        .filter_map(|a| a.get_long().map(|l| l.replace('-', "_")))
-        .filter(|k| k != "help" && k != "recipe")
-        .collect()
+/// The `sculpt` subcommand as clap describes it.
+fn sculpt_command() -> clap::Command {
+    super::Cli::command()
+        .find_subcommand("sculpt")
+        .cloned()
+        .unwrap_or_default()
 }
 
-fn line_of(text: &str, key: &str) -> usize {
-    text.lines()
-        .position(|l| {
-            let t = l.trim_start();
-            t.strip_prefix(key)
-                .is_some_and(|rest| rest.trim_start().starts_with('='))
-        })
-        .map_or(0, |i| i + 1)
-}
-
-fn scalar(v: &toml::Value) -> Option<String> {
-    match v {
-        toml::Value::String(s) => Some(s.clone()),
-        toml::Value::Integer(i) => Some(i.to_string()),
-        toml::Value::Float(f) => Some(f.to_string()),
-        _ => None,
-    }
-}
-
-/// Flags for the keys of `table` (from `file`, whose text is `text`), paths
-/// resolved against `dir`. `skip` names keys the command line already sets.
-pub fn table_to_flags(
-    table: &toml::Table,
-    file: &Path,
-    text: &str,
-    dir: &Path,
-    skip: &[String],
-) -> Result<Vec<String>> {
-    let known = known_keys();
-    let mut out = Vec::new();
-    for (key, value) in table {
-        if !known.contains(key) {
-            bail!(
-                "{} line {}: unknown key '{key}' (keys are sculpt's long flag names, e.g. count, spacing_rel)",
-                file.display(),
-                line_of(text, key)
-            );
-        }
-        if skip.contains(key) {
+/// The flags given on the command line (not their defaults), as a recipe:
+/// paths stay relative to the working directory.
+pub fn of_flags(m: &ArgMatches) -> Result<Recipe> {
+    let mut t = toml::Table::new();
+    for a in sculpt_command().get_arguments() {
+        let id = a.get_id().as_str();
+        if m.value_source(id) != Some(ValueSource::CommandLine) {
             continue;
         }
-        let flag = format!("--{}", key.replace('_', "-"));
-        let resolve = |s: String| -> String {
-            if PATH_KEYS.contains(&key.as_str()) && Path::new(&s).is_relative() {
-                dir.join(s).display().to_string()
-            } else {
-                s
-            }
+        let key = match a.get_long() {
+            Some("help" | "recipe") => continue,
+            Some(long) => long.replace('-', "_"),
+            None if id == "input_pos" => "input".into(),
+            None => continue,
         };
-        match value {
-            toml::Value::Boolean(true) => out.push(flag),
-            toml::Value::Boolean(false) => {}
-            toml::Value::Array(items) => {
-                for item in items {
-                    let s = scalar(item).with_context(|| {
-                        format!(
-                            "{} line {}: '{key}' holds a value that is not a string or number",
-                            file.display(),
-                            line_of(text, key)
-                        )
-                    })?;
-                    out.push(format!("{flag}={}", resolve(s)));
+        let value = match a.get_action() {
+            ArgAction::SetTrue => toml::Value::Boolean(m.get_flag(id)),
+            action => {
+                let mut raw = m
+                    .get_raw(id)
+                    .into_iter()
+                    .flatten()
+                    .map(|v| toml::Value::String(v.to_string_lossy().into_owned()));
+                if matches!(action, ArgAction::Append) {
+                    toml::Value::Array(raw.collect())
+                } else {
+                    let Some(v) = raw.next_back() else { continue };
+                    v
                 }
             }
-            other => {
-                let s = scalar(other).with_context(|| {
-                    format!(
-                        "{} line {}: '{key}' must be a string, number or boolean",
-                        file.display(),
-                        line_of(text, key)
-                    )
-                })?;
-                out.push(format!("{flag}={}", resolve(s)));
-            }
-        }
+        };
+        t.insert(key, value);
     }
-    Ok(out)
+    Recipe::from_table(&t, Path::new(""), "").map_err(|e| anyhow::anyhow!(describe(&e)))
 }
 
-/// Reads a recipe file into a TOML table.
-pub fn read(path: &Path) -> Result<(toml::Table, String)> {
+/// Reads a recipe file (relative paths from its folder); errors name the
+/// file and the line.
+pub fn read(path: &Path) -> Result<Recipe> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("reading recipe {}", path.display()))?;
+    let dir = path.parent().unwrap_or(Path::new(""));
+    Recipe::from_toml(&text, dir).map_err(|e| in_file(path, &e))
+}
+
+/// Reads a table of `file` (whose text is `text`) as a recipe, relative
+/// paths from `dir`; errors name the file and the line.
+pub fn from_table(table: &toml::Table, file: &Path, text: &str, dir: &Path) -> Result<Recipe> {
+    Recipe::from_table(table, dir, text).map_err(|e| in_file(file, &e))
+}
+
+/// `e`, read from `file`, as one message naming the file.
+fn in_file(file: &Path, e: &futurist::Error) -> anyhow::Error {
+    let msg = describe(e);
+    if msg.starts_with("line ") {
+        anyhow::anyhow!("{} {msg}", file.display())
+    } else {
+        anyhow::anyhow!("{}: {msg}", file.display())
+    }
+}
+
+/// Reads a TOML file (a batch's job file) into a table, with its text.
+pub fn read_toml(path: &Path) -> Result<(toml::Table, String)> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
         anyhow::anyhow!("{}: {}", path.display(), e.to_string().replace('\n', " "))
     })?;
     Ok((table, text))
 }
 
-/// Keys the user's own `sculpt` tokens set (so a recipe's value is dropped).
-pub fn keys_in_tokens(tokens: &[String]) -> Vec<String> {
-    let cmd = super::Cli::command();
-    let sculpt = cmd.find_subcommand("sculpt").expect("sculpt subcommand");
-    let mut keys = Vec::new();
-    for t in tokens {
-        if let Some(long) = t.strip_prefix("--") {
-            keys.push(long.split('=').next().unwrap_or("").replace('-', "_"));
-        } else if let Some(short) = t.strip_prefix('-').and_then(|s| s.chars().next())
-            && let Some(a) = sculpt
-                .get_arguments()
-                .find(|a| a.get_short() == Some(short))
-            && let Some(l) = a.get_long()
-        {
-            keys.push(l.replace('-', "_"));
-        }
-    }
-    // A positional input (a token that is not a flag or a flag's value) sets `input`.
-    keys
+/// Writes what `recipe` runs (every setting, defaults included) to `path`,
+/// its paths relative to `path`'s folder.
+pub fn save(recipe: &Recipe, path: &Path) -> Result<()> {
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let text = recipe.complete()?.relative_to(dir).to_toml()?;
+    futurist::mesh::export::write_atomic(path, format!("{HEADER}{text}").as_bytes())?;
+    Ok(())
 }
 
-/// Rewrites `futurist sculpt … --recipe FILE …` into plain flags.
-pub fn expand(args: Vec<String>) -> Result<Vec<String>> {
-    let Some(pos) = args
-        .iter()
-        .position(|a| a == "--recipe" || a.starts_with("--recipe="))
-    else {
-        return Ok(args);
-    };
-    if args.get(1).map(String::as_str) != Some("sculpt") {
-        return Ok(args);
+/// The flag that sets recipe key `key` (`min_wall` -> `--min-wall`), or the
+/// key itself for those only a recipe has (`offset`, `scale_by`).
+pub fn flag(key: &str) -> String {
+    let long = key.replace('_', "-");
+    if key == "input" {
+        return "INPUT".into();
     }
-    let (file, rest): (PathBuf, Vec<String>) = if let Some(v) = args[pos].strip_prefix("--recipe=")
-    {
-        (
-            PathBuf::from(v),
-            args[2..pos]
-                .iter()
-                .chain(&args[pos + 1..])
-                .cloned()
-                .collect(),
-        )
+    let known = sculpt_command()
+        .get_arguments()
+        .any(|a| a.get_long() == Some(long.as_str()));
+    if known {
+        format!("--{long}")
     } else {
-        let v = args.get(pos + 1).context("--recipe needs a file")?;
-        (
-            PathBuf::from(v),
-            args[2..pos]
-                .iter()
-                .chain(&args[pos + 2..])
-                .cloned()
-                .collect(),
-        )
-    };
-    let (table, text) = read(&file)?;
-    let dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
-    let mut skip = keys_in_tokens(&rest);
-    if rest
-        .iter()
-        .any(|t| !t.starts_with('-') && MeshLike::is_input(t))
-    {
-        skip.push("input".into());
-    }
-    let mut out = vec![args[0].clone(), "sculpt".into()];
-    out.extend(table_to_flags(&table, &file, &text, &dir, &skip)?);
-    out.extend(rest);
-    Ok(out)
-}
-
-struct MeshLike;
-impl MeshLike {
-    fn is_input(t: &str) -> bool {
-        let l = t.to_ascii_lowercase();
-        l.ends_with(".glb") || l.ends_with(".gltf")
+        key.into()
     }
 }
 
-/// `path` (relative to the working directory) as seen from `dir`.
-fn relative_to(path: &Path, dir: &Path) -> PathBuf {
-    let cwd = std::env::current_dir().unwrap_or_default();
-    let abs = |p: &Path| -> Vec<std::path::Component<'static>> {
-        let full = if p.is_absolute() {
-            p.to_path_buf()
-        } else {
-            cwd.join(p)
-        };
-        let mut out: Vec<std::path::Component<'static>> = Vec::new();
-        for c in full.components() {
-            match c {
-                std::path::Component::ParentDir => {
-                    out.pop();
-                }
-                std::path::Component::CurDir => {}
-                other => out.push(match other {
-                    std::path::Component::Normal(n) => std::path::Component::Normal(Box::leak(
-                        n.to_os_string().into_boxed_os_str(),
-                    )),
-                    std::path::Component::RootDir => std::path::Component::RootDir,
-                    _ => continue,
-                }),
-            }
-        }
-        out
-    };
-    let (p, d) = (abs(path), abs(dir));
-    let common = p.iter().zip(&d).take_while(|(a, b)| a == b).count();
-    let mut rel = PathBuf::new();
-    for _ in common..d.len() {
-        rel.push("..");
+/// A library error in the command line's words: settings named by their
+/// flags.
+pub fn describe(e: &futurist::Error) -> String {
+    match e {
+        futurist::Error::Recipe(RecipeError::UnknownKey { key, line }) => format!(
+            "line {line}: unknown key '{key}' (keys are sculpt's long flag names, e.g. count, spacing_rel)"
+        ),
+        e => e.describe(&flag),
     }
-    for c in &p[common..] {
-        rel.push(c.as_os_str());
-    }
-    rel
 }
 
-/// The effective values of a parsed `sculpt` as a recipe saved in `dir`
-/// (every key, defaults included; paths relative to `dir`).
-pub fn from_matches(m: &ArgMatches, dir: &Path) -> toml::Table {
-    let cmd = super::Cli::command();
-    let sculpt = cmd.find_subcommand("sculpt").expect("sculpt subcommand");
-    let mut t = toml::Table::new();
-    for a in sculpt.get_arguments() {
-        let id = a.get_id().as_str();
-        let Some(long) = a.get_long() else {
-            // The positional input is saved as `input`.
-            if id == "input_pos"
-                && let Some(v) = m.get_raw(id).and_then(|mut r| r.next())
-            {
-                t.insert(
-                    "input".into(),
-                    toml::Value::String(relative_to(Path::new(v), dir).display().to_string()),
-                );
-            }
-            continue;
-        };
-        if matches!(long, "help" | "recipe" | "save-recipe") {
-            continue;
-        }
-        let key = long.replace('-', "_");
-        if matches!(a.get_action(), ArgAction::SetTrue) {
-            if m.get_flag(id) {
-                t.insert(key, toml::Value::Boolean(true));
-            }
-            continue;
-        }
-        // Options that only go with a flag are saved when given.
-        if matches!(
-            key.as_str(),
-            "base_thickness" | "bands" | "gap" | "keep_whole" | "turntable"
-        ) && m.value_source(id) == Some(clap::parser::ValueSource::DefaultValue)
-        {
-            continue;
-        }
-        let Some(raw) = m.get_raw(id) else { continue };
-        let vals: Vec<toml::Value> = raw
-            .map(|v| {
-                let s = v.to_string_lossy().into_owned();
-                if PATH_KEYS.contains(&key.as_str()) {
-                    return toml::Value::String(
-                        relative_to(Path::new(&s), dir).display().to_string(),
-                    );
-                }
-                if let Ok(i) = s.parse::<i64>() {
-                    toml::Value::Integer(i)
-                } else if let Ok(f) = s.parse::<f64>()
-                    && f.is_finite()
-                {
-                    toml::Value::Float(f)
-                } else {
-                    toml::Value::String(s)
-                }
-            })
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every long flag of `sculpt` is a recipe key, and every key but the
+    /// placement keys is a flag.
+    #[test]
+    fn the_flags_are_the_recipe_keys() {
+        let mut flags: Vec<String> = sculpt_command()
+            .get_arguments()
+            .filter_map(|a| a.get_long())
+            .filter(|l| !matches!(*l, "help" | "recipe"))
+            .map(|l| l.replace('-', "_"))
             .collect();
-        if matches!(a.get_action(), ArgAction::Append) {
-            t.insert(key, toml::Value::Array(vals));
-        } else if let Some(v) = vals.into_iter().next() {
-            t.insert(key, v);
-        }
+        let mut keys: Vec<String> = Recipe::keys()
+            .iter()
+            .filter(|k| !matches!(**k, "offset" | "rotate_z" | "scale_by" | "place"))
+            .map(|k| k.to_string())
+            .collect();
+        flags.sort();
+        keys.sort();
+        assert_eq!(flags, keys);
+        assert_eq!(flag("min_wall"), "--min-wall");
+        assert_eq!(flag("scale_by"), "scale_by");
     }
-    t
 }

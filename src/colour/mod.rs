@@ -37,6 +37,41 @@ pub enum Colouring {
     Bands(usize),
 }
 
+/// How the output shows time, by name (a recipe's `colour` key; the band
+/// count is its `bands` key).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// One colour.
+    #[default]
+    None,
+    /// Every vertex coloured by its time.
+    Time,
+    /// The solid cut by time into `bands` solids.
+    Bands,
+}
+
+impl Colouring {
+    /// The colouring `mode` names, with `bands` bands when it cuts.
+    pub fn of(mode: Mode, bands: usize) -> Self {
+        match mode {
+            Mode::None => Self::None,
+            Mode::Time => Self::Time,
+            Mode::Bands => Self::Bands(bands),
+        }
+    }
+
+    /// Its mode and, when it cuts bands, their count.
+    pub fn mode(&self) -> (Mode, Option<usize>) {
+        match self {
+            Self::None => (Mode::None, None),
+            Self::Time => (Mode::Time, None),
+            Self::Bands(n) => (Mode::Bands, Some(*n)),
+        }
+    }
+}
+
 /// Bands when none are counted (`--colour bands`).
 pub const DEFAULT_BANDS: usize = 4;
 

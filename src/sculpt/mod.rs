@@ -11,6 +11,7 @@
 //! scene + same settings = same mesh, bit for bit.
 
 pub mod place;
+pub mod recipe;
 mod report;
 mod settings;
 
@@ -25,8 +26,8 @@ pub use crate::technique::sweep::SweepReport;
 pub use crate::technique::{StampReport, Technique};
 pub use report::{PartReport, Report};
 pub use settings::{
-    DEFAULT_MAX_VOXELS, DEFAULT_PALETTE, DEFAULT_SHELL, DEFAULT_SIZE, DEFAULT_VOXEL, Detail,
-    MAX_FRAMES, OpenParts, PartsMode, Settings, elastic_sequence, time_range,
+    DEFAULT_FPS, DEFAULT_MAX_VOXELS, DEFAULT_PALETTE, DEFAULT_SHELL, DEFAULT_SIZE, DEFAULT_VOXEL,
+    Detail, MAX_FRAMES, OpenParts, PartsMode, Settings, elastic_sequence, time_range,
 };
 
 use crate::colour::palette::{Palette, Rgb};

@@ -7,7 +7,7 @@
 use glam::{Mat4, Quat, Vec3};
 
 use super::{Sculpture, write_solid};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Rule};
 use crate::finish::dust_floor;
 use crate::mesh::TriMesh;
 use crate::mesh::solid::{CleanReport, CleanSettings, mesh_clean};
@@ -35,6 +35,24 @@ impl Default for Placement {
     }
 }
 
+impl Placement {
+    /// Checks the placement.
+    ///
+    /// # Errors
+    /// A scale that is not positive (`scale_by`), an offset or turn that is
+    /// not finite (`offset`, `rotate_z`).
+    pub fn validate(&self) -> Result<()> {
+        Error::require_positive("scale_by", self.scale)?;
+        if let Some(c) = self.offset.iter().find(|c| !c.is_finite()) {
+            return Err(Error::setting("offset", Rule::Finite, c));
+        }
+        if !self.rotate_z_deg.is_finite() {
+            return Err(Error::setting("rotate_z", Rule::Finite, self.rotate_z_deg));
+        }
+        Ok(())
+    }
+}
+
 /// The composed solid.
 pub struct Composition {
     /// Its level set.
@@ -59,18 +77,10 @@ pub fn compose_placed(
     let (mut points, mut tris): (Vec<f32>, Vec<u32>) = (Vec::new(), Vec::new());
     let mut voxel = f64::INFINITY;
     for (i, (s, p)) in pieces.iter().enumerate() {
-        if !(p.scale.is_finite() && p.scale > 0.0) {
-            return Err(Error::Invalid(format!(
-                "place {}: scale_by must be positive",
-                i + 1
-            )));
-        }
-        if !(p.offset.iter().all(|c| c.is_finite()) && p.rotate_z_deg.is_finite()) {
-            return Err(Error::Invalid(format!(
-                "place {}: offset and rotate_z must be finite",
-                i + 1
-            )));
-        }
+        p.validate().map_err(|e| Error::Placement {
+            index: i + 1,
+            error: Box::new(e),
+        })?;
         voxel = voxel.min(s.report.voxel_mm);
         let xf = Mat4::from_scale_rotation_translation(
             Vec3::splat(p.scale),
@@ -87,9 +97,7 @@ pub fn compose_placed(
         tris.extend(s.mesh.triangles.iter().flatten().map(|v| v + base));
     }
     if tris.is_empty() {
-        return Err(Error::Invalid(
-            "a composition needs at least one placed sculpture".into(),
-        ));
+        return Err(Error::setting("place", Rule::AtLeast(1), 0));
     }
     let mut level_set = LevelSet::from_mesh(
         &points,

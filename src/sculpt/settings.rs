@@ -11,7 +11,7 @@ use crate::technique::pose::BridgeFrom;
 use crate::technique::{Technique, TimeRange};
 
 /// What counts as a part.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum PartsMode {
@@ -33,7 +33,7 @@ pub enum Detail {
 }
 
 /// What to do with parts still open after welding.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum OpenParts {
@@ -255,6 +255,9 @@ pub fn time_range(scene: &Scene, s: &Settings) -> Result<(Option<usize>, TimeRan
     }
     Ok((clip, TimeRange { from, to }))
 }
+
+/// Default frames per second of an elastic sequence.
+pub const DEFAULT_FPS: f32 = 24.0;
 
 /// Most frames a sequence may have.
 pub const MAX_FRAMES: usize = 100_000;

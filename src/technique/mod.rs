@@ -60,16 +60,53 @@ impl Default for Technique {
     }
 }
 
-impl Technique {
-    /// The technique's name as the command line spells it.
-    pub fn name(&self) -> &'static str {
+/// A technique by name, without its settings (what a recipe's `technique`
+/// key and the command line's `--technique` choose).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+#[serde(rename_all = "lowercase")]
+pub enum Kind {
+    /// Copies at equal time steps.
+    #[default]
+    Temporal,
+    /// Copies at equal distances along each part's own path.
+    Spatial,
+    /// Surface pieces as blocks, each at its own seeded random times.
+    Exploded,
+    /// The surface at one time stretched back along its own motion.
+    Elastic,
+    /// Everything the solids occupy at any instant of the range: the continuous trace.
+    Sweep,
+}
+
+impl Kind {
+    /// The name, as recipes and the command line spell it.
+    pub fn name(self) -> &'static str {
         match self {
-            Technique::Temporal(_) => "temporal",
-            Technique::Spatial(_) => "spatial",
-            Technique::Elastic(_) => "elastic",
-            Technique::Exploded(_) => "exploded",
-            Technique::Sweep(_) => "sweep",
+            Kind::Temporal => "temporal",
+            Kind::Spatial => "spatial",
+            Kind::Exploded => "exploded",
+            Kind::Elastic => "elastic",
+            Kind::Sweep => "sweep",
         }
+    }
+}
+
+impl Technique {
+    /// Which technique this is.
+    pub fn kind(&self) -> Kind {
+        match self {
+            Technique::Temporal(_) => Kind::Temporal,
+            Technique::Spatial(_) => Kind::Spatial,
+            Technique::Elastic(_) => Kind::Elastic,
+            Technique::Exploded(_) => Kind::Exploded,
+            Technique::Sweep(_) => Kind::Sweep,
+        }
+    }
+
+    /// The technique's name as recipes and the command line spell it.
+    pub fn name(&self) -> &'static str {
+        self.kind().name()
     }
 
     /// Checks the technique's own settings, before any work.

@@ -18,7 +18,7 @@ use crate::mesh::TriMesh;
 use crate::mesh::bins::Bins;
 
 /// Which end of the trace is thin.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum TaperTo {

@@ -1,0 +1,1201 @@
+//! Recipes: every choice of a sculpture (and the files it reads and writes)
+//! as one serde value, read from and written to TOML.
+//!
+//! A recipe's keys are the settings' names (`input = "walk.glb"`,
+//! `technique = "spatial"`, `spacing_rel = 0.5`), which the command line
+//! spells as its long flags (`--spacing-rel`). Every key is optional: an
+//! absent key takes the library's default ([`Settings::default`] and each
+//! technique's `Settings::default`). A recipe with `[[place]]` tables is a
+//! composition: each table is a recipe of its own, over the keys around it,
+//! with a [`Placement`] (`offset`, `rotate_z`, `scale_by`).
+//!
+//! Guarantees:
+//! - [`Recipe::from_toml`] refuses a key that names no setting, and a value
+//!   of the wrong kind, naming the key and its line; relative paths are
+//!   taken from the recipe's folder.
+//! - Values read as they would from the command line: a number may be given
+//!   as a string (`count = "12"`), a whole number where a fraction is
+//!   expected (`size = 100`).
+//! - [`Recipe::settings`] is the only way from a recipe to [`Settings`] and
+//!   checks them with [`Settings::validate`]; [`Recipe::from`] a
+//!   [`Settings`] writes every setting out, defaults included, so
+//!   `Settings -> Recipe -> TOML -> Recipe -> Settings` gives the same
+//!   settings (for the settings a recipe has keys for; `half_width`,
+//!   spatial `samples_per_second` and elastic `fit` stay at their defaults)
+//!   and so the same sculpture, byte for byte.
+//!
+//! ```
+//! use futurist::sculpt::recipe::Recipe;
+//! use futurist::sculpt::Technique;
+//! use futurist::technique::spatial::Spacing;
+//!
+//! let r = Recipe::from_toml(
+//!     "input = \"walk.glb\"\ntechnique = \"spatial\"\nspacing_rel = 0.25\nsize = 120\n",
+//!     std::path::Path::new("recipes"),
+//! )?;
+//! assert_eq!(r.input.as_deref(), Some(std::path::Path::new("recipes/walk.glb")));
+//! let s = r.settings()?;
+//! assert_eq!(s.size, 120.0);
+//! let Technique::Spatial(spatial) = s.technique else { panic!("not spatial") };
+//! assert_eq!(spatial.spacing, Spacing::Relative(0.25));
+//! // Written out whole, it reads back to the same settings.
+//! let again = Recipe::from_toml(&Recipe::from(&s).to_toml()?, std::path::Path::new(""))?;
+//! assert_eq!(again.settings()?, s);
+//! // An unknown key is refused with its line.
+//! let err = Recipe::from_toml("count = 3\ncuont = 4\n", std::path::Path::new("")).unwrap_err();
+//! assert!(err.to_string().contains("line 2: unknown key 'cuont'"), "{err}");
+//! # Ok::<(), futurist::Error>(())
+//! ```
+
+use std::path::{Component, Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::settings::DEFAULT_FPS;
+use super::{Detail, OpenParts, PartsMode, Sculpture, Settings, place::Placement};
+use crate::colour::{self, Colouring, DEFAULT_BANDS};
+use crate::compose::{Differentiate, KeepWhole, Strategy};
+use crate::error::{Error, RecipeError, Result, Rule};
+use crate::print::PrintSettings;
+use crate::progress::Progress;
+use crate::technique::pose::BridgeFrom;
+use crate::technique::spatial::{self, Spacing};
+use crate::technique::temporal::{self, Steps};
+use crate::technique::{Kind, Technique, elastic, exploded, sweep};
+
+/// Every choice of one sculpture, or of a composition of several, as a
+/// recipe file holds it. `None` (or `false`, or empty) is "not given": the
+/// default applies. Field names are the TOML keys.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Recipe {
+    /// The animated glTF (`.glb`, `.gltf`).
+    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "de::opt")]
+    pub input: Option<PathBuf>,
+    /// The files to write (`.stl`, `.3mf`, `.obj`, `.ply`, `.glb`, `.vdb`).
+    #[serde(skip_serializing_if = "Vec::is_empty", deserialize_with = "de::many")]
+    pub output: Vec<PathBuf>,
+    /// A JSON report to write.
+    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "de::opt")]
+    pub report: Option<PathBuf>,
+    /// A preview picture to write.
+    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "de::opt")]
+    pub preview: Option<PathBuf>,
+    /// With `preview`: this many pictures around the sculpture.
+    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "de::opt")]
+    pub turntable: Option<u32>,
+    /// Where a front end saves the recipe it ran (not written by
+    /// [`Recipe::complete`]).
+    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "de::opt")]
+    pub save_recipe: Option<PathBuf>,
+    /// A front end's machine-readable output (the CLI's `--json`).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub json: bool,
+    /// The technique.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub technique: Option<Kind>,
+    /// Temporal: number of copies.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::int",
+        deserialize_with = "de::opt"
+    )]
+    pub count: Option<usize>,
+    /// Temporal: a copy every so many seconds (instead of `count`).
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::float",
+        deserialize_with = "de::opt"
+    )]
+    pub every: Option<f32>,
+    /// Spatial: a copy every so many mm of each part's path.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::float",
+        deserialize_with = "de::opt"
+    )]
+    pub spacing: Option<f32>,
+    /// Spatial: a copy every so many times the part's diagonal.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::float",
+        deserialize_with = "de::opt"
+    )]
+    pub spacing_rel: Option<f32>,
+    /// Most copies (blocks for exploded, samples for a sweep).
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::int",
+        deserialize_with = "de::opt"
+    )]
+    pub max_copies: Option<usize>,
+    /// Exploded: adjacent triangles per piece.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::int",
+        deserialize_with = "de::opt"
+    )]
+    pub piece_size: Option<usize>,
+    /// Exploded: block thickness (mm).
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::float",
+        deserialize_with = "de::opt"
+    )]
+    pub thickness: Option<f32>,
+    /// Exploded: copies of every piece.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::int",
+        deserialize_with = "de::opt"
+    )]
+    pub copies: Option<usize>,
+    /// Exploded: how each piece's copies are spread in time.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub timing: Option<exploded::Timing>,
+    /// Exploded: random scale of each copy in 1 ± this.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::float",
+        deserialize_with = "de::opt"
+    )]
+    pub scale_jitter: Option<f32>,
+    /// Exploded: random seed.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::int",
+        deserialize_with = "de::opt"
+    )]
+    pub seed: Option<u64>,
+    /// Elastic: the time of the sculpture (s).
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::float",
+        deserialize_with = "de::opt"
+    )]
+    pub at: Option<f32>,
+    /// Elastic: one sculpture per frame over the range ([`Recipe::frames`]).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub sequence: bool,
+    /// Elastic: frames per second of a `sequence`.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::float",
+        deserialize_with = "de::opt"
+    )]
+    pub fps: Option<f32>,
+    /// Elastic: seconds of lag at full stretch.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::float",
+        deserialize_with = "de::opt"
+    )]
+    pub stretch: Option<f32>,
+    /// Elastic: power on the stretch curve.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::float",
+        deserialize_with = "de::opt"
+    )]
+    pub falloff: Option<f32>,
+    /// Sweep: how far (voxels) the motion may stray from a straight line.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::float",
+        deserialize_with = "de::opt"
+    )]
+    pub sweep_tolerance: Option<f32>,
+    /// Sweep: the oldest solid offset inward by this (mm).
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::float",
+        deserialize_with = "de::opt"
+    )]
+    pub taper: Option<f32>,
+    /// Sweep: which end `taper` thins.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub taper_to: Option<sweep::TaperTo>,
+    /// What counts as a part.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub parts: Option<PartsMode>,
+    /// Clip by name or index.
+    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "de::opt")]
+    pub clip: Option<String>,
+    /// Start time (s).
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::float",
+        deserialize_with = "de::opt"
+    )]
+    pub from: Option<f32>,
+    /// End time (s).
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::float",
+        deserialize_with = "de::opt"
+    )]
+    pub to: Option<f32>,
+    /// Longest side of the result (mm).
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::float",
+        deserialize_with = "de::opt"
+    )]
+    pub size: Option<f32>,
+    /// Voxel edge (mm).
+    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "de::opt")]
+    pub voxel: Option<f64>,
+    /// Voxels along the longest side (instead of `voxel`).
+    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "de::opt")]
+    pub resolution: Option<u32>,
+    /// Refuse jobs needing more narrow-band voxels than this.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::int",
+        deserialize_with = "de::opt"
+    )]
+    pub max_voxels: Option<u64>,
+    /// What to do with open parts.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub open: Option<OpenParts>,
+    /// Wall thickness (mm) of shells made from open parts.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::float",
+        deserialize_with = "de::opt"
+    )]
+    pub shell: Option<f32>,
+    /// Mesher adaptivity, 0 ..= 1.
+    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "de::opt")]
+    pub adaptivity: Option<f64>,
+    /// Rasterisation strategy.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub strategy: Option<Strategy>,
+    /// Fillet radius (mm) of the union.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::float",
+        deserialize_with = "de::opt"
+    )]
+    pub blend: Option<f32>,
+    /// Bridge separate bodies with tubes.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub bridge: bool,
+    /// What bridging tubes follow.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub bridge_from: Option<BridgeFrom>,
+    /// Radius (mm) of bridging tubes and base struts.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::float",
+        deserialize_with = "de::opt"
+    )]
+    pub bridge_radius: Option<f32>,
+    /// Add a plinth.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub base: bool,
+    /// With `base`: plinth thickness (mm).
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::float",
+        deserialize_with = "de::opt"
+    )]
+    pub base_thickness: Option<f32>,
+    /// Thinnest printable wall (mm).
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::float",
+        deserialize_with = "de::opt"
+    )]
+    pub min_wall: Option<f32>,
+    /// Keep thin walls as they are (and warn) instead of thickening them.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub keep_thin: bool,
+    /// Build volume `XxYxZ` (mm).
+    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "de::opt")]
+    pub bed: Option<String>,
+    /// Reduce the mesh to at most this many triangles.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::int",
+        deserialize_with = "de::opt"
+    )]
+    pub max_triangles: Option<usize>,
+    /// Surface differentiation.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub differentiate: bool,
+    /// With `differentiate`: which copy stays whole.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub keep_whole: Option<KeepWhole>,
+    /// With `differentiate`: the gap (mm) left between neighbours.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::float",
+        deserialize_with = "de::opt"
+    )]
+    pub gap: Option<f32>,
+    /// Time as colour.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub colour: Option<colour::Mode>,
+    /// With `colour = "bands"`: how many.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::int",
+        deserialize_with = "de::opt"
+    )]
+    pub bands: Option<usize>,
+    /// The gradient of `colour`.
+    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "de::opt")]
+    pub palette: Option<String>,
+    /// Composition: moved by this (mm).
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::floats",
+        deserialize_with = "de::floats"
+    )]
+    pub offset: Option<[f32; 3]>,
+    /// Composition: turned about +Z by this (degrees).
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::float",
+        deserialize_with = "de::opt"
+    )]
+    pub rotate_z: Option<f32>,
+    /// Composition: scaled by this.
+    #[serde(
+        skip_serializing_if = "Option::is_none",
+        serialize_with = "ser::float",
+        deserialize_with = "de::opt"
+    )]
+    pub scale_by: Option<f32>,
+    /// Composition: the placed sculptures, each over the keys around it.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub place: Vec<Recipe>,
+}
+
+/// Keys that say the same thing two ways: giving one over a recipe
+/// ([`Recipe::overlay`]) drops the other.
+const EITHER: [[&str; 2]; 4] = [
+    ["count", "every"],
+    ["spacing", "spacing_rel"],
+    ["voxel", "resolution"],
+    ["at", "sequence"],
+];
+
+/// Keys that only mean something in a `[[place]]` table.
+const PLACEMENT_KEYS: [&str; 3] = ["offset", "rotate_z", "scale_by"];
+
+impl Recipe {
+    /// Every key a recipe may hold, in the order [`Recipe::to_toml`]
+    /// writes them (read from the type itself, so never out of date).
+    pub fn keys() -> &'static [&'static str] {
+        let mut fields = None;
+        let _ = Recipe::deserialize(keys::Fields(&mut fields));
+        fields.unwrap_or(&[])
+    }
+
+    /// Reads a recipe from TOML `text`; relative paths are taken from `dir`
+    /// (the recipe file's folder).
+    ///
+    /// # Errors
+    /// [`RecipeError`]: text that is not TOML, a key that names no setting,
+    /// a value of the wrong kind, a placement key outside `[[place]]`; each
+    /// with its line.
+    pub fn from_toml(text: &str, dir: &Path) -> Result<Recipe> {
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| {
+            let line = e
+                .span()
+                .map_or(0, |s| text[..s.start].lines().count().max(1));
+            RecipeError::Syntax {
+                line,
+                message: e.message().replace('\n', " "),
+            }
+        })?;
+        Self::from_table(&table, dir, text)
+    }
+
+    /// Reads a recipe from a TOML table (a batch's job, say); relative paths
+    /// are taken from `dir`. `text` is the file the table came from, for the
+    /// lines errors name (`""` for none).
+    ///
+    /// # Errors
+    /// As [`Recipe::from_toml`].
+    pub fn from_table(table: &toml::Table, dir: &Path, text: &str) -> Result<Recipe> {
+        let mut r = Self::read_table(table, text, true)?;
+        if r.place.is_empty()
+            && let Some(key) = PLACEMENT_KEYS.iter().find(|k| table.contains_key(**k))
+        {
+            return Err(RecipeError::Misplaced {
+                key: (*key).into(),
+                line: line_of(text, key),
+            }
+            .into());
+        }
+        r.resolve(dir);
+        Ok(r)
+    }
+
+    fn read_table(table: &toml::Table, text: &str, top: bool) -> Result<Recipe> {
+        let line = |key: &str| line_of(text, key);
+        let keys = Self::keys();
+        let mut plain = toml::Table::new();
+        for (key, value) in table {
+            if !keys.contains(&key.as_str()) {
+                return Err(RecipeError::UnknownKey {
+                    key: key.clone(),
+                    line: line(key),
+                }
+                .into());
+            }
+            if key == "place" {
+                continue;
+            }
+            let one: toml::Table = [(key.clone(), value.clone())].into_iter().collect();
+            toml::Value::Table(one)
+                .try_into::<Recipe>()
+                .map_err(|e| RecipeError::BadValue {
+                    key: key.clone(),
+                    line: line(key),
+                    message: e.message().replace('\n', " "),
+                })?;
+            plain.insert(key.clone(), value.clone());
+        }
+        let mut r: Recipe =
+            toml::Value::Table(plain)
+                .try_into()
+                .map_err(|e: toml::de::Error| RecipeError::BadValue {
+                    key: String::new(),
+                    line: 0,
+                    message: e.message().replace('\n', " "),
+                })?;
+        if let Some(places) = table.get("place") {
+            let misplaced = || RecipeError::Misplaced {
+                key: "place".into(),
+                line: line("place"),
+            };
+            let bad = |message: &str| RecipeError::BadValue {
+                key: "place".into(),
+                line: line("place"),
+                message: message.into(),
+            };
+            if !top {
+                return Err(misplaced().into());
+            }
+            let toml::Value::Array(places) = places else {
+                return Err(bad("must be [[place]] tables").into());
+            };
+            for p in places {
+                let t = p
+                    .as_table()
+                    .ok_or_else(|| bad("every [[place]] must be a table"))?;
+                r.place.push(Self::read_table(t, text, false)?);
+            }
+        }
+        Ok(r)
+    }
+
+    /// The recipe as TOML: the keys that are given, in [`Recipe::keys`]
+    /// order; numbers as the shortest text that reads back to the same
+    /// value.
+    ///
+    /// # Errors
+    /// A path that is not UTF-8.
+    pub fn to_toml(&self) -> Result<String> {
+        toml::to_string(self).map_err(|e| Error::Invalid(format!("recipe: {e}")))
+    }
+
+    fn table(&self) -> Result<toml::Table> {
+        toml::Table::try_from(self).map_err(|e| Error::Invalid(format!("recipe: {e}")))
+    }
+
+    /// This recipe with `over`'s keys put over it (what a command line does
+    /// to a recipe file): every key `over` gives replaces this one's, and
+    /// one of two keys that say the same thing (`count` and `every`,
+    /// `spacing` and `spacing_rel`, `voxel` and `resolution`, `at` and
+    /// `sequence`) drops the other.
+    ///
+    /// # Errors
+    /// A path that is not UTF-8.
+    pub fn overlay(&self, over: &Recipe) -> Result<Recipe> {
+        let mut t = self.table()?;
+        for (key, value) in over.table()? {
+            for pair in EITHER.iter().filter(|p| p.contains(&key.as_str())) {
+                for k in pair {
+                    t.remove(*k);
+                }
+            }
+            t.insert(key, value);
+        }
+        Self::read_table(&t, "", true)
+    }
+
+    /// Takes relative paths from `dir`.
+    fn resolve(&mut self, dir: &Path) {
+        if dir.as_os_str().is_empty() {
+            return;
+        }
+        self.each_path(&mut |p| {
+            if p.is_relative() {
+                *p = dir.join(&*p);
+            }
+        });
+    }
+
+    fn each_path(&mut self, f: &mut dyn FnMut(&mut PathBuf)) {
+        let singles = [
+            &mut self.input,
+            &mut self.report,
+            &mut self.preview,
+            &mut self.save_recipe,
+        ];
+        singles.into_iter().flatten().for_each(&mut *f);
+        self.output.iter_mut().for_each(&mut *f);
+        for p in &mut self.place {
+            p.each_path(f);
+        }
+    }
+
+    /// This recipe with its paths (relative to the working directory)
+    /// made relative to `dir`, where it is to be saved.
+    pub fn relative_to(&self, dir: &Path) -> Recipe {
+        let mut r = self.clone();
+        r.each_path(&mut |p| *p = relative(p, dir));
+        r
+    }
+
+    /// The settings this recipe chooses, defaults for what it leaves out,
+    /// checked ([`Settings::validate`]).
+    ///
+    /// # Errors
+    /// Two keys that exclude each other (`count` and `every`, …), a key
+    /// given without the one it goes with (`base_thickness` without
+    /// `base`), an unreadable `bed`, or what [`Settings::validate`] refuses.
+    pub fn settings(&self) -> Result<Settings> {
+        self.check_pairs()?;
+        let d = Settings::default();
+        let s = Settings {
+            clip: self.clip.clone(),
+            from: self.from,
+            to: self.to,
+            technique: self.technique(),
+            size: self.size.unwrap_or(d.size),
+            detail: match (self.voxel, self.resolution) {
+                (_, Some(n)) => Detail::Resolution(n),
+                (Some(v), None) => Detail::Voxel(v),
+                (None, None) => d.detail,
+            },
+            max_voxels: self.max_voxels.unwrap_or(d.max_voxels),
+            open: self.open.unwrap_or(d.open),
+            shell: self.shell.unwrap_or(d.shell),
+            adaptivity: self.adaptivity.unwrap_or(d.adaptivity),
+            strategy: self.strategy.unwrap_or(d.strategy),
+            parts: self.parts.unwrap_or(d.parts),
+            differentiate: self.differentiate.then(|| Differentiate {
+                keep_whole: self.keep_whole.unwrap_or_default(),
+                gap: self.gap.unwrap_or(Differentiate::default().gap),
+            }),
+            blend: self.blend.unwrap_or(d.blend),
+            bridge: self.bridge.then(|| {
+                self.bridge_radius
+                    .unwrap_or(crate::finish::DEFAULT_STRUT_RADIUS)
+            }),
+            bridge_from: self.bridge_from.unwrap_or(d.bridge_from),
+            base: self.base.then(|| {
+                self.base_thickness
+                    .unwrap_or(crate::finish::base::DEFAULT_THICKNESS)
+            }),
+            print: PrintSettings {
+                min_wall: self.min_wall.unwrap_or(d.print.min_wall),
+                bed: self
+                    .bed
+                    .as_deref()
+                    .map(crate::print::parse_bed)
+                    .transpose()?,
+            },
+            thicken: !self.keep_thin,
+            max_triangles: self.max_triangles,
+            colour: Colouring::of(
+                self.colour.unwrap_or_default(),
+                self.bands.unwrap_or(DEFAULT_BANDS),
+            ),
+            palette: self.palette.clone().unwrap_or(d.palette),
+            half_width: d.half_width,
+        };
+        s.validate()?;
+        Ok(s)
+    }
+
+    /// Refuses two keys that exclude each other, and a key without the one
+    /// it goes with.
+    fn check_pairs(&self) -> Result<()> {
+        let given = self.table()?;
+        for [a, b] in EITHER {
+            if given.contains_key(a) && given.contains_key(b) {
+                return Err(Error::setting(b, Rule::Excludes(a), ""));
+            }
+        }
+        let needs = [
+            ("base_thickness", "base"),
+            ("keep_whole", "differentiate"),
+            ("gap", "differentiate"),
+            ("turntable", "preview"),
+        ];
+        for (key, needed) in needs {
+            if given.contains_key(key) && !given.contains_key(needed) {
+                return Err(Error::setting(key, Rule::Requires(needed), ""));
+            }
+        }
+        Ok(())
+    }
+
+    /// The technique and its settings, defaults for what is not given.
+    fn technique(&self) -> Technique {
+        match self.technique.unwrap_or_default() {
+            Kind::Temporal => {
+                let t = temporal::Settings::default();
+                Technique::Temporal(temporal::Settings {
+                    steps: match (self.count, self.every) {
+                        (_, Some(s)) => Steps::Every(s),
+                        (Some(n), None) => Steps::Count(n),
+                        (None, None) => t.steps,
+                    },
+                    max_copies: self.max_copies.unwrap_or(t.max_copies),
+                })
+            }
+            Kind::Spatial => {
+                let t = spatial::Settings::default();
+                Technique::Spatial(spatial::Settings {
+                    spacing: match (self.spacing, self.spacing_rel) {
+                        (Some(mm), _) => Spacing::Mm(mm),
+                        (None, Some(f)) => Spacing::Relative(f),
+                        (None, None) => t.spacing,
+                    },
+                    max_copies: self.max_copies.unwrap_or(t.max_copies),
+                    ..t
+                })
+            }
+            Kind::Elastic => {
+                let t = elastic::Settings::DEFAULT;
+                Technique::Elastic(elastic::Settings {
+                    at: self.at,
+                    stretch: self.stretch.unwrap_or(t.stretch),
+                    falloff: self.falloff.unwrap_or(t.falloff),
+                    fit: None,
+                })
+            }
+            Kind::Sweep => {
+                let t = sweep::Settings::DEFAULT;
+                Technique::Sweep(sweep::Settings {
+                    tolerance: self.sweep_tolerance.unwrap_or(t.tolerance),
+                    max_samples: self.max_copies.unwrap_or(t.max_samples),
+                    taper: self.taper.unwrap_or(t.taper),
+                    taper_to: self.taper_to.unwrap_or(t.taper_to),
+                })
+            }
+            Kind::Exploded => {
+                let t = exploded::Settings::DEFAULT;
+                Technique::Exploded(exploded::Settings {
+                    piece_size: self.piece_size.unwrap_or(t.piece_size),
+                    thickness: self.thickness.unwrap_or(t.thickness),
+                    copies: self.copies.unwrap_or(t.copies),
+                    timing: self.timing.unwrap_or(t.timing),
+                    scale_jitter: self.scale_jitter.unwrap_or(t.scale_jitter),
+                    seed: self.seed.unwrap_or(t.seed),
+                    max_copies: self.max_copies.unwrap_or(t.max_copies),
+                })
+            }
+        }
+    }
+
+    /// Frames per second of a `sequence`.
+    pub fn fps(&self) -> f32 {
+        self.fps.unwrap_or(DEFAULT_FPS)
+    }
+
+    /// This recipe as it ran: every setting written out, defaults included
+    /// ([`Recipe::from`] its [`Recipe::settings`]), with its files, its
+    /// `json` and its sequence (`save_recipe` left out).
+    ///
+    /// # Errors
+    /// As [`Recipe::settings`].
+    pub fn complete(&self) -> Result<Recipe> {
+        Ok(Recipe {
+            input: self.input.clone(),
+            output: self.output.clone(),
+            report: self.report.clone(),
+            preview: self.preview.clone(),
+            turntable: self.turntable,
+            json: self.json,
+            sequence: self.sequence,
+            fps: self.sequence.then(|| self.fps()),
+            ..Recipe::from(&self.settings()?)
+        })
+    }
+
+    /// The settings of every sculpture the recipe makes of `scene`: one,
+    /// or with `sequence` one per frame ([`super::elastic_sequence`]).
+    ///
+    /// # Errors
+    /// As [`Recipe::settings`] and [`super::elastic_sequence`].
+    pub fn frames(&self, scene: &crate::scene::Scene) -> Result<Vec<Settings>> {
+        let s = self.settings()?;
+        if self.sequence {
+            return super::elastic_sequence(scene, &s, self.fps());
+        }
+        Ok(vec![s])
+    }
+
+    /// The recipe's `input`, or [`RecipeError::Missing`].
+    ///
+    /// # Errors
+    /// No `input`.
+    pub fn input(&self) -> Result<&Path> {
+        self.input
+            .as_deref()
+            .ok_or_else(|| RecipeError::Missing { key: "input" }.into())
+    }
+
+    /// Sculpts the recipe's input with its settings, reporting into
+    /// `progress` (see [`super::sculpt`]); write it with
+    /// [`Sculpture::write`] to each of `output`.
+    ///
+    /// # Errors
+    /// No input, a `sequence` (many sculptures: see [`Recipe::frames`]),
+    /// or what reading the input and [`super::sculpt`] refuse.
+    pub fn sculpt(&self, progress: &Progress) -> Result<Sculpture> {
+        if self.sequence {
+            return Err(Error::setting("sequence", Rule::Excludes("sculpt"), ""));
+        }
+        let settings = self.settings()?;
+        let scene = crate::scene::load_path(self.input()?)?;
+        super::sculpt(&scene, &settings, progress)
+    }
+
+    /// The composition's placements: each `[[place]]` recipe over the keys
+    /// around it, with its [`Placement`].
+    ///
+    /// # Errors
+    /// A path that is not UTF-8.
+    pub fn placements(&self) -> Result<Vec<(Recipe, Placement)>> {
+        let base = Recipe {
+            place: Vec::new(),
+            ..self.clone()
+        };
+        self.place
+            .iter()
+            .map(|p| {
+                let r = base.overlay(p)?;
+                let d = Placement::default();
+                let placement = Placement {
+                    offset: r.offset.unwrap_or(d.offset),
+                    rotate_z_deg: r.rotate_z.unwrap_or(d.rotate_z_deg),
+                    scale: r.scale_by.unwrap_or(d.scale),
+                };
+                Ok((r, placement))
+            })
+            .collect()
+    }
+}
+
+impl From<&Settings> for Recipe {
+    /// Every setting of `s` as a key (defaults included); no files.
+    fn from(s: &Settings) -> Recipe {
+        let (colour, bands) = s.colour.mode();
+        let mut r = Recipe {
+            technique: Some(s.technique.kind()),
+            clip: s.clip.clone(),
+            from: s.from,
+            to: s.to,
+            size: Some(s.size),
+            max_voxels: Some(s.max_voxels),
+            open: Some(s.open),
+            shell: Some(s.shell),
+            adaptivity: Some(s.adaptivity),
+            strategy: Some(s.strategy),
+            parts: Some(s.parts),
+            differentiate: s.differentiate.is_some(),
+            keep_whole: s.differentiate.map(|d| d.keep_whole),
+            gap: s.differentiate.map(|d| d.gap),
+            blend: Some(s.blend),
+            bridge: s.bridge.is_some(),
+            bridge_radius: s.bridge,
+            bridge_from: Some(s.bridge_from),
+            base: s.base.is_some(),
+            base_thickness: s.base,
+            min_wall: Some(s.print.min_wall),
+            keep_thin: !s.thicken,
+            bed: s.print.bed.map(|[x, y, z]| format!("{x}x{y}x{z}")),
+            max_triangles: s.max_triangles,
+            colour: Some(colour),
+            bands,
+            palette: Some(s.palette.clone()),
+            ..Recipe::default()
+        };
+        match s.detail {
+            Detail::Voxel(v) => r.voxel = Some(v),
+            Detail::Resolution(n) => r.resolution = Some(n),
+        }
+        match s.technique {
+            Technique::Temporal(t) => {
+                match t.steps {
+                    Steps::Count(n) => r.count = Some(n),
+                    Steps::Every(e) => r.every = Some(e),
+                }
+                r.max_copies = Some(t.max_copies);
+            }
+            Technique::Spatial(t) => {
+                match t.spacing {
+                    Spacing::Mm(mm) => r.spacing = Some(mm),
+                    Spacing::Relative(f) => r.spacing_rel = Some(f),
+                }
+                r.max_copies = Some(t.max_copies);
+            }
+            Technique::Elastic(t) => {
+                r.at = t.at;
+                r.stretch = Some(t.stretch);
+                r.falloff = Some(t.falloff);
+            }
+            Technique::Sweep(t) => {
+                r.sweep_tolerance = Some(t.tolerance);
+                r.max_copies = Some(t.max_samples);
+                r.taper = Some(t.taper);
+                r.taper_to = Some(t.taper_to);
+            }
+            Technique::Exploded(t) => {
+                r.piece_size = Some(t.piece_size);
+                r.thickness = Some(t.thickness);
+                r.copies = Some(t.copies);
+                r.timing = Some(t.timing);
+                r.scale_jitter = Some(t.scale_jitter);
+                r.seed = Some(t.seed);
+                r.max_copies = Some(t.max_copies);
+            }
+        }
+        r
+    }
+}
+
+/// The line of `text` on which `key = …` first appears (0 if none).
+fn line_of(text: &str, key: &str) -> usize {
+    text.lines()
+        .position(|l| {
+            let t = l.trim_start();
+            t.strip_prefix(key)
+                .is_some_and(|rest| rest.trim_start().starts_with('='))
+        })
+        .map_or(0, |i| i + 1)
+}
+
+/// `path` (relative to the working directory, or absolute) as seen from
+/// `dir`, both taken lexically (`..` removes the component before it).
+fn relative(path: &Path, dir: &Path) -> PathBuf {
+    let cwd = std::env::current_dir().unwrap_or_default();
+    let absolute = |p: &Path| -> Vec<std::ffi::OsString> {
+        let mut out: Vec<std::ffi::OsString> = Vec::new();
+        for c in cwd.join(p).components() {
+            match c {
+                Component::ParentDir => {
+                    out.pop();
+                }
+                Component::Normal(n) => out.push(n.to_os_string()),
+                Component::RootDir | Component::CurDir | Component::Prefix(_) => {}
+            }
+        }
+        out
+    };
+    let (p, d) = (absolute(path), absolute(dir));
+    let common = p.iter().zip(&d).take_while(|(a, b)| a == b).count();
+    let mut rel = PathBuf::new();
+    for _ in common..d.len() {
+        rel.push("..");
+    }
+    for c in &p[common..] {
+        rel.push(c);
+    }
+    rel
+}
+
+/// Reading values as the command line does: any scalar is read through its
+/// text, so `count = "12"` and `size = 100` work.
+mod de {
+    use std::str::FromStr;
+
+    use serde::Deserialize;
+    use serde::de::{Deserializer, Error as _};
+
+    fn text<'de, D: Deserializer<'de>>(v: &toml::Value) -> Result<String, D::Error> {
+        match v {
+            toml::Value::String(s) => Ok(s.clone()),
+            toml::Value::Integer(i) => Ok(i.to_string()),
+            toml::Value::Float(f) => Ok(f.to_string()),
+            _ => Err(D::Error::custom("must be a string or a number")),
+        }
+    }
+
+    fn what<T>() -> &'static str {
+        match std::any::type_name::<T>() {
+            "f32" | "f64" => "a number",
+            "usize" | "u64" | "u32" => "a whole number, zero or more",
+            _ => "a value of its kind",
+        }
+    }
+
+    fn parse<'de, D: Deserializer<'de>, T: FromStr>(v: &toml::Value) -> Result<T, D::Error> {
+        let s = text::<D>(v)?;
+        s.trim()
+            .parse()
+            .map_err(|_| D::Error::custom(format!("{s:?} is not {}", what::<T>())))
+    }
+
+    /// One scalar.
+    pub fn opt<'de, D: Deserializer<'de>, T: FromStr>(d: D) -> Result<Option<T>, D::Error> {
+        parse::<D, T>(&toml::Value::deserialize(d)?).map(Some)
+    }
+
+    /// One scalar or an array of them.
+    pub fn many<'de, D: Deserializer<'de>, T: FromStr>(d: D) -> Result<Vec<T>, D::Error> {
+        match toml::Value::deserialize(d)? {
+            toml::Value::Array(a) => a.iter().map(parse::<D, T>).collect(),
+            v => Ok(vec![parse::<D, T>(&v)?]),
+        }
+    }
+
+    /// Three numbers.
+    pub fn floats<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f32; 3]>, D::Error> {
+        let v: Vec<f32> = many(d)?;
+        <[f32; 3]>::try_from(v.as_slice())
+            .map(Some)
+            .map_err(|_| D::Error::custom(format!("needs 3 numbers, got {}", v.len())))
+    }
+}
+
+/// Writing values so that they read back the same: `f32` through its
+/// shortest text (0.1, not 0.10000000149011612), integers past `i64` as text.
+mod ser {
+    use serde::Serializer;
+
+    fn short(v: f32) -> f64 {
+        v.to_string().parse().unwrap_or(f64::from(v))
+    }
+
+    pub fn float<S: Serializer>(v: &Option<f32>, s: S) -> Result<S::Ok, S::Error> {
+        match v {
+            Some(v) => s.serialize_f64(short(*v)),
+            None => s.serialize_none(),
+        }
+    }
+
+    pub fn floats<S: Serializer>(v: &Option<[f32; 3]>, s: S) -> Result<S::Ok, S::Error> {
+        match v {
+            Some(v) => s.collect_seq(v.iter().map(|c| short(*c))),
+            None => s.serialize_none(),
+        }
+    }
+
+    pub fn int<S: Serializer, T: Copy + TryInto<i64> + ToString>(
+        v: &Option<T>,
+        s: S,
+    ) -> Result<S::Ok, S::Error> {
+        match v {
+            Some(v) => match (*v).try_into() {
+                Ok(i) => s.serialize_i64(i),
+                Err(_) => s.serialize_str(&v.to_string()),
+            },
+            None => s.serialize_none(),
+        }
+    }
+}
+
+/// The names of a struct's fields, as serde's derive lists them: a
+/// deserializer that records them and reads nothing.
+mod keys {
+    use serde::de::{self, Visitor};
+
+    pub struct Fields<'a>(pub &'a mut Option<&'static [&'static str]>);
+
+    impl<'de> de::Deserializer<'de> for Fields<'_> {
+        type Error = de::value::Error;
+
+        fn deserialize_any<V: Visitor<'de>>(self, _: V) -> Result<V::Value, Self::Error> {
+            Err(de::Error::custom("only the field names are read"))
+        }
+
+        fn deserialize_struct<V: Visitor<'de>>(
+            self,
+            _name: &'static str,
+            fields: &'static [&'static str],
+            _visitor: V,
+        ) -> Result<V::Value, Self::Error> {
+            *self.0 = Some(fields);
+            Err(de::Error::custom("only the field names are read"))
+        }
+
+        serde::forward_to_deserialize_any! {
+            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string
+            bytes byte_buf option unit unit_struct newtype_struct seq tuple
+            tuple_struct map enum identifier ignored_any
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn read(text: &str) -> Result<Recipe> {
+        Recipe::from_toml(text, Path::new(""))
+    }
+
+    #[test]
+    fn keys_are_the_fields_in_order() {
+        let keys = Recipe::keys();
+        assert_eq!(keys.first(), Some(&"input"));
+        assert_eq!(keys.last(), Some(&"place"));
+        assert!(keys.contains(&"spacing_rel") && keys.contains(&"max_voxels"));
+        assert_eq!(keys.len(), 59);
+    }
+
+    #[test]
+    fn values_read_as_the_command_line_reads_them() {
+        let r = read(
+            "count = \"12\"\nsize = 100\nseed = \"18446744073709551615\"\noutput = \"a.stl\"\n",
+        )
+        .unwrap();
+        assert_eq!(r.count, Some(12));
+        assert_eq!(r.size, Some(100.0));
+        assert_eq!(r.seed, Some(u64::MAX));
+        assert_eq!(r.output, vec![PathBuf::from("a.stl")]);
+        let err = read("\n\ncount = \"many\"\n").unwrap_err().to_string();
+        assert_eq!(
+            err,
+            "line 3: 'count': \"many\" is not a whole number, zero or more"
+        );
+        let err = read("technique = \"spacial\"\n").unwrap_err().to_string();
+        assert!(
+            err.starts_with("line 1: 'technique': unknown variant `spacial`"),
+            "{err}"
+        );
+        let err = read("offset = [1, 2, 3]\n").unwrap_err().to_string();
+        assert_eq!(
+            err,
+            "line 1: 'offset' belongs in a [[place]] table of a composition"
+        );
+        let err = read("count = 3\n[[place]]\n[[place.place]]\n").unwrap_err();
+        assert!(
+            matches!(err, Error::Recipe(RecipeError::Misplaced { .. })),
+            "{err}"
+        );
+        let err = read("count = = 3\n").unwrap_err();
+        assert!(
+            matches!(err, Error::Recipe(RecipeError::Syntax { line: 1, .. })),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn paths_are_taken_from_the_recipe_folder() {
+        let r = Recipe::from_toml(
+            "input = \"../walk.glb\"\noutput = [\"a.stl\", \"/abs/b.3mf\"]\n[[place]]\ninput = \"c.glb\"\n",
+            Path::new("recipes"),
+        )
+        .unwrap();
+        assert_eq!(r.input, Some(PathBuf::from("recipes/../walk.glb")));
+        assert_eq!(
+            r.output,
+            vec![PathBuf::from("recipes/a.stl"), PathBuf::from("/abs/b.3mf")]
+        );
+        assert_eq!(r.place[0].input, Some(PathBuf::from("recipes/c.glb")));
+        assert_eq!(
+            relative(Path::new("a/b/c.stl"), Path::new("a/d")),
+            PathBuf::from("../b/c.stl")
+        );
+    }
+
+    /// Settings -> recipe -> TOML -> recipe -> settings, for every technique
+    /// with values other than the defaults.
+    #[test]
+    fn settings_round_trip_through_toml() {
+        let techniques = [
+            Technique::Temporal(temporal::Settings {
+                steps: Steps::Every(0.1),
+                max_copies: 77,
+            }),
+            Technique::Spatial(spatial::Settings {
+                spacing: Spacing::Mm(3.3),
+                ..Default::default()
+            }),
+            Technique::Elastic(elastic::Settings {
+                at: Some(0.7),
+                stretch: 0.3,
+                falloff: 2.5,
+                fit: None,
+            }),
+            Technique::Sweep(sweep::Settings {
+                tolerance: 0.2,
+                max_samples: 99,
+                taper: 0.4,
+                taper_to: sweep::TaperTo::End,
+            }),
+            Technique::Exploded(exploded::Settings {
+                seed: u64::MAX,
+                copies: 3,
+                scale_jitter: 0.1,
+                ..Default::default()
+            }),
+        ];
+        for technique in techniques {
+            let s = Settings {
+                technique,
+                clip: Some("Walk".into()),
+                from: Some(0.1),
+                to: Some(0.9),
+                size: 123.4,
+                detail: Detail::Resolution(77),
+                differentiate: technique.differentiates().then_some(Differentiate {
+                    keep_whole: KeepWhole::Last,
+                    gap: 0.3,
+                }),
+                bridge: Some(2.2),
+                base: Some(4.4),
+                print: PrintSettings {
+                    min_wall: 0.7,
+                    bed: Some([220.0, 220.5, 250.0]),
+                },
+                thicken: false,
+                max_triangles: Some(5000),
+                colour: if matches!(technique, Technique::Elastic(_)) {
+                    Colouring::Time
+                } else {
+                    Colouring::Bands(5)
+                },
+                palette: "magma".into(),
+                ..Settings::default()
+            };
+            let text = Recipe::from(&s).to_toml().unwrap();
+            let back = read(&text).unwrap().settings().unwrap();
+            assert_eq!(back, s, "{text}");
+        }
+    }
+
+    #[test]
+    fn an_overlay_replaces_keys_and_their_alternatives() {
+        let file = read("count = 9\nresolution = 120\noutput = \"a.stl\"\n").unwrap();
+        let flags = read("every = 0.5\noutput = [\"b.stl\", \"c.stl\"]\n").unwrap();
+        let r = file.overlay(&flags).unwrap();
+        assert_eq!(
+            (r.count, r.every, r.resolution),
+            (None, Some(0.5), Some(120))
+        );
+        assert_eq!(r.output.len(), 2);
+        let err = read("count = 9\nevery = 0.5\n")
+            .unwrap()
+            .settings()
+            .unwrap_err();
+        assert_eq!(err.to_string(), "every cannot be used with count");
+        let err = read("base_thickness = 2\n")
+            .unwrap()
+            .settings()
+            .unwrap_err();
+        assert_eq!(err.to_string(), "base_thickness goes with base");
+    }
+}
