@@ -89,8 +89,13 @@ pub struct Settings {
 /// for the blend or gap, no triangles, or an OpenVDB failure.
 pub fn compose(plan: &Plan, s: &Settings, progress: &Progress) -> Result<LevelSet> {
     match (&s.differentiate, &plan.sequences) {
-        (Some(_), None) => Err(Error::Invalid(
-            "--differentiate works with temporal and spatial snapshots only".into(),
+        (Some(_), None) => Err(Error::setting(
+            "differentiate",
+            crate::error::Rule::Techniques {
+                allowed: "temporal or spatial",
+                chosen: "a plan without sequences",
+            },
+            "",
         )),
         (Some(d), Some(seq)) => differentiate(&plan.solids, seq, d, s, progress),
         (None, _) if s.blend > 0.0 => {
@@ -125,7 +130,7 @@ pub fn estimate(plan: &Plan, s: &Settings) -> Result<u64> {
 /// # Errors
 /// A radius wider than the widest band, or an OpenVDB failure.
 pub fn smooth_union_into(acc: &mut LevelSet, other: &LevelSet, radius: f32) -> Result<()> {
-    let hw = vdb::widened_half_width(acc.half_width(), radius, acc.voxel_size(), "--blend")?;
+    let hw = vdb::widened_half_width(acc.half_width(), radius, acc.voxel_size(), "blend")?;
     if acc.half_width() < hw {
         *acc = acc.rebuild(0.0, hw)?;
     }
@@ -385,8 +390,8 @@ pub struct Differentiate {
 /// # Errors
 /// A gap so wide for the voxel size that the band would pass 64 voxels.
 pub fn cutter_half_width(d: &Differentiate, s: &Settings) -> Result<f32> {
-    Error::require_non_negative("--gap", d.gap)?;
-    vdb::widened_half_width(s.half_width, d.gap, s.voxel, "--gap")
+    Error::require_non_negative("gap", d.gap)?;
+    vdb::widened_half_width(s.half_width, d.gap, s.voxel, "gap")
 }
 
 /// Surface differentiation: in every sequence (copies in time order, each
@@ -456,7 +461,7 @@ pub fn union_smooth(
     progress: &Progress,
 ) -> Result<LevelSet> {
     let wide = Settings {
-        half_width: vdb::widened_half_width(s.half_width, radius, s.voxel, "--blend")?,
+        half_width: vdb::widened_half_width(s.half_width, radius, s.voxel, "blend")?,
         strategy: s.strategy.one_pass(),
         ..*s
     };

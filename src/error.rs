@@ -21,8 +21,13 @@ pub enum Error {
         err: std::io::Error,
     },
     /// The glTF file is malformed or uses something futurist refuses.
-    #[error("invalid glTF: {0}")]
-    Gltf(String),
+    #[error("invalid glTF: {}{error}", file.as_ref().map_or(String::new(), |f| format!("{}: ", f.display())))]
+    Gltf {
+        /// The file, when the glTF was read from one.
+        file: Option<PathBuf>,
+        /// What is wrong with it.
+        error: GltfError,
+    },
     /// A setting breaks its rule (checked before any work; see
     /// [`crate::sculpt::Settings::validate`]).
     #[error("{}", self.describe(&|s| s.to_string()))]
@@ -38,6 +43,39 @@ pub enum Error {
     /// [`crate::sculpt::recipe::Recipe::from_toml`]).
     #[error(transparent)]
     Recipe(#[from] RecipeError),
+    /// More of something than a limit allows. `needed` and `fixes` are
+    /// phrases that name settings as `{key}` (see [`Error::describe`]).
+    #[error("{}", self.describe(&|s| s.to_string()))]
+    Limit {
+        /// What the job would need, e.g. "24 copies".
+        needed: String,
+        /// The setting that holds the limit (`None`: a fixed limit).
+        setting: Option<&'static str>,
+        /// The limit.
+        limit: u64,
+        /// What would bring the job within it, e.g. "raise {max_copies}".
+        fixes: &'static str,
+    },
+    /// The mesh cannot be reduced to `max_triangles` and stay printable.
+    #[error("{}", self.describe(&|s| s.to_string()))]
+    Reduce {
+        /// The limit asked for.
+        limit: usize,
+        /// The fewest triangles of a printable try.
+        smallest: usize,
+    },
+    /// The time range is empty or reversed.
+    #[error("{}", self.describe(&|s| s.to_string()))]
+    TimeRange {
+        /// Start asked for (s).
+        from: f32,
+        /// End asked for (s).
+        to: f32,
+        /// The clip's start (s).
+        start: f32,
+        /// The clip's end (s).
+        end: f32,
+    },
     /// One placement of a composition is refused
     /// ([`crate::sculpt::place::compose_placed`]).
     #[error("{}", self.describe(&|s| s.to_string()))]
@@ -94,8 +132,8 @@ pub enum Rule {
     /// Given without the setting it goes with (`base_thickness` without
     /// `base`).
     Requires(&'static str),
-    /// Works only with these techniques (a phrase, e.g. "temporal and
-    /// spatial snapshots"), not with the one chosen.
+    /// Works only with these techniques (a phrase, e.g. "temporal or
+    /// spatial"), not with the one chosen.
     Techniques {
         /// The techniques it works with.
         allowed: &'static str,
@@ -105,6 +143,13 @@ pub enum Rule {
     /// A value this setting cannot read: what it expects (e.g.
     /// "XxYxZ in millimetres, e.g. 220x220x250").
     Format(String),
+    /// A value refused here: why, and the value to use instead.
+    Refused {
+        /// Why.
+        why: &'static str,
+        /// The value that works.
+        instead: &'static str,
+    },
     /// A dilation (mm) wider than the narrow band can hold at this voxel.
     BandTooWide {
         /// The dilation in voxels.
@@ -114,6 +159,202 @@ pub enum Rule {
         /// The most voxels a band can hold for it.
         most: f64,
     },
+}
+
+/// What is wrong with a glTF file, with the indices and values involved
+/// (as the gltf crate's own `BufferLength { buffer, expected, actual }`).
+/// `what` fields name an accessor in context, e.g. "accessor 3 (POSITION of
+/// mesh 'body')".
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GltfError {
+    /// A buffer holds fewer bytes than it declares.
+    #[error("buffer {buffer} has {actual} bytes, declares {expected}")]
+    BufferLength {
+        /// Buffer index.
+        buffer: usize,
+        /// Declared byte length.
+        expected: usize,
+        /// Bytes there are.
+        actual: usize,
+    },
+    /// A bufferView reaches past the end of its buffer.
+    #[error(
+        "bufferView {view} (offset {offset}, length {length}) runs past buffer {buffer} ({buffer_length} bytes)"
+    )]
+    ViewPastBuffer {
+        /// BufferView index.
+        view: usize,
+        /// Its byte offset.
+        offset: usize,
+        /// Its byte length.
+        length: usize,
+        /// Buffer index.
+        buffer: usize,
+        /// The buffer's length.
+        buffer_length: usize,
+    },
+    /// An accessor's elements reach past the end of its bufferView.
+    #[error(
+        "{what}: {count} elements of {element} bytes at offset {offset} (stride {stride}) run past bufferView {view} ({view_length} bytes)"
+    )]
+    AccessorPastView {
+        /// The accessor.
+        what: String,
+        /// Elements.
+        count: usize,
+        /// Bytes per element.
+        element: usize,
+        /// Byte offset in the view.
+        offset: usize,
+        /// Byte stride.
+        stride: usize,
+        /// BufferView index.
+        view: usize,
+        /// The view's length.
+        view_length: usize,
+    },
+    /// An accessor's indices reach past the end of its bufferView.
+    #[error(
+        "accessor {accessor}: {count} indices run past bufferView {view} ({view_length} bytes)"
+    )]
+    IndicesPastView {
+        /// Accessor index.
+        accessor: usize,
+        /// Indices.
+        count: usize,
+        /// BufferView index.
+        view: usize,
+        /// The view's length.
+        view_length: usize,
+    },
+    /// A byte stride smaller than one element.
+    #[error("{what}: byteStride {stride} is smaller than an element ({element} bytes)")]
+    Stride {
+        /// The accessor.
+        what: String,
+        /// Its stride.
+        stride: usize,
+        /// Bytes per element.
+        element: usize,
+    },
+    /// An accessor of the wrong type (`VEC3` where `VEC4` is needed).
+    #[error("{what}: type {found} where {expected} was expected")]
+    AccessorType {
+        /// The accessor.
+        what: String,
+        /// Its type.
+        found: String,
+        /// The types that would do.
+        expected: String,
+    },
+    /// Indices that are not unsigned integer scalars.
+    #[error(
+        "accessor {accessor}: indices must be unsigned integer scalars, not {component} {dimensions}"
+    )]
+    IndexType {
+        /// Accessor index.
+        accessor: usize,
+        /// Its component type.
+        component: String,
+        /// Its type.
+        dimensions: String,
+    },
+    /// A vertex index past the vertices there are.
+    #[error("accessor {accessor}: index {index} out of range ({vertices} vertices)")]
+    IndexOutOfRange {
+        /// Accessor index.
+        accessor: usize,
+        /// The index.
+        index: u32,
+        /// Vertices there are.
+        vertices: usize,
+    },
+    /// A sparse index past the accessor's elements.
+    #[error("{what}: sparse index {index} out of range ({count} elements)")]
+    SparseIndex {
+        /// The accessor.
+        what: String,
+        /// The index.
+        index: usize,
+        /// Elements.
+        count: usize,
+    },
+    /// A value that is not finite.
+    #[error("{what}: element {element} is not finite ({value})")]
+    NotFinite {
+        /// The accessor.
+        what: String,
+        /// Element index.
+        element: usize,
+        /// The value.
+        value: f32,
+    },
+    /// A node with a transform that is not finite.
+    #[error("node {node} ('{name}') has a non-finite transform")]
+    NodeTransform {
+        /// Node index.
+        node: usize,
+        /// Its name.
+        name: String,
+    },
+    /// A node that is the child of two nodes.
+    #[error("node {node} has two parents ({first} and {second})")]
+    TwoParents {
+        /// Node index.
+        node: usize,
+        /// One parent.
+        first: usize,
+        /// The other.
+        second: usize,
+    },
+    /// The node hierarchy loops.
+    #[error("node hierarchy has a cycle through node {node}")]
+    Cycle {
+        /// A node on the cycle.
+        node: usize,
+    },
+    /// A skin naming a node that does not exist.
+    #[error("skin {skin} names node {node}, which does not exist")]
+    SkinNode {
+        /// Skin index.
+        skin: usize,
+        /// The node it names.
+        node: usize,
+    },
+    /// A skin with a different number of inverse bind matrices and joints.
+    #[error("skin {skin}: {matrices} inverse bind matrices for {joints} joints")]
+    InverseBindMatrices {
+        /// Skin index.
+        skin: usize,
+        /// Matrices.
+        matrices: usize,
+        /// Joints.
+        joints: usize,
+    },
+    /// A vertex weighted to a joint its skin does not have.
+    #[error("mesh '{mesh}' uses joint {joint} but skin {skin} has {joints} joints")]
+    JointOutOfRange {
+        /// Mesh name.
+        mesh: String,
+        /// The joint.
+        joint: usize,
+        /// Skin index.
+        skin: usize,
+        /// Joints the skin has.
+        joints: usize,
+    },
+    /// An animation channel targeting a node that does not exist.
+    #[error("clip '{clip}': channel targets missing node {node}")]
+    ChannelNode {
+        /// Clip name.
+        clip: String,
+        /// The node.
+        node: usize,
+    },
+    /// Anything else, in words (the gltf crate's and serde_json's messages,
+    /// and refusals with no values to carry).
+    #[error("{0}")]
+    Other(String),
 }
 
 /// Why a recipe could not be read. `line` is the line of the recipe text
@@ -236,12 +477,56 @@ impl Error {
                 name("voxel"),
                 name("max_voxels")
             ),
+            Error::Limit {
+                needed,
+                setting,
+                limit,
+                fixes,
+            } => format!(
+                "{}: more than {}{limit}; {}",
+                fill(needed, name),
+                setting.map_or(String::new(), |s| name(s) + " "),
+                fill(fixes, name)
+            ),
+            Error::Reduce { limit, smallest } => format!(
+                "cannot reduce the mesh to {} {limit} and keep it printable (smallest printable \
+                 try: {smallest} triangles); raise {} or lower {}",
+                name("max_triangles"),
+                name("max_triangles"),
+                name("resolution")
+            ),
+            Error::TimeRange {
+                from,
+                to,
+                start,
+                end,
+            } => format!(
+                "time range {} {from} {} {to} is empty or reversed (clip runs {start}..{end} s)",
+                name("from"),
+                name("to")
+            ),
             Error::Placement { index, error } => {
                 format!("place {index}: {}", error.describe(name))
             }
             other => other.to_string(),
         }
     }
+}
+
+/// `text` with every `{key}` named by `name`.
+pub fn fill(text: &str, name: &dyn Fn(&str) -> String) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(open) = rest.find('{') {
+        let Some(close) = rest[open..].find('}') else {
+            break;
+        };
+        out.push_str(&rest[..open]);
+        out.push_str(&name(&rest[open + 1..open + close]));
+        rest = &rest[open + close + 1..];
+    }
+    out.push_str(rest);
+    out
 }
 
 /// `{setting} {rule}` in words.
@@ -259,9 +544,14 @@ fn describe_rule(setting: &str, rule: &Rule, value: &str, name: &dyn Fn(&str) ->
         Rule::Excludes(other) => write!(s, " cannot be used with {}", name(other)),
         Rule::Requires(other) => write!(s, " goes with {}", name(other)),
         Rule::Techniques { allowed, chosen } => {
-            write!(s, " works with {allowed}, not {chosen}")
+            write!(
+                s,
+                " works with {} {allowed}, not {chosen}",
+                name("technique")
+            )
         }
-        Rule::Format(expected) => write!(s, " {value:?}: expected {expected}"),
+        Rule::Format(expected) => write!(s, " \"{value}\": expected {expected}"),
+        Rule::Refused { why, instead } => write!(s, " {value}: {why}; use {setting} {instead}"),
         Rule::BandTooWide {
             voxels,
             voxel,

@@ -86,9 +86,11 @@ impl Colouring {
     /// Fewer than 2 or more than [`MAX_BANDS`] bands.
     pub fn validate(&self) -> Result<()> {
         match self {
-            Self::Bands(n) if !(2..=MAX_BANDS).contains(n) => Err(Error::Invalid(format!(
-                "--colour bands needs 2 to {MAX_BANDS} bands, got {n}"
-            ))),
+            Self::Bands(n) if !(2..=MAX_BANDS).contains(n) => Err(Error::setting(
+                "bands",
+                crate::error::Rule::Between(2.0, MAX_BANDS as f64),
+                n,
+            )),
             _ => Ok(()),
         }
     }
@@ -100,8 +102,13 @@ impl Colouring {
     /// Bands asked of a plan with advection.
     pub fn check_bands_of(&self, elastic: bool) -> Result<()> {
         if matches!(self, Self::Bands(_)) && elastic {
-            return Err(Error::Invalid(
-                "--colour bands: motion elasticity is one stretched surface with no copies to band; use --colour time".into(),
+            return Err(Error::setting(
+                "colour",
+                crate::error::Rule::Refused {
+                    why: "motion elasticity is one stretched surface with no copies to band",
+                    instead: "time",
+                },
+                "bands",
             ));
         }
         Ok(())

@@ -144,11 +144,14 @@ impl Palette {
                 name: format!("{},{}", hex_string(a), hex_string(b)),
                 points: vec![a, b],
             }),
-            None => Err(Error::Invalid(format!(
-                "--palette: unknown palette \"{}\": use {} or two colours \"#RRGGBB,#RRGGBB\"",
+            None => Err(Error::setting(
+                "palette",
+                crate::error::Rule::Format(format!(
+                    "one of {}, or two colours \"#RRGGBB,#RRGGBB\"",
+                    Self::NAMES.join(", ")
+                )),
                 crate::scene::display_name(s),
-                Self::NAMES.join(", ")
-            ))),
+            )),
         }
     }
 

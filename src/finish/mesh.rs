@@ -33,7 +33,5 @@ pub fn mesh_within(
             return Ok((m, a));
         }
     }
-    Err(Error::Invalid(format!(
-        "cannot reduce the mesh to --max-triangles {limit} and keep it printable (smallest printable try: {smallest} triangles); raise --max-triangles or lower --resolution"
-    )))
+    Err(Error::Reduce { limit, smallest })
 }

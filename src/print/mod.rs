@@ -67,15 +67,19 @@ pub fn parse_bed(s: &str) -> crate::Result<[f32; 3]> {
         .map(|p| p.trim().parse::<f32>())
         .collect::<Result<_, _>>()
         .map_err(|_| {
-            crate::Error::Invalid(format!(
-                "--bed {s:?}: expected XxYxZ in millimetres, e.g. 220x220x250"
-            ))
+            crate::Error::setting(
+                "bed",
+                crate::error::Rule::Format("XxYxZ in millimetres, e.g. 220x220x250".into()),
+                s,
+            )
         })?;
     match v.as_slice() {
         [x, y, z] if [*x, *y, *z].iter().all(|c| c.is_finite() && *c > 0.0) => Ok([*x, *y, *z]),
-        _ => Err(crate::Error::Invalid(format!(
-            "--bed {s:?}: expected three positive sizes XxYxZ in millimetres"
-        ))),
+        _ => Err(crate::Error::setting(
+            "bed",
+            crate::error::Rule::Format("three positive sizes XxYxZ in millimetres".into()),
+            s,
+        )),
     }
 }
 

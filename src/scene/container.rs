@@ -10,7 +10,10 @@ use serde_json::Value;
 use crate::error::{Error, Result};
 
 fn bad(msg: impl Into<String>) -> Error {
-    Error::Gltf(msg.into())
+    Error::Gltf {
+        file: None,
+        error: crate::error::GltfError::Other(msg.into()),
+    }
 }
 
 /// The JSON text and the BIN chunk (GLB) of a glTF file.

@@ -18,7 +18,7 @@ use super::container;
 use super::repair::{close, weld};
 use super::sample::{Channel, Clip, Interpolation, Property};
 use super::{Influence, Mesh, Node, Part, Scene, Skin};
-use crate::error::{Error, Result};
+use crate::error::{Error, GltfError, Result};
 use crate::limits::{self, Limits};
 
 /// Geometry extensions futurist cannot decode; a file that requires one is refused.
@@ -33,7 +33,11 @@ const UNSUPPORTED: [&str; 3] = [
 pub const MAX_ZERO_ELEMENTS: usize = 1 << 24;
 
 fn bad(msg: impl Into<String>) -> Error {
-    Error::Gltf(msg.into())
+    refuse(GltfError::Other(msg.into()))
+}
+
+fn refuse(error: GltfError) -> Error {
+    Error::Gltf { file: None, error }
 }
 
 /// Loads a `.glb` or `.gltf` file. External buffers resolve relative to its
@@ -61,7 +65,10 @@ pub fn load_path_with(path: &Path, limits: &Limits) -> Result<Scene> {
 /// `e` with the file's name in front.
 fn naming(path: &Path, e: Error) -> Error {
     match e {
-        Error::Gltf(m) => Error::Gltf(format!("{}: {m}", path.display())),
+        Error::Gltf { file: None, error } => Error::Gltf {
+            file: Some(path.to_path_buf()),
+            error,
+        },
         Error::Invalid(m) => Error::Invalid(format!("{}: {m}", path.display())),
         other => other,
     }
@@ -263,12 +270,11 @@ fn resolve_buffers<'a>(
             }
         };
         if data.len() < buf.length() {
-            return Err(bad(format!(
-                "buffer {} has {} bytes, declares {}",
-                buf.index(),
-                data.len(),
-                buf.length()
-            )));
+            return Err(refuse(GltfError::BufferLength {
+                buffer: buf.index(),
+                expected: buf.length(),
+                actual: data.len(),
+            }));
         }
         out.push(data);
     }
@@ -327,10 +333,11 @@ fn read_component(t: DataType, normalized: bool, b: &[u8]) -> f32 {
 /// Components per element of an accessor, refusing an unexpected type and MAT2/MAT3.
 fn accessor_width(what: &str, acc: &gltf::Accessor, expect: &[Dimensions]) -> Result<usize> {
     if !expect.contains(&acc.dimensions()) {
-        return Err(bad(format!(
-            "{what}: type {:?} where {expect:?} was expected",
-            acc.dimensions()
-        )));
+        return Err(refuse(GltfError::AccessorType {
+            what: what.to_string(),
+            found: format!("{:?}", acc.dimensions()),
+            expected: format!("{expect:?}"),
+        }));
     }
     if matches!(acc.dimensions(), Dimensions::Mat2 | Dimensions::Mat3) {
         return Err(bad(format!(
@@ -393,14 +400,13 @@ impl Loader<'_> {
         let end = view.offset().checked_add(view.length());
         match end {
             Some(end) if end <= buf.len() => Ok(&buf[view.offset()..end]),
-            _ => Err(bad(format!(
-                "bufferView {} (offset {}, length {}) runs past buffer {} ({} bytes)",
-                view.index(),
-                view.offset(),
-                view.length(),
-                view.buffer().index(),
-                buf.len()
-            ))),
+            _ => Err(refuse(GltfError::ViewPastBuffer {
+                view: view.index(),
+                offset: view.offset(),
+                length: view.length(),
+                buffer: view.buffer().index(),
+                buffer_length: buf.len(),
+            })),
         }
     }
 
@@ -424,9 +430,11 @@ impl Loader<'_> {
         let elem = csize * width;
         let stride = view.stride().unwrap_or(elem);
         if stride < elem {
-            return Err(bad(format!(
-                "{what}: byteStride {stride} is smaller than an element ({elem} bytes)"
-            )));
+            return Err(refuse(GltfError::Stride {
+                what: what.to_string(),
+                stride,
+                element: elem,
+            }));
         }
         if count == 0 {
             return Ok(());
@@ -435,11 +443,15 @@ impl Loader<'_> {
             .checked_add((count - 1).saturating_mul(stride))
             .and_then(|x| x.checked_add(elem));
         if need.is_none_or(|n| n > bytes.len()) {
-            return Err(bad(format!(
-                "{what}: {count} elements of {elem} bytes at offset {offset} (stride {stride}) run past bufferView {} ({} bytes)",
-                view.index(),
-                bytes.len()
-            )));
+            return Err(refuse(GltfError::AccessorPastView {
+                what: what.to_string(),
+                count,
+                element: elem,
+                offset,
+                stride,
+                view: view.index(),
+                view_length: bytes.len(),
+            }));
         }
         out.reserve(count * width);
         for i in 0..count {
@@ -461,11 +473,11 @@ impl Loader<'_> {
             self.apply_sparse(&what, acc, &sparse, width, &mut out)?;
         }
         if let Some(p) = out.iter().position(|v| !v.is_finite()) {
-            return Err(bad(format!(
-                "{what}: element {} is not finite ({})",
-                p / width,
-                out[p]
-            )));
+            return Err(refuse(GltfError::NotFinite {
+                what: what.to_string(),
+                element: p / width,
+                value: out[p],
+            }));
         }
         Ok((out, width))
     }
@@ -554,9 +566,11 @@ impl Loader<'_> {
         for (k, &i) in idx.iter().enumerate() {
             let i = i as usize;
             if i >= count {
-                return Err(bad(format!(
-                    "{what}: sparse index {i} out of range ({count} elements)"
-                )));
+                return Err(refuse(GltfError::SparseIndex {
+                    what: what.to_string(),
+                    index: i,
+                    count,
+                }));
             }
             out[i * width..(i + 1) * width].copy_from_slice(&vals[k * width..(k + 1) * width]);
         }
@@ -569,12 +583,11 @@ impl Loader<'_> {
             DataType::U8 | DataType::U16 | DataType::U32
         ) || acc.dimensions() != Dimensions::Scalar
         {
-            return Err(bad(format!(
-                "accessor {}: indices must be unsigned integer scalars, not {:?} {:?}",
-                acc.index(),
-                acc.data_type(),
-                acc.dimensions()
-            )));
+            return Err(refuse(GltfError::IndexType {
+                accessor: acc.index(),
+                component: format!("{:?}", acc.data_type()),
+                dimensions: format!("{:?}", acc.dimensions()),
+            }));
         }
         let view = acc.view().ok_or_else(|| {
             bad(format!(
@@ -591,12 +604,12 @@ impl Loader<'_> {
             .saturating_add(csize)
             .saturating_add(acc.offset());
         if count > 0 && end > bytes.len() {
-            return Err(bad(format!(
-                "accessor {}: {count} indices run past bufferView {} ({} bytes)",
-                acc.index(),
-                view.index(),
-                bytes.len()
-            )));
+            return Err(refuse(GltfError::IndicesPastView {
+                accessor: acc.index(),
+                count,
+                view: view.index(),
+                view_length: bytes.len(),
+            }));
         }
         let mut out = Vec::with_capacity(count);
         for i in 0..count {
@@ -609,10 +622,11 @@ impl Loader<'_> {
                 _ => u32::from_le_bytes([b[0], b[1], b[2], b[3]]),
             };
             if v as usize >= vertices {
-                return Err(bad(format!(
-                    "accessor {}: index {v} out of range ({vertices} vertices)",
-                    acc.index()
-                )));
+                return Err(refuse(GltfError::IndexOutOfRange {
+                    accessor: acc.index(),
+                    index: v,
+                    vertices,
+                }));
             }
             out.push(v);
         }
@@ -720,10 +734,10 @@ impl Loader<'_> {
                 .chain(n.rotation.to_array())
                 .chain(n.scale.to_array());
             if vals.into_iter().any(|v| !v.is_finite()) {
-                return Err(bad(format!(
-                    "node {i} ('{}') has a non-finite transform",
-                    n.name
-                )));
+                return Err(refuse(GltfError::NodeTransform {
+                    node: i,
+                    name: n.name.clone(),
+                }));
             }
         }
         link_parents(&mut nodes, self.limits.depth)?;
@@ -882,21 +896,20 @@ impl Loader<'_> {
         for s in self.doc.skins() {
             let joints: Vec<usize> = s.joints().map(|j| j.index()).collect();
             if let Some(&j) = joints.iter().find(|&&j| j >= node_count) {
-                return Err(bad(format!(
-                    "skin {} names node {j}, which does not exist",
-                    s.index()
-                )));
+                return Err(refuse(GltfError::SkinNode {
+                    skin: s.index(),
+                    node: j,
+                }));
             }
             let inverse_bind = match s.inverse_bind_matrices() {
                 Some(acc) => {
                     let (m, _) = self.floats(&acc, &[Dimensions::Mat4])?;
                     if m.len() != joints.len() * 16 {
-                        return Err(bad(format!(
-                            "skin {}: {} inverse bind matrices for {} joints",
-                            s.index(),
-                            m.len() / 16,
-                            joints.len()
-                        )));
+                        return Err(refuse(GltfError::InverseBindMatrices {
+                            skin: s.index(),
+                            matrices: m.len() / 16,
+                            joints: joints.len(),
+                        }));
                     }
                     m.chunks_exact(16).map(Mat4::from_cols_slice).collect()
                 }
@@ -954,9 +967,10 @@ impl Loader<'_> {
     ) -> Result<Option<Channel>> {
         let node = ch.target().node().index();
         if node >= node_count {
-            return Err(bad(format!(
-                "clip '{name}': channel targets missing node {node}"
-            )));
+            return Err(refuse(GltfError::ChannelNode {
+                clip: name.to_string(),
+                node,
+            }));
         }
         let sampler = ch.sampler();
         let times = self.key_times(name, &sampler)?;
@@ -1028,7 +1042,11 @@ fn link_parents(nodes: &mut [Node], max_depth: usize) -> Result<()> {
     for i in 0..nodes.len() {
         for c in nodes[i].children.clone() {
             if let Some(p) = nodes[c].parent {
-                return Err(bad(format!("node {c} has two parents ({p} and {i})")));
+                return Err(refuse(GltfError::TwoParents {
+                    node: c,
+                    first: p,
+                    second: i,
+                }));
             }
             nodes[c].parent = Some(i);
         }
@@ -1050,9 +1068,7 @@ fn link_parents(nodes: &mut [Node], max_depth: usize) -> Result<()> {
                     }
                 }
                 ON_WALK => {
-                    return Err(bad(format!(
-                        "node hierarchy has a cycle through node {cur}"
-                    )));
+                    return Err(refuse(GltfError::Cycle { node: cur }));
                 }
                 known => {
                     base = known;
@@ -1089,10 +1105,12 @@ fn check_joints(parts: &[Part], meshes: &[Mesh], skins: &[Skin]) -> Result<()> {
         if let Some(j) = max
             && j as usize >= joints
         {
-            return Err(bad(format!(
-                "mesh '{}' uses joint {j} but skin {si} has {joints} joints",
-                mesh.name
-            )));
+            return Err(refuse(GltfError::JointOutOfRange {
+                mesh: mesh.name.clone(),
+                joint: j as usize,
+                skin: si,
+                joints,
+            }));
         }
     }
     Ok(())

@@ -4,7 +4,7 @@
 
 use crate::colour::Colouring;
 use crate::compose::{Differentiate, Strategy};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Rule};
 use crate::print::PrintSettings;
 use crate::scene::Scene;
 use crate::technique::pose::BridgeFrom;
@@ -145,47 +145,53 @@ impl Settings {
     /// Checks every setting, before any work.
     ///
     /// # Errors
-    /// [`Error::Invalid`] naming the first setting (as its flag) that breaks
-    /// its rule.
+    /// [`Error::Setting`] naming the first setting (by its recipe key) that
+    /// breaks its rule, and its rule.
     pub fn validate(&self) -> Result<()> {
-        Error::require_positive("--size", self.size)?;
+        Error::require_positive("size", self.size)?;
         self.colour.validate()?;
         crate::colour::palette::Palette::parse(&self.palette)?;
         self.colour
             .check_bands_of(matches!(self.technique, Technique::Elastic(_)))?;
-        Error::require_positive("--shell", self.shell)?;
-        Error::require_non_negative("--blend", self.blend)?;
-        Error::require_non_negative("--min-wall", self.print.min_wall)?;
+        Error::require_positive("shell", self.shell)?;
+        Error::require_non_negative("blend", self.blend)?;
+        Error::require_non_negative("min_wall", self.print.min_wall)?;
         if let Some(r) = self.bridge {
-            Error::require_positive("--bridge-radius", r)?;
+            Error::require_positive("bridge_radius", r)?;
         }
         if let Some(t) = self.base {
-            Error::require_positive("--base", t)?;
+            Error::require_positive("base_thickness", t)?;
         }
         if !(0.0..=1.0).contains(&self.adaptivity) {
-            return Err(Error::Invalid(format!(
-                "--adaptivity must be between 0 and 1, got {}",
-                self.adaptivity
-            )));
+            return Err(Error::setting(
+                "adaptivity",
+                Rule::Between(0.0, 1.0),
+                self.adaptivity,
+            ));
         }
         if !(self.half_width.is_finite() && self.half_width >= 2.0) {
-            return Err(Error::Invalid(format!(
-                "the narrow band must be at least 2 voxels wide, got {}",
-                self.half_width
-            )));
+            return Err(Error::setting(
+                "half_width",
+                Rule::AtLeast(2),
+                self.half_width,
+            ));
         }
         let voxel = self.voxel()?;
         if self.blend > 0.0 {
-            crate::vdb::widened_half_width(self.half_width, self.blend, voxel, "--blend")?;
+            crate::vdb::widened_half_width(self.half_width, self.blend, voxel, "blend")?;
         }
         if let Some(d) = &self.differentiate {
-            Error::require_non_negative("--gap", d.gap)?;
-            crate::vdb::widened_half_width(self.half_width, d.gap, voxel, "--gap")?;
+            Error::require_non_negative("gap", d.gap)?;
+            crate::vdb::widened_half_width(self.half_width, d.gap, voxel, "gap")?;
             if !self.technique.differentiates() {
-                return Err(Error::Invalid(format!(
-                    "--differentiate works with temporal and spatial snapshots, not {}",
-                    self.technique.name()
-                )));
+                return Err(Error::setting(
+                    "differentiate",
+                    Rule::Techniques {
+                        allowed: "temporal or spatial",
+                        chosen: self.technique.name(),
+                    },
+                    "",
+                ));
             }
         }
         self.technique.validate()
@@ -199,9 +205,8 @@ impl Settings {
         match self.detail {
             Detail::Voxel(v) if v.is_finite() && v > 0.0 => Ok(v),
             Detail::Resolution(n) if n > 0 => Ok(f64::from(self.size) / f64::from(n)),
-            d => Err(Error::Invalid(format!(
-                "bad detail {d:?}: --voxel and --resolution must be positive"
-            ))),
+            Detail::Voxel(v) => Err(Error::setting("voxel", Rule::Positive, v)),
+            Detail::Resolution(n) => Err(Error::setting("resolution", Rule::AtLeast(1), n)),
         }
     }
 
@@ -249,9 +254,12 @@ pub fn time_range(scene: &Scene, s: &Settings) -> Result<(Option<usize>, TimeRan
     let from = s.from.unwrap_or(start);
     let to = s.to.unwrap_or(end);
     if !(from.is_finite() && to.is_finite()) || from > to {
-        return Err(Error::Invalid(format!(
-            "time range --from {from} --to {to} is empty or reversed (clip runs {start}..{end} s)"
-        )));
+        return Err(Error::TimeRange {
+            from,
+            to,
+            start,
+            end,
+        });
     }
     Ok((clip, TimeRange { from, to }))
 }
@@ -271,17 +279,25 @@ pub const MAX_FRAMES: usize = 100_000;
 /// bad range, or more than [`MAX_FRAMES`] frames.
 pub fn elastic_sequence(scene: &Scene, s: &Settings, fps: f32) -> Result<Vec<Settings>> {
     let Technique::Elastic(e) = s.technique else {
-        return Err(Error::Invalid(
-            "--sequence goes with --technique elastic".into(),
+        return Err(Error::setting(
+            "sequence",
+            Rule::Techniques {
+                allowed: "elastic",
+                chosen: s.technique.name(),
+            },
+            "",
         ));
     };
-    Error::require_positive("--fps", fps)?;
+    Error::require_positive("fps", fps)?;
     let (_, range) = time_range(scene, s)?;
     let frames = ((range.to - range.from) * fps * (1.0 + 1e-6)).floor() as usize + 1;
     if frames > MAX_FRAMES {
-        return Err(Error::Invalid(format!(
-            "{frames} frames: lower --fps or shorten --from/--to"
-        )));
+        return Err(Error::Limit {
+            needed: format!("{frames} frames"),
+            setting: None,
+            limit: MAX_FRAMES as u64,
+            fixes: "lower {fps} or shorten {from}/{to}",
+        });
     }
     let fit = TimeRange {
         from: range.from - e.stretch,

@@ -20,7 +20,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::{Input, Plan, Stamp, TimeRange, pose};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Rule};
 use crate::frame::{Frame, bounds_of};
 use crate::progress::Progress;
 use crate::vdb::LevelSet;
@@ -61,12 +61,10 @@ impl Settings {
     /// # Errors
     /// A negative stretch, a non-positive falloff or a non-finite time.
     pub fn validate(&self) -> Result<()> {
-        Error::require_non_negative("--stretch", self.stretch)?;
-        Error::require_positive("--falloff", self.falloff)?;
+        Error::require_non_negative("stretch", self.stretch)?;
+        Error::require_positive("falloff", self.falloff)?;
         match self.at {
-            Some(at) if !at.is_finite() => Err(Error::Invalid(format!(
-                "--at must be a time in seconds, got {at}"
-            ))),
+            Some(at) if !at.is_finite() => Err(Error::setting("at", Rule::Time, at)),
             _ => Ok(()),
         }
     }

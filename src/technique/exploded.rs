@@ -16,7 +16,7 @@ use rayon::prelude::*;
 
 use super::{Input, Plan, Stamp, TimeRange};
 use crate::compose::Solid;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Rule};
 use crate::frame::Frame;
 use crate::scene::Scene;
 
@@ -77,17 +77,18 @@ impl Settings {
     /// Zero copies or pieces, a non-positive thickness, a jitter outside [0, 1).
     pub fn validate(&self) -> Result<()> {
         if self.copies == 0 {
-            return Err(Error::Invalid("--copies must be at least 1".into()));
+            return Err(Error::setting("copies", Rule::AtLeast(1), 0));
         }
         if self.piece_size == 0 {
-            return Err(Error::Invalid("--piece-size must be at least 1".into()));
+            return Err(Error::setting("piece_size", Rule::AtLeast(1), 0));
         }
-        Error::require_positive("--thickness", self.thickness)?;
+        Error::require_positive("thickness", self.thickness)?;
         if !(self.scale_jitter.is_finite() && (0.0..1.0).contains(&self.scale_jitter)) {
-            return Err(Error::Invalid(format!(
-                "--scale-jitter must be in [0, 1), got {}",
-                self.scale_jitter
-            )));
+            return Err(Error::setting(
+                "scale_jitter",
+                Rule::Fraction,
+                self.scale_jitter,
+            ));
         }
         Ok(())
     }
@@ -417,15 +418,17 @@ fn grow(
 /// Zero copies, a bad jitter, or more stamps than `max_copies`.
 pub fn stamps(settings: &Settings, range: TimeRange, pieces: usize) -> Result<Vec<PieceStamp>> {
     if settings.copies == 0 {
-        return Err(Error::Invalid("--copies must be at least 1".into()));
+        return Err(Error::setting("copies", Rule::AtLeast(1), 0));
     }
     let n = settings.copies;
     let total = pieces.saturating_mul(n);
     if total > settings.max_copies {
-        return Err(Error::Invalid(format!(
-            "{pieces} pieces x {n} copies = {total} stamps, more than --max-copies {}; use a larger --piece-size, fewer --copies, or raise --max-copies",
-            settings.max_copies
-        )));
+        return Err(Error::Limit {
+            needed: format!("{pieces} pieces x {n} copies = {total} stamps"),
+            setting: Some("max_copies"),
+            limit: settings.max_copies as u64,
+            fixes: "use a larger {piece_size}, fewer {copies}, or raise {max_copies}",
+        });
     }
     let span = range.to - range.from;
     let mut rng = Rng::new(settings.seed);

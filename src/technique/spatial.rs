@@ -13,7 +13,7 @@
 use glam::Vec3;
 
 use super::{Input, Plan, Stamp, TimeRange, pose};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Rule};
 use crate::frame::Frame;
 
 /// How far apart copies are.
@@ -67,13 +67,10 @@ impl Settings {
     /// # Errors
     /// A spacing that is not positive.
     pub fn validate(&self) -> Result<()> {
-        let (Spacing::Mm(v) | Spacing::Relative(v)) = self.spacing;
-        if !(v.is_finite() && v > 0.0) {
-            return Err(Error::Invalid(format!(
-                "spacing must be positive, got {v} (use --spacing MM or --spacing-rel F > 0)"
-            )));
+        match self.spacing {
+            Spacing::Mm(v) => Error::require_positive("spacing", v),
+            Spacing::Relative(v) => Error::require_positive("spacing_rel", v),
         }
-        Ok(())
     }
 }
 
@@ -184,10 +181,12 @@ fn refuse_early(settings: &Settings, input: &Input) -> Result<()> {
         .map(|p| (length[p] / f64::from(f * diagonal[p]) * (1.0 - 1e-6)).floor() + 1.0)
         .sum();
     if copies > settings.max_copies as f64 {
-        return Err(Error::Invalid(format!(
-            "spatial snapshot needs at least {copies:.0} copies, more than --max-copies {}; raise --spacing-rel or --max-copies",
-            settings.max_copies
-        )));
+        return Err(Error::Limit {
+            needed: format!("spatial snapshot needs at least {copies:.0} copies"),
+            setting: Some("max_copies"),
+            limit: settings.max_copies as u64,
+            fixes: "raise {spacing_rel} or {max_copies}",
+        });
     }
     Ok(())
 }
@@ -246,9 +245,15 @@ pub fn stamps(
             Spacing::Relative(f) => f * (paths.diagonal)(part),
         };
         if !(spacing.is_finite() && spacing > 0.0) {
-            return Err(Error::Invalid(format!(
-                "spacing must be positive: got {spacing} mm for part {part} (use --spacing MM or --spacing-rel F > 0)"
-            )));
+            let setting = match settings.spacing {
+                Spacing::Mm(_) => "spacing",
+                Spacing::Relative(_) => "spacing_rel",
+            };
+            return Err(Error::setting(
+                setting,
+                Rule::Positive,
+                format!("{spacing} mm for part {part}"),
+            ));
         }
         let pts: Vec<Vec3> = all.iter().map(|c| c[part]).collect();
         let mut arc = vec![0.0f64; pts.len()];
@@ -267,12 +272,15 @@ pub fn stamps(
         };
         total += s.copies();
         if total > settings.max_copies {
-            return Err(Error::Invalid(format!(
-                "spatial snapshot needs more than --max-copies {} copies ({} so far, {} for part {part}); raise --spacing or --max-copies",
-                settings.max_copies,
-                total - s.copies(),
-                s.copies()
-            )));
+            return Err(Error::Limit {
+                needed: format!(
+                    "spatial snapshot needs {total} copies ({} for part {part})",
+                    s.copies()
+                ),
+                setting: Some("max_copies"),
+                limit: settings.max_copies as u64,
+                fixes: "raise {spacing} or {max_copies}",
+            });
         }
         sampled.push(s);
     }
@@ -394,6 +402,17 @@ mod tests {
             TimeRange { from: 0.0, to: 3.0 },
             &paths,
         );
-        assert!(err.unwrap_err().to_string().contains("--max-copies"));
+        let err = err.unwrap_err();
+        assert!(
+            matches!(
+                err,
+                Error::Limit {
+                    setting: Some("max_copies"),
+                    limit: 5,
+                    ..
+                }
+            ),
+            "{err}"
+        );
     }
 }

@@ -2,7 +2,7 @@
 //! spacing of the copies shows the speed of the motion.
 
 use super::{Input, Plan, Stamp, TimeRange, pose};
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Rule};
 use crate::frame::Frame;
 
 /// How the time steps are chosen.
@@ -41,10 +41,10 @@ impl Settings {
     /// A zero count or a non-positive step.
     pub fn validate(&self) -> Result<()> {
         match self.steps {
-            Steps::Count(0) => Err(Error::Invalid("--count must be at least 1".into())),
-            Steps::Every(s) if !(s.is_finite() && s > 0.0) => Err(Error::Invalid(format!(
-                "--every must be a positive number of seconds, got {s}"
-            ))),
+            Steps::Count(0) => Err(Error::setting("count", Rule::AtLeast(1), 0)),
+            Steps::Every(s) if !(s.is_finite() && s > 0.0) => {
+                Err(Error::setting("every", Rule::PositiveSeconds, s))
+            }
             _ => Ok(()),
         }
     }
@@ -84,10 +84,12 @@ pub fn times(settings: &Settings, range: TimeRange) -> Result<Vec<f32>> {
         Steps::Every(s) => ((f64::from(span) / f64::from(s)) * (1.0 + 1e-6)).floor() as usize + 1,
     };
     if n > settings.max_copies {
-        return Err(Error::Invalid(format!(
-            "{n} copies is more than --max-copies {}; use fewer copies or raise --max-copies",
-            settings.max_copies
-        )));
+        return Err(Error::Limit {
+            needed: format!("{n} copies"),
+            setting: Some("max_copies"),
+            limit: settings.max_copies as u64,
+            fixes: "use fewer copies or raise {max_copies}",
+        });
     }
     Ok((0..n)
         .map(|i| match settings.steps {
@@ -145,7 +147,7 @@ mod tests {
             times(&s, r)
                 .unwrap_err()
                 .to_string()
-                .contains("--max-copies")
+                .contains("more than max_copies 10000")
         );
         assert_eq!(
             stamps(

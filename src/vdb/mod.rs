@@ -12,7 +12,7 @@
 
 mod ffi;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Rule};
 use crate::progress::Progress;
 use ffi::bridge;
 
@@ -25,20 +25,30 @@ pub const MAX_HALF_WIDTH: f32 = 64.0;
 /// The one band-widening rule: the half width (voxels) a band of
 /// `half_width` needs to hold distances out to `radius` mm at `voxel` mm
 /// (`half_width + ceil(radius / voxel) + 1`), refused past
-/// [`MAX_HALF_WIDTH`]. `flag` names the setting in the message.
+/// [`MAX_HALF_WIDTH`]. `setting` is the recipe key of the radius.
 ///
 /// # Errors
-/// [`Error::Invalid`] naming `flag`, the radius in voxels and the largest
-/// radius this voxel allows.
-pub fn widened_half_width(half_width: f32, radius: f32, voxel: f64, flag: &str) -> Result<f32> {
+/// [`Error::Setting`] with [`Rule::BandTooWide`] for `setting`: the radius
+/// in voxels and the most voxels a band can hold.
+pub fn widened_half_width(
+    half_width: f32,
+    radius: f32,
+    voxel: f64,
+    setting: &'static str,
+) -> Result<f32> {
     let voxels = (f64::from(radius) / voxel).ceil() as f32;
     let hw = half_width + voxels + 1.0;
     if hw > MAX_HALF_WIDTH {
         let most = MAX_HALF_WIDTH - half_width - 1.0;
-        return Err(Error::Invalid(format!(
-            "{flag} {radius} mm is {voxels:.0} voxels of {voxel} mm, more than the {most:.0} voxels ({:.3} mm) a band can hold; lower {flag} or raise --voxel",
-            f64::from(most) * voxel
-        )));
+        return Err(Error::setting(
+            setting,
+            Rule::BandTooWide {
+                voxels: f64::from(voxels),
+                voxel,
+                most: f64::from(most),
+            },
+            radius,
+        ));
     }
     Ok(hw)
 }

@@ -52,7 +52,7 @@ use rayon::prelude::*;
 
 use super::{Input, Plan, SolidTime, Stamp, TimeRange, pose};
 use crate::compose::Solid;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Rule};
 use crate::frame::Frame;
 use crate::scene::Interpolation;
 
@@ -88,10 +88,10 @@ impl Settings {
     /// # Errors
     /// A tolerance that is not positive, or no samples allowed.
     pub fn validate(&self) -> Result<()> {
-        Error::require_positive("--sweep-tolerance", self.tolerance)?;
-        Error::require_non_negative("--taper", self.taper)?;
+        Error::require_positive("sweep_tolerance", self.tolerance)?;
+        Error::require_non_negative("taper", self.taper)?;
         if self.max_samples < 1 {
-            return Err(Error::Invalid("--max-copies must be at least 1".into()));
+            return Err(Error::setting("max_copies", Rule::AtLeast(1), 0));
         }
         Ok(())
     }
@@ -410,10 +410,12 @@ fn sample_times(input: &Input, tol: f64, max_samples: usize) -> Result<Sampling>
     let mut discontinuities = 0;
     while !pending.is_empty() {
         if done.len() + pending.len() + 1 > max_samples {
-            return Err(Error::Invalid(format!(
-                "the sweep needs more than {max_samples} samples to follow the motion \
-                 within --sweep-tolerance; raise --max-copies or --sweep-tolerance"
-            )));
+            return Err(Error::Limit {
+                needed: "following the motion within {sweep_tolerance} needs more samples".into(),
+                setting: Some("max_copies"),
+                limit: max_samples as u64,
+                fixes: "raise {max_copies} or {sweep_tolerance}",
+            });
         }
         let probes: Vec<[Posed; 3]> = pending
             .par_iter()
