@@ -236,7 +236,7 @@ fn the_same_input_and_settings_give_the_same_bytes() {
 }
 
 #[test]
-fn too_many_voxels_is_refused_naming_the_flag() {
+fn too_many_voxels_is_refused_naming_the_setting() {
     let scene = futurist::scene::load_slice(
         &glb(&[moving_sphere(
             0.1,
@@ -256,5 +256,11 @@ fn too_many_voxels_is_refused_naming_the_flag() {
     )
     .err()
     .unwrap();
-    assert!(err.to_string().contains("--max-voxels"), "{err}");
+    // The library names the setting by its key; the command line says
+    // --max-voxels (tests/bad_input.rs).
+    assert!(
+        matches!(err, futurist::Error::TooManyVoxels { limit: 1000, .. })
+            && err.to_string().contains("more than max_voxels 1000"),
+        "{err}"
+    );
 }

@@ -306,7 +306,7 @@ fn bands_of_elasticity_are_refused() {
     );
     let msg = e.err().expect("refused").to_string();
     assert!(
-        msg.contains("--colour time") && !msg.contains('\n'),
+        msg.contains("use colour time") && !msg.contains('\n'),
         "{msg}"
     );
 }

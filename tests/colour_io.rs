@@ -143,7 +143,7 @@ fn bad_palettes_are_refused_in_one_line_naming_the_choices() {
     ] {
         let e = Palette::parse(bad).unwrap_err().to_string();
         assert!(!e.contains('\n') && !e.contains('\x1b'), "{e:?}");
-        assert!(e.contains("--palette"), "{e}");
+        assert!(e.starts_with("palette \""), "{e}");
         for n in Palette::NAMES {
             assert!(e.contains(n), "{e}");
         }

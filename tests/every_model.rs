@@ -72,7 +72,10 @@ fn assert_prints(model: &str, name: &str, s: &Settings) {
         Ok(x) => x,
         // A fair refusal, made before the work: RecursiveSkeletons' 84
         // meshes split by joint need more copies than the default limit.
-        Err(e) if e.to_string().contains("--max-copies") => {
+        Err(futurist::Error::Limit {
+            setting: Some("max_copies"),
+            ..
+        }) => {
             assert!(
                 started.elapsed().as_secs_f64() < 1.0,
                 "{what}: late refusal"

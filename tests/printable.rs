@@ -583,5 +583,9 @@ fn max_triangles_reduces_and_rechecks() {
     )
     .err()
     .unwrap();
-    assert!(err.to_string().contains("--max-triangles"), "{err}");
+    assert!(
+        matches!(err, futurist::Error::Reduce { limit: 10, .. })
+            && err.to_string().contains("raise max_triangles"),
+        "{err}"
+    );
 }
