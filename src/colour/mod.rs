@@ -37,6 +37,41 @@ pub enum Colouring {
     Bands(usize),
 }
 
+/// How the output shows time, by name (a recipe's `colour` key; the band
+/// count is its `bands` key).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+#[serde(rename_all = "lowercase")]
+pub enum Mode {
+    /// One colour.
+    #[default]
+    None,
+    /// Every vertex coloured by its time.
+    Time,
+    /// The solid cut by time into `bands` solids.
+    Bands,
+}
+
+impl Colouring {
+    /// The colouring `mode` names, with `bands` bands when it cuts.
+    pub fn of(mode: Mode, bands: usize) -> Self {
+        match mode {
+            Mode::None => Self::None,
+            Mode::Time => Self::Time,
+            Mode::Bands => Self::Bands(bands),
+        }
+    }
+
+    /// Its mode and, when it cuts bands, their count.
+    pub fn mode(&self) -> (Mode, Option<usize>) {
+        match self {
+            Self::None => (Mode::None, None),
+            Self::Time => (Mode::Time, None),
+            Self::Bands(n) => (Mode::Bands, Some(*n)),
+        }
+    }
+}
+
 /// Bands when none are counted (`--colour bands`).
 pub const DEFAULT_BANDS: usize = 4;
 
@@ -51,9 +86,11 @@ impl Colouring {
     /// Fewer than 2 or more than [`MAX_BANDS`] bands.
     pub fn validate(&self) -> Result<()> {
         match self {
-            Self::Bands(n) if !(2..=MAX_BANDS).contains(n) => Err(Error::Invalid(format!(
-                "--colour bands needs 2 to {MAX_BANDS} bands, got {n}"
-            ))),
+            Self::Bands(n) if !(2..=MAX_BANDS).contains(n) => Err(Error::setting(
+                "bands",
+                crate::error::Rule::Between(2.0, MAX_BANDS as f64),
+                n,
+            )),
             _ => Ok(()),
         }
     }
@@ -65,8 +102,13 @@ impl Colouring {
     /// Bands asked of a plan with advection.
     pub fn check_bands_of(&self, elastic: bool) -> Result<()> {
         if matches!(self, Self::Bands(_)) && elastic {
-            return Err(Error::Invalid(
-                "--colour bands: motion elasticity is one stretched surface with no copies to band; use --colour time".into(),
+            return Err(Error::setting(
+                "colour",
+                crate::error::Rule::Refused {
+                    why: "motion elasticity is one stretched surface with no copies to band",
+                    instead: "time",
+                },
+                "bands",
             ));
         }
         Ok(())
