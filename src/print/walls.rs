@@ -150,9 +150,10 @@ pub fn probe(mesh: &TriMesh, lo: [f32; 3], hi: [f32; 3], voxel: f64, min_wall: f
         ..Only::default()
     };
     band_distances(&mut field, &local, &mesh.triangles, inside);
-    propagate(&mut field, &local, &mesh.triangles, deep, false);
-    middle_depths(&mut field, &local, &mesh.triangles, r);
-    let thin = thin_voxels(&field, r, deep as f32);
+    // Every inside voxel with a distance; the others are `deep` deep.
+    let measured = propagate(&mut field, &local, &mesh.triangles, deep, false);
+    middle_depths(&mut field, &measured, &local, &mesh.triangles, r);
+    let thin = thin_voxels(&field, &measured, r, deep as f32);
     let (points, thinnest) = walls(&field, &thin, min_wall, &local, &mesh.triangles);
     Probed {
         voxel,
@@ -195,15 +196,22 @@ fn unseen_behind(field: &Field, local: &[DVec3], tris: &[[u32; 3]]) -> Vec<bool>
 /// within a voxel of `r` take half the thickness across them (see
 /// [`Field::across`]) as their depth when that is more: a wall's core is
 /// found from its measured thickness, not from where the grid falls.
-fn middle_depths(field: &mut Field, local: &[DVec3], tris: &[[u32; 3]], r: f64) {
+fn middle_depths(
+    field: &mut Field,
+    measured: &[usize],
+    local: &[DVec3],
+    tris: &[[u32; 3]],
+    r: f64,
+) {
     let offsets = neighbour_offsets(&field.grid);
     let g = &field.grid;
     let (sy, sx) = (g.n[2] as isize, (g.n[1] * g.n[2]) as isize);
     let faces = [sx, -sx, sy, -sy, 1, -1];
     let r = r as f32;
     let f = &*field;
-    let deeper: Vec<(usize, f32)> = (0..f.dist.len())
-        .into_par_iter()
+    let deeper: Vec<(usize, f32)> = measured
+        .par_iter()
+        .copied()
         .filter(|&i| {
             f.near[i] != NONE && f.dist[i] < 0.0 && -f.dist[i] >= r - 1.0 && -f.dist[i] < r
         })
@@ -229,18 +237,20 @@ fn middle_depths(field: &mut Field, local: &[DVec3], tris: &[[u32; 3]], r: f64) 
 /// The inside voxels more than `2 r` (voxels) from the core (the voxels at
 /// least `r` deep), measured to the balls the core's depths guarantee;
 /// voxels no distance reached are `deep` deep. All of them when there is no
-/// core.
-fn thin_voxels(field: &Field, r: f64, deep: f32) -> Vec<usize> {
+/// core. `measured` lists the inside voxels with a distance, in index
+/// order: the others are all core.
+fn thin_voxels(field: &Field, measured: &[usize], r: f64, deep: f32) -> Vec<usize> {
     let (dist, near) = (&field.dist, &field.near);
     let depth = |i: usize| if near[i] == NONE { deep } else { -dist[i] };
     let r = r as f32;
-    let candidates: Vec<usize> = (0..dist.len())
-        .into_par_iter()
+    let candidates: Vec<usize> = measured
+        .par_iter()
+        .copied()
         .filter(|&i| dist[i] < 0.0 && depth(i) < r)
         .collect();
-    let any_core = (0..dist.len())
-        .into_par_iter()
-        .any(|i| dist[i] < 0.0 && depth(i) >= r);
+    // A core: a measured voxel `r` deep, or an inside voxel beyond them all.
+    let any_core = measured.par_iter().any(|&i| dist[i] < 0.0 && depth(i) >= r)
+        || dist.par_iter().filter(|d| **d < 0.0).count() > measured.len();
     if !any_core {
         return candidates;
     }

@@ -85,24 +85,58 @@ impl Field {
     /// inside: the surface lies within a voxel of them.
     pub fn surface_voxels(&self) -> (Vec<bool>, Vec<bool>) {
         let g = &self.grid;
-        let (sy, sx) = (g.n[2], g.n[1] * g.n[2]);
-        let near: Vec<bool> = (0..g.len())
-            .into_par_iter()
-            .map(|i| {
-                let c = g.coords(i);
-                let inside = self.dist[i] < 0.0;
-                let differs = |j: usize| (self.dist[j] < 0.0) != inside;
-                [(0, sx), (1, sy), (2, 1)].iter().any(|&(k, s)| {
-                    (c[k] > 0 && differs(i - s)) || (c[k] + 1 < g.n[k] && differs(i + s))
-                })
-            })
+        let (nx, ny, nz) = (g.n[0], g.n[1], g.n[2]);
+        let (sy, sx) = (nz, ny * nz);
+        let mut outer = vec![false; g.len()];
+        let mut inner = vec![false; g.len()];
+        let dist = &self.dist;
+        // Columns with an inside voxel: a column whose own and four
+        // neighbours' voxels are all outside holds no surface voxel.
+        let solid: Vec<bool> = dist
+            .par_chunks(nz)
+            .map(|c| c.iter().any(|d| *d < 0.0))
             .collect();
-        let outer = (0..g.len())
-            .map(|i| near[i] && self.dist[i] >= 0.0)
-            .collect();
-        let inner = (0..g.len())
-            .map(|i| near[i] && self.dist[i] < 0.0)
-            .collect();
+        let near_solid = |x: usize, y: usize| {
+            let c = x * ny + y;
+            solid[c]
+                || (x > 0 && solid[c - ny])
+                || (x + 1 < nx && solid[c + ny])
+                || (y > 0 && solid[c - 1])
+                || (y + 1 < ny && solid[c + 1])
+        };
+        // One x layer per task, walked in order: a voxel's neighbours are
+        // its index plus a stride, bounded by the loop counters (no
+        // division per voxel).
+        outer
+            .par_chunks_mut(sx)
+            .zip(inner.par_chunks_mut(sx))
+            .enumerate()
+            .for_each(|(x, (outer, inner))| {
+                for y in 0..ny {
+                    if !near_solid(x, y) {
+                        continue;
+                    }
+                    for z in 0..nz {
+                        let i = (x * ny + y) * nz + z;
+                        let inside = dist[i] < 0.0;
+                        let differs = |j: usize| (dist[j] < 0.0) != inside;
+                        let near = (x > 0 && differs(i - sx))
+                            || (x + 1 < nx && differs(i + sx))
+                            || (y > 0 && differs(i - sy))
+                            || (y + 1 < ny && differs(i + sy))
+                            || (z > 0 && differs(i - 1))
+                            || (z + 1 < nz && differs(i + 1));
+                        if near {
+                            let o = y * nz + z;
+                            if inside {
+                                inner[o] = true;
+                            } else {
+                                outer[o] = true;
+                            }
+                        }
+                    }
+                }
+            });
         (outer, inner)
     }
 
@@ -611,14 +645,16 @@ pub(crate) fn neighbour_offsets(g: &Grid) -> Vec<isize> {
 
 /// Carries the nearest triangle `layers` voxels farther from the voxels
 /// that have one: into the solid only, or to both sides when `outside`.
-/// The grid's outer layer is left as it is.
+/// The grid's outer layer is left as it is. Returns every voxel of the
+/// side(s) propagated that has a nearest triangle now, in index order (the
+/// voxels a caller's later passes need, without a scan of the grid).
 pub(crate) fn propagate(
     field: &mut Field,
     local: &[DVec3],
     tris: &[[u32; 3]],
     layers: usize,
     outside: bool,
-) {
+) -> Vec<usize> {
     let offsets = neighbour_offsets(&field.grid);
     let mut front: Vec<usize> = (0..field.grid.len())
         .into_par_iter()
@@ -632,6 +668,7 @@ pub(crate) fn propagate(
         .into_par_iter()
         .map(|i| AtomicBool::new(field.near[i] != NONE))
         .collect();
+    let mut reached = front.clone();
     // Each neighbour's offset with its step along each axis: a voxel's
     // coordinates are divided out once, its neighbours' follow by addition.
     let steps: Vec<(isize, [i64; 3])> = {
@@ -705,8 +742,11 @@ pub(crate) fn propagate(
             field.dist[j] = if field.dist[j] < 0.0 { -d } else { d };
             field.near[j] = t;
         }
+        reached.extend_from_slice(&next);
         front = next;
     }
+    reached.par_sort_unstable();
+    reached
 }
 
 #[cfg(test)]

@@ -202,29 +202,32 @@ fn tile_band(global: &[DVec3], tris: &[[u32; 3]], list: &[u32], t: [i64; 2], tl:
     } else {
         union_surface_distances(&mut field, &local, &own);
     }
-    propagate(
+    let _ = propagate(
         &mut field,
         &local,
         &own,
         (half_width + tl.dilation).ceil() as usize + 1,
         true,
     );
+    // The tile's own columns, walked in index order (no division per voxel).
     let g = &field.grid;
-    let core = margin as usize..(margin + tile) as usize;
-    (0..g.len())
-        .filter_map(|i| {
-            let c = g.coords(i);
-            let d = field.dist[i] - tl.dilation;
-            (core.contains(&c[0])
-                && core.contains(&c[1])
-                && field.near[i] != NONE
-                && d.abs() < half_width)
-                .then(|| {
-                    let w = [0, 1, 2].map(|k| (offset[k] as i64 + c[k] as i64) as i32);
-                    (w, d)
-                })
-        })
-        .collect()
+    let core = margin as usize..((margin + tile) as usize).min(side);
+    let mut band = Vec::new();
+    for x in core.clone() {
+        for y in core.clone() {
+            let column = g.index(x, y, 0);
+            for z in 0..g.n[2] {
+                let i = column + z;
+                let d = field.dist[i] - tl.dilation;
+                if field.near[i] != NONE && d.abs() < half_width {
+                    let w = [x, y, z].map(|c| c as i64);
+                    let w = [0, 1, 2].map(|k| (offset[k] as i64 + w[k]) as i32);
+                    band.push((w, d));
+                }
+            }
+        }
+    }
+    band
 }
 
 /// Exact distances at the voxels next to a change of sign. Outside voxels'
