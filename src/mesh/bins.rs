@@ -148,7 +148,10 @@ impl Bins {
                 })
             })
             .collect();
-        entries.par_sort_unstable();
+        let cells = u64::from(dims.x) * u64::from(dims.y) * u64::from(dims.z);
+        super::radix::sort_by_key(&mut entries, super::radix::bits_for(cells), |e| {
+            u64::from(e.0)
+        });
         bins.entries = entries;
         bins
     }

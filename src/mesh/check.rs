@@ -10,8 +10,6 @@
 
 use std::collections::HashMap;
 
-use rayon::slice::ParallelSliceMut;
-
 use super::TriMesh;
 
 /// What [`check`] found.
@@ -296,10 +294,12 @@ struct EdgePairs {
 /// directions, and they are each other's twin.
 fn pair_edges(tris: &[[u32; 3]], valid: &[bool]) -> EdgePairs {
     let mut edges: Vec<(u64, u32)> = Vec::with_capacity(tris.len() * 3);
+    let mut top = 0u32;
     for (ti, t) in tris.iter().enumerate() {
         if valid[ti] {
             for s in 0..3 {
                 let (a, b) = (t[s], t[(s + 1) % 3]);
+                top = top.max(a.max(b));
                 edges.push((
                     (u64::from(a.min(b)) << 32) | u64::from(a.max(b)),
                     (ti * 3 + s) as u32,
@@ -307,7 +307,12 @@ fn pair_edges(tris: &[[u32; 3]], valid: &[bool]) -> EdgePairs {
             }
         }
     }
-    edges.par_sort_unstable();
+    // By (lower vertex, higher vertex), the corners in order within each:
+    // the key packed into the bits the vertex numbers need.
+    let b = crate::mesh::radix::bits_for(u64::from(top) + 1);
+    crate::mesh::radix::sort_by_key(&mut edges, 2 * b, |e| {
+        ((e.0 >> 32) << b) | (e.0 & 0xFFFF_FFFF)
+    });
     let mut twin = vec![NONE; tris.len() * 3];
     let (mut boundary, mut non_manifold) = (0, 0);
     let start_of = |c: u32| tris[c as usize / 3][c as usize % 3];

@@ -84,12 +84,26 @@ fn repeats(mesh: &TriMesh) -> Vec<bool> {
         k.sort_unstable();
         k
     };
+    // By the two lower vertices (a linear sort), then each run of equal
+    // pairs by the third vertex: the order of (sorted vertices, index).
+    let keys: Vec<[u32; 3]> = mesh.triangles.par_iter().map(|t| key(*t)).collect();
+    let top = keys.iter().map(|k| k[2]).max().unwrap_or(0);
+    let b = super::radix::bits_for(u64::from(top) + 1);
     let mut order: Vec<u32> = (0..mesh.triangles.len() as u32).collect();
-    order.par_sort_by_key(|&i| (key(mesh.triangles[i as usize]), i));
+    let k = |i: &u32| keys[*i as usize];
+    super::radix::sort_by_key(&mut order, 2 * b, |i| {
+        (u64::from(k(i)[0]) << b) | u64::from(k(i)[1])
+    });
     let mut repeat = vec![false; mesh.triangles.len()];
-    for w in order.windows(2) {
-        if key(mesh.triangles[w[0] as usize]) == key(mesh.triangles[w[1] as usize]) {
-            repeat[w[1] as usize] = true;
+    for run in order.chunk_by_mut(|x, y| k(x)[..2] == k(y)[..2]) {
+        if run.len() < 2 {
+            continue;
+        }
+        run.sort_unstable_by_key(|i| (k(i)[2], *i));
+        for w in run.windows(2) {
+            if k(&w[0]) == k(&w[1]) {
+                repeat[w[1] as usize] = true;
+            }
         }
     }
     repeat

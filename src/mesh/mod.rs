@@ -16,6 +16,7 @@ pub mod field;
 pub mod formats;
 pub mod intersect;
 pub mod nets;
+pub mod radix;
 pub mod solid;
 pub mod thickness;
 pub mod units;

@@ -745,7 +745,10 @@ pub(crate) fn propagate(
         reached.extend_from_slice(&next);
         front = next;
     }
-    reached.par_sort_unstable();
+    let cells = field.grid.len() as u64;
+    crate::mesh::radix::sort_by_key(&mut reached, crate::mesh::radix::bits_for(cells), |&i| {
+        i as u64
+    });
     reached
 }
 

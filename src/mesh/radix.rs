@@ -1,0 +1,87 @@
+//! A stable least-significant-digit radix sort for the large integer-keyed
+//! lists the checks sort (a mesh's edges, its triangles' grid cells): linear
+//! in the list, with no worst case a crafted input can reach, where a
+//! comparison sort of millions of pairs was a fifth of `futurist check`.
+
+/// Bits per digit: 2 048 counters, a pass reads and writes the list once.
+const DIGIT: u32 = 11;
+
+/// Sorts `v` by `key` (whose values are below `2^bits`), stably: items with
+/// equal keys keep their order. With `v` already in increasing order of a
+/// second field, the result is the order of (key, that field).
+pub fn sort_by_key<T: Copy>(v: &mut Vec<T>, bits: u32, key: impl Fn(&T) -> u64) {
+    if v.len() < 2 {
+        return;
+    }
+    let bits = bits.min(64);
+    let mut from = std::mem::take(v);
+    let mut to = from.clone();
+    let mut shift = 0;
+    while shift < bits {
+        let mut start = vec![0usize; (1 << DIGIT) + 1];
+        let digit = |x: &T| ((key(x) >> shift) & ((1 << DIGIT) - 1)) as usize;
+        for x in &from {
+            start[digit(x) + 1] += 1;
+        }
+        // A digit every item shares moves nothing.
+        if start.contains(&from.len()) {
+            shift += DIGIT;
+            continue;
+        }
+        for d in 0..1 << DIGIT {
+            start[d + 1] += start[d];
+        }
+        for x in &from {
+            let d = digit(x);
+            to[start[d]] = *x;
+            start[d] += 1;
+        }
+        std::mem::swap(&mut from, &mut to);
+        shift += DIGIT;
+    }
+    *v = from;
+}
+
+/// The bits a key below `n` needs.
+pub fn bits_for(n: u64) -> u32 {
+    64 - n.saturating_sub(1).leading_zeros()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sorts_as_a_comparison_sort_of_key_then_position() {
+        let mut seed = 3u64;
+        let mut next = move || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            seed >> 20
+        };
+        for (n, range) in [
+            (0usize, 1u64),
+            (1, 1),
+            (1000, 7),
+            (50_000, 1 << 40),
+            (5000, 1),
+        ] {
+            let v: Vec<(u64, u32)> = (0..n as u32).map(|i| (next() % range, i)).collect();
+            let mut ours = v.clone();
+            sort_by_key(&mut ours, bits_for(range), |x| x.0);
+            let mut theirs = v;
+            theirs.sort_unstable();
+            assert_eq!(ours, theirs, "{n} keys below {range}");
+        }
+    }
+
+    #[test]
+    fn bits_cover_the_range() {
+        assert_eq!(bits_for(1), 0);
+        assert_eq!(bits_for(2), 1);
+        assert_eq!(bits_for(1024), 10);
+        assert_eq!(bits_for(1025), 11);
+        assert_eq!(bits_for(u64::MAX), 64);
+    }
+}
