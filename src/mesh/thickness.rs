@@ -19,6 +19,7 @@ use rayon::prelude::*;
 
 use super::TriMesh;
 use super::bins::Bins;
+use crate::raster::floor_i;
 
 /// Where a ray crossed a wall thinner than the limit.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -97,7 +98,10 @@ fn reachable(mesh: &TriMesh, limit: f64, from: &[bool]) -> Vec<u32> {
     use std::collections::HashSet;
     type Cells = HashSet<glam::I64Vec3, super::bins::BuildKeyHasher>;
     let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
-    let cell = |q: DVec3| (q / limit).floor().as_i64vec3();
+    let cell = |q: DVec3| {
+        let c = q / limit;
+        glam::I64Vec3::new(floor_i(c.x), floor_i(c.y), floor_i(c.z))
+    };
     let boxes = |t: &[u32; 3]| {
         let [a, b, c] = t.map(p);
         (cell(a.min(b).min(c)), cell(a.max(b).max(c)))

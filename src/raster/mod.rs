@@ -201,12 +201,14 @@ pub(crate) fn column_crossings(
     let lo = p[0].min(p[1]).min(p[2]);
     let hi = p[0].max(p[1]).max(p[2]);
     let (i0, i1) = (
-        lo.x.ceil().max(xs.0 as f64),
-        hi.x.floor().min(grid.n[0] as f64 - 1.0).min(xs.1 as f64),
+        (ceil_i(lo.x) as f64).max(xs.0 as f64),
+        (floor_i(hi.x) as f64)
+            .min(grid.n[0] as f64 - 1.0)
+            .min(xs.1 as f64),
     );
     let (j0, j1) = (
-        lo.y.ceil().max(0.0),
-        hi.y.floor().min(grid.n[1] as f64 - 1.0),
+        (ceil_i(lo.y) as f64).max(0.0),
+        (floor_i(hi.y) as f64).min(grid.n[1] as f64 - 1.0),
     );
     if i0 > i1 || j0 > j1 {
         return;
@@ -229,8 +231,8 @@ pub(crate) fn column_crossings(
                 x1 = x1.max(x);
             }
         }
-        let from = (x0 - 1.0).ceil().max(i0) as usize;
-        let to = (x1 + 1.0).floor().min(i1);
+        let from = (ceil_i(x0 - 1.0) as f64).max(i0) as usize;
+        let to = (floor_i(x1 + 1.0) as f64).min(i1);
         if to < from as f64 {
             continue;
         }
@@ -275,7 +277,7 @@ pub(crate) fn winding_inside(grid: &Grid, local: &[DVec3], tris: &[[u32; 3]]) ->
                     |c, z, w| {
                         // The winding number at centre k counts the crossings
                         // below it (z < k): this one counts from floor(z) + 1 up.
-                        let from = (z.floor() + 1.0).clamp(0.0, nz as f64) as i32;
+                        let from = (floor_i(z) as f64 + 1.0).clamp(0.0, nz as f64) as i32;
                         if (from as usize) < nz {
                             out.push((c as u32, (from + 1) * w));
                         }
@@ -526,8 +528,8 @@ fn for_each_near_voxel(
     let mut r1 = [0usize; 3];
     for k in 0..3 {
         let cap = if k == 0 { x_range } else { (0, g.n[k] - 1) };
-        let a = lo[k].ceil().max(cap.0 as f64);
-        let b = hi[k].floor().min(cap.1 as f64);
+        let a = (ceil_i(lo[k]) as f64).max(cap.0 as f64);
+        let b = (floor_i(hi[k]) as f64).min(cap.1 as f64);
         if a > b {
             return;
         }
@@ -614,17 +616,17 @@ fn for_each_near_voxel(
 }
 
 /// `x.floor()` as an integer, without the libm call that `f64::floor` is on
-/// baseline x86-64 (it runs once per column of every triangle's band).
-/// Exact for |x| < 2^63.
-fn floor_i(x: f64) -> i64 {
+/// baseline x86-64 (it runs per row and per column of every triangle).
+/// Exact for |x| < 2^63, saturating beyond (a NaN is 0).
+pub(crate) fn floor_i(x: f64) -> i64 {
     let t = x as i64;
-    t - i64::from((t as f64) > x)
+    t.saturating_sub(i64::from((t as f64) > x))
 }
 
 /// `x.ceil()` as an integer, as [`floor_i`].
-fn ceil_i(x: f64) -> i64 {
+pub(crate) fn ceil_i(x: f64) -> i64 {
     let t = x as i64;
-    t + i64::from((t as f64) < x)
+    t.saturating_add(i64::from((t as f64) < x))
 }
 
 /// The 26 neighbours' index offsets (valid for voxels off the border).
