@@ -5,6 +5,11 @@
 //! see [`crate::sculpt::recipe::Recipe`]), never by a command-line flag:
 //! [`Error::describe`] lets a front end name them its own way (the CLI
 //! says `--count`, `--bridge-radius`), and `Display` names them by key.
+//!
+//! Text the library hands over as words (warnings, print-check problems,
+//! unit hints, [`Error::Invalid`]) names a setting as its key in backticks,
+//! `` `min_wall` ``; [`name_settings`] lets a front end name those its own
+//! way, as [`Error::describe`] does for errors.
 
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -508,10 +513,43 @@ impl Error {
             Error::Placement { index, error } => {
                 format!("place {index}: {}", error.describe(name))
             }
-            other => other.to_string(),
+            other => name_settings(&other.to_string(), name),
         }
     }
 }
+
+/// `text` with every setting it names as `` `key` `` (a lowercase recipe
+/// key, or a setting of `check`/`render` such as `units`) named by `name`:
+/// the words of a warning, a print-check problem or a hint as a front end
+/// says them (the CLI: `` `min_wall` `` -> `--min-wall`). Other text in
+/// backticks is passed to `name` too; a namer returns it as it came
+/// (`` `key` ``) for words it does not know.
+pub fn name_settings(text: &str, name: &dyn Fn(&str) -> String) -> String {
+    let mut out = String::with_capacity(text.len());
+    let mut rest = text;
+    while let Some(open) = rest.find('`') {
+        let after = &rest[open + 1..];
+        let Some(close) = after.find('`') else {
+            break;
+        };
+        let word = &after[..close];
+        out.push_str(&rest[..open]);
+        let is_key = word.starts_with(|c: char| c.is_ascii_lowercase())
+            && word
+                .chars()
+                .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_');
+        if is_key {
+            out.push_str(&name(word));
+            rest = &after[close + 1..];
+        } else {
+            out.push('`');
+            rest = after;
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
 
 /// `text` with every `{key}` named by `name`.
 pub fn fill(text: &str, name: &dyn Fn(&str) -> String) -> String {

@@ -332,7 +332,9 @@ fn the_command_line_writes_colours_and_bands_and_refuses_colour_in_stl() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert!(
-        err.contains("STL holds no colour") && err.lines().count() == 1,
+        err.contains("STL holds no colour")
+            && err.contains("or use --colour bands N")
+            && err.lines().count() == 1,
         "{err}"
     );
     assert!(!dir.path().join("c.stl").exists());

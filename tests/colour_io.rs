@@ -378,7 +378,7 @@ fn stl_holds_no_colour_and_counts_must_match() {
         .to_string();
     assert_eq!(
         e,
-        "STL holds no colour: write .3mf, .glb, .ply or .obj, or use --colour bands N (one STL per band)"
+        "STL holds no colour: write .3mf, .glb, .ply or .obj, or use `colour` bands N (one STL per band)"
     );
     assert!(
         MeshFormat::Stl

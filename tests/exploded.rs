@@ -160,7 +160,12 @@ fn thin_blocks_are_clamped_and_said_so() {
     assert_sculpture(&s, "exploded #5");
     let r = s.report.exploded.as_ref().unwrap();
     assert!((r.thickness_mm - 2.0 * s.report.voxel_mm as f32).abs() < 1e-4);
-    assert!(s.report.warnings.iter().any(|w| w.contains("--thickness")));
+    assert!(
+        s.report
+            .warnings
+            .iter()
+            .any(|w| w.contains("`thickness` 0.01 mm is thinner than two voxels"))
+    );
     assert!(s.report.mesh.volume > 0.0 && s.report.mesh.bodies > 0);
 }
 

@@ -266,8 +266,17 @@ fn check_reports_each_known_fault() {
     let t = r["thinnest_wall"].as_f64().unwrap();
     assert!((t - 0.2).abs() < 1e-3, "plate reported {t} mm");
     assert!(
-        r["problems"][0].as_str().unwrap().contains("0.20 mm"),
+        r["problems"][0]
+            .as_str()
+            .unwrap()
+            .contains("walls down to 0.20 mm, thinner than `min_wall` 0.8 mm"),
         "{r}"
+    );
+    let o = futurist(&["check", dir.path().join("plate.stl").to_str().unwrap()]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("problem: walls down to 0.20 mm, thinner than --min-wall 0.8 mm"),
+        "{out}"
     );
     // The bed.
     let o = futurist(&[
@@ -382,7 +391,7 @@ fn a_thin_plate_is_found_and_thickened_until_it_prints() {
         kept.report
             .warnings
             .iter()
-            .any(|w| w.contains("--min-wall"))
+            .any(|w| w.contains("thinner than `min_wall` 0.8 mm"))
     );
     let again = print_check(
         &kept.mesh,

@@ -339,7 +339,7 @@ fn a_taper_deeper_than_the_solid_keeps_a_printable_core_and_says_so() {
         s.report
             .warnings
             .iter()
-            .any(|w| w.contains("--taper 100 mm clamped")),
+            .any(|w| w.contains("`taper` 100 mm clamped to keep walls of `min_wall`")),
         "{:?}",
         s.report.warnings
     );

@@ -243,6 +243,15 @@ fn check_hints_at_units_and_rescales() {
         out.contains("looks like it is in metres") && out.contains("--units m"),
         "{out}"
     );
+    let o = common::futurist(&["check", p, "--json"]);
+    let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(
+        r["unit_hint"]
+            .as_str()
+            .unwrap()
+            .contains("`units` m makes it 30 mm"),
+        "the report names the setting by key: {r}"
+    );
     assert_eq!(o.status.code(), Some(1), "{out}");
     let o = common::futurist(&["check", p, "--units", "m", "--json"]);
     assert_eq!(

@@ -123,7 +123,7 @@ fn print_text(input: &Path, scene: &Scene, clip: Option<usize>, lo: Vec3, hi: Ve
         size.z
     );
     for w in &scene.warnings {
-        println!("warning: {w}");
+        println!("warning: {}", super::recipe::words(w));
     }
 }
 

@@ -682,7 +682,7 @@ fn write_sculpture_in(
     if !quiet {
         bar::above(|| {
             for w in &rep.warnings {
-                eprintln!("futurist: warning: {w}");
+                eprintln!("futurist: warning: {}", recipe::words(w));
             }
         });
         if let Some(s) = rep.sweep.as_ref().filter(|_| !args.json) {
@@ -883,7 +883,7 @@ fn render_cmd(
     };
     write_pictures_coloured(&mesh, colours.as_deref(), output, turntable, pixels)?;
     if let Some(h) = unit_hint(&mesh).filter(|_| !quiet) {
-        eprintln!("futurist: note: {h}");
+        eprintln!("futurist: note: {}", recipe::words(&h));
     }
     if !quiet {
         println!("rendered {} -> {}", input.display(), output.display());
@@ -947,11 +947,11 @@ fn check_cmd(
             let name = futurist::scene::display_name(name);
             println!("  part {} \"{name}\": {}", k + 1, describe(&r.mesh));
             for p in &r.problems {
-                println!("    problem: {p}");
+                println!("    problem: {}", recipe::words(p));
             }
         }
         if let Some(h) = &hint {
-            println!("  note: {h}");
+            println!("  note: {}", recipe::words(h));
         }
         let failing: Vec<String> = reports
             .iter()
@@ -982,10 +982,10 @@ fn print_check_report(
     } else {
         println!("{}: {}", input.display(), describe(&r.mesh));
         for p in &r.problems {
-            println!("  problem: {p}");
+            println!("  problem: {}", recipe::words(p));
         }
         if let Some(h) = hint {
-            println!("  note: {h}");
+            println!("  note: {}", recipe::words(h));
         }
         println!(
             "  {}",

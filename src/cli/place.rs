@@ -78,7 +78,7 @@ pub fn run(file: &Path, recipe: &Recipe, quiet: bool) -> Result<i32> {
         );
     }
     for p in &c.print.problems {
-        eprintln!("futurist: warning: {p}");
+        eprintln!("futurist: warning: {}", super::recipe::words(p));
     }
     Ok(0)
 }

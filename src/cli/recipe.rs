@@ -102,21 +102,33 @@ pub fn save(recipe: &Recipe, path: &Path) -> Result<()> {
     Ok(())
 }
 
-/// The flag that sets recipe key `key` (`min_wall` -> `--min-wall`), or the
-/// key itself for those only a recipe has (`offset`, `scale_by`).
+/// The flag that sets recipe key `key` (`min_wall` -> `--min-wall`; a
+/// setting of another command, such as `units`, by that command's flag), or
+/// the key itself for those only a recipe has (`offset`, `scale_by`).
 pub fn flag(key: &str) -> String {
-    let long = key.replace('_', "-");
+    flag_of(key).unwrap_or_else(|| key.into())
+}
+
+fn flag_of(key: &str) -> Option<String> {
     if key == "input" {
-        return "INPUT".into();
+        return Some("INPUT".into());
     }
-    let known = sculpt_command()
-        .get_arguments()
-        .any(|a| a.get_long() == Some(long.as_str()));
-    if known {
-        format!("--{long}")
-    } else {
-        key.into()
-    }
+    let long = key.replace('_', "-");
+    let has = |c: &clap::Command| {
+        c.get_arguments()
+            .any(|a| a.get_long() == Some(long.as_str()))
+    };
+    let cli = super::Cli::command();
+    let known = cli.find_subcommand("sculpt").is_some_and(has) || cli.get_subcommands().any(has);
+    known.then(|| format!("--{long}"))
+}
+
+/// Library text (a warning, a print-check problem, a unit hint) in the
+/// command line's words: every setting it names as `` `key` `` named by its
+/// flag (`` `min_wall` `` -> `--min-wall`), the same names as [`describe`]
+/// gives errors.
+pub fn words(text: &str) -> String {
+    futurist::error::name_settings(text, &|k| flag_of(k).unwrap_or_else(|| format!("`{k}`")))
 }
 
 /// A library error in the command line's words: settings named by their
@@ -154,5 +166,10 @@ mod tests {
         assert_eq!(flags, keys);
         assert_eq!(flag("min_wall"), "--min-wall");
         assert_eq!(flag("scale_by"), "scale_by");
+        assert_eq!(flag("units"), "--units");
+        assert_eq!(
+            words("walls thinner than `min_wall` 0.8 mm; `units` m; `other`"),
+            "walls thinner than --min-wall 0.8 mm; --units m; `other`"
+        );
     }
 }

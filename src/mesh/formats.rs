@@ -62,7 +62,7 @@ pub enum MeshFormat {
 
 /// Why colour cannot go into a format that holds none (STL), and what to
 /// do instead.
-pub const NO_COLOUR: &str = "STL holds no colour: write .3mf, .glb, .ply or .obj, or use --colour bands N (one STL per band)";
+pub const NO_COLOUR: &str = "STL holds no colour: write .3mf, .glb, .ply or .obj, or use `colour` bands N (one STL per band)";
 
 impl MeshFormat {
     /// The format for a path's extension, if it is a mesh format.

@@ -37,7 +37,8 @@ pub const SUSPICIOUSLY_SMALL_MM: f32 = 5.0;
 pub const SUSPICIOUSLY_LARGE_MM: f32 = 1000.0;
 
 /// A one-line hint when a mesh whose longest side is `longest` mm looks like
-/// it is in another unit, naming the flag that rescales it; `None` for a
+/// it is in another unit, naming the setting that rescales it (`` `units` ``,
+/// `` `scale` ``; see [`crate::error::name_settings`]); `None` for a
 /// plausible size.
 pub fn hint(longest: f32) -> Option<String> {
     if !(longest.is_finite() && longest > 0.0) {
@@ -51,7 +52,7 @@ pub fn hint(longest: f32) -> Option<String> {
         };
         let other = if unit == Units::M {
             format!(
-                "; in inches, --units in makes it {:.0} mm",
+                "; in inches, `units` in makes it {:.0} mm",
                 longest * Units::In.to_mm()
             )
         } else {
@@ -59,7 +60,7 @@ pub fn hint(longest: f32) -> Option<String> {
         };
         return Some(format!(
             "the mesh is only {longest:.2} mm across: it looks like it is in {}; \
-             --units {flag} makes it {:.0} mm{other}",
+             `units` {flag} makes it {:.0} mm{other}",
             if unit == Units::M { "metres" } else { "inches" },
             longest * unit.to_mm(),
         ));
@@ -67,7 +68,7 @@ pub fn hint(longest: f32) -> Option<String> {
     if longest > SUSPICIOUSLY_LARGE_MM {
         return Some(format!(
             "the mesh is {longest:.0} mm across, over a metre: if it is not in \
-             millimetres, --scale rescales it (e.g. --scale 0.1 for tenths of a millimetre)"
+             millimetres, `scale` rescales it (e.g. `scale` 0.1 for tenths of a millimetre)"
         ));
     }
     None
@@ -81,14 +82,14 @@ mod tests {
     fn small_meshes_look_like_metres_and_large_ones_get_a_scale() {
         let h = hint(2.5).unwrap();
         assert!(
-            h.contains("metres") && h.contains("--units m ") && h.contains("2500 mm"),
+            h.contains("metres") && h.contains("`units` m ") && h.contains("2500 mm"),
             "{h}"
         );
         let h = hint(4.0).unwrap();
-        assert!(h.contains("--units in makes it 102 mm"), "{h}");
+        assert!(h.contains("`units` in makes it 102 mm"), "{h}");
         assert!(hint(100.0).is_none());
         assert!(hint(5.0).is_none());
-        assert!(hint(2000.0).unwrap().contains("--scale"));
+        assert!(hint(2000.0).unwrap().contains("`scale` rescales it"));
         assert!(hint(0.0).is_none() && hint(f32::NAN).is_none());
     }
 }

@@ -156,7 +156,7 @@ pub fn print_report(
     }
     if let Some(t) = walls.thinnest {
         problems.push(format!(
-            "walls down to {t:.2} mm, thinner than --min-wall {} mm",
+            "walls down to {t:.2} mm, thinner than `min_wall` {} mm",
             s.min_wall
         ));
     }

@@ -203,7 +203,7 @@ fn finishing_warnings(f: &Finished, min_wall: f32) -> Vec<String> {
         && b.bodies_after > 1
     {
         warnings.push(format!(
-            "bridging left {} bodies (from {}): raise --bridge-radius",
+            "bridging left {} bodies (from {}): raise `bridge_radius`",
             b.bodies_after, b.bodies_before
         ));
     }
@@ -224,7 +224,7 @@ fn finishing_warnings(f: &Finished, min_wall: f32) -> Vec<String> {
     }
     if let Some(t) = &f.thickening {
         warnings.push(format!(
-            "walls thinner than --min-wall {min_wall} mm (down to {:.2} mm) were thickened in {} round(s)",
+            "walls thinner than `min_wall` {min_wall} mm (down to {:.2} mm) were thickened in {} round(s)",
             t.thinnest_before.unwrap_or(0.0),
             t.rounds
         ));

@@ -196,7 +196,7 @@ pub fn plan(e: &Settings, input: &Input) -> Result<Plan> {
     let mut warnings = Vec::new();
     if e.thickness < min_thickness {
         warnings.push(format!(
-            "--thickness {} mm is thinner than two voxels: blocks made {min_thickness:.3} mm thick so they show up",
+            "`thickness` {} mm is thinner than two voxels: blocks made {min_thickness:.3} mm thick so they show up",
             e.thickness
         ));
     }

@@ -272,12 +272,12 @@ pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
     let mut warnings = Vec::new();
     if tapered.clamped > 0 {
         warnings.push(format!(
-            "--taper {} mm clamped to keep walls of --min-wall {} mm ({} vertex poses, up to {:.2} mm less)",
+            "`taper` {} mm clamped to keep walls of `min_wall` {} mm ({} vertex poses, up to {:.2} mm less)",
             settings.taper, input.min_wall, tapered.clamped, tapered.shortfall
         ));
     }
     if open.iter().any(|o| *o) && settings.taper > 0.0 {
-        warnings.push("--taper leaves open parts (shells) as they are".into());
+        warnings.push("`taper` leaves open parts (shells) as they are".into());
     }
     if sampling.discontinuities > 0 {
         warnings.push(format!(
