@@ -356,8 +356,337 @@ pub enum GltfError {
         /// The node.
         node: usize,
     },
-    /// Anything else, in words (the gltf crate's and serde_json's messages,
-    /// and refusals with no values to carry).
+    /// A file shorter than the 12-byte GLB header.
+    #[error("truncated GLB: {length} bytes, the header alone needs 12")]
+    GlbTooShort {
+        /// The file's length.
+        length: usize,
+    },
+    /// A GLB container version other than 2.
+    #[error("GLB version {version}: futurist reads glTF 2.0 (GLB version 2)")]
+    GlbVersion {
+        /// The version in the header.
+        version: u32,
+    },
+    /// A GLB header whose length is not the file's.
+    #[error("{}", glb_length(*declared, *actual))]
+    GlbLength {
+        /// The length the header declares.
+        declared: usize,
+        /// The file's length.
+        actual: usize,
+    },
+    /// Fewer bytes left than a chunk header needs.
+    #[error("GLB chunk {chunk} at byte {at}: {left} bytes left, a chunk header needs 8")]
+    GlbChunkHeader {
+        /// Chunk index.
+        chunk: usize,
+        /// Where it starts.
+        at: usize,
+        /// Bytes left in the file.
+        left: usize,
+    },
+    /// A chunk declaring more bytes than follow it.
+    #[error("GLB chunk {chunk} ({kind}) declares {declared} bytes, only {left} follow")]
+    GlbChunkLength {
+        /// Chunk index.
+        chunk: usize,
+        /// Its type, as printed (`JSON`, `BIN`, or its bytes).
+        kind: String,
+        /// Its declared length.
+        declared: usize,
+        /// Bytes after its header.
+        left: usize,
+    },
+    /// A GLB with nothing after its header.
+    #[error("GLB has no chunks (a JSON chunk must follow the header)")]
+    GlbNoChunks,
+    /// A GLB whose first chunk is not JSON.
+    #[error("GLB's first chunk is {kind}, it must be JSON")]
+    GlbFirstChunk {
+        /// Its type, as printed.
+        kind: String,
+    },
+    /// A second JSON chunk.
+    #[error("GLB chunk {chunk} is a second JSON chunk")]
+    GlbSecondJson {
+        /// Chunk index.
+        chunk: usize,
+    },
+    /// A BIN chunk after the second.
+    #[error("GLB chunk {chunk} is BIN: only the second chunk may be BIN")]
+    GlbLateBin {
+        /// Chunk index.
+        chunk: usize,
+    },
+    /// JSON that is not JSON, or not of glTF's shape (serde_json's message).
+    #[error("JSON: {0}")]
+    Json(String),
+    /// The JSON's top level is not an object.
+    #[error("the JSON is {found}, a glTF file is an object")]
+    NotAnObject {
+        /// What it is, as shown.
+        found: String,
+    },
+    /// A top-level array that is not an array.
+    #[error("{name} must be an array, got {found}")]
+    NotAnArray {
+        /// Its name (`nodes`, `meshes`, …).
+        name: String,
+        /// What it is, as shown.
+        found: String,
+    },
+    /// An index that is not a whole number.
+    #[error("{path} must be an index (a whole number from 0), got {found}")]
+    NotAnIndex {
+        /// Where, as a JSON path (`nodes[2].mesh`).
+        path: String,
+        /// What it is, as shown.
+        found: String,
+    },
+    /// An index beyond 32 bits.
+    #[error("{path} is {index}, beyond the largest glTF index ({})", u32::MAX)]
+    IndexTooLarge {
+        /// Where, as a JSON path.
+        path: String,
+        /// The index.
+        index: u64,
+    },
+    /// An index past the array it points into.
+    #[error("{}", index_past(path, *index, *len, noun))]
+    IndexPastArray {
+        /// Where, as a JSON path.
+        path: String,
+        /// The index.
+        index: u64,
+        /// The array's length.
+        len: usize,
+        /// What the array holds (`node`, `animation sampler`).
+        noun: String,
+    },
+    /// A sampler interpolation glTF does not have.
+    #[error(
+        "animations[{animation}].samplers[{sampler}].interpolation is {found}; glTF has LINEAR, STEP and CUBICSPLINE"
+    )]
+    Interpolation {
+        /// Animation index.
+        animation: usize,
+        /// Sampler index.
+        sampler: usize,
+        /// What it is, as shown.
+        found: String,
+    },
+    /// A channel target path futurist does not animate.
+    #[error(
+        "animations[{animation}].channels[{channel}].target.path is {found}; futurist animates translation, rotation, scale and weights"
+    )]
+    TargetPath {
+        /// Animation index.
+        animation: usize,
+        /// Channel index.
+        channel: usize,
+        /// What it is, as shown.
+        found: String,
+    },
+    /// A required extension futurist cannot decode.
+    #[error("requires extension {extension}, which futurist cannot decode")]
+    RequiredExtension {
+        /// The extension.
+        extension: String,
+    },
+    /// A `%` in a URI not followed by two hex digits.
+    #[error("bad %-escape in URI {uri:?}")]
+    UriEscape {
+        /// The URI.
+        uri: String,
+    },
+    /// A URI whose %-escapes decode to bytes that are not UTF-8.
+    #[error("URI is not UTF-8 after decoding: {uri:?}")]
+    UriNotUtf8 {
+        /// The URI.
+        uri: String,
+    },
+    /// A buffer URI with a scheme other than `data:`.
+    #[error("buffer URI {uri:?}: only relative paths and data: URIs are allowed")]
+    UriScheme {
+        /// The URI.
+        uri: String,
+    },
+    /// A buffer URI that is absolute or climbs out with `..`.
+    #[error("buffer URI {uri:?} leaves the input's folder (absolute paths and '..' are refused)")]
+    UriLeavesFolder {
+        /// The URI.
+        uri: String,
+    },
+    /// An external buffer in a glTF read from no folder (bytes or a stream).
+    #[error("buffer {buffer} is an external file ({uri:?}) but no folder was given")]
+    ExternalWithoutFolder {
+        /// Buffer index.
+        buffer: usize,
+        /// Its URI.
+        uri: String,
+    },
+    /// An external buffer that could not be read.
+    #[error("buffer {buffer} ({}): {cause}", path.display())]
+    BufferFile {
+        /// Buffer index.
+        buffer: usize,
+        /// The file.
+        path: PathBuf,
+        /// Why, in words.
+        cause: String,
+    },
+    /// A buffer naming the BIN chunk of a file that has none.
+    #[error("buffer {buffer} refers to a GLB BIN chunk the file does not have")]
+    MissingBin {
+        /// Buffer index.
+        buffer: usize,
+    },
+    /// A `data:` URI without a comma.
+    #[error("buffer {buffer}: malformed data: URI")]
+    DataUri {
+        /// Buffer index.
+        buffer: usize,
+    },
+    /// A `data:` URI that is not base64.
+    #[error("buffer {buffer}: data: URI is not base64")]
+    DataUriNotBase64 {
+        /// Buffer index.
+        buffer: usize,
+    },
+    /// A `data:` URI whose base64 does not decode.
+    #[error("buffer {buffer}: bad base64: {error}")]
+    Base64 {
+        /// Buffer index.
+        buffer: usize,
+        /// The decoder's message.
+        error: String,
+    },
+    /// A MAT2 or MAT3 accessor where futurist reads none.
+    #[error("{what}: MAT2/MAT3 accessors are not used by futurist")]
+    MatrixAccessor {
+        /// The accessor.
+        what: String,
+    },
+    /// An accessor without a bufferView declaring more zeros than futurist fills.
+    #[error(
+        "{what} has no bufferView and declares {count} elements (all zeros until sparse values replace some); futurist fills at most {most} per accessor"
+    )]
+    TooManyZeros {
+        /// The accessor.
+        what: String,
+        /// Elements it declares.
+        count: usize,
+        /// The most futurist fills.
+        most: usize,
+    },
+    /// An accessor that read a different number of values than it declares.
+    #[error("{what}: read {read} values, expected {expected}")]
+    ValueCount {
+        /// The accessor.
+        what: String,
+        /// Values read.
+        read: usize,
+        /// Values declared.
+        expected: usize,
+    },
+    /// Indices without a bufferView.
+    #[error("accessor {accessor}: indices without a bufferView")]
+    IndicesWithoutView {
+        /// Accessor index.
+        accessor: usize,
+    },
+    /// A mesh whose default morph weights are not finite.
+    #[error("mesh '{mesh}' has non-finite default weights")]
+    DefaultWeights {
+        /// Mesh name.
+        mesh: String,
+    },
+    /// A triangle primitive without positions.
+    #[error("mesh '{mesh}' primitive {primitive} has no POSITION")]
+    NoPosition {
+        /// Mesh name.
+        mesh: String,
+        /// Primitive index.
+        primitive: usize,
+    },
+    /// Joints or weights for a different number of vertices than POSITION.
+    #[error(
+        "mesh '{mesh}' primitive {primitive}: JOINTS_{set}/WEIGHTS_{set} have {joints}/{weights} vertices, POSITION has {vertices}"
+    )]
+    SkinVertices {
+        /// Mesh name.
+        mesh: String,
+        /// Primitive index.
+        primitive: usize,
+        /// The attribute set (`JOINTS_0`: 0).
+        set: u32,
+        /// Vertices JOINTS has.
+        joints: usize,
+        /// Vertices WEIGHTS has.
+        weights: usize,
+        /// Vertices POSITION has.
+        vertices: usize,
+    },
+    /// Primitives of one mesh with different numbers of morph targets.
+    #[error("mesh '{mesh}': primitives have different morph target counts ({first} and {other})")]
+    MorphTargetCounts {
+        /// Mesh name.
+        mesh: String,
+        /// Targets of the primitives before.
+        first: usize,
+        /// Targets of this one.
+        other: usize,
+    },
+    /// A morph target with a different number of deltas than vertices.
+    #[error("mesh '{mesh}' morph target {target}: {deltas} deltas for {vertices} vertices")]
+    MorphDeltas {
+        /// Mesh name.
+        mesh: String,
+        /// Target index.
+        target: usize,
+        /// Deltas it has.
+        deltas: usize,
+        /// Vertices of the primitive.
+        vertices: usize,
+    },
+    /// An animation sampler with a different number of values than its keys need.
+    #[error(
+        "clip '{clip}': sampler for node {node} {property} has {values} values for {keys} keys (expected {expected})"
+    )]
+    KeyValues {
+        /// Clip name.
+        clip: String,
+        /// The node animated.
+        node: usize,
+        /// What is animated (`Translation`, `Weights`, …).
+        property: String,
+        /// Values there are.
+        values: usize,
+        /// Keys there are.
+        keys: usize,
+        /// Values the keys need.
+        expected: usize,
+    },
+    /// An animation sampler without keys.
+    #[error("clip '{clip}': a sampler has no keys")]
+    NoKeys {
+        /// Clip name.
+        clip: String,
+    },
+    /// Key times that do not increase.
+    #[error("clip '{clip}': key times must increase, but key {key} is {time} after {previous}")]
+    KeyTimes {
+        /// Clip name.
+        clip: String,
+        /// The key (its index).
+        key: usize,
+        /// Its time (s).
+        time: f32,
+        /// The time of the key before (s).
+        previous: f32,
+    },
+    /// The gltf crate's own message.
     #[error("{0}")]
     Other(String),
 }
@@ -413,6 +742,28 @@ pub enum RecipeError {
         /// The key (`input`, `output`).
         key: &'static str,
     },
+}
+
+fn glb_length(declared: usize, actual: usize) -> String {
+    if declared > actual {
+        format!("truncated GLB: header declares {declared} bytes, file has {actual}")
+    } else {
+        format!(
+            "GLB header declares {declared} bytes but the file has {actual} ({} bytes after the end)",
+            actual - declared
+        )
+    }
+}
+
+fn index_past(path: &str, index: u64, len: usize, noun: &str) -> String {
+    match len {
+        0 => format!("{path} is {index}, but the file has no {noun}s"),
+        1 => format!("{path} is {index}, but there is only 1 {noun} (index 0)"),
+        _ => format!(
+            "{path} is {index}, but there are only {len} {noun}s (0 to {})",
+            len - 1
+        ),
+    }
 }
 
 fn at_line(line: usize) -> String {
@@ -549,7 +900,6 @@ pub fn name_settings(text: &str, name: &dyn Fn(&str) -> String) -> String {
     out.push_str(rest);
     out
 }
-
 
 /// `text` with every `{key}` named by `name`.
 pub fn fill(text: &str, name: &dyn Fn(&str) -> String) -> String {

@@ -7,13 +7,10 @@
 
 use serde_json::Value;
 
-use crate::error::{Error, Result};
+use crate::error::{Error, GltfError, Result};
 
-fn bad(msg: impl Into<String>) -> Error {
-    Error::Gltf {
-        file: None,
-        error: crate::error::GltfError::Other(msg.into()),
-    }
+fn bad(error: GltfError) -> Error {
+    Error::Gltf { file: None, error }
 }
 
 /// The JSON text and the BIN chunk (GLB) of a glTF file.
@@ -116,72 +113,58 @@ fn describe(b: &[u8]) -> String {
 fn split_glb(b: &[u8]) -> Result<Split<'_>> {
     let len = b.len();
     if len < 12 {
-        return Err(bad(format!(
-            "truncated GLB: {len} bytes, the header alone needs 12"
-        )));
+        return Err(bad(GltfError::GlbTooShort { length: len }));
     }
     let version = u32_at(b, 4);
     if version != 2 {
-        return Err(bad(format!(
-            "GLB version {version}: futurist reads glTF 2.0 (GLB version 2)"
-        )));
+        return Err(bad(GltfError::GlbVersion { version }));
     }
     let declared = u32_at(b, 8) as usize;
-    if declared > len {
-        return Err(bad(format!(
-            "truncated GLB: header declares {declared} bytes, file has {len}"
-        )));
-    }
-    if declared < len {
-        return Err(bad(format!(
-            "GLB header declares {declared} bytes but the file has {len} ({} bytes after the end)",
-            len - declared
-        )));
+    if declared != len {
+        return Err(bad(GltfError::GlbLength {
+            declared,
+            actual: len,
+        }));
     }
     let mut chunks = Vec::new();
     let mut at = 12usize;
     while at < len {
         if len - at < 8 {
-            return Err(bad(format!(
-                "GLB chunk {} at byte {at}: {} bytes left, a chunk header needs 8",
-                chunks.len(),
-                len - at
-            )));
+            return Err(bad(GltfError::GlbChunkHeader {
+                chunk: chunks.len(),
+                at,
+                left: len - at,
+            }));
         }
         let n = u32_at(b, at) as usize;
         let kind = [b[at + 4], b[at + 5], b[at + 6], b[at + 7]];
         let body = at + 8;
         if n > len - body {
-            return Err(bad(format!(
-                "GLB chunk {} ({}) declares {n} bytes, only {} follow",
-                chunks.len(),
-                chunk_name(kind),
-                len - body
-            )));
+            return Err(bad(GltfError::GlbChunkLength {
+                chunk: chunks.len(),
+                kind: chunk_name(kind),
+                declared: n,
+                left: len - body,
+            }));
         }
         chunks.push((kind, &b[body..body + n]));
         at = body + n;
     }
     let Some(&(first, json)) = chunks.first() else {
-        return Err(bad(
-            "GLB has no chunks (a JSON chunk must follow the header)",
-        ));
+        return Err(bad(GltfError::GlbNoChunks));
     };
     if &first != b"JSON" {
-        return Err(bad(format!(
-            "GLB's first chunk is {}, it must be JSON",
-            chunk_name(first)
-        )));
+        return Err(bad(GltfError::GlbFirstChunk {
+            kind: chunk_name(first),
+        }));
     }
     let mut bin = None;
     for (i, &(kind, data)) in chunks.iter().enumerate().skip(1) {
         match &kind {
-            b"JSON" => return Err(bad(format!("GLB chunk {i} is a second JSON chunk"))),
+            b"JSON" => return Err(bad(GltfError::GlbSecondJson { chunk: i })),
             b"BIN\0" if i == 1 => bin = Some(data),
             b"BIN\0" => {
-                return Err(bad(format!(
-                    "GLB chunk {i} is BIN: only the second chunk may be BIN"
-                )));
+                return Err(bad(GltfError::GlbLateBin { chunk: i }));
             }
             // The specification: unknown chunk types are ignored.
             _ => {}
@@ -334,25 +317,23 @@ fn visit<'v>(
 /// `v` is an index below `len` into an array of `noun`s.
 fn check_index(path: &str, v: &Value, len: usize, noun: &str) -> Result<()> {
     let Some(i) = v.as_u64() else {
-        return Err(bad(format!(
-            "{path} must be an index (a whole number from 0), got {}",
-            show(v)
-        )));
+        return Err(bad(GltfError::NotAnIndex {
+            path: path.into(),
+            found: show(v),
+        }));
     };
     if i > u64::from(u32::MAX) {
-        return Err(bad(format!(
-            "{path} is {i}, beyond the largest glTF index ({})",
-            u32::MAX
-        )));
+        return Err(bad(GltfError::IndexTooLarge {
+            path: path.into(),
+            index: i,
+        }));
     }
     if i >= len as u64 {
-        return Err(bad(match len {
-            0 => format!("{path} is {i}, but the file has no {noun}s"),
-            1 => format!("{path} is {i}, but there is only 1 {noun} (index 0)"),
-            _ => format!(
-                "{path} is {i}, but there are only {len} {noun}s (0 to {})",
-                len - 1
-            ),
+        return Err(bad(GltfError::IndexPastArray {
+            path: path.into(),
+            index: i,
+            len,
+            noun: noun.into(),
         }));
     }
     Ok(())
@@ -364,10 +345,7 @@ const INTERPOLATIONS: [&str; 3] = ["LINEAR", "STEP", "CUBICSPLINE"];
 /// Checks every index and the enumerations the gltf crate unwraps unchecked.
 pub(super) fn check_json(root: &Value) -> Result<()> {
     let Some(obj) = root.as_object() else {
-        return Err(bad(format!(
-            "the JSON is {}, a glTF file is an object",
-            show(root)
-        )));
+        return Err(bad(GltfError::NotAnObject { found: show(root) }));
     };
     let mut len = std::collections::HashMap::new();
     for (name, noun) in ARRAYS {
@@ -377,7 +355,10 @@ pub(super) fn check_json(root: &Value) -> Result<()> {
                 len.insert(name, (a.len(), noun));
             }
             Some(other) => {
-                return Err(bad(format!("{name} must be an array, got {}", show(other))));
+                return Err(bad(GltfError::NotAnArray {
+                    name: (*name).into(),
+                    found: show(other),
+                }));
             }
         }
     }
@@ -407,10 +388,11 @@ pub(super) fn check_json(root: &Value) -> Result<()> {
             if let Some(v) = sampler.get("interpolation")
                 && !v.as_str().is_some_and(|s| INTERPOLATIONS.contains(&s))
             {
-                return Err(bad(format!(
-                    "animations[{a}].samplers[{s}].interpolation is {}; glTF has LINEAR, STEP and CUBICSPLINE",
-                    show(v)
-                )));
+                return Err(bad(GltfError::Interpolation {
+                    animation: a,
+                    sampler: s,
+                    found: show(v),
+                }));
             }
         }
         let n = samplers.map_or(0, Vec::len);
@@ -423,10 +405,11 @@ pub(super) fn check_json(root: &Value) -> Result<()> {
             if let Some(v) = ch.get("target").and_then(|t| t.get("path"))
                 && !v.as_str().is_some_and(|s| PATHS.contains(&s))
             {
-                return Err(bad(format!(
-                    "{at}.target.path is {}; futurist animates translation, rotation, scale and weights",
-                    show(v)
-                )));
+                return Err(bad(GltfError::TargetPath {
+                    animation: a,
+                    channel: c,
+                    found: show(v),
+                }));
             }
         }
     }

@@ -32,10 +32,6 @@ const UNSUPPORTED: [&str; 3] = [
 /// byte of the file backs) futurist fills: 2^24, a 16-million-vertex mesh.
 pub const MAX_ZERO_ELEMENTS: usize = 1 << 24;
 
-fn bad(msg: impl Into<String>) -> Error {
-    refuse(GltfError::Other(msg.into()))
-}
-
 fn refuse(error: GltfError) -> Error {
     Error::Gltf { file: None, error }
 }
@@ -90,13 +86,13 @@ pub fn load_slice(bytes: &[u8], base_dir: Option<&Path>) -> Result<Scene> {
 pub fn load_slice_with(bytes: &[u8], base_dir: Option<&Path>, limits: &Limits) -> Result<Scene> {
     let split = container::split(bytes)?;
     let value: serde_json::Value =
-        serde_json::from_slice(split.json).map_err(|e| bad(format!("JSON: {e}")))?;
+        serde_json::from_slice(split.json).map_err(|e| refuse(GltfError::Json(e.to_string())))?;
     if let Some(required) = value.get("extensionsRequired").and_then(|v| v.as_array()) {
         for ext in required.iter().filter_map(serde_json::Value::as_str) {
             if UNSUPPORTED.contains(&ext) {
-                return Err(bad(format!(
-                    "requires extension {ext}, which futurist cannot decode"
-                )));
+                return Err(refuse(GltfError::RequiredExtension {
+                    extension: ext.into(),
+                }));
             }
         }
     }
@@ -110,8 +106,9 @@ pub fn load_slice_with(bytes: &[u8], base_dir: Option<&Path>, limits: &Limits) -
     drop(value);
     // From the text again, so that a type error names its line and column.
     let root: gltf::json::Root =
-        serde_json::from_slice(split.json).map_err(|e| bad(format!("JSON: {e}")))?;
-    let document = gltf::Document::from_json(root).map_err(|e| bad(gltf_error(&e)))?;
+        serde_json::from_slice(split.json).map_err(|e| refuse(GltfError::Json(e.to_string())))?;
+    let document =
+        gltf::Document::from_json(root).map_err(|e| refuse(GltfError::Other(gltf_error(&e))))?;
     let doc = gltf::Gltf {
         document,
         blob: split.bin.map(<[u8]>::to_vec),
@@ -144,25 +141,21 @@ fn gltf_error(e: &gltf::Error) -> String {
 }
 
 fn percent_decode(s: &str) -> Result<String> {
+    let escape = || refuse(GltfError::UriEscape { uri: s.into() });
     let b = s.as_bytes();
     let mut out = Vec::with_capacity(b.len());
     let mut i = 0;
     while i < b.len() {
         if b[i] == b'%' {
-            let hex = s
-                .get(i + 1..i + 3)
-                .ok_or_else(|| bad(format!("bad %-escape in URI {s:?}")))?;
-            out.push(
-                u8::from_str_radix(hex, 16)
-                    .map_err(|_| bad(format!("bad %-escape in URI {s:?}")))?,
-            );
+            let hex = s.get(i + 1..i + 3).ok_or_else(escape)?;
+            out.push(u8::from_str_radix(hex, 16).map_err(|_| escape())?);
             i += 3;
         } else {
             out.push(b[i]);
             i += 1;
         }
     }
-    String::from_utf8(out).map_err(|_| bad(format!("URI is not UTF-8 after decoding: {s:?}")))
+    String::from_utf8(out).map_err(|_| refuse(GltfError::UriNotUtf8 { uri: s.into() }))
 }
 
 /// A relative URI that stays inside `dir`, or an error saying why not.
@@ -174,9 +167,7 @@ fn safe_relative(dir: &Path, uri: &str) -> Result<PathBuf> {
             && s.chars()
                 .all(|c| c.is_ascii_alphanumeric() || "+-.".contains(c))
     }) {
-        return Err(bad(format!(
-            "buffer URI {uri:?}: only relative paths and data: URIs are allowed"
-        )));
+        return Err(refuse(GltfError::UriScheme { uri: uri.into() }));
     }
     let rel = Path::new(&decoded);
     if decoded.contains('\\')
@@ -185,9 +176,7 @@ fn safe_relative(dir: &Path, uri: &str) -> Result<PathBuf> {
             .components()
             .any(|c| !matches!(c, Component::Normal(_) | Component::CurDir))
     {
-        return Err(bad(format!(
-            "buffer URI {uri:?} leaves the input's folder (absolute paths and '..' are refused)"
-        )));
+        return Err(refuse(GltfError::UriLeavesFolder { uri: uri.into() }));
     }
     Ok(dir.join(rel))
 }
@@ -202,9 +191,10 @@ fn external_buffer(
     used: u64,
 ) -> Result<Vec<u8>> {
     let dir = dir.ok_or_else(|| {
-        bad(format!(
-            "buffer {index} is an external file ({uri:?}) but no folder was given"
-        ))
+        refuse(GltfError::ExternalWithoutFolder {
+            buffer: index,
+            uri: uri.into(),
+        })
     })?;
     let path = safe_relative(dir, uri)?;
     let left = Limits {
@@ -221,11 +211,11 @@ fn external_buffer(
             format!("{mb} MB for a file and its buffers together"),
             "INPUT_MB",
         ),
-        e => bad(format!(
-            "buffer {index} ({}): {}",
-            path.display(),
-            io_cause(e)
-        )),
+        e => refuse(GltfError::BufferFile {
+            buffer: index,
+            path: path.clone(),
+            cause: io_cause(e),
+        }),
     })
 }
 
@@ -242,25 +232,30 @@ fn resolve_buffers<'a>(
     for buf in doc.buffers() {
         let data: Cow<[u8]> = match buf.source() {
             gltf::buffer::Source::Bin => Cow::Borrowed(doc.blob.as_deref().ok_or_else(|| {
-                bad(format!(
-                    "buffer {} refers to a GLB BIN chunk the file does not have",
-                    buf.index()
-                ))
+                refuse(GltfError::MissingBin {
+                    buffer: buf.index(),
+                })
             })?),
             gltf::buffer::Source::Uri(uri) if uri.starts_with("data:") => {
-                let (head, payload) = uri
-                    .split_once(',')
-                    .ok_or_else(|| bad(format!("buffer {}: malformed data: URI", buf.index())))?;
+                let (head, payload) = uri.split_once(',').ok_or_else(|| {
+                    refuse(GltfError::DataUri {
+                        buffer: buf.index(),
+                    })
+                })?;
                 if !head.ends_with(";base64") {
-                    return Err(bad(format!(
-                        "buffer {}: data: URI is not base64",
-                        buf.index()
-                    )));
+                    return Err(refuse(GltfError::DataUriNotBase64 {
+                        buffer: buf.index(),
+                    }));
                 }
                 Cow::Owned(
                     base64::engine::general_purpose::STANDARD
                         .decode(payload.trim())
-                        .map_err(|e| bad(format!("buffer {}: bad base64: {e}", buf.index())))?,
+                        .map_err(|e| {
+                            refuse(GltfError::Base64 {
+                                buffer: buf.index(),
+                                error: e.to_string(),
+                            })
+                        })?,
                 )
             }
             gltf::buffer::Source::Uri(uri) => {
@@ -340,9 +335,9 @@ fn accessor_width(what: &str, acc: &gltf::Accessor, expect: &[Dimensions]) -> Re
         }));
     }
     if matches!(acc.dimensions(), Dimensions::Mat2 | Dimensions::Mat3) {
-        return Err(bad(format!(
-            "{what}: MAT2/MAT3 accessors are not used by futurist"
-        )));
+        return Err(refuse(GltfError::MatrixAccessor {
+            what: what.to_string(),
+        }));
     }
     Ok(acc.dimensions().multiplicity())
 }
@@ -504,19 +499,21 @@ impl Loader<'_> {
                 // Nothing in the file backs these zeros: bound them before
                 // allocating.
                 if count > MAX_ZERO_ELEMENTS {
-                    return Err(bad(format!(
-                        "{what} has no bufferView and declares {count} elements (all zeros until sparse values replace some); futurist fills at most {MAX_ZERO_ELEMENTS} per accessor"
-                    )));
+                    return Err(refuse(GltfError::TooManyZeros {
+                        what: what.to_string(),
+                        count,
+                        most: MAX_ZERO_ELEMENTS,
+                    }));
                 }
                 out.resize(count * width, 0.0)
             }
         }
         if out.len() != count * width {
-            return Err(bad(format!(
-                "{what}: read {} values, expected {}",
-                out.len(),
-                count * width
-            )));
+            return Err(refuse(GltfError::ValueCount {
+                what: what.to_string(),
+                read: out.len(),
+                expected: count * width,
+            }));
         }
         Ok(out)
     }
@@ -590,10 +587,9 @@ impl Loader<'_> {
             }));
         }
         let view = acc.view().ok_or_else(|| {
-            bad(format!(
-                "accessor {}: indices without a bufferView",
-                acc.index()
-            ))
+            refuse(GltfError::IndicesWithoutView {
+                accessor: acc.index(),
+            })
         })?;
         let bytes = self.view_bytes(&view)?;
         let csize = component_size(acc.data_type());
@@ -758,7 +754,7 @@ impl Loader<'_> {
             .map(<[f32]>::to_vec)
             .unwrap_or_else(|| vec![0.0; gathered.targets.len()]);
         if default_weights.iter().any(|w| !w.is_finite()) {
-            return Err(bad(format!("mesh '{name}' has non-finite default weights")));
+            return Err(refuse(GltfError::DefaultWeights { mesh: name }));
         }
         Ok(gathered.into_mesh(name, default_weights))
     }
@@ -778,10 +774,10 @@ impl Loader<'_> {
             return Ok(());
         }
         let pos_acc = prim.get(&gltf::Semantic::Positions).ok_or_else(|| {
-            bad(format!(
-                "mesh '{name}' primitive {} has no POSITION",
-                prim.index()
-            ))
+            refuse(GltfError::NoPosition {
+                mesh: name.into(),
+                primitive: prim.index(),
+            })
         })?;
         let (pos, _) = self.floats(&pos_acc, &[Dimensions::Vec3])?;
         let n = pos.len() / 3;
@@ -822,12 +818,14 @@ impl Loader<'_> {
             let (j, _) = self.floats(&ja, &[Dimensions::Vec4])?;
             let (w, _) = self.floats(&wa, &[Dimensions::Vec4])?;
             if j.len() != n * 4 || w.len() != n * 4 {
-                return Err(bad(format!(
-                    "mesh '{name}' primitive {}: JOINTS_{set}/WEIGHTS_{set} have {}/{} vertices, POSITION has {n}",
-                    prim.index(),
-                    j.len() / 4,
-                    w.len() / 4
-                )));
+                return Err(refuse(GltfError::SkinVertices {
+                    mesh: name.into(),
+                    primitive: prim.index(),
+                    set,
+                    joints: j.len() / 4,
+                    weights: w.len() / 4,
+                    vertices: n,
+                }));
             }
             for v in 0..n {
                 for k in 0..4 {
@@ -867,21 +865,23 @@ impl Loader<'_> {
             *targets = vec![vec![Vec3::ZERO; base]; prim_targets.len()];
         }
         if prim_targets.len() != targets.len() {
-            return Err(bad(format!(
-                "mesh '{name}': primitives have different morph target counts ({} and {})",
-                targets.len(),
-                prim_targets.len()
-            )));
+            return Err(refuse(GltfError::MorphTargetCounts {
+                mesh: name.into(),
+                first: targets.len(),
+                other: prim_targets.len(),
+            }));
         }
         for (k, t) in prim_targets.iter().enumerate() {
             match t.positions() {
                 Some(acc) => {
                     let (d, _) = self.floats(&acc, &[Dimensions::Vec3])?;
                     if d.len() != n * 3 {
-                        return Err(bad(format!(
-                            "mesh '{name}' morph target {k}: {} deltas for {n} vertices",
-                            d.len() / 3
-                        )));
+                        return Err(refuse(GltfError::MorphDeltas {
+                            mesh: name.into(),
+                            target: k,
+                            deltas: d.len() / 3,
+                            vertices: n,
+                        }));
                     }
                     targets[k].extend(d.chunks_exact(3).map(|c| Vec3::new(c[0], c[1], c[2])));
                 }
@@ -1000,12 +1000,14 @@ impl Loader<'_> {
             _ => width0,
         };
         if values.len() != times.len() * per_key * width {
-            return Err(bad(format!(
-                "clip '{name}': sampler for node {node} {property:?} has {} values for {} keys (expected {})",
-                values.len(),
-                times.len(),
-                times.len() * per_key * width
-            )));
+            return Err(refuse(GltfError::KeyValues {
+                clip: name.into(),
+                node,
+                property: format!("{property:?}"),
+                values: values.len(),
+                keys: times.len(),
+                expected: times.len() * per_key * width,
+            }));
         }
         Ok(Some(Channel {
             node,
@@ -1021,15 +1023,15 @@ impl Loader<'_> {
     fn key_times(&self, name: &str, sampler: &gltf::animation::Sampler) -> Result<Vec<f32>> {
         let (times, _) = self.floats(&sampler.input(), &[Dimensions::Scalar])?;
         if times.is_empty() {
-            return Err(bad(format!("clip '{name}': a sampler has no keys")));
+            return Err(refuse(GltfError::NoKeys { clip: name.into() }));
         }
         if let Some(k) = times.windows(2).position(|w| w[1] <= w[0]) {
-            return Err(bad(format!(
-                "clip '{name}': key times must increase, but key {} is {} after {}",
-                k + 1,
-                times[k + 1],
-                times[k]
-            )));
+            return Err(refuse(GltfError::KeyTimes {
+                clip: name.into(),
+                key: k + 1,
+                time: times[k + 1],
+                previous: times[k],
+            }));
         }
         Ok(times)
     }
@@ -1220,6 +1222,68 @@ mod tests {
         ] {
             assert!(safe_relative(d, evil).is_err(), "{evil} accepted");
         }
+    }
+
+    /// Refusals carry their values, and say them as before.
+    #[test]
+    fn refusals_carry_their_values() {
+        let gltf = |e: Error| match e {
+            Error::Gltf { error, .. } => error,
+            e => panic!("{e}"),
+        };
+        let e = gltf(safe_relative(Path::new("/m"), "../x.bin").unwrap_err());
+        assert_eq!(
+            e,
+            GltfError::UriLeavesFolder {
+                uri: "../x.bin".into()
+            }
+        );
+        assert_eq!(
+            gltf(percent_decode("a%zz").unwrap_err()),
+            GltfError::UriEscape { uri: "a%zz".into() }
+        );
+        let mut glb = b"glTF".to_vec();
+        glb.extend(2u32.to_le_bytes());
+        glb.extend(20u32.to_le_bytes());
+        let e = gltf(load_slice(&glb, None).unwrap_err());
+        assert_eq!(
+            e,
+            GltfError::GlbLength {
+                declared: 20,
+                actual: 12
+            }
+        );
+        assert_eq!(
+            e.to_string(),
+            "truncated GLB: header declares 20 bytes, file has 12"
+        );
+        let json =
+            br#"{"asset":{"version":"2.0"},"extensionsRequired":["KHR_draco_mesh_compression"]}"#;
+        let e = gltf(load_slice(json, None).unwrap_err());
+        assert_eq!(
+            e,
+            GltfError::RequiredExtension {
+                extension: "KHR_draco_mesh_compression".into()
+            }
+        );
+        let json = br#"{"asset":{"version":"2.0"},"scenes":[{"nodes":[3]}],"nodes":[{}]}"#;
+        let e = gltf(load_slice(json, None).unwrap_err());
+        assert!(
+            matches!(
+                &e,
+                GltfError::IndexPastArray {
+                    index: 3,
+                    len: 1,
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+        assert!(
+            e.to_string()
+                .ends_with("is 3, but there is only 1 node (index 0)"),
+            "{e}"
+        );
     }
 
     #[test]
