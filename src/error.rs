@@ -864,7 +864,10 @@ impl Error {
             Error::Placement { index, error } => {
                 format!("place {index}: {}", error.describe(name))
             }
-            other => name_settings(&other.to_string(), name),
+            // The library's own words; the parsers' and crates' messages
+            // (`Recipe`, `Gltf`, …) keep their backticks as they are.
+            Error::Invalid(_) | Error::NotPrintable(_) => name_settings(&self.to_string(), name),
+            other => other.to_string(),
         }
     }
 }

@@ -171,5 +171,13 @@ mod tests {
             words("walls thinner than `min_wall` 0.8 mm; `units` m; `other`"),
             "walls thinner than --min-wall 0.8 mm; --units m; `other`"
         );
+        let no_colour = futurist::Error::Invalid(futurist::mesh::formats::NO_COLOUR.into());
+        assert!(describe(&no_colour).contains("or use --colour bands N"));
+        let parser = futurist::Error::Recipe(RecipeError::BadValue {
+            key: "technique".into(),
+            line: 1,
+            message: "unknown variant `spacial`, expected `spatial`".into(),
+        });
+        assert!(describe(&parser).contains("unknown variant `spacial`"));
     }
 }
