@@ -29,7 +29,8 @@ pub struct Bins {
     pub entries: Vec<(u32, u32)>,
     /// Each occupied cell's run of `entries` (a hash lookup, not a binary
     /// search over millions of entries, per cell visited), built on the
-    /// first lookup: a caller that only walks `entries` never pays for it.
+    /// first lookup: a caller that only walks `entries` never pays for it
+    /// (and one that takes `entries` away must not look up cells after).
     runs: std::sync::OnceLock<CellRuns>,
     /// Each triangle's bounding box.
     pub boxes: Vec<(DVec3, DVec3)>,

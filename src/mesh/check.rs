@@ -307,12 +307,8 @@ fn pair_edges(tris: &[[u32; 3]], valid: &[bool]) -> EdgePairs {
             }
         }
     }
-    // By (lower vertex, higher vertex), the corners in order within each:
-    // the key packed into the bits the vertex numbers need.
-    let b = crate::mesh::radix::bits_for(u64::from(top) + 1);
-    crate::mesh::radix::sort_by_key(&mut edges, 2 * b, |e| {
-        ((e.0 >> 32) << b) | (e.0 & 0xFFFF_FFFF)
-    });
+    // By (lower vertex, higher vertex), the corners in order within each.
+    crate::mesh::radix::sort_by_pair(&mut edges, top, |e| ((e.0 >> 32) as u32, e.0 as u32));
     let mut twin = vec![NONE; tris.len() * 3];
     let (mut boundary, mut non_manifold) = (0, 0);
     let start_of = |c: u32| tris[c as usize / 3][c as usize % 3];

@@ -88,12 +88,9 @@ fn repeats(mesh: &TriMesh) -> Vec<bool> {
     // pairs by the third vertex: the order of (sorted vertices, index).
     let keys: Vec<[u32; 3]> = mesh.triangles.par_iter().map(|t| key(*t)).collect();
     let top = keys.iter().map(|k| k[2]).max().unwrap_or(0);
-    let b = super::radix::bits_for(u64::from(top) + 1);
     let mut order: Vec<u32> = (0..mesh.triangles.len() as u32).collect();
     let k = |i: &u32| keys[*i as usize];
-    super::radix::sort_by_key(&mut order, 2 * b, |i| {
-        (u64::from(k(i)[0]) << b) | u64::from(k(i)[1])
-    });
+    super::radix::sort_by_pair(&mut order, top, |i| (k(i)[0], k(i)[1]));
     let mut repeat = vec![false; mesh.triangles.len()];
     for run in order.chunk_by_mut(|x, y| k(x)[..2] == k(y)[..2]) {
         if run.len() < 2 {

@@ -42,6 +42,17 @@ pub fn sort_by_key<T: Copy>(v: &mut Vec<T>, bits: u32, key: impl Fn(&T) -> u64) 
     *v = from;
 }
 
+/// As [`sort_by_key`] by a pair of numbers, each at most `top` (vertex
+/// numbers, say): by the first, then the second, packed into the bits they
+/// need.
+pub fn sort_by_pair<T: Copy>(v: &mut Vec<T>, top: u32, pair: impl Fn(&T) -> (u32, u32)) {
+    let b = bits_for(u64::from(top) + 1);
+    sort_by_key(v, 2 * b, |x| {
+        let (hi, lo) = pair(x);
+        (u64::from(hi) << b) | u64::from(lo)
+    });
+}
+
 /// The bits a key below `n` needs.
 pub fn bits_for(n: u64) -> u32 {
     64 - n.saturating_sub(1).leading_zeros()

@@ -157,13 +157,6 @@ impl Field {
                 }
             });
     }
-
-    /// Whether voxel `i` is on the grid's outer layer (has no 26 neighbours).
-    #[allow(dead_code)]
-    pub fn on_border(&self, i: usize) -> bool {
-        let c = self.grid.coords(i);
-        (0..3).any(|k| c[k] == 0 || c[k] + 1 == self.grid.n[k])
-    }
 }
 
 /// The canonical edge function of `p -> q` at `s`: the same number, negated,
@@ -631,13 +624,21 @@ pub(crate) fn ceil_i(x: f64) -> i64 {
 
 /// The 26 neighbours' index offsets (valid for voxels off the border).
 pub(crate) fn neighbour_offsets(g: &Grid) -> Vec<isize> {
+    neighbour_steps(g).into_iter().map(|(o, _)| o).collect()
+}
+
+/// The 26 neighbours, each as its index offset and its step along x, y, z.
+pub(crate) fn neighbour_steps(g: &Grid) -> Vec<(isize, [i64; 3])> {
     let (sy, sx) = (g.n[2] as isize, (g.n[1] * g.n[2]) as isize);
     let mut out = Vec::with_capacity(26);
-    for dx in -1..=1isize {
-        for dy in -1..=1isize {
-            for dz in -1..=1isize {
+    for dx in -1..=1i64 {
+        for dy in -1..=1i64 {
+            for dz in -1..=1i64 {
                 if (dx, dy, dz) != (0, 0, 0) {
-                    out.push(dx * sx + dy * sy + dz);
+                    out.push((
+                        dx as isize * sx + dy as isize * sy + dz as isize,
+                        [dx, dy, dz],
+                    ));
                 }
             }
         }
@@ -671,23 +672,9 @@ pub(crate) fn propagate(
         .map(|i| AtomicBool::new(field.near[i] != NONE))
         .collect();
     let mut reached = front.clone();
-    // Each neighbour's offset with its step along each axis: a voxel's
-    // coordinates are divided out once, its neighbours' follow by addition.
-    let steps: Vec<(isize, [i64; 3])> = {
-        let mut out = Vec::with_capacity(26);
-        let mut k = 0;
-        for dx in -1..=1i64 {
-            for dy in -1..=1i64 {
-                for dz in -1..=1i64 {
-                    if (dx, dy, dz) != (0, 0, 0) {
-                        out.push((offsets[k], [dx, dy, dz]));
-                        k += 1;
-                    }
-                }
-            }
-        }
-        out
-    };
+    // A voxel's coordinates are divided out once, its neighbours' follow
+    // from the steps.
+    let steps = neighbour_steps(&field.grid);
     let n = field.grid.n.map(|x| x as i64);
     let border = move |c: [i64; 3]| (0..3).any(|k| c[k] == 0 || c[k] + 1 == n[k]);
     for _ in 0..layers {

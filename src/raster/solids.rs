@@ -202,32 +202,30 @@ fn tile_band(global: &[DVec3], tris: &[[u32; 3]], list: &[u32], t: [i64; 2], tl:
     } else {
         union_surface_distances(&mut field, &local, &own);
     }
-    let _ = propagate(
+    let measured = propagate(
         &mut field,
         &local,
         &own,
         (half_width + tl.dilation).ceil() as usize + 1,
         true,
     );
-    // The tile's own columns, walked in index order (no division per voxel).
+    // The measured voxels of the tile's own columns, in index order.
     let g = &field.grid;
-    let core = margin as usize..((margin + tile) as usize).min(side);
-    let mut band = Vec::new();
-    for x in core.clone() {
-        for y in core.clone() {
-            let column = g.index(x, y, 0);
-            for z in 0..g.n[2] {
-                let i = column + z;
-                let d = field.dist[i] - tl.dilation;
-                if field.near[i] != NONE && d.abs() < half_width {
-                    let w = [x, y, z].map(|c| c as i64);
-                    let w = [0, 1, 2].map(|k| (offset[k] as i64 + w[k]) as i32);
-                    band.push((w, d));
-                }
+    let core = margin as usize..(margin + tile) as usize;
+    measured
+        .into_iter()
+        .filter_map(|i| {
+            let d = field.dist[i] - tl.dilation;
+            if d.abs() >= half_width {
+                return None;
             }
-        }
-    }
-    band
+            let c = g.coords(i);
+            (core.contains(&c[0]) && core.contains(&c[1])).then(|| {
+                let w = [0, 1, 2].map(|k| (offset[k] as i64 + c[k] as i64) as i32);
+                (w, d)
+            })
+        })
+        .collect()
 }
 
 /// Exact distances at the voxels next to a change of sign. Outside voxels'
