@@ -65,7 +65,7 @@ fn main() {
         || {
             futurist::print::walls_of_mesh(
                 &mesh,
-                &facts,
+                &(&facts).into(),
                 min_wall,
                 &futurist::progress::Progress::new(),
             )

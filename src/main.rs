@@ -12,5 +12,17 @@ fn main() {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    // Big arrays (a tile's or the wall probe's dense grids, the check's edge
+    // lists) come and go a stage at a time. glibc's allocator raises its
+    // mmap threshold to the largest block freed (up to 32 MB) and then keeps
+    // such blocks in its arenas, so freed grids of one stage stay resident
+    // under the next: fixing the threshold at 1 MB returns them to the
+    // system when freed. Measured on the 24-copy walk at --resolution 400:
+    // peak 317 MB -> 261 MB, time unchanged.
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: an allocator setting, made before any thread starts.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 1 << 20);
+    }
     std::process::exit(cli::run());
 }

@@ -3,7 +3,7 @@
 
 use super::Finishing;
 use crate::error::Result;
-use crate::print::{PrintReport, PrintSettings, facts_and_walls, print_report};
+use crate::print::{PrintReport, PrintSettings, Schedule, check_mesh, print_report};
 use crate::progress::{Progress, Timings};
 use crate::vdb::LevelSet;
 
@@ -66,17 +66,25 @@ pub fn check_and_thicken(
         progress.begin("check");
         // Walls every round; the crossings and the bed once, on the last.
         let mesh = state.mesh()?;
-        let (facts, walls) = facts_and_walls(mesh, print, progress)?;
         let rounds = thickening.map_or(0, |t| t.rounds);
-        if !thicken_walls || rounds == 4 || !facts.printable() || walls.points.is_empty() {
-            let found = print_report(mesh, facts, print, walls);
+        // A round that cannot thicken (no thickening, no walls to find, or
+        // the rounds spent) is the last: its crossings are tested beside the
+        // rest.
+        let last = !thicken_walls || print.min_wall <= 0.0 || rounds == 4;
+        let schedule = Schedule {
+            crossings: last,
+            walls_early: true,
+        };
+        let checked = check_mesh(mesh, print, schedule, progress)?;
+        if last || !checked.facts.printable() || checked.walls.points.is_empty() {
+            let found = print_report(mesh, checked, print);
             progress.set(1.0);
             timings.check += t.elapsed().as_secs_f64();
             return Ok((found, thickening));
         }
         timings.check += t.elapsed().as_secs_f64();
-        let thin_points = walls.points;
-        let thinnest = walls.thinnest;
+        let thin_points = checked.walls.points;
+        let thinnest = checked.walls.thinnest;
         let t = std::time::Instant::now();
         progress.begin("thicken");
         let grown = state.edit(|ls| thicken(ls, &thin_points, print.min_wall))?;

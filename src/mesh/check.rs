@@ -169,7 +169,8 @@ fn shells_of(mesh: &TriMesh, valid: &[bool]) -> Vec<Shell> {
     let tris = &mesh.triangles;
     let mut parent: Vec<u32> = (0..mesh.positions.len() as u32).collect();
     union_triangles(mesh, valid, &mut parent);
-    let mut shell_of: HashMap<u32, usize> = HashMap::new();
+    // Each root vertex's shell, by vertex number.
+    let mut shell_of: Vec<u32> = vec![u32::MAX; mesh.positions.len()];
     let mut out: Vec<Shell> = Vec::new();
     let mut moment: Vec<glam::DVec3> = Vec::new();
     for (ti, t) in tris.iter().enumerate() {
@@ -177,7 +178,8 @@ fn shells_of(mesh: &TriMesh, valid: &[bool]) -> Vec<Shell> {
             continue;
         }
         let root = find(&mut parent, t[0]);
-        let s = *shell_of.entry(root).or_insert_with(|| {
+        if shell_of[root as usize] == u32::MAX {
+            shell_of[root as usize] = out.len() as u32;
             out.push(Shell {
                 triangles: 0,
                 volume: 0.0,
@@ -186,8 +188,8 @@ fn shells_of(mesh: &TriMesh, valid: &[bool]) -> Vec<Shell> {
                 bbox_max: [f32::NEG_INFINITY; 3],
             });
             moment.push(glam::DVec3::ZERO);
-            out.len() - 1
-        });
+        }
+        let s = shell_of[root as usize] as usize;
         let [a, b, c] = t.map(|i| glam::Vec3::from(mesh.positions[i as usize]).as_dvec3());
         let v = a.dot(b.cross(c)) / 6.0;
         out[s].triangles += 1;
@@ -220,9 +222,16 @@ pub(crate) fn find(parent: &mut [u32], mut x: u32) -> u32 {
 pub fn check(mesh: &TriMesh) -> MeshReport {
     let tris = &mesh.triangles;
     let (valid, degenerate) = valid_triangles(mesh);
-    let edges = pair_edges(tris, &valid);
-    let fans = vertex_fans(mesh.positions.len(), tris, &valid, &edges.twin);
-    let shell_list = shells_of(mesh, &valid);
+    // The edges and the fans around vertices beside the shells (each pass
+    // is sequential inside).
+    let ((edges, fans), shell_list) = rayon::join(
+        || {
+            let edges = pair_edges(tris, &valid);
+            let fans = vertex_fans(mesh.positions.len(), tris, &valid, &edges.twin);
+            (edges, fans)
+        },
+        || shells_of(mesh, &valid),
+    );
     let bodies: Vec<&Shell> = shell_list.iter().filter(|s| s.volume > 0.0).collect();
     let inside_a_body = |s: &Shell| {
         bodies.iter().any(|b| {
@@ -251,6 +260,21 @@ pub fn check(mesh: &TriMesh) -> MeshReport {
         bbox_min,
         bbox_max,
     }
+}
+
+/// Whether every triangle is usable (see [`valid_triangles`]): the mesh
+/// can be walked without a bad index or a non-finite corner.
+pub fn all_valid(mesh: &TriMesh) -> bool {
+    use rayon::prelude::*;
+    let n = mesh.positions.len();
+    mesh.triangles.par_iter().all(|t| {
+        t.iter().all(|&v| (v as usize) < n)
+            && t[0] != t[1]
+            && t[1] != t[2]
+            && t[0] != t[2]
+            && t.iter()
+                .all(|&v| mesh.positions[v as usize].iter().all(|c| c.is_finite()))
+    })
 }
 
 /// Which triangles are usable (indices in range, three distinct, finite
@@ -288,45 +312,74 @@ struct EdgePairs {
     non_manifold: usize,
 }
 
-/// Edge pairing by sorting: each corner (triangle*3 + slot) names the
-/// directed edge t[slot] -> t[slot+1]; sorting by the undirected edge puts
-/// its faces side by side. A good edge has exactly two, in opposite
-/// directions, and they are each other's twin.
+/// Edge pairing by bucketing: each corner (triangle*3 + slot) names the
+/// directed edge t[slot] -> t[slot+1], filed under its lower vertex (a
+/// counting sort, 4 bytes a corner), and each vertex's few corners sorted
+/// by the other end put an undirected edge's faces side by side. A good
+/// edge has exactly two, in opposite directions, and they are each other's
+/// twin.
 fn pair_edges(tris: &[[u32; 3]], valid: &[bool]) -> EdgePairs {
-    let mut edges: Vec<(u64, u32)> = Vec::with_capacity(tris.len() * 3);
-    let mut top = 0u32;
-    for (ti, t) in tris.iter().enumerate() {
-        if valid[ti] {
-            for s in 0..3 {
-                let (a, b) = (t[s], t[(s + 1) % 3]);
-                top = top.max(a.max(b));
-                edges.push((
-                    (u64::from(a.min(b)) << 32) | u64::from(a.max(b)),
-                    (ti * 3 + s) as u32,
-                ));
-            }
-        }
+    let ends = |c: u32| {
+        let t = tris[c as usize / 3];
+        let s = c as usize % 3;
+        (t[s], t[(s + 1) % 3])
+    };
+    let corners = || {
+        tris.iter()
+            .enumerate()
+            .filter(|(ti, _)| valid[*ti])
+            .flat_map(|(ti, _)| (0..3).map(move |s| (ti * 3 + s) as u32))
+    };
+    let top = corners()
+        .map(|c| {
+            let (a, b) = ends(c);
+            a.max(b)
+        })
+        .max()
+        .map_or(0, |v| v as usize + 1);
+    let mut start = vec![0u32; top + 1];
+    for c in corners() {
+        let (a, b) = ends(c);
+        start[a.min(b) as usize + 1] += 1;
     }
-    // By (lower vertex, higher vertex), the corners in order within each.
-    crate::mesh::radix::sort_by_pair(&mut edges, top, |e| ((e.0 >> 32) as u32, e.0 as u32));
+    for v in 0..top {
+        start[v + 1] += start[v];
+    }
+    let mut filed = vec![0u32; start[top] as usize];
+    let mut fill = start.clone();
+    for c in corners() {
+        let (a, b) = ends(c);
+        let f = &mut fill[a.min(b) as usize];
+        filed[*f as usize] = c;
+        *f += 1;
+    }
+    drop(fill);
     let mut twin = vec![NONE; tris.len() * 3];
     let (mut boundary, mut non_manifold) = (0, 0);
-    let start_of = |c: u32| tris[c as usize / 3][c as usize % 3];
-    let mut i = 0;
-    while i < edges.len() {
-        let mut j = i + 1;
-        while j < edges.len() && edges[j].0 == edges[i].0 {
-            j += 1;
-        }
-        match j - i {
-            1 => boundary += 1,
-            2 if start_of(edges[i].1) != start_of(edges[i + 1].1) => {
-                twin[edges[i].1 as usize] = edges[i + 1].1;
-                twin[edges[i + 1].1 as usize] = edges[i].1;
+    let other = |c: u32| {
+        let (a, b) = ends(c);
+        a.max(b)
+    };
+    for v in 0..top {
+        let bucket = &mut filed[start[v] as usize..start[v + 1] as usize];
+        // Stable: each edge's corners stay in increasing order.
+        bucket.sort_by_key(|&c| other(c));
+        let mut i = 0;
+        while i < bucket.len() {
+            let mut j = i + 1;
+            while j < bucket.len() && other(bucket[j]) == other(bucket[i]) {
+                j += 1;
             }
-            _ => non_manifold += 1,
+            match j - i {
+                1 => boundary += 1,
+                2 if ends(bucket[i]).0 != ends(bucket[i + 1]).0 => {
+                    twin[bucket[i] as usize] = bucket[i + 1];
+                    twin[bucket[i + 1] as usize] = bucket[i];
+                }
+                _ => non_manifold += 1,
+            }
+            i = j;
         }
-        i = j;
     }
     EdgePairs {
         twin,

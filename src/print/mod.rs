@@ -99,51 +99,111 @@ pub fn print_check(
     s: &PrintSettings,
     progress: &Progress,
 ) -> crate::Result<PrintReport> {
-    let (facts, walls) = facts_and_walls(mesh, s, progress)?;
+    let checked = check_mesh(
+        mesh,
+        s,
+        Schedule {
+            crossings: true,
+            walls_early: false,
+        },
+        progress,
+    )?;
     progress.set(1.0);
-    Ok(print_report(mesh, facts, s, walls))
+    Ok(print_report(mesh, checked, s))
 }
 
-/// The mesh's check, and its walls when it is a valid solid and `s` asks
-/// for walls: the part of [`print_check`] that thickening repeats each
-/// round (the crossings and the bed are [`print_report`]'s, once).
+/// What [`check_mesh`] found: the mesh's facts, its walls (when it is a
+/// valid solid and walls were asked for) and, when asked, its crossings.
+#[derive(Debug, Clone)]
+pub struct Checked {
+    /// Closed, manifold, oriented, volume, bodies, bounds.
+    pub facts: MeshReport,
+    /// Thin walls found.
+    pub walls: Walls,
+    /// Pairs of triangles that cross, up to 1000 (`None` inside: too
+    /// crowded to test), if they were tested.
+    pub crossings: Option<Option<usize>>,
+}
+
+/// What [`check_mesh`] does beside the mesh's facts.
+#[derive(Debug, Clone, Copy)]
+pub struct Schedule {
+    /// Test the crossings too (the last round's, or a file's check).
+    pub crossings: bool,
+    /// Start the walls before the facts have said the mesh is a valid
+    /// solid (and drop them when it is not): for meshes from futurist's
+    /// own mesher, whose probe costs what its grid does. A file's mesh
+    /// waits for its facts: on 300 000 copies of one triangle the probe's
+    /// crossings alone would fill gigabytes.
+    pub walls_early: bool,
+}
+
+/// The mesh's check and its walls when it is a valid solid and `s` asks for
+/// walls, and its crossings when the schedule says: the part of
+/// [`print_check`] that thickening repeats each round (the crossings are
+/// needed once, on the last; the bed is [`print_report`]'s).
+///
+/// The facts and the crossings run side by side, and the walls beside them
+/// when `walls_early`; the result is the same as one after the other.
 ///
 /// # Errors
 /// Cancellation.
-pub fn facts_and_walls(
+pub fn check_mesh(
     mesh: &TriMesh,
     s: &PrintSettings,
+    schedule: Schedule,
     progress: &Progress,
-) -> crate::Result<(MeshReport, Walls)> {
-    let facts = check(mesh);
-    let walls = if facts.printable() && s.min_wall > 0.0 {
-        walls_of_mesh(mesh, &facts, s.min_wall, progress)?
-    } else {
-        Walls::default()
+) -> crate::Result<Checked> {
+    let wanted = s.min_wall > 0.0;
+    let walls_of = || walls_of_mesh(mesh, &Outline::of(mesh), s.min_wall, progress);
+    let early = wanted && schedule.walls_early && crate::mesh::check::all_valid(mesh);
+    let ((facts, crossings), walls) = rayon::join(
+        || {
+            rayon::join(
+                || check(mesh),
+                || schedule.crossings.then(|| crossings_of(mesh)),
+            )
+        },
+        || early.then(walls_of).transpose(),
+    );
+    let walls = match walls? {
+        Some(w) => Some(w).filter(|_| facts.printable()),
+        None if wanted && facts.printable() => Some(walls_of()?),
+        None => None,
     };
-    Ok((facts, walls))
+    Ok(Checked {
+        facts,
+        walls: walls.unwrap_or_default(),
+        crossings,
+    })
 }
 
-/// The print report of `mesh` (whose check is `facts`) with the walls
-/// found by [`walls_of_mesh`]: adds the
-/// self-intersection and bed checks and words every problem.
-pub fn print_report(
-    mesh: &TriMesh,
-    facts: MeshReport,
-    s: &PrintSettings,
-    walls: Walls,
-) -> PrintReport {
+/// Pairs of triangles that cross, up to 1000, or `None` when too crowded to
+/// test (see [`crate::mesh::intersect::pair_budget`]).
+fn crossings_of(mesh: &TriMesh) -> Option<usize> {
+    let budget = crate::mesh::intersect::pair_budget(mesh.triangles.len());
+    if mesh.triangles.is_empty() {
+        Some(0)
+    } else {
+        crate::mesh::intersect::self_intersections_within(mesh, 1000, budget)
+    }
+}
+
+/// The print report of a checked mesh: tests the crossings if
+/// [`check_mesh`] did not, adds the bed check and words every problem.
+pub fn print_report(mesh: &TriMesh, checked: Checked, s: &PrintSettings) -> PrintReport {
+    let Checked {
+        facts,
+        walls,
+        crossings,
+    } = checked;
     let mut problems = Vec::new();
     if let Some(f) = facts.failure() {
         problems.push(f);
     }
-    let budget = crate::mesh::intersect::pair_budget(facts.triangles);
-    let self_intersections = if facts.triangles > 0 {
-        crate::mesh::intersect::self_intersections_within(mesh, 1000, budget)
-    } else {
-        Some(0)
-    };
+    let self_intersections = crossings.unwrap_or_else(|| crossings_of(mesh));
     if self_intersections.is_none() {
+        let budget = crate::mesh::intersect::pair_budget(facts.triangles);
         problems.push(format!(
             "triangles too crowded to test for crossings (more than {budget} pairs share grid cells)"
         ));
@@ -178,6 +238,40 @@ pub fn print_report(
         fits_bed,
         problems,
         thin_points: walls.points,
+    }
+}
+
+/// A mesh's bounds and surface area, as [`check`] reports them: what the
+/// wall probe needs to choose its grid.
+#[derive(Debug, Clone, Copy)]
+pub struct Outline {
+    /// Bounding box (model units).
+    pub lo: [f32; 3],
+    /// Bounding box (model units).
+    pub hi: [f32; 3],
+    /// Surface area (model units squared).
+    pub area: f64,
+}
+
+impl Outline {
+    /// The mesh's own.
+    pub fn of(mesh: &TriMesh) -> Self {
+        let (lo, hi) = mesh.bounds();
+        Self {
+            lo,
+            hi,
+            area: mesh.area(),
+        }
+    }
+}
+
+impl From<&MeshReport> for Outline {
+    fn from(r: &MeshReport) -> Self {
+        Self {
+            lo: r.bbox_min,
+            hi: r.bbox_max,
+            area: r.area,
+        }
     }
 }
 
@@ -221,30 +315,29 @@ impl Walls {
 /// Cancellation.
 pub fn walls_of_mesh(
     mesh: &TriMesh,
-    facts: &MeshReport,
+    outline: &Outline,
     min_wall: f32,
     progress: &Progress,
 ) -> crate::Result<Walls> {
-    let voxel = walls::voxel_for(facts.bbox_min, facts.bbox_max, facts.area, min_wall);
+    let Outline { lo, hi, area } = *outline;
+    let voxel = walls::voxel_for(lo, hi, area, min_wall);
     progress.span(0.0, 0.7);
     let walls::Probed {
         voxel,
         points,
         thinnest,
         ray_from,
-    } = walls::probe(mesh, facts.bbox_min, facts.bbox_max, voxel, min_wall);
+    } = walls::probe(mesh, lo, hi, voxel, min_wall);
     progress.checkpoint()?;
     progress.span(0.7, 1.0);
     let mut walls = Walls { thinnest, points }.and(ray_walls(mesh, min_wall, voxel, &ray_from));
     // No ball of diameter `min_wall` fits in a solid smaller than that
     // across: it is thin everywhere, even where it holds no voxel centre.
-    let smallest = extent(facts).into_iter().fold(f32::INFINITY, f32::min);
+    let smallest = (0..3).map(|k| hi[k] - lo[k]).fold(f32::INFINITY, f32::min);
     if smallest < 0.95 * min_wall {
         walls.thinnest = Some(walls.thinnest.map_or(smallest, |t| t.min(smallest)));
         if walls.points.is_empty() {
-            walls
-                .points
-                .push([0, 1, 2].map(|k| 0.5 * (facts.bbox_min[k] + facts.bbox_max[k])));
+            walls.points.push([0, 1, 2].map(|k| 0.5 * (lo[k] + hi[k])));
         }
     }
     Ok(walls)

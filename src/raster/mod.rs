@@ -19,7 +19,7 @@
 
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicU64, Ordering};
 
 pub mod solids;
 
@@ -659,6 +659,7 @@ pub(crate) fn propagate(
     outside: bool,
 ) -> Vec<usize> {
     let offsets = neighbour_offsets(&field.grid);
+    let planes = Planes::of(&field.grid, local, tris);
     let mut front: Vec<usize> = (0..field.grid.len())
         .into_par_iter()
         .filter(|&i| (outside || field.dist[i] < 0.0) && field.near[i] != NONE)
@@ -667,9 +668,17 @@ pub(crate) fn propagate(
     // which one does not matter, as a voxel's distance is the least over all
     // its neighbours' triangles, so the result does not depend on the order
     // of the work (the layer's order varies, its members and values do not).
-    let claimed: Vec<AtomicBool> = (0..field.grid.len())
-        .into_par_iter()
-        .map(|i| AtomicBool::new(field.near[i] != NONE))
+    // One bit a voxel.
+    let claimed: Vec<AtomicU64> = field
+        .near
+        .par_chunks(64)
+        .map(|c| {
+            let bits = c
+                .iter()
+                .enumerate()
+                .map(|(k, n)| u64::from(*n != NONE) << k);
+            AtomicU64::new(bits.fold(0, |w, b| w | b))
+        })
         .collect();
     let mut reached = front.clone();
     // A voxel's coordinates are divided out once, its neighbours' follow
@@ -691,8 +700,11 @@ pub(crate) fn propagate(
                     ((outside || dist[j] < 0.0)
                         && near[j] == NONE
                         && !border([c[0] + d[0], c[1] + d[1], c[2] + d[2]])
-                        && !claimed[j].load(Ordering::Relaxed)
-                        && !claimed[j].swap(true, Ordering::Relaxed))
+                        && {
+                            let (word, bit) = (&claimed[j / 64], 1u64 << (j % 64));
+                            word.load(Ordering::Relaxed) & bit == 0
+                                && word.fetch_or(bit, Ordering::Relaxed) & bit == 0
+                        })
                     .then_some(j)
                 })
             })
@@ -706,25 +718,23 @@ pub(crate) fn propagate(
             .map(|&j| {
                 let c = g.coords(j);
                 let q = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
-                let (mut d, mut t) = (f32::INFINITY, NONE);
                 // Neighbours mostly share their nearest triangles: each
-                // distinct one is measured once.
-                let mut tried = [NONE; 26];
+                // distinct one is a candidate, with its plane's distance as
+                // a lower bound on its own.
+                let mut cands = [(0.0f32, NONE); 26];
                 let mut count = 0;
                 for o in &offsets {
                     let n = near[j.wrapping_add_signed(*o)];
-                    if n == NONE || tried[..count].contains(&n) {
+                    if n == NONE || cands[..count].iter().any(|c| c.1 == n) {
                         continue;
                     }
-                    tried[count] = n;
+                    cands[count] = (planes.below(n, q), n);
                     count += 1;
-                    let v = tris[n as usize].map(|i| local[i as usize]);
-                    let e = point_triangle_sq(q, v).sqrt() as f32;
-                    if e < d || (e == d && n < t) {
-                        (d, t) = (e, n);
-                    }
                 }
-                (d, t)
+                nearest_of(&mut cands[..count], |n| {
+                    let v = tris[n as usize].map(|i| local[i as usize]);
+                    point_triangle_sq(q, v).sqrt() as f32
+                })
             })
             .collect();
         for (&j, (d, t)) in next.iter().zip(found) {
@@ -739,6 +749,85 @@ pub(crate) fn propagate(
         i as u64
     });
     reached
+}
+
+/// Every triangle's plane (unit normal and offset, grid units, in `f32`):
+/// the distance to a triangle is at least the distance to its plane, less
+/// the planes' rounding.
+struct Planes {
+    planes: Vec<[f32; 4]>,
+    /// Past the rounding of the stored planes and of the distances, for
+    /// points and vertices within `scale` of the origin: a rounded normal
+    /// is off by under 1e-7, an offset by under 1e-7 of `scale`, so a bound
+    /// by under 5e-7 `scale`.
+    margin: f64,
+}
+
+impl Planes {
+    fn of(grid: &Grid, local: &[DVec3], tris: &[[u32; 3]]) -> Self {
+        let far = local
+            .par_iter()
+            .map(|p| p.abs().max_element())
+            .reduce(|| 0.0, f64::max);
+        let scale = grid.n.iter().fold(far, |m, &n| m.max(n as f64));
+        let planes = tris
+            .par_iter()
+            .map(|t| {
+                let v = t.map(|i| local[i as usize]);
+                let (e1, e2) = (v[1] - v[0], v[2] - v[0]);
+                let n = e1.cross(e2);
+                // A sliver's normal is not known well enough to bound with:
+                // its bound is 0.
+                let sliver = 1e-12 * e1.length_squared() * e2.length_squared();
+                if n.length_squared().partial_cmp(&sliver) != Some(std::cmp::Ordering::Greater) {
+                    return [0.0, 0.0, 0.0, f32::INFINITY];
+                }
+                let n = n.normalize().as_vec3();
+                [n.x, n.y, n.z, n.as_dvec3().dot(v[0]) as f32]
+            })
+            .collect();
+        Self {
+            planes,
+            margin: 1e-6 * (1.0 + scale),
+        }
+    }
+
+    /// A lower bound on the distance from `q` to triangle `t`, as the `f32`
+    /// its exact distance would round to or below (0 for a degenerate
+    /// triangle or a sliver).
+    fn below(&self, t: u32, q: DVec3) -> f32 {
+        let [a, b, c, o] = self.planes[t as usize].map(f64::from);
+        if o.is_infinite() {
+            return 0.0;
+        }
+        ((a * q.x + b * q.y + c * q.z - o).abs() - self.margin).max(0.0) as f32
+    }
+}
+
+/// The nearest of the candidates `(lower bound, triangle)` by `exact`
+/// distance, ties to the lower triangle: the same answer as measuring every
+/// one, measuring in order of the bounds and stopping at the first bound
+/// past the best (which neither it nor any later one can beat or tie).
+fn nearest_of(cands: &mut [(f32, u32)], exact: impl Fn(u32) -> f32) -> (f32, u32) {
+    // Insertion sort: at most 26, mostly a handful.
+    for k in 1..cands.len() {
+        let mut m = k;
+        while m > 0 && cands[m - 1].0 > cands[m].0 {
+            cands.swap(m - 1, m);
+            m -= 1;
+        }
+    }
+    let (mut d, mut t) = (f32::INFINITY, NONE);
+    for &(bound, n) in cands.iter() {
+        if bound > d {
+            break;
+        }
+        let e = exact(n);
+        if e < d || (e == d && n < t) {
+            (d, t) = (e, n);
+        }
+    }
+    (d, t)
 }
 
 #[cfg(test)]

@@ -286,7 +286,7 @@ impl Sculpture {
         let m = match format {
             Format::Vdb => {
                 return export::write_atomic_with(path, |tmp| {
-                    self.level_set.write_vdb(tmp, "futurist")
+                    self.level_set.write_vdb_full_band(tmp, "futurist")
                 });
             }
             Format::Mesh(m) => m,
@@ -368,6 +368,8 @@ fn write_solid(path: &Path, mesh: &TriMesh, ls: &LevelSet, failure: Option<Strin
     }
     match format {
         Format::Mesh(m) => export::write_atomic(path, &m.bytes(mesh)),
-        Format::Vdb => export::write_atomic_with(path, |tmp| ls.write_vdb(tmp, "futurist")),
+        Format::Vdb => {
+            export::write_atomic_with(path, |tmp| ls.write_vdb_full_band(tmp, "futurist"))
+        }
     }
 }

@@ -102,6 +102,11 @@ pub struct Settings {
 /// Default `max_voxels`: about 8 GB of peak memory, a third of a 24 GB machine.
 pub const DEFAULT_MAX_VOXELS: u64 = 500_000_000;
 
+/// The narrow band (half width, voxels) that meshing needs: surface nets
+/// reads the values at the ends of sign-changing grid edges, each within a
+/// voxel of the surface, and the repair and cleaning read signs.
+pub const MESHING_HALF_WIDTH: f32 = 2.0;
+
 /// Default longest side (mm).
 pub const DEFAULT_SIZE: f32 = 100.0;
 
@@ -217,12 +222,37 @@ impl Settings {
     pub fn compose(&self) -> Result<crate::compose::Settings> {
         Ok(crate::compose::Settings {
             voxel: self.voxel()?,
-            half_width: self.half_width,
+            half_width: self.compose_half_width(),
             shell: self.shell,
             strategy: self.strategy,
             blend: self.blend,
             differentiate: self.differentiate,
         })
+    }
+
+    /// The band the compositor rasterises: [`MESHING_HALF_WIDTH`] when what
+    /// follows only cleans, meshes and thickens the union (snapshots and
+    /// exploded blocks, sharp, uncoloured, with no bridge or base), which
+    /// reads no distance past a voxel and a half from the surface; the full
+    /// `half_width` for everything else (advection, fillets, cutters,
+    /// tubes, bases and colour read distances farther out). A `.vdb` is
+    /// written with the full band whatever was rasterised
+    /// ([`crate::vdb::LevelSet::widened_to`]).
+    pub fn compose_half_width(&self) -> f32 {
+        let meshing_only = matches!(
+            self.technique,
+            Technique::Temporal(_) | Technique::Spatial(_) | Technique::Exploded(_)
+        ) && self.strategy == Strategy::Winding
+            && self.blend == 0.0
+            && self.differentiate.is_none()
+            && self.bridge.is_none()
+            && self.base.is_none()
+            && self.colour == Colouring::None;
+        if meshing_only {
+            self.half_width.min(MESHING_HALF_WIDTH)
+        } else {
+            self.half_width
+        }
     }
 
     /// The finishing stage's share of the settings.

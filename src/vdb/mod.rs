@@ -237,6 +237,22 @@ impl LevelSet {
         Ok(())
     }
 
+    /// Writes the level set to a `.vdb` with a band of at least
+    /// [`DEFAULT_HALF_WIDTH`] voxels, what tools reading it expect: one
+    /// rasterised narrower (for meshing only, see
+    /// [`crate::sculpt::Settings::compose_half_width`]) is rebuilt to it
+    /// first ([`LevelSet::rebuild`]).
+    ///
+    /// # Errors
+    /// As [`LevelSet::rebuild`] and [`LevelSet::write_vdb`].
+    pub fn write_vdb_full_band(&self, path: &std::path::Path, name: &str) -> Result<()> {
+        if self.half_width() < DEFAULT_HALF_WIDTH {
+            self.rebuild(0.0, DEFAULT_HALF_WIDTH)?.write_vdb(path, name)
+        } else {
+            self.write_vdb(path, name)
+        }
+    }
+
     /// A fresh narrow band whose zero crossing is this grid's `isovalue`
     /// crossing (OpenVDB `levelSetRebuild`): renormalises to a true signed
     /// distance, or offsets (negative isovalue erodes, positive dilates).
