@@ -1,4 +1,4 @@
-//! `futurist check` on the 24-copy walk (about 845 000 triangles, geometry
+//! `futurist check` on the 24-copy walk (about 861 000 triangles, geometry
 //! only, as `--min-wall 0` writes it) at the default 0.8 mm walls, and the
 //! same mesh scaled to 2.5 mm tall (a file in metres read as millimetres:
 //! the whole figure is thinner than the limit), whose check must stay as

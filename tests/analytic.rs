@@ -264,3 +264,39 @@ fn too_many_voxels_is_refused_naming_the_setting() {
         "{err}"
     );
 }
+
+#[test]
+fn snapshots_carry_the_meshing_band_and_a_vdb_the_full_one() {
+    let scene = futurist::scene::load_slice(
+        &glb(&[moving_sphere(
+            0.1,
+            &[(0.0, [0.0; 3]), (1.0, [1.0, 0.0, 0.0])],
+        )]),
+        None,
+    )
+    .unwrap();
+    let s = Settings {
+        technique: temporal(4),
+        ..geometry_only()
+    };
+    // Meshing reads no distance past two voxels: the union is rasterised
+    // with that band; a fillet reads farther and gets the full one.
+    assert_eq!(s.compose_half_width(), 2.0);
+    let blended = Settings {
+        blend: 1.0,
+        ..s.clone()
+    };
+    assert_eq!(blended.compose_half_width(), s.half_width);
+    let out = sculpt(&scene, &s, &futurist::progress::Progress::new()).unwrap();
+    assert_eq!(out.level_set.half_width(), 2.0);
+    // A .vdb is written with OpenVDB's band of three, and holds the same
+    // solid as the mesh.
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("walk.vdb");
+    out.write(&path).unwrap();
+    let back = futurist::vdb::LevelSet::read_vdb(&path).unwrap();
+    assert_eq!(back.half_width(), futurist::vdb::DEFAULT_HALF_WIDTH);
+    let (v, m) = (back.volume().unwrap(), out.report.mesh.volume);
+    assert!((v - m).abs() / m < 0.01, "vdb {v} vs mesh {m}");
+    assert!(back.active_voxel_count() > out.level_set.active_voxel_count());
+}
