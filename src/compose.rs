@@ -3,7 +3,7 @@
 //! Each stamp is one part's closed solid posed at one time, already in the
 //! print frame. Closed solids are rasterised together, so overlapping,
 //! touching and separate closed shells all come out as their union in one
-//! pass: by default ([`Strategy::Winding`], [`crate::raster::solids`])
+//! pass: by default ([`Strategy::Winding`], `raster::solids`)
 //! inside by winding number and distances only near the union's surface, so
 //! the cost follows what is kept (1.8 s for 24 copies of the walk at 400,
 //! against 3.2 s for OpenVDB's `meshToVolume` over the same triangles,
@@ -23,7 +23,7 @@ use crate::vdb::{self, LevelSet};
 #[serde(rename_all = "kebab-case")]
 pub enum Strategy {
     /// Inside by winding number, exact distances near the union's surface
-    /// only ([`crate::raster::solids`]): the cost follows what is kept.
+    /// only (`raster::solids`): the cost follows what is kept.
     #[default]
     Winding,
     /// One `meshToVolume` over all stamps' triangles.

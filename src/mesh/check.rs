@@ -262,7 +262,7 @@ pub fn check(mesh: &TriMesh) -> MeshReport {
     }
 }
 
-/// Whether every triangle is usable (see [`valid_triangles`]): the mesh
+/// Whether every triangle is usable (as the check counts them): the mesh
 /// can be walked without a bad index or a non-finite corner.
 pub fn all_valid(mesh: &TriMesh) -> bool {
     use rayon::prelude::*;

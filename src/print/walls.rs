@@ -1,5 +1,5 @@
 //! The wall probe: thin regions of a closed mesh found on a distance field of
-//! the mesh itself, built in exact steps ([`crate::raster`]) and one search.
+//! the mesh itself, built in exact steps (`crate::raster`) and one search.
 //!
 //! 1. **Inside**, by winding number along z columns: exact for any closed
 //!    mesh, whatever its tessellation (each column through an edge or a
@@ -11,7 +11,7 @@
 //!    probe radius (the closest-feature propagation of distance transforms).
 //! 4. **Middles**: grid centres rarely fall on a wall's middle plane, so a
 //!    ridge voxel within a voxel of `r = min_wall / 2` takes half the
-//!    thickness measured across it as its depth (see [`Field::across`]).
+//!    thickness measured across it as its depth (see `Field::across`).
 //! 5. **Opening**: the voxels at least `r` deep are the core; a voxel is thin
 //!    when it is more than `2 r` from the core (measured to the balls the
 //!    core's depths guarantee), so rounded edges and corners, which an

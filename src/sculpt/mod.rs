@@ -27,7 +27,8 @@ pub use crate::technique::{StampReport, Technique};
 pub use report::{PartReport, Report};
 pub use settings::{
     DEFAULT_FPS, DEFAULT_MAX_VOXELS, DEFAULT_PALETTE, DEFAULT_SHELL, DEFAULT_SIZE, DEFAULT_VOXEL,
-    Detail, MAX_FRAMES, OpenParts, PartsMode, Settings, elastic_sequence, time_range,
+    Detail, MAX_FRAMES, MESHING_HALF_WIDTH, OpenParts, PartsMode, Settings, elastic_sequence,
+    time_range,
 };
 
 use crate::colour::palette::{Palette, Rgb};

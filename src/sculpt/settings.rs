@@ -237,7 +237,7 @@ impl Settings {
     /// `half_width` for everything else (advection, fillets, cutters,
     /// tubes, bases and colour read distances farther out). A `.vdb` is
     /// written with the full band whatever was rasterised
-    /// ([`crate::vdb::LevelSet::widened_to`]).
+    /// ([`crate::vdb::LevelSet::write_vdb_full_band`]).
     pub fn compose_half_width(&self) -> f32 {
         let meshing_only = matches!(
             self.technique,

@@ -467,7 +467,7 @@ pub fn stamps(settings: &Settings, range: TimeRange, pieces: usize) -> Result<Ve
 /// solid returned is a *core*, to be dilated by `rounding` (see
 /// [`Solid::rounding`]), so its edges and tips are rounded with that radius
 /// and no wall of it is thinner than `2 rounding`. The core is the patch
-/// with its rim moved in by `rounding` ([`core_inset`]) and lowered by
+/// with its rim moved in by `rounding` (`core_inset`) and lowered by
 /// `rounding`, extruded by `thickness - 2 rounding`: the dilated block
 /// fills the sharp one but for its edges. A patch too small for that is
 /// inset by half its inradius only, and a block thinner than `2 rounding`
