@@ -15,6 +15,15 @@ fn temporal(n: usize) -> Technique {
     })
 }
 
+/// A ball of radius 0.1 m moving from the origin to `x` m along x in 1 s.
+fn ball_moving_x(x: f32) -> futurist::scene::Scene {
+    futurist::scene::load_slice(
+        &glb(&[moving_sphere(0.1, &[(0.0, [0.0; 3]), (1.0, [x, 0.0, 0.0])])]),
+        None,
+    )
+    .unwrap()
+}
+
 /// Scale (mm per m) that fits a sphere of radius r sweeping `path` m into 100 mm.
 fn mm_per_m(r: f64, path: f64) -> f64 {
     100.0 / (path + 2.0 * r)
@@ -181,14 +190,7 @@ fn gltf_y_up_metres_become_z_up_millimetres() {
 #[test]
 fn per_copy_and_combined_strategies_agree() {
     use futurist::compose::Strategy;
-    let scene = futurist::scene::load_slice(
-        &glb(&[moving_sphere(
-            0.1,
-            &[(0.0, [0.0; 3]), (1.0, [0.5, 0.0, 0.0])],
-        )]),
-        None,
-    )
-    .unwrap();
+    let scene = ball_moving_x(0.5);
     let base = Settings {
         technique: temporal(5),
         ..geometry_only()
@@ -237,14 +239,7 @@ fn the_same_input_and_settings_give_the_same_bytes() {
 
 #[test]
 fn too_many_voxels_is_refused_naming_the_setting() {
-    let scene = futurist::scene::load_slice(
-        &glb(&[moving_sphere(
-            0.1,
-            &[(0.0, [0.0; 3]), (1.0, [1.0, 0.0, 0.0])],
-        )]),
-        None,
-    )
-    .unwrap();
+    let scene = ball_moving_x(1.0);
     let err = sculpt(
         &scene,
         &Settings {
@@ -267,14 +262,7 @@ fn too_many_voxels_is_refused_naming_the_setting() {
 
 #[test]
 fn snapshots_carry_the_meshing_band_and_a_vdb_the_full_one() {
-    let scene = futurist::scene::load_slice(
-        &glb(&[moving_sphere(
-            0.1,
-            &[(0.0, [0.0; 3]), (1.0, [1.0, 0.0, 0.0])],
-        )]),
-        None,
-    )
-    .unwrap();
+    let scene = ball_moving_x(1.0);
     let s = Settings {
         technique: temporal(4),
         ..geometry_only()
