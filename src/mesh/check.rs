@@ -226,7 +226,7 @@ pub fn check(mesh: &TriMesh) -> MeshReport {
     // is sequential inside).
     let ((edges, fans), shell_list) = rayon::join(
         || {
-            let edges = pair_edges(tris, &valid);
+            let edges = pair_edges(tris, &valid, mesh.positions.len());
             let fans = vertex_fans(mesh.positions.len(), tris, &valid, &edges.twin);
             (edges, fans)
         },
@@ -318,7 +318,7 @@ struct EdgePairs {
 /// by the other end put an undirected edge's faces side by side. A good
 /// edge has exactly two, in opposite directions, and they are each other's
 /// twin.
-fn pair_edges(tris: &[[u32; 3]], valid: &[bool]) -> EdgePairs {
+fn pair_edges(tris: &[[u32; 3]], valid: &[bool], vertices: usize) -> EdgePairs {
     let ends = |c: u32| {
         let t = tris[c as usize / 3];
         let s = c as usize % 3;
@@ -330,13 +330,8 @@ fn pair_edges(tris: &[[u32; 3]], valid: &[bool]) -> EdgePairs {
             .filter(|(ti, _)| valid[*ti])
             .flat_map(|(ti, _)| (0..3).map(move |s| (ti * 3 + s) as u32))
     };
-    let top = corners()
-        .map(|c| {
-            let (a, b) = ends(c);
-            a.max(b)
-        })
-        .max()
-        .map_or(0, |v| v as usize + 1);
+    // A valid triangle's corners are all below `vertices`.
+    let top = vertices;
     let mut start = vec![0u32; top + 1];
     for c in corners() {
         let (a, b) = ends(c);

@@ -64,13 +64,8 @@ mod tests {
 
     #[test]
     fn sorts_as_a_comparison_sort_of_key_then_position() {
-        let mut seed = 3u64;
-        let mut next = move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            seed >> 20
-        };
+        let mut rng = crate::technique::exploded::Rng::new(3);
+        let mut next = move || rng.next_u64() >> 20;
         for (n, range) in [
             (0usize, 1u64),
             (1, 1),

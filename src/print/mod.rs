@@ -155,7 +155,7 @@ pub fn check_mesh(
     progress: &Progress,
 ) -> crate::Result<Checked> {
     let wanted = s.min_wall > 0.0;
-    let walls_of = || walls_of_mesh(mesh, &Outline::of(mesh), s.min_wall, progress);
+    let walls_of = |outline: Outline| walls_of_mesh(mesh, &outline, s.min_wall, progress);
     let early = wanted && schedule.walls_early && crate::mesh::check::all_valid(mesh);
     let ((facts, crossings), walls) = rayon::join(
         || {
@@ -164,11 +164,11 @@ pub fn check_mesh(
                 || schedule.crossings.then(|| crossings_of(mesh)),
             )
         },
-        || early.then(walls_of).transpose(),
+        || early.then(|| walls_of(Outline::of(mesh))).transpose(),
     );
     let walls = match walls? {
         Some(w) => Some(w).filter(|_| facts.printable()),
-        None if wanted && facts.printable() => Some(walls_of()?),
+        None if wanted && facts.printable() => Some(walls_of((&facts).into())?),
         None => None,
     };
     Ok(Checked {
@@ -277,7 +277,12 @@ impl From<&MeshReport> for Outline {
 
 /// The bounding box's size (mm).
 fn extent(r: &MeshReport) -> [f32; 3] {
-    [0, 1, 2].map(|k| r.bbox_max[k] - r.bbox_min[k])
+    extent_of(r.bbox_min, r.bbox_max)
+}
+
+/// The size (mm) of the box `lo..hi`.
+fn extent_of(lo: [f32; 3], hi: [f32; 3]) -> [f32; 3] {
+    [0, 1, 2].map(|k| hi[k] - lo[k])
 }
 
 /// Whether the bounding box fits the bed, either way round in x and y.
@@ -333,7 +338,7 @@ pub fn walls_of_mesh(
     let mut walls = Walls { thinnest, points }.and(ray_walls(mesh, min_wall, voxel, &ray_from));
     // No ball of diameter `min_wall` fits in a solid smaller than that
     // across: it is thin everywhere, even where it holds no voxel centre.
-    let smallest = (0..3).map(|k| hi[k] - lo[k]).fold(f32::INFINITY, f32::min);
+    let smallest = extent_of(lo, hi).into_iter().fold(f32::INFINITY, f32::min);
     if smallest < 0.95 * min_wall {
         walls.thinnest = Some(walls.thinnest.map_or(smallest, |t| t.min(smallest)));
         if walls.points.is_empty() {

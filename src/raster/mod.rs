@@ -777,10 +777,11 @@ impl Planes {
                 let (e1, e2) = (v[1] - v[0], v[2] - v[0]);
                 let n = e1.cross(e2);
                 // A sliver's normal is not known well enough to bound with:
-                // its bound is 0.
+                // a zero plane, whose bound is 0 (its distance, 0, less the
+                // margin).
                 let sliver = 1e-12 * e1.length_squared() * e2.length_squared();
                 if n.length_squared().partial_cmp(&sliver) != Some(std::cmp::Ordering::Greater) {
-                    return [0.0, 0.0, 0.0, f32::INFINITY];
+                    return [0.0; 4];
                 }
                 let n = n.normalize().as_vec3();
                 [n.x, n.y, n.z, n.as_dvec3().dot(v[0]) as f32]
@@ -797,9 +798,6 @@ impl Planes {
     /// triangle or a sliver).
     fn below(&self, t: u32, q: DVec3) -> f32 {
         let [a, b, c, o] = self.planes[t as usize].map(f64::from);
-        if o.is_infinite() {
-            return 0.0;
-        }
         ((a * q.x + b * q.y + c * q.z - o).abs() - self.margin).max(0.0) as f32
     }
 }
