@@ -135,20 +135,42 @@ impl Bins {
             runs: std::sync::OnceLock::new(),
             boxes,
         };
+        // Each triangle's cells, written in blocks of triangles straight
+        // to their place in the list (no per-thread lists to join).
         let b = &bins;
-        let mut entries: Vec<(u32, u32)> = b
+        let span = |bx: &(DVec3, DVec3)| {
+            let s = b.cell_of(bx.1) - b.cell_of(bx.0) + UVec3::ONE;
+            (s.x * s.y * s.z) as usize
+        };
+        const BLOCK: usize = 4096;
+        let sizes: Vec<usize> = b
             .boxes
-            .par_iter()
-            .enumerate()
-            .flat_map_iter(|(ti, bx)| {
-                let (c0, c1) = (b.cell_of(bx.0), b.cell_of(bx.1));
-                (c0.z..=c1.z).flat_map(move |z| {
-                    (c0.y..=c1.y).flat_map(move |y| {
-                        (c0.x..=c1.x).map(move |x| (b.key(UVec3::new(x, y, z)), ti as u32))
-                    })
-                })
-            })
+            .par_chunks(BLOCK)
+            .map(|c| c.iter().map(span).sum())
             .collect();
+        let mut entries = vec![(0u32, 0u32); sizes.iter().sum()];
+        let mut parts = Vec::with_capacity(sizes.len());
+        let mut rest = entries.as_mut_slice();
+        for &n in &sizes {
+            let (part, tail) = rest.split_at_mut(n);
+            parts.push(part);
+            rest = tail;
+        }
+        parts.into_par_iter().enumerate().for_each(|(k, part)| {
+            let mut out = 0;
+            for (i, bx) in b.boxes[k * BLOCK..].iter().take(BLOCK).enumerate() {
+                let ti = (k * BLOCK + i) as u32;
+                let (c0, c1) = (b.cell_of(bx.0), b.cell_of(bx.1));
+                for z in c0.z..=c1.z {
+                    for y in c0.y..=c1.y {
+                        for x in c0.x..=c1.x {
+                            part[out] = (b.key(UVec3::new(x, y, z)), ti);
+                            out += 1;
+                        }
+                    }
+                }
+            }
+        });
         let cells = u64::from(dims.x) * u64::from(dims.y) * u64::from(dims.z);
         super::radix::sort_by_key(&mut entries, super::radix::bits_for(cells), |e| {
             u64::from(e.0)

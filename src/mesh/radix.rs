@@ -3,41 +3,53 @@
 //! in the list, with no worst case a crafted input can reach, where a
 //! comparison sort of millions of pairs was a fifth of `futurist check`.
 
-/// Bits per digit: 2 048 counters, a pass reads and writes the list once.
-const DIGIT: u32 = 11;
+/// Most bits per digit: 4 096 counters (in the first-level cache), a pass
+/// reads and writes the list once.
+const DIGIT: u32 = 12;
 
 /// Sorts `v` by `key` (whose values are below `2^bits`), stably: items with
 /// equal keys keep their order. With `v` already in increasing order of a
 /// second field, the result is the order of (key, that field).
+///
+/// The bits are split into as few digits as [`DIGIT`] allows, of equal
+/// width, and every digit's counts are taken in one read of the list.
 pub fn sort_by_key<T: Copy>(v: &mut Vec<T>, bits: u32, key: impl Fn(&T) -> u64) {
-    if v.len() < 2 {
+    if v.len() < 2 || bits == 0 {
         return;
     }
     let bits = bits.min(64);
+    let passes = bits.div_ceil(DIGIT);
+    let width = bits.div_ceil(passes);
+    let mask = (1u64 << width) - 1;
+    let size = 1usize << width;
+    let mut counts = vec![0usize; passes as usize * size];
+    for x in v.iter() {
+        let k = key(x);
+        for p in 0..passes as usize {
+            counts[p * size + ((k >> (p as u32 * width)) & mask) as usize] += 1;
+        }
+    }
     let mut from = std::mem::take(v);
     let mut to = from.clone();
-    let mut shift = 0;
-    while shift < bits {
-        let mut start = vec![0usize; (1 << DIGIT) + 1];
-        let digit = |x: &T| ((key(x) >> shift) & ((1 << DIGIT) - 1)) as usize;
-        for x in &from {
-            start[digit(x) + 1] += 1;
-        }
+    for p in 0..passes as usize {
+        let count = &counts[p * size..(p + 1) * size];
         // A digit every item shares moves nothing.
-        if start.contains(&from.len()) {
-            shift += DIGIT;
+        if count.contains(&from.len()) {
             continue;
         }
-        for d in 0..1 << DIGIT {
-            start[d + 1] += start[d];
+        let mut start = Vec::with_capacity(size);
+        let mut sum = 0;
+        for c in count {
+            start.push(sum);
+            sum += c;
         }
+        let shift = p as u32 * width;
         for x in &from {
-            let d = digit(x);
+            let d = ((key(x) >> shift) & mask) as usize;
             to[start[d]] = *x;
             start[d] += 1;
         }
         std::mem::swap(&mut from, &mut to);
-        shift += DIGIT;
     }
     *v = from;
 }

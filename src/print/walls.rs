@@ -151,7 +151,14 @@ pub fn probe(mesh: &TriMesh, lo: [f32; 3], hi: [f32; 3], voxel: f64, min_wall: f
     };
     band_distances(&mut field, &local, &mesh.triangles, inside);
     // Every inside voxel with a distance; the others are `deep` deep.
-    let measured = propagate(&mut field, &local, &mesh.triangles, deep, false);
+    let measured = propagate(
+        &mut field,
+        &local,
+        &mesh.triangles,
+        deep,
+        false,
+        f32::INFINITY,
+    );
     middle_depths(&mut field, &measured, &local, &mesh.triangles, r);
     let thin = thin_voxels(&field, &measured, r, deep as f32);
     let (points, thinnest) = walls(&field, &thin, min_wall, &local, &mesh.triangles);

@@ -572,7 +572,6 @@ fn for_each_near_voxel(
         usize::MAX / 4
     };
     let block = |k: usize, b: usize| ((b * step).max(r0[k]), (b * step + step - 1).min(r1[k]));
-    let mut c = [0usize; 3];
     for bu in r0[u] / step..=r1[u] / step {
         let us = block(u, bu);
         for bw in r0[w] / step..=r1[w] / step {
@@ -589,20 +588,44 @@ fn for_each_near_voxel(
                     continue;
                 }
             }
-            for cu in us.0..=us.1 {
-                for cw in ws.0..=ws.1 {
-                    let (mut a, mut b) = (r0[m], r1[m]);
-                    if n[m] != 0.0 {
-                        let t = (d0 - n[u] * cu as f64 - n[w] * cw as f64) / n[m];
-                        a = a.max(ceil_i(t - half).max(0) as usize);
-                        b = b.min(floor_i(t + half).max(0) as usize);
-                    }
-                    for cm in a..=b {
-                        (c[u], c[w], c[m]) = (cu, cw, cm);
-                        let q = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
-                        f(g.index(c[0], c[1], c[2]), q);
-                    }
-                }
+            let columns = (us, ws, (r0[m], r1[m]));
+            match m {
+                0 => walk_columns::<0>(g, columns, (n, d0, half), &mut f),
+                1 => walk_columns::<1>(g, columns, (n, d0, half), &mut f),
+                _ => walk_columns::<2>(g, columns, (n, d0, half), &mut f),
+            }
+        }
+    }
+}
+
+/// The voxels of columns `us` x `ws` (across axis `M`) within the slab of
+/// half height `half` about the plane `n . q = d0`, and within `ms` along
+/// `M`: `M` is a constant, so a voxel's index and centre are a step along
+/// one axis from the last one's.
+#[allow(clippy::type_complexity)]
+fn walk_columns<const M: usize>(
+    g: &Grid,
+    (us, ws, ms): ((usize, usize), (usize, usize), (usize, usize)),
+    (n, d0, half): (DVec3, f64, f64),
+    f: &mut impl FnMut(usize, DVec3),
+) {
+    let (u, w) = ((M + 1) % 3, (M + 2) % 3);
+    let stride = [g.n[1] * g.n[2], g.n[2], 1];
+    for cu in us.0..=us.1 {
+        for cw in ws.0..=ws.1 {
+            let (mut a, mut b) = ms;
+            if n[M] != 0.0 {
+                let t = (d0 - n[u] * cu as f64 - n[w] * cw as f64) / n[M];
+                a = a.max(ceil_i(t - half).max(0) as usize);
+                b = b.min(floor_i(t + half).max(0) as usize);
+            }
+            let base = cu * stride[u] + cw * stride[w];
+            let mut q = DVec3::ZERO;
+            q[u] = cu as f64;
+            q[w] = cw as f64;
+            for cm in a..=b {
+                q[M] = cm as f64;
+                f(base + cm * stride[M], q);
             }
         }
     }
@@ -651,12 +674,17 @@ pub(crate) fn neighbour_steps(g: &Grid) -> Vec<(isize, [i64; 3])> {
 /// The grid's outer layer is left as it is. Returns every voxel of the
 /// side(s) propagated that has a nearest triangle now, in index order (the
 /// voxels a caller's later passes need, without a scan of the grid).
+///
+/// The last layer's voxels farther than `beyond` from every candidate
+/// triangle get a distance past `beyond`, not their exact one: a caller
+/// that keeps only the distances under it has its answer without them.
 pub(crate) fn propagate(
     field: &mut Field,
     local: &[DVec3],
     tris: &[[u32; 3]],
     layers: usize,
     outside: bool,
+    beyond: f32,
 ) -> Vec<usize> {
     let offsets = neighbour_offsets(&field.grid);
     let planes = Planes::of(&field.grid, local, tris);
@@ -686,7 +714,12 @@ pub(crate) fn propagate(
     let steps = neighbour_steps(&field.grid);
     let n = field.grid.n.map(|x| x as i64);
     let border = move |c: [i64; 3]| (0..3).any(|k| c[k] == 0 || c[k] + 1 == n[k]);
-    for _ in 0..layers {
+    for layer in 0..layers {
+        let cap = if layer + 1 == layers {
+            beyond
+        } else {
+            f32::INFINITY
+        };
         let (dist, near) = (&field.dist, &field.near);
         let g = &field.grid;
         let next: Vec<usize> = front
@@ -731,7 +764,7 @@ pub(crate) fn propagate(
                     cands[count] = (planes.below(n, q), n);
                     count += 1;
                 }
-                nearest_of(&mut cands[..count], |n| {
+                nearest_of(&mut cands[..count], cap, |n| {
                     let v = tris[n as usize].map(|i| local[i as usize]);
                     point_triangle_sq(q, v).sqrt() as f32
                 })
@@ -806,7 +839,9 @@ impl Planes {
 /// distance, ties to the lower triangle: the same answer as measuring every
 /// one, measuring in order of the bounds and stopping at the first bound
 /// past the best (which neither it nor any later one can beat or tie).
-fn nearest_of(cands: &mut [(f32, u32)], exact: impl Fn(u32) -> f32) -> (f32, u32) {
+/// Once neither the best nor any bound left is under `cap`, it stops with
+/// a distance of at least `cap` (a bound, when nothing was measured).
+fn nearest_of(cands: &mut [(f32, u32)], cap: f32, exact: impl Fn(u32) -> f32) -> (f32, u32) {
     // Insertion sort: at most 26, mostly a handful.
     for k in 1..cands.len() {
         let mut m = k;
@@ -818,6 +853,12 @@ fn nearest_of(cands: &mut [(f32, u32)], exact: impl Fn(u32) -> f32) -> (f32, u32
     let (mut d, mut t) = (f32::INFINITY, NONE);
     for &(bound, n) in cands.iter() {
         if bound > d {
+            break;
+        }
+        if bound >= cap && d >= cap {
+            if t == NONE {
+                (d, t) = (bound, n);
+            }
             break;
         }
         let e = exact(n);
@@ -838,6 +879,40 @@ mod tests {
         let local: Vec<DVec3> = m.positions.iter().map(|p| grid.local(*p)).collect();
         let d = winding_inside(&grid, &local, &m.triangles);
         d.iter().filter(|v| **v < 0.0).count()
+    }
+
+    #[test]
+    fn nearest_of_is_the_least_exact_distance_and_a_cap_keeps_the_side() {
+        let mut rng = crate::technique::exploded::Rng::new(11);
+        let mut unit = move || (rng.next_u64() >> 40) as f32 / (1u64 << 24) as f32;
+        for round in 0..2000 {
+            let count = 1 + round % 12;
+            // Exact distances in 0..4, bounds at or under them; a few ties.
+            // Triangle numbers (t * 7) % 13: distinct, not in order.
+            let mut exact = [0.0f32; 13];
+            let mut cands: Vec<(f32, u32)> = (0..count as u32)
+                .map(|t| {
+                    let n = (t * 7) % 13;
+                    exact[n as usize] = (unit() * 8.0).round() / 2.0;
+                    (exact[n as usize] * unit(), n)
+                })
+                .collect();
+            let of = |n: u32| exact[n as usize];
+            let truth = cands
+                .iter()
+                .map(|c| (of(c.1), c.1))
+                .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)))
+                .unwrap();
+            let mut work = cands.clone();
+            assert_eq!(nearest_of(&mut work, f32::INFINITY, of), truth);
+            let cap = unit() * 4.0;
+            let (d, t) = nearest_of(&mut cands, cap, of);
+            if truth.0 < cap {
+                assert_eq!((d, t), truth, "under the cap {cap}");
+            } else {
+                assert!(d >= cap && t != NONE, "{d} for a cap of {cap}");
+            }
+        }
     }
 
     #[test]

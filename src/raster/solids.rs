@@ -208,6 +208,7 @@ fn tile_band(global: &[DVec3], tris: &[[u32; 3]], list: &[u32], t: [i64; 2], tl:
         &own,
         (half_width + tl.dilation).ceil() as usize + 1,
         true,
+        half_width + tl.dilation,
     );
     // The measured voxels of the tile's own columns, in index order.
     let g = &field.grid;
