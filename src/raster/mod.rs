@@ -71,24 +71,60 @@ pub(crate) struct Field {
 /// No triangle.
 pub(crate) const NONE: u32 = u32::MAX;
 
+/// A grid's arrays kept from one grid to the next (the rasteriser's tiles):
+/// their memory is faulted in once, not for every tile.
+#[derive(Default)]
+pub(crate) struct Scratch {
+    dist: Vec<f32>,
+    near: Vec<u32>,
+    /// The masks of [`Field::surface_voxels`].
+    pub outer: Vec<bool>,
+    pub inner: Vec<bool>,
+}
+
+/// `v` with `len` items, each `value`, in the memory it has.
+fn refill<T: Copy + Send + Sync>(v: &mut Vec<T>, len: usize, value: T) {
+    v.truncate(len);
+    v.par_iter_mut().for_each(|x| *x = value);
+    v.resize(len, value);
+}
+
 impl Field {
     /// The voxels' signs by winding number, no distances yet.
     pub fn inside(grid: Grid, local: &[DVec3], tris: &[[u32; 3]]) -> Self {
-        Self {
-            dist: winding_inside(&grid, local, tris),
-            near: vec![NONE; grid.len()],
-            grid,
-        }
+        Self::inside_in(grid, local, tris, &mut Scratch::default())
+    }
+
+    /// As [`Field::inside`], in the arrays of `scratch` (see
+    /// [`Field::recycle`]).
+    pub fn inside_in(
+        grid: Grid,
+        local: &[DVec3],
+        tris: &[[u32; 3]],
+        scratch: &mut Scratch,
+    ) -> Self {
+        let mut dist = std::mem::take(&mut scratch.dist);
+        winding_inside(&grid, local, tris, &mut dist);
+        let mut near = std::mem::take(&mut scratch.near);
+        refill(&mut near, grid.len(), NONE);
+        Self { dist, near, grid }
+    }
+
+    /// Gives the field's arrays back to `scratch` for the next grid.
+    pub fn recycle(self, scratch: &mut Scratch) {
+        scratch.dist = self.dist;
+        scratch.near = self.near;
     }
 
     /// The voxels with a face neighbour of the other sign, outside and
-    /// inside: the surface lies within a voxel of them.
-    pub fn surface_voxels(&self) -> (Vec<bool>, Vec<bool>) {
+    /// inside (`outer`, `inner`, refilled): the surface lies within a voxel
+    /// of them.
+    pub fn surface_voxels(&self, outer: &mut Vec<bool>, inner: &mut Vec<bool>) {
         let g = &self.grid;
         let (nx, ny, nz) = (g.n[0], g.n[1], g.n[2]);
         let (sy, sx) = (nz, ny * nz);
-        let mut outer = vec![false; g.len()];
-        let mut inner = vec![false; g.len()];
+        refill(outer, g.len(), false);
+        refill(inner, g.len(), false);
         let dist = &self.dist;
         // Columns with an inside voxel: a column whose own and four
         // neighbours' voxels are all outside holds no surface voxel.
@@ -137,7 +173,6 @@ impl Field {
                     }
                 }
             });
-        (outer, inner)
     }
 
     /// Forgets the distances over `limit` (voxels): their voxels keep their
@@ -249,13 +284,14 @@ pub(crate) fn column_crossings(
     }
 }
 
-/// The field's signs: `-inf` at inside voxel centres, `+inf` elsewhere.
+/// The field's signs into `dist` (refilled): `-inf` at inside voxel
+/// centres, `+inf` elsewhere.
 ///
 /// Each crossing is kept as its column and the first centre above it with
 /// its winding change, in 8 bytes, sorted by column (a counting sort: the
 /// order within a column does not matter), and a running sum up each
 /// column that has any gives the winding number.
-pub(crate) fn winding_inside(grid: &Grid, local: &[DVec3], tris: &[[u32; 3]]) -> Vec<f32> {
+pub(crate) fn winding_inside(grid: &Grid, local: &[DVec3], tris: &[[u32; 3]], dist: &mut Vec<f32>) {
     let (nx, nz) = (grid.n[0], grid.n[2]);
     // (column, (first centre above + 1) x winding change).
     let crossings: Vec<(u32, i32)> = tris
@@ -296,10 +332,13 @@ pub(crate) fn winding_inside(grid: &Grid, local: &[DVec3], tris: &[[u32; 3]]) ->
         fill[c as usize] += 1;
     }
     drop(crossings);
-    let mut dist = vec![f32::INFINITY; grid.len()];
+    // Every centre is written: the buffer's old values do not matter.
+    dist.resize(grid.len(), f32::INFINITY);
+    dist.truncate(grid.len());
     dist.par_chunks_mut(nz).enumerate().for_each_init(
         Vec::new,
         |steps: &mut Vec<i32>, (c, column)| {
+            column.fill(f32::INFINITY);
             let list = &by_column[start[c]..start[c + 1]];
             if list.is_empty() {
                 return;
@@ -318,7 +357,6 @@ pub(crate) fn winding_inside(grid: &Grid, local: &[DVec3], tris: &[[u32; 3]]) ->
             }
         },
     );
-    dist
 }
 
 /// The point of triangle `t` nearest `q` (Ericson's closest point).
@@ -688,17 +726,29 @@ pub(crate) fn propagate(
 ) -> Vec<usize> {
     let offsets = neighbour_offsets(&field.grid);
     let planes = Planes::of(&field.grid, local, tris);
-    let mut front: Vec<usize> = (0..field.grid.len())
-        .into_par_iter()
-        .filter(|&i| (outside || field.dist[i] < 0.0) && field.near[i] != NONE)
+    // A layer is kept in pieces, as its parts of the work found it: no list
+    // of a whole layer is gathered and copied, and every piece is copied
+    // once, into the result.
+    let (dist, near) = (&field.dist, &field.near);
+    let mut front: Vec<Vec<usize>> = dist
+        .par_chunks(PIECE)
+        .zip(near.par_chunks(PIECE))
+        .enumerate()
+        .map(|(k, (d, n))| {
+            let seeds = d.iter().zip(n).enumerate();
+            seeds
+                .filter(|(_, (d, n))| (outside || **d < 0.0) && **n != NONE)
+                .map(|(i, _)| k * PIECE + i)
+                .collect::<Vec<usize>>()
+        })
+        .filter(|p| !p.is_empty())
         .collect();
     // Each voxel is claimed once, by whichever neighbour reaches it first:
     // which one does not matter, as a voxel's distance is the least over all
     // its neighbours' triangles, so the result does not depend on the order
     // of the work (the layer's order varies, its members and values do not).
     // One bit a voxel.
-    let claimed: Vec<AtomicU64> = field
-        .near
+    let claimed: Vec<AtomicU64> = near
         .par_chunks(64)
         .map(|c| {
             let bits = c
@@ -708,7 +758,7 @@ pub(crate) fn propagate(
             AtomicU64::new(bits.fold(0, |w, b| w | b))
         })
         .collect();
-    let mut reached = front.clone();
+    let mut reached: Vec<Vec<usize>> = Vec::new();
     // A voxel's coordinates are divided out once, its neighbours' follow
     // from the steps.
     let steps = neighbour_steps(&field.grid);
@@ -722,67 +772,88 @@ pub(crate) fn propagate(
         };
         let (dist, near) = (&field.dist, &field.near);
         let g = &field.grid;
-        let next: Vec<usize> = front
+        let claim = |i: usize, out: &mut Vec<usize>| {
+            let c = g.coords(i).map(|x| x as i64);
+            if border(c) {
+                return;
+            }
+            for (o, d) in &steps {
+                let j = i.wrapping_add_signed(*o);
+                if (outside || dist[j] < 0.0)
+                    && near[j] == NONE
+                    && !border([c[0] + d[0], c[1] + d[1], c[2] + d[2]])
+                    && {
+                        let (word, bit) = (&claimed[j / 64], 1u64 << (j % 64));
+                        word.load(Ordering::Relaxed) & bit == 0
+                            && word.fetch_or(bit, Ordering::Relaxed) & bit == 0
+                    }
+                {
+                    out.push(j);
+                }
+            }
+        };
+        let next: Vec<Vec<usize>> = front
             .par_iter()
-            .flat_map_iter(|&i| {
-                let c = g.coords(i).map(|x| x as i64);
-                let claimed = &claimed;
-                let steps = if border(c) { &steps[..0] } else { &steps[..] };
-                steps.iter().filter_map(move |(o, d)| {
-                    let j = i.wrapping_add_signed(*o);
-                    ((outside || dist[j] < 0.0)
-                        && near[j] == NONE
-                        && !border([c[0] + d[0], c[1] + d[1], c[2] + d[2]])
-                        && {
-                            let (word, bit) = (&claimed[j / 64], 1u64 << (j % 64));
-                            word.load(Ordering::Relaxed) & bit == 0
-                                && word.fetch_or(bit, Ordering::Relaxed) & bit == 0
-                        })
-                    .then_some(j)
-                })
+            .flat_map(|p| p.par_chunks(PIECE))
+            .map(|part| {
+                let mut out = Vec::new();
+                for &i in part {
+                    claim(i, &mut out);
+                }
+                out
             })
+            .filter(|p| !p.is_empty())
             .collect();
+        reached.append(&mut front);
         if next.is_empty() {
             break;
         }
         let g = &field.grid;
-        let found: Vec<(f32, u32)> = next
-            .par_iter()
-            .map(|&j| {
-                let c = g.coords(j);
-                let q = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
-                // Neighbours mostly share their nearest triangles: each
-                // distinct one is a candidate, with its plane's distance as
-                // a lower bound on its own.
-                let mut cands = [(0.0f32, NONE); 26];
-                let mut count = 0;
-                for o in &offsets {
-                    let n = near[j.wrapping_add_signed(*o)];
-                    if n == NONE || cands[..count].iter().any(|c| c.1 == n) {
-                        continue;
-                    }
-                    cands[count] = (planes.below(n, q), n);
-                    count += 1;
+        let nearest = |j: usize| {
+            let c = g.coords(j);
+            let q = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
+            // Neighbours mostly share their nearest triangles: each
+            // distinct one is a candidate, with its plane's distance as
+            // a lower bound on its own.
+            let mut cands = [(0.0f32, NONE); 26];
+            let mut count = 0;
+            for o in &offsets {
+                let n = near[j.wrapping_add_signed(*o)];
+                if n == NONE || cands[..count].iter().any(|c| c.1 == n) {
+                    continue;
                 }
-                nearest_of(&mut cands[..count], cap, |n| {
-                    let v = tris[n as usize].map(|i| local[i as usize]);
-                    point_triangle_sq(q, v).sqrt() as f32
-                })
+                cands[count] = (planes.below(n, q), n);
+                count += 1;
+            }
+            nearest_of(&mut cands[..count], cap, |n| {
+                let v = tris[n as usize].map(|i| local[i as usize]);
+                point_triangle_sq(q, v).sqrt() as f32
             })
+        };
+        let found: Vec<Vec<(f32, u32)>> = next
+            .par_iter()
+            .map(|p| p.iter().map(|&j| nearest(j)).collect())
             .collect();
-        for (&j, (d, t)) in next.iter().zip(found) {
-            field.dist[j] = if field.dist[j] < 0.0 { -d } else { d };
-            field.near[j] = t;
+        for (p, f) in next.iter().zip(found) {
+            for (&j, (d, t)) in p.iter().zip(f) {
+                field.dist[j] = if field.dist[j] < 0.0 { -d } else { d };
+                field.near[j] = t;
+            }
         }
-        reached.extend_from_slice(&next);
         front = next;
     }
+    reached.append(&mut front);
+    let mut all = Vec::with_capacity(reached.iter().map(Vec::len).sum());
+    for p in reached {
+        all.extend_from_slice(&p);
+    }
     let cells = field.grid.len() as u64;
-    crate::mesh::radix::sort_by_key(&mut reached, crate::mesh::radix::bits_for(cells), |&i| {
-        i as u64
-    });
-    reached
+    crate::mesh::radix::sort_by_key(&mut all, crate::mesh::radix::bits_for(cells), |&i| i as u64);
+    all
 }
+
+/// Voxels a piece of a layer's work takes (see [`propagate`]).
+const PIECE: usize = 4096;
 
 /// Every triangle's plane (unit normal and offset, grid units, in `f32`):
 /// the distance to a triangle is at least the distance to its plane, less
@@ -877,7 +948,8 @@ mod tests {
     fn inside_count(m: &TriMesh, lo: [f32; 3], hi: [f32; 3], h: f64) -> usize {
         let grid = Grid::around(lo, hi, h, 2);
         let local: Vec<DVec3> = m.positions.iter().map(|p| grid.local(*p)).collect();
-        let d = winding_inside(&grid, &local, &m.triangles);
+        let mut d = Vec::new();
+        winding_inside(&grid, &local, &m.triangles, &mut d);
         d.iter().filter(|v| **v < 0.0).count()
     }
 

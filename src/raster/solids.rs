@@ -13,7 +13,7 @@
 
 use glam::DVec3;
 
-use super::{Field, Grid, NONE, Only, band_distances, propagate};
+use super::{Field, Grid, NONE, Only, Scratch, band_distances, propagate};
 use crate::error::{Error, Result};
 use crate::progress::Progress;
 use crate::vdb::LevelSet;
@@ -105,24 +105,27 @@ pub fn level_set(
         dilation,
     };
     // Two tiles at a time (one per core), each in parallel inside: at most
-    // two tiles' arrays alive, whatever the scheduling.
-    let one = |(t, list): (&[i64; 2], &Vec<u32>)| -> Result<Band> {
+    // two tiles' arrays alive, whatever the scheduling, each side's kept
+    // for its next tile.
+    let one = |(t, list): (&[i64; 2], &Vec<u32>), scratch: &mut Scratch| -> Result<Band> {
         progress.checkpoint()?;
-        let band = tile_band(&global, &tris, list, *t, &tiling);
+        let band = tile_band(&global, &tris, list, *t, &tiling, scratch);
         let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
         progress.within(k as f32 / tiles.len() as f32);
         Ok(band)
     };
     let mut bands: Vec<Result<Band>> = Vec::with_capacity(tiles.len());
     let pairs: Vec<(&[i64; 2], &Vec<u32>)> = tiles.iter().zip(lists.iter()).collect();
+    let (mut left, mut right) = (Scratch::default(), Scratch::default());
     for pair in pairs.chunks(2) {
         if let [a, b] = pair {
-            let (x, y) = rayon::join(|| one(*a), || one(*b));
+            let (x, y) = rayon::join(|| one(*a, &mut left), || one(*b, &mut right));
             bands.extend([x, y]);
         } else {
-            bands.extend(pair.iter().map(|a| one(*a)));
+            bands.extend(pair.iter().map(|a| one(*a, &mut left)));
         }
     }
+    drop((left, right));
     let mut voxels = Vec::new();
     let mut values = Vec::new();
     for b in bands {
@@ -165,7 +168,14 @@ fn tile_lists(
 
 /// One tile's band: the voxels of its own columns within `half_width` of
 /// the union's surface, with their signed distances (voxels).
-fn tile_band(global: &[DVec3], tris: &[[u32; 3]], list: &[u32], t: [i64; 2], tl: &Tiling) -> Band {
+fn tile_band(
+    global: &[DVec3],
+    tris: &[[u32; 3]],
+    list: &[u32],
+    t: [i64; 2],
+    tl: &Tiling,
+    scratch: &mut Scratch,
+) -> Band {
     if list.is_empty() {
         return Vec::new();
     }
@@ -189,7 +199,7 @@ fn tile_band(global: &[DVec3], tris: &[[u32; 3]], list: &[u32], t: [i64; 2], tl:
         h: 1.0,
         n: [side, side, tl.nz],
     };
-    let mut field = Field::inside(grid, &local, &own);
+    let mut field = Field::inside_in(grid, &local, &own, scratch);
     if tl.dilation > 0.0 {
         // The dilated solid's surface is `dilation` from any triangle that
         // no other copy buries: measure from every voxel near one (an
@@ -200,7 +210,7 @@ fn tile_band(global: &[DVec3], tris: &[[u32; 3]], list: &[u32], t: [i64; 2], tl:
         band_distances(&mut field, &local, &own, Only::default());
         field.forget_beyond(1.0);
     } else {
-        union_surface_distances(&mut field, &local, &own);
+        union_surface_distances(&mut field, &local, &own, scratch);
     }
     let measured = propagate(
         &mut field,
@@ -213,7 +223,7 @@ fn tile_band(global: &[DVec3], tris: &[[u32; 3]], list: &[u32], t: [i64; 2], tl:
     // The measured voxels of the tile's own columns, in index order.
     let g = &field.grid;
     let core = margin as usize..(margin + tile) as usize;
-    measured
+    let band = measured
         .into_iter()
         .filter_map(|i| {
             let d = field.dist[i] - tl.dilation;
@@ -226,15 +236,26 @@ fn tile_band(global: &[DVec3], tris: &[[u32; 3]], list: &[u32], t: [i64; 2], tl:
                 (w, d)
             })
         })
-        .collect()
+        .collect();
+    field.recycle(scratch);
+    band
 }
 
 /// Exact distances at the voxels next to a change of sign. Outside voxels'
 /// nearest triangles are on the union's surface (a nearer buried face would
 /// be behind it); inside ones measure to those triangles only, not to faces
 /// buried inside other copies.
-fn union_surface_distances(field: &mut Field, local: &[DVec3], own: &[[u32; 3]]) {
-    let (outer, inner) = field.surface_voxels();
+fn union_surface_distances(
+    field: &mut Field,
+    local: &[DVec3],
+    own: &[[u32; 3]],
+    scratch: &mut Scratch,
+) {
+    let (mut outer, mut inner) = (
+        std::mem::take(&mut scratch.outer),
+        std::mem::take(&mut scratch.inner),
+    );
+    field.surface_voxels(&mut outer, &mut inner);
     band_distances(
         field,
         local,
@@ -260,6 +281,7 @@ fn union_surface_distances(field: &mut Field, local: &[DVec3], own: &[[u32; 3]])
             ..Only::default()
         },
     );
+    (scratch.outer, scratch.inner) = (outer, inner);
 }
 
 #[cfg(test)]
