@@ -118,6 +118,7 @@ pub fn vertex_times(
             near.clear();
             bins.for_each_near(q - r, q + r, |t| {
                 let (lo, hi) = bins.boxes[t as usize];
+                let (lo, hi) = (lo.as_dvec3(), hi.as_dvec3());
                 if (lo - q).max(q - hi).max(DVec3::ZERO).length_squared() > reach * reach {
                     return;
                 }

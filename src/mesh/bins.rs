@@ -3,7 +3,7 @@
 //! listed in every cell its bounding box touches; cells are kept sorted by
 //! key, so a query is a binary search per cell.
 
-use glam::{DVec3, UVec3};
+use glam::{DVec3, UVec3, Vec3};
 use rayon::prelude::*;
 
 use super::TriMesh;
@@ -32,8 +32,10 @@ pub struct Bins {
     /// first lookup: a caller that only walks `entries` never pays for it
     /// (and one that takes `entries` away must not look up cells after).
     runs: std::sync::OnceLock<CellRuns>,
-    /// Each triangle's bounding box.
-    pub boxes: Vec<(DVec3, DVec3)>,
+    /// Each triangle's bounding box, in the positions' `f32` (exact: a
+    /// box's corners are coordinates of its vertices), half the memory of
+    /// `f64` ones.
+    pub boxes: Vec<(Vec3, Vec3)>,
 }
 
 /// Runs of `entries` by cell key.
@@ -76,8 +78,8 @@ impl Bins {
     /// still if the listing would pass 16 entries per triangle: memory stays
     /// linear in the mesh.
     pub fn new(mesh: &TriMesh, min_cell: f64, per_size: f64) -> Self {
-        let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
-        let boxes: Vec<(DVec3, DVec3)> = mesh
+        let p = |i: u32| Vec3::from(mesh.positions[i as usize]);
+        let boxes: Vec<(Vec3, Vec3)> = mesh
             .triangles
             .par_iter()
             .map(|t| {
@@ -87,7 +89,7 @@ impl Bins {
             .collect();
         let (lo, hi) = boxes.iter().fold(
             (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)),
-            |(a, b), bx| (a.min(bx.0), b.max(bx.1)),
+            |(a, b), bx| (a.min(bx.0.as_dvec3()), b.max(bx.1.as_dvec3())),
         );
         let (lo, hi) = if boxes.is_empty() {
             (DVec3::ZERO, DVec3::ONE)
@@ -100,7 +102,7 @@ impl Bins {
         let mean_size = boxes
             .iter()
             .map(|b| {
-                let e = b.1 - b.0;
+                let e = b.1.as_dvec3() - b.0.as_dvec3();
                 e.x + e.y + e.z - e.max_element() - e.min_element()
             })
             .sum::<f64>()
@@ -117,7 +119,8 @@ impl Bins {
             let listed: u64 = boxes
                 .par_iter()
                 .map(|b| {
-                    let span = cell_index(lo, cell, dims, b.1) - cell_index(lo, cell, dims, b.0)
+                    let span = cell_index(lo, cell, dims, b.1.as_dvec3())
+                        - cell_index(lo, cell, dims, b.0.as_dvec3())
                         + UVec3::ONE;
                     u64::from(span.x) * u64::from(span.y) * u64::from(span.z)
                 })
@@ -138,8 +141,8 @@ impl Bins {
         // Each triangle's cells, written in blocks of triangles straight
         // to their place in the list (no per-thread lists to join).
         let b = &bins;
-        let span = |bx: &(DVec3, DVec3)| {
-            let s = b.cell_of(bx.1) - b.cell_of(bx.0) + UVec3::ONE;
+        let span = |bx: &(Vec3, Vec3)| {
+            let s = b.cell_of(bx.1.as_dvec3()) - b.cell_of(bx.0.as_dvec3()) + UVec3::ONE;
             (s.x * s.y * s.z) as usize
         };
         const BLOCK: usize = 4096;
@@ -160,7 +163,7 @@ impl Bins {
             let mut out = 0;
             for (i, bx) in b.boxes[k * BLOCK..].iter().take(BLOCK).enumerate() {
                 let ti = (k * BLOCK + i) as u32;
-                let (c0, c1) = (b.cell_of(bx.0), b.cell_of(bx.1));
+                let (c0, c1) = (b.cell_of(bx.0.as_dvec3()), b.cell_of(bx.1.as_dvec3()));
                 for z in c0.z..=c1.z {
                     for y in c0.y..=c1.y {
                         for x in c0.x..=c1.x {
@@ -307,7 +310,7 @@ mod tests {
         // Every triangle is still found near its own box.
         for (t, b) in bins.boxes.iter().enumerate() {
             let mut seen = false;
-            bins.for_each_near(b.0, b.1, |o| seen |= o as usize == t);
+            bins.for_each_near(b.0.as_dvec3(), b.1.as_dvec3(), |o| seen |= o as usize == t);
             assert!(seen, "triangle {t} lost");
         }
     }

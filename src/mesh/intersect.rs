@@ -164,7 +164,7 @@ pub fn self_intersections_within(mesh: &TriMesh, limit: usize, budget: u64) -> O
                     continue;
                 }
                 // Count a pair only in the first cell both boxes share.
-                if bins.key(bins.cell_of(ba.0.max(bb.0))) != cell_key {
+                if bins.key(bins.cell_of(ba.0.max(bb.0).as_dvec3())) != cell_key {
                     continue;
                 }
                 if triangles_intersect(x.map(p), y.map(p)) {

@@ -82,11 +82,17 @@ pub(crate) struct Scratch {
     pub inner: Vec<bool>,
 }
 
-/// `v` with `len` items, each `value`, in the memory it has.
+/// `v` with `len` items, each `value`: in the memory it has when that is
+/// enough, else in new memory written in parallel (its pages are touched
+/// first by both cores, not faulted in one at a time by one).
 fn refill<T: Copy + Send + Sync>(v: &mut Vec<T>, len: usize, value: T) {
-    v.truncate(len);
-    v.par_iter_mut().for_each(|x| *x = value);
-    v.resize(len, value);
+    if v.len() < len {
+        *v = Vec::new();
+        *v = (0..len).into_par_iter().map(|_| value).collect();
+    } else {
+        v.truncate(len);
+        v.par_iter_mut().for_each(|x| *x = value);
+    }
 }
 
 impl Field {
@@ -332,8 +338,10 @@ pub(crate) fn winding_inside(grid: &Grid, local: &[DVec3], tris: &[[u32; 3]], di
         fill[c as usize] += 1;
     }
     drop(crossings);
-    // Every centre is written: the buffer's old values do not matter.
-    dist.resize(grid.len(), f32::INFINITY);
+    // Every centre is written below: the buffer's old values do not matter.
+    if dist.len() < grid.len() {
+        refill(dist, grid.len(), f32::INFINITY);
+    }
     dist.truncate(grid.len());
     dist.par_chunks_mut(nz).enumerate().for_each_init(
         Vec::new,
