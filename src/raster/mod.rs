@@ -48,7 +48,18 @@ impl Grid {
     pub fn index(&self, i: usize, j: usize, k: usize) -> usize {
         (i * self.n[1] + j) * self.n[2] + k
     }
+    /// The voxel of index `idx`: in 32-bit divisions when the index fits
+    /// (every grid the probe and the tiles make), several times quicker
+    /// than 64-bit ones on x86-64.
     pub fn coords(&self, idx: usize) -> [usize; 3] {
+        if let (Ok(i), Ok(n1), Ok(n2)) = (
+            u32::try_from(idx),
+            u32::try_from(self.n[1]),
+            u32::try_from(self.n[2]),
+        ) {
+            let (k, ij) = (i % n2, i / n2);
+            return [(ij / n1) as usize, (ij % n1) as usize, k as usize];
+        }
         let k = idx % self.n[2];
         let ij = idx / self.n[2];
         [ij / self.n[1], ij % self.n[1], k]
@@ -785,11 +796,14 @@ pub(crate) fn propagate(
             if border(c) {
                 return;
             }
+            // Two voxels or more from the grid's faces, no neighbour is on
+            // one.
+            let inner = (0..3).all(|k| c[k] >= 2 && c[k] + 2 < n[k]);
             for (o, d) in &steps {
                 let j = i.wrapping_add_signed(*o);
-                if (outside || dist[j] < 0.0)
-                    && near[j] == NONE
-                    && !border([c[0] + d[0], c[1] + d[1], c[2] + d[2]])
+                if near[j] == NONE
+                    && (outside || dist[j] < 0.0)
+                    && (inner || !border([c[0] + d[0], c[1] + d[1], c[2] + d[2]]))
                     && {
                         let (word, bit) = (&claimed[j / 64], 1u64 << (j % 64));
                         word.load(Ordering::Relaxed) & bit == 0
