@@ -91,6 +91,8 @@ pub(crate) struct Scratch {
     /// The masks of [`Field::surface_voxels`].
     pub outer: Vec<bool>,
     pub inner: Vec<bool>,
+    /// A number per vertex of the whole mesh, [`NONE`] between uses.
+    pub vertices: Vec<u32>,
 }
 
 /// `v` with `len` items, each `value`: in the memory it has when that is
@@ -103,6 +105,35 @@ fn refill<T: Copy + Send + Sync>(v: &mut Vec<T>, len: usize, value: T) {
     } else {
         v.truncate(len);
         v.par_iter_mut().for_each(|x| *x = value);
+    }
+}
+
+/// Calls `f(lo, hi, inside)` for the stretches `lo..hi` of a column where
+/// its side (runs `a`, see [`Field::surface_voxels`]) and another column's
+/// (runs `b`) differ, with the first column's side there.
+fn sides_differ(a: &[u32], b: &[u32], mut f: impl FnMut(usize, usize, bool)) {
+    let (mut i, mut j) = (0, 0);
+    let (mut in_a, mut in_b) = (false, false);
+    let mut from = 0;
+    loop {
+        let at = match (a.get(i), b.get(j)) {
+            (Some(&p), Some(&q)) => p.min(q),
+            (Some(&p), None) => p,
+            (None, Some(&q)) => q,
+            (None, None) => return,
+        };
+        if in_a != in_b && at > from {
+            f(from as usize, at as usize, in_a);
+        }
+        if a.get(i) == Some(&at) {
+            in_a = !in_a;
+            i += 1;
+        }
+        if b.get(j) == Some(&at) {
+            in_b = !in_b;
+            j += 1;
+        }
+        from = at;
     }
 }
 
@@ -136,57 +167,67 @@ impl Field {
     /// The voxels with a face neighbour of the other sign, outside and
     /// inside (`outer`, `inner`, refilled): the surface lies within a voxel
     /// of them.
+    ///
+    /// Found from each column's runs of inside centres, not voxel by voxel:
+    /// along z they are the runs' ends and the centres just past them;
+    /// across, the stretches where a neighbouring column's side differs.
+    /// The work follows the runs and the voxels marked, not the grid.
     pub fn surface_voxels(&self, outer: &mut Vec<bool>, inner: &mut Vec<bool>) {
         let g = &self.grid;
         let (nx, ny, nz) = (g.n[0], g.n[1], g.n[2]);
-        let (sy, sx) = (nz, ny * nz);
         refill(outer, g.len(), false);
         refill(inner, g.len(), false);
-        let dist = &self.dist;
-        // Columns with an inside voxel: a column whose own and four
-        // neighbours' voxels are all outside holds no surface voxel.
-        let solid: Vec<bool> = dist
+        // Each column's runs of inside centres, as their bounds in order
+        // (start, end past the last, ...).
+        let runs: Vec<Vec<u32>> = self
+            .dist
             .par_chunks(nz)
-            .map(|c| c.iter().any(|d| *d < 0.0))
+            .map(|column| {
+                let mut bounds = Vec::new();
+                let mut inside = false;
+                for (z, d) in column.iter().enumerate() {
+                    if (*d < 0.0) != inside {
+                        bounds.push(z as u32);
+                        inside = !inside;
+                    }
+                }
+                if inside {
+                    bounds.push(nz as u32);
+                }
+                bounds
+            })
             .collect();
-        let near_solid = |x: usize, y: usize| {
-            let c = x * ny + y;
-            solid[c]
-                || (x > 0 && solid[c - ny])
-                || (x + 1 < nx && solid[c + ny])
-                || (y > 0 && solid[c - 1])
-                || (y + 1 < ny && solid[c + 1])
-        };
-        // One x layer per task, walked in order: a voxel's neighbours are
-        // its index plus a stride, bounded by the loop counters (no
-        // division per voxel).
         outer
-            .par_chunks_mut(sx)
-            .zip(inner.par_chunks_mut(sx))
+            .par_chunks_mut(ny * nz)
+            .zip(inner.par_chunks_mut(ny * nz))
             .enumerate()
             .for_each(|(x, (outer, inner))| {
                 for y in 0..ny {
-                    if !near_solid(x, y) {
-                        continue;
-                    }
-                    for z in 0..nz {
-                        let i = (x * ny + y) * nz + z;
-                        let inside = dist[i] < 0.0;
-                        let differs = |j: usize| (dist[j] < 0.0) != inside;
-                        let near = (x > 0 && differs(i - sx))
-                            || (x + 1 < nx && differs(i + sx))
-                            || (y > 0 && differs(i - sy))
-                            || (y + 1 < ny && differs(i + sy))
-                            || (z > 0 && differs(i - 1))
-                            || (z + 1 < nz && differs(i + 1));
-                        if near {
-                            let o = y * nz + z;
-                            if inside {
-                                inner[o] = true;
-                            } else {
-                                outer[o] = true;
-                            }
+                    let own = &runs[x * ny + y];
+                    let across = [
+                        (x > 0).then(|| &runs[(x - 1) * ny + y]),
+                        (x + 1 < nx).then(|| &runs[(x + 1) * ny + y]),
+                        (y > 0).then(|| &runs[x * ny + y - 1]),
+                        (y + 1 < ny).then(|| &runs[x * ny + y + 1]),
+                    ];
+                    let (outer, inner) = (
+                        &mut outer[y * nz..(y + 1) * nz],
+                        &mut inner[y * nz..(y + 1) * nz],
+                    );
+                    for run in own.chunks_exact(2) {
+                        let (s, e) = (run[0] as usize, run[1] as usize);
+                        if s > 0 {
+                            (inner[s], outer[s - 1]) = (true, true);
                         }
+                        if e < nz {
+                            (inner[e - 1], outer[e]) = (true, true);
+                        }
+                    }
+                    for other in across.into_iter().flatten() {
+                        sides_differ(own, other, |lo, hi, inside| {
+                            let mask = if inside { &mut *inner } else { &mut *outer };
+                            mask[lo..hi].fill(true);
+                        });
                     }
                 }
             });
@@ -1005,6 +1046,53 @@ mod tests {
                 assert_eq!((d, t), truth, "under the cap {cap}");
             } else {
                 assert!(d >= cap && t != NONE, "{d} for a cap of {cap}");
+            }
+        }
+    }
+
+    #[test]
+    fn surface_voxels_are_those_with_a_face_neighbour_of_the_other_side() {
+        let mut rng = crate::technique::exploded::Rng::new(5);
+        for round in 0..300 {
+            let n = [1 + round % 6, 1 + round % 5, 1 + round % 9];
+            let grid = Grid {
+                origin: DVec3::ZERO,
+                h: 1.0,
+                n,
+            };
+            // Sparse, dense and columns of runs.
+            let p = [2, 5, 8][round % 3];
+            let dist: Vec<f32> = (0..grid.len())
+                .map(|_| {
+                    if rng.next_u64() % 10 < p {
+                        f32::NEG_INFINITY
+                    } else {
+                        f32::INFINITY
+                    }
+                })
+                .collect();
+            let field = Field {
+                near: vec![NONE; grid.len()],
+                dist,
+                grid,
+            };
+            let (mut outer, mut inner) = (vec![true; 3], Vec::new());
+            field.surface_voxels(&mut outer, &mut inner);
+            let g = &field.grid;
+            for i in 0..g.len() {
+                let c = g.coords(i).map(|v| v as i64);
+                let side = field.dist[i] < 0.0;
+                let differs = [[1, 0, 0], [0, 1, 0], [0, 0, 1]].iter().any(|d| {
+                    [-1i64, 1].iter().any(|s| {
+                        let q: Vec<i64> = (0..3).map(|k| c[k] + s * d[k]).collect();
+                        (0..3).all(|k| q[k] >= 0 && q[k] < n[k] as i64) && {
+                            let j = g.index(q[0] as usize, q[1] as usize, q[2] as usize);
+                            (field.dist[j] < 0.0) != side
+                        }
+                    })
+                });
+                assert_eq!(inner[i], differs && side, "inner {c:?} in {n:?}");
+                assert_eq!(outer[i], differs && !side, "outer {c:?} in {n:?}");
             }
         }
     }

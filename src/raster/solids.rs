@@ -12,6 +12,7 @@
 //! rest by sign.
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 use super::{Field, Grid, NONE, Only, Scratch, band_distances, propagate};
 use crate::error::{Error, Result};
@@ -181,17 +182,28 @@ fn tile_band(
     }
     let (tile, margin, half_width) = (tl.size, tl.margin, tl.half_width);
     let offset = DVec3::new((t[0] - margin) as f64, (t[1] - margin) as f64, tl.z0 as f64);
-    // The tile's own triangles, over compact vertex numbers.
-    let mut remap = std::collections::HashMap::new();
-    let mut local = Vec::new();
+    // The tile's own triangles, over compact vertex numbers (in order of
+    // first use), through the worker's table of every vertex's number in
+    // the tile, set back to none for the next tile.
+    let remap = &mut scratch.vertices;
+    if remap.len() < global.len() {
+        remap.resize(global.len(), NONE);
+    }
+    let mut used: Vec<u32> = Vec::new();
     let mut own = Vec::with_capacity(list.len());
     for &ti in list {
         own.push(tris[ti as usize].map(|v| {
-            *remap.entry(v).or_insert_with(|| {
-                local.push(global[v as usize] - offset);
-                local.len() as u32 - 1
-            })
+            let slot = &mut remap[v as usize];
+            if *slot == NONE {
+                *slot = used.len() as u32;
+                used.push(v);
+            }
+            *slot
         }));
+    }
+    let local: Vec<DVec3> = used.iter().map(|&v| global[v as usize] - offset).collect();
+    for &v in &used {
+        remap[v as usize] = NONE;
     }
     let side = (tile + 2 * margin) as usize;
     let grid = Grid {
@@ -224,7 +236,7 @@ fn tile_band(
     let g = &field.grid;
     let core = margin as usize..(margin + tile) as usize;
     let band = measured
-        .into_iter()
+        .into_par_iter()
         .filter_map(|i| {
             let d = field.dist[i] - tl.dilation;
             if d.abs() >= half_width {
