@@ -114,19 +114,25 @@ impl Bins {
         let mut cell = min_cell
             .max(per_size * mean_size)
             .max(extent.max_element() / 512.0);
-        let dims = loop {
+        // The entries each block of triangles lists, at this cell size.
+        const BLOCK: usize = 4096;
+        let (dims, sizes) = loop {
             let dims = (extent / cell).floor().as_uvec3() + UVec3::ONE;
-            let listed: u64 = boxes
-                .par_iter()
-                .map(|b| {
-                    let span = cell_index(lo, cell, dims, b.1.as_dvec3())
-                        - cell_index(lo, cell, dims, b.0.as_dvec3())
-                        + UVec3::ONE;
-                    u64::from(span.x) * u64::from(span.y) * u64::from(span.z)
+            let sizes: Vec<u64> = boxes
+                .par_chunks(BLOCK)
+                .map(|c| {
+                    c.iter()
+                        .map(|b| {
+                            let span = cell_index(lo, cell, dims, b.1.as_dvec3())
+                                - cell_index(lo, cell, dims, b.0.as_dvec3())
+                                + UVec3::ONE;
+                            u64::from(span.x) * u64::from(span.y) * u64::from(span.z)
+                        })
+                        .sum()
                 })
-                .sum();
-            if listed <= budget || dims == UVec3::ONE {
-                break dims;
+                .collect();
+            if sizes.iter().sum::<u64>() <= budget || dims == UVec3::ONE {
+                break (dims, sizes);
             }
             cell *= 2.0;
         };
@@ -141,21 +147,11 @@ impl Bins {
         // Each triangle's cells, written in blocks of triangles straight
         // to their place in the list (no per-thread lists to join).
         let b = &bins;
-        let span = |bx: &(Vec3, Vec3)| {
-            let s = b.cell_of(bx.1.as_dvec3()) - b.cell_of(bx.0.as_dvec3()) + UVec3::ONE;
-            (s.x * s.y * s.z) as usize
-        };
-        const BLOCK: usize = 4096;
-        let sizes: Vec<usize> = b
-            .boxes
-            .par_chunks(BLOCK)
-            .map(|c| c.iter().map(span).sum())
-            .collect();
-        let mut entries = vec![(0u32, 0u32); sizes.iter().sum()];
+        let mut entries = vec![(0u32, 0u32); sizes.iter().sum::<u64>() as usize];
         let mut parts = Vec::with_capacity(sizes.len());
         let mut rest = entries.as_mut_slice();
         for &n in &sizes {
-            let (part, tail) = rest.split_at_mut(n);
+            let (part, tail) = rest.split_at_mut(n as usize);
             parts.push(part);
             rest = tail;
         }

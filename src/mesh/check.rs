@@ -266,35 +266,26 @@ pub fn check(mesh: &TriMesh) -> MeshReport {
 /// can be walked without a bad index or a non-finite corner.
 pub fn all_valid(mesh: &TriMesh) -> bool {
     use rayon::prelude::*;
+    mesh.triangles.par_iter().all(|t| usable(mesh, t))
+}
+
+/// Whether triangle `t` is usable: indices in range, three distinct,
+/// finite corners.
+fn usable(mesh: &TriMesh, t: &[u32; 3]) -> bool {
     let n = mesh.positions.len();
-    mesh.triangles.par_iter().all(|t| {
-        t.iter().all(|&v| (v as usize) < n)
-            && t[0] != t[1]
-            && t[1] != t[2]
-            && t[0] != t[2]
-            && t.iter()
-                .all(|&v| mesh.positions[v as usize].iter().all(|c| c.is_finite()))
-    })
+    t.iter().all(|&v| (v as usize) < n)
+        && t[0] != t[1]
+        && t[1] != t[2]
+        && t[0] != t[2]
+        && t.iter()
+            .all(|&v| mesh.positions[v as usize].iter().all(|c| c.is_finite()))
 }
 
 /// Which triangles are usable (indices in range, three distinct, finite
 /// corners), and how many are not.
 fn valid_triangles(mesh: &TriMesh) -> (Vec<bool>, usize) {
-    let n = mesh.positions.len();
-    let tris = &mesh.triangles;
-    let mut degenerate = 0;
-    let mut valid = vec![true; tris.len()];
-    for (i, t) in tris.iter().enumerate() {
-        let bad_index = t.iter().any(|&v| v as usize >= n);
-        let repeated = t[0] == t[1] || t[1] == t[2] || t[0] == t[2];
-        let non_finite = !bad_index
-            && t.iter()
-                .any(|&v| mesh.positions[v as usize].iter().any(|c| !c.is_finite()));
-        if bad_index || repeated || non_finite {
-            degenerate += 1;
-            valid[i] = false;
-        }
-    }
+    let valid: Vec<bool> = mesh.triangles.iter().map(|t| usable(mesh, t)).collect();
+    let degenerate = valid.iter().filter(|v| !**v).count();
     (valid, degenerate)
 }
 
