@@ -2,6 +2,12 @@
 
 mod cli;
 
+/// Freed large blocks kept for the next stage, within a budget (see
+/// `cli::reuse`).
+#[cfg(target_os = "linux")]
+#[global_allocator]
+static ALLOC: cli::reuse::Reuse = cli::reuse::Reuse;
+
 fn main() {
     // Output into a closed pipe (`futurist inspect FILE | head`) ends the
     // process quietly, as it does any Unix tool, instead of a panic in
@@ -18,7 +24,9 @@ fn main() {
     // such blocks in its arenas, so freed grids of one stage stay resident
     // under the next: fixing the threshold at 1 MB returns them to the
     // system when freed. Measured on the 24-copy walk at --resolution 400:
-    // peak 317 MB -> 261 MB, time unchanged.
+    // peak 317 MB -> 261 MB, time unchanged. Rust's own blocks of 1 MB and
+    // more are `ALLOC`'s (kept within its budget); this is for the rest,
+    // OpenVDB's among them.
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     // SAFETY: an allocator setting, made before any thread starts.
     unsafe {

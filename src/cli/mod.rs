@@ -8,6 +8,8 @@ mod gallery;
 mod inspect;
 mod place;
 mod recipe;
+#[cfg(target_os = "linux")]
+pub(crate) mod reuse;
 mod shard;
 mod sheet;
 
