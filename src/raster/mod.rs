@@ -527,15 +527,19 @@ pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3
                 // rounding) would not change, since a slab's triangles come
                 // in increasing order and ties go to the lower (copies lying
                 // on one another cost one distance, not one each).
+                // So is the distance to the triangle's box, the better of
+                // the two for a triangle small beside a voxel.
                 let unit = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero();
                 let offset = unit.dot(v[0]);
+                let (lo, hi) = (v[0].min(v[1]).min(v[2]), v[0].max(v[1]).max(v[2]));
                 for_each_near_voxel(g, v, x_range, bricks.as_ref(), |idx, q| {
                     let o = idx - s * slab_len;
                     if only.voxels.is_some_and(|m| !m[idx]) || (only.inside && dist[o] >= 0.0) {
                         return;
                     }
-                    let plane = (unit.dot(q) - offset).abs() * (1.0 - 1e-12);
-                    if plane as f32 >= dist[o].abs() {
+                    let plane = (unit.dot(q) - offset).abs();
+                    let gap = (lo - q).max(q - hi).max(DVec3::ZERO).length();
+                    if (plane.max(gap) * (1.0 - 1e-12)) as f32 >= dist[o].abs() {
                         return;
                     }
                     let d = point_triangle_sq(q, v).sqrt() as f32;

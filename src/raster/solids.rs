@@ -224,11 +224,21 @@ fn tile_band(
     } else {
         union_surface_distances(&mut field, &local, &own, scratch);
     }
+    // Layers to the half width and no more. A voxel `v` within `half_width`
+    // of a surface point `p` whose cell has a corner `c` on the other side
+    // is at most `ceil(half_width)` king's moves from a voxel next to a
+    // change of sign: a path from `v` to `c` one axis step at a time stays
+    // within |v - p| + 1 < half_width + 1 of `v` along each axis, and
+    // crosses the sign between two face neighbours, the first of which is
+    // such a voxel. Only features finer than a cell (every corner on one
+    // side), which the level set does not show, are farther. A dilation's
+    // band starts from every voxel near a triangle instead, and keeps a
+    // layer more.
     let measured = propagate(
         &mut field,
         &local,
         &own,
-        (half_width + tl.dilation).ceil() as usize + 1,
+        (half_width + tl.dilation).ceil() as usize + usize::from(tl.dilation > 0.0),
         true,
         half_width + tl.dilation,
     );
@@ -337,6 +347,96 @@ mod tests {
         let again = level_set(&points, &tris, voxel, 3.0, 0.0, &p).unwrap();
         assert_eq!(again.active_voxel_count(), ours.active_voxel_count());
         assert_eq!(again.volume().unwrap(), a);
+    }
+
+    /// The band's voxels, and those within `half - 0.05` voxels of the
+    /// surface by `sdf` (world units) on the lattice `-n..=n`.
+    fn band_and_near(
+        points: &[f32],
+        tris: &[u32],
+        voxel: f64,
+        half: f32,
+        n: i32,
+        sdf: impl Fn(glam::DVec3) -> f64,
+    ) -> (LevelSet, Vec<([i32; 3], f32)>, usize) {
+        let ls = level_set(points, tris, voxel, half, 0.0, &Progress::new()).unwrap();
+        let active: std::collections::HashSet<[i32; 3]> =
+            ls.active_voxels(0).unwrap().into_iter().collect();
+        let mut near = Vec::new();
+        for i in -n..=n {
+            for j in -n..=n {
+                for k in -n..=n {
+                    let x = glam::DVec3::new(i as f64, j as f64, k as f64) * voxel;
+                    let d = sdf(x) / voxel;
+                    if d.abs() < f64::from(half) - 0.05 {
+                        near.push(([i, j, k], d as f32));
+                    }
+                }
+            }
+        }
+        let missing = near.iter().filter(|(c, _)| !active.contains(c)).count();
+        (ls, near, missing)
+    }
+
+    /// Every voxel within the half width of a turned box's surface is in
+    /// the band, at several turns and sub-voxel offsets (where the sign
+    /// changes three king's moves away).
+    #[test]
+    fn the_band_reaches_its_half_width_around_turned_boxes() {
+        let voxel = 1.0 / 16.0;
+        for (k, (axis, angle, shift)) in [
+            (glam::DVec3::Z, 45.0f64, 0.0),
+            (glam::DVec3::new(1.0, 1.0, 0.0), 35.26, 0.31),
+            (glam::DVec3::new(1.0, 2.0, 3.0), 27.0, 0.57),
+            (glam::DVec3::new(3.0, 1.0, 1.0), 61.0, 0.83),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            let turn = glam::DQuat::from_axis_angle(axis.normalize(), angle.to_radians());
+            let offset = glam::DVec3::splat(shift * voxel);
+            let cube = crate::mesh::TriMesh::cuboid([-1.0; 3], [1.0; 3]);
+            let points: Vec<f32> = cube
+                .positions
+                .iter()
+                .flat_map(|p| {
+                    let q = turn * glam::Vec3::from(*p).as_dvec3() + offset;
+                    [q.x as f32, q.y as f32, q.z as f32]
+                })
+                .collect();
+            let tris: Vec<u32> = cube.triangles.iter().flatten().copied().collect();
+            let (_, near, missing) = band_and_near(&points, &tris, voxel, 3.0, 34, |x| {
+                let q = (turn.inverse() * (x - offset)).abs() - glam::DVec3::ONE;
+                q.max(glam::DVec3::ZERO).length() + q.max_element().min(0.0)
+            });
+            assert_eq!(missing, 0, "turn {k}: {missing} of {} missing", near.len());
+        }
+    }
+
+    /// Every voxel within the half width of a ball's surface is in the
+    /// band, with about its distance (the layers reach the band's edge).
+    #[test]
+    fn the_band_holds_every_voxel_within_its_half_width() {
+        let s = crate::synth::Shape::icosphere(1.0, 5);
+        let points: Vec<f32> = s.positions.iter().flatten().copied().collect();
+        let voxel = 1.0 / 40.0;
+        let (ls, near, missing) =
+            band_and_near(&points, &s.indices, voxel, 3.0, 45, |x| x.length() - 1.0);
+        assert_eq!(missing, 0, "{missing} of {} voxels missing", near.len());
+        let at: Vec<[f32; 3]> = near
+            .iter()
+            .map(|(c, _)| c.map(|v| (f64::from(v) * voxel) as f32))
+            .collect();
+        let values = ls.sample(&at).unwrap();
+        let worst = near
+            .iter()
+            .zip(&values)
+            .map(|((_, d), v)| (v / voxel as f32 - d).abs())
+            .fold(0.0f32, f32::max);
+        // Distances carried from neighbours' triangles are upper bounds,
+        // off by up to about a triangle's size when the triangles are as
+        // small as the voxels (about a voxel across here).
+        assert!(worst < 0.5, "{worst} voxels off");
     }
 }
 #[cfg(test)]
