@@ -537,9 +537,10 @@ pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3
                     if only.voxels.is_some_and(|m| !m[idx]) || (only.inside && dist[o] >= 0.0) {
                         return;
                     }
-                    let plane = (unit.dot(q) - offset).abs();
-                    let gap = (lo - q).max(q - hi).max(DVec3::ZERO).length();
-                    if (plane.max(gap) * (1.0 - 1e-12)) as f32 >= dist[o].abs() {
+                    let beaten = |bound: f64| (bound * (1.0 - 1e-12)) as f32 >= dist[o].abs();
+                    if beaten((unit.dot(q) - offset).abs())
+                        || beaten((lo - q).max(q - hi).max(DVec3::ZERO).length())
+                    {
                         return;
                     }
                     let d = point_triangle_sq(q, v).sqrt() as f32;
