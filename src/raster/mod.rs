@@ -792,8 +792,7 @@ pub(crate) fn propagate(
     let offsets = neighbour_offsets(&field.grid);
     let planes = Planes::of(&field.grid, local, tris);
     // A layer is kept in pieces, as its parts of the work found it: no list
-    // of a whole layer is gathered and copied, and every piece is copied
-    // once, into the result.
+    // of a whole layer is gathered and copied.
     let (dist, near) = (&field.dist, &field.near);
     let mut front: Vec<Vec<usize>> = dist
         .par_chunks(PIECE)
@@ -812,7 +811,7 @@ pub(crate) fn propagate(
     // which one does not matter, as a voxel's distance is the least over all
     // its neighbours' triangles, so the result does not depend on the order
     // of the work (the layer's order varies, its members and values do not).
-    // One bit a voxel.
+    // One bit a voxel, set from the start for those with a triangle.
     let claimed: Vec<AtomicU64> = near
         .par_chunks(64)
         .map(|c| {
@@ -823,7 +822,6 @@ pub(crate) fn propagate(
             AtomicU64::new(bits.fold(0, |w, b| w | b))
         })
         .collect();
-    let mut reached: Vec<Vec<usize>> = Vec::new();
     // A voxel's coordinates are divided out once, its neighbours' follow
     // from the steps.
     let steps = neighbour_steps(&field.grid);
@@ -872,7 +870,6 @@ pub(crate) fn propagate(
             })
             .filter(|p| !p.is_empty())
             .collect();
-        reached.append(&mut front);
         if next.is_empty() {
             break;
         }
@@ -910,13 +907,34 @@ pub(crate) fn propagate(
         }
         front = next;
     }
-    reached.append(&mut front);
-    let mut all = Vec::with_capacity(reached.iter().map(Vec::len).sum());
-    for p in reached {
+    drop(front);
+    // Every voxel with a nearest triangle now has its bit: the seeds (and
+    // any voxel of a side not propagated) and every voxel a layer claimed.
+    // Read off in index order, the seeds' side only.
+    let dist = &field.dist;
+    let words = PIECE / 64;
+    let parts: Vec<Vec<usize>> = claimed
+        .par_chunks(words)
+        .enumerate()
+        .map(|(k, ws)| {
+            let mut out = Vec::new();
+            for (w, word) in ws.iter().enumerate() {
+                let mut bits = word.load(Ordering::Relaxed);
+                while bits != 0 {
+                    let i = (k * words + w) * 64 + bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    if outside || dist[i] < 0.0 {
+                        out.push(i);
+                    }
+                }
+            }
+            out
+        })
+        .collect();
+    let mut all = Vec::with_capacity(parts.iter().map(Vec::len).sum());
+    for p in parts {
         all.extend_from_slice(&p);
     }
-    let cells = field.grid.len() as u64;
-    crate::mesh::radix::sort_by_key(&mut all, crate::mesh::radix::bits_for(cells), |&i| i as u64);
     all
 }
 
