@@ -15,8 +15,10 @@
 //! kept while the kept blocks total at most [`BUDGET`] (the oldest are
 //! returned first); a new large block takes the smallest kept one that is
 //! long enough (its tail is kept or returned), or else grows the longest
-//! one in place with `mremap`, which keeps its pages. So the memory held
-//! beyond what is live is at most [`BUDGET`]. Smaller blocks are glibc's.
+//! one with `mremap`, which keeps its pages. So the memory held
+//! beyond what is live is at most [`BUDGET`]. Smaller blocks, and blocks
+//! aligned past a page, are the system allocator's (glibc's, with its mmap
+//! threshold fixed at 1 MB by `main`).
 //! What is allocated never depends on where: the output is the same bytes.
 
 use std::alloc::{GlobalAlloc, Layout, System};
