@@ -107,8 +107,8 @@ const MAPPED: usize = 4 << 20;
 
 /// Writes `bytes` into a new file at `tmp` through a shared mapping, its
 /// blocks reserved first with `fallocate`: `Ok(false)` (nothing written
-/// that matters) where the file system reserves no blocks, so the caller
-/// writes it plainly.
+/// that matters) where the file system reserves no blocks or a signal cuts
+/// the reservation short, so the caller writes it plainly.
 ///
 /// On this project's VM a 43 MB `write` into the page cache took 12 ms or
 /// 250-340 ms, run to run; copied into a mapping, 24-34 ms every time. The
@@ -133,7 +133,11 @@ fn write_mapped(tmp: &Path, bytes: &[u8]) -> Result<bool> {
     if unsafe { libc::fallocate(f.as_raw_fd(), 0, 0, len as libc::off_t) } != 0 {
         let e = std::io::Error::last_os_error();
         return match e.raw_os_error() {
-            Some(libc::EOPNOTSUPP | libc::ENOSYS | libc::EINVAL | libc::ENODEV) => Ok(false),
+            // No reservation here (or a signal cut it short): the plain
+            // write, which needs none.
+            Some(libc::EOPNOTSUPP | libc::ENOSYS | libc::EINVAL | libc::ENODEV | libc::EINTR) => {
+                Ok(false)
+            }
             _ => Err(io(e)),
         };
     }
