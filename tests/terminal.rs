@@ -48,8 +48,8 @@ fn sculpt_shows_stage_bars_on_a_terminal_only() {
     ];
     let (code, shown) = on_a_terminal(&args);
     assert_eq!(code, Some(0), "{shown}");
-    // The long stages are named, with a bar and a percentage where known
-    // (meshing and writing are over between two redraws here).
+    // The stages are named as they begin, with a bar and a percentage
+    // where known (rasterising is over within a redraw interval here).
     for stage in ["rasterise [", "check     ["] {
         assert!(shown.contains(stage), "no {stage:?} in {shown:?}");
     }

@@ -1,8 +1,8 @@
 //! Progress bars on stderr, drawn only when stderr is a terminal (and not
-//! `--quiet`): one line, redrawn ten times a second from a [`Progress`] or
-//! any other reading, cleared when the work ends. Lines printed while a bar
-//! is up go through [`above`], which clears the bar first, so messages and
-//! bar never mix.
+//! `--quiet`): one line, redrawn ten times a second (and at once when a new
+//! stage begins) from a [`Progress`] or any other reading, cleared when the
+//! work ends. Lines printed while a bar is up go through [`above`], which
+//! clears the bar first, so messages and bar never mix.
 
 use std::io::{IsTerminal, Write};
 use std::sync::Mutex;
@@ -21,6 +21,17 @@ pub fn enabled(quiet: bool) -> bool {
 
 /// Runs `work`, with a bar whose text `line(elapsed seconds)` gives.
 pub fn show<T>(quiet: bool, line: impl Fn(f64) -> String + Sync, work: impl FnOnce() -> T) -> T {
+    show_keyed(quiet, || 0, line, work)
+}
+
+/// As [`show`], and redrawn within 10 ms whenever `key` changes (a new
+/// stage), so that a stage shorter than the redraw interval is still shown.
+pub fn show_keyed<T>(
+    quiet: bool,
+    key: impl Fn() -> usize + Sync,
+    line: impl Fn(f64) -> String + Sync,
+    work: impl FnOnce() -> T,
+) -> T {
     if !enabled(quiet) {
         return work();
     }
@@ -33,15 +44,20 @@ pub fn show<T>(quiet: bool, line: impl Fn(f64) -> String + Sync, work: impl FnOn
     let start = Instant::now();
     std::thread::scope(|s| {
         s.spawn(|| {
+            let mut drawn: Option<(usize, Instant)> = None;
             while !done.load(Ordering::Relaxed) {
-                let text = line(start.elapsed().as_secs_f64());
-                let text: String = text.chars().take(width - 1).collect();
-                if let Ok(mut shown) = SHOWN.lock() {
-                    eprint!("\r\x1b[2K{text}");
-                    let _ = std::io::stderr().flush();
-                    *shown = true;
+                let k = key();
+                if drawn.is_none_or(|(was, at)| was != k || at.elapsed() >= REDRAW) {
+                    let text = line(start.elapsed().as_secs_f64());
+                    let text: String = text.chars().take(width - 1).collect();
+                    if let Ok(mut shown) = SHOWN.lock() {
+                        eprint!("\r\x1b[2K{text}");
+                        let _ = std::io::stderr().flush();
+                        *shown = true;
+                    }
+                    drawn = Some((k, Instant::now()));
                 }
-                std::thread::sleep(Duration::from_millis(100));
+                std::thread::sleep(Duration::from_millis(10));
             }
             if let Ok(mut shown) = SHOWN.lock() {
                 eprint!("\r\x1b[2K");
@@ -54,6 +70,9 @@ pub fn show<T>(quiet: bool, line: impl Fn(f64) -> String + Sync, work: impl FnOn
         out
     })
 }
+
+/// How often a bar is redrawn.
+const REDRAW: Duration = Duration::from_millis(100);
 
 /// Runs `print` (which writes whole lines) with the bar cleared; the bar
 /// comes back at its next redraw.
@@ -80,8 +99,9 @@ pub fn with_stages<T>(
 ) -> T {
     let own = Progress::new();
     let progress = given.unwrap_or(&own);
-    show(
+    show_keyed(
         quiet,
+        || progress.snapshot().index,
         |t| stage_line(label, &progress.snapshot(), t),
         || work(progress),
     )
