@@ -931,11 +931,7 @@ pub(crate) fn propagate(
             out
         })
         .collect();
-    let mut all = Vec::with_capacity(parts.iter().map(Vec::len).sum());
-    for p in parts {
-        all.extend_from_slice(&p);
-    }
-    all
+    parts.concat()
 }
 
 /// Voxels a piece of a layer's work takes (see [`propagate`]).
