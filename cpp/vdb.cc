@@ -17,7 +17,12 @@
 #include <openvdb/tools/Interpolation.h>
 #include <openvdb/tools/LevelSetRebuild.h>
 #include <openvdb/tools/ParticlesToLevelSet.h>
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+
+#include <algorithm>
 #include <cmath>
+#include <vector>
 
 #include <atomic>
 #include <mutex>
@@ -320,20 +325,33 @@ std::unique_ptr<Grid> read_vdb(rust::Str path) {
   throw std::runtime_error("no float level-set grid in the file");
 }
 
-void leaf_nodes(const Grid& grid, rust::Vec<int32_t>& origins, rust::Vec<float>& values) {
+size_t leaf_count(const Grid& grid) { return grid.impl->ptr->tree().leafCount(); }
+
+void copy_leaves(const Grid& grid, rust::Slice<int32_t> origins, rust::Slice<float> values,
+                 rust::Slice<uint64_t> active) {
+  using Leaf = openvdb::FloatTree::LeafNodeType;
+  using Word = openvdb::util::NodeMask<3>::Word;
+  constexpr size_t WORDS = Leaf::SIZE / 64;
+  std::vector<const Leaf*> leaves;
   const auto& tree = grid.impl->ptr->tree();
-  const size_t n = tree.leafCount();
-  origins.reserve(n * 3);
-  values.reserve(n * openvdb::FloatTree::LeafNodeType::SIZE);
-  for (auto it = tree.cbeginLeaf(); it; ++it) {
-    const auto o = it->origin();
-    origins.push_back(o.x());
-    origins.push_back(o.y());
-    origins.push_back(o.z());
-    for (openvdb::Index i = 0; i < openvdb::FloatTree::LeafNodeType::SIZE; ++i) {
-      values.push_back(it->getValue(i));
-    }
+  leaves.reserve(tree.leafCount());
+  tree.getNodes(leaves);
+  if (origins.size() != leaves.size() * 3 || values.size() != leaves.size() * Leaf::SIZE ||
+      active.size() != leaves.size() * WORDS) {
+    throw std::invalid_argument("leaf arrays do not match the tree's leaf count");
   }
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, leaves.size(), 64), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t n = r.begin(); n != r.end(); ++n) {
+      const auto o = leaves[n]->origin();
+      origins[3 * n] = o.x();
+      origins[3 * n + 1] = o.y();
+      origins[3 * n + 2] = o.z();
+      const float* v = leaves[n]->buffer().data();
+      std::copy(v, v + Leaf::SIZE, values.data() + n * Leaf::SIZE);
+      const auto& mask = leaves[n]->getValueMask();
+      for (size_t w = 0; w < WORDS; ++w) active[n * WORDS + w] = mask.template getWord<Word>(w);
+    }
+  });
 }
 
 void inside_at(const Grid& grid, rust::Slice<const int32_t> ijk, rust::Vec<uint8_t>& inside) {
@@ -361,21 +379,59 @@ void set_values(Grid& grid, rust::Slice<const int32_t> ijk, rust::Slice<const fl
   openvdb::tools::pruneLevelSet(g.tree());
 }
 
-std::unique_ptr<Grid> level_set_from_voxels(rust::Slice<const int32_t> ijk, rust::Slice<const float> values,
-                                            double voxel_size, float half_width) {
+std::unique_ptr<Grid> empty_level_set(double voxel_size, float half_width) {
   init_once();
-  auto grid = openvdb::createLevelSet<openvdb::FloatGrid>(voxel_size, half_width);
-  {
-    auto acc = grid->getAccessor();
-    for (size_t n = 0; n < values.size(); ++n) {
-      acc.setValueOn(openvdb::Coord(ijk[3 * n], ijk[3 * n + 1], ijk[3 * n + 2]), values[n]);
-    }
+  return wrap(openvdb::createLevelSet<openvdb::FloatGrid>(voxel_size, half_width));
+}
+
+void add_leaves(Grid& grid, rust::Slice<const int32_t> origins, rust::Slice<const float> values,
+                rust::Slice<const uint64_t> active) {
+  using Leaf = openvdb::FloatTree::LeafNodeType;
+  using Word = openvdb::util::NodeMask<3>::Word;
+  constexpr size_t WORDS = Leaf::SIZE / 64;
+  const size_t n = origins.size() / 3;
+  if (origins.size() != n * 3 || values.size() != n * Leaf::SIZE || active.size() != n * WORDS) {
+    throw std::invalid_argument("leaf arrays of different lengths");
   }
+  auto& tree = grid.impl->ptr->tree();
+  const float background = tree.background();
+  std::vector<Leaf*> made(n, nullptr);
+  tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 64), [&](const tbb::blocked_range<size_t>& r) {
+    for (size_t k = r.begin(); k != r.end(); ++k) {
+      const openvdb::Coord o(origins[3 * k], origins[3 * k + 1], origins[3 * k + 2]);
+      auto* leaf = new Leaf(o, background, false);
+      float* v = leaf->buffer().data();
+      std::copy(values.data() + k * Leaf::SIZE, values.data() + (k + 1) * Leaf::SIZE, v);
+      auto& mask = leaf->getValueMask();
+      for (size_t w = 0; w < WORDS; ++w) mask.template getWord<Word>(w) = active[k * WORDS + w];
+      // Inactive values are the background, whatever was passed.
+      for (auto it = mask.beginOff(); it; ++it) v[it.pos()] = background;
+      made[k] = leaf;
+    }
+  });
+  // Inserted one by one (pointer moves): a leaf already there would be
+  // replaced, so the caller's leaves are checked distinct first.
+  auto acc = grid.impl->ptr->getAccessor();
+  size_t k = 0;
+  try {
+    for (; k < n; ++k) {
+      if (acc.probeConstLeaf(made[k]->origin()) != nullptr) {
+        throw std::invalid_argument("two leaves at one origin");
+      }
+      acc.addLeaf(made[k]);
+      made[k] = nullptr;
+    }
+  } catch (...) {
+    for (; k < n; ++k) delete made[k];
+    throw;
+  }
+}
+
+void seal_band(Grid& grid) {
   // The band is closed around every inside region: the flood gives the
   // inactive voxels and tiles their sides.
-  openvdb::tools::signedFloodFill(grid->tree());
-  openvdb::tools::pruneLevelSet(grid->tree());
-  return wrap(grid);
+  openvdb::tools::signedFloodFill(grid.impl->ptr->tree());
+  openvdb::tools::pruneLevelSet(grid.impl->ptr->tree());
 }
 
 rust::String openvdb_version() { return rust::String(openvdb::getLibraryVersionString()); }

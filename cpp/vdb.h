@@ -51,16 +51,25 @@ void volume_to_mesh(const Grid& grid, double isovalue, double adaptivity,
 void write_vdb(const Grid& grid, rust::Str path, rust::Str name);
 std::unique_ptr<Grid> read_vdb(rust::Str path);
 void sample_world(const Grid& grid, rust::Slice<const float> points, rust::Vec<float>& values);
-// Field export for the Rust mesher (src/mesh/field.rs): every leaf node's
-// origin and its 512 values (x-major: offset = x*64 + y*8 + z), the sign of the
-// tree (value < 0) at voxels outside the leaves, and a write-back of voxel
-// values (active or not) followed by pruneLevelSet.
-void leaf_nodes(const Grid& grid, rust::Vec<int32_t>& origins, rust::Vec<float>& values);
+// Field export for the Rust mesher (src/mesh/field.rs): the leaf count; every
+// leaf node's origin, its 512 values (x-major: offset = x*64 + y*8 + z) and
+// its value mask's 8 words,
+// into slices of that many, copied in parallel; the sign of the tree
+// (value < 0) at voxels outside the leaves; and a write-back of voxel values
+// (active or not) followed by pruneLevelSet.
+size_t leaf_count(const Grid& grid);
+void copy_leaves(const Grid& grid, rust::Slice<int32_t> origins, rust::Slice<float> values,
+                 rust::Slice<uint64_t> active);
 void inside_at(const Grid& grid, rust::Slice<const int32_t> ijk, rust::Vec<uint8_t>& inside);
 void set_values(Grid& grid, rust::Slice<const int32_t> ijk, rust::Slice<const float> values,
                 rust::Slice<const uint8_t> active);
-std::unique_ptr<Grid> level_set_from_voxels(rust::Slice<const int32_t> ijk, rust::Slice<const float> values,
-                                            double voxel_size, float half_width);
+// A level set built from leaves (the rasteriser's band): an empty grid, its
+// leaves added (origin, 512 values, 8 words of active bits each; origins
+// distinct), then sealed by signedFloodFill and pruneLevelSet.
+std::unique_ptr<Grid> empty_level_set(double voxel_size, float half_width);
+void add_leaves(Grid& grid, rust::Slice<const int32_t> origins, rust::Slice<const float> values,
+                rust::Slice<const uint64_t> active);
+void seal_band(Grid& grid);
 rust::String openvdb_version();
 
 }  // namespace futurist

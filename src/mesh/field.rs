@@ -15,7 +15,9 @@
 //! written back into the level set ([`Field::changes`]).
 
 use crate::error::{Error, Result};
-use crate::vdb::{LeafNode, LevelSet};
+use rayon::prelude::*;
+
+use crate::vdb::{Leaves, LevelSet};
 
 /// Block code: an outside tile.
 pub(crate) const OUT: u32 = u32::MAX;
@@ -65,8 +67,7 @@ impl Field {
     pub fn from_level_set(ls: &LevelSet) -> Result<Self> {
         let voxel = ls.voxel_size();
         let background = (f64::from(ls.half_width()) * voxel) as f32;
-        let leaves = ls.leaf_nodes()?;
-        let mut field = Self::from_leaves(leaves, voxel, background)?;
+        let mut field = Self::from_leaves(&ls.leaves()?, voxel, background)?;
         // The sign of every non-leaf block inside the margin, from the tree.
         let mut query = Vec::new();
         let mut which = Vec::new();
@@ -95,34 +96,35 @@ impl Field {
     /// # Errors
     /// A leaf origin not a multiple of 8, coordinates beyond ±[`MAX_COORD`],
     /// more than 2^28 blocks, or a non-positive voxel size or background.
-    pub fn from_leaves(leaves: Vec<LeafNode>, voxel: f64, background: f32) -> Result<Self> {
+    pub fn from_leaves(leaves: &Leaves, voxel: f64, background: f32) -> Result<Self> {
         if !(voxel.is_finite() && voxel > 0.0 && background.is_finite() && background > 0.0) {
             return Err(Error::Invalid(format!(
                 "field needs a positive voxel size and background, got {voxel} and {background}"
             )));
         }
+        if leaves.values.len() != leaves.len() * 512 {
+            return Err(Error::Invalid(format!(
+                "{} leaves with {} values: not 512 each",
+                leaves.len(),
+                leaves.values.len()
+            )));
+        }
         let mut lo = [i32::MAX; 3];
         let mut hi = [i32::MIN; 3];
-        for l in &leaves {
-            if l.origin.iter().any(|&c| c.rem_euclid(BLOCK) != 0) || l.values.len() != 512 {
+        for o in &leaves.origins {
+            if o.iter().any(|&c| c.rem_euclid(BLOCK) != 0) {
                 return Err(Error::Invalid(format!(
-                    "leaf at {:?} with {} values is not an aligned 8³ block",
-                    l.origin,
-                    l.values.len()
+                    "leaf at {o:?} is not an aligned 8³ block"
                 )));
             }
-            if l.origin
-                .iter()
-                .any(|&c| !(-MAX_COORD..MAX_COORD).contains(&c))
-            {
+            if o.iter().any(|&c| !(-MAX_COORD..MAX_COORD).contains(&c)) {
                 return Err(Error::Invalid(format!(
-                    "leaf at {:?} is beyond ±{MAX_COORD} voxels: too far for f32 vertices",
-                    l.origin
+                    "leaf at {o:?} is beyond ±{MAX_COORD} voxels: too far for f32 vertices"
                 )));
             }
             for k in 0..3 {
-                lo[k] = lo[k].min(l.origin[k]);
-                hi[k] = hi[k].max(l.origin[k]);
+                lo[k] = lo[k].min(o[k]);
+                hi[k] = hi[k].max(o[k]);
             }
         }
         if leaves.is_empty() {
@@ -141,21 +143,32 @@ impl Field {
             origin,
             dims,
             blocks: vec![OUT; count],
-            values: Vec::with_capacity(leaves.len() * 512),
+            values: Vec::new(),
             voxel,
             background,
             changes: Vec::new(),
         };
-        let mut sorted = leaves;
-        sorted.sort_by_key(|l| field.block_index_of(l.origin));
-        sorted.dedup_by_key(|l| l.origin);
-        for l in sorted {
-            let b = field.block_index_of(l.origin);
-            field.blocks[b] = (field.values.len() / 512) as u32;
-            field
-                .values
-                .extend(l.values.iter().map(|&v| sanitise(v, background)));
+        // Leaves in block order, the first of any two at one origin kept.
+        let mut order: Vec<(usize, usize)> = (leaves.origins.iter())
+            .map(|&o| field.block_index_of(o))
+            .enumerate()
+            .map(|(k, b)| (b, k))
+            .collect();
+        order.sort_unstable();
+        order.dedup_by_key(|o| o.0);
+        for (slot, &(b, _)) in order.iter().enumerate() {
+            field.blocks[b] = slot as u32;
         }
+        field.values = vec![0.0; order.len() * 512];
+        field
+            .values
+            .par_chunks_mut(512)
+            .zip(&order)
+            .for_each(|(to, &(_, k))| {
+                for (t, &v) in to.iter_mut().zip(leaves.values_of(k)) {
+                    *t = sanitise(v, background);
+                }
+            });
         Ok(field)
     }
 
@@ -178,7 +191,7 @@ impl Field {
                 values.len()
             )));
         }
-        let mut leaves: std::collections::BTreeMap<[i32; 3], LeafNode> = Default::default();
+        let mut leaves: std::collections::BTreeMap<[i32; 3], Vec<f32>> = Default::default();
         let mut n = 0;
         for x in 0..dims[0] {
             for y in 0..dims[1] {
@@ -189,17 +202,19 @@ impl Field {
                         origin[2] + z as i32,
                     ];
                     let o = ijk.map(|c| c.div_euclid(BLOCK) * BLOCK);
-                    let leaf = leaves.entry(o).or_insert_with(|| LeafNode {
-                        origin: o,
-                        values: vec![background; 512].into_boxed_slice(),
-                    });
+                    let leaf = leaves.entry(o).or_insert_with(|| vec![background; 512]);
                     let l = ijk.map(|c| c.rem_euclid(BLOCK) as usize);
-                    leaf.values[local(l[0], l[1], l[2])] = values[n];
+                    leaf[local(l[0], l[1], l[2])] = values[n];
                     n += 1;
                 }
             }
         }
-        Self::from_leaves(leaves.into_values().collect(), voxel, background)
+        let mut flat = Leaves::default();
+        for (o, v) in leaves {
+            let k = flat.push(o, background);
+            flat.values[k * 512..(k + 1) * 512].copy_from_slice(&v);
+        }
+        Self::from_leaves(&flat, voxel, background)
     }
 
     /// Voxel edge length, world units.

@@ -17,14 +17,11 @@ use rayon::prelude::*;
 use super::{Field, Grid, NONE, Only, Scratch, band_distances, propagate};
 use crate::error::{Error, Result};
 use crate::progress::Progress;
-use crate::vdb::LevelSet;
+use crate::vdb::{Leaves, LevelSet};
 
 /// Memory for one tile's arrays (voxels; 8 bytes each, and 3 more for the
 /// masks).
 const TILE_VOXELS: usize = 4_000_000;
-
-/// Band voxels (index coordinates) and their signed distances (voxels).
-type Band = Vec<([i32; 3], f32)>;
 
 /// How the columns are cut into tiles.
 struct Tiling {
@@ -39,7 +36,13 @@ struct Tiling {
     half_width: f32,
     /// The dilation of the solids (voxels).
     dilation: f32,
+    /// The voxel (world units): distances are stored in world units.
+    scale: f32,
 }
+
+/// Voxels per leaf edge: tiles start on leaf boundaries and are whole
+/// leaves wide, so each tile hands over whole leaves of its own.
+const LEAF: i64 = 8;
 
 /// The level set of the union of closed meshes `points` (world units, xyz
 /// triples) / `triangles`, dilated by `dilation` (world units, 0 for none),
@@ -86,11 +89,11 @@ pub fn level_set(
             "the solids lie beyond the voxel index range".into(),
         ));
     }
-    let lo = lo.floor().as_i64vec3() - margin;
+    let lo = (lo.floor().as_i64vec3() - margin).map(|c| c.div_euclid(LEAF) * LEAF);
     let hi = hi.ceil().as_i64vec3() + margin;
     let nz = (hi.z - lo.z + 1) as usize;
     let side = ((TILE_VOXELS / nz) as f64).sqrt() as i64;
-    let tile = (side - 2 * margin).max(16);
+    let tile = (side - 2 * margin).max(2 * LEAF) / LEAF * LEAF;
     let tiles: Vec<[i64; 2]> = (lo.x..=hi.x)
         .step_by(tile as usize)
         .flat_map(|x| (lo.y..=hi.y).step_by(tile as usize).map(move |y| [x, y]))
@@ -104,18 +107,19 @@ pub fn level_set(
         nz,
         half_width,
         dilation,
+        scale: voxel as f32,
     };
     // Two tiles at a time (one per core), each in parallel inside: at most
     // two tiles' arrays alive, whatever the scheduling, each side's kept
     // for its next tile.
-    let one = |(t, list): (&[i64; 2], &Vec<u32>), scratch: &mut Scratch| -> Result<Band> {
+    let one = |(t, list): (&[i64; 2], &Vec<u32>), scratch: &mut Scratch| -> Result<Leaves> {
         progress.checkpoint()?;
         let band = tile_band(&global, &tris, list, *t, &tiling, scratch);
         let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
         progress.within(k as f32 / tiles.len() as f32);
         Ok(band)
     };
-    let mut bands: Vec<Result<Band>> = Vec::with_capacity(tiles.len());
+    let mut bands: Vec<Result<Leaves>> = Vec::with_capacity(tiles.len());
     let pairs: Vec<(&[i64; 2], &Vec<u32>)> = tiles.iter().zip(lists.iter()).collect();
     let (mut left, mut right) = (Scratch::default(), Scratch::default());
     for pair in pairs.chunks(2) {
@@ -127,15 +131,8 @@ pub fn level_set(
         }
     }
     drop((left, right));
-    let mut voxels = Vec::new();
-    let mut values = Vec::new();
-    for b in bands {
-        for (c, v) in b? {
-            voxels.push(c);
-            values.push(v * voxel as f32);
-        }
-    }
-    LevelSet::from_band(&voxels, &values, voxel, half_width)
+    let parts: Vec<Leaves> = bands.into_iter().collect::<Result<_>>()?;
+    LevelSet::from_leaves(&parts, voxel, half_width)
 }
 
 /// The triangles each tile (with its margin, and a voxel more for the band)
@@ -168,7 +165,8 @@ fn tile_lists(
 }
 
 /// One tile's band: the voxels of its own columns within `half_width` of
-/// the union's surface, with their signed distances (voxels).
+/// the union's surface, with their signed distances (world units), as the
+/// leaves that hold them (in order of their first voxel's index).
 fn tile_band(
     global: &[DVec3],
     tris: &[[u32; 3]],
@@ -176,9 +174,9 @@ fn tile_band(
     t: [i64; 2],
     tl: &Tiling,
     scratch: &mut Scratch,
-) -> Band {
+) -> Leaves {
     if list.is_empty() {
-        return Vec::new();
+        return Leaves::default();
     }
     let (tile, margin, half_width) = (tl.size, tl.margin, tl.half_width);
     let offset = DVec3::new((t[0] - margin) as f64, (t[1] - margin) as f64, tl.z0 as f64);
@@ -242,10 +240,12 @@ fn tile_band(
         true,
         half_width + tl.dilation,
     );
-    // The measured voxels of the tile's own columns, in index order.
+    // The measured voxels of the tile's own columns, in index order, as
+    // (leaf of the tile's own columns, offset in the leaf, value).
     let g = &field.grid;
-    let core = margin as usize..(margin + tile) as usize;
-    let band = measured
+    let own_columns = margin as usize..(margin + tile) as usize;
+    let (across, layers) = ((tile / LEAF) as usize, tl.nz.div_ceil(LEAF as usize));
+    let hits: Vec<(u32, u16, f32)> = measured
         .into_par_iter()
         .filter_map(|i| {
             let d = field.dist[i] - tl.dilation;
@@ -253,14 +253,34 @@ fn tile_band(
                 return None;
             }
             let c = g.coords(i);
-            (core.contains(&c[0]) && core.contains(&c[1])).then(|| {
-                let w = [0, 1, 2].map(|k| (offset[k] as i64 + c[k] as i64) as i32);
-                (w, d)
-            })
+            if !(own_columns.contains(&c[0]) && own_columns.contains(&c[1])) {
+                return None;
+            }
+            let [x, y, z] = [c[0] - margin as usize, c[1] - margin as usize, c[2]];
+            let leaf = ((x / 8) * across + y / 8) * layers + z / 8;
+            let offset = ((x % 8) << 6) | ((y % 8) << 3) | (z % 8);
+            Some((leaf as u32, offset as u16, d * tl.scale))
         })
         .collect();
     field.recycle(scratch);
-    band
+    let mut slot = vec![NONE; across * across * layers];
+    let mut leaves = Leaves::default();
+    let background = half_width * tl.scale;
+    for (leaf, offset, value) in hits {
+        let s = &mut slot[leaf as usize];
+        if *s == NONE {
+            let l = leaf as i64;
+            let (lx, ly, lz) = (
+                l / (across * layers) as i64,
+                (l / layers as i64) % across as i64,
+                l % layers as i64,
+            );
+            let origin = [t[0] + LEAF * lx, t[1] + LEAF * ly, tl.z0 + LEAF * lz];
+            *s = leaves.push(origin.map(|c| c as i32), background) as u32;
+        }
+        leaves.set_on(*s as usize, offset as usize, value);
+    }
+    leaves
 }
 
 /// Exact distances at the voxels next to a change of sign. Outside voxels'

@@ -66,7 +66,13 @@ pub(crate) mod bridge {
         fn write_vdb(grid: &Grid, path: &str, name: &str) -> Result<()>;
         fn read_vdb(path: &str) -> Result<UniquePtr<Grid>>;
         fn sample_world(grid: &Grid, points: &[f32], values: &mut Vec<f32>) -> Result<()>;
-        fn leaf_nodes(grid: &Grid, origins: &mut Vec<i32>, values: &mut Vec<f32>) -> Result<()>;
+        fn leaf_count(grid: &Grid) -> usize;
+        fn copy_leaves(
+            grid: &Grid,
+            origins: &mut [i32],
+            values: &mut [f32],
+            active: &mut [u64],
+        ) -> Result<()>;
         fn inside_at(grid: &Grid, ijk: &[i32], inside: &mut Vec<u8>) -> Result<()>;
         fn set_values(
             grid: Pin<&mut Grid>,
@@ -74,12 +80,14 @@ pub(crate) mod bridge {
             values: &[f32],
             active: &[u8],
         ) -> Result<()>;
-        fn level_set_from_voxels(
-            ijk: &[i32],
+        fn empty_level_set(voxel_size: f64, half_width: f32) -> Result<UniquePtr<Grid>>;
+        fn add_leaves(
+            grid: Pin<&mut Grid>,
+            origins: &[i32],
             values: &[f32],
-            voxel_size: f64,
-            half_width: f32,
-        ) -> Result<UniquePtr<Grid>>;
+            active: &[u64],
+        ) -> Result<()>;
+        fn seal_band(grid: Pin<&mut Grid>) -> Result<()>;
         fn openvdb_version() -> String;
     }
 }

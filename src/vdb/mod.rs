@@ -69,13 +69,65 @@ pub struct RawMesh {
     pub quads: Vec<u32>,
 }
 
-/// One leaf node of a level set's tree (see [`LevelSet::leaf_nodes`]).
-#[derive(Debug, Clone, PartialEq)]
-pub struct LeafNode {
-    /// Index coordinates of voxel (0, 0, 0) of the leaf.
-    pub origin: [i32; 3],
-    /// The 512 values, x-major: `values[x * 64 + y * 8 + z]`.
-    pub values: Box<[f32]>,
+/// Leaf nodes of a level set's tree, flat (see [`LevelSet::leaves`] and
+/// [`LevelSet::from_leaves`]): leaf `k` has its origin (a multiple of 8 on
+/// each axis) at `origins[k]`, its 512 values at `values[512 k..512 (k + 1)]`,
+/// x-major (`x * 64 + y * 8 + z`), and its active voxels as the bits of
+/// `active[8 k..8 (k + 1)]` (voxel `n` is bit `n % 64` of word `n / 64`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Leaves {
+    /// Index coordinates of each leaf's voxel (0, 0, 0).
+    pub origins: Vec<[i32; 3]>,
+    /// 512 values a leaf.
+    pub values: Vec<f32>,
+    /// 8 words of active bits a leaf.
+    pub active: Vec<u64>,
+}
+
+impl Leaves {
+    /// Values a leaf holds.
+    pub const SIZE: usize = 512;
+
+    /// Leaves held.
+    pub fn len(&self) -> usize {
+        self.origins.len()
+    }
+
+    /// Whether no leaf is held.
+    pub fn is_empty(&self) -> bool {
+        self.origins.is_empty()
+    }
+
+    /// Adds a leaf at `origin`, every value `fill` and none active, and
+    /// returns its number.
+    pub fn push(&mut self, origin: [i32; 3], fill: f32) -> usize {
+        self.origins.push(origin);
+        self.values.resize(self.values.len() + Self::SIZE, fill);
+        self.active.resize(self.active.len() + Self::SIZE / 64, 0);
+        self.origins.len() - 1
+    }
+
+    /// Sets voxel `n` (x-major offset) of leaf `k` to `value`, active.
+    pub fn set_on(&mut self, k: usize, n: usize, value: f32) {
+        self.values[k * Self::SIZE + n] = value;
+        self.active[k * Self::SIZE / 64 + n / 64] |= 1 << (n % 64);
+    }
+
+    /// The 512 values of leaf `k`.
+    pub fn values_of(&self, k: usize) -> &[f32] {
+        &self.values[k * Self::SIZE..(k + 1) * Self::SIZE]
+    }
+
+    /// Whether the arrays agree in length and every origin is a leaf's.
+    fn well_formed(&self) -> bool {
+        let n = self.origins.len();
+        self.values.len() == n * Self::SIZE
+            && self.active.len() == n * Self::SIZE / 64
+            && self
+                .origins
+                .iter()
+                .all(|o| o.iter().all(|c| c.rem_euclid(8) == 0))
+    }
 }
 
 fn check_mesh(points: &[f32], triangles: &[u32], voxel_size: f64) -> Result<()> {
@@ -431,32 +483,28 @@ impl LevelSet {
         Ok(m)
     }
 
-    /// Every leaf node of the tree: its origin (a multiple of 8 on each axis)
-    /// and its 512 values, active or not, x-major (`x * 64 + y * 8 + z`).
-    /// Inactive leaf values of a level set are ±background, with the sign of
-    /// the side they are on.
+    /// Every leaf node of the tree (see [`Leaves`]), active values or not:
+    /// inactive leaf values of a level set are ±background, with the sign
+    /// of the side they are on. Copied in parallel, in the tree's order.
     ///
     /// # Errors
     /// An OpenVDB exception.
-    pub fn leaf_nodes(&self) -> Result<Vec<LeafNode>> {
-        let (mut origins, mut values) = (Vec::new(), Vec::new());
-        bridge::leaf_nodes(&self.grid, &mut origins, &mut values)?;
-        let n = origins.len() / 3;
-        if values.len() != n * 512 {
-            return Err(Error::Vdb(format!(
-                "leaf export gave {} values for {n} leaves (expected {})",
-                values.len(),
-                n * 512
-            )));
-        }
-        Ok(origins
-            .chunks_exact(3)
-            .zip(values.chunks_exact(512))
-            .map(|(o, v)| LeafNode {
-                origin: [o[0], o[1], o[2]],
-                values: v.to_vec().into_boxed_slice(),
-            })
-            .collect())
+    pub fn leaves(&self) -> Result<Leaves> {
+        let n = bridge::leaf_count(&self.grid);
+        let mut flat = vec![0i32; n * 3];
+        let mut leaves = Leaves {
+            origins: Vec::new(),
+            values: vec![0.0; n * Leaves::SIZE],
+            active: vec![0; n * Leaves::SIZE / 64],
+        };
+        bridge::copy_leaves(
+            &self.grid,
+            &mut flat,
+            &mut leaves.values,
+            &mut leaves.active,
+        )?;
+        leaves.origins = flat.chunks_exact(3).map(|o| [o[0], o[1], o[2]]).collect();
+        Ok(leaves)
     }
 
     /// Whether the tree's value at each voxel is negative (inside). Meant for
@@ -505,31 +553,38 @@ impl LevelSet {
 }
 
 impl LevelSet {
-    /// A level set from its narrow band: the active voxels (index
-    /// coordinates) and their signed distances (world units, under
-    /// `half_width` voxels). The band must enclose every inside region; the
-    /// rest is filled by sign (OpenVDB's `signedFloodFill`).
+    /// A level set from its narrow band, given as leaves (`parts` together
+    /// hold each leaf once): the active voxels' signed distances (world
+    /// units, under `half_width` voxels), the other values of those leaves
+    /// +background. The band must enclose every inside region; the rest is
+    /// filled by sign (OpenVDB's `signedFloodFill`). The leaves are made in
+    /// parallel and linked into the tree, not set voxel by voxel.
     ///
     /// # Errors
-    /// A bad voxel size or half width, mismatched lengths, or an OpenVDB
-    /// exception.
-    pub fn from_band(
-        voxels: &[[i32; 3]],
-        values: &[f32],
-        voxel: f64,
-        half_width: f32,
-    ) -> Result<Self> {
+    /// A bad voxel size or half width, malformed leaves or a non-finite
+    /// value, two leaves at one origin, or an OpenVDB exception.
+    pub fn from_leaves(parts: &[Leaves], voxel: f64, half_width: f32) -> Result<Self> {
+        use rayon::prelude::*;
         check_mesh(&[], &[], voxel)?;
         check_half_width(half_width)?;
-        if voxels.len() != values.len() || values.iter().any(|v| !v.is_finite()) {
+        if parts.iter().any(|p| !p.well_formed()) {
             return Err(Error::Invalid(
-                "a band needs one finite value per voxel".into(),
+                "leaves need 512 values and 8 mask words each, at multiples of 8".into(),
             ));
         }
-        let ijk: Vec<i32> = voxels.iter().flatten().copied().collect();
-        Ok(Self {
-            grid: bridge::level_set_from_voxels(&ijk, values, voxel, half_width)?,
-        })
+        if parts
+            .iter()
+            .any(|p| p.values.par_iter().any(|v| !v.is_finite()))
+        {
+            return Err(Error::Invalid("a band needs finite values".into()));
+        }
+        let mut grid = bridge::empty_level_set(voxel, half_width)?;
+        for p in parts {
+            let flat: Vec<i32> = p.origins.iter().flatten().copied().collect();
+            bridge::add_leaves(grid.pin_mut(), &flat, &p.values, &p.active)?;
+        }
+        bridge::seal_band(grid.pin_mut())?;
+        Ok(Self { grid })
     }
 }
 
@@ -563,4 +618,98 @@ impl LevelSet {
 /// The OpenVDB library version futurist is linked against.
 pub fn openvdb_version() -> String {
     bridge::openvdb_version()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A cube of side `n` voxels at the origin as a band of leaves: the
+    /// voxels within 2 of its faces, their distances (voxels) to its faces.
+    fn cube_band(n: i32, voxel: f64) -> Leaves {
+        let mut leaves = Leaves::default();
+        let mut slot = std::collections::HashMap::new();
+        for x in -3..n + 3 {
+            for y in -3..n + 3 {
+                for z in -3..n + 3 {
+                    let d = [x, y, z]
+                        .map(|c| (-c).max(c - (n - 1)) as f32 - 0.5)
+                        .into_iter()
+                        .fold(f32::MIN, f32::max);
+                    if d.abs() >= 2.0 {
+                        continue;
+                    }
+                    let o = [x, y, z].map(|c| c.div_euclid(8) * 8);
+                    let k = *slot.entry(o).or_insert_with(|| leaves.push(o, 0.0));
+                    let l = [x, y, z].map(|c| c.rem_euclid(8) as usize);
+                    leaves.set_on(k, (l[0] << 6) | (l[1] << 3) | l[2], d * voxel as f32);
+                }
+            }
+        }
+        leaves
+    }
+
+    #[test]
+    fn a_band_of_leaves_is_the_level_set_it_describes() {
+        let voxel = 0.5;
+        let band = cube_band(20, voxel);
+        // Split in two parts, as the rasteriser's tiles hand them over.
+        let half = band.len() / 2;
+        let part = |r: std::ops::Range<usize>| Leaves {
+            origins: band.origins[r.clone()].to_vec(),
+            values: band.values[r.start * 512..r.end * 512].to_vec(),
+            active: band.active[r.start * 8..r.end * 8].to_vec(),
+        };
+        let ls =
+            LevelSet::from_leaves(&[part(0..half), part(half..band.len())], voxel, 3.0).unwrap();
+        let actives = band.active.iter().map(|w| w.count_ones()).sum::<u32>();
+        assert_eq!(ls.active_voxel_count(), u64::from(actives));
+        // The cube's faces are half a voxel past voxels 0 and 19: 10 units
+        // a side (OpenVDB's measures are good to a few percent).
+        let (v, a) = (ls.volume().unwrap(), ls.area().unwrap());
+        assert!((v - 1000.0).abs() < 30.0, "{v}");
+        assert!((a - 600.0).abs() < 20.0, "{a}");
+        // Read back: every leaf, its values and its active bits.
+        let back = ls.leaves().unwrap();
+        assert_eq!(back.len(), band.len());
+        let by_origin: std::collections::HashMap<_, _> = back
+            .origins
+            .iter()
+            .enumerate()
+            .map(|(k, o)| (*o, k))
+            .collect();
+        for (k, o) in band.origins.iter().enumerate() {
+            let j = by_origin[o];
+            assert_eq!(back.active[j * 8..j * 8 + 8], band.active[k * 8..k * 8 + 8]);
+            for n in 0..512 {
+                let on = band.active[k * 8 + n / 64] >> (n % 64) & 1 == 1;
+                let (a, b) = (back.values_of(j)[n], band.values_of(k)[n]);
+                if on {
+                    assert_eq!(a, b);
+                } else {
+                    // Inactive: the background (1.5) with its side's sign.
+                    assert_eq!(a.abs(), 1.5, "{o:?} {n}: {a}");
+                }
+            }
+        }
+        // Deep inside is inside, far outside outside.
+        let s = ls.sample(&[[5.0, 5.0, 5.0], [30.0, 5.0, 5.0]]).unwrap();
+        assert!(s[0] < 0.0 && s[1] > 0.0, "{s:?}");
+    }
+
+    #[test]
+    fn malformed_leaves_are_refused() {
+        let band = cube_band(8, 1.0);
+        let twice = LevelSet::from_leaves(&[band.clone(), band.clone()], 1.0, 3.0);
+        assert!(twice.is_err());
+        let mut askew = band.clone();
+        askew.origins[0][1] += 4;
+        assert!(LevelSet::from_leaves(&[askew], 1.0, 3.0).is_err());
+        let mut short = band.clone();
+        short.values.pop();
+        assert!(LevelSet::from_leaves(&[short], 1.0, 3.0).is_err());
+        let mut nan = band;
+        nan.values[3] = f32::NAN;
+        assert!(LevelSet::from_leaves(&[nan], 1.0, 3.0).is_err());
+    }
 }
