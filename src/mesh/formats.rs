@@ -453,22 +453,26 @@ fn read_parts(path: &Path, limits: &Limits) -> Result<Vec<RawPart>> {
 /// Binary STL bytes: a fixed 80-byte header, facet normals from the winding.
 /// Deterministic: the same mesh gives the same bytes.
 pub fn stl_bytes(mesh: &TriMesh) -> Vec<u8> {
-    let mut out = Vec::with_capacity(84 + mesh.triangles.len() * 50);
-    let mut header = [b' '; 80];
+    use rayon::prelude::*;
+    let mut out = vec![0u8; 84 + mesh.triangles.len() * 50];
+    let (header, facets) = out.split_at_mut(84);
+    header[..80].fill(b' ');
     let tag = b"futurist binary STL, units: millimetres, +Z up";
     header[..tag.len()].copy_from_slice(tag);
-    out.extend_from_slice(&header);
-    out.extend_from_slice(&(mesh.triangles.len() as u32).to_le_bytes());
-    for t in &mesh.triangles {
-        let [a, b, c] = t.map(|i| glam::Vec3::from(mesh.positions[i as usize]));
-        let n = (b - a).cross(c - a).normalize_or_zero();
-        for v in [n, a, b, c] {
-            for k in 0..3 {
-                out.extend_from_slice(&v[k].to_le_bytes());
+    header[80..].copy_from_slice(&(mesh.triangles.len() as u32).to_le_bytes());
+    // Each facet's 50 bytes, in parallel (the attribute bytes stay 0).
+    facets
+        .par_chunks_mut(50)
+        .zip(&mesh.triangles)
+        .for_each(|(f, t)| {
+            let [a, b, c] = t.map(|i| glam::Vec3::from(mesh.positions[i as usize]));
+            let n = (b - a).cross(c - a).normalize_or_zero();
+            for (v, at) in [n, a, b, c].into_iter().zip((0..48).step_by(12)) {
+                for k in 0..3 {
+                    f[at + 4 * k..at + 4 * k + 4].copy_from_slice(&v[k].to_le_bytes());
+                }
             }
-        }
-        out.extend_from_slice(&[0, 0]);
-    }
+        });
     out
 }
 
