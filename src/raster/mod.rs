@@ -390,15 +390,19 @@ pub(crate) fn winding_inside(grid: &Grid, local: &[DVec3], tris: &[[u32; 3]], di
         fill[c as usize] += 1;
     }
     drop(crossings);
-    // Every centre is written below: the buffer's old values do not matter.
-    if dist.len() < grid.len() {
+    // Every centre is written below: the buffer's old values do not matter,
+    // and a buffer grown for this grid is already all outside.
+    let fresh = dist.len() < grid.len();
+    if fresh {
         refill(dist, grid.len(), f32::INFINITY);
     }
     dist.truncate(grid.len());
     dist.par_chunks_mut(nz).enumerate().for_each_init(
         Vec::new,
         |steps: &mut Vec<i32>, (c, column)| {
-            column.fill(f32::INFINITY);
+            if !fresh {
+                column.fill(f32::INFINITY);
+            }
             let list = &by_column[start[c]..start[c + 1]];
             if list.is_empty() {
                 return;
