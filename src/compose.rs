@@ -228,7 +228,17 @@ pub fn union_all(solids: &[Solid], s: &Settings, progress: &Progress) -> Result<
             let mut closed = Solid::default();
             let mut open = Solid::default();
             let mut rounded: std::collections::BTreeMap<u32, Solid> = Default::default();
-            for x in solids {
+            // Which of the closed solids the loop tests are sheets (those
+            // not rasterised by winding for a rounding or a sweep), in
+            // parallel.
+            let sheets: Vec<bool> = {
+                use rayon::prelude::*;
+                solids
+                    .par_iter()
+                    .map(|x| x.closed && x.rounding == 0.0 && !x.swept && x.is_sheet(s.voxel))
+                    .collect()
+            };
+            for (x, &sheet) in solids.iter().zip(&sheets) {
                 let by_winding = x.closed && (x.rounding > 0.0 || x.swept);
                 if by_winding && x.rounding == 0.0 && s.strategy == Strategy::Winding {
                     append(&mut closed, x);
@@ -243,7 +253,7 @@ pub fn union_all(solids: &[Solid], s: &Settings, progress: &Progress) -> Result<
                     append(group, x);
                     continue;
                 }
-                let solid = x.closed && !x.is_sheet(s.voxel);
+                let solid = x.closed && !sheet;
                 append(if solid { &mut closed } else { &mut open }, x);
             }
             for r in rounded.values() {

@@ -132,9 +132,9 @@ pub fn self_intersections_within(mesh: &TriMesh, limit: usize, budget: u64) -> O
         return Some(0);
     }
     let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
-    // About one triangle per cell.
-    let mut bins = Bins::new(mesh, 0.0, 1.5);
-    let repeat = repeats(mesh);
+    // About one triangle per cell; the repeats found beside the binning
+    // (each is sequential in parts).
+    let (mut bins, repeat) = rayon::join(|| Bins::new(mesh, 0.0, 1.5), || repeats(mesh));
     let mut entries = std::mem::take(&mut bins.entries);
     entries.retain(|e| !repeat[e.1 as usize]);
     let boxes = &bins.boxes;
