@@ -22,6 +22,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <vector>
 
 #include <atomic>
@@ -395,35 +396,28 @@ void add_leaves(Grid& grid, rust::Slice<const int32_t> origins, rust::Slice<cons
   }
   auto& tree = grid.impl->ptr->tree();
   const float background = tree.background();
-  std::vector<Leaf*> made(n, nullptr);
+  std::vector<std::unique_ptr<Leaf>> made(n);
   tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 64), [&](const tbb::blocked_range<size_t>& r) {
     for (size_t k = r.begin(); k != r.end(); ++k) {
       const openvdb::Coord o(origins[3 * k], origins[3 * k + 1], origins[3 * k + 2]);
-      auto* leaf = new Leaf(o, background, false);
+      auto leaf = std::make_unique<Leaf>(o, background, false);
       float* v = leaf->buffer().data();
       std::copy(values.data() + k * Leaf::SIZE, values.data() + (k + 1) * Leaf::SIZE, v);
       auto& mask = leaf->getValueMask();
       for (size_t w = 0; w < WORDS; ++w) mask.template getWord<Word>(w) = active[k * WORDS + w];
       // Inactive values are the background, whatever was passed.
       for (auto it = mask.beginOff(); it; ++it) v[it.pos()] = background;
-      made[k] = leaf;
+      made[k] = std::move(leaf);
     }
   });
-  // Inserted one by one (pointer moves): a leaf already there would be
-  // replaced, so the caller's leaves are checked distinct first.
+  // Linked in one by one (pointer moves). A leaf added where one is would
+  // replace it, so each must be the first at its origin.
   auto acc = grid.impl->ptr->getAccessor();
-  size_t k = 0;
-  try {
-    for (; k < n; ++k) {
-      if (acc.probeConstLeaf(made[k]->origin()) != nullptr) {
-        throw std::invalid_argument("two leaves at one origin");
-      }
-      acc.addLeaf(made[k]);
-      made[k] = nullptr;
+  for (auto& leaf : made) {
+    if (acc.probeConstLeaf(leaf->origin()) != nullptr) {
+      throw std::invalid_argument("two leaves at one origin");
     }
-  } catch (...) {
-    for (; k < n; ++k) delete made[k];
-    throw;
+    acc.addLeaf(leaf.release());
   }
 }
 

@@ -555,10 +555,11 @@ impl LevelSet {
 impl LevelSet {
     /// A level set from its narrow band, given as leaves (`parts` together
     /// hold each leaf once): the active voxels' signed distances (world
-    /// units, under `half_width` voxels), the other values of those leaves
-    /// +background. The band must enclose every inside region; the rest is
-    /// filled by sign (OpenVDB's `signedFloodFill`). The leaves are made in
-    /// parallel and linked into the tree, not set voxel by voxel.
+    /// units, under `half_width` voxels); whatever the inactive values
+    /// passed, they become the background. The band must enclose every
+    /// inside region; the rest is filled by sign (OpenVDB's
+    /// `signedFloodFill`). The leaves are made in parallel and linked into
+    /// the tree, not set voxel by voxel.
     ///
     /// # Errors
     /// A bad voxel size or half width, malformed leaves or a non-finite
