@@ -94,7 +94,7 @@ impl Field {
     /// every interpolation is between finite values.
     ///
     /// # Errors
-    /// A leaf origin not a multiple of 8, coordinates beyond ±[`MAX_COORD`],
+    /// Malformed leaves (see [`Leaves`]), coordinates beyond ±[`MAX_COORD`],
     /// more than 2^28 blocks, or a non-positive voxel size or background.
     pub fn from_leaves(leaves: &Leaves, voxel: f64, background: f32) -> Result<Self> {
         if !(voxel.is_finite() && voxel > 0.0 && background.is_finite() && background > 0.0) {
@@ -102,21 +102,14 @@ impl Field {
                 "field needs a positive voxel size and background, got {voxel} and {background}"
             )));
         }
-        if leaves.values.len() != leaves.len() * 512 {
-            return Err(Error::Invalid(format!(
-                "{} leaves with {} values: not 512 each",
-                leaves.len(),
-                leaves.values.len()
-            )));
+        if !leaves.well_formed() {
+            return Err(Error::Invalid(
+                "leaves need 512 values and 8 mask words each, at multiples of 8".into(),
+            ));
         }
         let mut lo = [i32::MAX; 3];
         let mut hi = [i32::MIN; 3];
         for o in &leaves.origins {
-            if o.iter().any(|&c| c.rem_euclid(BLOCK) != 0) {
-                return Err(Error::Invalid(format!(
-                    "leaf at {o:?} is not an aligned 8³ block"
-                )));
-            }
             if o.iter().any(|&c| !(-MAX_COORD..MAX_COORD).contains(&c)) {
                 return Err(Error::Invalid(format!(
                     "leaf at {o:?} is beyond ±{MAX_COORD} voxels: too far for f32 vertices"

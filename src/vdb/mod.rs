@@ -119,7 +119,7 @@ impl Leaves {
     }
 
     /// Whether the arrays agree in length and every origin is a leaf's.
-    fn well_formed(&self) -> bool {
+    pub(crate) fn well_formed(&self) -> bool {
         let n = self.origins.len();
         self.values.len() == n * Self::SIZE
             && self.active.len() == n * Self::SIZE / 64
