@@ -536,19 +536,50 @@ pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3
                 let unit = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero();
                 let offset = unit.dot(v[0]);
                 let (lo, hi) = (v[0].min(v[1]).min(v[2]), v[0].max(v[1]).max(v[2]));
-                for_each_near_voxel(g, v, x_range, bricks.as_ref(), |idx, q| {
-                    let o = idx - s * slab_len;
-                    if only.voxels.is_some_and(|m| !m[idx]) || (only.inside && dist[o] >= 0.0) {
-                        return;
+                for_each_near_column(g, v, x_range, bricks.as_ref(), |col| {
+                    let m = col.axis;
+                    // The centre across the column (its own axis at 0).
+                    let mut centre =
+                        DVec3::new(col.at[0] as f64, col.at[1] as f64, col.at[2] as f64);
+                    centre[m] = 0.0;
+                    // Along the column only the axis' own terms change: the
+                    // plane's value is linear in it, the box's distance has
+                    // a fixed part across it (both worked out at the first
+                    // voxel measured: most columns of a masked walk have
+                    // none). Bounds are compared squared.
+                    let mut fixed: Option<(f64, f64)> = None;
+                    let mut idx = col.start;
+                    for cm in col.along.0..=col.along.1 {
+                        let here = idx;
+                        idx += col.step;
+                        let o = here - s * slab_len;
+                        if only.voxels.is_some_and(|mk| !mk[here])
+                            || (only.inside && dist[o] >= 0.0)
+                        {
+                            continue;
+                        }
+                        let (plane0, across) = *fixed.get_or_insert_with(|| {
+                            let mut across = 0.0;
+                            for k in (0..3).filter(|&k| k != m) {
+                                let c = centre[k];
+                                let e = (lo[k] - c).max(c - hi[k]).max(0.0);
+                                across += e * e;
+                            }
+                            (unit.dot(centre) - offset, across)
+                        });
+                        let cur = f64::from(dist[o].abs());
+                        let beaten = |bound_sq: f64| bound_sq * (1.0 - 1e-12) >= cur * cur;
+                        let c = cm as f64;
+                        let plane = plane0 + unit[m] * c;
+                        let e = (lo[m] - c).max(c - hi[m]).max(0.0);
+                        if beaten(plane * plane) || beaten(across + e * e) {
+                            continue;
+                        }
+                        let mut q = centre;
+                        q[m] = c;
+                        let d = point_triangle_sq(q, v).sqrt() as f32;
+                        keep(&mut dist[o], &mut near[o], d, ti);
                     }
-                    let beaten = |bound: f64| (bound * (1.0 - 1e-12)) as f32 >= dist[o].abs();
-                    if beaten((unit.dot(q) - offset).abs())
-                        || beaten((lo - q).max(q - hi).max(DVec3::ZERO).length())
-                    {
-                        return;
-                    }
-                    let d = point_triangle_sq(q, v).sqrt() as f32;
-                    keep(&mut dist[o], &mut near[o], d, ti);
                 });
             }
         });
@@ -607,20 +638,33 @@ impl Bricks {
     }
 }
 
-/// Calls `f(index, centre)` for the voxel centres with x in `x_range` that
-/// lie within a voxel of triangle `v`'s plane and box (a superset of those
-/// within a voxel of the triangle).
+/// One column of voxels a triangle's walk covers: the voxels `start`,
+/// `start + step`, ... at `along.0..=along.1` on `axis`, the first of them
+/// at `at`. (Whole words only: a vector of floats stored piecewise here and
+/// loaded whole by the caller stalls the load.)
+pub(crate) struct Column {
+    pub start: usize,
+    pub step: usize,
+    pub axis: usize,
+    pub along: (usize, usize),
+    pub at: [usize; 3],
+}
+
+/// Calls `f` for the columns of voxel centres with x in `x_range` that lie
+/// within a voxel of triangle `v`'s plane and box (a superset of those
+/// within a voxel of the triangle), a column at a time so that the caller
+/// can keep what does not change along it.
 ///
 /// With `bricks`, blocks of `BRICK` x `BRICK` columns (across the plane)
 /// whose bricks along the slab hold no marked voxel are passed over whole:
 /// a large triangle buried in the union costs its area in bricks, not in
 /// voxels.
-fn for_each_near_voxel(
+fn for_each_near_column(
     g: &Grid,
     v: [DVec3; 3],
     x_range: (usize, usize),
     bricks: Option<&Bricks>,
-    mut f: impl FnMut(usize, DVec3),
+    mut f: impl FnMut(&Column),
 ) {
     let lo = v[0].min(v[1]).min(v[2]) - DVec3::ONE;
     let hi = v[0].max(v[1]).max(v[2]) + DVec3::ONE;
@@ -705,16 +749,14 @@ fn for_each_near_voxel(
     }
 }
 
-/// The voxels of columns `us` x `ws` (across axis `M`) within the slab of
-/// half height `half` about the plane `n . q = d0`, and within `ms` along
-/// `M`: `M` is a constant, so a voxel's index and centre are a step along
-/// one axis from the last one's.
+/// The columns `us` x `ws` (across axis `M`), each cut to the slab of half
+/// height `half` about the plane `n . q = d0` and to `ms` along `M`.
 #[allow(clippy::type_complexity)]
 fn walk_columns<const M: usize>(
     g: &Grid,
     (us, ws, ms): ((usize, usize), (usize, usize), (usize, usize)),
     (n, d0, half): (DVec3, f64, f64),
-    f: &mut impl FnMut(usize, DVec3),
+    f: &mut impl FnMut(&Column),
 ) {
     let (u, w) = ((M + 1) % 3, (M + 2) % 3);
     let stride = [g.n[1] * g.n[2], g.n[2], 1];
@@ -726,14 +768,18 @@ fn walk_columns<const M: usize>(
                 a = a.max(ceil_i(t - half).max(0) as usize);
                 b = b.min(floor_i(t + half).max(0) as usize);
             }
-            let base = cu * stride[u] + cw * stride[w];
-            let mut q = DVec3::ZERO;
-            q[u] = cu as f64;
-            q[w] = cw as f64;
-            for cm in a..=b {
-                q[M] = cm as f64;
-                f(base + cm * stride[M], q);
+            if a > b {
+                continue;
             }
+            let mut at = [0; 3];
+            (at[u], at[w], at[M]) = (cu, cw, a);
+            f(&Column {
+                start: cu * stride[u] + cw * stride[w] + a * stride[M],
+                step: stride[M],
+                axis: M,
+                along: (a, b),
+                at,
+            });
         }
     }
 }
@@ -826,6 +872,19 @@ pub(crate) fn propagate(
             AtomicU64::new(bits.fold(0, |w, b| w | b))
         })
         .collect();
+    // The side propagated, one bit a voxel (none when both sides are): a
+    // claim reads two bit maps that stay in cache, not the grid's arrays.
+    let side: Vec<u64> = if outside {
+        Vec::new()
+    } else {
+        dist.par_chunks(64)
+            .map(|c| {
+                let bits = c.iter().enumerate().map(|(k, d)| u64::from(*d < 0.0) << k);
+                bits.fold(0, |w, b| w | b)
+            })
+            .collect()
+    };
+    let on_side = |j: usize| outside || side[j / 64] & (1u64 << (j % 64)) != 0;
     // A voxel's coordinates are divided out once, its neighbours' follow
     // from the steps.
     let steps = neighbour_steps(&field.grid);
@@ -837,7 +896,7 @@ pub(crate) fn propagate(
         } else {
             f32::INFINITY
         };
-        let (dist, near) = (&field.dist, &field.near);
+        let near = &field.near;
         let g = &field.grid;
         let claim = |i: usize, out: &mut Vec<usize>| {
             let c = g.coords(i).map(|x| x as i64);
@@ -849,14 +908,12 @@ pub(crate) fn propagate(
             let inner = (0..3).all(|k| c[k] >= 2 && c[k] + 2 < n[k]);
             for (o, d) in &steps {
                 let j = i.wrapping_add_signed(*o);
-                if near[j] == NONE
-                    && (outside || dist[j] < 0.0)
+                // A clear bit: no nearest triangle yet, nor claimed.
+                let (word, bit) = (&claimed[j / 64], 1u64 << (j % 64));
+                if word.load(Ordering::Relaxed) & bit == 0
+                    && on_side(j)
                     && (inner || !border([c[0] + d[0], c[1] + d[1], c[2] + d[2]]))
-                    && {
-                        let (word, bit) = (&claimed[j / 64], 1u64 << (j % 64));
-                        word.load(Ordering::Relaxed) & bit == 0
-                            && word.fetch_or(bit, Ordering::Relaxed) & bit == 0
-                    }
+                    && word.fetch_or(bit, Ordering::Relaxed) & bit == 0
                 {
                     out.push(j);
                 }
@@ -887,7 +944,12 @@ pub(crate) fn propagate(
             let mut cands = [(0.0f32, NONE); 26];
             let mut count = 0;
             for o in &offsets {
-                let n = near[j.wrapping_add_signed(*o)];
+                // Only a voxel with its bit set may have a triangle.
+                let k = j.wrapping_add_signed(*o);
+                if claimed[k / 64].load(Ordering::Relaxed) & (1u64 << (k % 64)) == 0 {
+                    continue;
+                }
+                let n = near[k];
                 if n == NONE || cands[..count].iter().any(|c| c.1 == n) {
                     continue;
                 }
