@@ -7,8 +7,9 @@
 //! 2. **Distance in a one-voxel band**: each voxel centre within a voxel of a
 //!    triangle gets its exact distance to the nearest such triangle.
 //! 3. **Distance inward**, layer by layer: each inside voxel takes the
-//!    nearest of its neighbours' nearest triangles, to a few voxels past the
-//!    probe radius (the closest-feature propagation of distance transforms).
+//!    nearest of its neighbours' nearest triangles, for as many layers as
+//!    [`depth_layers`] says (the closest-feature propagation of distance
+//!    transforms); the voxels past them are core.
 //! 4. **Middles**: grid centres rarely fall on a wall's middle plane, so a
 //!    ridge voxel within a voxel of `r = min_wall / 2` takes half the
 //!    thickness measured across it as its depth (see `Field::across`).
@@ -141,8 +142,9 @@ pub fn probe(mesh: &TriMesh, lo: [f32; 3], hi: [f32; 3], voxel: f64, min_wall: f
     let grid = Grid::around(lo, hi, voxel, PAD);
     let local: Vec<DVec3> = mesh.positions.iter().map(|p| grid.local(*p)).collect();
     let r = 0.5 * f64::from(min_wall) / voxel;
-    // Voxels no layer reached are at least `deep` deep, past `r`.
-    let deep = r.ceil() as usize + 1;
+    // Distances are carried `layers` voxels past the band; the voxels no
+    // layer reached are taken as `deep` deep, past `r`, so they are core.
+    let (layers, deep) = depth_layers(r);
     let mut field = Field::inside(grid, &local, &mesh.triangles);
     // Walls are inside: the distances outside are never read.
     let inside = Only {
@@ -155,12 +157,12 @@ pub fn probe(mesh: &TriMesh, lo: [f32; 3], hi: [f32; 3], voxel: f64, min_wall: f
         &mut field,
         &local,
         &mesh.triangles,
-        deep,
+        layers,
         false,
         f32::INFINITY,
     );
     middle_depths(&mut field, &measured, &local, &mesh.triangles, r);
-    let thin = thin_voxels(&field, &measured, r, deep as f32);
+    let thin = thin_voxels(&field, &measured, r, deep);
     let (points, thinnest) = walls(&field, &thin, min_wall, &local, &mesh.triangles);
     Probed {
         voxel,
@@ -168,6 +170,24 @@ pub fn probe(mesh: &TriMesh, lo: [f32; 3], hi: [f32; 3], voxel: f64, min_wall: f
         thinnest,
         ray_from: unseen_behind(&field, &local, &mesh.triangles),
     }
+}
+
+/// How many layers the distances are carried past the one-voxel band (one
+/// at the usual `r` of 1.5 voxels), and the depth taken for the voxels none
+/// reached: half a voxel past the layers, and at least `r`, so that they
+/// are core. That depth is a convention, not a bound: such a voxel is
+/// mostly deeper (its ball is then taken smaller than it is, which only
+/// makes more of the solid thin), and only voxels in the middle of parts
+/// some `2 r + 2` voxels thick are unreached, where every voxel near the
+/// surface already has a measured core voxel beside it. Against carrying
+/// them two layers further (as until December 2026, a fifth of the probe's
+/// time more): the same verdict and thinnest wall on the test shapes
+/// (`tests/walls.rs`), the 24-copy walk and every bundled model with every
+/// technique at `--resolution 200`, and where walls were thin, 0-3% more
+/// thin voxels, never fewer.
+fn depth_layers(r: f64) -> (usize, f32) {
+    let layers = ((r - 0.5).ceil().max(1.0)) as usize;
+    (layers, layers as f32 + 0.5)
 }
 
 /// For each triangle, whether the grid fails to show solid a voxel and a
@@ -374,6 +394,17 @@ mod tests {
         assert!((t - 0.6).abs() < 0.06, "{t}");
         let q = probe(&m, [0.0; 3], [20.0, 20.0, 0.6], 0.05, 0.5);
         assert!(q.thinnest.is_none(), "{:?}", q.thinnest);
+    }
+
+    #[test]
+    fn voxels_past_the_layers_are_core() {
+        for r in [0.2, 0.8, 1.0, 1.33, 1.5, 1.51, 2.5, 3.8, 7.0] {
+            let (layers, deep) = depth_layers(r);
+            assert!(layers >= 1, "{r}");
+            assert!(f64::from(deep) >= r, "{r}: {deep}");
+            assert!(f64::from(deep) < r + 1.5, "{r}: {deep}");
+        }
+        assert_eq!(depth_layers(1.5), (1, 1.5));
     }
 
     #[test]
