@@ -95,8 +95,6 @@ pub fn thin_walls_from(mesh: &TriMesh, limit: f32, from: &[bool]) -> ThinWalls {
 
 /// The triangles whose boxes come within about `limit` of a marked one's.
 fn reachable(mesh: &TriMesh, limit: f64, from: &[bool]) -> Vec<u32> {
-    use std::collections::HashSet;
-    type Cells = HashSet<glam::I64Vec3, super::bins::BuildKeyHasher>;
     let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
     let cell = |q: DVec3| {
         let c = q / limit;
@@ -106,17 +104,17 @@ fn reachable(mesh: &TriMesh, limit: f64, from: &[bool]) -> Vec<u32> {
         let [a, b, c] = t.map(p);
         (cell(a.min(b).min(c)), cell(a.max(b).max(c)))
     };
-    let mut marked = Cells::default();
-    for (t, _) in mesh.triangles.iter().zip(from).filter(|(_, f)| **f) {
-        let (lo, hi) = boxes(t);
-        for z in lo.z - 1..=hi.z + 1 {
-            for y in lo.y - 1..=hi.y + 1 {
-                for x in lo.x - 1..=hi.x + 1 {
-                    marked.insert(glam::I64Vec3::new(x, y, z));
-                }
-            }
-        }
-    }
+    let marked_boxes: Vec<(glam::I64Vec3, glam::I64Vec3)> = mesh
+        .triangles
+        .iter()
+        .zip(from)
+        .filter(|(_, f)| **f)
+        .map(|(t, _)| {
+            let (lo, hi) = boxes(t);
+            (lo - glam::I64Vec3::ONE, hi + glam::I64Vec3::ONE)
+        })
+        .collect();
+    let marked = Cells::of(&marked_boxes);
     (0..mesh.triangles.len() as u32)
         .into_par_iter()
         .filter(|&t| {
@@ -125,11 +123,88 @@ fn reachable(mesh: &TriMesh, limit: f64, from: &[bool]) -> Vec<u32> {
             span.x * span.y * span.z > 64
                 || (lo.z..=hi.z).any(|z| {
                     (lo.y..=hi.y).any(|y| {
-                        (lo.x..=hi.x).any(|x| marked.contains(&glam::I64Vec3::new(x, y, z)))
+                        (lo.x..=hi.x).any(|x| marked.contains(glam::I64Vec3::new(x, y, z)))
                     })
                 })
         })
         .collect()
+}
+
+/// A set of cells: one bit a cell over the marked cells' range when that is
+/// small (the usual case: a lookup is a load, not a hash), a hash set
+/// otherwise.
+enum Cells {
+    Dense {
+        lo: glam::I64Vec3,
+        n: glam::I64Vec3,
+        bits: Vec<u64>,
+    },
+    Sparse(std::collections::HashSet<glam::I64Vec3, super::bins::BuildKeyHasher>),
+}
+
+/// The most cells [`Cells::Dense`] covers (8 MB of bits).
+const DENSE_CELLS: i64 = 1 << 26;
+
+impl Cells {
+    /// The union of the boxes of cells `lo..=hi`.
+    fn of(boxes: &[(glam::I64Vec3, glam::I64Vec3)]) -> Self {
+        Self::of_at_most(boxes, DENSE_CELLS)
+    }
+
+    /// [`Cells::of`], dense only up to `dense_cells` cells.
+    fn of_at_most(boxes: &[(glam::I64Vec3, glam::I64Vec3)], dense_cells: i64) -> Self {
+        let lo = boxes.iter().fold(glam::I64Vec3::MAX, |m, b| m.min(b.0));
+        let hi = boxes.iter().fold(glam::I64Vec3::MIN, |m, b| m.max(b.1));
+        let n = (hi - lo + glam::I64Vec3::ONE).max(glam::I64Vec3::ZERO);
+        let dense = !boxes.is_empty()
+            && n.x
+                .checked_mul(n.y)
+                .and_then(|a| a.checked_mul(n.z))
+                .is_some_and(|c| c <= dense_cells);
+        let each = |f: &mut dyn FnMut(glam::I64Vec3)| {
+            for (a, b) in boxes {
+                for z in a.z..=b.z {
+                    for y in a.y..=b.y {
+                        for x in a.x..=b.x {
+                            f(glam::I64Vec3::new(x, y, z));
+                        }
+                    }
+                }
+            }
+        };
+        if dense {
+            let mut bits = vec![0u64; ((n.x * n.y * n.z) as usize).div_ceil(64)];
+            each(&mut |c| {
+                let k = Self::dense_index(lo, n, c);
+                bits[k / 64] |= 1 << (k % 64);
+            });
+            Cells::Dense { lo, n, bits }
+        } else {
+            let mut set = std::collections::HashSet::default();
+            each(&mut |c| {
+                set.insert(c);
+            });
+            Cells::Sparse(set)
+        }
+    }
+
+    fn dense_index(lo: glam::I64Vec3, n: glam::I64Vec3, c: glam::I64Vec3) -> usize {
+        let d = c - lo;
+        ((d.z * n.y + d.y) * n.x + d.x) as usize
+    }
+
+    fn contains(&self, c: glam::I64Vec3) -> bool {
+        match self {
+            Cells::Dense { lo, n, bits } => {
+                let d = c - *lo;
+                d.cmpge(glam::I64Vec3::ZERO).all() && d.cmplt(*n).all() && {
+                    let k = Self::dense_index(*lo, *n, c);
+                    bits[k / 64] & (1 << (k % 64)) != 0
+                }
+            }
+            Cells::Sparse(set) => set.contains(&c),
+        }
+    }
 }
 
 /// One inward ray from each marked triangle's centre (see the module docs).
@@ -242,6 +317,36 @@ mod tests {
             thin_walls(&TriMesh::cuboid([0.0; 3], [20.0, 20.0, 1.0]), 0.8),
             ThinWalls::default()
         );
+    }
+
+    #[test]
+    fn dense_and_hashed_cells_hold_the_same_cells() {
+        use glam::I64Vec3 as C;
+        let boxes = [
+            (C::new(-3, 0, 2), C::new(-1, 1, 4)),
+            (C::new(5, 5, 5), C::new(5, 5, 5)),
+            (C::new(0, -2, 3), C::new(2, 0, 3)),
+        ];
+        let dense = Cells::of(&boxes);
+        let hashed = Cells::of_at_most(&boxes, 0);
+        assert!(matches!(dense, Cells::Dense { .. }));
+        assert!(matches!(hashed, Cells::Sparse(_)));
+        let mut inside = 0;
+        for z in -1..8 {
+            for y in -4..8 {
+                for x in -5..8 {
+                    let c = C::new(x, y, z);
+                    let expected = boxes
+                        .iter()
+                        .any(|(lo, hi)| c.cmpge(*lo).all() && c.cmple(*hi).all());
+                    assert_eq!(dense.contains(c), expected, "{c}");
+                    assert_eq!(hashed.contains(c), expected, "{c}");
+                    inside += usize::from(expected);
+                }
+            }
+        }
+        assert_eq!(inside, 18 + 1 + 9);
+        assert!(!Cells::of(&[]).contains(C::ZERO));
     }
 
     #[test]
