@@ -69,10 +69,12 @@ pub fn check_and_thicken(
         let rounds = thickening.map_or(0, |t| t.rounds);
         // A round that cannot thicken (no thickening, no walls to find, or
         // the rounds spent) is the last: its crossings are tested beside the
-        // rest.
+        // rest. So are the first round's: most sculptures have no thin wall,
+        // so it is mostly the last too, and the crossings fill the cores the
+        // probe leaves idle (when it is not, the last round tests its own).
         let last = !thicken_walls || print.min_wall <= 0.0 || rounds == 4;
         let schedule = Schedule {
-            crossings: last,
+            crossings: last || rounds == 0,
             walls_early: true,
         };
         let checked = check_mesh(mesh, print, schedule, progress)?;
