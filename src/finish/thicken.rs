@@ -43,8 +43,9 @@ pub fn thicken(ls: &mut LevelSet, thin_points: &[[f32; 3]], min_wall: f32) -> Re
 /// Meshes the solid and checks it with the check `futurist check` runs on
 /// the written file (so what `sculpt` reports is what `check` finds); when
 /// `thicken`, thickens on the level set what is thin and checks the walls
-/// again, up to four rounds. The crossings and the bed are checked once, on
-/// the last mesh. Returns the last check and what thickening did.
+/// again, up to four rounds. The crossings are tested once on the last mesh
+/// (beside the first round's walls, when that round is the last), and the
+/// bed once. Returns the last check and what thickening did.
 ///
 /// # Errors
 /// An OpenVDB failure, or a triangle budget no mesh meets.
@@ -64,7 +65,8 @@ pub fn check_and_thicken(
         timings.mesh += t.elapsed().as_secs_f64();
         let t = std::time::Instant::now();
         progress.begin("check");
-        // Walls every round; the crossings and the bed once, on the last.
+        // Walls every round; the crossings and the bed once, on the last
+        // (the first round's crossings go beside its walls, in case it is).
         let mesh = state.mesh()?;
         let rounds = thickening.map_or(0, |t| t.rounds);
         // A round that cannot thicken (no thickening, no walls to find, or

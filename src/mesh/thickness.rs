@@ -153,12 +153,14 @@ impl Cells {
 
     /// [`Cells::of`], dense only up to `dense_cells` cells.
     fn of_at_most(boxes: &[(glam::I64Vec3, glam::I64Vec3)], dense_cells: i64) -> Self {
+        if boxes.is_empty() {
+            return Cells::Sparse(Default::default());
+        }
         let lo = boxes.iter().fold(glam::I64Vec3::MAX, |m, b| m.min(b.0));
         let hi = boxes.iter().fold(glam::I64Vec3::MIN, |m, b| m.max(b.1));
         let n = (hi - lo + glam::I64Vec3::ONE).max(glam::I64Vec3::ZERO);
-        let dense = !boxes.is_empty()
-            && n.x
-                .checked_mul(n.y)
+        let dense =
+            n.x.checked_mul(n.y)
                 .and_then(|a| a.checked_mul(n.z))
                 .is_some_and(|c| c <= dense_cells);
         let each = |f: &mut dyn FnMut(glam::I64Vec3)| {

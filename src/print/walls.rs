@@ -175,16 +175,13 @@ pub fn probe(mesh: &TriMesh, lo: [f32; 3], hi: [f32; 3], voxel: f64, min_wall: f
 /// How many layers the distances are carried past the one-voxel band (one
 /// at the usual `r` of 1.5 voxels), and the depth taken for the voxels none
 /// reached: half a voxel past the layers, and at least `r`, so that they
-/// are core. That depth is a convention, not a bound: such a voxel is
-/// mostly deeper (its ball is then taken smaller than it is, which only
-/// makes more of the solid thin), and only voxels in the middle of parts
-/// some `2 r + 2` voxels thick are unreached, where every voxel near the
-/// surface already has a measured core voxel beside it. Against carrying
-/// them two layers further (as until December 2026, a fifth of the probe's
-/// time more): the same verdict and thinnest wall on the test shapes
-/// (`tests/walls.rs`), the 24-copy walk and every bundled model with every
-/// technique at `--resolution 200`, and where walls were thin, 0-3% more
-/// thin voxels, never fewer.
+/// are core; it is also the largest radius a core voxel's ball is taken
+/// to have (see [`thin_voxels`]). That depth is a convention, not a bound:
+/// such a voxel is mostly deeper, and so are some the layers measured
+/// (their balls are then taken smaller than they are, which only makes
+/// more of the solid thin, never less), and only voxels in the middle of
+/// parts some `2 r + 1` voxels thick or more are unreached, where every
+/// voxel near the surface already has a measured core voxel beside it.
 fn depth_layers(r: f64) -> (usize, f32) {
     let layers = ((r - 0.5).ceil().max(1.0)) as usize;
     (layers, layers as f32 + 0.5)
@@ -262,7 +259,8 @@ fn middle_depths(
 }
 
 /// The inside voxels more than `2 r` (voxels) from the core (the voxels at
-/// least `r` deep), measured to the balls the core's depths guarantee;
+/// least `r` deep), measured to the balls the core's depths guarantee, each
+/// taken at most `deep` in radius (so the search stops at `r + deep`);
 /// voxels no distance reached are `deep` deep. All of them when there is no
 /// core. `measured` lists the inside voxels with a distance, in index
 /// order: the others are all core.
@@ -281,7 +279,8 @@ fn thin_voxels(field: &Field, measured: &[usize], r: f64, deep: f32) -> Vec<usiz
     if !any_core {
         return candidates;
     }
-    // Offsets by increasing length, out to where no core voxel can reach.
+    // Offsets by increasing length, out to where no core voxel's ball,
+    // at most `deep`, can reach.
     let reach = r + deep;
     let span = reach.ceil() as i64;
     let mut offs: Vec<(f32, [i64; 3])> = Vec::new();
@@ -310,7 +309,7 @@ fn thin_voxels(field: &Field, measured: &[usize], r: f64, deep: f32) -> Vec<usiz
                 let j = g.index(p[0] as usize, p[1] as usize, p[2] as usize);
                 dist[j] < 0.0 && {
                     let dj = depth(j);
-                    dj >= r && l - dj <= r
+                    dj >= r && l - dj.min(deep) <= r
                 }
             })
         })

@@ -640,14 +640,15 @@ impl Bricks {
 
 /// One column of voxels a triangle's walk covers: the voxels `start`,
 /// `start + step`, ... at `along.0..=along.1` on `axis`, the first of them
-/// at `at`. (Whole words only: a vector of floats stored piecewise here and
-/// loaded whole by the caller stalls the load.)
-pub(crate) struct Column {
-    pub start: usize,
-    pub step: usize,
-    pub axis: usize,
-    pub along: (usize, usize),
-    pub at: [usize; 3],
+/// at `at`. Its first voxel is given by integer coordinates, not as a
+/// vector of floats: one stored a coordinate at a time here and loaded
+/// whole by the caller stalls the load.
+struct Column {
+    start: usize,
+    step: usize,
+    axis: usize,
+    along: (usize, usize),
+    at: [usize; 3],
 }
 
 /// Calls `f` for the columns of voxel centres with x in `x_range` that lie
