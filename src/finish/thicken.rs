@@ -43,9 +43,8 @@ pub fn thicken(ls: &mut LevelSet, thin_points: &[[f32; 3]], min_wall: f32) -> Re
 /// Meshes the solid and checks it with the check `futurist check` runs on
 /// the written file (so what `sculpt` reports is what `check` finds); when
 /// `thicken`, thickens on the level set what is thin and checks the walls
-/// again, up to four rounds. The crossings are tested once on the last mesh
-/// (beside the first round's walls, when that round is the last), and the
-/// bed once. Returns the last check and what thickening did.
+/// again, up to four rounds. The crossings and the bed are checked once, on
+/// the last mesh. Returns the last check and what thickening did.
 ///
 /// # Errors
 /// An OpenVDB failure, or a triangle budget no mesh meets.
@@ -65,18 +64,18 @@ pub fn check_and_thicken(
         timings.mesh += t.elapsed().as_secs_f64();
         let t = std::time::Instant::now();
         progress.begin("check");
-        // Walls every round; the crossings and the bed once, on the last
-        // (the first round's crossings go beside its walls, in case it is).
+        // Walls every round; the crossings and the bed once, on the last.
         let mesh = state.mesh()?;
         let rounds = thickening.map_or(0, |t| t.rounds);
         // A round that cannot thicken (no thickening, no walls to find, or
         // the rounds spent) is the last: its crossings are tested beside the
-        // rest. So are the first round's: most sculptures have no thin wall,
-        // so it is mostly the last too, and the crossings fill the cores the
-        // probe leaves idle (when it is not, the last round tests its own).
+        // rest. A first round's are not, though it is mostly the last: beside
+        // the wall probe they cost less time (about 40 ms on the 24-copy
+        // walk) but add their arrays to the probe's grid at its peak (about
+        // 55 MB there, to 297 MB).
         let last = !thicken_walls || print.min_wall <= 0.0 || rounds == 4;
         let schedule = Schedule {
-            crossings: last || rounds == 0,
+            crossings: last,
             walls_early: true,
         };
         let checked = check_mesh(mesh, print, schedule, progress)?;

@@ -128,8 +128,7 @@ pub struct Checked {
 /// What [`check_mesh`] does beside the mesh's facts.
 #[derive(Debug, Clone, Copy)]
 pub struct Schedule {
-    /// Test the crossings too (the last round's, the first round's in case
-    /// it is the last, or a file's check).
+    /// Test the crossings too (the last round's, or a file's check).
     pub crossings: bool,
     /// Start the walls before the facts have said the mesh is a valid
     /// solid (and drop them when it is not): for meshes from futurist's
@@ -142,8 +141,7 @@ pub struct Schedule {
 /// The mesh's check and its walls when it is a valid solid and `s` asks for
 /// walls, and its crossings when the schedule says: the part of
 /// [`print_check`] that thickening repeats each round (the crossings are
-/// needed once, on the last, and tested where the schedule says; the bed is
-/// [`print_report`]'s).
+/// needed once, on the last; the bed is [`print_report`]'s).
 ///
 /// The facts and the crossings run side by side, and the walls beside them
 /// when `walls_early`; the result is the same as one after the other.
