@@ -538,10 +538,11 @@ pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3
                 let (lo, hi) = (v[0].min(v[1]).min(v[2]), v[0].max(v[1]).max(v[2]));
                 for_each_near_column(g, v, x_range, bricks.as_ref(), |col| {
                     let m = col.axis;
-                    // The centre across the column (its own axis at 0).
-                    let mut centre =
-                        DVec3::new(col.at[0] as f64, col.at[1] as f64, col.at[2] as f64);
-                    centre[m] = 0.0;
+                    let centre = DVec3::new(
+                        col.across[0] as f64,
+                        col.across[1] as f64,
+                        col.across[2] as f64,
+                    );
                     // Along the column only the axis' own terms change: the
                     // plane's value is linear in it, the box's distance has
                     // a fixed part across it (both worked out at the first
@@ -639,16 +640,16 @@ impl Bricks {
 }
 
 /// One column of voxels a triangle's walk covers: the voxels `start`,
-/// `start + step`, ... at `along.0..=along.1` on `axis`, the first of them
-/// at `at`. Its first voxel is given by integer coordinates, not as a
-/// vector of floats: one stored a coordinate at a time here and loaded
-/// whole by the caller stalls the load.
+/// `start + step`, ... at `along.0..=along.1` on `axis`, at `across` off
+/// it (0 on it). The coordinates are integers, not a vector of floats: one
+/// stored a coordinate at a time here and loaded whole by the caller
+/// stalls the load.
 struct Column {
     start: usize,
     step: usize,
     axis: usize,
     along: (usize, usize),
-    at: [usize; 3],
+    across: [usize; 3],
 }
 
 /// Calls `f` for the columns of voxel centres with x in `x_range` that lie
@@ -772,14 +773,14 @@ fn walk_columns<const M: usize>(
             if a > b {
                 continue;
             }
-            let mut at = [0; 3];
-            (at[u], at[w], at[M]) = (cu, cw, a);
+            let mut across = [0; 3];
+            (across[u], across[w]) = (cu, cw);
             f(&Column {
                 start: cu * stride[u] + cw * stride[w] + a * stride[M],
                 step: stride[M],
                 axis: M,
                 along: (a, b),
-                at,
+                across,
             });
         }
     }
@@ -863,29 +864,18 @@ pub(crate) fn propagate(
     // its neighbours' triangles, so the result does not depend on the order
     // of the work (the layer's order varies, its members and values do not).
     // One bit a voxel, set from the start for those with a triangle.
-    let claimed: Vec<AtomicU64> = near
-        .par_chunks(64)
-        .map(|c| {
-            let bits = c
-                .iter()
-                .enumerate()
-                .map(|(k, n)| u64::from(*n != NONE) << k);
-            AtomicU64::new(bits.fold(0, |w, b| w | b))
-        })
+    let claimed: Vec<AtomicU64> = bit_map(near, |n| *n != NONE)
+        .into_iter()
+        .map(AtomicU64::new)
         .collect();
     // The side propagated, one bit a voxel (none when both sides are): a
     // claim reads two bit maps that stay in cache, not the grid's arrays.
-    let side: Vec<u64> = if outside {
+    let side = if outside {
         Vec::new()
     } else {
-        dist.par_chunks(64)
-            .map(|c| {
-                let bits = c.iter().enumerate().map(|(k, d)| u64::from(*d < 0.0) << k);
-                bits.fold(0, |w, b| w | b)
-            })
-            .collect()
+        bit_map(dist, |d| *d < 0.0)
     };
-    let on_side = |j: usize| outside || side[j / 64] & (1u64 << (j % 64)) != 0;
+    let on_side = |j: usize| outside || has_bit(side[j / 64], j);
     // A voxel's coordinates are divided out once, its neighbours' follow
     // from the steps.
     let steps = neighbour_steps(&field.grid);
@@ -910,11 +900,11 @@ pub(crate) fn propagate(
             for (o, d) in &steps {
                 let j = i.wrapping_add_signed(*o);
                 // A clear bit: no nearest triangle yet, nor claimed.
-                let (word, bit) = (&claimed[j / 64], 1u64 << (j % 64));
-                if word.load(Ordering::Relaxed) & bit == 0
+                let word = &claimed[j / 64];
+                if !has_bit(word.load(Ordering::Relaxed), j)
                     && on_side(j)
                     && (inner || !border([c[0] + d[0], c[1] + d[1], c[2] + d[2]]))
-                    && word.fetch_or(bit, Ordering::Relaxed) & bit == 0
+                    && !has_bit(word.fetch_or(1 << (j % 64), Ordering::Relaxed), j)
                 {
                     out.push(j);
                 }
@@ -947,7 +937,7 @@ pub(crate) fn propagate(
             for o in &offsets {
                 // Only a voxel with its bit set may have a triangle.
                 let k = j.wrapping_add_signed(*o);
-                if claimed[k / 64].load(Ordering::Relaxed) & (1u64 << (k % 64)) == 0 {
+                if !has_bit(claimed[k / 64].load(Ordering::Relaxed), k) {
                     continue;
                 }
                 let n = near[k];
@@ -999,6 +989,22 @@ pub(crate) fn propagate(
         })
         .collect();
     parts.concat()
+}
+
+/// One bit a value, set where `holds` does: bit `i % 64` of word `i / 64`.
+fn bit_map<T: Sync>(values: &[T], holds: impl Fn(&T) -> bool + Sync) -> Vec<u64> {
+    values
+        .par_chunks(64)
+        .map(|c| {
+            let bits = c.iter().enumerate().map(|(k, v)| u64::from(holds(v)) << k);
+            bits.fold(0, |w, b| w | b)
+        })
+        .collect()
+}
+
+/// Whether `word` (word `i / 64` of a [`bit_map`]) has `i`'s bit.
+fn has_bit(word: u64, i: usize) -> bool {
+    word & (1 << (i % 64)) != 0
 }
 
 /// Voxels a piece of a layer's work takes (see [`propagate`]).
