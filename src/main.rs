@@ -9,6 +9,21 @@ mod cli;
 static ALLOC: cli::reuse::Reuse = cli::reuse::Reuse;
 
 fn main() {
+    // Built for x86-64-v2 (`.cargo/config.toml`): a processor without it is
+    // refused in words, before any of its instructions run. Read by cpuid,
+    // not `is_x86_feature_detected!`, which the build's own target answers.
+    #[cfg(all(target_arch = "x86_64", target_feature = "sse4.2"))]
+    {
+        let ecx = std::arch::x86_64::__cpuid(1).ecx;
+        let (sse41, sse42, popcnt) = (ecx >> 19 & 1, ecx >> 20 & 1, ecx >> 23 & 1);
+        if sse41 & sse42 & popcnt == 0 {
+            eprintln!(
+                "futurist: error: this build needs an x86-64-v2 processor (SSE4.2, POPCNT); \
+                 rebuild with RUSTFLAGS=\"-C target-cpu=x86-64\" for this one"
+            );
+            std::process::exit(2);
+        }
+    }
     // Output into a closed pipe (`futurist inspect FILE | head`) ends the
     // process quietly, as it does any Unix tool, instead of a panic in
     // `println!`.

@@ -40,6 +40,7 @@ use rayon::prelude::*;
 use crate::mesh::TriMesh;
 use crate::raster::{
     Field, Grid, NONE, Only, band_distances, closest_on_triangle, neighbour_offsets, propagate,
+    real,
 };
 
 /// The largest grid the probe allocates (voxels; 8 bytes each).
@@ -90,7 +91,7 @@ pub struct Probed {
 impl Field {
     fn centre(&self, i: usize) -> DVec3 {
         let c = self.grid.coords(i);
-        DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64)
+        DVec3::new(real(c[0]), real(c[1]), real(c[2]))
     }
 
     /// The surface point nearest voxel `i` and the unit direction from it

@@ -300,7 +300,7 @@ pub(crate) fn column_crossings(
         return;
     }
     for j in j0 as usize..=j1 as usize {
-        let y = j as f64;
+        let y = real(j);
         // The row's span, from the edges it crosses (widened; the edge
         // functions decide exactly).
         let (mut x0, mut x1) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -319,11 +319,11 @@ pub(crate) fn column_crossings(
         }
         let from = (ceil_i(x0 - 1.0) as f64).max(i0) as usize;
         let to = (floor_i(x1 + 1.0) as f64).min(i1);
-        if to < from as f64 {
+        if to < real(from) {
             continue;
         }
         for i in from..=to as usize {
-            let s = DVec2::new(i as f64, y);
+            let s = DVec2::new(real(i), y);
             let mut lam = [0.0; 3];
             let mut covered = true;
             for (o, (a, b)) in edges.into_iter().enumerate() {
@@ -483,12 +483,28 @@ pub(crate) struct Only<'a> {
     pub voxels: Option<&'a [bool]>,
     /// The triangles to measure to.
     pub triangles: Option<&'a [bool]>,
-    /// Only the voxels inside the solid.
+    /// Only the voxels inside the solid, of a closed, consistently oriented
+    /// mesh that does not cross itself: each triangle is walked only on its
+    /// inner side (see [`band_distances`]).
     pub inside: bool,
 }
 
 /// Exact distances at the voxel centres within a voxel of each triangle
 /// (of those marked in `only`).
+///
+/// The walk covers each triangle's box and the slab about its plane, a
+/// voxel wide: every voxel within a voxel of the surface is walked by its
+/// nearest triangle, so its distance is exact; a voxel farther than that
+/// may be walked by others only, and holds the least of their distances.
+///
+/// With `only.inside`, a triangle measures only the voxels behind its plane
+/// (or on it): an inside voxel's nearest surface point is met by some
+/// triangle it lies behind (the sign of the angle-weighted pseudo-normal,
+/// Bærentzen and Aanæs 2005, for a closed, oriented mesh that does not cross
+/// itself), so the distances within a voxel are those of the whole walk
+/// (where several triangles meet a voxel's nearest point, an edge or a
+/// vertex, the one kept is the lowest of those it lies behind); the voxels
+/// farther than a voxel are left unmeasured, for [`propagate`].
 pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3]], only: Only) {
     let g = &field.grid;
     let slabs = g.n[0].div_ceil(SLAB);
@@ -509,8 +525,8 @@ pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3
             }
         }
         let xs = t.map(|i| local[i as usize].x);
-        let lo = (xs[0].min(xs[1]).min(xs[2]) - 1.0).ceil().max(0.0) as usize;
-        let hi = ((xs[0].max(xs[1]).max(xs[2]) + 1.0).floor().max(0.0) as usize).min(g.n[0] - 1);
+        let lo = ceil_i(xs[0].min(xs[1]).min(xs[2]) - 1.0).max(0) as usize;
+        let hi = (floor_i(xs[0].max(xs[1]).max(xs[2]) + 1.0).max(0) as usize).min(g.n[0] - 1);
         for list in lists.iter_mut().take(hi / SLAB + 1).skip(lo / SLAB) {
             list.push(ti as u32);
         }
@@ -536,12 +552,12 @@ pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3
                 let unit = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero();
                 let offset = unit.dot(v[0]);
                 let (lo, hi) = (v[0].min(v[1]).min(v[2]), v[0].max(v[1]).max(v[2]));
-                for_each_near_column(g, v, x_range, bricks.as_ref(), |col| {
+                for_each_near_column(g, v, x_range, bricks.as_ref(), only.inside, |col| {
                     let m = col.axis;
                     let centre = DVec3::new(
-                        col.across[0] as f64,
-                        col.across[1] as f64,
-                        col.across[2] as f64,
+                        real(col.across[0]),
+                        real(col.across[1]),
+                        real(col.across[2]),
                     );
                     // Along the column only the axis' own terms change: the
                     // plane's value is linear in it, the box's distance has
@@ -570,7 +586,7 @@ pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3
                         });
                         let cur = f64::from(dist[o].abs());
                         let beaten = |bound_sq: f64| bound_sq * (1.0 - 1e-12) >= cur * cur;
-                        let c = cm as f64;
+                        let c = real(cm);
                         let plane = plane0 + unit[m] * c;
                         let e = (lo[m] - c).max(c - hi[m]).max(0.0);
                         if beaten(plane * plane) || beaten(across + e * e) {
@@ -582,6 +598,15 @@ pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3
                         keep(&mut dist[o], &mut near[o], d, ti);
                     }
                 });
+            }
+            if only.inside {
+                // Past a voxel the walk holds some triangles, not surely
+                // the nearest: those voxels are left to the propagation.
+                for (d, n) in dist.iter_mut().zip(near.iter_mut()) {
+                    if *d < -1.0 && *n != NONE {
+                        (*d, *n) = (f32::NEG_INFINITY, NONE);
+                    }
+                }
             }
         });
 }
@@ -660,12 +685,14 @@ struct Column {
 /// With `bricks`, blocks of `BRICK` x `BRICK` columns (across the plane)
 /// whose bricks along the slab hold no marked voxel are passed over whole:
 /// a large triangle buried in the union costs its area in bricks, not in
-/// voxels.
+/// voxels. With `behind`, only the half of the slab behind the plane (and
+/// the plane itself, less rounding) is walked.
 fn for_each_near_column(
     g: &Grid,
     v: [DVec3; 3],
     x_range: (usize, usize),
     bricks: Option<&Bricks>,
+    behind: bool,
     mut f: impl FnMut(&Column),
 ) {
     let lo = v[0].min(v[1]).min(v[2]) - DVec3::ONE;
@@ -674,12 +701,13 @@ fn for_each_near_column(
     let mut r1 = [0usize; 3];
     for k in 0..3 {
         let cap = if k == 0 { x_range } else { (0, g.n[k] - 1) };
-        let a = (ceil_i(lo[k]) as f64).max(cap.0 as f64);
-        let b = (floor_i(hi[k]) as f64).min(cap.1 as f64);
+        let a = (ceil_i(lo[k]) as f64).max(real(cap.0));
+        let b = (floor_i(hi[k]) as f64).min(real(cap.1));
         if a > b {
             return;
         }
-        (r0[k], r1[k]) = (a as usize, b as usize);
+        // Both at least 0 (the caps are): through i64, as `real` does.
+        (r0[k], r1[k]) = (a as i64 as usize, b as i64 as usize);
     }
     let n = (v[1] - v[0]).cross(v[2] - v[0]);
     let m = if n.abs().max_element() > 0.0 {
@@ -699,11 +727,19 @@ fn for_each_near_column(
     } else {
         0.0
     };
+    // The slab's extent below and above the plane along m: the back half
+    // lies below it where the normal points up m, above where it points
+    // down; the plane's own voxels are kept, whatever the rounding.
+    let reach = match (behind, n[m] > 0.0) {
+        (false, _) => (half, half),
+        (true, true) => (half, ON_PLANE),
+        (true, false) => (ON_PLANE, half),
+    };
     // The slab's extent along m over columns cu, cw (inclusive ranges).
     let span = |cu: (usize, usize), cw: (usize, usize)| -> Option<(usize, usize)> {
         let (mut a, mut b) = (r0[m], r1[m]);
         if n[m] != 0.0 {
-            let at = |x: usize, y: usize| (d0 - n[u] * x as f64 - n[w] * y as f64) / n[m];
+            let at = |x: usize, y: usize| (d0 - n[u] * real(x) - n[w] * real(y)) / n[m];
             let ts = [
                 at(cu.0, cw.0),
                 at(cu.0, cw.1),
@@ -712,8 +748,8 @@ fn for_each_near_column(
             ];
             let lo = ts.iter().copied().fold(f64::INFINITY, f64::min);
             let hi = ts.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            a = a.max((lo - half).ceil().max(0.0) as usize);
-            b = b.min((hi + half).floor().max(0.0) as usize);
+            a = a.max((lo - reach.0).ceil().max(0.0) as usize);
+            b = b.min((hi + reach.1).floor().max(0.0) as usize);
         }
         (a <= b).then_some((a, b))
     };
@@ -734,30 +770,35 @@ fn for_each_near_column(
                     continue;
                 };
                 let (mut lo, mut hi) = (DVec3::ZERO, DVec3::ZERO);
-                (lo[u], hi[u]) = (us.0 as f64, us.1 as f64);
-                (lo[w], hi[w]) = (ws.0 as f64, ws.1 as f64);
-                (lo[m], hi[m]) = (a as f64, b as f64);
+                (lo[u], hi[u]) = (real(us.0), real(us.1));
+                (lo[w], hi[w]) = (real(ws.0), real(ws.1));
+                (lo[m], hi[m]) = (real(a), real(b));
                 if !bricks.any_in(lo, hi) {
                     continue;
                 }
             }
             let columns = (us, ws, (r0[m], r1[m]));
             match m {
-                0 => walk_columns::<0>(g, columns, (n, d0, half), &mut f),
-                1 => walk_columns::<1>(g, columns, (n, d0, half), &mut f),
-                _ => walk_columns::<2>(g, columns, (n, d0, half), &mut f),
+                0 => walk_columns::<0>(g, columns, (n, d0, reach), &mut f),
+                1 => walk_columns::<1>(g, columns, (n, d0, reach), &mut f),
+                _ => walk_columns::<2>(g, columns, (n, d0, reach), &mut f),
             }
         }
     }
 }
 
-/// The columns `us` x `ws` (across axis `M`), each cut to the slab of half
-/// height `half` about the plane `n . q = d0` and to `ms` along `M`.
+/// How far past the plane (voxels along the walk's axis) a walk of the back
+/// half of a slab goes: the voxels on the plane, whatever the rounding.
+const ON_PLANE: f64 = 1e-7;
+
+/// The columns `us` x `ws` (across axis `M`), each cut to the slab that
+/// reaches `below` and `above` along `M` from the plane `n . q = d0`, and
+/// to `ms` along `M`.
 #[allow(clippy::type_complexity)]
 fn walk_columns<const M: usize>(
     g: &Grid,
     (us, ws, ms): ((usize, usize), (usize, usize), (usize, usize)),
-    (n, d0, half): (DVec3, f64, f64),
+    (n, d0, (below, above)): (DVec3, f64, (f64, f64)),
     f: &mut impl FnMut(&Column),
 ) {
     let (u, w) = ((M + 1) % 3, (M + 2) % 3);
@@ -766,9 +807,9 @@ fn walk_columns<const M: usize>(
         for cw in ws.0..=ws.1 {
             let (mut a, mut b) = ms;
             if n[M] != 0.0 {
-                let t = (d0 - n[u] * cu as f64 - n[w] * cw as f64) / n[M];
-                a = a.max(ceil_i(t - half).max(0) as usize);
-                b = b.min(floor_i(t + half).max(0) as usize);
+                let t = (d0 - n[u] * real(cu) - n[w] * real(cw)) / n[M];
+                a = a.max(ceil_i(t - below).max(0) as usize);
+                b = b.min(floor_i(t + above).max(0) as usize);
             }
             if a > b {
                 continue;
@@ -786,18 +827,25 @@ fn walk_columns<const M: usize>(
     }
 }
 
-/// `x.floor()` as an integer, without the libm call that `f64::floor` is on
-/// baseline x86-64 (it runs per row and per column of every triangle).
-/// Exact for |x| < 2^63, saturating beyond (a NaN is 0).
+/// A grid index or count as `f64`, by way of `i64`: one instruction, where
+/// `usize as f64` is several on x86-64 (there is no unsigned conversion).
+/// Exact for the grid's sizes (below 2^53).
+#[inline(always)]
+pub(crate) fn real(x: usize) -> f64 {
+    x as i64 as f64
+}
+
+/// `x.floor()` as an integer: one rounding instruction on the x86-64-v2
+/// this is built for (`.cargo/config.toml`; a libm call on baseline x86-64),
+/// run per row and per column of every triangle. Saturating beyond the
+/// range of `i64` (a NaN is 0).
 pub(crate) fn floor_i(x: f64) -> i64 {
-    let t = x as i64;
-    t.saturating_sub(i64::from((t as f64) > x))
+    x.floor() as i64
 }
 
 /// `x.ceil()` as an integer, as [`floor_i`].
 pub(crate) fn ceil_i(x: f64) -> i64 {
-    let t = x as i64;
-    t.saturating_add(i64::from((t as f64) < x))
+    x.ceil() as i64
 }
 
 /// The 26 neighbours' index offsets (valid for voxels off the border).
@@ -928,7 +976,7 @@ pub(crate) fn propagate(
         let g = &field.grid;
         let nearest = |j: usize| {
             let c = g.coords(j);
-            let q = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
+            let q = DVec3::new(real(c[0]), real(c[1]), real(c[2]));
             // Neighbours mostly share their nearest triangles: each
             // distinct one is a candidate, with its plane's distance as
             // a lower bound on its own.
@@ -1214,5 +1262,75 @@ mod tests {
         let n = inside_count(&m, lo, hi, 0.05) as f64;
         let expected = 24.0 / 0.05f64.powi(3);
         assert!((n - expected).abs() < 0.01 * expected, "{n} for {expected}");
+    }
+
+    /// A bumpy ball: an icosphere's vertices pushed in along their own rays
+    /// by seeded amounts, so it is closed, oriented and does not cross
+    /// itself, yet concave in many places.
+    fn bumpy_ball(seed: u64) -> TriMesh {
+        let ball = crate::synth::Shape::icosphere(4.0, 3);
+        let mut rng = crate::technique::exploded::Rng::new(seed);
+        let positions = ball
+            .positions
+            .iter()
+            .map(|p| {
+                let k = 0.55 + 0.45 * (rng.next_u64() >> 40) as f32 / (1u64 << 24) as f32;
+                p.map(|x| x * k)
+            })
+            .collect();
+        let triangles = ball.indices.chunks(3).map(|t| [t[0], t[1], t[2]]).collect();
+        TriMesh {
+            positions,
+            triangles,
+        }
+    }
+
+    #[test]
+    fn an_inside_band_walked_behind_each_triangle_measures_what_the_whole_walk_does() {
+        let mut fronts = 0;
+        for seed in 1..=6 {
+            let m = bumpy_ball(seed);
+            let (lo, hi) = m.bounds();
+            let grid = Grid::around(lo, hi, 0.2, 2);
+            let local: Vec<DVec3> = m.positions.iter().map(|p| grid.local(*p)).collect();
+            let measured = |only: Only| {
+                let g = Grid::around(lo, hi, 0.2, 2);
+                let mut f = Field::inside(g, &local, &m.triangles);
+                band_distances(&mut f, &local, &m.triangles, only);
+                f
+            };
+            let half = measured(Only {
+                inside: true,
+                ..Only::default()
+            });
+            let whole = measured(Only::default());
+            let mut inside = 0;
+            for i in 0..grid.len() {
+                if whole.dist[i] >= 0.0 {
+                    continue;
+                }
+                // Within a voxel: measured by both, the same distance;
+                // farther: left to the propagation.
+                let near = whole.near[i] != NONE && whole.dist[i] >= -1.0;
+                assert_eq!(half.near[i] != NONE, near, "seed {seed}: {}", whole.dist[i]);
+                if !near {
+                    continue;
+                }
+                inside += 1;
+                let (a, b) = (half.dist[i], whole.dist[i]);
+                assert!((a - b).abs() <= 1e-6, "{a} {b}");
+                // The whole walk's pick lies in front of its triangle where
+                // a tie went to it: the case the half walk leaves out.
+                let c = grid.coords(i).map(real);
+                let t = m.triangles[whole.near[i] as usize].map(|v| local[v as usize]);
+                let n = (t[1] - t[0]).cross(t[2] - t[0]);
+                fronts += usize::from(n.dot(DVec3::from(c) - t[0]) > 1e-9 * n.length());
+            }
+            assert!(inside > 1000, "seed {seed}: {inside}");
+        }
+        assert!(
+            fronts > 0,
+            "no inside voxel's pick lay in front of its triangle"
+        );
     }
 }
