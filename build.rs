@@ -43,7 +43,11 @@ fn main() {
         .include("/usr/include/Imath")
         .flag_if_supported("-Wno-deprecated-declarations")
         .flag_if_supported("-Wno-unused-parameter")
-        .opt_level(2);
+        // OpenVDB's templates (advection, stencils, accessors) are compiled
+        // here: without its asserts and at -O3, elastic CesiumMan's advection
+        // took 8.0-8.6 s against 9.2-9.3 s at -O2 with asserts, the same bytes.
+        .define("NDEBUG", None)
+        .opt_level(3);
     build.compile("futurist_vdb");
 
     for lib in [

@@ -369,18 +369,21 @@ impl NearMotion {
     }
 }
 
-/// A uniform grid of points for nearest-point queries.
-struct PointGrid<'a> {
-    points: &'a [Vec3],
+/// A uniform grid of points for nearest-point queries. The points are kept
+/// in cell order, so a query reads each cell's points in one run of memory.
+struct PointGrid {
     origin: Vec3,
     cell: f32,
     dims: [usize; 3],
     starts: Vec<u32>,
+    /// The points' indices, in cell order.
     order: Vec<u32>,
+    /// The points, in cell order.
+    sorted: Vec<Vec3>,
 }
 
-impl<'a> PointGrid<'a> {
-    fn new(points: &'a [Vec3], cell: f32) -> Self {
+impl PointGrid {
+    fn new(points: &[Vec3], cell: f32) -> Self {
         let (lo, hi) = points.iter().fold(
             (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
             |(a, b), &p| (a.min(p), b.max(p)),
@@ -389,12 +392,12 @@ impl<'a> PointGrid<'a> {
         let cell = cell.max(extent.max_element() / 160.0);
         let dims = [0, 1, 2].map(|k| (extent[k] / cell).floor() as usize + 1);
         let mut g = Self {
-            points,
             origin: lo,
             cell,
             dims,
             starts: vec![0; dims[0] * dims[1] * dims[2] + 1],
             order: vec![0; points.len()],
+            sorted: Vec::new(),
         };
         let ids: Vec<usize> = points.iter().map(|&p| g.index(g.cell_of(p))).collect();
         for &c in &ids {
@@ -408,6 +411,7 @@ impl<'a> PointGrid<'a> {
             g.order[fill[c] as usize] = i as u32;
             fill[c] += 1;
         }
+        g.sorted = g.order.iter().map(|&i| points[i as usize]).collect();
         g
     }
 
@@ -433,19 +437,19 @@ impl<'a> PointGrid<'a> {
             if reach * reach > best.0 {
                 break;
             }
-            self.visit_ring(c, ring, |i| {
-                let d = self.points[i as usize].distance_squared(q);
+            self.visit_ring(c, ring, |k| {
+                let d = self.sorted[k].distance_squared(q);
                 if d < best.0 {
-                    best = (d, Some(i));
+                    best = (d, Some(k));
                 }
             });
         }
-        best.1
+        best.1.map(|k| self.order[k])
     }
 
-    /// Calls `f` on every point of the cells at Chebyshev distance `ring`
-    /// from cell `c`, in a fixed order.
-    fn visit_ring(&self, c: [isize; 3], ring: isize, mut f: impl FnMut(u32)) {
+    /// Calls `f` on the place in cell order of every point of the cells at
+    /// Chebyshev distance `ring` from cell `c`, in a fixed order.
+    fn visit_ring(&self, c: [isize; 3], ring: isize, mut f: impl FnMut(usize)) {
         let inside = |v: isize, k: usize| v >= 0 && (v as usize) < self.dims[k];
         for z in c[2] - ring..=c[2] + ring {
             if !inside(z, 2) {
@@ -466,8 +470,8 @@ impl<'a> PointGrid<'a> {
                         continue;
                     }
                     let ci = self.index([x as usize, y as usize, z as usize]);
-                    for &i in &self.order[self.starts[ci] as usize..self.starts[ci + 1] as usize] {
-                        f(i);
+                    for k in self.starts[ci] as usize..self.starts[ci + 1] as usize {
+                        f(k);
                     }
                 }
             }
