@@ -10,13 +10,18 @@ static ALLOC: cli::reuse::Reuse = cli::reuse::Reuse;
 
 fn main() {
     // Built for x86-64-v2 (`.cargo/config.toml`): a processor without it is
-    // refused in words, before any of its instructions run. Read by cpuid,
-    // not `is_x86_feature_detected!`, which the build's own target answers.
+    // refused in words, first thing. Read by cpuid, not
+    // `is_x86_feature_detected!`, which the build's own target answers.
     #[cfg(all(target_arch = "x86_64", target_feature = "sse4.2"))]
     {
-        let ecx = std::arch::x86_64::__cpuid(1).ecx;
-        let (sse41, sse42, popcnt) = (ecx >> 19 & 1, ecx >> 20 & 1, ecx >> 23 & 1);
-        if sse41 & sse42 & popcnt == 0 {
+        use std::arch::x86_64::__cpuid;
+        // SAFETY: cpuid is on every x86-64 processor (the call is safe from
+        // Rust 1.94; `unsafe` for the older ones `rust-version` allows).
+        #[allow(unused_unsafe)]
+        let (basic, extended) = unsafe { (__cpuid(1).ecx, __cpuid(0x8000_0001).ecx) };
+        // SSE3, SSSE3, CMPXCHG16B, SSE4.1, SSE4.2, POPCNT; LAHF/SAHF.
+        let needed = 1 | 1 << 9 | 1 << 13 | 1 << 19 | 1 << 20 | 1 << 23;
+        if basic & needed != needed || extended & 1 == 0 {
             eprintln!(
                 "futurist: error: this build needs an x86-64-v2 processor (SSE4.2, POPCNT); \
                  rebuild with RUSTFLAGS=\"-C target-cpu=x86-64\" for this one"

@@ -138,7 +138,9 @@ impl Field {
 }
 
 /// Finds the thin walls of `mesh` (closed and consistently oriented; the
-/// caller checks that) at `min_wall`, on a grid of `voxel`.
+/// caller checks that) at `min_wall`, on a grid of `voxel`. A mesh that
+/// crosses itself or nests its shells is measured too (the band then walks
+/// whole slabs, see [`band_distances`]), its walls as its windings have it.
 pub fn probe(mesh: &TriMesh, lo: [f32; 3], hi: [f32; 3], voxel: f64, min_wall: f32) -> Probed {
     let grid = Grid::around(lo, hi, voxel, PAD);
     let local: Vec<DVec3> = mesh.positions.iter().map(|p| grid.local(*p)).collect();

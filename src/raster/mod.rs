@@ -19,7 +19,7 @@
 
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 pub mod solids;
 
@@ -77,6 +77,10 @@ pub(crate) struct Field {
     pub grid: Grid,
     pub dist: Vec<f32>,
     pub near: Vec<u32>,
+    /// Every voxel centre's winding number is 0 or 1: the mesh bounds its
+    /// solid once there (no crossing, no shell nested in another of the
+    /// same side), as the inside band's walk needs (see [`band_distances`]).
+    pub simple: bool,
 }
 
 /// No triangle.
@@ -152,10 +156,15 @@ impl Field {
         scratch: &mut Scratch,
     ) -> Self {
         let mut dist = std::mem::take(&mut scratch.dist);
-        winding_inside(&grid, local, tris, &mut dist);
+        let simple = winding_inside(&grid, local, tris, &mut dist);
         let mut near = std::mem::take(&mut scratch.near);
         refill(&mut near, grid.len(), NONE);
-        Self { dist, near, grid }
+        Self {
+            dist,
+            near,
+            grid,
+            simple,
+        }
     }
 
     /// Gives the field's arrays back to `scratch` for the next grid.
@@ -343,13 +352,19 @@ pub(crate) fn column_crossings(
 }
 
 /// The field's signs into `dist` (refilled): `-inf` at inside voxel
-/// centres, `+inf` elsewhere.
+/// centres, `+inf` elsewhere. Returns whether every centre's winding number
+/// is 0 or 1.
 ///
 /// Each crossing is kept as its column and the first centre above it with
 /// its winding change, in 8 bytes, sorted by column (a counting sort: the
 /// order within a column does not matter), and a running sum up each
 /// column that has any gives the winding number.
-pub(crate) fn winding_inside(grid: &Grid, local: &[DVec3], tris: &[[u32; 3]], dist: &mut Vec<f32>) {
+pub(crate) fn winding_inside(
+    grid: &Grid,
+    local: &[DVec3],
+    tris: &[[u32; 3]],
+    dist: &mut Vec<f32>,
+) -> bool {
     let (nx, nz) = (grid.n[0], grid.n[2]);
     // (column, (first centre above + 1) x winding change).
     let crossings: Vec<(u32, i32)> = tris
@@ -397,6 +412,7 @@ pub(crate) fn winding_inside(grid: &Grid, local: &[DVec3], tris: &[[u32; 3]], di
         refill(dist, grid.len(), f32::INFINITY);
     }
     dist.truncate(grid.len());
+    let other = AtomicBool::new(false);
     dist.par_chunks_mut(nz).enumerate().for_each_init(
         Vec::new,
         |steps: &mut Vec<i32>, (c, column)| {
@@ -412,15 +428,21 @@ pub(crate) fn winding_inside(grid: &Grid, local: &[DVec3], tris: &[[u32; 3]], di
             for &v in list {
                 steps[(v.unsigned_abs() - 1) as usize] += v.signum();
             }
-            let mut w = 0;
+            let (mut w, mut beyond) = (0, false);
             for (d, step) in column.iter_mut().zip(steps.iter()) {
                 w += step;
+                // Below 0 or above 1, as one comparison.
+                beyond |= w as u32 > 1;
                 if w > 0 {
                     *d = f32::NEG_INFINITY;
                 }
             }
+            if beyond {
+                other.store(true, Ordering::Relaxed);
+            }
         },
     );
+    !other.into_inner()
 }
 
 /// The point of triangle `t` nearest `q` (Ericson's closest point).
@@ -483,9 +505,8 @@ pub(crate) struct Only<'a> {
     pub voxels: Option<&'a [bool]>,
     /// The triangles to measure to.
     pub triangles: Option<&'a [bool]>,
-    /// Only the voxels inside the solid, of a closed, consistently oriented
-    /// mesh that does not cross itself: each triangle is walked only on its
-    /// inner side (see [`band_distances`]).
+    /// Only the voxels inside the solid (each triangle walked only on its
+    /// inner side where the field's windings allow: see [`band_distances`]).
     pub inside: bool,
 }
 
@@ -497,15 +518,19 @@ pub(crate) struct Only<'a> {
 /// nearest triangle, so its distance is exact; a voxel farther than that
 /// may be walked by others only, and holds the least of their distances.
 ///
-/// With `only.inside`, a triangle measures only the voxels behind its plane
-/// (or on it): an inside voxel's nearest surface point is met by some
-/// triangle it lies behind (the sign of the angle-weighted pseudo-normal,
-/// Bærentzen and Aanæs 2005, for a closed, oriented mesh that does not cross
-/// itself), so the distances within a voxel are those of the whole walk
+/// With `only.inside` on a [`Field::simple`] field (every centre's winding
+/// 0 or 1: a closed, oriented mesh that bounds its solid once), a triangle
+/// measures only the voxels behind its plane (or on it): an inside voxel's
+/// nearest surface point is met by some triangle it lies behind (the sign of
+/// the angle-weighted pseudo-normal, Bærentzen and Aanæs 2005), so the
+/// distances within a voxel are those of the whole walk, to its rounding
 /// (where several triangles meet a voxel's nearest point, an edge or a
 /// vertex, the one kept is the lowest of those it lies behind); the voxels
-/// farther than a voxel are left unmeasured, for [`propagate`].
+/// farther than a voxel are left unmeasured, for [`propagate`]. Where the
+/// windings say the mesh crosses itself or nests shells, the whole slab is
+/// walked (a face buried in the solid is still measured to).
 pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3]], only: Only) {
+    let behind = only.inside && field.simple;
     let g = &field.grid;
     let slabs = g.n[0].div_ceil(SLAB);
     let mut lists: Vec<Vec<u32>> = vec![Vec::new(); slabs];
@@ -552,7 +577,7 @@ pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3
                 let unit = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero();
                 let offset = unit.dot(v[0]);
                 let (lo, hi) = (v[0].min(v[1]).min(v[2]), v[0].max(v[1]).max(v[2]));
-                for_each_near_column(g, v, x_range, bricks.as_ref(), only.inside, |col| {
+                for_each_near_column(g, v, x_range, bricks.as_ref(), behind, |col| {
                     let m = col.axis;
                     let centre = DVec3::new(
                         real(col.across[0]),
@@ -599,7 +624,7 @@ pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3
                     }
                 });
             }
-            if only.inside {
+            if behind && !list.is_empty() {
                 // Past a voxel the walk holds some triangles, not surely
                 // the nearest: those voxels are left to the propagation.
                 for (d, n) in dist.iter_mut().zip(near.iter_mut()) {
@@ -836,16 +861,33 @@ pub(crate) fn real(x: usize) -> f64 {
 }
 
 /// `x.floor()` as an integer: one rounding instruction on the x86-64-v2
-/// this is built for (`.cargo/config.toml`; a libm call on baseline x86-64),
-/// run per row and per column of every triangle. Saturating beyond the
-/// range of `i64` (a NaN is 0).
+/// this is built for (`.cargo/config.toml`), where `f64::floor` is a libm
+/// call on baseline x86-64 (it runs per row and per column of every
+/// triangle). Saturating beyond the range of `i64` (a NaN is 0).
+#[cfg(any(not(target_arch = "x86_64"), target_feature = "sse4.1"))]
 pub(crate) fn floor_i(x: f64) -> i64 {
     x.floor() as i64
 }
 
 /// `x.ceil()` as an integer, as [`floor_i`].
+#[cfg(any(not(target_arch = "x86_64"), target_feature = "sse4.1"))]
 pub(crate) fn ceil_i(x: f64) -> i64 {
     x.ceil() as i64
+}
+
+/// `x.floor()` as an integer, by truncation, on baseline x86-64 (no libm
+/// call); the same values.
+#[cfg(all(target_arch = "x86_64", not(target_feature = "sse4.1")))]
+pub(crate) fn floor_i(x: f64) -> i64 {
+    let t = x as i64;
+    t.saturating_sub(i64::from((t as f64) > x))
+}
+
+/// `x.ceil()` as an integer, as [`floor_i`].
+#[cfg(all(target_arch = "x86_64", not(target_feature = "sse4.1")))]
+pub(crate) fn ceil_i(x: f64) -> i64 {
+    let t = x as i64;
+    t.saturating_add(i64::from((t as f64) < x))
 }
 
 /// The 26 neighbours' index offsets (valid for voxels off the border).
@@ -1215,6 +1257,7 @@ mod tests {
                 near: vec![NONE; grid.len()],
                 dist,
                 grid,
+                simple: true,
             };
             let (mut outer, mut inner) = (vec![true; 3], Vec::new());
             field.surface_voxels(&mut outer, &mut inner);
@@ -1319,12 +1362,16 @@ mod tests {
                 inside += 1;
                 let (a, b) = (half.dist[i], whole.dist[i]);
                 assert!((a - b).abs() <= 1e-6, "{a} {b}");
+                // The half walk's pick has the voxel behind it, or on it.
+                let c = DVec3::from(grid.coords(i).map(real));
+                let t = m.triangles[half.near[i] as usize].map(|v| local[v as usize]);
+                let n = (t[1] - t[0]).cross(t[2] - t[0]).normalize();
+                assert!(n.dot(c - t[0]) <= 2e-7, "{}", n.dot(c - t[0]));
                 // The whole walk's pick lies in front of its triangle where
                 // a tie went to it: the case the half walk leaves out.
-                let c = grid.coords(i).map(real);
                 let t = m.triangles[whole.near[i] as usize].map(|v| local[v as usize]);
                 let n = (t[1] - t[0]).cross(t[2] - t[0]);
-                fronts += usize::from(n.dot(DVec3::from(c) - t[0]) > 1e-9 * n.length());
+                fronts += usize::from(n.dot(c - t[0]) > 1e-9 * n.length());
             }
             assert!(inside > 1000, "seed {seed}: {inside}");
         }
@@ -1332,5 +1379,42 @@ mod tests {
             fronts > 0,
             "no inside voxel's pick lay in front of its triangle"
         );
+    }
+
+    #[test]
+    fn crossing_bodies_are_not_simple_and_get_the_whole_walk() {
+        let a = TriMesh::cuboid([0.0; 3], [2.0; 3]);
+        let b = TriMesh::cuboid([1.0, 0.5, 0.5], [3.0, 1.5, 1.5]);
+        let mut m = a.clone();
+        let k = m.positions.len() as u32;
+        m.positions.extend(&b.positions);
+        m.triangles
+            .extend(b.triangles.iter().map(|t| t.map(|v| v + k)));
+        let (lo, hi) = m.bounds();
+        let measured = |mesh: &TriMesh, only: Only| {
+            let g = Grid::around(lo, hi, 0.1, 2);
+            let local: Vec<DVec3> = mesh.positions.iter().map(|p| g.local(*p)).collect();
+            let mut f = Field::inside(g, &local, &mesh.triangles);
+            band_distances(&mut f, &local, &mesh.triangles, only);
+            f
+        };
+        let inside = Only {
+            inside: true,
+            ..Only::default()
+        };
+        assert!(measured(&a, inside).simple);
+        let (half, whole) = (measured(&m, inside), measured(&m, Only::default()));
+        assert!(!half.simple);
+        // Every inside voxel as the whole walk has it, b's faces buried in a
+        // among the nearest.
+        let mut buried = 0;
+        for i in 0..whole.dist.len() {
+            if whole.dist[i] < 0.0 {
+                assert_eq!((half.dist[i], half.near[i]), (whole.dist[i], whole.near[i]));
+                let x = whole.grid.origin.x + whole.grid.coords(i)[0] as f64 * whole.grid.h;
+                buried += usize::from(whole.near[i] >= k && whole.near[i] != NONE && x < 1.9);
+            }
+        }
+        assert!(buried > 0);
     }
 }
