@@ -933,38 +933,50 @@ pub(crate) fn propagate(
 ) -> Vec<usize> {
     let offsets = neighbour_offsets(&field.grid);
     let planes = Planes::of(&field.grid, local, tris);
-    // A layer is kept in pieces, as its parts of the work found it: no list
-    // of a whole layer is gathered and copied.
+    // One pass over the grid finds the seeds and fills two bit maps. Each
+    // voxel is claimed once, by whichever neighbour reaches it first: which
+    // one does not matter, as a voxel's distance is the least over all its
+    // neighbours' triangles, so the result does not depend on the order of
+    // the work (the layer's order varies, its members and values do not).
+    // `claimed`: one bit a voxel, set from the start for those with a
+    // triangle. `side`: the side propagated (none when both sides are), so
+    // that a claim reads two bit maps that stay in cache, not the grid's
+    // arrays. A layer is kept in pieces, as its parts of the work found it:
+    // no list of a whole layer is gathered and copied.
     let (dist, near) = (&field.dist, &field.near);
-    let mut front: Vec<Vec<usize>> = dist
+    let scanned: Vec<(Vec<usize>, Vec<u64>, Vec<u64>)> = dist
         .par_chunks(PIECE)
         .zip(near.par_chunks(PIECE))
         .enumerate()
         .map(|(k, (d, n))| {
-            let seeds = d.iter().zip(n).enumerate();
-            seeds
-                .filter(|(_, (d, n))| (outside || **d < 0.0) && **n != NONE)
-                .map(|(i, _)| k * PIECE + i)
-                .collect::<Vec<usize>>()
+            let (mut seeds, mut with, mut inside) = (Vec::new(), Vec::new(), Vec::new());
+            for (w, (d, n)) in d.chunks(64).zip(n.chunks(64)).enumerate() {
+                let (mut has, mut ins) = (0u64, 0u64);
+                for (b, (d, n)) in d.iter().zip(n).enumerate() {
+                    let (t, i) = (*n != NONE, *d < 0.0);
+                    has |= u64::from(t) << b;
+                    ins |= u64::from(i) << b;
+                    if t && (outside || i) {
+                        seeds.push(k * PIECE + w * 64 + b);
+                    }
+                }
+                with.push(has);
+                if !outside {
+                    inside.push(ins);
+                }
+            }
+            (seeds, with, inside)
         })
-        .filter(|p| !p.is_empty())
         .collect();
-    // Each voxel is claimed once, by whichever neighbour reaches it first:
-    // which one does not matter, as a voxel's distance is the least over all
-    // its neighbours' triangles, so the result does not depend on the order
-    // of the work (the layer's order varies, its members and values do not).
-    // One bit a voxel, set from the start for those with a triangle.
-    let claimed: Vec<AtomicU64> = bit_map(near, |n| *n != NONE)
-        .into_iter()
-        .map(AtomicU64::new)
-        .collect();
-    // The side propagated, one bit a voxel (none when both sides are): a
-    // claim reads two bit maps that stay in cache, not the grid's arrays.
-    let side = if outside {
-        Vec::new()
-    } else {
-        bit_map(dist, |d| *d < 0.0)
-    };
+    let mut front: Vec<Vec<usize>> = Vec::new();
+    let (mut claimed, mut side) = (Vec::new(), Vec::new());
+    for (seeds, with, inside) in scanned {
+        if !seeds.is_empty() {
+            front.push(seeds);
+        }
+        claimed.extend(with.into_iter().map(AtomicU64::new));
+        side.extend(inside);
+    }
     let on_side = |j: usize| outside || has_bit(side[j / 64], j);
     // A voxel's coordinates are divided out once, its neighbours' follow
     // from the steps.
@@ -1081,18 +1093,7 @@ pub(crate) fn propagate(
     parts.concat()
 }
 
-/// One bit a value, set where `holds` does: bit `i % 64` of word `i / 64`.
-fn bit_map<T: Sync>(values: &[T], holds: impl Fn(&T) -> bool + Sync) -> Vec<u64> {
-    values
-        .par_chunks(64)
-        .map(|c| {
-            let bits = c.iter().enumerate().map(|(k, v)| u64::from(holds(v)) << k);
-            bits.fold(0, |w, b| w | b)
-        })
-        .collect()
-}
-
-/// Whether `word` (word `i / 64` of a [`bit_map`]) has `i`'s bit.
+/// Whether `word` (word `i / 64` of a bit map: bit `i % 64`) has `i`'s bit.
 fn has_bit(word: u64, i: usize) -> bool {
     word & (1 << (i % 64)) != 0
 }
