@@ -726,13 +726,13 @@ fn for_each_near_column(
     let mut r1 = [0usize; 3];
     for k in 0..3 {
         let cap = if k == 0 { x_range } else { (0, g.n[k] - 1) };
-        let a = (ceil_i(lo[k]) as f64).max(real(cap.0));
-        let b = (floor_i(hi[k]) as f64).min(real(cap.1));
+        let a = ceil_i(lo[k]).max(cap.0 as i64);
+        let b = floor_i(hi[k]).min(cap.1 as i64);
         if a > b {
             return;
         }
-        // Both at least 0 (the caps are): through i64, as `real` does.
-        (r0[k], r1[k]) = (a as i64 as usize, b as i64 as usize);
+        // Both at least 0: the caps are.
+        (r0[k], r1[k]) = (a as usize, b as usize);
     }
     let n = (v[1] - v[0]).cross(v[2] - v[0]);
     let m = if n.abs().max_element() > 0.0 {
@@ -773,8 +773,8 @@ fn for_each_near_column(
             ];
             let lo = ts.iter().copied().fold(f64::INFINITY, f64::min);
             let hi = ts.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            a = a.max((lo - reach.0).ceil().max(0.0) as usize);
-            b = b.min((hi + reach.1).floor().max(0.0) as usize);
+            a = a.max(ceil_i(lo - reach.0).max(0) as usize);
+            b = b.min(floor_i(hi + reach.1).max(0) as usize);
         }
         (a <= b).then_some((a, b))
     };
