@@ -95,14 +95,19 @@ pub fn thin_walls_from(mesh: &TriMesh, limit: f32, from: &[bool]) -> ThinWalls {
 
 /// The triangles whose boxes come within about `limit` of a marked one's.
 fn reachable(mesh: &TriMesh, limit: f64, from: &[bool]) -> Vec<u32> {
-    let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
-    let cell = |q: DVec3| {
-        let c = q / limit;
-        glam::I64Vec3::new(floor_i(c.x), floor_i(c.y), floor_i(c.z))
-    };
+    // Each vertex's cell, once: a cell is monotonic in each coordinate, so
+    // a box's cells are the least and greatest of its corners' cells.
+    let cells: Vec<glam::I64Vec3> = mesh
+        .positions
+        .par_iter()
+        .map(|p| {
+            let c = DVec3::from(p.map(f64::from)) / limit;
+            glam::I64Vec3::new(floor_i(c.x), floor_i(c.y), floor_i(c.z))
+        })
+        .collect();
     let boxes = |t: &[u32; 3]| {
-        let [a, b, c] = t.map(p);
-        (cell(a.min(b).min(c)), cell(a.max(b).max(c)))
+        let [a, b, c] = t.map(|i| cells[i as usize]);
+        (a.min(b).min(c), a.max(b).max(c))
     };
     let marked_boxes: Vec<(glam::I64Vec3, glam::I64Vec3)> = mesh
         .triangles

@@ -142,6 +142,38 @@ impl Field {
 /// crosses itself or nests its shells is measured too (the band then walks
 /// whole slabs, see [`band_distances`]), its walls as its windings have it.
 pub fn probe(mesh: &TriMesh, lo: [f32; 3], hi: [f32; 3], voxel: f64, min_wall: f32) -> Probed {
+    let Measured {
+        field,
+        local,
+        measured,
+        r,
+        deep,
+    } = measure(mesh, lo, hi, voxel, min_wall);
+    let thin = thin_voxels(&field, &measured, r, deep);
+    let (points, thinnest) = walls(&field, &thin, min_wall, &local, &mesh.triangles);
+    Probed {
+        voxel,
+        points,
+        thinnest,
+        ray_from: unseen_behind(&field, &local, &mesh.triangles),
+    }
+}
+
+/// The probe's field, its distances measured and its middles deepened
+/// (steps 1 to 4 of the module docs).
+struct Measured {
+    field: Field,
+    /// The mesh's corners in grid units.
+    local: Vec<DVec3>,
+    /// The inside voxels with a distance, in index order.
+    measured: Vec<usize>,
+    /// Half the wall (voxels).
+    r: f64,
+    /// The depth taken for the voxels no distance reached.
+    deep: f32,
+}
+
+fn measure(mesh: &TriMesh, lo: [f32; 3], hi: [f32; 3], voxel: f64, min_wall: f32) -> Measured {
     let grid = Grid::around(lo, hi, voxel, PAD);
     let local: Vec<DVec3> = mesh.positions.iter().map(|p| grid.local(*p)).collect();
     let r = 0.5 * f64::from(min_wall) / voxel;
@@ -165,13 +197,12 @@ pub fn probe(mesh: &TriMesh, lo: [f32; 3], hi: [f32; 3], voxel: f64, min_wall: f
         f32::INFINITY,
     );
     middle_depths(&mut field, &measured, &local, &mesh.triangles, r);
-    let thin = thin_voxels(&field, &measured, r, deep);
-    let (points, thinnest) = walls(&field, &thin, min_wall, &local, &mesh.triangles);
-    Probed {
-        voxel,
-        points,
-        thinnest,
-        ray_from: unseen_behind(&field, &local, &mesh.triangles),
+    Measured {
+        field,
+        local,
+        measured,
+        r,
+        deep,
     }
 }
 
@@ -300,20 +331,34 @@ fn thin_voxels(field: &Field, measured: &[usize], r: f64, deep: f32) -> Vec<usiz
     offs.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let g = &field.grid;
     let n = g.n.map(|x| x as i64);
+    // The same offsets as index steps, for the voxels `span` or more from
+    // every face of the grid (nearly all): no coordinate is checked there.
+    let stride = [(g.n[1] * g.n[2]) as isize, g.n[2] as isize, 1];
+    let steps: Vec<(f32, isize)> = offs
+        .iter()
+        .map(|(l, o)| (*l, (0..3).map(|k| o[k] as isize * stride[k]).sum()))
+        .collect();
+    let core_within = |j: usize, l: f32| {
+        dist[j] < 0.0 && {
+            let dj = depth(j);
+            dj >= r && l - dj.min(deep) <= r
+        }
+    };
     candidates
         .into_par_iter()
         .filter(|&i| {
             let c = g.coords(i).map(|x| x as i64);
+            if (0..3).all(|k| c[k] >= span && c[k] + span < n[k]) {
+                return !steps
+                    .iter()
+                    .any(|(l, o)| core_within(i.wrapping_add_signed(*o), *l));
+            }
             !offs.iter().any(|(l, o)| {
                 let p = [c[0] + o[0], c[1] + o[1], c[2] + o[2]];
                 if (0..3).any(|k| p[k] < 0 || p[k] >= n[k]) {
                     return false;
                 }
-                let j = g.index(p[0] as usize, p[1] as usize, p[2] as usize);
-                dist[j] < 0.0 && {
-                    let dj = depth(j);
-                    dj >= r && l - dj.min(deep) <= r
-                }
+                core_within(g.index(p[0] as usize, p[1] as usize, p[2] as usize), *l)
             })
         })
         .collect()
@@ -407,6 +452,64 @@ mod tests {
             assert!(f64::from(deep) < r + 1.5, "{r}: {deep}");
         }
         assert_eq!(depth_layers(1.5), (1, 1.5));
+    }
+
+    /// [`thin_voxels`] as it was before its steps by index: every offset's
+    /// coordinates checked against the grid.
+    fn thin_by_coordinates(field: &Field, measured: &[usize], r: f64, deep: f32) -> Vec<usize> {
+        let (dist, near) = (&field.dist, &field.near);
+        let depth = |i: usize| if near[i] == NONE { deep } else { -dist[i] };
+        let r = r as f32;
+        let span = (r + deep).ceil() as i64;
+        let g = &field.grid;
+        let n = g.n.map(|x| x as i64);
+        let core = |j: usize| dist[j] < 0.0 && depth(j) >= r;
+        measured
+            .iter()
+            .copied()
+            .filter(|&i| dist[i] < 0.0 && depth(i) < r)
+            .filter(|&i| {
+                let c = g.coords(i).map(|x| x as i64);
+                let mut any = false;
+                for dx in -span..=span {
+                    for dy in -span..=span {
+                        for dz in -span..=span {
+                            let l = ((dx * dx + dy * dy + dz * dz) as f32).sqrt();
+                            let p = [c[0] + dx, c[1] + dy, c[2] + dz];
+                            if l > r + deep || (0..3).any(|k| p[k] < 0 || p[k] >= n[k]) {
+                                continue;
+                            }
+                            let j = g.index(p[0] as usize, p[1] as usize, p[2] as usize);
+                            any |= core(j) && l - depth(j).min(deep) <= r;
+                        }
+                    }
+                }
+                !any
+            })
+            .collect()
+    }
+
+    #[test]
+    fn thin_voxels_by_index_steps_are_those_found_by_coordinates() {
+        // A plate, a rod and a block, thin and thick, near the grid's faces
+        // (two voxels of padding: both ways of stepping are taken).
+        let shapes = [
+            ([0.0, 0.0, 0.0], [6.0, 6.0, 0.6]),
+            ([0.0, 0.0, 0.0], [0.5, 0.7, 6.0]),
+            ([0.0, 0.0, 0.0], [3.0, 2.0, 2.5]),
+        ];
+        let mut thin_seen = 0;
+        for (lo, hi) in shapes {
+            let m = TriMesh::cuboid(lo, hi);
+            for (voxel, min_wall) in [(0.8 / 3.0, 0.8), (0.1, 0.8), (0.2, 1.5)] {
+                let got = measure(&m, lo, hi, voxel, min_wall);
+                let thin = thin_voxels(&got.field, &got.measured, got.r, got.deep);
+                let want = thin_by_coordinates(&got.field, &got.measured, got.r, got.deep);
+                assert_eq!(thin, want, "{lo:?} {hi:?} at {voxel}");
+                thin_seen += thin.len();
+            }
+        }
+        assert!(thin_seen > 1000, "{thin_seen}");
     }
 
     #[test]

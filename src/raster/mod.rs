@@ -105,11 +105,58 @@ pub(crate) struct Scratch {
 fn refill<T: Copy + Send + Sync>(v: &mut Vec<T>, len: usize, value: T) {
     if v.len() < len {
         *v = Vec::new();
-        *v = (0..len).into_par_iter().map(|_| value).collect();
+        *v = filled(len, value);
     } else {
         v.truncate(len);
         v.par_iter_mut().for_each(|x| *x = value);
     }
+}
+
+/// `len` items, each `value`, in new memory: in pieces of [`FILL_PIECE`]
+/// bytes, each mapped in by the kernel in one call where it can
+/// ([`populate`]; a page fault per 4 KB page otherwise) and then written,
+/// the pieces spread over the threads.
+fn filled<T: Copy + Send + Sync>(len: usize, value: T) -> Vec<T> {
+    let mut v: Vec<T> = Vec::with_capacity(len);
+    let each = (FILL_PIECE / std::mem::size_of::<T>().max(1)).max(1);
+    v.spare_capacity_mut()[..len]
+        .par_chunks_mut(each)
+        .for_each(|piece| {
+            populate(piece);
+            for x in piece {
+                x.write(value);
+            }
+        });
+    // SAFETY: the first `len` items were all written just above.
+    unsafe { v.set_len(len) };
+    v
+}
+
+/// Bytes of a piece of [`filled`].
+const FILL_PIECE: usize = 4 << 20;
+
+/// Asks the kernel to map in the whole pages of `piece` now, in one call
+/// (`MADV_POPULATE_WRITE`, Linux 5.14 and later): about half the cost of
+/// faulting them in one at a time. Nothing happens where that is not
+/// available; the writes then fault the pages in as usual.
+fn populate<T>(piece: &mut [std::mem::MaybeUninit<T>]) {
+    #[cfg(target_os = "linux")]
+    {
+        const PAGE: usize = 4096;
+        let start = piece.as_mut_ptr() as usize;
+        let end = start + std::mem::size_of_val(piece);
+        let (a, b) = (start.next_multiple_of(PAGE), end / PAGE * PAGE);
+        if b > a {
+            // SAFETY: `a..b` lies inside memory this process owns and
+            // writes next; the advice changes no contents (fresh anonymous
+            // pages read as zero either way) and its failure is harmless.
+            unsafe {
+                libc::madvise(a as *mut libc::c_void, b - a, libc::MADV_POPULATE_WRITE);
+            }
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = piece;
 }
 
 /// Calls `f(lo, hi, inside)` for the stretches `lo..hi` of a column where
@@ -577,52 +624,21 @@ pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3
                 let unit = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero();
                 let offset = unit.dot(v[0]);
                 let (lo, hi) = (v[0].min(v[1]).min(v[2]), v[0].max(v[1]).max(v[2]));
-                for_each_near_column(g, v, x_range, bricks.as_ref(), behind, |col| {
-                    let m = col.axis;
-                    let centre = DVec3::new(
-                        real(col.across[0]),
-                        real(col.across[1]),
-                        real(col.across[2]),
-                    );
-                    // Along the column only the axis' own terms change: the
-                    // plane's value is linear in it, the box's distance has
-                    // a fixed part across it (both worked out at the first
-                    // voxel measured: most columns of a masked walk have
-                    // none). Bounds are compared squared.
-                    let mut fixed: Option<(f64, f64)> = None;
-                    let mut idx = col.start;
-                    for cm in col.along.0..=col.along.1 {
-                        let here = idx;
-                        idx += col.step;
-                        let o = here - s * slab_len;
-                        if only.voxels.is_some_and(|mk| !mk[here])
-                            || (only.inside && dist[o] >= 0.0)
-                        {
-                            continue;
-                        }
-                        let (plane0, across) = *fixed.get_or_insert_with(|| {
-                            let mut across = 0.0;
-                            for k in (0..3).filter(|&k| k != m) {
-                                let c = centre[k];
-                                let e = (lo[k] - c).max(c - hi[k]).max(0.0);
-                                across += e * e;
-                            }
-                            (unit.dot(centre) - offset, across)
-                        });
-                        let cur = f64::from(dist[o].abs());
-                        let beaten = |bound_sq: f64| bound_sq * (1.0 - 1e-12) >= cur * cur;
-                        let c = real(cm);
-                        let plane = plane0 + unit[m] * c;
-                        let e = (lo[m] - c).max(c - hi[m]).max(0.0);
-                        if beaten(plane * plane) || beaten(across + e * e) {
-                            continue;
-                        }
-                        let mut q = centre;
-                        q[m] = c;
-                        let d = point_triangle_sq(q, v).sqrt() as f32;
-                        keep(&mut dist[o], &mut near[o], d, ti);
-                    }
-                });
+                let tri = Walked {
+                    v,
+                    unit,
+                    offset,
+                    lo,
+                    hi,
+                    ti,
+                };
+                let mut out = SlabOut {
+                    dist: &mut *dist,
+                    near: &mut *near,
+                    first: s * slab_len,
+                    only,
+                };
+                for_each_near_column(g, x_range, bricks.as_ref(), behind, &tri, &mut out);
             }
             if behind && !list.is_empty() {
                 // Past a voxel the walk holds some triangles, not surely
@@ -689,23 +705,86 @@ impl Bricks {
     }
 }
 
-/// One column of voxels a triangle's walk covers: the voxels `start`,
-/// `start + step`, ... at `along.0..=along.1` on `axis`, at `across` off
-/// it (0 on it). The coordinates are integers, not a vector of floats: one
-/// stored a coordinate at a time here and loaded whole by the caller
-/// stalls the load.
-struct Column {
-    start: usize,
-    step: usize,
-    axis: usize,
-    along: (usize, usize),
-    across: [usize; 3],
+/// A triangle as its walk measures it (grid units): its corners, its unit
+/// normal (zero for a degenerate one) and plane offset, its box, its index.
+struct Walked {
+    v: [DVec3; 3],
+    unit: DVec3,
+    offset: f64,
+    lo: DVec3,
+    hi: DVec3,
+    ti: u32,
 }
 
-/// Calls `f` for the columns of voxel centres with x in `x_range` that lie
-/// within a voxel of triangle `v`'s plane and box (a superset of those
-/// within a voxel of the triangle), a column at a time so that the caller
-/// can keep what does not change along it.
+/// The slab a walk measures in: its arrays, the grid index of its first
+/// voxel, and which voxels are measured.
+struct SlabOut<'a, 'b> {
+    dist: &'a mut [f32],
+    near: &'a mut [u32],
+    first: usize,
+    only: Only<'b>,
+}
+
+/// Measures triangle `t` at the voxels `start`, `start + step`, ... at
+/// `along.0..=along.1` on axis `M`, at `across` off it (0 on it), keeping
+/// each voxel's nearest (see [`band_distances`]). Generic in the axis and
+/// inlined into the walk, so that the axis' terms are fixed when compiled
+/// and a column costs no call.
+#[inline(always)]
+fn measure_column<const M: usize>(
+    t: &Walked,
+    out: &mut SlabOut,
+    (start, step): (usize, usize),
+    along: (usize, usize),
+    across: [usize; 3],
+) {
+    let centre = DVec3::new(real(across[0]), real(across[1]), real(across[2]));
+    // Along the column only the axis' own terms change: the plane's value is
+    // linear in it, the box's distance has a fixed part across it (both
+    // worked out at the first voxel measured: most columns of a masked walk
+    // have none), summed over the other axes in increasing order. Bounds
+    // are compared squared.
+    let (k1, k2) = {
+        let (u, w) = ((M + 1) % 3, (M + 2) % 3);
+        (u.min(w), u.max(w))
+    };
+    let mut fixed: Option<(f64, f64)> = None;
+    let mut idx = start;
+    for cm in along.0..=along.1 {
+        let here = idx;
+        idx += step;
+        let o = here - out.first;
+        if out.only.voxels.is_some_and(|mk| !mk[here]) || (out.only.inside && out.dist[o] >= 0.0) {
+            continue;
+        }
+        let (plane0, box_across) = *fixed.get_or_insert_with(|| {
+            let mut sum = 0.0;
+            for k in [k1, k2] {
+                let c = centre[k];
+                let e = (t.lo[k] - c).max(c - t.hi[k]).max(0.0);
+                sum += e * e;
+            }
+            (t.unit.dot(centre) - t.offset, sum)
+        });
+        let cur = f64::from(out.dist[o].abs());
+        let beaten = |bound_sq: f64| bound_sq * (1.0 - 1e-12) >= cur * cur;
+        let c = real(cm);
+        let plane = plane0 + t.unit[M] * c;
+        let e = (t.lo[M] - c).max(c - t.hi[M]).max(0.0);
+        if beaten(plane * plane) || beaten(box_across + e * e) {
+            continue;
+        }
+        let mut q = centre;
+        q[M] = c;
+        let d = point_triangle_sq(q, t.v).sqrt() as f32;
+        keep(&mut out.dist[o], &mut out.near[o], d, t.ti);
+    }
+}
+
+/// Measures triangle `tri` ([`measure_column`]) at the columns of voxel
+/// centres with x in `x_range` that lie within a voxel of its plane and box
+/// (a superset of those within a voxel of the triangle), a column at a time
+/// so that what does not change along a column is worked out once.
 ///
 /// With `bricks`, blocks of `BRICK` x `BRICK` columns (across the plane)
 /// whose bricks along the slab hold no marked voxel are passed over whole:
@@ -714,12 +793,13 @@ struct Column {
 /// the plane itself, less rounding) is walked.
 fn for_each_near_column(
     g: &Grid,
-    v: [DVec3; 3],
     x_range: (usize, usize),
     bricks: Option<&Bricks>,
     behind: bool,
-    mut f: impl FnMut(&Column),
+    tri: &Walked,
+    out: &mut SlabOut,
 ) {
+    let v = tri.v;
     let lo = v[0].min(v[1]).min(v[2]) - DVec3::ONE;
     let hi = v[0].max(v[1]).max(v[2]) + DVec3::ONE;
     let mut r0 = [0usize; 3];
@@ -804,9 +884,9 @@ fn for_each_near_column(
             }
             let columns = (us, ws, (r0[m], r1[m]));
             match m {
-                0 => walk_columns::<0>(g, columns, (n, d0, reach), &mut f),
-                1 => walk_columns::<1>(g, columns, (n, d0, reach), &mut f),
-                _ => walk_columns::<2>(g, columns, (n, d0, reach), &mut f),
+                0 => walk_columns::<0>(g, columns, (n, d0, reach), tri, out),
+                1 => walk_columns::<1>(g, columns, (n, d0, reach), tri, out),
+                _ => walk_columns::<2>(g, columns, (n, d0, reach), tri, out),
             }
         }
     }
@@ -816,15 +896,16 @@ fn for_each_near_column(
 /// half of a slab goes: the voxels on the plane, whatever the rounding.
 const ON_PLANE: f64 = 1e-7;
 
-/// The columns `us` x `ws` (across axis `M`), each cut to the slab that
-/// reaches `below` and `above` along `M` from the plane `n . q = d0`, and
-/// to `ms` along `M`.
+/// Measures `tri` at the columns `us` x `ws` (across axis `M`), each cut
+/// to the slab that reaches `below` and `above` along `M` from the plane
+/// `n . q = d0`, and to `ms` along `M`.
 #[allow(clippy::type_complexity)]
 fn walk_columns<const M: usize>(
     g: &Grid,
     (us, ws, ms): ((usize, usize), (usize, usize), (usize, usize)),
     (n, d0, (below, above)): (DVec3, f64, (f64, f64)),
-    f: &mut impl FnMut(&Column),
+    tri: &Walked,
+    out: &mut SlabOut,
 ) {
     let (u, w) = ((M + 1) % 3, (M + 2) % 3);
     let stride = [g.n[1] * g.n[2], g.n[2], 1];
@@ -841,13 +922,13 @@ fn walk_columns<const M: usize>(
             }
             let mut across = [0; 3];
             (across[u], across[w]) = (cu, cw);
-            f(&Column {
-                start: cu * stride[u] + cw * stride[w] + a * stride[M],
-                step: stride[M],
-                axis: M,
-                along: (a, b),
+            measure_column::<M>(
+                tri,
+                out,
+                (cu * stride[u] + cw * stride[w] + a * stride[M], stride[M]),
+                (a, b),
                 across,
-            });
+            );
         }
     }
 }
@@ -951,14 +1032,19 @@ pub(crate) fn propagate(
         .map(|(k, (d, n))| {
             let (mut seeds, mut with, mut inside) = (Vec::new(), Vec::new(), Vec::new());
             for (w, (d, n)) in d.chunks(64).zip(n.chunks(64)).enumerate() {
+                // The words first, in loops without branches; the seeds
+                // then from their bits.
                 let (mut has, mut ins) = (0u64, 0u64);
-                for (b, (d, n)) in d.iter().zip(n).enumerate() {
-                    let (t, i) = (*n != NONE, *d < 0.0);
-                    has |= u64::from(t) << b;
-                    ins |= u64::from(i) << b;
-                    if t && (outside || i) {
-                        seeds.push(k * PIECE + w * 64 + b);
-                    }
+                for (b, n) in n.iter().enumerate() {
+                    has |= u64::from(*n != NONE) << b;
+                }
+                for (b, d) in d.iter().enumerate() {
+                    ins |= u64::from(*d < 0.0) << b;
+                }
+                let mut bits = if outside { has } else { has & ins };
+                while bits != 0 {
+                    seeds.push(k * PIECE + w * 64 + bits.trailing_zeros() as usize);
+                    bits &= bits - 1;
                 }
                 with.push(has);
                 if !outside {
@@ -1197,6 +1283,25 @@ mod tests {
         let mut d = Vec::new();
         winding_inside(&grid, &local, &m.triangles, &mut d);
         d.iter().filter(|v| **v < 0.0).count()
+    }
+
+    #[test]
+    fn filled_memory_holds_the_value_everywhere() {
+        let piece = FILL_PIECE / 4;
+        for len in [0, 1, 1023, piece - 1, piece, 3 * piece + 17] {
+            let v = filled(len, 0xdead_beef_u32);
+            assert_eq!(v.len(), len);
+            assert!(v.iter().all(|x| *x == 0xdead_beef), "{len}");
+            let w = filled(len, f32::NEG_INFINITY);
+            assert!(w.iter().all(|x| *x == f32::NEG_INFINITY), "{len}");
+        }
+        // Refilled in place when long enough, in new memory when not.
+        let mut v = vec![1u32; 10];
+        refill(&mut v, 4, 7);
+        assert_eq!(v, [7; 4]);
+        refill(&mut v, 3 * piece, 9);
+        assert_eq!(v.len(), 3 * piece);
+        assert!(v.iter().all(|x| *x == 9));
     }
 
     #[test]
