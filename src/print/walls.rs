@@ -489,27 +489,64 @@ mod tests {
             .collect()
     }
 
+    /// Boxes `lo..hi` as one mesh.
+    fn boxes(parts: &[([f32; 3], [f32; 3])]) -> TriMesh {
+        let mut m = TriMesh::default();
+        for (lo, hi) in parts {
+            let b = TriMesh::cuboid(*lo, *hi);
+            let base = m.positions.len() as u32;
+            m.positions.extend(b.positions);
+            m.triangles
+                .extend(b.triangles.iter().map(|t| t.map(|v| v + base)));
+        }
+        m
+    }
+
     #[test]
     fn thin_voxels_by_index_steps_are_those_found_by_coordinates() {
-        // A plate, a rod and a block, thin and thick, near the grid's faces
-        // (two voxels of padding: both ways of stepping are taken).
-        let shapes = [
-            ([0.0, 0.0, 0.0], [6.0, 6.0, 0.6]),
-            ([0.0, 0.0, 0.0], [0.5, 0.7, 6.0]),
-            ([0.0, 0.0, 0.0], [3.0, 2.0, 2.5]),
+        // A plate, a rod and a block on the grid's faces (two voxels of
+        // padding: the coordinates are checked there), and a plate under a
+        // block with a fin and a sheet, well inside the grid (index steps
+        // there).
+        let scenes = [
+            vec![([0.0, 0.0, 0.0], [6.0, 6.0, 0.6])],
+            vec![([0.0, 0.0, 0.0], [0.5, 0.7, 6.0])],
+            vec![([0.0, 0.0, 0.0], [3.0, 2.0, 2.5])],
+            vec![
+                ([0.0, 0.0, 0.0], [8.0, 8.0, 0.6]),
+                ([1.5, 1.5, 2.0], [4.5, 4.5, 5.0]),
+                ([6.0, 1.0, 1.5], [6.3, 7.0, 6.5]),
+                // A fin into the block's side: near the block only some
+                // directions reach its core.
+                ([4.0, 2.0, 3.0], [7.5, 4.0, 3.3]),
+            ],
         ];
-        let mut thin_seen = 0;
-        for (lo, hi) in shapes {
-            let m = TriMesh::cuboid(lo, hi);
+        let (mut thin_seen, mut stepped) = (0, 0);
+        for parts in &scenes {
+            let m = boxes(parts);
+            let (lo, hi) = m.bounds();
             for (voxel, min_wall) in [(0.8 / 3.0, 0.8), (0.1, 0.8), (0.2, 1.5)] {
                 let got = measure(&m, lo, hi, voxel, min_wall);
                 let thin = thin_voxels(&got.field, &got.measured, got.r, got.deep);
                 let want = thin_by_coordinates(&got.field, &got.measured, got.r, got.deep);
-                assert_eq!(thin, want, "{lo:?} {hi:?} at {voxel}");
+                assert_eq!(thin, want, "{parts:?} at {voxel}");
                 thin_seen += thin.len();
+                // The candidates that took the index steps.
+                let span = (got.r as f32 + got.deep).ceil() as usize;
+                let g = &got.field.grid;
+                stepped += got
+                    .measured
+                    .iter()
+                    .filter(|&&i| {
+                        let c = g.coords(i);
+                        got.field.dist[i] > -(got.r as f32)
+                            && (0..3).all(|k| c[k] >= span && c[k] + span < g.n[k])
+                    })
+                    .count();
             }
         }
         assert!(thin_seen > 1000, "{thin_seen}");
+        assert!(stepped > 1000, "{stepped}");
     }
 
     #[test]

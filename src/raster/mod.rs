@@ -119,10 +119,11 @@ fn refill<T: Copy + Send + Sync>(v: &mut Vec<T>, len: usize, value: T) {
 fn filled<T: Copy + Send + Sync>(len: usize, value: T) -> Vec<T> {
     let mut v: Vec<T> = Vec::with_capacity(len);
     let each = (FILL_PIECE / std::mem::size_of::<T>().max(1)).max(1);
+    let page = page_size();
     v.spare_capacity_mut()[..len]
         .par_chunks_mut(each)
         .for_each(|piece| {
-            populate(piece);
+            populate(piece, page);
             for x in piece {
                 x.write(value);
             }
@@ -135,28 +136,41 @@ fn filled<T: Copy + Send + Sync>(len: usize, value: T) -> Vec<T> {
 /// Bytes of a piece of [`filled`].
 const FILL_PIECE: usize = 4 << 20;
 
-/// Asks the kernel to map in the whole pages of `piece` now, in one call
-/// (`MADV_POPULATE_WRITE`, Linux 5.14 and later): about half the cost of
-/// faulting them in one at a time. Nothing happens where that is not
-/// available; the writes then fault the pages in as usual.
-fn populate<T>(piece: &mut [std::mem::MaybeUninit<T>]) {
+/// The system's memory page (bytes; 4096 where it cannot be read).
+fn page_size() -> usize {
     #[cfg(target_os = "linux")]
     {
-        const PAGE: usize = 4096;
+        // SAFETY: sysconf reads a constant of the system.
+        let p = unsafe { libc::sysconf(libc::_SC_PAGESIZE) };
+        if p > 0 {
+            return p as usize;
+        }
+    }
+    4096
+}
+
+/// Asks the kernel to map in the whole pages (of `page` bytes) of `piece`
+/// now, in one call (`MADV_POPULATE_WRITE`, Linux 5.14 and later): about
+/// half the cost of faulting them in one at a time. Nothing happens where
+/// that is not available; the writes then fault the pages in as usual.
+fn populate<T>(piece: &mut [std::mem::MaybeUninit<T>], page: usize) {
+    #[cfg(target_os = "linux")]
+    {
         let start = piece.as_mut_ptr() as usize;
         let end = start + std::mem::size_of_val(piece);
-        let (a, b) = (start.next_multiple_of(PAGE), end / PAGE * PAGE);
+        let (a, b) = (start.next_multiple_of(page), end / page * page);
         if b > a {
-            // SAFETY: `a..b` lies inside memory this process owns and
-            // writes next; the advice changes no contents (fresh anonymous
-            // pages read as zero either way) and its failure is harmless.
+            // SAFETY: `a..b` is whole pages inside `piece`, memory this
+            // process owns and writes next. The advice never changes what
+            // the memory holds (it maps in what is not yet mapped, as a
+            // write would) and its failure is harmless.
             unsafe {
                 libc::madvise(a as *mut libc::c_void, b - a, libc::MADV_POPULATE_WRITE);
             }
         }
     }
     #[cfg(not(target_os = "linux"))]
-    let _ = piece;
+    let _ = (piece, page);
 }
 
 /// Calls `f(lo, hi, inside)` for the stretches `lo..hi` of a column where
