@@ -327,15 +327,18 @@ pub fn walls_of_mesh(
     let Outline { lo, hi, area } = *outline;
     let voxel = walls::voxel_for(lo, hi, area, min_wall);
     progress.span(0.0, 0.7);
-    let walls::Probed {
-        voxel,
-        points,
-        thinnest,
-        ray_from,
-    } = walls::probe(mesh, lo, hi, voxel, min_wall);
+    // The rays go while the probe's grid is freed (unless cancelled).
+    let (probed, rays) = walls::probe_then(mesh, lo, hi, voxel, min_wall, |p| {
+        (!progress.cancelled()).then(|| {
+            progress.span(0.7, 1.0);
+            ray_walls(mesh, min_wall, p.voxel, &p.ray_from)
+        })
+    });
     progress.checkpoint()?;
-    progress.span(0.7, 1.0);
-    let mut walls = Walls { thinnest, points }.and(ray_walls(mesh, min_wall, voxel, &ray_from));
+    let walls::Probed {
+        points, thinnest, ..
+    } = probed;
+    let mut walls = Walls { thinnest, points }.and(rays.unwrap_or_default());
     // No ball of diameter `min_wall` fits in a solid smaller than that
     // across: it is thin everywhere, even where it holds no voxel centre.
     let smallest = extent_of(lo, hi).into_iter().fold(f32::INFINITY, f32::min);

@@ -142,6 +142,20 @@ impl Field {
 /// crosses itself or nests its shells is measured too (the band then walks
 /// whole slabs, see [`band_distances`]), its walls as its windings have it.
 pub fn probe(mesh: &TriMesh, lo: [f32; 3], hi: [f32; 3], voxel: f64, min_wall: f32) -> Probed {
+    probe_then(mesh, lo, hi, voxel, min_wall, |_| ()).0
+}
+
+/// [`probe`], and then `after` with what it found, run while the probe's
+/// grid is freed (the freeing is a tenth of the probe's time and uses one
+/// core).
+pub fn probe_then<R: Send>(
+    mesh: &TriMesh,
+    lo: [f32; 3],
+    hi: [f32; 3],
+    voxel: f64,
+    min_wall: f32,
+    after: impl FnOnce(&Probed) -> R + Send,
+) -> (Probed, R) {
     let Measured {
         field,
         local,
@@ -151,12 +165,14 @@ pub fn probe(mesh: &TriMesh, lo: [f32; 3], hi: [f32; 3], voxel: f64, min_wall: f
     } = measure(mesh, lo, hi, voxel, min_wall);
     let thin = thin_voxels(&field, &measured, r, deep);
     let (points, thinnest) = walls(&field, &thin, min_wall, &local, &mesh.triangles);
-    Probed {
+    let probed = Probed {
         voxel,
         points,
         thinnest,
         ray_from: unseen_behind(&field, &local, &mesh.triangles),
-    }
+    };
+    let (then, ()) = rayon::join(|| after(&probed), move || drop((field, local, measured)));
+    (probed, then)
 }
 
 /// The probe's field, its distances measured and its middles deepened

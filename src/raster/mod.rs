@@ -558,6 +558,9 @@ fn keep(dist: &mut f32, near: &mut u32, d: f32, t: u32) {
 /// Slabs of this many x layers are filled in parallel.
 const SLAB: usize = 4;
 
+/// Triangles listed by one task of [`band_distances`].
+const LIST_RUN: usize = 1 << 16;
+
 /// Which voxels and triangles [`band_distances`] measures: all, or those
 /// marked (and, with `inside`, only voxels inside the solid).
 #[derive(Clone, Copy, Default)]
@@ -594,29 +597,45 @@ pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3
     let behind = only.inside && field.simple;
     let g = &field.grid;
     let slabs = g.n[0].div_ceil(SLAB);
-    let mut lists: Vec<Vec<u32>> = vec![Vec::new(); slabs];
     // Triangles with no marked voxel near them (buried in the union) are
     // not walked: a coarse map of the marked voxels answers for their box.
     let bricks = only.voxels.map(|m| Bricks::of(g, m));
-    for (ti, t) in tris.iter().enumerate() {
-        if only.triangles.is_some_and(|m| !m[ti]) {
-            continue;
-        }
-        if let Some(b) = &bricks {
-            let v = t.map(|i| local[i as usize]);
-            let lo = v[0].min(v[1]).min(v[2]) - DVec3::ONE;
-            let hi = v[0].max(v[1]).max(v[2]) + DVec3::ONE;
-            if !b.any_in(lo, hi) {
-                continue;
+    // Each slab's triangles in increasing order: listed by runs of
+    // triangles in parallel, the runs' lists joined in order.
+    let runs: Vec<Vec<Vec<u32>>> = tris
+        .par_chunks(LIST_RUN)
+        .enumerate()
+        .map(|(r, run)| {
+            let mut lists: Vec<Vec<u32>> = vec![Vec::new(); slabs];
+            for (k, t) in run.iter().enumerate() {
+                let ti = r * LIST_RUN + k;
+                if only.triangles.is_some_and(|m| !m[ti]) {
+                    continue;
+                }
+                if let Some(b) = &bricks {
+                    let v = t.map(|i| local[i as usize]);
+                    let lo = v[0].min(v[1]).min(v[2]) - DVec3::ONE;
+                    let hi = v[0].max(v[1]).max(v[2]) + DVec3::ONE;
+                    if !b.any_in(lo, hi) {
+                        continue;
+                    }
+                }
+                let xs = t.map(|i| local[i as usize].x);
+                let lo = ceil_i(xs[0].min(xs[1]).min(xs[2]) - 1.0).max(0) as usize;
+                let hi =
+                    (floor_i(xs[0].max(xs[1]).max(xs[2]) + 1.0).max(0) as usize).min(g.n[0] - 1);
+                for list in lists.iter_mut().take(hi / SLAB + 1).skip(lo / SLAB) {
+                    list.push(ti as u32);
+                }
             }
-        }
-        let xs = t.map(|i| local[i as usize].x);
-        let lo = ceil_i(xs[0].min(xs[1]).min(xs[2]) - 1.0).max(0) as usize;
-        let hi = (floor_i(xs[0].max(xs[1]).max(xs[2]) + 1.0).max(0) as usize).min(g.n[0] - 1);
-        for list in lists.iter_mut().take(hi / SLAB + 1).skip(lo / SLAB) {
-            list.push(ti as u32);
-        }
-    }
+            lists
+        })
+        .collect();
+    let lists: Vec<Vec<u32>> = (0..slabs)
+        .into_par_iter()
+        .map(|s| runs.iter().flat_map(|r| r[s].iter().copied()).collect())
+        .collect();
+    drop(runs);
     let slab_len = SLAB * g.n[1] * g.n[2];
     field
         .dist
