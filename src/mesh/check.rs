@@ -490,11 +490,7 @@ mod tests {
     #[test]
     fn shells_bodies_and_cavities() {
         let mut m = cube([0.0; 3]);
-        let far = cube([5.0, 0.0, 0.0]);
-        let base = m.positions.len() as u32;
-        m.positions.extend(far.positions);
-        m.triangles
-            .extend(far.triangles.iter().map(|t| t.map(|v| v + base)));
+        m.append(&cube([5.0, 0.0, 0.0]));
         let r = check(&m);
         assert_eq!((r.shells, r.bodies, r.cavities), (2, 2, 0));
         assert!(r.printable());

@@ -224,10 +224,7 @@ impl MeshFormat {
 fn joined(parts: &[Part]) -> TriMesh {
     let mut all = TriMesh::default();
     for p in parts {
-        let at = all.positions.len() as u32;
-        all.positions.extend_from_slice(&p.mesh.positions);
-        all.triangles
-            .extend(p.mesh.triangles.iter().map(|t| t.map(|i| i + at)));
+        all.append(p.mesh);
     }
     all
 }

@@ -35,6 +35,15 @@ pub struct TriMesh {
 }
 
 impl TriMesh {
+    /// Adds `other`'s vertices and triangles after this mesh's own (its
+    /// indices moved past them), in order.
+    pub fn append(&mut self, other: &TriMesh) {
+        let at = self.positions.len() as u32;
+        self.positions.extend_from_slice(&other.positions);
+        self.triangles
+            .extend(other.triangles.iter().map(|t| t.map(|i| i + at)));
+    }
+
     /// A closed, outward box from `lo` to `hi` (12 triangles).
     pub fn cuboid(lo: [f32; 3], hi: [f32; 3]) -> Self {
         let corner = |k: usize| [0, 1, 2].map(|a| if k >> a & 1 == 0 { lo[a] } else { hi[a] });

@@ -509,11 +509,7 @@ mod tests {
     fn boxes(parts: &[([f32; 3], [f32; 3])]) -> TriMesh {
         let mut m = TriMesh::default();
         for (lo, hi) in parts {
-            let b = TriMesh::cuboid(*lo, *hi);
-            let base = m.positions.len() as u32;
-            m.positions.extend(b.positions);
-            m.triangles
-                .extend(b.triangles.iter().map(|t| t.map(|v| v + base)));
+            m.append(&TriMesh::cuboid(*lo, *hi));
         }
         m
     }

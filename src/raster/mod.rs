@@ -654,11 +654,13 @@ pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3
                 // on one another cost one distance, not one each).
                 // So is the distance to the triangle's box, the better of
                 // the two for a triangle small beside a voxel.
-                let unit = (v[1] - v[0]).cross(v[2] - v[0]).normalize_or_zero();
+                let normal = (v[1] - v[0]).cross(v[2] - v[0]);
+                let unit = normal.normalize_or_zero();
                 let offset = unit.dot(v[0]);
                 let (lo, hi) = (v[0].min(v[1]).min(v[2]), v[0].max(v[1]).max(v[2]));
                 let tri = Walked {
                     v,
+                    normal,
                     unit,
                     offset,
                     lo,
@@ -738,10 +740,12 @@ impl Bricks {
     }
 }
 
-/// A triangle as its walk measures it (grid units): its corners, its unit
-/// normal (zero for a degenerate one) and plane offset, its box, its index.
+/// A triangle as its walk measures it (grid units): its corners, its
+/// normal (the edges' cross product) and unit normal (zero for a degenerate
+/// one), its plane offset, its box, its index.
 struct Walked {
     v: [DVec3; 3],
+    normal: DVec3,
     unit: DVec3,
     offset: f64,
     lo: DVec3,
@@ -832,9 +836,7 @@ fn for_each_near_column(
     tri: &Walked,
     out: &mut SlabOut,
 ) {
-    let v = tri.v;
-    let lo = v[0].min(v[1]).min(v[2]) - DVec3::ONE;
-    let hi = v[0].max(v[1]).max(v[2]) + DVec3::ONE;
+    let (lo, hi) = (tri.lo - DVec3::ONE, tri.hi + DVec3::ONE);
     let mut r0 = [0usize; 3];
     let mut r1 = [0usize; 3];
     for k in 0..3 {
@@ -847,7 +849,7 @@ fn for_each_near_column(
         // Both at least 0: the caps are.
         (r0[k], r1[k]) = (a as usize, b as usize);
     }
-    let n = (v[1] - v[0]).cross(v[2] - v[0]);
+    let n = tri.normal;
     let m = if n.abs().max_element() > 0.0 {
         n.abs().to_array().iter().enumerate().fold(
             0,
@@ -859,7 +861,7 @@ fn for_each_near_column(
         2 // a degenerate triangle: walk its box
     };
     let (u, w) = ((m + 1) % 3, (m + 2) % 3);
-    let d0 = n.dot(v[0]);
+    let d0 = n.dot(tri.v[0]);
     let half = if n[m] != 0.0 {
         n.length() / n[m].abs()
     } else {
@@ -1526,9 +1528,7 @@ mod tests {
         let b = TriMesh::cuboid([1.0, 0.5, 0.5], [3.0, 1.5, 1.5]);
         let mut m = a.clone();
         let k = m.positions.len() as u32;
-        m.positions.extend(&b.positions);
-        m.triangles
-            .extend(b.triangles.iter().map(|t| t.map(|v| v + k)));
+        m.append(&b);
         let (lo, hi) = m.bounds();
         let measured = |mesh: &TriMesh, only: Only| {
             let g = Grid::around(lo, hi, 0.1, 2);

@@ -344,10 +344,7 @@ impl Sculpture {
             let mut mesh = TriMesh::default();
             let mut per_vertex = Vec::new();
             for (b, &c) in self.bands.iter().zip(&colours) {
-                let base = mesh.positions.len() as u32;
-                mesh.positions.extend(&b.mesh.positions);
-                mesh.triangles
-                    .extend(b.mesh.triangles.iter().map(|t| t.map(|i| i + base)));
+                mesh.append(&b.mesh);
                 per_vertex.extend(std::iter::repeat_n(c, b.mesh.positions.len()));
             }
             return Ok((std::borrow::Cow::Owned(mesh), Some(per_vertex)));
