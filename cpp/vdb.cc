@@ -6,7 +6,8 @@
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/ChangeBackground.h>
 #include <openvdb/tools/Composite.h>
-#include <openvdb/tools/LevelSetAdvect.h>
+#include <openvdb/tools/LevelSetTracker.h>
+#include <openvdb/tools/VolumeAdvect.h>
 #include <openvdb/tools/LevelSetMeasure.h>
 #include <openvdb/tools/VelocityFields.h>
 #include <openvdb/tools/MeshToVolume.h>
@@ -228,19 +229,25 @@ void advect(Grid& grid, rust::Slice<const int32_t> ijk, rust::Slice<const float>
     acc.setValue(openvdb::Coord(ijk[i], ijk[i + 1], ijk[i + 2]),
                  openvdb::Vec3s(velocity[i], velocity[i + 1], velocity[i + 2]));
   }
-  using Field = openvdb::tools::DiscreteField<openvdb::Vec3SGrid>;
-  Field field(*vel);
-  openvdb::tools::LevelSetAdvection<openvdb::FloatGrid, Field> adv(g, field);
-  // Measured on a translating sphere: one renormalisation pass with a
-  // first-order tracker keeps the displacement within a voxel of exact at
-  // less than half the cost of the defaults. Third-order upwinding instead
-  // of WENO5: the same lag within a voxel, CesiumMan's stretched volume
-  // within 0.1%, at three quarters of the time.
-  adv.setSpatialScheme(openvdb::math::THIRD_BIAS);
-  adv.setTemporalScheme(openvdb::math::TVD_RK2);
-  adv.setNormCount(1);
-  adv.setTrackerSpatialScheme(openvdb::math::FIRST_BIAS);
-  adv.advect(0.0, dt);
+  // One semi-Lagrangian step (each voxel takes the value found back along its
+  // velocity, trilinear), then one renormalisation pass and the band trimmed
+  // to its width. Unconditionally stable, so a sub-step of two voxels is one
+  // step, where LevelSetAdvection's TVD-RK2 took four CFL-limited ones of
+  // two stencil passes each. Measured on a translating sphere stretched to
+  // twice its volume: the volume within 1.6% of exact (TVD-RK2 with
+  // third-order upwinding lost 2.2%), the lag within 0.15 voxel (it
+  // overshot by up to 0.9), at half the time on CesiumMan.
+  openvdb::tools::VolumeAdvection<openvdb::Vec3SGrid> adv(*vel);
+  adv.setIntegrator(openvdb::tools::Scheme::SEMI);
+  auto out = adv.advect<openvdb::FloatGrid, openvdb::tools::Sampler<1, false>>(g, dt);
+  out->setGridClass(openvdb::GRID_LEVEL_SET);
+  openvdb::tools::LevelSetTracker<openvdb::FloatGrid> tracker(*out);
+  tracker.setSpatialScheme(openvdb::math::FIRST_BIAS);
+  tracker.setTemporalScheme(openvdb::math::TVD_RK1);
+  tracker.setNormCount(1);
+  tracker.normalize();
+  tracker.prune();
+  grid.impl->ptr = out;
 }
 
 void csg_union(Grid& a, Grid& b) { openvdb::tools::csgUnion(*a.impl->ptr, *b.impl->ptr, true); }

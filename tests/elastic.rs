@@ -52,11 +52,20 @@ fn a_translating_sphere_stretches_back_by_k_times_v() {
             "K={k}: length {length} vs {}",
             2.0 * r + lag
         );
-        // Back pole displaced by K v within 10%.
+        // Back pole displaced by K v within 2% and a quarter voxel.
         let back = f64::from(centre[0] - m.bbox_min[0]) - r;
         assert!(
-            (back - lag).abs() <= 0.1 * lag + voxel,
+            (back - lag).abs() <= 0.02 * lag + 0.25 * voxel,
             "K={k}: back pole lag {back} vs {lag}"
+        );
+        // Each back point n r moves by K v (-n_x) along -x: the back half
+        // becomes a half-ellipsoid of semi-axis r + K v, so the volume is
+        // the sphere's times 1 + K v / 2 r, within 2%.
+        let sphere_mm3 = Shape::icosphere(0.1, 4).volume() * scale.powi(3);
+        let (grown, exact) = (m.volume / sphere_mm3, 1.0 + lag / (2.0 * r));
+        assert!(
+            (grown / exact - 1.0).abs() < 0.02,
+            "K={k}: volume {grown} x the sphere's, exactly {exact}"
         );
         // Front half unchanged within a voxel: every point ahead of the centre is on the sphere.
         for p in s

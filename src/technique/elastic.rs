@@ -12,9 +12,13 @@
 //! voxel face) carry the lag displacement, split into sub-steps of at most
 //! two voxels; at every sub-step the narrow band's voxels take the velocity
 //! of their nearest particle (within the band's width) and OpenVDB advects
-//! the level set through that field (third-order upwind, TVD-RK2). Where the motion reverses sharply and lagging parts run into each
-//! other, the level set merges them instead of turning inside out, so every
-//! frame is a valid solid.
+//! the level set through that field: one semi-Lagrangian step (each voxel
+//! takes the distance found back along its velocity), then one
+//! renormalisation pass. Where the motion reverses sharply and lagging parts
+//! run into each other, the level set merges them instead of turning inside
+//! out, so every frame is a valid solid. On a translating sphere stretched to
+//! twice its volume the result is within 1.6% of the exact volume and its
+//! back pole within 0.15 voxel of the exact lag (`tests/elastic.rs`).
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -519,7 +523,9 @@ pub fn stretch(
             .collect();
         let grid = PointGrid::new(&p0, 2.0 * voxel);
         let near_motion = NearMotion::new(&p0, |i| vel[i] != Vec3::ZERO, radius);
-        // The field reaches two voxels past the band, where RK2 looks ahead.
+        // The field reaches two voxels past the band: the step writes the
+        // band widened by the sub-step's two voxels, each voxel traced back
+        // along its own velocity.
         let voxels = ls.active_voxels(2)?;
         let field: Vec<[f32; 3]> = voxels
             .par_iter()

@@ -265,8 +265,12 @@ impl LevelSet {
     }
 
     /// Advects the level set for `dt` through a velocity field given at voxels
-    /// (world units per unit time; zero elsewhere), OpenVDB
-    /// `LevelSetAdvection` with HJWENO5 and TVD-RK2, renormalised as it goes.
+    /// (world units per unit time; zero elsewhere, trilinear between), in one
+    /// semi-Lagrangian step of OpenVDB's `VolumeAdvection` (stable at any
+    /// step; the band is widened by the distance moved), then one
+    /// `LevelSetTracker` renormalisation pass and the band trimmed to its
+    /// width. Keep `dt` to a move of two voxels or so: the field is sampled
+    /// where each voxel ends, not along the way.
     ///
     /// # Errors
     /// Mismatched lengths, non-finite velocities, or an OpenVDB exception.
