@@ -9,7 +9,6 @@
 #include <openvdb/tools/LevelSetTracker.h>
 #include <openvdb/tools/VolumeAdvect.h>
 #include <openvdb/tools/LevelSetMeasure.h>
-#include <openvdb/tools/VelocityFields.h>
 #include <openvdb/tools/MeshToVolume.h>
 #include <openvdb/tools/Morphology.h>
 #include <openvdb/tools/VolumeToMesh.h>

@@ -28,6 +28,7 @@ fn a_translating_sphere_stretches_back_by_k_times_v() {
     )
     .unwrap();
     let mut volumes = Vec::new();
+    let sphere = Shape::icosphere(0.1, 4).volume();
     for k in [0.0f32, 0.1, 0.2] {
         let s = sculpt(
             &scene,
@@ -61,8 +62,7 @@ fn a_translating_sphere_stretches_back_by_k_times_v() {
         // Each back point n r moves by K v (-n_x) along -x: the back half
         // becomes a half-ellipsoid of semi-axis r + K v, so the volume is
         // the sphere's times 1 + K v / 2 r, within 2%.
-        let sphere_mm3 = Shape::icosphere(0.1, 4).volume() * scale.powi(3);
-        let (grown, exact) = (m.volume / sphere_mm3, 1.0 + lag / (2.0 * r));
+        let (grown, exact) = (m.volume / (sphere * scale.powi(3)), 1.0 + lag / (2.0 * r));
         assert!(
             (grown / exact - 1.0).abs() < 0.02,
             "K={k}: volume {grown} x the sphere's, exactly {exact}"
@@ -85,7 +85,6 @@ fn a_translating_sphere_stretches_back_by_k_times_v() {
         }
         volumes.push(m.volume / scale.powi(3)); // in m³, comparable across frames
     }
-    let sphere = Shape::icosphere(0.1, 4).volume();
     assert!(
         (volumes[0] - sphere).abs() / sphere < 0.03,
         "K=0 gives the sphere back: {} vs {sphere}",
