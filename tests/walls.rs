@@ -275,3 +275,68 @@ fn check_hints_at_units_and_rescales() {
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--scale"));
 }
+
+/// The probe as `check` runs it (settling what it can first) and measuring
+/// every voxel give the same walls, voxel for voxel, and the same triangles
+/// for the rays.
+fn assert_settled_probe_is_exact(m: &TriMesh, min_wall: f32, what: &str) -> usize {
+    use futurist::print::walls::{Measuring, probe_measuring, voxel_for};
+    let (lo, hi) = m.bounds();
+    let voxel = voxel_for(lo, hi, m.area(), min_wall);
+    let all = probe_measuring(m, lo, hi, voxel, min_wall, Measuring::All);
+    let open = probe_measuring(m, lo, hi, voxel, min_wall, Measuring::Open);
+    assert_eq!(all.thinnest, open.thinnest, "{what} at {min_wall}");
+    let first = |a: &[[f32; 3]], b: &[[f32; 3]]| a.iter().zip(b).position(|(p, q)| p != q);
+    assert!(
+        all.points == open.points,
+        "{what} at {min_wall}: {} thin voxels measuring all, {} settled first, first apart at {:?}",
+        all.points.len(),
+        open.points.len(),
+        first(&all.points, &open.points)
+    );
+    let apart = all
+        .ray_from
+        .iter()
+        .zip(&open.ray_from)
+        .filter(|(a, b)| a != b);
+    assert_eq!(
+        apart.count(),
+        0,
+        "{what} at {min_wall}: rays from other triangles"
+    );
+    all.points.len()
+}
+
+#[test]
+fn settling_first_changes_no_wall() {
+    let mut thin = 0;
+    let figure = figure();
+    let (lo, hi) = figure.bounds();
+    let tiny = scaled(figure.clone(), 2.5 / (hi[2] - lo[2]));
+    let mut shapes = vec![
+        ("figure", figure.clone()),
+        ("slivered figure", slivers(&figure)),
+        ("2.5 mm figure", tiny),
+        ("rod", rod(24, 0.5, 12.0)),
+        ("plate", TriMesh::cuboid([0.0; 3], [20.0, 20.0, 0.5])),
+    ];
+    // A block with a fin, a sheet, a rod and a plate under it.
+    let mut parts = TriMesh::default();
+    for (lo, hi) in [
+        ([0.0, 0.0, 0.0], [8.0, 8.0, 0.6]),
+        ([1.5, 1.5, 2.0], [4.5, 4.5, 5.0]),
+        ([6.0, 1.0, 1.5], [6.3, 7.0, 6.5]),
+        ([4.0, 2.0, 3.0], [7.5, 4.0, 3.3]),
+        ([2.0, 2.0, 0.6], [2.4, 2.4, 2.0]),
+    ] {
+        parts.append(&TriMesh::cuboid(lo, hi));
+    }
+    shapes.push(("block with fins", parts));
+    for (what, m) in &shapes {
+        for l in LIMITS {
+            thin += assert_settled_probe_is_exact(m, l, what);
+        }
+    }
+    // The comparison saw walls, not only their absence.
+    assert!(thin > 1000, "{thin}");
+}

@@ -6,6 +6,7 @@ use crate::mesh::TriMesh;
 use crate::mesh::check::{MeshReport, check};
 use crate::progress::Progress;
 
+mod settle;
 pub mod walls;
 
 /// What a printer needs beyond a valid mesh.

@@ -28,15 +28,26 @@
 //! voxel centre: the rays of [`crate::mesh::thickness`] see those, from the
 //! triangles behind which the grid shows no solid ([`Probed::ray_from`]).
 //!
+//! Most of that is settled before a distance is measured (`settle`): the
+//! cells the triangles' boxes touch bound every depth from below, which
+//! proves a thick solid's voxels core or not thin, and a few exact
+//! distances to the triangles of nearby cells settle most of the rest.
+//! Steps 2 to 4 then run only on the voxels left open and those their
+//! answers read; the answer is the one measuring everything gives, voxel
+//! for voxel ([`Measuring::All`], `tests/walls.rs`). On the 24-copy walk
+//! (861 648 triangles, 2.3 million inside voxels) 29 voxels are left open.
+//!
 //! What is thin at one limit is thin at every larger one on the test shapes
 //! (`tests/walls.rs`); the "2 r from the core" rule could in principle drop
 //! a fin whose length lies between two limits' `2 r`. Cost: linear in the
-//! triangles and in the voxels of the band; memory is a dense grid of 8
-//! bytes a voxel, at most [`MAX_VOXELS`] of them (the voxel grows to fit).
+//! triangles, in the grid's columns (the settling's bit maps) and in the
+//! voxels left open; memory is a dense grid of 8 bytes a voxel, at most
+//! [`MAX_VOXELS`] of them (the voxel grows to fit), and a few bits a voxel.
 
 use glam::DVec3;
 use rayon::prelude::*;
 
+use super::settle::{Behind, Bits, Plan, settle};
 use crate::mesh::TriMesh;
 use crate::raster::{
     Field, Grid, NONE, Only, band_distances, closest_on_triangle, neighbour_offsets, propagate,
@@ -84,7 +95,8 @@ pub struct Probed {
     /// The thinnest wall's thickness (mm).
     pub thinnest: Option<f32>,
     /// The triangles behind which the grid holds no voxel a voxel and a half
-    /// inward: a sheet thinner than the grid may be there, for the rays.
+    /// inward (inside, and half a voxel from every triangle): a sheet
+    /// thinner than the grid may be there, for the rays.
     pub ray_from: Vec<bool>,
 }
 
@@ -145,6 +157,29 @@ pub fn probe(mesh: &TriMesh, lo: [f32; 3], hi: [f32; 3], voxel: f64, min_wall: f
     probe_then(mesh, lo, hi, voxel, min_wall, |_| ()).0
 }
 
+/// Which voxels the probe measures. The answer is the same either way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Measuring {
+    /// Only those the settling leaves open (see the module docs), and the
+    /// voxels their answers read: what [`probe`] does.
+    Open,
+    /// Every voxel near the surface: the reference the settled probe is
+    /// tested against.
+    All,
+}
+
+/// [`probe`], measuring as `measuring` says.
+pub fn probe_measuring(
+    mesh: &TriMesh,
+    lo: [f32; 3],
+    hi: [f32; 3],
+    voxel: f64,
+    min_wall: f32,
+    measuring: Measuring,
+) -> Probed {
+    probe_with(mesh, (lo, hi), voxel, min_wall, measuring, |_| ()).0
+}
+
 /// [`probe`], and then `after` with what it found, run while the probe's
 /// grid is freed (the freeing is a tenth of the probe's time and uses one
 /// core).
@@ -156,27 +191,43 @@ pub fn probe_then<R: Send>(
     min_wall: f32,
     after: impl FnOnce(&Probed) -> R + Send,
 ) -> (Probed, R) {
+    probe_with(mesh, (lo, hi), voxel, min_wall, Measuring::Open, after)
+}
+
+fn probe_with<R: Send>(
+    mesh: &TriMesh,
+    (lo, hi): ([f32; 3], [f32; 3]),
+    voxel: f64,
+    min_wall: f32,
+    measuring: Measuring,
+    after: impl FnOnce(&Probed) -> R + Send,
+) -> (Probed, R) {
     let Measured {
         field,
         local,
         measured,
         r,
         deep,
-    } = measure(mesh, lo, hi, voxel, min_wall);
-    let thin = thin_voxels(&field, &measured, r, deep);
+        open,
+        ray_from,
+    } = measure(mesh, lo, hi, voxel, min_wall, measuring);
+    let thin = thin_voxels(&field, &measured, r, deep, open.as_ref());
     let (points, thinnest) = walls(&field, &thin, min_wall, &local, &mesh.triangles);
     let probed = Probed {
         voxel,
         points,
         thinnest,
-        ray_from: unseen_behind(&field, &local, &mesh.triangles),
+        ray_from,
     };
-    let (then, ()) = rayon::join(|| after(&probed), move || drop((field, local, measured)));
+    let (then, ()) = rayon::join(
+        || after(&probed),
+        move || drop((field, local, measured, open)),
+    );
     (probed, then)
 }
 
 /// The probe's field, its distances measured and its middles deepened
-/// (steps 1 to 4 of the module docs).
+/// (steps 1 to 4 of the module docs), where the settling left them open.
 struct Measured {
     field: Field,
     /// The mesh's corners in grid units.
@@ -187,38 +238,77 @@ struct Measured {
     r: f64,
     /// The depth taken for the voxels no distance reached.
     deep: f32,
+    /// When the settling settled some: the voxels that may be thin.
+    open: Option<Bits>,
+    /// [`Probed::ray_from`].
+    ray_from: Vec<bool>,
 }
 
-fn measure(mesh: &TriMesh, lo: [f32; 3], hi: [f32; 3], voxel: f64, min_wall: f32) -> Measured {
+fn measure(
+    mesh: &TriMesh,
+    lo: [f32; 3],
+    hi: [f32; 3],
+    voxel: f64,
+    min_wall: f32,
+    measuring: Measuring,
+) -> Measured {
     let grid = Grid::around(lo, hi, voxel, PAD);
     let local: Vec<DVec3> = mesh.positions.iter().map(|p| grid.local(*p)).collect();
+    let tris = &mesh.triangles;
     let r = 0.5 * f64::from(min_wall) / voxel;
     // Distances are carried `layers` voxels past the band; the voxels no
     // layer reached are taken as `deep` deep, past `r`, so they are core.
     let (layers, deep) = depth_layers(r);
-    let mut field = Field::inside(grid, &local, &mesh.triangles);
+    let mut field = Field::inside(grid, &local, tris);
+    let plan = match measuring {
+        Measuring::All => Plan::All,
+        Measuring::Open => settle(&field, &local, tris, (r as f32, deep, layers), || {
+            tris.par_iter()
+                .map(|t| behind_voxel(&field.grid, t.map(|i| local[i as usize])))
+                .collect()
+        }),
+    };
+    let (mask, open, behind) = match plan {
+        Plan::All => (None, None, None),
+        Plan::Some { mask, open, behind } => match mask {
+            Some(m) => (Some(m), Some(open), Some(behind)),
+            // Nothing left open: nothing to measure.
+            None => {
+                let ray_from = unseen_behind(&field, &local, tris, Some(&behind));
+                return Measured {
+                    field,
+                    local,
+                    measured: Vec::new(),
+                    r,
+                    deep,
+                    open: Some(open),
+                    ray_from,
+                };
+            }
+        },
+    };
     // Walls are inside: the distances outside are never read.
     let inside = Only {
         inside: true,
+        voxels: mask.as_deref(),
         ..Only::default()
     };
-    band_distances(&mut field, &local, &mesh.triangles, inside);
+    band_distances(&mut field, &local, tris, inside);
+    drop(mask);
     // Every inside voxel with a distance; the others are `deep` deep.
-    let measured = propagate(
-        &mut field,
-        &local,
-        &mesh.triangles,
-        layers,
-        false,
-        f32::INFINITY,
-    );
-    middle_depths(&mut field, &measured, &local, &mesh.triangles, r);
+    let measured = propagate(&mut field, &local, tris, layers, false, f32::INFINITY);
+    // The depths behind the triangles are their distances, before a
+    // middle deepens one.
+    let ray_from = unseen_behind(&field, &local, tris, behind.as_deref());
+    middle_depths(&mut field, &measured, &local, tris, r);
     Measured {
         field,
         local,
         measured,
         r,
         deep,
+        open,
+        ray_from,
     }
 }
 
@@ -238,31 +328,52 @@ fn depth_layers(r: f64) -> (usize, f32) {
 }
 
 /// For each triangle, whether the grid fails to show solid a voxel and a
-/// half behind it (inside, at least half a voxel deep): there the wall may
-/// be thinner than the grid resolves.
-fn unseen_behind(field: &Field, local: &[DVec3], tris: &[[u32; 3]]) -> Vec<bool> {
-    let g = &field.grid;
-    tris.par_iter()
+/// half behind it (inside, at least half a voxel from every triangle, as
+/// the distances have it before the middles): there the wall may be
+/// thinner than the grid resolves. `settled` holds the answers the
+/// settling found (the rest are read off the field).
+fn unseen_behind(
+    field: &Field,
+    local: &[DVec3],
+    tris: &[[u32; 3]],
+    settled: Option<&[Option<bool>]>,
+) -> Vec<bool> {
+    (0..tris.len())
+        .into_par_iter()
         .map(|t| {
-            let v = t.map(|i| local[i as usize]);
-            let n = (v[1] - v[0]).cross(v[2] - v[0]);
-            if n.length_squared() < 1e-24 {
-                return false;
+            if let Some(known) = settled.and_then(|s| s[t]) {
+                return known;
             }
-            let q = (v[0] + v[1] + v[2]) / 3.0 - n.normalize() * 1.5;
-            let c = q.round();
-            if (0..3).any(|k| c[k] < 0.0 || c[k] >= g.n[k] as f64) {
-                return true;
+            match behind_voxel(&field.grid, tris[t].map(|i| local[i as usize])) {
+                Behind::Nothing => false,
+                Behind::Off => true,
+                Behind::At(i) => {
+                    let i = i as usize;
+                    let depth = if field.near[i] == NONE {
+                        f32::INFINITY
+                    } else {
+                        -field.dist[i]
+                    };
+                    !(field.dist[i] < 0.0 && depth >= 0.5)
+                }
             }
-            let i = g.index(c.x as usize, c.y as usize, c.z as usize);
-            let depth = if field.near[i] == NONE {
-                f32::INFINITY
-            } else {
-                -field.dist[i]
-            };
-            !(field.dist[i] < 0.0 && depth >= 0.5)
         })
         .collect()
+}
+
+/// The voxel a voxel and a half behind the centre of triangle `v` (grid
+/// units).
+fn behind_voxel(g: &Grid, v: [DVec3; 3]) -> Behind {
+    let n = (v[1] - v[0]).cross(v[2] - v[0]);
+    if n.length_squared() < 1e-24 {
+        return Behind::Nothing;
+    }
+    let q = (v[0] + v[1] + v[2]) / 3.0 - n.normalize() * 1.5;
+    let c = q.round();
+    if (0..3).any(|k| !(c[k] >= 0.0 && c[k] < g.n[k] as f64)) {
+        return Behind::Off;
+    }
+    Behind::At(g.index(c.x as usize, c.y as usize, c.z as usize) as u32)
 }
 
 /// Grid centres rarely fall on a wall's middle plane, so the deepest voxel
@@ -313,8 +424,15 @@ fn middle_depths(
 /// taken at most `deep` in radius (so the search stops at `r + deep`);
 /// voxels no distance reached are `deep` deep. All of them when there is no
 /// core. `measured` lists the inside voxels with a distance, in index
-/// order: the others are all core.
-fn thin_voxels(field: &Field, measured: &[usize], r: f64, deep: f32) -> Vec<usize> {
+/// order: the others are all core. With `open` (the settling's), only its
+/// voxels may be thin, and there is a core.
+fn thin_voxels(
+    field: &Field,
+    measured: &[usize],
+    r: f64,
+    deep: f32,
+    open: Option<&Bits>,
+) -> Vec<usize> {
     let (dist, near) = (&field.dist, &field.near);
     let depth = |i: usize| if near[i] == NONE { deep } else { -dist[i] };
     let r = r as f32;
@@ -322,9 +440,11 @@ fn thin_voxels(field: &Field, measured: &[usize], r: f64, deep: f32) -> Vec<usiz
         .par_iter()
         .copied()
         .filter(|&i| dist[i] < 0.0 && depth(i) < r)
+        .filter(|&i| open.is_none_or(|o| o.contains(&field.grid, i)))
         .collect();
     // A core: a measured voxel `r` deep, or an inside voxel beyond them all.
-    let any_core = measured.par_iter().any(|&i| dist[i] < 0.0 && depth(i) >= r)
+    let any_core = open.is_some()
+        || measured.par_iter().any(|&i| dist[i] < 0.0 && depth(i) >= r)
         || dist.par_iter().filter(|d| **d < 0.0).count() > measured.len();
     if !any_core {
         return candidates;
@@ -538,8 +658,8 @@ mod tests {
             let m = boxes(parts);
             let (lo, hi) = m.bounds();
             for (voxel, min_wall) in [(0.8 / 3.0, 0.8), (0.1, 0.8), (0.2, 1.5)] {
-                let got = measure(&m, lo, hi, voxel, min_wall);
-                let thin = thin_voxels(&got.field, &got.measured, got.r, got.deep);
+                let got = measure(&m, lo, hi, voxel, min_wall, Measuring::All);
+                let thin = thin_voxels(&got.field, &got.measured, got.r, got.deep, None);
                 let want = thin_by_coordinates(&got.field, &got.measured, got.r, got.deep);
                 assert_eq!(thin, want, "{parts:?} at {voxel}");
                 thin_seen += thin.len();

@@ -1,0 +1,773 @@
+//! What the wall probe ([`super::walls`]) can settle before it measures a
+//! distance on its grid.
+//!
+//! Every triangle lies in the voxel cells its bounding box touches (a cell
+//! is the unit cube about a voxel centre), so the distance from a voxel
+//! centre to the mesh is at least its distance to the nearest such cell: a
+//! lower bound on every depth the probe would measure, from one bit a voxel.
+//! It settles most of a solid:
+//!
+//! - an inside voxel whose bound reaches `r` (half the wall) is **surely
+//!   core**: whatever the probe would measure there is at least `r`;
+//! - an inside voxel within `r + t` of one whose bound reaches `t` (`r`, or
+//!   `deep`, the largest radius the probe gives a core voxel's ball) is
+//!   **surely not thin**: that core voxel's ball comes within `r` of it
+//!   (the probe's opening);
+//! - a triangle whose voxel a voxel and a half behind it is outside the
+//!   solid, or inside with a bound of half a voxel, has its
+//!   [`super::walls::Probed::ray_from`] answer.
+//!
+//! A second look measures a few exact distances, to the triangles of the
+//! cells that could be nearer than the bound asks: the voxels that could
+//! prove an open one core (those within `2 r` of it whose own cell is
+//! free), and the voxels behind the triangles left, whose depth is then the
+//! distance measured (the band's own, to the nearest triangle).
+//!
+//! What is left (the **open** voxels: inside and not surely not thin, and
+//! the voxels behind triangles whose depth is in doubt) is measured as
+//! before, on the voxels its answers read: an open voxel's neighbours
+//! within the opening's reach, a voxel more for the middles' neighbours and
+//! the propagation's layers. So the probe's answer is the one it gives
+//! measuring everything, voxel for voxel (the tests compare the two), at a
+//! cost that follows the open voxels: on the 24-copy walk 29 of 2.3 million.
+//! Where more than one voxel in [`OPEN_SHARE`] of the surface's cells is
+//! still open after the first step (thin parts everywhere, or a grid so
+//! fine beside the wall that the bound is too loose), measuring everything
+//! is cheaper, and the probe does that.
+//!
+//! The comparisons are the probe's own, in `f32` as it makes them: a bound
+//! settles a voxel only when the smallest distance it allows, less a margin
+//! for the rounding of measured distances ([`ROUNDING`], where theirs is
+//! some 1e-13 voxel), still passes the probe's test in `f32`. Half walls of
+//! more than [`MAX_HALF_WALL`] voxels (meshes a few limits across, whose
+//! grids are small) and meshes with a corner that is not a finite number are
+//! measured whole.
+
+use glam::DVec3;
+use rayon::prelude::*;
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use crate::raster::{Field, Grid, point_triangle_sq};
+
+/// One bit per voxel, column by column: column `x ny + y` holds z in
+/// `words` 64-bit words.
+#[derive(Clone)]
+pub(crate) struct Bits {
+    n: [usize; 3],
+    words: usize,
+    bits: Vec<u64>,
+}
+
+impl Bits {
+    fn new(n: [usize; 3]) -> Self {
+        let words = n[2].div_ceil(64).max(1);
+        Self {
+            n,
+            words,
+            bits: vec![0; n[0] * n[1] * words],
+        }
+    }
+
+    fn column(&self, c: usize) -> &[u64] {
+        &self.bits[c * self.words..(c + 1) * self.words]
+    }
+
+    /// Whether voxel (column `c`, `z`) is set.
+    fn has(&self, c: usize, z: usize) -> bool {
+        self.bits[c * self.words + z / 64] >> (z % 64) & 1 != 0
+    }
+
+    /// Whether grid voxel `i` is set.
+    pub fn contains(&self, g: &Grid, i: usize) -> bool {
+        let [x, y, z] = g.coords(i);
+        self.has(x * self.n[1] + y, z)
+    }
+
+    fn count(&self) -> usize {
+        self.bits.par_iter().map(|w| w.count_ones() as usize).sum()
+    }
+
+    fn any(&self) -> bool {
+        self.bits.par_iter().any(|w| *w != 0)
+    }
+
+    /// The voxels set in `self` and not in `other`.
+    fn and_not(mut self, other: &Bits) -> Bits {
+        self.bits
+            .par_iter_mut()
+            .zip(&other.bits)
+            .for_each(|(a, b)| *a &= !b);
+        self
+    }
+
+    /// Each column dilated along z by `e`: bit `z` set when any of `z - e
+    /// ..= z + e` is.
+    fn along_z(&self, e: usize) -> Vec<u64> {
+        let w = self.words;
+        let mut out = self.bits.clone();
+        if e == 0 {
+            return out;
+        }
+        let tail = self.n[2] % 64;
+        out.par_chunks_mut(w)
+            .zip(self.bits.par_chunks(w))
+            .for_each(|(dst, src)| {
+                let word = |j: Option<usize>| j.and_then(|j| src.get(j)).copied().unwrap_or(0);
+                for s in 1..=e.min(self.n[2]) {
+                    let (q, b) = (s / 64, s % 64);
+                    for (k, d) in dst.iter_mut().enumerate() {
+                        // Up (bit z - s to z), and down (bit z + s to z).
+                        let (lo, lo2) = (word(k.checked_sub(q)), word(k.checked_sub(q + 1)));
+                        let (hi, hi2) = (word(Some(k + q)), word(Some(k + q + 1)));
+                        *d |= if b == 0 {
+                            lo | hi
+                        } else {
+                            (lo << b) | (lo2 >> (64 - b)) | (hi >> b) | (hi2 << (64 - b))
+                        };
+                    }
+                }
+                if tail != 0 {
+                    dst[w - 1] &= (1u64 << tail) - 1;
+                }
+            });
+        out
+    }
+
+    /// The dilation of the set by `shape`: each `(dx, dy, e)` spreads a set
+    /// voxel to column `(x + dx, y + dy)` from `z - e` to `z + e`.
+    fn dilated(&self, shape: &[(i64, i64, usize)]) -> Bits {
+        let (nx, ny, w) = (self.n[0] as i64, self.n[1] as i64, self.words);
+        let mut es: Vec<usize> = shape.iter().map(|s| s.2).collect();
+        es.sort_unstable();
+        es.dedup();
+        let along: Vec<(usize, Vec<u64>)> = es.iter().map(|&e| (e, self.along_z(e))).collect();
+        let of = |e: usize| &along.iter().find(|a| a.0 == e).expect("listed").1;
+        let mut out = Bits::new(self.n);
+        out.bits
+            .par_chunks_mut(ny as usize * w)
+            .enumerate()
+            .for_each(|(x, layer)| {
+                for &(dx, dy, e) in shape {
+                    let sx = x as i64 - dx;
+                    if !(0..nx).contains(&sx) {
+                        continue;
+                    }
+                    let src = of(e);
+                    for y in 0..ny {
+                        let sy = y - dy;
+                        if !(0..ny).contains(&sy) {
+                            continue;
+                        }
+                        let c = (sx * ny + sy) as usize;
+                        let from = &src[c * w..(c + 1) * w];
+                        let to = &mut layer[y as usize * w..(y as usize + 1) * w];
+                        for (t, f) in to.iter_mut().zip(from) {
+                            *t |= f;
+                        }
+                    }
+                }
+            });
+        out
+    }
+
+    /// The dilation of the set by the box `-g..=g` along every axis, one
+    /// axis at a time.
+    fn boxed(&self, g: usize) -> Bits {
+        let (nx, ny, w) = (self.n[0], self.n[1], self.words);
+        let z = Bits {
+            n: self.n,
+            words: w,
+            bits: self.along_z(g),
+        };
+        // Across y, within each x layer.
+        let mut y = Bits::new(self.n);
+        y.bits
+            .par_chunks_mut(ny * w)
+            .zip(z.bits.par_chunks(ny * w))
+            .for_each(|(dst, src)| {
+                for c in 0..ny {
+                    let to = &mut dst[c * w..(c + 1) * w];
+                    for s in c.saturating_sub(g)..=(c + g).min(ny - 1) {
+                        for (t, f) in to.iter_mut().zip(&src[s * w..(s + 1) * w]) {
+                            *t |= f;
+                        }
+                    }
+                }
+            });
+        // Across x, layer by layer.
+        let mut out = Bits::new(self.n);
+        let layer = ny * w;
+        out.bits
+            .par_chunks_mut(layer)
+            .enumerate()
+            .for_each(|(x, dst)| {
+                for s in x.saturating_sub(g)..=(x + g).min(nx - 1) {
+                    for (t, f) in dst.iter_mut().zip(&y.bits[s * layer..(s + 1) * layer]) {
+                        *t |= f;
+                    }
+                }
+            });
+        out
+    }
+
+    /// The voxels set in either.
+    fn or(mut self, other: &Bits) -> Bits {
+        self.bits
+            .par_iter_mut()
+            .zip(&other.bits)
+            .for_each(|(a, b)| *a |= b);
+        self
+    }
+
+    /// The voxels set in both.
+    fn and(mut self, other: &Bits) -> Bits {
+        self.bits
+            .par_iter_mut()
+            .zip(&other.bits)
+            .for_each(|(a, b)| *a &= b);
+        self
+    }
+
+    /// The grid indices of the voxels set, in order.
+    fn voxels(&self, g: &Grid) -> Vec<u32> {
+        let (ny, w) = (self.n[1], self.words);
+        self.bits
+            .par_chunks(w)
+            .enumerate()
+            .flat_map_iter(|(c, col)| {
+                let (x, y) = (c / ny, c % ny);
+                col.iter().enumerate().flat_map(move |(k, word)| {
+                    let mut bits = *word;
+                    std::iter::from_fn(move || {
+                        (bits != 0).then(|| {
+                            let z = k * 64 + bits.trailing_zeros() as usize;
+                            bits &= bits - 1;
+                            g.index(x, y, z) as u32
+                        })
+                    })
+                })
+            })
+            .collect()
+    }
+
+    /// Sets voxel (column `c`, `z`).
+    fn set(&mut self, c: usize, z: usize) {
+        self.bits[c * self.words + z / 64] |= 1 << (z % 64);
+    }
+
+    /// The voxels set, as a mask over the grid's indices.
+    fn mask(&self) -> Vec<bool> {
+        let (ny, nz) = (self.n[1], self.n[2]);
+        let mut mask = vec![false; self.n[0] * ny * nz];
+        mask.par_chunks_mut(ny * nz)
+            .enumerate()
+            .for_each(|(x, layer)| {
+                for y in 0..ny {
+                    let col = self.column(x * ny + y);
+                    for (k, word) in col.iter().enumerate() {
+                        let mut bits = *word;
+                        while bits != 0 {
+                            let z = k * 64 + bits.trailing_zeros() as usize;
+                            bits &= bits - 1;
+                            layer[y * nz + z] = true;
+                        }
+                    }
+                }
+            });
+        mask
+    }
+}
+
+/// A shape of offsets symmetric in z and widest at `dz = 0` (a ball, a
+/// box) as its columns `(dx, dy, e)`: the offsets `(dx, dy, -e..=e)`.
+fn columns_of(offsets: &[[i64; 3]]) -> Vec<(i64, i64, usize)> {
+    let mut cols: Vec<(i64, i64, usize)> = Vec::new();
+    for o in offsets {
+        let e = o[2].unsigned_abs() as usize;
+        match cols.iter_mut().find(|c| (c.0, c.1) == (o[0], o[1])) {
+            Some(c) => c.2 = c.2.max(e),
+            None => cols.push((o[0], o[1], e)),
+        }
+    }
+    cols.sort_unstable();
+    cols
+}
+
+/// The largest half wall (voxels) the settling takes on: its shapes grow
+/// as its cube, and a wall that many voxels thick is a mesh a few limits
+/// across (the probe's voxel is at most 1/48 of the longest side), whose
+/// grid is small enough to measure whole.
+const MAX_HALF_WALL: f64 = 4.0;
+
+/// The settling measures what it leaves open only when that is at most
+/// one voxel in this many of the cells the surface touches (on a thick
+/// solid it is under one in a hundred); past it, everything is measured.
+const OPEN_SHARE: usize = 8;
+
+/// The margin for the rounding of measured distances (voxels).
+const ROUNDING: f64 = 1e-9;
+
+/// The offsets of the cells that could hold a surface point whose distance
+/// the probe would measure under `depth` (in `f32`, as it compares): those
+/// whose nearest point, less [`ROUNDING`], rounds to a distance under it.
+fn nearer_than(depth: f32) -> Vec<[i64; 3]> {
+    let span = f64::from(depth).ceil() as i64 + 1;
+    let mut out = Vec::new();
+    for dx in -span..=span {
+        for dy in -span..=span {
+            for dz in -span..=span {
+                let gap = |d: i64| (d.unsigned_abs() as f64 - 0.5).max(0.0);
+                let d = (gap(dx).powi(2) + gap(dy).powi(2) + gap(dz).powi(2)).sqrt();
+                if (((d - ROUNDING).max(0.0)) as f32) < depth {
+                    out.push([dx, dy, dz]);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The offsets `o` at which a voxel at least `t` deep (`t` at least `r`)
+/// proves a voxel not thin, by the probe's own test (`|o| - min(depth, deep)
+/// <= r`, `|o|` at most `r + deep`, in `f32`) with its depth taken as `t`.
+fn proving(t: f32, r: f32, deep: f32) -> Vec<[i64; 3]> {
+    let reach = r + deep;
+    let span = reach.ceil() as i64;
+    let mut out = Vec::new();
+    for dx in -span..=span {
+        for dy in -span..=span {
+            for dz in -span..=span {
+                let l = ((dx * dx + dy * dy + dz * dz) as f32).sqrt();
+                if l <= reach && l - t.min(deep) <= r {
+                    out.push([dx, dy, dz]);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The cells the triangles' bounding boxes touch; `None` when a corner is
+/// not a finite number (no bound holds for such a triangle).
+fn touched(g: &Grid, local: &[DVec3], tris: &[[u32; 3]]) -> Option<Bits> {
+    let mut cells = Bits::new(g.n);
+    let w = cells.words;
+    let atoms: Vec<AtomicU64> = std::mem::take(&mut cells.bits)
+        .into_iter()
+        .map(AtomicU64::new)
+        .collect();
+    let cell = |v: f64, k: usize| (v.round().max(0.0) as usize).min(g.n[k] - 1);
+    let finite = tris.par_chunks(4096).all(|chunk| {
+        for t in chunk {
+            let v = t.map(|i| local[i as usize]);
+            let (lo, hi) = (v[0].min(v[1]).min(v[2]), v[0].max(v[1]).max(v[2]));
+            if !(v.iter().all(|p| p.is_finite())) {
+                return false;
+            }
+            let (z0, z1) = (cell(lo.z, 2), cell(hi.z, 2));
+            for x in cell(lo.x, 0)..=cell(hi.x, 0) {
+                for y in cell(lo.y, 1)..=cell(hi.y, 1) {
+                    let c = x * g.n[1] + y;
+                    for z in z0..=z1 {
+                        atoms[c * w + z / 64].fetch_or(1 << (z % 64), Ordering::Relaxed);
+                    }
+                }
+            }
+        }
+        true
+    });
+    cells.bits = atoms.into_iter().map(AtomicU64::into_inner).collect();
+    finite.then_some(cells)
+}
+
+/// The field's inside voxels.
+fn inside_of(field: &Field) -> Bits {
+    let mut inside = Bits::new(field.grid.n);
+    let (nz, w) = (field.grid.n[2], inside.words);
+    inside
+        .bits
+        .par_chunks_mut(w)
+        .zip(field.dist.par_chunks(nz))
+        .for_each(|(words, column)| {
+            for (k, part) in column.chunks(64).enumerate() {
+                let mut word = 0u64;
+                for (b, d) in part.iter().enumerate() {
+                    word |= u64::from(*d < 0.0) << b;
+                }
+                words[k] = word;
+            }
+        });
+    inside
+}
+
+/// What the settling left to measure.
+pub(crate) enum Plan {
+    /// Nothing settled (no voxel is surely core): measure every voxel.
+    All,
+    /// Measure the voxels of `mask` (none when it is `None`); the thin
+    /// voxels are among `open`; `behind` answers, per triangle, what the
+    /// settling could of [`super::walls::Probed::ray_from`].
+    Some {
+        mask: Option<Vec<bool>>,
+        open: Bits,
+        behind: Vec<Option<bool>>,
+    },
+}
+
+/// Where a triangle asks for solid behind it.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Behind {
+    /// A degenerate triangle asks nothing.
+    Nothing,
+    /// Off the grid.
+    Off,
+    /// The voxel of this grid index.
+    At(u32),
+}
+
+/// Settles what it can of the probe of `field` (its inside voxels known,
+/// nothing measured yet) at half-wall `r`, core depth `deep` and `layers`
+/// of propagation (see [`super::walls`]); `behind()` gives, for each
+/// triangle, the voxel at which its [`super::walls::Probed::ray_from`]
+/// asks for solid half a voxel deep (asked only when the settling goes on).
+pub(crate) fn settle(
+    field: &Field,
+    local: &[DVec3],
+    tris: &[[u32; 3]],
+    (r, deep, layers): (f32, f32, usize),
+    behind: impl FnOnce() -> Vec<Behind>,
+) -> Plan {
+    if f64::from(r) > MAX_HALF_WALL {
+        return Plan::All;
+    }
+    let g = &field.grid;
+    let Some(cells) = touched(g, local, tris) else {
+        return Plan::All;
+    };
+    let inside = inside_of(field);
+    // Two depths prove: `r` (the core) and, when deeper, `deep` (the most a
+    // core voxel's ball is taken to be), which proves from farther.
+    let levels: Vec<f32> = if deep > r { vec![r, deep] } else { vec![r] };
+    let top = *levels.last().expect("a level");
+    let cores: Vec<Bits> = levels
+        .iter()
+        .map(|&t| {
+            inside
+                .clone()
+                .and_not(&cells.dilated(&columns_of(&nearer_than(t))))
+        })
+        .collect();
+    if !cores[0].any() {
+        return Plan::All;
+    }
+    let proofs: Vec<Vec<(i64, i64, usize)>> = levels
+        .iter()
+        .map(|&t| columns_of(&proving(t, r, deep)))
+        .collect();
+    let mut open = inside.clone();
+    for (core, proof) in cores.iter().zip(&proofs) {
+        open = open.and_not(&core.dilated(proof));
+    }
+    // Where much is left open (thin or thinnish parts everywhere), the
+    // measuring below would cost more than measuring everything.
+    if open.count() * OPEN_SHARE > cells.count() {
+        return Plan::All;
+    }
+    let behind = &behind()[..];
+    // Behind each triangle: outside, or inside with no cell nearer than
+    // half a voxel (only its own cell could be), or else measured below.
+    let column = |i: u32| {
+        let [x, y, z] = g.coords(i as usize);
+        (x * g.n[1] + y, z)
+    };
+    let mut answers: Vec<Option<bool>> = behind
+        .par_iter()
+        .map(|b| match *b {
+            Behind::Nothing => Some(false),
+            Behind::Off => Some(true),
+            Behind::At(i) => {
+                let (c, z) = column(i);
+                if !inside.has(c, z) {
+                    Some(true)
+                } else if !cells.has(c, z) {
+                    Some(false)
+                } else {
+                    None
+                }
+            }
+        })
+        .collect();
+    // A second look, measured: the voxels that could prove an open one
+    // core (those whose own cell no triangle's box touches: the others are
+    // mostly shallow), each measured to the triangles whose cells could be
+    // nearer than `r`, and the voxels behind the triangles left, measured
+    // to those touching their own cell (the only ones nearer than half a
+    // voxel).
+    let could = inside
+        .clone()
+        .and_not(&cores[cores.len() - 1])
+        .and_not(&cells)
+        .and(&open.dilated(&proofs[proofs.len() - 1]));
+    let mut pending = Bits::new(g.n);
+    for (b, a) in behind.iter().zip(&answers) {
+        if let (Behind::At(i), None) = (b, a) {
+            let (c, z) = column(*i);
+            pending.set(c, z);
+        }
+    }
+    let near_top = nearer_than(top);
+    let index = CellIndex::of(
+        g,
+        local,
+        tris,
+        &could.dilated(&columns_of(&near_top)).or(&pending),
+    );
+    let distance = |i: u32, t: u32| {
+        let [x, y, z] = g.coords(i as usize);
+        let q = DVec3::new(x as f64, y as f64, z as f64);
+        point_triangle_sq(q, tris[t as usize].map(|v| local[v as usize])).sqrt() as f32
+    };
+    let at_least = |d: f32, depth: f32| (((f64::from(d) - ROUNDING).max(0.0)) as f32) >= depth;
+    let could = could.voxels(g);
+    // Each one's distance to the triangles whose cells could be nearer than
+    // `top`, or a distance under `r` (the first found: such a voxel proves
+    // nothing).
+    let least: Vec<f32> = could
+        .par_iter()
+        .map(|&i| {
+            let c = g.coords(i as usize).map(|k| k as i64);
+            let mut least = f32::INFINITY;
+            for o in &near_top {
+                let p = [c[0] + o[0], c[1] + o[1], c[2] + o[2]];
+                if !(0..3).all(|k| (0..g.n[k] as i64).contains(&p[k])) {
+                    continue;
+                }
+                let cell = g.index(p[0] as usize, p[1] as usize, p[2] as usize);
+                for &t in index.triangles(cell) {
+                    least = least.min(distance(i, t));
+                    if !at_least(least, r) {
+                        return least;
+                    }
+                }
+            }
+            least
+        })
+        .collect();
+    for (k, (&t, proof)) in levels.iter().zip(&proofs).enumerate() {
+        let mut core_too = Bits::new(g.n);
+        for (&i, &d) in could.iter().zip(&least) {
+            // The deepest level this voxel reaches.
+            if at_least(d, t) && levels.get(k + 1).is_none_or(|&next| !at_least(d, next)) {
+                let (c, z) = column(i);
+                core_too.set(c, z);
+            }
+        }
+        if core_too.any() {
+            open = open.and_not(&core_too.dilated(proof));
+        }
+    }
+    // A voxel behind a triangle is half a voxel from every triangle, or
+    // nearer: then its depth is the distance measured (the band's, to its
+    // nearest triangle), unless that is too near half a voxel to tell.
+    let pending = pending.voxels(g);
+    let least: Vec<f32> = pending
+        .par_iter()
+        .map(|&i| {
+            index
+                .triangles(i as usize)
+                .iter()
+                .map(|&t| distance(i, t))
+                .fold(f32::INFINITY, f32::min)
+        })
+        .collect();
+    let mut shallow = Bits::new(g.n);
+    let mut clearly = Bits::new(g.n);
+    for (&i, &d) in pending.iter().zip(&least) {
+        let (c, z) = column(i);
+        if at_least(d, 0.5) {
+            continue;
+        }
+        if ((f64::from(d) + ROUNDING) as f32) < 0.5 {
+            clearly.set(c, z);
+        } else {
+            shallow.set(c, z);
+        }
+    }
+    answers.par_iter_mut().zip(behind).for_each(|(a, b)| {
+        if let (None, Behind::At(i)) = (*a, *b) {
+            let (c, z) = column(i);
+            if clearly.has(c, z) {
+                *a = Some(true);
+            } else if !shallow.has(c, z) {
+                *a = Some(false);
+            }
+        }
+    });
+    // What the answers left open read: an open voxel, the depths within the
+    // opening's reach, their middles' neighbours and the layers before
+    // them; a voxel behind a triangle, its own distance (the layers').
+    let mut wanted = shallow.boxed(layers);
+    if open.any() {
+        wanted = wanted.or(&open.boxed((r + deep).ceil() as usize + 1 + layers));
+    }
+    Plan::Some {
+        mask: wanted.any().then(|| wanted.mask()),
+        open,
+        behind: answers,
+    }
+}
+
+/// The triangles whose bounding boxes touch each cell of a region.
+struct CellIndex {
+    /// The region's cells touched (grid indices), in order.
+    cells: Vec<u32>,
+    /// Where each cell's triangles start in `triangles` (one more at the end).
+    starts: Vec<u32>,
+    triangles: Vec<u32>,
+}
+
+impl CellIndex {
+    fn of(g: &Grid, local: &[DVec3], tris: &[[u32; 3]], region: &Bits) -> Self {
+        let cell = |v: f64, k: usize| (v.round().max(0.0) as usize).min(g.n[k] - 1);
+        // (cell, triangle) pairs, sorted: the same order however the work
+        // was split.
+        let mut pairs: Vec<u64> = tris
+            .par_chunks(4096)
+            .enumerate()
+            .flat_map_iter(|(k, chunk)| {
+                let mut out = Vec::new();
+                for (j, t) in chunk.iter().enumerate() {
+                    let v = t.map(|i| local[i as usize]);
+                    let (lo, hi) = (v[0].min(v[1]).min(v[2]), v[0].max(v[1]).max(v[2]));
+                    if !(lo.is_finite() && hi.is_finite()) {
+                        continue;
+                    }
+                    let ti = (k * 4096 + j) as u64;
+                    for x in cell(lo.x, 0)..=cell(hi.x, 0) {
+                        for y in cell(lo.y, 1)..=cell(hi.y, 1) {
+                            for z in cell(lo.z, 2)..=cell(hi.z, 2) {
+                                if region.has(x * g.n[1] + y, z) {
+                                    out.push((g.index(x, y, z) as u64) << 32 | ti);
+                                }
+                            }
+                        }
+                    }
+                }
+                out
+            })
+            .collect();
+        pairs.par_sort_unstable();
+        let (mut cells, mut starts) = (Vec::new(), Vec::new());
+        for (k, p) in pairs.iter().enumerate() {
+            let c = (p >> 32) as u32;
+            if cells.last() != Some(&c) {
+                cells.push(c);
+                starts.push(k as u32);
+            }
+        }
+        starts.push(pairs.len() as u32);
+        let triangles = pairs.into_iter().map(|p| p as u32).collect();
+        Self {
+            cells,
+            starts,
+            triangles,
+        }
+    }
+
+    /// The triangles touching cell `i` (a grid index).
+    fn triangles(&self, i: usize) -> &[u32] {
+        match self.cells.binary_search(&(i as u32)) {
+            Ok(k) => &self.triangles[self.starts[k] as usize..self.starts[k + 1] as usize],
+            Err(_) => &[],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn random_bits(n: [usize; 3], seed: u64, per_mille: u64) -> Bits {
+        let mut rng = crate::technique::exploded::Rng::new(seed);
+        let mut b = Bits::new(n);
+        for x in 0..n[0] {
+            for y in 0..n[1] {
+                for z in 0..n[2] {
+                    if rng.next_u64() % 1000 < per_mille {
+                        let c = x * n[1] + y;
+                        b.bits[c * b.words + z / 64] |= 1 << (z % 64);
+                    }
+                }
+            }
+        }
+        b
+    }
+
+    #[test]
+    fn a_dilation_is_the_union_of_the_shifted_sets() {
+        for (round, n) in [[5, 4, 70], [3, 6, 64], [7, 3, 130], [2, 2, 1], [4, 5, 9]]
+            .into_iter()
+            .enumerate()
+        {
+            let b = random_bits(n, round as u64 + 3, 20);
+            for offsets in [
+                nearer_than(1.5),
+                nearer_than(0.5),
+                proving(1.5, 1.5, 1.5),
+                proving(0.9, 0.9, 1.5),
+                vec![[0, 0, -2], [0, 0, 2], [1, -1, 0], [0, 0, 0]],
+            ] {
+                let cols = columns_of(&offsets);
+                // The columns' shape holds the offsets (and is what it says).
+                for o in &offsets {
+                    assert!(
+                        cols.iter()
+                            .any(|c| (c.0, c.1) == (o[0], o[1])
+                                && o[2].unsigned_abs() as usize <= c.2)
+                    );
+                }
+                let d = b.dilated(&cols);
+                for x in 0..n[0] as i64 {
+                    for y in 0..n[1] as i64 {
+                        for z in 0..n[2] as i64 {
+                            let want = cols.iter().any(|&(dx, dy, e)| {
+                                let (sx, sy) = (x - dx, y - dy);
+                                (0..n[0] as i64).contains(&sx)
+                                    && (0..n[1] as i64).contains(&sy)
+                                    && (-(e as i64)..=e as i64).any(|dz| {
+                                        let sz = z - dz;
+                                        (0..n[2] as i64).contains(&sz)
+                                            && b.has((sx * n[1] as i64 + sy) as usize, sz as usize)
+                                    })
+                            });
+                            let c = (x * n[1] as i64 + y) as usize;
+                            assert_eq!(d.has(c, z as usize), want, "{n:?} {x} {y} {z}");
+                        }
+                    }
+                }
+                // No bit past the column's end.
+                let tail = n[2] % 64;
+                if tail != 0 {
+                    for c in 0..n[0] * n[1] {
+                        assert_eq!(d.column(c)[d.words - 1] >> tail, 0);
+                    }
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_shapes_follow_the_probe_s_comparisons() {
+        // At r = 1.5 a cell two voxels off along an axis is 1.5 away:
+        // it cannot hold a nearer point; every cell of the 3 x 3 x 3 can.
+        let near = nearer_than(1.5);
+        assert_eq!(near.len(), 27);
+        assert!(!near.contains(&[2, 0, 0]));
+        assert_eq!(nearer_than(0.5), vec![[0, 0, 0]]);
+        // The proof reaches 2 r = 3 voxels at r = deep = 1.5.
+        let p = proving(1.5, 1.5, 1.5);
+        assert!(p.contains(&[3, 0, 0]) && p.contains(&[2, 2, 1]));
+        assert!(!p.contains(&[3, 1, 0]) && !p.contains(&[2, 2, 2]));
+        assert_eq!(p.len(), 123);
+    }
+}
