@@ -441,10 +441,23 @@ pub(crate) fn settle(
         return Plan::All;
     }
     let g = &field.grid;
+    let inside = inside_of(field);
+    // A solid with more than a voxel of surface to every two inside it is
+    // thin or thinnish everywhere (a field of exploded blocks): little
+    // would settle, so it is measured whole, before the settling's work.
+    let area: f64 = tris
+        .par_iter()
+        .map(|t| {
+            let v = t.map(|i| local[i as usize]);
+            0.5 * (v[1] - v[0]).cross(v[2] - v[0]).length()
+        })
+        .sum();
+    if area.is_nan() || 2.0 * area > inside.count() as f64 {
+        return Plan::All;
+    }
     let Some(cells) = touched(g, local, tris) else {
         return Plan::All;
     };
-    let inside = inside_of(field);
     // Two depths prove: `r` (the core) and, when deeper, `deep` (the most a
     // core voxel's ball is taken to be), which proves from farther.
     let levels: Vec<f32> = if deep > r { vec![r, deep] } else { vec![r] };
