@@ -304,6 +304,10 @@ const MAX_HALF_WALL: f64 = 4.0;
 /// solid it is under one in a hundred); past it, everything is measured.
 const OPEN_SHARE: usize = 8;
 
+/// The second look measures the voxels that could prove an open one core
+/// only when they are at most one in this many of the surface's cells.
+const COULD_SHARE: usize = 4;
+
 /// The margin for the rounding of measured distances (voxels).
 const ROUNDING: f64 = 1e-9;
 
@@ -462,28 +466,42 @@ pub(crate) fn settle(
     // core voxel's ball is taken to be), which proves from farther.
     let levels: Vec<f32> = if deep > r { vec![r, deep] } else { vec![r] };
     let top = *levels.last().expect("a level");
-    let cores: Vec<Bits> = levels
-        .iter()
-        .map(|&t| {
-            inside
-                .clone()
-                .and_not(&cells.dilated(&columns_of(&nearer_than(t))))
-        })
-        .collect();
-    if !cores[0].any() {
-        return Plan::All;
-    }
     let proofs: Vec<Vec<(i64, i64, usize)>> = levels
         .iter()
         .map(|&t| columns_of(&proving(t, r, deep)))
         .collect();
+    // The bound's cores, deepest first; a level whose cells are the next
+    // one's has the same core, which the deeper proves from farther.
+    let mut cores: Vec<Bits> = Vec::new();
     let mut open = inside.clone();
-    for (core, proof) in cores.iter().zip(&proofs) {
-        open = open.and_not(&core.dilated(proof));
+    for k in (0..levels.len()).rev() {
+        let shape = nearer_than(levels[k]);
+        if k + 1 < levels.len() && shape == nearer_than(levels[k + 1]) {
+            continue;
+        }
+        let core = inside.clone().and_not(&cells.dilated(&columns_of(&shape)));
+        open = open.and_not(&core.dilated(&proofs[k]));
+        cores.push(core);
+    }
+    // The shallowest level's core holds every other.
+    if !cores.last().expect("a core").any() {
+        return Plan::All;
     }
     // Where much is left open (thin or thinnish parts everywhere), the
     // measuring below would cost more than measuring everything.
     if open.count() * OPEN_SHARE > cells.count() {
+        return Plan::All;
+    }
+    // The voxels that could prove an open one core (their own cell free:
+    // the others are mostly shallow), for the second look below.
+    let could = inside
+        .clone()
+        .and_not(&cores[0])
+        .and_not(&cells)
+        .and(&open.dilated(&proofs[proofs.len() - 1]));
+    // Past a share of the surface's cells, the second look would cost more
+    // than measuring.
+    if could.count() * COULD_SHARE > cells.count() {
         return Plan::All;
     }
     let behind = &behind()[..];
@@ -511,16 +529,10 @@ pub(crate) fn settle(
         })
         .collect();
     // A second look, measured: the voxels that could prove an open one
-    // core (those whose own cell no triangle's box touches: the others are
-    // mostly shallow), each measured to the triangles whose cells could be
-    // nearer than `r`, and the voxels behind the triangles left, measured
-    // to those touching their own cell (the only ones nearer than half a
-    // voxel).
-    let could = inside
-        .clone()
-        .and_not(&cores[cores.len() - 1])
-        .and_not(&cells)
-        .and(&open.dilated(&proofs[proofs.len() - 1]));
+    // core, each measured to the triangles whose cells could be nearer
+    // than the deepest level, and the voxels behind the triangles left,
+    // measured to those touching their own cell (the only ones nearer than
+    // half a voxel).
     let mut pending = Bits::new(g.n);
     for (b, a) in behind.iter().zip(&answers) {
         if let (Behind::At(i), None) = (b, a) {
@@ -528,7 +540,10 @@ pub(crate) fn settle(
             pending.set(c, z);
         }
     }
-    let near_top = nearer_than(top);
+    // Nearest cells first: a voxel that proves nothing is mostly told by
+    // its first triangles.
+    let mut near_top = nearer_than(top);
+    near_top.sort_by_key(|o| o.map(|d| d * d).iter().sum::<i64>());
     let index = CellIndex::of(
         g,
         local,
