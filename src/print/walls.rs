@@ -210,7 +210,7 @@ fn probe_with<R: Send>(
         deep,
         open,
         ray_from,
-    } = measure(mesh, lo, hi, voxel, min_wall, measuring);
+    } = measure(mesh, (lo, hi), voxel, min_wall, measuring);
     let thin = thin_voxels(&field, &measured, r, deep, open.as_ref());
     let (points, thinnest) = walls(&field, &thin, min_wall, &local, &mesh.triangles);
     let probed = Probed {
@@ -246,8 +246,7 @@ struct Measured {
 
 fn measure(
     mesh: &TriMesh,
-    lo: [f32; 3],
-    hi: [f32; 3],
+    (lo, hi): ([f32; 3], [f32; 3]),
     voxel: f64,
     min_wall: f32,
     measuring: Measuring,
@@ -658,7 +657,7 @@ mod tests {
             let m = boxes(parts);
             let (lo, hi) = m.bounds();
             for (voxel, min_wall) in [(0.8 / 3.0, 0.8), (0.1, 0.8), (0.2, 1.5)] {
-                let got = measure(&m, lo, hi, voxel, min_wall, Measuring::All);
+                let got = measure(&m, (lo, hi), voxel, min_wall, Measuring::All);
                 let thin = thin_voxels(&got.field, &got.measured, got.r, got.deep, None);
                 let want = thin_by_coordinates(&got.field, &got.measured, got.r, got.deep);
                 assert_eq!(thin, want, "{parts:?} at {voxel}");
