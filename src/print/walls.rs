@@ -293,9 +293,10 @@ fn measure(
         ..Only::default()
     };
     band_distances(&mut field, &local, tris, inside);
-    drop(mask);
     // Every inside voxel with a distance; the others are `deep` deep.
-    let measured = propagate(&mut field, &local, tris, layers, false, f32::INFINITY);
+    let spread = (layers, false, f32::INFINITY);
+    let measured = propagate(&mut field, &local, tris, spread, mask.as_deref());
+    drop(mask);
     // The depths behind the triangles are their distances, before a
     // middle deepens one.
     let ray_from = unseen_behind(&field, &local, tris, behind.as_deref());

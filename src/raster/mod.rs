@@ -1039,13 +1039,16 @@ pub(crate) fn neighbour_steps(g: &Grid) -> Vec<(isize, [i64; 3])> {
 /// The last layer's voxels farther than `beyond` from every candidate
 /// triangle get a distance past `beyond`, not their exact one: a caller
 /// that keeps only the distances under it has its answer without them.
+///
+/// With `within` (the voxels a caller reads, whose band was all that was
+/// measured), a piece of the grid holding none of them is passed over: it
+/// has no seed, and nothing in it is claimed.
 pub(crate) fn propagate(
     field: &mut Field,
     local: &[DVec3],
     tris: &[[u32; 3]],
-    layers: usize,
-    outside: bool,
-    beyond: f32,
+    (layers, outside, beyond): (usize, bool, f32),
+    within: Option<&[bool]>,
 ) -> Vec<usize> {
     let offsets = neighbour_offsets(&field.grid);
     let planes = Planes::of(&field.grid, local, tris);
@@ -1066,6 +1069,14 @@ pub(crate) fn propagate(
         .enumerate()
         .map(|(k, (d, n))| {
             let (mut seeds, mut with, mut inside) = (Vec::new(), Vec::new(), Vec::new());
+            if within.is_some_and(|w| !w[k * PIECE..k * PIECE + d.len()].contains(&true)) {
+                let words = d.len().div_ceil(64);
+                return (
+                    seeds,
+                    vec![0; words],
+                    vec![0; if outside { 0 } else { words }],
+                );
+            }
             for (w, (d, n)) in d.chunks(64).zip(n.chunks(64)).enumerate() {
                 // The words first, in loops without branches; the seeds
                 // then from their bits.

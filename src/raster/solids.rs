@@ -236,9 +236,12 @@ fn tile_band(
         &mut field,
         &local,
         &own,
-        (half_width + tl.dilation).ceil() as usize + usize::from(tl.dilation > 0.0),
-        true,
-        half_width + tl.dilation,
+        (
+            (half_width + tl.dilation).ceil() as usize + usize::from(tl.dilation > 0.0),
+            true,
+            half_width + tl.dilation,
+        ),
+        None,
     );
     // The measured voxels of the tile's own columns, in index order, as
     // (leaf of the tile's own columns, offset in the leaf, value).
