@@ -360,19 +360,15 @@ fn touched(g: &Grid, local: &[DVec3], tris: &[[u32; 3]]) -> Option<Bits> {
         .into_iter()
         .map(AtomicU64::new)
         .collect();
-    let cell = |v: f64, k: usize| (v.round().max(0.0) as usize).min(g.n[k] - 1);
     let finite = tris.par_chunks(4096).all(|chunk| {
         for t in chunk {
-            let v = t.map(|i| local[i as usize]);
-            let (lo, hi) = (v[0].min(v[1]).min(v[2]), v[0].max(v[1]).max(v[2]));
-            if !(v.iter().all(|p| p.is_finite())) {
+            let Some([xs, ys, zs]) = box_cells(g, t.map(|i| local[i as usize])) else {
                 return false;
-            }
-            let (z0, z1) = (cell(lo.z, 2), cell(hi.z, 2));
-            for x in cell(lo.x, 0)..=cell(hi.x, 0) {
-                for y in cell(lo.y, 1)..=cell(hi.y, 1) {
+            };
+            for x in xs {
+                for y in ys.clone() {
                     let c = x * g.n[1] + y;
-                    for z in z0..=z1 {
+                    for z in zs.clone() {
                         atoms[c * w + z / 64].fetch_or(1 << (z % 64), Ordering::Relaxed);
                     }
                 }
@@ -382,6 +378,18 @@ fn touched(g: &Grid, local: &[DVec3], tris: &[[u32; 3]]) -> Option<Bits> {
     });
     cells.bits = atoms.into_iter().map(AtomicU64::into_inner).collect();
     finite.then_some(cells)
+}
+
+/// The cells (per axis, inclusive) the bounding box of triangle `v` (grid
+/// units) touches, clamped to the grid; `None` when a corner is not a
+/// finite number.
+fn box_cells(g: &Grid, v: [DVec3; 3]) -> Option<[std::ops::RangeInclusive<usize>; 3]> {
+    if !v.iter().all(|p| p.is_finite()) {
+        return None;
+    }
+    let (lo, hi) = (v[0].min(v[1]).min(v[2]), v[0].max(v[1]).max(v[2]));
+    let cell = |v: f64, k: usize| (v.round().max(0.0) as usize).min(g.n[k] - 1);
+    Some([0, 1, 2].map(|k| cell(lo[k], k)..=cell(hi[k], k)))
 }
 
 /// The field's inside voxels.
@@ -656,7 +664,6 @@ struct CellIndex {
 
 impl CellIndex {
     fn of(g: &Grid, local: &[DVec3], tris: &[[u32; 3]], region: &Bits) -> Self {
-        let cell = |v: f64, k: usize| (v.round().max(0.0) as usize).min(g.n[k] - 1);
         // (cell, triangle) pairs, sorted: the same order however the work
         // was split.
         let mut pairs: Vec<u64> = tris
@@ -665,15 +672,13 @@ impl CellIndex {
             .flat_map_iter(|(k, chunk)| {
                 let mut out = Vec::new();
                 for (j, t) in chunk.iter().enumerate() {
-                    let v = t.map(|i| local[i as usize]);
-                    let (lo, hi) = (v[0].min(v[1]).min(v[2]), v[0].max(v[1]).max(v[2]));
-                    if !(lo.is_finite() && hi.is_finite()) {
+                    let Some([xs, ys, zs]) = box_cells(g, t.map(|i| local[i as usize])) else {
                         continue;
-                    }
+                    };
                     let ti = (k * 4096 + j) as u64;
-                    for x in cell(lo.x, 0)..=cell(hi.x, 0) {
-                        for y in cell(lo.y, 1)..=cell(hi.y, 1) {
-                            for z in cell(lo.z, 2)..=cell(hi.z, 2) {
+                    for x in xs {
+                        for y in ys.clone() {
+                            for z in zs.clone() {
                                 if region.has(x * g.n[1] + y, z) {
                                     out.push((g.index(x, y, z) as u64) << 32 | ti);
                                 }
