@@ -125,12 +125,7 @@ fn reachable(mesh: &TriMesh, limit: f64, from: &[bool]) -> Vec<u32> {
         .filter(|&t| {
             let (lo, hi) = boxes(&mesh.triangles[t as usize]);
             let span = hi - lo + glam::I64Vec3::ONE;
-            span.x * span.y * span.z > 64
-                || (lo.z..=hi.z).any(|z| {
-                    (lo.y..=hi.y).any(|y| {
-                        (lo.x..=hi.x).any(|x| marked.contains(glam::I64Vec3::new(x, y, z)))
-                    })
-                })
+            span.x * span.y * span.z > 64 || marked.any_in(lo, hi)
         })
         .collect()
 }
@@ -198,6 +193,33 @@ impl Cells {
     fn dense_index(lo: glam::I64Vec3, n: glam::I64Vec3, c: glam::I64Vec3) -> usize {
         let d = c - lo;
         ((d.z * n.y + d.y) * n.x + d.x) as usize
+    }
+
+    /// Whether any cell of the box `lo..=hi` is in the set: for the dense
+    /// set, the box clipped to its range and walked row by row.
+    fn any_in(&self, lo: glam::I64Vec3, hi: glam::I64Vec3) -> bool {
+        match self {
+            Cells::Dense { lo: first, n, bits } => {
+                let a = (lo - *first).max(glam::I64Vec3::ZERO);
+                let b = (hi - *first).min(*n - glam::I64Vec3::ONE);
+                if a.cmpgt(b).any() {
+                    return false;
+                }
+                (a.z..=b.z).any(|z| {
+                    (a.y..=b.y).any(|y| {
+                        let row = ((z * n.y + y) * n.x) as usize;
+                        (a.x..=b.x).any(|x| {
+                            let k = row + x as usize;
+                            bits[k / 64] >> (k % 64) & 1 != 0
+                        })
+                    })
+                })
+            }
+            Cells::Sparse(_) => (lo.z..=hi.z).any(|z| {
+                (lo.y..=hi.y)
+                    .any(|y| (lo.x..=hi.x).any(|x| self.contains(glam::I64Vec3::new(x, y, z))))
+            }),
+        }
     }
 
     fn contains(&self, c: glam::I64Vec3) -> bool {
@@ -354,6 +376,25 @@ mod tests {
         }
         assert_eq!(inside, 18 + 1 + 9);
         assert!(!Cells::of(&[]).contains(C::ZERO));
+        // A box holds a cell of the set when one of its cells is one,
+        // whether the box lies in the dense range, across it or outside.
+        for (lo, hi) in [
+            (C::new(-9, -9, -9), C::new(9, 9, 9)),
+            (C::new(-9, -9, -9), C::new(-4, 9, 9)),
+            (C::new(6, 6, 6), C::new(9, 9, 9)),
+            (C::new(-1, 1, 4), C::new(0, 3, 6)),
+            (C::new(-1, 2, 4), C::new(0, 3, 6)),
+            (C::new(3, 4, 5), C::new(4, 6, 7)),
+            (C::new(2, 0, 3), C::new(2, 0, 3)),
+            (C::new(3, 0, 3), C::new(3, 0, 3)),
+        ] {
+            let expected = (lo.z..=hi.z).any(|z| {
+                (lo.y..=hi.y).any(|y| (lo.x..=hi.x).any(|x| dense.contains(C::new(x, y, z))))
+            });
+            assert_eq!(dense.any_in(lo, hi), expected, "{lo} {hi}");
+            assert_eq!(hashed.any_in(lo, hi), expected, "{lo} {hi}");
+        }
+        assert!(!Cells::of(&[]).any_in(C::splat(-5), C::splat(5)));
     }
 
     #[test]
