@@ -328,7 +328,7 @@ pub fn walls_of_mesh(
     let Outline { lo, hi, area } = *outline;
     let voxel = walls::voxel_for(lo, hi, area, min_wall);
     progress.span(0.0, 0.7);
-    // The rays go while the probe's grid is freed (unless cancelled).
+    // The rays go once the probe's grid is freed (unless cancelled).
     let (probed, rays) = walls::probe_then(mesh, lo, hi, voxel, min_wall, |p| {
         (!progress.cancelled()).then(|| {
             progress.span(0.7, 1.0);

@@ -27,7 +27,8 @@
 //! the voxels behind triangles whose depth is in doubt) is measured as
 //! before, on the voxels its answers read: an open voxel's neighbours
 //! within the opening's reach, a voxel more for the middles' neighbours and
-//! the propagation's layers. So the probe's answer is the one it gives
+//! the propagation's layers, from the triangles whose boxes come within a
+//! voxel of them (the band of the others writes none). So the probe's answer is the one it gives
 //! measuring everything, voxel for voxel (the tests compare the two), at a
 //! cost that follows the open voxels: on the 24-copy walk 29 of 2.3 million.
 //! Where more than one voxel in [`OPEN_SHARE`] of the surface's cells is
@@ -45,7 +46,7 @@
 
 use glam::DVec3;
 use rayon::prelude::*;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use crate::raster::{Field, Grid, point_triangle_sq};
 
@@ -134,8 +135,53 @@ impl Bits {
     }
 
     /// The dilation of the set by `shape`: each `(dx, dy, e)` spreads a set
-    /// voxel to column `(x + dx, y + dy)` from `z - e` to `z + e`.
+    /// voxel to column `(x + dx, y + dy)` from `z - e` to `z + e`. A few
+    /// voxels are spread one by one; more, word by word over the grid (on
+    /// the 24-copy walk a voxel spread costs about what four words swept
+    /// on two cores do, per shape column: 0.8 ms for 3 336 voxels, 8.8 ms
+    /// for the grid's 215 000 words).
     fn dilated(&self, shape: &[(i64, i64, usize)]) -> Bits {
+        if self.count() * 4 <= self.bits.len() {
+            self.spread(shape)
+        } else {
+            self.swept(shape)
+        }
+    }
+
+    /// [`Bits::dilated`] voxel by voxel: the work follows the voxels set.
+    fn spread(&self, shape: &[(i64, i64, usize)]) -> Bits {
+        let (nx, ny, nz, w) = (self.n[0] as i64, self.n[1] as i64, self.n[2], self.words);
+        let mut out = Bits::new(self.n);
+        for (c, column) in self.bits.chunks(w).enumerate() {
+            let (x, y) = ((c as i64) / ny, (c as i64) % ny);
+            for (k, word) in column.iter().enumerate() {
+                let mut bits = *word;
+                while bits != 0 {
+                    let z = k * 64 + bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    for &(dx, dy, e) in shape {
+                        let (tx, ty) = (x + dx, y + dy);
+                        if !(0..nx).contains(&tx) || !(0..ny).contains(&ty) {
+                            continue;
+                        }
+                        let t = (tx * ny + ty) as usize;
+                        let words = ZWords {
+                            z: z.saturating_sub(e),
+                            last: (z + e).min(nz - 1),
+                        };
+                        for (j, m) in words {
+                            out.bits[t * w + j] |= m;
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// [`Bits::dilated`] word by word over the grid: the work follows the
+    /// grid and the shape.
+    fn swept(&self, shape: &[(i64, i64, usize)]) -> Bits {
         let (nx, ny, w) = (self.n[0] as i64, self.n[1] as i64, self.words);
         let mut es: Vec<usize> = shape.iter().map(|s| s.2).collect();
         es.sort_unstable();
@@ -152,18 +198,17 @@ impl Bits {
                     if !(0..nx).contains(&sx) {
                         continue;
                     }
-                    let src = of(e);
-                    for y in 0..ny {
-                        let sy = y - dy;
-                        if !(0..ny).contains(&sy) {
-                            continue;
-                        }
-                        let c = (sx * ny + sy) as usize;
-                        let from = &src[c * w..(c + 1) * w];
-                        let to = &mut layer[y as usize * w..(y as usize + 1) * w];
-                        for (t, f) in to.iter_mut().zip(from) {
-                            *t |= f;
-                        }
+                    // The columns `y` whose source `y - dy` is on the
+                    // grid are one run of words, in the source as here.
+                    let (y0, y1) = (dy.max(0), (ny + dy).min(ny));
+                    if y0 >= y1 {
+                        continue;
+                    }
+                    let len = (y1 - y0) as usize * w;
+                    let from = &of(e)[(sx * ny + y0 - dy) as usize * w..][..len];
+                    let to = &mut layer[y0 as usize * w..][..len];
+                    for (t, f) in to.iter_mut().zip(from) {
+                        *t |= f;
                     }
                 }
             });
@@ -351,45 +396,140 @@ fn proving(t: f32, r: f32, deep: f32) -> Vec<[i64; 3]> {
     out
 }
 
-/// The cells the triangles' bounding boxes touch; `None` when a corner is
-/// not a finite number (no bound holds for such a triangle).
-fn touched(g: &Grid, local: &[DVec3], tris: &[[u32; 3]]) -> Option<Bits> {
-    let mut cells = Bits::new(g.n);
-    let w = cells.words;
-    let atoms: Vec<AtomicU64> = std::mem::take(&mut cells.bits)
-        .into_iter()
-        .map(AtomicU64::new)
-        .collect();
-    let finite = tris.par_chunks(4096).all(|chunk| {
-        for t in chunk {
-            let Some([xs, ys, zs]) = box_cells(g, t.map(|i| local[i as usize])) else {
-                return false;
-            };
-            for x in xs {
-                for y in ys.clone() {
-                    let c = x * g.n[1] + y;
-                    for z in zs.clone() {
-                        atoms[c * w + z / 64].fetch_or(1 << (z % 64), Ordering::Relaxed);
-                    }
-                }
-            }
-        }
-        true
-    });
-    cells.bits = atoms.into_iter().map(AtomicU64::into_inner).collect();
-    finite.then_some(cells)
+/// Where each triangle lies on the grid, found in one pass over its
+/// corners: the cells its bounding box touches and the voxel behind it.
+struct Footprints {
+    /// Per triangle, the cells its box touches, per axis inclusive: the
+    /// least cell's x, y, z, then the greatest's (clamped to the grid).
+    boxes: Vec<[u16; 6]>,
+    /// Per triangle, where it asks for solid behind it.
+    behind: Vec<Behind>,
 }
 
-/// The cells (per axis, inclusive) the bounding box of triangle `v` (grid
-/// units) touches, clamped to the grid; `None` when a corner is not a
-/// finite number.
-fn box_cells(g: &Grid, v: [DVec3; 3]) -> Option<[std::ops::RangeInclusive<usize>; 3]> {
-    if !v.iter().all(|p| p.is_finite()) {
-        return None;
+impl Footprints {
+    /// `None` when a corner is not a finite number (no bound holds for such
+    /// a triangle) or the grid is too long for 16-bit cells.
+    fn of(
+        g: &Grid,
+        local: &[DVec3],
+        tris: &[[u32; 3]],
+        behind: &(impl Fn([DVec3; 3]) -> Behind + Sync),
+    ) -> Option<Self> {
+        if g.n.iter().any(|&n| n == 0 || n > 1 << 16) {
+            return None;
+        }
+        // Each corner's cell, once: rounding and clamping are monotonic, so
+        // a box's cells are the least and greatest of its corners' cells.
+        let cell = |v: f64, k: usize| (v.round().max(0.0) as usize).min(g.n[k] - 1) as u16;
+        let corners: Vec<[u16; 3]> = local
+            .par_iter()
+            .map(|p| [cell(p.x, 0), cell(p.y, 1), cell(p.z, 2)])
+            .collect();
+        let finite = AtomicBool::new(true);
+        let (boxes, behind) = tris
+            .par_iter()
+            .map(|t| {
+                let v = t.map(|i| local[i as usize]);
+                if !v.iter().all(|p| p.is_finite()) {
+                    finite.store(false, Ordering::Relaxed);
+                    return ([0; 6], Behind::Nothing);
+                }
+                let [a, b, c] = t.map(|i| corners[i as usize]);
+                let boxed = [
+                    a[0].min(b[0]).min(c[0]),
+                    a[1].min(b[1]).min(c[1]),
+                    a[2].min(b[2]).min(c[2]),
+                    a[0].max(b[0]).max(c[0]),
+                    a[1].max(b[1]).max(c[1]),
+                    a[2].max(b[2]).max(c[2]),
+                ];
+                (boxed, behind(v))
+            })
+            .unzip();
+        finite.into_inner().then_some(Self { boxes, behind })
     }
-    let (lo, hi) = (v[0].min(v[1]).min(v[2]), v[0].max(v[1]).max(v[2]));
-    let cell = |v: f64, k: usize| (v.round().max(0.0) as usize).min(g.n[k] - 1);
-    Some([0, 1, 2].map(|k| cell(lo[k], k)..=cell(hi[k], k)))
+
+    /// The cells the triangles' boxes touch.
+    fn touched(&self, g: &Grid) -> Bits {
+        let mut cells = Bits::new(g.n);
+        let w = cells.words;
+        let atoms: Vec<AtomicU64> = std::mem::take(&mut cells.bits)
+            .into_iter()
+            .map(AtomicU64::new)
+            .collect();
+        self.boxes.par_iter().for_each(|b| {
+            for_columns(g, b, |c, words| {
+                for (k, m) in words {
+                    atoms[c * w + k].fetch_or(m, Ordering::Relaxed);
+                }
+            });
+        });
+        cells.bits = atoms.into_iter().map(AtomicU64::into_inner).collect();
+        cells
+    }
+}
+
+impl Footprints {
+    /// Per triangle, whether its box of cells, one cell wider each way
+    /// (within the grid), holds a voxel of `set`.
+    fn near(&self, g: &Grid, set: &Bits) -> Vec<bool> {
+        let w = set.words;
+        self.boxes
+            .par_iter()
+            .map(|b| {
+                let wider: [u16; 6] = std::array::from_fn(|k| {
+                    let c = usize::from(b[k]);
+                    (if k < 3 {
+                        c.saturating_sub(1)
+                    } else {
+                        (c + 1).min(g.n[k - 3] - 1)
+                    }) as u16
+                });
+                let mut hit = false;
+                for_columns(g, &wider, |c, words| {
+                    for (k, m) in words {
+                        hit |= set.bits[c * w + k] & m != 0;
+                    }
+                });
+                hit
+            })
+            .collect()
+    }
+}
+
+/// Calls `f` with each column of box `b` (cells, per axis inclusive) and
+/// the column's words and bits the box's z range covers.
+fn for_columns(g: &Grid, b: &[u16; 6], mut f: impl FnMut(usize, ZWords)) {
+    let [x0, y0, z0, x1, y1, z1] = b.map(usize::from);
+    for x in x0..=x1 {
+        for y in y0..=y1 {
+            f(x * g.n[1] + y, ZWords { z: z0, last: z1 });
+        }
+    }
+}
+
+/// The words of a column covering `z..=last`, each with its bits in range.
+#[derive(Clone, Copy)]
+struct ZWords {
+    z: usize,
+    last: usize,
+}
+
+impl Iterator for ZWords {
+    type Item = (usize, u64);
+    fn next(&mut self) -> Option<(usize, u64)> {
+        if self.z > self.last {
+            return None;
+        }
+        let (k, a) = (self.z / 64, self.z % 64);
+        let b = if self.last / 64 == k {
+            self.last % 64
+        } else {
+            63
+        };
+        self.z = k * 64 + b + 1;
+        Some((k, (!0u64 >> (63 - (b - a))) << a))
+    }
 }
 
 /// The field's inside voxels.
@@ -416,14 +556,24 @@ fn inside_of(field: &Field) -> Bits {
 pub(crate) enum Plan {
     /// Nothing settled (no voxel is surely core): measure every voxel.
     All,
-    /// Measure the voxels of `mask` (none when it is `None`); the thin
+    /// Measure what `measure` says (nothing when it is `None`); the thin
     /// voxels are among `open`; `behind` answers, per triangle, what the
     /// settling could of [`super::walls::Probed::ray_from`].
     Some {
-        mask: Option<Vec<bool>>,
+        measure: Option<Measure>,
         open: Bits,
         behind: Vec<Option<bool>>,
     },
+}
+
+/// What is left to measure.
+pub(crate) struct Measure {
+    /// The voxels, as a mask over the grid's indices.
+    pub voxels: Vec<bool>,
+    /// Per triangle, whether its box, a voxel wider each way, holds one of
+    /// them: the others are farther than a voxel from every one, so their
+    /// band writes none of them.
+    pub triangles: Vec<bool>,
 }
 
 /// Where a triangle asks for solid behind it.
@@ -439,15 +589,15 @@ pub(crate) enum Behind {
 
 /// Settles what it can of the probe of `field` (its inside voxels known,
 /// nothing measured yet) at half-wall `r`, core depth `deep` and `layers`
-/// of propagation (see [`super::walls`]); `behind()` gives, for each
-/// triangle, the voxel at which its [`super::walls::Probed::ray_from`]
-/// asks for solid half a voxel deep (asked only when the settling goes on).
+/// of propagation (see [`super::walls`]); `behind` gives, for a
+/// triangle's corners (grid units), the voxel at which its
+/// [`super::walls::Probed::ray_from`] asks for solid half a voxel deep.
 pub(crate) fn settle(
     field: &Field,
     local: &[DVec3],
     tris: &[[u32; 3]],
     (r, deep, layers): (f32, f32, usize),
-    behind: impl FnOnce() -> Vec<Behind>,
+    behind: impl Fn([DVec3; 3]) -> Behind + Sync,
 ) -> Plan {
     if f64::from(r) > MAX_HALF_WALL {
         return Plan::All;
@@ -467,9 +617,12 @@ pub(crate) fn settle(
     if area.is_nan() || 2.0 * area > inside.count() as f64 {
         return Plan::All;
     }
-    let Some(cells) = touched(g, local, tris) else {
+    // The triangles' boxes and voxels behind, in one pass over their
+    // corners.
+    let Some(feet) = Footprints::of(g, local, tris, &behind) else {
         return Plan::All;
     };
+    let cells = feet.touched(g);
     // Two depths prove: `r` (the core) and, when deeper, `deep` (the most a
     // core voxel's ball is taken to be), which proves from farther.
     let levels: Vec<f32> = if deep > r { vec![r, deep] } else { vec![r] };
@@ -512,7 +665,7 @@ pub(crate) fn settle(
     if could.count() * COULD_SHARE > cells.count() {
         return Plan::All;
     }
-    let behind = &behind()[..];
+    let behind = &feet.behind[..];
     // Behind each triangle: outside, or inside with no cell nearer than
     // half a voxel (only its own cell could be), or else measured below.
     let column = |i: u32| {
@@ -554,8 +707,7 @@ pub(crate) fn settle(
     near_top.sort_by_key(|o| o.map(|d| d * d).iter().sum::<i64>());
     let index = CellIndex::of(
         g,
-        local,
-        tris,
+        &feet.boxes,
         &could.dilated(&columns_of(&near_top)).or(&pending),
     );
     let distance = |i: u32, t: u32| {
@@ -646,8 +798,12 @@ pub(crate) fn settle(
     if open.any() {
         wanted = wanted.or(&open.boxed((r + deep).ceil() as usize + 1 + layers));
     }
+    let measured = wanted.any().then(|| Measure {
+        voxels: wanted.mask(),
+        triangles: feet.near(g, &wanted),
+    });
     Plan::Some {
-        mask: wanted.any().then(|| wanted.mask()),
+        measure: measured,
         open,
         behind: answers,
     }
@@ -663,28 +819,27 @@ struct CellIndex {
 }
 
 impl CellIndex {
-    fn of(g: &Grid, local: &[DVec3], tris: &[[u32; 3]], region: &Bits) -> Self {
+    fn of(g: &Grid, boxes: &[[u16; 6]], region: &Bits) -> Self {
         // (cell, triangle) pairs, sorted: the same order however the work
         // was split.
-        let mut pairs: Vec<u64> = tris
+        let w = region.words;
+        let mut pairs: Vec<u64> = boxes
             .par_chunks(4096)
             .enumerate()
             .flat_map_iter(|(k, chunk)| {
                 let mut out = Vec::new();
-                for (j, t) in chunk.iter().enumerate() {
-                    let Some([xs, ys, zs]) = box_cells(g, t.map(|i| local[i as usize])) else {
-                        continue;
-                    };
+                for (j, b) in chunk.iter().enumerate() {
                     let ti = (k * 4096 + j) as u64;
-                    for x in xs {
-                        for y in ys.clone() {
-                            for z in zs.clone() {
-                                if region.has(x * g.n[1] + y, z) {
-                                    out.push((g.index(x, y, z) as u64) << 32 | ti);
-                                }
+                    for_columns(g, b, |c, words| {
+                        for (wi, m) in words {
+                            let mut hit = region.bits[c * w + wi] & m;
+                            while hit != 0 {
+                                let z = wi * 64 + hit.trailing_zeros() as usize;
+                                hit &= hit - 1;
+                                out.push(((c * g.n[2] + z) as u64) << 32 | ti);
                             }
                         }
-                    }
+                    });
                 }
                 out
             })
@@ -760,6 +915,9 @@ mod tests {
                     );
                 }
                 let d = b.dilated(&cols);
+                // Both ways of dilating give the same set.
+                assert_eq!(d.bits, b.spread(&cols).bits, "{n:?}");
+                assert_eq!(d.bits, b.swept(&cols).bits, "{n:?}");
                 for x in 0..n[0] as i64 {
                     for y in 0..n[1] as i64 {
                         for z in 0..n[2] as i64 {

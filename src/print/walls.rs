@@ -180,9 +180,9 @@ pub fn probe_measuring(
     probe_with(mesh, (lo, hi), voxel, min_wall, measuring, |_| ()).0
 }
 
-/// [`probe`], and then `after` with what it found, run while the probe's
-/// grid is freed (the freeing is a tenth of the probe's time and uses one
-/// core).
+/// [`probe`], and then `after` with what it found, once the probe's grid
+/// is freed (its memory is not held through `after`, and `after` does not
+/// wait on the freeing: see `probe_with`).
 pub fn probe_then<R: Send>(
     mesh: &TriMesh,
     lo: [f32; 3],
@@ -219,10 +219,12 @@ fn probe_with<R: Send>(
         thinnest,
         ray_from,
     };
-    let (then, ()) = rayon::join(
-        || after(&probed),
-        move || drop((field, local, measured, open)),
-    );
+    // The grid is freed first, then `after` runs: returning its pages to
+    // the system holds the process's memory map, and faults of work beside
+    // it wait (on the 24-copy walk the rays took 42 ms beside the drop,
+    // 24 ms after its 11).
+    drop((field, local, measured, open));
+    let then = after(&probed);
     (probed, then)
 }
 
@@ -261,15 +263,17 @@ fn measure(
     let mut field = Field::inside(grid, &local, tris);
     let plan = match measuring {
         Measuring::All => Plan::All,
-        Measuring::Open => settle(&field, &local, tris, (r as f32, deep, layers), || {
-            tris.par_iter()
-                .map(|t| behind_voxel(&field.grid, t.map(|i| local[i as usize])))
-                .collect()
+        Measuring::Open => settle(&field, &local, tris, (r as f32, deep, layers), |v| {
+            behind_voxel(&field.grid, v)
         }),
     };
-    let (mask, open, behind) = match plan {
+    let (measure, open, behind) = match plan {
         Plan::All => (None, None, None),
-        Plan::Some { mask, open, behind } => match mask {
+        Plan::Some {
+            measure,
+            open,
+            behind,
+        } => match measure {
             Some(m) => (Some(m), Some(open), Some(behind)),
             // Nothing left open: nothing to measure.
             None => {
@@ -286,17 +290,18 @@ fn measure(
             }
         },
     };
+    let mask = measure.as_ref().map(|m| &m.voxels[..]);
     // Walls are inside: the distances outside are never read.
     let inside = Only {
         inside: true,
-        voxels: mask.as_deref(),
-        ..Only::default()
+        voxels: mask,
+        triangles: measure.as_ref().map(|m| &m.triangles[..]),
     };
     band_distances(&mut field, &local, tris, inside);
     // Every inside voxel with a distance; the others are `deep` deep.
     let spread = (layers, false, f32::INFINITY);
-    let measured = propagate(&mut field, &local, tris, spread, mask.as_deref());
-    drop(mask);
+    let measured = propagate(&mut field, &local, tris, spread, mask);
+    drop(measure);
     // The depths behind the triangles are their distances, before a
     // middle deepens one.
     let ray_from = unseen_behind(&field, &local, tris, behind.as_deref());
