@@ -28,9 +28,10 @@
 //! before, on the voxels its answers read: an open voxel's neighbours
 //! within the opening's reach, a voxel more for the middles' neighbours and
 //! the propagation's layers, from the triangles whose boxes come within a
-//! voxel of them (the band of the others writes none). So the probe's answer is the one it gives
-//! measuring everything, voxel for voxel (the tests compare the two), at a
-//! cost that follows the open voxels: on the 24-copy walk 29 of 2.3 million.
+//! voxel of them (the band of the others writes none). So the probe's
+//! answer is the one it gives measuring everything, voxel for voxel (the
+//! tests compare the two), at a cost that follows the open voxels: on the
+//! 24-copy walk 29 of 2.3 million.
 //! Where more than one voxel in [`OPEN_SHARE`] of the surface's cells is
 //! still open after the first step (thin parts everywhere, or a grid so
 //! fine beside the wall that the bound is too loose), measuring everything
@@ -467,9 +468,7 @@ impl Footprints {
         cells.bits = atoms.into_iter().map(AtomicU64::into_inner).collect();
         cells
     }
-}
 
-impl Footprints {
     /// Per triangle, whether its box of cells, one cell wider each way
     /// (within the grid), holds a voxel of `set`.
     fn near(&self, g: &Grid, set: &Bits) -> Vec<bool> {
