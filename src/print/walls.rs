@@ -183,24 +183,24 @@ pub fn probe_measuring(
 /// [`probe`], and then `after` with what it found, once the probe's grid
 /// is freed (its memory is not held through `after`, and `after` does not
 /// wait on the freeing: see `probe_with`).
-pub fn probe_then<R: Send>(
+pub fn probe_then<R>(
     mesh: &TriMesh,
     lo: [f32; 3],
     hi: [f32; 3],
     voxel: f64,
     min_wall: f32,
-    after: impl FnOnce(&Probed) -> R + Send,
+    after: impl FnOnce(&Probed) -> R,
 ) -> (Probed, R) {
     probe_with(mesh, (lo, hi), voxel, min_wall, Measuring::Open, after)
 }
 
-fn probe_with<R: Send>(
+fn probe_with<R>(
     mesh: &TriMesh,
     (lo, hi): ([f32; 3], [f32; 3]),
     voxel: f64,
     min_wall: f32,
     measuring: Measuring,
-    after: impl FnOnce(&Probed) -> R + Send,
+    after: impl FnOnce(&Probed) -> R,
 ) -> (Probed, R) {
     let Measured {
         field,
