@@ -400,7 +400,7 @@ pub struct Differentiate {
 /// # Errors
 /// A gap so wide for the voxel size that the band would pass 64 voxels.
 pub fn cutter_half_width(d: &Differentiate, s: &Settings) -> Result<f32> {
-    Error::require_non_negative("gap", d.gap)?;
+    crate::sculpt::schema::check("gap", d.gap)?;
     vdb::widened_half_width(s.half_width, d.gap, s.voxel, "gap")
 }
 

@@ -778,23 +778,6 @@ fn at_line(line: usize) -> String {
 pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
-    /// `Ok(())` when `value` is finite and positive, else
-    /// [`Error::Setting`] with [`Rule::Positive`].
-    pub(crate) fn require_positive(setting: &'static str, value: f32) -> Result<()> {
-        if value.is_finite() && value > 0.0 {
-            return Ok(());
-        }
-        Err(Self::setting(setting, Rule::Positive, value))
-    }
-
-    /// As [`Error::require_positive`], zero allowed.
-    pub(crate) fn require_non_negative(setting: &'static str, value: f32) -> Result<()> {
-        if value.is_finite() && value >= 0.0 {
-            return Ok(());
-        }
-        Err(Self::setting(setting, Rule::NonNegative, value))
-    }
-
     /// [`Error::Setting`] for `setting`, whose value is `value`.
     pub(crate) fn setting(
         setting: &'static str,

@@ -4,6 +4,7 @@ mod bar;
 mod batch;
 mod collect;
 mod demo;
+mod flags;
 mod gallery;
 mod inspect;
 mod place;
@@ -17,16 +18,13 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
-use futurist::colour::DEFAULT_BANDS;
 use futurist::colour::palette::Rgb;
-use futurist::compose::{KeepWhole, Strategy};
 use futurist::mesh::check::MeshReport;
 use futurist::mesh::units::Units;
 use futurist::print::PrintSettings;
 use futurist::progress::Progress;
 use futurist::sculpt::recipe::Recipe;
-use futurist::sculpt::{self, BridgeFrom, OpenParts, PartsMode, Settings};
-use futurist::technique::{self as technique, elastic, exploded, sweep};
+use futurist::sculpt::{self, PartsMode, Settings};
 
 #[derive(Parser)]
 #[command(
@@ -60,7 +58,16 @@ enum Command {
     #[command(
         after_help = "Example:\n  futurist sculpt CesiumMan.glb -o walk.stl --technique temporal --count 12 --size 120 --resolution 400 --report walk.json"
     )]
-    Sculpt(Box<SculptArgs>),
+    Sculpt(flags::SculptArgs),
+    /// List every sculpt setting: its flag and recipe key, default, limits and help.
+    #[command(
+        after_help = "The same settings are sculpt's flags and a recipe's keys.\n\nExamples:\n  futurist settings\n  futurist settings --json > settings.json"
+    )]
+    Settings {
+        /// The schema as JSON (key, flag, kind, group, choices, defaults, bounds, help).
+        #[arg(long)]
+        json: bool,
+    },
     /// Check that a mesh is printable: closed, manifold, outward, no crossings, walls, bed.
     #[command(
         after_help = "Exit 0 only when every check passes.\n\nExample:\n  futurist check walk.3mf --min-wall 0.8 --bed 220x220x250 --json"
@@ -175,197 +182,6 @@ fn colour_shorthand(args: Vec<String>) -> Vec<String> {
     out
 }
 
-/// The library's defaults, which the flags show.
-const EXPLODED: exploded::Settings = exploded::Settings::DEFAULT;
-const ELASTIC: elastic::Settings = elastic::Settings::DEFAULT;
-const SWEEP: sweep::Settings = sweep::Settings::DEFAULT;
-
-/// `sculpt`'s flags: each long flag is a recipe key ([`Recipe::keys`], `-`
-/// for `_`). They are read from the parsed matches into a [`Recipe`]
-/// ([`recipe::of_flags`], the flags given only), so the fields other than
-/// `recipe` are here for parsing and help, not read.
-#[derive(clap::Args)]
-#[allow(dead_code)]
-struct SculptArgs {
-    /// A .glb or .gltf file.
-    #[arg(value_name = "INPUT", required_unless_present_any = ["input_flag", "recipe"])]
-    input_pos: Option<PathBuf>,
-    /// The input, as a recipe gives it (same as the positional INPUT).
-    #[arg(long = "input", hide = true, value_name = "FILE")]
-    input_flag: Option<PathBuf>,
-    /// Output file(s): .stl, .3mf, .obj, .ply, .glb (meshes) or .vdb (level set). Repeatable.
-    #[arg(short, long = "output", required_unless_present = "recipe")]
-    outputs: Vec<PathBuf>,
-    /// Read the choices from a TOML recipe (keys = long flag names); flags given here override it.
-    #[arg(long, value_name = "FILE.toml")]
-    recipe: Option<PathBuf>,
-    /// Write the choices used, as a recipe.
-    #[arg(long, value_name = "FILE.toml")]
-    save_recipe: Option<PathBuf>,
-    /// Print the report as JSON on stdout (instead of the summary lines).
-    #[arg(long)]
-    json: bool,
-    /// Technique.
-    #[arg(long, value_enum, default_value_t = technique::Kind::default())]
-    technique: technique::Kind,
-    /// Number of copies (first and last at the ends of the range).
-    #[arg(long, conflicts_with = "every")]
-    count: Option<usize>,
-    /// A copy every SECONDS instead of --count.
-    #[arg(long, value_name = "SECONDS")]
-    every: Option<f32>,
-    /// Spatial: a copy every MM of each part's path (print millimetres).
-    #[arg(long, value_name = "MM", conflicts_with = "spacing_rel")]
-    spacing: Option<f32>,
-    /// Spatial: a copy every F x the part's bounding-box diagonal (default 0.5).
-    #[arg(long, value_name = "F")]
-    spacing_rel: Option<f32>,
-    /// What counts as a part.
-    #[arg(long, value_enum, default_value_t = PartsMode::default())]
-    parts: PartsMode,
-    /// Exploded: adjacent triangles per piece.
-    #[arg(long, default_value_t = EXPLODED.piece_size, value_name = "N")]
-    piece_size: usize,
-    /// Exploded: block thickness in millimetres (inward along the normal).
-    #[arg(long, default_value_t = EXPLODED.thickness, value_name = "MM")]
-    thickness: f32,
-    /// Exploded: copies of every piece.
-    #[arg(long, default_value_t = EXPLODED.copies, value_name = "N")]
-    copies: usize,
-    /// Exploded: how each piece's copies are spread in time.
-    #[arg(long, value_enum, default_value_t = EXPLODED.timing)]
-    timing: exploded::Timing,
-    /// Exploded: scale each copy by a random factor in 1 ± F.
-    #[arg(long, default_value_t = EXPLODED.scale_jitter, value_name = "F")]
-    scale_jitter: f32,
-    /// Random seed (exploded timing and jitter).
-    #[arg(long, default_value_t = EXPLODED.seed)]
-    seed: u64,
-    /// Elastic: the time of the sculpture in seconds (default: end of range).
-    #[arg(long, value_name = "SECONDS", conflicts_with = "sequence")]
-    at: Option<f32>,
-    /// Elastic: one sculpture per frame over the range, numbered (out_0001.stl, ...).
-    #[arg(long)]
-    sequence: bool,
-    /// Elastic: frames per second for --sequence.
-    #[arg(long, default_value_t = sculpt::DEFAULT_FPS)]
-    fps: f32,
-    /// Elastic: seconds of lag where the surface faces straight back from the motion.
-    #[arg(long, default_value_t = ELASTIC.stretch, value_name = "SECONDS")]
-    stretch: f32,
-    /// Elastic: power on the stretch curve max(0, -cos θ).
-    #[arg(long, default_value_t = ELASTIC.falloff, value_name = "P")]
-    falloff: f32,
-    /// Sweep: how far (voxels) the motion between two samples may stray from a straight line.
-    #[arg(long, default_value_t = SWEEP.tolerance, value_name = "VOXELS")]
-    sweep_tolerance: f32,
-    /// Sweep: the trace thins with age, the oldest solid offset inward by MM (never below --min-wall).
-    #[arg(long, default_value_t = SWEEP.taper, value_name = "MM")]
-    taper: f32,
-    /// Sweep: which end of the trace --taper thins.
-    #[arg(long, value_enum, default_value_t = SWEEP.taper_to, value_name = "END")]
-    taper_to: sweep::TaperTo,
-    /// Fuse copies with a smooth (filleted) union of this radius in mm.
-    #[arg(long, default_value_t = Settings::default().blend, value_name = "MM")]
-    blend: f32,
-    /// Join separate bodies into one piece with tubes along the motion.
-    #[arg(long)]
-    bridge: bool,
-    /// What bridging tubes follow: each part's centre, or points on its surface.
-    #[arg(long, value_enum, default_value_t = BridgeFrom::default(), value_name = "FROM")]
-    bridge_from: BridgeFrom,
-    /// Radius of bridging tubes and base struts in mm.
-    #[arg(long, default_value_t = futurist::finish::DEFAULT_STRUT_RADIUS, value_name = "MM")]
-    bridge_radius: f32,
-    /// Add a plinth under the sculpture, joined to its lowest points.
-    #[arg(long)]
-    base: bool,
-    /// Plinth thickness in mm.
-    #[arg(long, default_value_t = futurist::finish::base::DEFAULT_THICKNESS, value_name = "MM", requires = "base")]
-    base_thickness: f32,
-    /// Thinnest printable wall in mm: thinner walls are thickened (see --keep-thin).
-    #[arg(long, default_value_t = PrintSettings::default().min_wall, value_name = "MM")]
-    min_wall: f32,
-    /// Keep walls thinner than --min-wall as they are (and warn).
-    #[arg(long)]
-    keep_thin: bool,
-    /// Warn if the result does not fit this build volume, XxYxZ mm.
-    #[arg(long)]
-    bed: Option<String>,
-    /// Reduce the mesh to at most N triangles (re-checked; never writes a failing mesh).
-    #[arg(long, value_name = "N")]
-    max_triangles: Option<usize>,
-    /// Surface differentiation: each copy minus the one before it.
-    #[arg(long)]
-    differentiate: bool,
-    /// Which copy stays whole when differentiating.
-    #[arg(long, value_enum, default_value_t = KeepWhole::default(), requires = "differentiate")]
-    keep_whole: KeepWhole,
-    /// Differentiate with the neighbour dilated by MM, leaving real gaps.
-    #[arg(
-        long,
-        value_name = "MM",
-        default_value_t = futurist::compose::Differentiate::default().gap,
-        requires = "differentiate"
-    )]
-    gap: f32,
-    /// Clip by name or index (default: the first).
-    #[arg(long)]
-    clip: Option<String>,
-    /// Start time in seconds (default: clip start).
-    #[arg(long)]
-    from: Option<f32>,
-    /// End time in seconds (default: clip end).
-    #[arg(long)]
-    to: Option<f32>,
-    /// Longest side of the result in millimetres.
-    #[arg(long, default_value_t = sculpt::DEFAULT_SIZE, value_name = "MM")]
-    size: f32,
-    /// Voxel edge in millimetres (default 0.25).
-    #[arg(long, value_name = "MM", conflicts_with = "resolution")]
-    voxel: Option<f64>,
-    /// Voxels along the longest side, instead of --voxel.
-    #[arg(long, value_name = "N")]
-    resolution: Option<u32>,
-    /// Refuse jobs that need more narrow-band voxels than this.
-    #[arg(long, default_value_t = sculpt::DEFAULT_MAX_VOXELS)]
-    max_voxels: u64,
-    /// Refuse more copies than this [default: 10000; exploded: 2000000 blocks; sweep: 10000 samples].
-    #[arg(long)]
-    max_copies: Option<usize>,
-    /// What to do with parts that are not closed.
-    #[arg(long, value_enum, default_value_t = OpenParts::default())]
-    open: OpenParts,
-    /// Wall thickness (mm) of shells made from open parts.
-    #[arg(long, default_value_t = sculpt::DEFAULT_SHELL, value_name = "MM")]
-    shell: f32,
-    /// Mesher adaptivity 0..1 (0 keeps every voxel's detail).
-    #[arg(long, default_value_t = Settings::default().adaptivity)]
-    adaptivity: f64,
-    /// Rasterisation strategy (for benchmarking; the same solid within a fraction of a voxel).
-    #[arg(long, value_enum, default_value_t = Strategy::default(), hide = true)]
-    strategy: Strategy,
-    /// Time as colour: `time` colours every vertex by when the motion put it there (3MF, GLB, PLY, OBJ);
-    /// `bands` cuts the solid by time into --bands solids, one part each (3MF) or one STL each.
-    #[arg(long, value_enum, default_value_t = futurist::colour::Mode::default(), value_name = "MODE")]
-    colour: futurist::colour::Mode,
-    /// With --colour bands: how many bands (also `--colour bands N`).
-    #[arg(long, value_name = "N", default_value_t = DEFAULT_BANDS)]
-    bands: usize,
-    /// The gradient for --colour: viridis, magma, cividis, plasma, or a ramp "#RRGGBB,#RRGGBB".
-    #[arg(long, value_name = "NAME", default_value = futurist::sculpt::DEFAULT_PALETTE)]
-    palette: String,
-    /// Write a preview picture of the sculpture.
-    #[arg(long, value_name = "FILE.png")]
-    preview: Option<PathBuf>,
-    /// With --preview: N pictures around the sculpture (FILE_01.png, ...).
-    #[arg(long, value_name = "N", requires = "preview")]
-    turntable: Option<u32>,
-    /// Write a JSON report (settings, stamps, mesh facts, timings).
-    #[arg(long, value_name = "FILE.json")]
-    report: Option<PathBuf>,
-}
-
 /// Runs the CLI; returns the process exit code.
 pub fn run() -> i32 {
     // Ctrl-C: stop every job, remove half-written temporary files, exit 130.
@@ -415,7 +231,7 @@ pub(crate) fn message(e: &anyhow::Error) -> String {
 
 /// `futurist sculpt`: the recipe file (if any) with the flags given over
 /// it, saved if asked, then one sculpture, a sequence or a composition.
-fn sculpt_entry(args: &SculptArgs, m: &clap::ArgMatches, quiet: bool) -> Result<i32> {
+fn sculpt_entry(args: &flags::SculptArgs, m: &clap::ArgMatches, quiet: bool) -> Result<i32> {
     let flags = recipe::of_flags(m)?;
     let recipe = match &args.recipe {
         Some(file) => recipe::read(file)?.overlay(&flags)?,
@@ -464,6 +280,7 @@ fn dispatch(cli: &Cli) -> Result<i32> {
             cli.quiet,
         ),
         Command::Demo { out } => demo::run(out, cli.quiet),
+        Command::Settings { json } => flags::print_settings(*json),
         Command::Batch {
             jobs_file,
             jobs,

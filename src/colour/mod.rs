@@ -85,12 +85,8 @@ impl Colouring {
     /// # Errors
     /// Fewer than 2 or more than [`MAX_BANDS`] bands.
     pub fn validate(&self) -> Result<()> {
-        match self {
-            Self::Bands(n) if !(2..=MAX_BANDS).contains(n) => Err(Error::setting(
-                "bands",
-                crate::error::Rule::Between(2.0, MAX_BANDS as f64),
-                n,
-            )),
+        match *self {
+            Self::Bands(n) => crate::sculpt::schema::check("bands", n),
             _ => Ok(()),
         }
     }

@@ -13,6 +13,7 @@
 pub mod place;
 pub mod recipe;
 mod report;
+pub mod schema;
 mod settings;
 
 use std::path::Path;

@@ -42,7 +42,7 @@ impl Placement {
     /// A scale that is not positive (`scale_by`), an offset or turn that is
     /// not finite (`offset`, `rotate_z`).
     pub fn validate(&self) -> Result<()> {
-        Error::require_positive("scale_by", self.scale)?;
+        crate::sculpt::schema::check("scale_by", self.scale)?;
         if let Some(c) = self.offset.iter().find(|c| !c.is_finite()) {
             return Err(Error::setting("offset", Rule::Finite, c));
         }

@@ -51,6 +51,7 @@ use std::path::{Component, Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
+use super::schema::{Field, Group, Setting, field};
 use super::settings::DEFAULT_FPS;
 use super::{Detail, OpenParts, PartsMode, Sculpture, Settings, place::Placement};
 use crate::colour::{self, Colouring, DEFAULT_BANDS};
@@ -63,324 +64,206 @@ use crate::technique::spatial::{self, Spacing};
 use crate::technique::temporal::{self, Steps};
 use crate::technique::{Kind, Technique, elastic, exploded, sweep};
 
-/// Every choice of one sculpture, or of a composition of several, as a
-/// recipe file holds it. `None` (or `false`, or empty) is "not given": the
-/// default applies. Field names are the TOML keys.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
-pub struct Recipe {
-    /// The animated glTF (`.glb`, `.gltf`).
-    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "de::opt")]
-    pub input: Option<PathBuf>,
-    /// The files to write (`.stl`, `.3mf`, `.obj`, `.ply`, `.glb`, `.vdb`).
-    #[serde(skip_serializing_if = "Vec::is_empty", deserialize_with = "de::many")]
-    pub output: Vec<PathBuf>,
-    /// A JSON report to write.
-    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "de::opt")]
-    pub report: Option<PathBuf>,
-    /// A preview picture to write.
-    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "de::opt")]
-    pub preview: Option<PathBuf>,
-    /// With `preview`: this many pictures around the sculpture.
-    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "de::opt")]
-    pub turntable: Option<u32>,
-    /// Where a front end saves the recipe it ran (not written by
-    /// [`Recipe::complete`]).
-    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "de::opt")]
-    pub save_recipe: Option<PathBuf>,
-    /// A front end's machine-readable output (the CLI's `--json`).
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
-    pub json: bool,
-    /// The technique.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub technique: Option<Kind>,
-    /// Temporal: number of copies.
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::int",
-        deserialize_with = "de::opt"
-    )]
-    pub count: Option<usize>,
-    /// Temporal: a copy every so many seconds (instead of `count`).
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::float",
-        deserialize_with = "de::opt"
-    )]
-    pub every: Option<f32>,
-    /// Spatial: a copy every so many mm of each part's path.
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::float",
-        deserialize_with = "de::opt"
-    )]
-    pub spacing: Option<f32>,
-    /// Spatial: a copy every so many times the part's diagonal.
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::float",
-        deserialize_with = "de::opt"
-    )]
-    pub spacing_rel: Option<f32>,
-    /// Most copies (blocks for exploded, samples for a sweep).
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::int",
-        deserialize_with = "de::opt"
-    )]
-    pub max_copies: Option<usize>,
-    /// Exploded: adjacent triangles per piece.
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::int",
-        deserialize_with = "de::opt"
-    )]
-    pub piece_size: Option<usize>,
-    /// Exploded: block thickness (mm).
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::float",
-        deserialize_with = "de::opt"
-    )]
-    pub thickness: Option<f32>,
-    /// Exploded: copies of every piece.
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::int",
-        deserialize_with = "de::opt"
-    )]
-    pub copies: Option<usize>,
-    /// Exploded: how each piece's copies are spread in time.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub timing: Option<exploded::Timing>,
-    /// Exploded: random scale of each copy in 1 ± this.
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::float",
-        deserialize_with = "de::opt"
-    )]
-    pub scale_jitter: Option<f32>,
-    /// Exploded: random seed.
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::int",
-        deserialize_with = "de::opt"
-    )]
-    pub seed: Option<u64>,
-    /// Elastic: the time of the sculpture (s).
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::float",
-        deserialize_with = "de::opt"
-    )]
-    pub at: Option<f32>,
-    /// Elastic: one sculpture per frame over the range ([`Recipe::frames`]).
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
-    pub sequence: bool,
-    /// Elastic: frames per second of a `sequence`.
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::float",
-        deserialize_with = "de::opt"
-    )]
-    pub fps: Option<f32>,
-    /// Elastic: seconds of lag at full stretch.
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::float",
-        deserialize_with = "de::opt"
-    )]
-    pub stretch: Option<f32>,
-    /// Elastic: power on the stretch curve.
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::float",
-        deserialize_with = "de::opt"
-    )]
-    pub falloff: Option<f32>,
-    /// Sweep: how far (voxels) the motion may stray from a straight line.
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::float",
-        deserialize_with = "de::opt"
-    )]
-    pub sweep_tolerance: Option<f32>,
-    /// Sweep: the oldest solid offset inward by this (mm).
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::float",
-        deserialize_with = "de::opt"
-    )]
-    pub taper: Option<f32>,
-    /// Sweep: which end `taper` thins.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub taper_to: Option<sweep::TaperTo>,
-    /// What counts as a part.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub parts: Option<PartsMode>,
-    /// Clip by name or index.
-    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "de::opt")]
-    pub clip: Option<String>,
-    /// Start time (s).
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::float",
-        deserialize_with = "de::opt"
-    )]
-    pub from: Option<f32>,
-    /// End time (s).
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::float",
-        deserialize_with = "de::opt"
-    )]
-    pub to: Option<f32>,
-    /// Longest side of the result (mm).
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::float",
-        deserialize_with = "de::opt"
-    )]
-    pub size: Option<f32>,
-    /// Voxel edge (mm).
-    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "de::opt")]
-    pub voxel: Option<f64>,
-    /// Voxels along the longest side (instead of `voxel`).
-    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "de::opt")]
-    pub resolution: Option<u32>,
-    /// Refuse jobs needing more narrow-band voxels than this.
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::int",
-        deserialize_with = "de::opt"
-    )]
-    pub max_voxels: Option<u64>,
-    /// What to do with open parts.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub open: Option<OpenParts>,
-    /// Wall thickness (mm) of shells made from open parts.
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::float",
-        deserialize_with = "de::opt"
-    )]
-    pub shell: Option<f32>,
-    /// Mesher adaptivity, 0 ..= 1.
-    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "de::opt")]
-    pub adaptivity: Option<f64>,
-    /// Rasterisation strategy.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub strategy: Option<Strategy>,
-    /// Fillet radius (mm) of the union.
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::float",
-        deserialize_with = "de::opt"
-    )]
-    pub blend: Option<f32>,
-    /// Bridge separate bodies with tubes.
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
-    pub bridge: bool,
-    /// What bridging tubes follow.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub bridge_from: Option<BridgeFrom>,
-    /// Radius (mm) of bridging tubes and base struts.
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::float",
-        deserialize_with = "de::opt"
-    )]
-    pub bridge_radius: Option<f32>,
-    /// Add a plinth.
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
-    pub base: bool,
-    /// With `base`: plinth thickness (mm).
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::float",
-        deserialize_with = "de::opt"
-    )]
-    pub base_thickness: Option<f32>,
-    /// Thinnest printable wall (mm).
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::float",
-        deserialize_with = "de::opt"
-    )]
-    pub min_wall: Option<f32>,
-    /// Keep thin walls as they are (and warn) instead of thickening them.
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
-    pub keep_thin: bool,
-    /// Build volume `XxYxZ` (mm).
-    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "de::opt")]
-    pub bed: Option<String>,
-    /// Reduce the mesh to at most this many triangles.
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::int",
-        deserialize_with = "de::opt"
-    )]
-    pub max_triangles: Option<usize>,
-    /// Surface differentiation.
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
-    pub differentiate: bool,
-    /// With `differentiate`: which copy stays whole.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub keep_whole: Option<KeepWhole>,
-    /// With `differentiate`: the gap (mm) left between neighbours.
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::float",
-        deserialize_with = "de::opt"
-    )]
-    pub gap: Option<f32>,
-    /// Time as colour.
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub colour: Option<colour::Mode>,
-    /// With `colour = "bands"`: how many.
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::int",
-        deserialize_with = "de::opt"
-    )]
-    pub bands: Option<usize>,
-    /// The gradient of `colour`.
-    #[serde(skip_serializing_if = "Option::is_none", deserialize_with = "de::opt")]
-    pub palette: Option<String>,
-    /// Composition: moved by this (mm).
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::floats",
-        deserialize_with = "de::floats"
-    )]
-    pub offset: Option<[f32; 3]>,
-    /// Composition: turned about +Z by this (degrees).
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::float",
-        deserialize_with = "de::opt"
-    )]
-    pub rotate_z: Option<f32>,
-    /// Composition: scaled by this.
-    #[serde(
-        skip_serializing_if = "Option::is_none",
-        serialize_with = "ser::float",
-        deserialize_with = "de::opt"
-    )]
-    pub scale_by: Option<f32>,
-    /// Composition: the placed sculptures, each over the keys around it.
-    #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub place: Vec<Recipe>,
+/// Declares every setting once: the [`Recipe`] struct (a field per setting,
+/// its docs the setting's help) and [`SETTINGS`], the schema the command
+/// line, validation and front ends read (see [`super::schema`]).
+macro_rules! settings {
+    ($(
+        $(#[doc = $doc:literal])*
+        $key:ident: $ty:ty => $group:ident { $($meta:ident: $value:expr),* $(,)? }
+    )*) => {
+        /// Every choice of one sculpture, or of a composition of several, as a
+        /// recipe file holds it. `None` (or `false`, or empty) is "not given": the
+        /// default applies. Field names are the TOML keys; [`SETTINGS`] describes
+        /// each.
+        #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+        #[serde(default, deny_unknown_fields)]
+        pub struct Recipe {
+            $(
+                $(#[doc = $doc])*
+                #[serde(with = "field", skip_serializing_if = "field::absent")]
+                pub $key: $ty,
+            )*
+            /// Composition: the placed sculptures, each over the keys around it.
+            #[serde(skip_serializing_if = "Vec::is_empty")]
+            pub place: Vec<Recipe>,
+        }
+
+        /// Every setting a recipe holds (all of [`Recipe`]'s keys but `place`),
+        /// in recipe order.
+        pub static SETTINGS: &[Setting] = &[$(
+            Setting {
+                key: stringify!($key),
+                kind: <$ty as Field>::KIND,
+                group: Group::$group,
+                help_lines: &[$($doc),*],
+                choices_of: <$ty as Field>::choices,
+                parses: <$ty as Field>::parses,
+                $($meta: $value,)*
+                ..Setting::PLAIN
+            },
+        )*];
+    };
 }
 
-/// Keys that say the same thing two ways: giving one over a recipe
-/// ([`Recipe::overlay`]) drops the other.
-const EITHER: [[&str; 2]; 4] = [
-    ["count", "every"],
-    ["spacing", "spacing_rel"],
-    ["voxel", "resolution"],
-    ["at", "sequence"],
-];
+settings! {
+    /// A .glb or .gltf file.
+    input: Option<PathBuf> => Files { value_name: Some("FILE") }
+    /// Output file(s): .stl, .3mf, .obj, .ply, .glb (meshes) or .vdb (level set). Repeatable.
+    output: Vec<PathBuf> => Files { value_name: Some("FILE") }
+    /// Write a JSON report (settings, stamps, mesh facts, timings).
+    report: Option<PathBuf> => Files { value_name: Some("FILE.json") }
+    /// Write a preview picture of the sculpture.
+    preview: Option<PathBuf> => Files { value_name: Some("FILE.png") }
+    /// With `preview`: N pictures around the sculpture (FILE_01.png, ...).
+    turntable: Option<u32> => Files { value_name: Some("N"), requires: Some("preview") }
+    /// Write the choices used, as a recipe.
+    save_recipe: Option<PathBuf> => Files { value_name: Some("FILE.toml") }
+    /// Print the report as JSON on stdout (instead of the summary lines).
+    json: bool => Files {}
+    /// Technique.
+    technique: Option<Kind> => Technique {}
+    /// Temporal: number of copies (first and last at the ends of the range).
+    count: Option<usize> => Temporal { value_name: Some("N"), rule: Some(Rule::AtLeast(1)) }
+    /// Temporal: a copy every SECONDS instead of `count`.
+    every: Option<f32> => Temporal {
+        value_name: Some("SECONDS"),
+        rule: Some(Rule::PositiveSeconds),
+        excludes: Some("count"),
+    }
+    /// Spatial: a copy every MM of each part's path (print millimetres).
+    spacing: Option<f32> => Spatial { value_name: Some("MM"), rule: Some(Rule::Positive) }
+    /// Spatial: a copy every F x the part's bounding-box diagonal.
+    spacing_rel: Option<f32> => Spatial {
+        value_name: Some("F"),
+        rule: Some(Rule::Positive),
+        excludes: Some("spacing"),
+    }
+    /// Refuse more copies than this (blocks for exploded, samples for a sweep).
+    max_copies: Option<usize> => Limits { value_name: Some("N"), rule: Some(Rule::AtLeast(1)) }
+    /// Exploded: adjacent triangles per piece.
+    piece_size: Option<usize> => Exploded { value_name: Some("N"), rule: Some(Rule::AtLeast(1)) }
+    /// Exploded: block thickness in millimetres (inward along the normal).
+    thickness: Option<f32> => Exploded { value_name: Some("MM"), rule: Some(Rule::Positive) }
+    /// Exploded: copies of every piece.
+    copies: Option<usize> => Exploded { value_name: Some("N"), rule: Some(Rule::AtLeast(1)) }
+    /// Exploded: how each piece's copies are spread in time.
+    timing: Option<exploded::Timing> => Exploded {}
+    /// Exploded: scale each copy by a random factor in 1 ± F.
+    scale_jitter: Option<f32> => Exploded { value_name: Some("F"), rule: Some(Rule::Fraction) }
+    /// Exploded: random seed (timing and jitter).
+    seed: Option<u64> => Exploded {}
+    /// Elastic: the time of the sculpture in seconds.
+    at: Option<f32> => Elastic {
+        value_name: Some("SECONDS"),
+        rule: Some(Rule::Time),
+        default_text: Some("the end of the range"),
+    }
+    /// Elastic: one sculpture per frame over the range, numbered (out_0001.stl, ...).
+    sequence: bool => Elastic { excludes: Some("at") }
+    /// Elastic: frames per second of a `sequence`.
+    fps: Option<f32> => Elastic { rule: Some(Rule::Positive), default_when: "sequence = true" }
+    /// Elastic: seconds of lag where the surface faces straight back from the motion.
+    stretch: Option<f32> => Elastic { value_name: Some("SECONDS"), rule: Some(Rule::NonNegative) }
+    /// Elastic: power on the stretch curve max(0, -cos θ).
+    falloff: Option<f32> => Elastic { value_name: Some("P"), rule: Some(Rule::Positive) }
+    /// Sweep: how far (voxels) the motion between two samples may stray from a straight line.
+    sweep_tolerance: Option<f32> => Sweep { value_name: Some("VOXELS"), rule: Some(Rule::Positive) }
+    /// Sweep: the trace thins with age, the oldest solid offset inward by MM (never below
+    /// `min_wall`).
+    taper: Option<f32> => Sweep { value_name: Some("MM"), rule: Some(Rule::NonNegative) }
+    /// Sweep: which end of the trace `taper` thins.
+    taper_to: Option<sweep::TaperTo> => Sweep { value_name: Some("END") }
+    /// What counts as a part.
+    parts: Option<PartsMode> => Motion {}
+    /// Clip by name or index.
+    clip: Option<String> => Motion { default_text: Some("the first clip") }
+    /// Start time in seconds.
+    from: Option<f32> => Motion { default_text: Some("the clip's start") }
+    /// End time in seconds.
+    to: Option<f32> => Motion { default_text: Some("the clip's end") }
+    /// Longest side of the result in millimetres.
+    size: Option<f32> => Detail { value_name: Some("MM"), rule: Some(Rule::Positive) }
+    /// Voxel edge in millimetres.
+    voxel: Option<f64> => Detail { value_name: Some("MM"), rule: Some(Rule::Positive) }
+    /// Voxels along the longest side, instead of `voxel`.
+    resolution: Option<u32> => Detail {
+        value_name: Some("N"),
+        rule: Some(Rule::AtLeast(1)),
+        excludes: Some("voxel"),
+    }
+    /// Refuse jobs that need more narrow-band voxels than this.
+    max_voxels: Option<u64> => Detail { value_name: Some("N") }
+    /// What to do with parts that are not closed.
+    open: Option<OpenParts> => Detail {}
+    /// Wall thickness (mm) of shells made from open parts.
+    shell: Option<f32> => Detail { value_name: Some("MM"), rule: Some(Rule::Positive) }
+    /// Mesher adaptivity 0..1 (0 keeps every voxel's detail).
+    adaptivity: Option<f64> => Detail { rule: Some(Rule::Between(0.0, 1.0)) }
+    /// Rasterisation strategy (for benchmarking; the same solid within a fraction of a voxel).
+    strategy: Option<Strategy> => Detail { hidden: true }
+    /// Fuse copies with a smooth (filleted) union of this radius in mm.
+    blend: Option<f32> => Union { value_name: Some("MM"), rule: Some(Rule::NonNegative) }
+    /// Join separate bodies into one piece with tubes along the motion.
+    bridge: bool => Finish {}
+    /// What bridging tubes follow: each part's centre, or points on its surface.
+    bridge_from: Option<BridgeFrom> => Finish { value_name: Some("FROM") }
+    /// Radius of bridging tubes and base struts in mm.
+    bridge_radius: Option<f32> => Finish {
+        value_name: Some("MM"),
+        rule: Some(Rule::Positive),
+        default_when: "bridge = true",
+    }
+    /// Add a plinth under the sculpture, joined to its lowest points.
+    base: bool => Finish {}
+    /// Plinth thickness in mm.
+    base_thickness: Option<f32> => Finish {
+        value_name: Some("MM"),
+        rule: Some(Rule::Positive),
+        requires: Some("base"),
+        default_when: "base = true",
+    }
+    /// Thinnest printable wall in mm: thinner walls are thickened (see `keep_thin`).
+    min_wall: Option<f32> => Print { value_name: Some("MM"), rule: Some(Rule::NonNegative) }
+    /// Keep walls thinner than `min_wall` as they are (and warn).
+    keep_thin: bool => Print {}
+    /// Warn if the result does not fit this build volume, XxYxZ mm.
+    bed: Option<String> => Print { value_name: Some("XxYxZ"), default_text: Some("none") }
+    /// Reduce the mesh to at most N triangles (re-checked; never writes a failing mesh).
+    max_triangles: Option<usize> => Finish { value_name: Some("N"), default_text: Some("no limit") }
+    /// Surface differentiation: each copy minus the one before it.
+    differentiate: bool => Union {}
+    /// Which copy stays whole when differentiating.
+    keep_whole: Option<KeepWhole> => Union {
+        requires: Some("differentiate"),
+        default_when: "differentiate = true",
+    }
+    /// Differentiate with the neighbour dilated by MM, leaving real gaps.
+    gap: Option<f32> => Union {
+        value_name: Some("MM"),
+        rule: Some(Rule::NonNegative),
+        requires: Some("differentiate"),
+        default_when: "differentiate = true",
+    }
+    /// Time as colour: time colours every vertex by when the motion put it there (3MF, GLB,
+    /// PLY, OBJ); bands cuts the solid by time into `bands` solids, one part each (3MF) or
+    /// one STL each.
+    colour: Option<colour::Mode> => Colour { value_name: Some("MODE") }
+    /// With `colour` bands: how many bands.
+    bands: Option<usize> => Colour {
+        value_name: Some("N"),
+        rule: Some(Rule::Between(2.0, colour::MAX_BANDS as f64)),
+        default_when: "colour = \"bands\"",
+    }
+    /// The gradient for `colour`: viridis, magma, cividis, plasma, or a ramp "#RRGGBB,#RRGGBB".
+    palette: Option<String> => Colour { value_name: Some("NAME") }
+    /// Composition: moved by this (mm).
+    offset: Option<[f32; 3]> => Placement { value_name: Some("X,Y,Z") }
+    /// Composition: turned about +Z by this (degrees).
+    rotate_z: Option<f32> => Placement { value_name: Some("DEGREES") }
+    /// Composition: scaled by this.
+    scale_by: Option<f32> => Placement { value_name: Some("F"), rule: Some(Rule::Positive) }
+}
 
 /// Keys that only mean something in a `[[place]]` table.
 const PLACEMENT_KEYS: [&str; 3] = ["offset", "rotate_z", "scale_by"];
@@ -390,7 +273,7 @@ impl Recipe {
     /// writes them (read from the type itself, so never out of date).
     pub fn keys() -> &'static [&'static str] {
         let mut fields = None;
-        let _ = Recipe::deserialize(keys::Fields(&mut fields));
+        let _ = Recipe::deserialize(super::schema::introspect::Names(&mut fields));
         fields.unwrap_or(&[])
     }
 
@@ -510,19 +393,16 @@ impl Recipe {
 
     /// This recipe with `over`'s keys put over it (what a command line does
     /// to a recipe file): every key `over` gives replaces this one's, and
-    /// one of two keys that say the same thing (`count` and `every`,
-    /// `spacing` and `spacing_rel`, `voxel` and `resolution`, `at` and
-    /// `sequence`) drops the other.
+    /// one of two keys that say the same thing ([`Setting::excludes`]:
+    /// `count` and `every`, say) drops the other.
     ///
     /// # Errors
     /// A path that is not UTF-8.
     pub fn overlay(&self, over: &Recipe) -> Result<Recipe> {
         let mut t = self.table()?;
         for (key, value) in over.table()? {
-            for pair in EITHER.iter().filter(|p| p.contains(&key.as_str())) {
-                for k in pair {
-                    t.remove(*k);
-                }
+            if let Some(other) = alternative(&key) {
+                t.remove(other);
             }
             t.insert(key, value);
         }
@@ -572,6 +452,9 @@ impl Recipe {
     /// `base`), an unreadable `bed`, or what [`Settings::validate`] refuses.
     pub fn settings(&self) -> Result<Settings> {
         self.check_pairs()?;
+        if let Some(fps) = self.fps {
+            super::schema::check("fps", fps)?;
+        }
         let d = Settings::default();
         let s = Settings {
             clip: self.clip.clone(),
@@ -629,20 +512,12 @@ impl Recipe {
     /// it goes with.
     fn check_pairs(&self) -> Result<()> {
         let given = self.table()?;
-        for [a, b] in EITHER {
-            if given.contains_key(a) && given.contains_key(b) {
-                return Err(Error::setting(b, Rule::Excludes(a), ""));
+        for s in SETTINGS.iter().filter(|s| given.contains_key(s.key)) {
+            if let Some(other) = s.excludes.filter(|o| given.contains_key(*o)) {
+                return Err(Error::setting(s.key, Rule::Excludes(other), ""));
             }
-        }
-        let needs = [
-            ("base_thickness", "base"),
-            ("keep_whole", "differentiate"),
-            ("gap", "differentiate"),
-            ("turntable", "preview"),
-        ];
-        for (key, needed) in needs {
-            if given.contains_key(key) && !given.contains_key(needed) {
-                return Err(Error::setting(key, Rule::Requires(needed), ""));
+            if let Some(other) = s.requires.filter(|o| !given.contains_key(*o)) {
+                return Err(Error::setting(s.key, Rule::Requires(other), ""));
             }
         }
         Ok(())
@@ -875,6 +750,15 @@ impl From<&Settings> for Recipe {
     }
 }
 
+/// The key that says what `key` says another way (`every` for `count`).
+fn alternative(key: &str) -> Option<&'static str> {
+    SETTINGS.iter().find_map(|s| match s.excludes {
+        Some(other) if s.key == key => Some(other),
+        Some(other) if other == key => Some(s.key),
+        _ => None,
+    })
+}
+
 /// The line of `text` on which `key = …` first appears (0 if none).
 fn line_of(text: &str, key: &str) -> usize {
     text.lines()
@@ -913,129 +797,6 @@ fn relative(path: &Path, dir: &Path) -> PathBuf {
         rel.push(c);
     }
     rel
-}
-
-/// Reading values as the command line does: any scalar is read through its
-/// text, so `count = "12"` and `size = 100` work.
-mod de {
-    use std::str::FromStr;
-
-    use serde::Deserialize;
-    use serde::de::{Deserializer, Error as _};
-
-    fn text<'de, D: Deserializer<'de>>(v: &toml::Value) -> Result<String, D::Error> {
-        match v {
-            toml::Value::String(s) => Ok(s.clone()),
-            toml::Value::Integer(i) => Ok(i.to_string()),
-            toml::Value::Float(f) => Ok(f.to_string()),
-            _ => Err(D::Error::custom("must be a string or a number")),
-        }
-    }
-
-    fn what<T>() -> &'static str {
-        match std::any::type_name::<T>() {
-            "f32" | "f64" => "a number",
-            "usize" | "u64" | "u32" => "a whole number, zero or more",
-            _ => "a value of its kind",
-        }
-    }
-
-    fn parse<'de, D: Deserializer<'de>, T: FromStr>(v: &toml::Value) -> Result<T, D::Error> {
-        let s = text::<D>(v)?;
-        s.trim()
-            .parse()
-            .map_err(|_| D::Error::custom(format!("{s:?} is not {}", what::<T>())))
-    }
-
-    /// One scalar.
-    pub fn opt<'de, D: Deserializer<'de>, T: FromStr>(d: D) -> Result<Option<T>, D::Error> {
-        parse::<D, T>(&toml::Value::deserialize(d)?).map(Some)
-    }
-
-    /// One scalar or an array of them.
-    pub fn many<'de, D: Deserializer<'de>, T: FromStr>(d: D) -> Result<Vec<T>, D::Error> {
-        match toml::Value::deserialize(d)? {
-            toml::Value::Array(a) => a.iter().map(parse::<D, T>).collect(),
-            v => Ok(vec![parse::<D, T>(&v)?]),
-        }
-    }
-
-    /// Three numbers.
-    pub fn floats<'de, D: Deserializer<'de>>(d: D) -> Result<Option<[f32; 3]>, D::Error> {
-        let v: Vec<f32> = many(d)?;
-        <[f32; 3]>::try_from(v.as_slice())
-            .map(Some)
-            .map_err(|_| D::Error::custom(format!("needs 3 numbers, got {}", v.len())))
-    }
-}
-
-/// Writing values so that they read back the same: `f32` through its
-/// shortest text (0.1, not 0.10000000149011612), integers past `i64` as text.
-mod ser {
-    use serde::Serializer;
-
-    fn short(v: f32) -> f64 {
-        v.to_string().parse().unwrap_or(f64::from(v))
-    }
-
-    pub fn float<S: Serializer>(v: &Option<f32>, s: S) -> Result<S::Ok, S::Error> {
-        match v {
-            Some(v) => s.serialize_f64(short(*v)),
-            None => s.serialize_none(),
-        }
-    }
-
-    pub fn floats<S: Serializer>(v: &Option<[f32; 3]>, s: S) -> Result<S::Ok, S::Error> {
-        match v {
-            Some(v) => s.collect_seq(v.iter().map(|c| short(*c))),
-            None => s.serialize_none(),
-        }
-    }
-
-    pub fn int<S: Serializer, T: Copy + TryInto<i64> + ToString>(
-        v: &Option<T>,
-        s: S,
-    ) -> Result<S::Ok, S::Error> {
-        match v {
-            Some(v) => match (*v).try_into() {
-                Ok(i) => s.serialize_i64(i),
-                Err(_) => s.serialize_str(&v.to_string()),
-            },
-            None => s.serialize_none(),
-        }
-    }
-}
-
-/// The names of a struct's fields, as serde's derive lists them: a
-/// deserializer that records them and reads nothing.
-mod keys {
-    use serde::de::{self, Visitor};
-
-    pub struct Fields<'a>(pub &'a mut Option<&'static [&'static str]>);
-
-    impl<'de> de::Deserializer<'de> for Fields<'_> {
-        type Error = de::value::Error;
-
-        fn deserialize_any<V: Visitor<'de>>(self, _: V) -> Result<V::Value, Self::Error> {
-            Err(de::Error::custom("only the field names are read"))
-        }
-
-        fn deserialize_struct<V: Visitor<'de>>(
-            self,
-            _name: &'static str,
-            fields: &'static [&'static str],
-            _visitor: V,
-        ) -> Result<V::Value, Self::Error> {
-            *self.0 = Some(fields);
-            Err(de::Error::custom("only the field names are read"))
-        }
-
-        serde::forward_to_deserialize_any! {
-            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string
-            bytes byte_buf option unit unit_struct newtype_struct seq tuple
-            tuple_struct map enum identifier ignored_any
-        }
-    }
 }
 
 #[cfg(test)]

@@ -2,6 +2,7 @@
 //! and their validation: [`Settings::validate`] checks every setting before
 //! any work starts, so a bad value costs nothing.
 
+use super::schema::check;
 use crate::colour::Colouring;
 use crate::compose::{Differentiate, Strategy};
 use crate::error::{Error, Result, Rule};
@@ -153,27 +154,21 @@ impl Settings {
     /// [`Error::Setting`] naming the first setting (by its recipe key) that
     /// breaks its rule, and its rule.
     pub fn validate(&self) -> Result<()> {
-        Error::require_positive("size", self.size)?;
+        check("size", self.size)?;
         self.colour.validate()?;
         crate::colour::palette::Palette::parse(&self.palette)?;
         self.colour
             .check_bands_of(matches!(self.technique, Technique::Elastic(_)))?;
-        Error::require_positive("shell", self.shell)?;
-        Error::require_non_negative("blend", self.blend)?;
-        Error::require_non_negative("min_wall", self.print.min_wall)?;
+        check("shell", self.shell)?;
+        check("blend", self.blend)?;
+        check("min_wall", self.print.min_wall)?;
         if let Some(r) = self.bridge {
-            Error::require_positive("bridge_radius", r)?;
+            check("bridge_radius", r)?;
         }
         if let Some(t) = self.base {
-            Error::require_positive("base_thickness", t)?;
+            check("base_thickness", t)?;
         }
-        if !(0.0..=1.0).contains(&self.adaptivity) {
-            return Err(Error::setting(
-                "adaptivity",
-                Rule::Between(0.0, 1.0),
-                self.adaptivity,
-            ));
-        }
+        check("adaptivity", self.adaptivity)?;
         if !(self.half_width.is_finite() && self.half_width >= 2.0) {
             return Err(Error::setting(
                 "half_width",
@@ -186,7 +181,7 @@ impl Settings {
             crate::vdb::widened_half_width(self.half_width, self.blend, voxel, "blend")?;
         }
         if let Some(d) = &self.differentiate {
-            Error::require_non_negative("gap", d.gap)?;
+            check("gap", d.gap)?;
             crate::vdb::widened_half_width(self.half_width, d.gap, voxel, "gap")?;
             if !self.technique.differentiates() {
                 return Err(Error::setting(
@@ -208,10 +203,10 @@ impl Settings {
     /// A voxel or resolution that is not positive.
     pub fn voxel(&self) -> Result<f64> {
         match self.detail {
-            Detail::Voxel(v) if v.is_finite() && v > 0.0 => Ok(v),
-            Detail::Resolution(n) if n > 0 => Ok(f64::from(self.size) / f64::from(n)),
-            Detail::Voxel(v) => Err(Error::setting("voxel", Rule::Positive, v)),
-            Detail::Resolution(n) => Err(Error::setting("resolution", Rule::AtLeast(1), n)),
+            Detail::Voxel(v) => check("voxel", v).map(|()| v),
+            Detail::Resolution(n) => {
+                check("resolution", n).map(|()| f64::from(self.size) / f64::from(n))
+            }
         }
     }
 
@@ -318,7 +313,7 @@ pub fn elastic_sequence(scene: &Scene, s: &Settings, fps: f32) -> Result<Vec<Set
             "",
         ));
     };
-    Error::require_positive("fps", fps)?;
+    check("fps", fps)?;
     let (_, range) = time_range(scene, s)?;
     let frames = ((range.to - range.from) * fps * (1.0 + 1e-6)).floor() as usize + 1;
     if frames > MAX_FRAMES {

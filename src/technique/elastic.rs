@@ -24,7 +24,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::{Input, Plan, Stamp, TimeRange, pose};
-use crate::error::{Error, Result, Rule};
+use crate::error::Result;
 use crate::frame::{Frame, bounds_of};
 use crate::progress::Progress;
 use crate::vdb::LevelSet;
@@ -65,12 +65,10 @@ impl Settings {
     /// # Errors
     /// A negative stretch, a non-positive falloff or a non-finite time.
     pub fn validate(&self) -> Result<()> {
-        Error::require_non_negative("stretch", self.stretch)?;
-        Error::require_positive("falloff", self.falloff)?;
-        match self.at {
-            Some(at) if !at.is_finite() => Err(Error::setting("at", Rule::Time, at)),
-            _ => Ok(()),
-        }
+        use crate::sculpt::schema::check;
+        check("stretch", self.stretch)?;
+        check("falloff", self.falloff)?;
+        self.at.map_or(Ok(()), |at| check("at", at))
     }
 }
 

@@ -76,21 +76,12 @@ impl Settings {
     /// # Errors
     /// Zero copies or pieces, a non-positive thickness, a jitter outside [0, 1).
     pub fn validate(&self) -> Result<()> {
-        if self.copies == 0 {
-            return Err(Error::setting("copies", Rule::AtLeast(1), 0));
-        }
-        if self.piece_size == 0 {
-            return Err(Error::setting("piece_size", Rule::AtLeast(1), 0));
-        }
-        Error::require_positive("thickness", self.thickness)?;
-        if !(self.scale_jitter.is_finite() && (0.0..1.0).contains(&self.scale_jitter)) {
-            return Err(Error::setting(
-                "scale_jitter",
-                Rule::Fraction,
-                self.scale_jitter,
-            ));
-        }
-        Ok(())
+        use crate::sculpt::schema::check;
+        check("copies", self.copies)?;
+        check("piece_size", self.piece_size)?;
+        check("thickness", self.thickness)?;
+        check("scale_jitter", self.scale_jitter)?;
+        check("max_copies", self.max_copies)
     }
 }
 

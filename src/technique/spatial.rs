@@ -68,9 +68,10 @@ impl Settings {
     /// A spacing that is not positive.
     pub fn validate(&self) -> Result<()> {
         match self.spacing {
-            Spacing::Mm(v) => Error::require_positive("spacing", v),
-            Spacing::Relative(v) => Error::require_positive("spacing_rel", v),
-        }
+            Spacing::Mm(v) => crate::sculpt::schema::check("spacing", v),
+            Spacing::Relative(v) => crate::sculpt::schema::check("spacing_rel", v),
+        }?;
+        crate::sculpt::schema::check("max_copies", self.max_copies)
     }
 }
 

@@ -2,7 +2,7 @@
 //! spacing of the copies shows the speed of the motion.
 
 use super::{Input, Plan, Stamp, TimeRange, pose};
-use crate::error::{Error, Result, Rule};
+use crate::error::{Error, Result};
 use crate::frame::Frame;
 
 /// How the time steps are chosen.
@@ -40,13 +40,12 @@ impl Settings {
     /// # Errors
     /// A zero count or a non-positive step.
     pub fn validate(&self) -> Result<()> {
+        use crate::sculpt::schema::check;
         match self.steps {
-            Steps::Count(0) => Err(Error::setting("count", Rule::AtLeast(1), 0)),
-            Steps::Every(s) if !(s.is_finite() && s > 0.0) => {
-                Err(Error::setting("every", Rule::PositiveSeconds, s))
-            }
-            _ => Ok(()),
+            Steps::Count(n) => check("count", n)?,
+            Steps::Every(s) => check("every", s)?,
         }
+        check("max_copies", self.max_copies)
     }
 }
 

@@ -52,7 +52,7 @@ use rayon::prelude::*;
 
 use super::{Input, Plan, SolidTime, Stamp, TimeRange, pose};
 use crate::compose::Solid;
-use crate::error::{Error, Result, Rule};
+use crate::error::{Error, Result};
 use crate::frame::Frame;
 use crate::scene::Interpolation;
 
@@ -88,12 +88,10 @@ impl Settings {
     /// # Errors
     /// A tolerance that is not positive, or no samples allowed.
     pub fn validate(&self) -> Result<()> {
-        Error::require_positive("sweep_tolerance", self.tolerance)?;
-        Error::require_non_negative("taper", self.taper)?;
-        if self.max_samples < 1 {
-            return Err(Error::setting("max_copies", Rule::AtLeast(1), 0));
-        }
-        Ok(())
+        use crate::sculpt::schema::check;
+        check("sweep_tolerance", self.tolerance)?;
+        check("taper", self.taper)?;
+        check("max_copies", self.max_samples)
     }
 }
 
