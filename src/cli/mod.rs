@@ -4,6 +4,7 @@ mod bar;
 mod batch;
 mod collect;
 mod demo;
+mod docs;
 mod gallery;
 mod inspect;
 mod place;
