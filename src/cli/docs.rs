@@ -91,9 +91,10 @@ fn usage(out: &mut String, cmd: &mut Command) {
 /// global ones, which the top-level section lists.
 fn arguments(out: &mut String, cmd: &Command, sub: bool) {
     let listed = |a: &&Arg| {
-        !a.is_hide_set()
-            && !matches!(a.get_id().as_str(), "help" | "version")
-            && !(sub && a.is_global_set())
+        let left_out = a.is_hide_set()
+            || matches!(a.get_id().as_str(), "help" | "version")
+            || (sub && a.is_global_set());
+        !left_out
     };
     let positional: Vec<&Arg> = cmd
         .get_arguments()
@@ -260,8 +261,8 @@ fn docs_cli_md_lists_every_visible_flag_and_no_hidden_one() {
         assert!(text.contains(&format!("## futurist {}\n", sub.get_name())));
         for arg in sub.get_arguments() {
             let Some(long) = arg.get_long() else { continue };
-            let written = text.contains(&format!("`--{long}"))
-                || text.contains(&format!(", --{long}"));
+            let written =
+                text.contains(&format!("`--{long}")) || text.contains(&format!(", --{long}"));
             let wanted = !arg.is_hide_set();
             assert_eq!(written, wanted, "--{long} of {}", sub.get_name());
         }
@@ -331,7 +332,10 @@ fn docs_links_resolve_inside_the_repository() {
             } else {
                 dir.join(&target)
             };
-            let shown = format!("{} -> {target}", file.strip_prefix(&root).unwrap().display());
+            let shown = format!(
+                "{} -> {target}",
+                file.strip_prefix(&root).unwrap().display()
+            );
             let to = to
                 .canonicalize()
                 .unwrap_or_else(|_| panic!("{shown}: no such file"));
