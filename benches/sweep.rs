@@ -1,7 +1,7 @@
 //! The continuous sweep of CesiumMan's whole walk at `--resolution 400`,
 //! against the 24-copy temporal snapshot of the same walk, in one run, by
-//! default and with `--min-wall 0` (the bound: the sweep costs at
-//! most three times the snapshot).
+//! default and with `--min-wall 0` (the sweep is meant to cost at most
+//! three times the snapshot).
 //! Run: `cargo bench --bench sweep`.
 
 use criterion::{Criterion, criterion_group, criterion_main};

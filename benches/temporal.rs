@@ -1,12 +1,12 @@
-//! The speed target: 24 copies of CesiumMan's walk at --resolution 400,
+//! The reference job: 24 copies of CesiumMan's walk at --resolution 400,
 //! posed, rasterised, meshed, checked and serialised to STL bytes.
 //! Compares, in one run, the default job (with the wall analysis and
-//! thickening rounds that `sculpt` runs unless told not to), the job Blender
-//! was timed on (geometry only: manifold and orientation checks, no wall
+//! thickening rounds that `sculpt` runs unless told not to), the job the
+//! Blender peer matches (geometry only: manifold and orientation checks, no wall
 //! analysis, as `--min-wall 0`), and that job with OpenVDB's rasterisation
 //! in one pass and copy by copy.
 //!
-//! Then the measure, paired: the default job and `--min-wall 0` by
+//! Then the two compared, paired: the default job and `--min-wall 0` by
 //! turns (A B B A ...), so that the machine's drift falls on both, each
 //! pair's ratio and their median printed (`PAIRS` pairs, 10 unless set).
 //!

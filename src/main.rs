@@ -43,10 +43,10 @@ fn main() {
     // mmap threshold to the largest block freed (up to 32 MB) and then keeps
     // such blocks in its arenas, so freed grids of one stage stay resident
     // under the next: fixing the threshold at 1 MB returns them to the
-    // system when freed. Measured on the 24-copy walk at --resolution 400:
-    // peak 317 MB -> 261 MB, time unchanged. Rust's own blocks of 1 MB and
-    // more are `ALLOC`'s (kept within its budget); this is for the rest,
-    // OpenVDB's among them.
+    // system when freed, so the peak follows the live stage, not the
+    // stages before it (docs/performance.md gives the peak memory). Rust's
+    // own blocks of 1 MB and more are `ALLOC`'s (kept within its budget);
+    // this is for the rest, OpenVDB's among them.
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     // SAFETY: an allocator setting, made before any thread starts.
     unsafe {

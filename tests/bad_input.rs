@@ -265,8 +265,9 @@ fn check_command_reports_faults_and_exit_codes() {
     assert!(String::from_utf8_lossy(&o.stdout).contains("NOT printable"));
 }
 
-/// Edits the JSON the gltf crate used to index unchecked (it panicked, exit
-/// 101): each is now one line naming the field and its value.
+/// Edits of the JSON that the gltf crate would index unchecked (a panic,
+/// exit 101, without futurist's own checks): each is one line naming the
+/// field and its value.
 #[test]
 fn indices_and_enums_the_gltf_crate_would_follow_are_checked_first() {
     let dir = tempfile::tempdir().unwrap();
@@ -738,7 +739,8 @@ fn deep_node_chains_load_in_linear_time_and_depth_is_limited() {
     let dir = tempfile::tempdir().unwrap();
     let deep = dir.path().join("deep.glb");
     std::fs::write(&deep, chain(100_000)).unwrap();
-    // Was 57 s (a parent walk from every node); linear, it is about 0.5 s.
+    // A walk to the root from every node would be quadratic; each node's
+    // depth is found once, from its nearest known ancestor.
     let (o, took) = run_capped(&["inspect", deep.to_str().unwrap()], &[], 2048);
     assert_eq!(
         o.status.code(),
@@ -794,7 +796,8 @@ fn many_parts_are_posed_once_per_time() {
     let wanted: Vec<(usize, f32)> = (0..24)
         .flat_map(|k| (0..n).map(move |p| (p, k as f32 / 24.0)))
         .collect();
-    // One whole-scene pose per stamp was 480 000 poses of 20 000 nodes.
+    // One whole-scene pose per stamp would be 480 000 poses of 20 000
+    // nodes; posed_many poses each distinct time once.
     let t = Instant::now();
     let posed = scene.posed_many(None, &wanted);
     assert!(t.elapsed() < Duration::from_secs(10), "{:?}", t.elapsed());
@@ -1054,7 +1057,7 @@ fn duplicate_and_crowded_triangles_are_checked_in_bounded_time() {
     use futurist::mesh::TriMesh;
     use futurist::mesh::intersect::{pair_budget, self_intersections_within};
     // 300 000 copies of one triangle: repeats are tested once, so there is
-    // no candidate pair at all (it was 4.5 * 10^10 pairs).
+    // no candidate pair at all (testing them all would be 4.5 * 10^10).
     let dup = TriMesh {
         positions: vec![[0.0; 3], [10.0, 0.0, 0.0], [0.0, 10.0, 0.0]],
         triangles: vec![[0, 1, 2]; 300_000],

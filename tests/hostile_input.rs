@@ -15,7 +15,7 @@
 //! also run through the binary (`futurist inspect`, `futurist check`): exit 1,
 //! one line on stderr, nothing on stdout, nothing written.
 //!
-//! The default is [`DEFAULT_CASES`] cases (about 7 s in release on 2 cores; 100 000 take about 100 s).
+//! The default is [`DEFAULT_CASES`] cases.
 //! A longer run, and another seed:
 //!
 //! ```sh
