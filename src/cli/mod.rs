@@ -4,6 +4,7 @@ mod bar;
 mod batch;
 mod collect;
 mod demo;
+mod docs;
 mod flags;
 mod gallery;
 mod inspect;
