@@ -1,3 +1,4 @@
+#![warn(missing_docs)]
 //! # futurist
 //!
 //! Sculptures of motion from animated glTF, after Krawczyk's *Futurist

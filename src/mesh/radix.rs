@@ -11,7 +11,7 @@ const DIGIT: u32 = 12;
 /// equal keys keep their order. With `v` already in increasing order of a
 /// second field, the result is the order of (key, that field).
 ///
-/// The bits are split into as few digits as [`DIGIT`] allows, of equal
+/// The bits are split into as few digits as `DIGIT` allows, of equal
 /// width, and every digit's counts are taken in one read of the list.
 pub fn sort_by_key<T: Copy>(v: &mut Vec<T>, bits: u32, key: impl Fn(&T) -> u64) {
     if v.len() < 2 || bits == 0 {

@@ -1,5 +1,5 @@
 //! The settings schema: every setting of a sculpture defined once, in
-//! [`SETTINGS`] (generated with the [`Recipe`] type from one list in
+//! [`SETTINGS`](crate::sculpt::recipe::SETTINGS) (generated with the [`Recipe`] type from one list in
 //! `recipe.rs`), with its key, kind, group, limits, the setting it excludes
 //! or goes with, and its help. Everything else is derived from it:
 //!
@@ -253,7 +253,7 @@ macro_rules! number {
 }
 number!(f32, f64, usize, u32, u64);
 
-/// Checks `value` against the rule [`SETTINGS`] states for `key`.
+/// Checks `value` against the rule [`SETTINGS`](crate::sculpt::recipe::SETTINGS) states for `key`.
 ///
 /// # Errors
 /// [`Error::Setting`] naming `key`, its rule and `value`.
