@@ -70,9 +70,8 @@ pub fn check_and_thicken(
         // A round that cannot thicken (no thickening, no walls to find, or
         // the rounds spent) is the last: its crossings are tested beside the
         // rest. A first round's are not, though it is mostly the last: beside
-        // the wall probe they cost less time (about 40 ms on the 24-copy
-        // walk) but add their arrays to the probe's grid at its peak (about
-        // 55 MB there, to 297 MB).
+        // the wall probe they would finish sooner, but their arrays would
+        // add to the probe's grid at the job's peak memory.
         let last = !thicken_walls || print.min_wall <= 0.0 || rounds == 4;
         let schedule = Schedule {
             crossings: last,
