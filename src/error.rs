@@ -90,6 +90,11 @@ pub enum Error {
         /// Why.
         error: Box<Error>,
     },
+    /// A mesh file (STL, 3MF, OBJ, PLY) that cannot be read
+    /// ([`crate::mesh::formats::read_mesh`]).
+    /// (Boxed: it is larger than the other variants.)
+    #[error(transparent)]
+    MeshRead(Box<MeshReadError>),
     /// A request that cannot be satisfied (bad option value, unknown clip, …).
     #[error("{0}")]
     Invalid(String),
@@ -164,6 +169,161 @@ pub enum Rule {
         /// The most voxels a band can hold for it.
         most: f64,
     },
+}
+
+/// Why a mesh file cannot be read: the file, its format, where in it, and
+/// the rule it breaks. Its `Display` is one line, `FILE: [ENTRY: ][object
+/// "NAME": ]WHERE RULE`, e.g. `cube.ply: vertex 3 (counting from 0, as its
+/// triangles do) has a coordinate that is not a finite number (NaN, 0, 0)`
+/// or `cube.obj: line 7: vertex needs x y z`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}", self.line())]
+pub struct MeshReadError {
+    /// The file (empty while a reader works on bytes; the reading function
+    /// sets it).
+    pub path: Box<std::path::Path>,
+    /// Its format (none: the extension names no mesh format).
+    pub format: Option<crate::mesh::formats::MeshFormat>,
+    /// The package part a 3MF's error is in (`3D/3dmodel.model`,
+    /// `Metadata/Slic3r_PE_model.config`), or none.
+    pub entry: Option<Box<str>>,
+    /// The object or part, when the file holds several, or none.
+    pub object: Option<Box<str>>,
+    /// Where in the file or entry, when one place is to blame.
+    pub at: Option<At>,
+    /// The rule broken, in words: a sentence after a prefix place (`line
+    /// 7: vertex needs x y z`), the rest of one after a subject place
+    /// (`face 4 refers past the 8 vertices`).
+    pub rule: String,
+}
+
+/// A place in a mesh file, as [`MeshReadError`] names it.
+#[derive(Debug, Clone, PartialEq)]
+pub enum At {
+    /// A byte offset into the file, or into the 3MF package part named.
+    Byte(u64),
+    /// A line of a text format or header, from 1.
+    Line(usize),
+    /// An XML element, by the start of its tag (`<item objectid="1"…`).
+    Element(String),
+    /// A vertex, counted as the format's faces count them: from 1 in OBJ
+    /// (`from_one`), from 0 elsewhere.
+    Vertex {
+        /// Its index.
+        index: usize,
+        /// Whether the index counts from 1.
+        from_one: bool,
+    },
+    /// A corner of an STL facet, both counted from 1.
+    Corner {
+        /// The facet.
+        facet: usize,
+        /// The corner, 1 to 3.
+        corner: usize,
+    },
+    /// A face as the file writes it (a triangle or polygon), counted from 0.
+    Face(usize),
+    /// A triangle as read (polygons split into fans, parts one after the
+    /// other), counted from 0.
+    Triangle(usize),
+}
+
+impl std::fmt::Display for At {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            At::Byte(n) => write!(f, "byte {n}"),
+            At::Line(n) => write!(f, "line {n}"),
+            At::Element(tag) => write!(f, "{tag}>"),
+            At::Vertex {
+                index,
+                from_one: true,
+            } => write!(f, "vertex {index} (counting from 1, as OBJ faces do)"),
+            At::Vertex { index, .. } => {
+                write!(f, "vertex {index} (counting from 0, as its triangles do)")
+            }
+            At::Corner { facet, corner } => write!(f, "facet {facet} corner {corner}"),
+            At::Face(n) => write!(f, "face {n}"),
+            At::Triangle(n) => write!(f, "triangle {n}"),
+        }
+    }
+}
+
+impl At {
+    /// Whether the place is the subject of the rule's sentence (`vertex 3
+    /// has …`) rather than a prefix before it (`line 7: …`).
+    fn is_subject(&self) -> bool {
+        matches!(
+            self,
+            At::Vertex { .. } | At::Corner { .. } | At::Face(_) | At::Triangle(_)
+        )
+    }
+}
+
+impl MeshReadError {
+    /// A rule broken in a file of `format`, not yet placed.
+    pub fn new(format: Option<crate::mesh::formats::MeshFormat>, rule: impl Into<String>) -> Self {
+        MeshReadError {
+            path: PathBuf::new().into_boxed_path(),
+            format,
+            entry: None,
+            object: None,
+            at: None,
+            rule: rule.into(),
+        }
+    }
+
+    /// The same, at `at`.
+    #[must_use]
+    pub fn at(mut self, at: At) -> Self {
+        self.at = Some(at);
+        self
+    }
+
+    /// The same, in package part `entry`.
+    #[must_use]
+    pub fn entry(mut self, entry: impl Into<String>) -> Self {
+        self.entry = Some(entry.into().into_boxed_str());
+        self
+    }
+
+    /// The same, in object or part `object`.
+    #[must_use]
+    pub fn object(mut self, object: impl Into<String>) -> Self {
+        self.object = Some(object.into().into_boxed_str());
+        self
+    }
+
+    /// The same, in file `path`.
+    #[must_use]
+    pub fn path(mut self, path: impl Into<PathBuf>) -> Self {
+        self.path = path.into().into_boxed_path();
+        self
+    }
+
+    /// The one line `Display` gives.
+    fn line(&self) -> String {
+        let mut s = String::new();
+        if !self.path.as_os_str().is_empty() {
+            let _ = write!(s, "{}: ", self.path.display());
+        }
+        if let Some(e) = &self.entry {
+            let _ = write!(s, "{e}: ");
+        }
+        if let Some(o) = &self.object {
+            let _ = write!(s, "object {o:?}: ");
+        }
+        match &self.at {
+            Some(at) if at.is_subject() => {
+                let _ = write!(s, "{at} ");
+            }
+            Some(at) => {
+                let _ = write!(s, "{at}: ");
+            }
+            None => {}
+        }
+        s.push_str(&self.rule);
+        s
+    }
 }
 
 /// What is wrong with a glTF file, with the indices and values involved
@@ -956,6 +1116,12 @@ fn describe_rule(setting: &str, rule: &Rule, value: &str, name: &dyn Fn(&str) ->
         ),
     };
     s
+}
+
+impl From<MeshReadError> for Error {
+    fn from(e: MeshReadError) -> Self {
+        Error::MeshRead(Box::new(e))
+    }
 }
 
 impl From<cxx::Exception> for Error {

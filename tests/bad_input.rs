@@ -941,23 +941,26 @@ fn endless_and_unbacked_inputs_are_refused_in_bounded_memory() {
 }
 
 /// A ZIP archive of deflated `(name, data, declared size)` entries, the
-/// declared uncompressed size written as given (so it can lie).
+/// declared uncompressed size written as given (so it can lie), the CRC-32
+/// that of the data.
 fn zip_with(entries: &[(&str, Vec<u8>, u32)]) -> Vec<u8> {
     let (mut out, mut central) = (Vec::new(), Vec::new());
     let u16s = |v: &mut Vec<u8>, xs: &[u16]| xs.iter().for_each(|x| v.extend(x.to_le_bytes()));
     let u32s = |v: &mut Vec<u8>, xs: &[u32]| xs.iter().for_each(|x| v.extend(x.to_le_bytes()));
     for (name, data, size) in entries {
         let packed = miniz_oxide::deflate::compress_to_vec(data, 1);
+        let mut crc = flate2::Crc::new();
+        crc.update(data);
         let (at, n) = (out.len() as u32, name.len() as u16);
         u32s(&mut out, &[0x0403_4b50]);
         u16s(&mut out, &[20, 0, 8, 0, 0]);
-        u32s(&mut out, &[0, packed.len() as u32, *size]);
+        u32s(&mut out, &[crc.sum(), packed.len() as u32, *size]);
         u16s(&mut out, &[n, 0]);
         out.extend(name.as_bytes());
         out.extend(&packed);
         u32s(&mut central, &[0x0201_4b50]);
         u16s(&mut central, &[20, 20, 0, 8, 0, 0]);
-        u32s(&mut central, &[0, packed.len() as u32, *size]);
+        u32s(&mut central, &[crc.sum(), packed.len() as u32, *size]);
         u16s(&mut central, &[n, 0, 0, 0, 0]);
         u32s(&mut central, &[0, at]);
         central.extend(name.as_bytes());
