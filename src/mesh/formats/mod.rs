@@ -32,12 +32,7 @@ pub use glb::glb_container;
 pub use stl::stl_bytes;
 pub use threemf::unzip;
 
-mod glb;
-mod obj;
 mod package;
-mod ply;
-mod stl;
-mod threemf;
 
 /// One solid of a multi-part output.
 #[derive(Debug, Clone)]
@@ -98,10 +93,13 @@ trait Format: Sync {
 }
 
 /// The formats: each line makes a [`MeshFormat`] variant (its docs above
-/// it) and names the [`Format`] that implements it. A new format is a new
-/// file and a new line here.
+/// it) and names the module (a file of this folder, declared here) and the
+/// [`Format`] in it that implements the variant. A new format is a new file
+/// and a new line here.
 macro_rules! formats {
-    ($($(#[doc = $doc:literal])* $variant:ident => $format:expr,)*) => {
+    ($($(#[doc = $doc:literal])* $variant:ident => $module:ident::$format:ident,)*) => {
+        $(mod $module;)*
+
         /// A mesh format, chosen by file extension.
         #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
         #[serde(rename_all = "lowercase")]
@@ -116,7 +114,7 @@ macro_rules! formats {
             /// The format's implementation.
             fn format(self) -> &'static dyn Format {
                 match self {
-                    $(MeshFormat::$variant => &$format,)*
+                    $(MeshFormat::$variant => &$module::$format,)*
                 }
             }
         }
