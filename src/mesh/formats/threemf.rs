@@ -298,7 +298,7 @@ fn xml_escape(s: &str) -> String {
 
 /// How deep XML elements may nest in a 3MF's model or config (3MF itself
 /// needs six levels).
-pub(super) const MAX_XML_DEPTH: usize = 64;
+const MAX_XML_DEPTH: usize = 64;
 
 /// The most vertices the parts of a 3MF may hold together once its
 /// components are expanded (a few objects referencing each other many
@@ -308,10 +308,11 @@ const MAX_3MF_VERTICES: u64 = 1 << 27;
 /// How deep 3MF components may nest.
 const MAX_3MF_DEPTH: usize = 32;
 
-/// The start tags of an XML text in order, each with whether it is empty
-/// (`<a/>`), and the names of the end tags (`None` for an empty element's
-/// end is not sent: `f` sees it as its start's `true`). Stops at the
-/// first error: malformed XML, or elements deeper than [`MAX_XML_DEPTH`].
+/// Hands `f` the start and end tags of the XML `text` (package part
+/// `entry`) in order; an empty element (`<a/>`) is one start tag marked
+/// empty, with no end tag. Stops at the first error, `f`'s or the XML's:
+/// malformed (end tags must match their starts), or elements deeper than
+/// [`MAX_XML_DEPTH`].
 fn xml_elements(
     text: &str,
     entry: &str,
@@ -562,6 +563,7 @@ impl Model3mf {
     }
 
     fn triangle(&mut self, tag: &BytesStart) -> std::result::Result<(), MeshReadError> {
+        // As `current`, with the colour groups borrowed beside the object.
         let groups = &self.groups;
         if self.objects.is_empty() {
             self.objects.push(Object3mf::default());
@@ -1105,6 +1107,11 @@ mod tests {
             };
             assert_eq!(attr_text(&tag, "name").unwrap(), s.replace('\t', "_"));
         }
+        let xml = "<object name=\"&#65;&#x42;&lt;\"/>";
+        let Ok(Event::Empty(tag)) = Reader::from_str(xml).read_event() else {
+            panic!("{xml}")
+        };
+        assert_eq!(attr_text(&tag, "name").unwrap(), "AB<");
         let xml = "<object name=\"&#65;&#x42;&bogus;\"/>";
         let Ok(Event::Empty(tag)) = Reader::from_str(xml).read_event() else {
             panic!("{xml}")
