@@ -22,11 +22,12 @@ use crate::error::{Error, GltfError, Result};
 use crate::limits::{self, Limits};
 
 /// Geometry extensions futurist cannot decode; a file that requires one is refused.
-const UNSUPPORTED: [&str; 3] = [
-    "KHR_draco_mesh_compression",
-    "EXT_meshopt_compression",
-    "KHR_mesh_quantization",
-];
+const UNSUPPORTED: [&str; 2] = ["KHR_draco_mesh_compression", "EXT_meshopt_compression"];
+
+/// Required extensions futurist reads itself: `KHR_mesh_quantization`'s
+/// integer attributes (normalised or not) are the accessor reader's own
+/// component types.
+const DECODED: [&str; 1] = ["KHR_mesh_quantization"];
 
 /// The most elements of an accessor without a bufferView (zeros that no
 /// byte of the file backs) futurist fills: 2^24, a 16-million-vertex mesh.
@@ -105,8 +106,11 @@ pub fn load_slice_with(bytes: &[u8], base_dir: Option<&Path>, limits: &Limits) -
     limits::check_count(nodes, limits.nodes, "nodes", "NODES")?;
     drop(value);
     // From the text again, so that a type error names its line and column.
-    let root: gltf::json::Root =
+    let mut root: gltf::json::Root =
         serde_json::from_slice(split.json).map_err(|e| refuse(GltfError::Json(e.to_string())))?;
+    // What futurist reads itself, the gltf crate need not know is required.
+    root.extensions_required
+        .retain(|e| !DECODED.contains(&e.as_str()));
     let document =
         gltf::Document::from_json(root).map_err(|e| refuse(GltfError::Other(gltf_error(&e))))?;
     let doc = gltf::Gltf {

@@ -6,8 +6,9 @@
 //!
 //! Guarantees: every index, count and float in the file was validated at load,
 //! so posing cannot panic; a part's solid triangles reference only its own
-//! posed points. Limits: only the POSITION morph attribute is used; KHR
-//! extensions that change geometry (Draco, meshopt, quantization) are refused.
+//! posed points. `KHR_mesh_quantization`'s integer attributes are read.
+//! Limits: only the POSITION morph attribute is used; extensions that
+//! compress geometry (Draco, meshopt) are refused by name.
 
 mod container;
 mod gltf;
