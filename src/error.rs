@@ -808,6 +808,18 @@ impl Error {
         }
     }
 
+    /// [`Error::Limit`] of `max_copies`: the job `needed` more copies (or
+    /// stamps, or samples) than `limit`; `fixes` says what would bring it
+    /// within.
+    pub(crate) fn max_copies(needed: impl Into<String>, limit: usize, fixes: &'static str) -> Self {
+        Error::Limit {
+            needed: needed.into(),
+            setting: Some("max_copies"),
+            limit: limit as u64,
+            fixes,
+        }
+    }
+
     pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),

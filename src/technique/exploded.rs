@@ -423,12 +423,11 @@ pub fn stamps(settings: &Settings, range: TimeRange, pieces: usize) -> Result<Ve
     let n = settings.copies;
     let total = pieces.saturating_mul(n);
     if total > settings.max_copies {
-        return Err(Error::Limit {
-            needed: format!("{pieces} pieces x {n} copies = {total} stamps"),
-            setting: Some("max_copies"),
-            limit: settings.max_copies as u64,
-            fixes: "use a larger {piece_size}, fewer {copies}, or raise {max_copies}",
-        });
+        return Err(Error::max_copies(
+            format!("{pieces} pieces x {n} copies = {total} stamps"),
+            settings.max_copies,
+            "use a larger {piece_size}, fewer {copies}, or raise {max_copies}",
+        ));
     }
     let span = range.to - range.from;
     let mut rng = Rng::new(settings.seed);

@@ -181,12 +181,11 @@ fn refuse_early(settings: &Settings, input: &Input) -> Result<()> {
         .map(|p| (length[p] / f64::from(f * diagonal[p]) * (1.0 - 1e-6)).floor() + 1.0)
         .sum();
     if copies > settings.max_copies as f64 {
-        return Err(Error::Limit {
-            needed: format!("spatial snapshot needs at least {copies:.0} copies"),
-            setting: Some("max_copies"),
-            limit: settings.max_copies as u64,
-            fixes: "raise {spacing_rel} or {max_copies}",
-        });
+        return Err(Error::max_copies(
+            format!("spatial snapshot needs at least {copies:.0} copies"),
+            settings.max_copies,
+            "raise {spacing_rel} or {max_copies}",
+        ));
     }
     Ok(())
 }
@@ -272,15 +271,14 @@ pub fn stamps(
         };
         total += s.copies();
         if total > settings.max_copies {
-            return Err(Error::Limit {
-                needed: format!(
+            return Err(Error::max_copies(
+                format!(
                     "spatial snapshot needs {total} copies ({} for part {part})",
                     s.copies()
                 ),
-                setting: Some("max_copies"),
-                limit: settings.max_copies as u64,
-                fixes: "raise {spacing} or {max_copies}",
-            });
+                settings.max_copies,
+                "raise {spacing} or {max_copies}",
+            ));
         }
         sampled.push(s);
     }

@@ -84,12 +84,11 @@ pub fn times(settings: &Settings, range: TimeRange) -> Result<Vec<f32>> {
         Steps::Every(s) => ((f64::from(span) / f64::from(s)) * (1.0 + 1e-6)).floor() as usize + 1,
     };
     if n > settings.max_copies {
-        return Err(Error::Limit {
-            needed: format!("{n} copies"),
-            setting: Some("max_copies"),
-            limit: settings.max_copies as u64,
-            fixes: "use fewer copies or raise {max_copies}",
-        });
+        return Err(Error::max_copies(
+            format!("{n} copies"),
+            settings.max_copies,
+            "use fewer copies or raise {max_copies}",
+        ));
     }
     Ok((0..n)
         .map(|i| match settings.steps {
