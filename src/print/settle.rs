@@ -30,8 +30,10 @@
 //! the propagation's layers, from the triangles whose boxes come within a
 //! voxel of them (the band of the others writes none). So the probe's
 //! answer is the one it gives measuring everything, voxel for voxel (the
-//! tests compare the two), at a cost that follows the open voxels: on the
-//! 24-copy walk 29 of 2.3 million.
+//! tests compare the two), at a cost that follows the open voxels, which on
+//! a solid with walls well over the limit are a small share of its inside
+//! (`cargo bench --bench temporal` times the default job, whose probe this
+//! is, against `--min-wall 0`, which runs none).
 //! Where more than one voxel in [`OPEN_SHARE`] of the surface's cells is
 //! still open after the first step (thin parts everywhere, or a grid so
 //! fine beside the wall that the bound is too loose), measuring everything
@@ -137,10 +139,10 @@ impl Bits {
 
     /// The dilation of the set by `shape`: each `(dx, dy, e)` spreads a set
     /// voxel to column `(x + dx, y + dy)` from `z - e` to `z + e`. A few
-    /// voxels are spread one by one; more, word by word over the grid (on
-    /// the 24-copy walk a voxel spread costs about what four words swept
-    /// on two cores do, per shape column: 0.8 ms for 3 336 voxels, 8.8 ms
-    /// for the grid's 215 000 words).
+    /// voxels are spread one by one, a cost that follows the voxels set;
+    /// more, word by word over the grid, a cost that follows the grid (a
+    /// voxel spread costs about what a few words swept do, per shape
+    /// column, hence the share at which the two change places).
     fn dilated(&self, shape: &[(i64, i64, usize)]) -> Bits {
         if self.count() * 4 <= self.bits.len() {
             self.spread(shape)
@@ -347,7 +349,7 @@ const MAX_HALF_WALL: f64 = 4.0;
 
 /// The settling measures what it leaves open only when that is at most
 /// one voxel in this many of the cells the surface touches (on a thick
-/// solid it is under one in a hundred); past it, everything is measured.
+/// solid it is far less); past it, everything is measured.
 const OPEN_SHARE: usize = 8;
 
 /// The second look measures the voxels that could prove an open one core
@@ -603,17 +605,7 @@ pub(crate) fn settle(
     }
     let g = &field.grid;
     let inside = inside_of(field);
-    // A solid with more than a voxel of surface to every two inside it is
-    // thin or thinnish everywhere (a field of exploded blocks): little
-    // would settle, so it is measured whole, before the settling's work.
-    let area: f64 = tris
-        .par_iter()
-        .map(|t| {
-            let v = t.map(|i| local[i as usize]);
-            0.5 * (v[1] - v[0]).cross(v[2] - v[0]).length()
-        })
-        .sum();
-    if area.is_nan() || 2.0 * area > inside.count() as f64 {
+    if thin_everywhere(local, tris, &inside) {
         return Plan::All;
     }
     // The triangles' boxes and voxels behind, in one pass over their
@@ -622,174 +614,31 @@ pub(crate) fn settle(
         return Plan::All;
     };
     let cells = feet.touched(g);
-    // Two depths prove: `r` (the core) and, when deeper, `deep` (the most a
-    // core voxel's ball is taken to be), which proves from farther.
-    let levels: Vec<f32> = if deep > r { vec![r, deep] } else { vec![r] };
-    let top = *levels.last().expect("a level");
-    let proofs: Vec<Vec<(i64, i64, usize)>> = levels
-        .iter()
-        .map(|&t| columns_of(&proving(t, r, deep)))
-        .collect();
-    // The bound's cores, deepest first; a level whose cells are the next
-    // one's has the same core, which the deeper proves from farther.
-    let mut cores: Vec<Bits> = Vec::new();
-    let mut open = inside.clone();
-    for k in (0..levels.len()).rev() {
-        let shape = nearer_than(levels[k]);
-        if k + 1 < levels.len() && shape == nearer_than(levels[k + 1]) {
-            continue;
-        }
-        let core = inside.clone().and_not(&cells.dilated(&columns_of(&shape)));
-        open = open.and_not(&core.dilated(&proofs[k]));
-        cores.push(core);
-    }
-    // The shallowest level's core holds every other.
-    if !cores.last().expect("a core").any() {
+    let depths = Depths::new(r, deep);
+    let Some((open, could)) = first_look(&inside, &cells, &depths) else {
         return Plan::All;
-    }
-    // Where much is left open (thin or thinnish parts everywhere), the
-    // measuring below would cost more than measuring everything.
-    if open.count() * OPEN_SHARE > cells.count() {
-        return Plan::All;
-    }
-    // The voxels that could prove an open one core (their own cell free:
-    // the others are mostly shallow), for the second look below.
-    let could = inside
-        .clone()
-        .and_not(&cores[0])
-        .and_not(&cells)
-        .and(&open.dilated(&proofs[proofs.len() - 1]));
-    // Past a share of the surface's cells, the second look would cost more
-    // than measuring.
-    if could.count() * COULD_SHARE > cells.count() {
-        return Plan::All;
-    }
-    let behind = &feet.behind[..];
-    // Behind each triangle: outside, or inside with no cell nearer than
-    // half a voxel (only its own cell could be), or else measured below.
-    let column = |i: u32| {
-        let [x, y, z] = g.coords(i as usize);
-        (x * g.n[1] + y, z)
     };
-    let mut answers: Vec<Option<bool>> = behind
-        .par_iter()
-        .map(|b| match *b {
-            Behind::Nothing => Some(false),
-            Behind::Off => Some(true),
-            Behind::At(i) => {
-                let (c, z) = column(i);
-                if !inside.has(c, z) {
-                    Some(true)
-                } else if !cells.has(c, z) {
-                    Some(false)
-                } else {
-                    None
-                }
-            }
-        })
-        .collect();
+    let behind = &feet.behind[..];
+    let mut answers = bounded_answers(g, behind, &inside, &cells);
     // A second look, measured: the voxels that could prove an open one
     // core, each measured to the triangles whose cells could be nearer
     // than the deepest level, and the voxels behind the triangles left,
     // measured to those touching their own cell (the only ones nearer than
     // half a voxel).
-    let mut pending = Bits::new(g.n);
-    for (b, a) in behind.iter().zip(&answers) {
-        if let (Behind::At(i), None) = (b, a) {
-            let (c, z) = column(*i);
-            pending.set(c, z);
-        }
-    }
+    let pending = pending_of(g, behind, &answers);
     // Nearest cells first: a voxel that proves nothing is mostly told by
     // its first triangles.
-    let mut near_top = nearer_than(top);
+    let mut near_top = nearer_than(depths.top());
     near_top.sort_by_key(|o| o.map(|d| d * d).iter().sum::<i64>());
     let index = CellIndex::of(
         g,
         &feet.boxes,
         &could.dilated(&columns_of(&near_top)).or(&pending),
     );
-    let distance = |i: u32, t: u32| {
-        let [x, y, z] = g.coords(i as usize);
-        let q = DVec3::new(x as f64, y as f64, z as f64);
-        point_triangle_sq(q, tris[t as usize].map(|v| local[v as usize])).sqrt() as f32
-    };
-    let at_least = |d: f32, depth: f32| (((f64::from(d) - ROUNDING).max(0.0)) as f32) >= depth;
+    let surface = Surface { g, local, tris };
     let could = could.voxels(g);
-    // Each one's distance to the triangles whose cells could be nearer than
-    // `top`, or a distance under `r` (the first found: such a voxel proves
-    // nothing).
-    let least: Vec<f32> = could
-        .par_iter()
-        .map(|&i| {
-            let c = g.coords(i as usize).map(|k| k as i64);
-            let mut least = f32::INFINITY;
-            for o in &near_top {
-                let p = [c[0] + o[0], c[1] + o[1], c[2] + o[2]];
-                if !(0..3).all(|k| (0..g.n[k] as i64).contains(&p[k])) {
-                    continue;
-                }
-                let cell = g.index(p[0] as usize, p[1] as usize, p[2] as usize);
-                for &t in index.triangles(cell) {
-                    least = least.min(distance(i, t));
-                    if !at_least(least, r) {
-                        return least;
-                    }
-                }
-            }
-            least
-        })
-        .collect();
-    for (k, (&t, proof)) in levels.iter().zip(&proofs).enumerate() {
-        let mut core_too = Bits::new(g.n);
-        for (&i, &d) in could.iter().zip(&least) {
-            // The deepest level this voxel reaches.
-            if at_least(d, t) && levels.get(k + 1).is_none_or(|&next| !at_least(d, next)) {
-                let (c, z) = column(i);
-                core_too.set(c, z);
-            }
-        }
-        if core_too.any() {
-            open = open.and_not(&core_too.dilated(proof));
-        }
-    }
-    // A voxel behind a triangle is half a voxel from every triangle, or
-    // nearer: then its depth is the distance measured (the band's, to its
-    // nearest triangle), unless that is too near half a voxel to tell.
-    let pending = pending.voxels(g);
-    let least: Vec<f32> = pending
-        .par_iter()
-        .map(|&i| {
-            index
-                .triangles(i as usize)
-                .iter()
-                .map(|&t| distance(i, t))
-                .fold(f32::INFINITY, f32::min)
-        })
-        .collect();
-    let mut shallow = Bits::new(g.n);
-    let mut clearly = Bits::new(g.n);
-    for (&i, &d) in pending.iter().zip(&least) {
-        let (c, z) = column(i);
-        if at_least(d, 0.5) {
-            continue;
-        }
-        if ((f64::from(d) + ROUNDING) as f32) < 0.5 {
-            clearly.set(c, z);
-        } else {
-            shallow.set(c, z);
-        }
-    }
-    answers.par_iter_mut().zip(behind).for_each(|(a, b)| {
-        if let (None, Behind::At(i)) = (*a, *b) {
-            let (c, z) = column(i);
-            if clearly.has(c, z) {
-                *a = Some(true);
-            } else if !shallow.has(c, z) {
-                *a = Some(false);
-            }
-        }
-    });
+    let open = proved_by_measure(&surface, &index, &near_top, &depths, &could, open);
+    let shallow = settle_behind(&surface, &index, &pending, behind, &mut answers);
     // What the answers left open read: an open voxel, the depths within the
     // opening's reach, their middles' neighbours and the layers before
     // them; a voxel behind a triangle, its own distance (the layers').
@@ -806,6 +655,255 @@ pub(crate) fn settle(
         open,
         behind: answers,
     }
+}
+
+/// Whether the solid has more than a voxel of surface to every two inside
+/// it: then it is thin or thinnish everywhere (a field of exploded blocks),
+/// little would settle, and it is measured whole, before the settling's
+/// work. A surface whose area is not a number is too.
+fn thin_everywhere(local: &[DVec3], tris: &[[u32; 3]], inside: &Bits) -> bool {
+    let area: f64 = tris
+        .par_iter()
+        .map(|t| {
+            let v = t.map(|i| local[i as usize]);
+            0.5 * (v[1] - v[0]).cross(v[2] - v[0]).length()
+        })
+        .sum();
+    area.is_nan() || 2.0 * area > inside.count() as f64
+}
+
+/// The depths that prove: `r` (the core) and, when deeper, `deep` (the
+/// most a core voxel's ball is taken to be), which proves from farther;
+/// with, per level, the shape of the voxels a voxel that deep proves not
+/// thin.
+struct Depths {
+    r: f32,
+    levels: Vec<f32>,
+    proofs: Vec<Vec<(i64, i64, usize)>>,
+}
+
+impl Depths {
+    fn new(r: f32, deep: f32) -> Self {
+        let levels: Vec<f32> = if deep > r { vec![r, deep] } else { vec![r] };
+        let proofs = levels
+            .iter()
+            .map(|&t| columns_of(&proving(t, r, deep)))
+            .collect();
+        Self { r, levels, proofs }
+    }
+
+    /// The deepest level.
+    fn top(&self) -> f32 {
+        *self.levels.last().expect("a level")
+    }
+}
+
+/// The first look, from the bound alone: the open voxels (inside and not
+/// surely not thin) and the voxels that could prove an open one core (their
+/// own cell free: the others are mostly shallow), for the second look.
+/// `None` where measuring everything is the cheaper: no voxel is surely
+/// core, or much is left open (thin or thinnish parts everywhere).
+fn first_look(inside: &Bits, cells: &Bits, depths: &Depths) -> Option<(Bits, Bits)> {
+    let levels = &depths.levels;
+    // The bound's cores, deepest first; a level whose cells are the next
+    // one's has the same core, which the deeper proves from farther.
+    let mut cores: Vec<Bits> = Vec::new();
+    let mut open = inside.clone();
+    for k in (0..levels.len()).rev() {
+        let shape = nearer_than(levels[k]);
+        if k + 1 < levels.len() && shape == nearer_than(levels[k + 1]) {
+            continue;
+        }
+        let core = inside.clone().and_not(&cells.dilated(&columns_of(&shape)));
+        open = open.and_not(&core.dilated(&depths.proofs[k]));
+        cores.push(core);
+    }
+    // The shallowest level's core holds every other.
+    if !cores.last().expect("a core").any() {
+        return None;
+    }
+    // Where much is left open, the measuring would cost more than
+    // measuring everything.
+    if open.count() * OPEN_SHARE > cells.count() {
+        return None;
+    }
+    let could = inside
+        .clone()
+        .and_not(&cores[0])
+        .and_not(cells)
+        .and(&open.dilated(&depths.proofs[depths.proofs.len() - 1]));
+    // Past a share of the surface's cells, the second look would cost more
+    // than measuring.
+    (could.count() * COULD_SHARE <= cells.count()).then_some((open, could))
+}
+
+/// Column and z of grid voxel `i`.
+#[inline]
+fn column(g: &Grid, i: u32) -> (usize, usize) {
+    let [x, y, z] = g.coords(i as usize);
+    (x * g.n[1] + y, z)
+}
+
+/// Whether measured distance `d`, less [`ROUNDING`], still reaches `depth`
+/// in `f32`, as the probe compares.
+#[inline]
+fn at_least(d: f32, depth: f32) -> bool {
+    (((f64::from(d) - ROUNDING).max(0.0)) as f32) >= depth
+}
+
+/// Per triangle, what the bound answers behind it: outside, or inside with
+/// no cell nearer than half a voxel (only its own cell could be), or else
+/// `None`, measured in the second look.
+fn bounded_answers(g: &Grid, behind: &[Behind], inside: &Bits, cells: &Bits) -> Vec<Option<bool>> {
+    behind
+        .par_iter()
+        .map(|b| match *b {
+            Behind::Nothing => Some(false),
+            Behind::Off => Some(true),
+            Behind::At(i) => {
+                let (c, z) = column(g, i);
+                if !inside.has(c, z) {
+                    Some(true)
+                } else if !cells.has(c, z) {
+                    Some(false)
+                } else {
+                    None
+                }
+            }
+        })
+        .collect()
+}
+
+/// The voxels behind the triangles the bound left unanswered.
+fn pending_of(g: &Grid, behind: &[Behind], answers: &[Option<bool>]) -> Bits {
+    let mut pending = Bits::new(g.n);
+    for (b, a) in behind.iter().zip(answers) {
+        if let (Behind::At(i), None) = (b, a) {
+            let (c, z) = column(g, *i);
+            pending.set(c, z);
+        }
+    }
+    pending
+}
+
+/// The mesh in grid units, to measure exact distances from voxel centres.
+struct Surface<'a> {
+    g: &'a Grid,
+    local: &'a [DVec3],
+    tris: &'a [[u32; 3]],
+}
+
+impl Surface<'_> {
+    /// The distance from voxel `i`'s centre to triangle `t`.
+    #[inline]
+    fn distance(&self, i: u32, t: u32) -> f32 {
+        let [x, y, z] = self.g.coords(i as usize);
+        let q = DVec3::new(x as f64, y as f64, z as f64);
+        point_triangle_sq(q, self.tris[t as usize].map(|v| self.local[v as usize])).sqrt() as f32
+    }
+}
+
+/// The second look's cores: each voxel of `could` measured to the
+/// triangles whose cells could be nearer than the deepest level (`near`,
+/// nearest first), and `open` less what the deepest level each reaches
+/// proves not thin.
+fn proved_by_measure(
+    s: &Surface,
+    index: &CellIndex,
+    near: &[[i64; 3]],
+    depths: &Depths,
+    could: &[u32],
+    mut open: Bits,
+) -> Bits {
+    let (g, r, levels) = (s.g, depths.r, &depths.levels);
+    // Each one's distance to the triangles whose cells could be nearer than
+    // the deepest level, or a distance under `r` (the first found: such a
+    // voxel proves nothing).
+    let least: Vec<f32> = could
+        .par_iter()
+        .map(|&i| {
+            let c = g.coords(i as usize).map(|k| k as i64);
+            let mut least = f32::INFINITY;
+            for o in near {
+                let p = [c[0] + o[0], c[1] + o[1], c[2] + o[2]];
+                if !(0..3).all(|k| (0..g.n[k] as i64).contains(&p[k])) {
+                    continue;
+                }
+                let cell = g.index(p[0] as usize, p[1] as usize, p[2] as usize);
+                for &t in index.triangles(cell) {
+                    least = least.min(s.distance(i, t));
+                    if !at_least(least, r) {
+                        return least;
+                    }
+                }
+            }
+            least
+        })
+        .collect();
+    for (k, (&t, proof)) in levels.iter().zip(&depths.proofs).enumerate() {
+        let mut core_too = Bits::new(g.n);
+        for (&i, &d) in could.iter().zip(&least) {
+            // The deepest level this voxel reaches.
+            if at_least(d, t) && levels.get(k + 1).is_none_or(|&next| !at_least(d, next)) {
+                let (c, z) = column(g, i);
+                core_too.set(c, z);
+            }
+        }
+        if core_too.any() {
+            open = open.and_not(&core_too.dilated(proof));
+        }
+    }
+    open
+}
+
+/// The second look behind the triangles left: a voxel behind a triangle is
+/// half a voxel from every triangle, or nearer: then its depth is the
+/// distance measured (the band's, to its nearest triangle), unless that is
+/// too near half a voxel to tell. Fills in the `answers` it settles and
+/// returns the voxels too near to tell (the shallow ones, measured after).
+fn settle_behind(
+    s: &Surface,
+    index: &CellIndex,
+    pending: &Bits,
+    behind: &[Behind],
+    answers: &mut [Option<bool>],
+) -> Bits {
+    let g = s.g;
+    let pending = pending.voxels(g);
+    let least: Vec<f32> = pending
+        .par_iter()
+        .map(|&i| {
+            index
+                .triangles(i as usize)
+                .iter()
+                .map(|&t| s.distance(i, t))
+                .fold(f32::INFINITY, f32::min)
+        })
+        .collect();
+    let mut shallow = Bits::new(g.n);
+    let mut clearly = Bits::new(g.n);
+    for (&i, &d) in pending.iter().zip(&least) {
+        let (c, z) = column(g, i);
+        if at_least(d, 0.5) {
+            continue;
+        }
+        if ((f64::from(d) + ROUNDING) as f32) < 0.5 {
+            clearly.set(c, z);
+        } else {
+            shallow.set(c, z);
+        }
+    }
+    answers.par_iter_mut().zip(behind).for_each(|(a, b)| {
+        if let (None, Behind::At(i)) = (*a, *b) {
+            let (c, z) = column(g, i);
+            if clearly.has(c, z) {
+                *a = Some(true);
+            } else if !shallow.has(c, z) {
+                *a = Some(false);
+            }
+        }
+    });
+    shallow
 }
 
 /// The triangles whose bounding boxes touch each cell of a region.

@@ -34,8 +34,11 @@
 //! distances to the triangles of nearby cells settle most of the rest.
 //! Steps 2 to 4 then run only on the voxels left open and those their
 //! answers read; the answer is the one measuring everything gives, voxel
-//! for voxel ([`Measuring::All`], `tests/walls.rs`). On the 24-copy walk
-//! (861 648 triangles, 2.3 million inside voxels) 29 voxels are left open.
+//! for voxel ([`Measuring::All`], `tests/walls.rs`). On a solid whose walls
+//! are well over the limit few voxels are left open, so the probe's cost
+//! follows its triangles and its grid's columns, not its inside voxels
+//! (`cargo bench --bench temporal` times the default job against
+//! `--min-wall 0`).
 //!
 //! What is thin at one limit is thin at every larger one on the test shapes
 //! (`tests/walls.rs`); the "2 r from the core" rule could in principle drop
@@ -47,7 +50,7 @@
 use glam::DVec3;
 use rayon::prelude::*;
 
-use super::settle::{Behind, Bits, Plan, settle};
+use super::settle::{Behind, Bits, Measure, Plan, settle};
 use crate::mesh::TriMesh;
 use crate::raster::{
     Field, Grid, NONE, Only, band_distances, closest_on_triangle, neighbour_offsets, propagate,
@@ -202,28 +205,19 @@ fn probe_with<R>(
     measuring: Measuring,
     after: impl FnOnce(&Probed) -> R,
 ) -> (Probed, R) {
-    let Measured {
-        field,
-        local,
-        measured,
-        r,
-        deep,
-        open,
-        ray_from,
-    } = measure(mesh, (lo, hi), voxel, min_wall, measuring);
-    let thin = thin_voxels(&field, &measured, r, deep, open.as_ref());
-    let (points, thinnest) = walls(&field, &thin, min_wall, &local, &mesh.triangles);
+    let mut m = measure(mesh, (lo, hi), voxel, min_wall, measuring);
+    let thin = thin_voxels(&m.field, &m.measured, m.r, m.deep, m.open.as_ref());
+    let (points, thinnest) = walls(&m.field, &thin, min_wall, &m.local, &mesh.triangles);
     let probed = Probed {
         voxel,
         points,
         thinnest,
-        ray_from,
+        ray_from: std::mem::take(&mut m.ray_from),
     };
     // The grid is freed first, then `after` runs: returning its pages to
-    // the system holds the process's memory map, and faults of work beside
-    // it wait (on the 24-copy walk the rays took 42 ms beside the drop,
-    // 24 ms after its 11).
-    drop((field, local, measured, open));
+    // the system holds the process's memory map, and the page faults of
+    // work running beside it would wait on that.
+    drop(m);
     let then = after(&probed);
     (probed, then)
 }
@@ -267,45 +261,31 @@ fn measure(
             behind_voxel(&field.grid, v)
         }),
     };
-    let (measure, open, behind) = match plan {
-        Plan::All => (None, None, None),
+    let (measured, open, ray_from) = match plan {
+        Plan::All => {
+            let (measured, ray_from) = distances(&mut field, &local, tris, None, None, (r, layers));
+            (measured, None, ray_from)
+        }
+        // Nothing left open: nothing to measure.
         Plan::Some {
-            measure,
+            measure: None,
             open,
             behind,
-        } => match measure {
-            Some(m) => (Some(m), Some(open), Some(behind)),
-            // Nothing left open: nothing to measure.
-            None => {
-                let ray_from = unseen_behind(&field, &local, tris, Some(&behind));
-                return Measured {
-                    field,
-                    local,
-                    measured: Vec::new(),
-                    r,
-                    deep,
-                    open: Some(open),
-                    ray_from,
-                };
-            }
-        },
+        } => {
+            let ray_from = unseen_behind(&field, &local, tris, Some(&behind));
+            (Vec::new(), Some(open), ray_from)
+        }
+        Plan::Some {
+            measure: Some(m),
+            open,
+            behind,
+        } => {
+            let spread = (r, layers);
+            let (measured, ray_from) =
+                distances(&mut field, &local, tris, Some(m), Some(&behind), spread);
+            (measured, Some(open), ray_from)
+        }
     };
-    let mask = measure.as_ref().map(|m| &m.voxels[..]);
-    // Walls are inside: the distances outside are never read.
-    let inside = Only {
-        inside: true,
-        voxels: mask,
-        triangles: measure.as_ref().map(|m| &m.triangles[..]),
-    };
-    band_distances(&mut field, &local, tris, inside);
-    // Every inside voxel with a distance; the others are `deep` deep.
-    let spread = (layers, false, f32::INFINITY);
-    let measured = propagate(&mut field, &local, tris, spread, mask);
-    drop(measure);
-    // The depths behind the triangles are their distances, before a
-    // middle deepens one.
-    let ray_from = unseen_behind(&field, &local, tris, behind.as_deref());
-    middle_depths(&mut field, &measured, &local, tris, r);
     Measured {
         field,
         local,
@@ -315,6 +295,37 @@ fn measure(
         open,
         ray_from,
     }
+}
+
+/// Steps 2 to 4 on the voxels `measure` names (every voxel when it is
+/// `None`), at half wall `r` with `layers` of propagation: the inside
+/// voxels with a distance, in index order, and [`Probed::ray_from`] (the
+/// answers in `behind` where the settling found them).
+fn distances(
+    field: &mut Field,
+    local: &[DVec3],
+    tris: &[[u32; 3]],
+    measure: Option<Measure>,
+    behind: Option<&[Option<bool>]>,
+    (r, layers): (f64, usize),
+) -> (Vec<usize>, Vec<bool>) {
+    let mask = measure.as_ref().map(|m| &m.voxels[..]);
+    // Walls are inside: the distances outside are never read.
+    let inside = Only {
+        inside: true,
+        voxels: mask,
+        triangles: measure.as_ref().map(|m| &m.triangles[..]),
+    };
+    band_distances(field, local, tris, inside);
+    // Every inside voxel with a distance; the others are `deep` deep.
+    let spread = (layers, false, f32::INFINITY);
+    let measured = propagate(field, local, tris, spread, mask);
+    drop(measure);
+    // The depths behind the triangles are their distances, before a
+    // middle deepens one.
+    let ray_from = unseen_behind(field, local, tris, behind);
+    middle_depths(field, &measured, local, tris, r);
+    (measured, ray_from)
 }
 
 /// How many layers the distances are carried past the one-voxel band (one
