@@ -19,6 +19,65 @@ fn cell_index(lo: DVec3, cell: f64, dims: UVec3, q: DVec3) -> UVec3 {
         .min(dims - UVec3::ONE)
 }
 
+/// The triangles [`Bins::new`] counts and lists in one block, in parallel.
+const BLOCK: usize = 4096;
+
+/// The bounds of the boxes (a unit cube at the origin for none).
+fn bounds(boxes: &[(Vec3, Vec3)]) -> (DVec3, DVec3) {
+    if boxes.is_empty() {
+        return (DVec3::ZERO, DVec3::ONE);
+    }
+    boxes.iter().fold(
+        (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)),
+        |(a, b), bx| (a.min(bx.0.as_dvec3()), b.max(bx.1.as_dvec3())),
+    )
+}
+
+/// The mean triangle size. A triangle's size is its box's middle side: a
+/// sliver's length would make cells that hold a whole thin rod.
+fn mean_size(boxes: &[(Vec3, Vec3)]) -> f64 {
+    boxes
+        .iter()
+        .map(|b| {
+            let e = b.1.as_dvec3() - b.0.as_dvec3();
+            e.x + e.y + e.z - e.max_element() - e.min_element()
+        })
+        .sum::<f64>()
+        / boxes.len().max(1) as f64
+}
+
+/// The cell (`cell`, doubled until the listing fits `budget` entries or the
+/// grid is one cell), the grid's cells a side from `lo` over `extent`, and
+/// the entries each block of [`BLOCK`] triangles lists at that size.
+fn fit_cells(
+    boxes: &[(Vec3, Vec3)],
+    lo: DVec3,
+    extent: DVec3,
+    mut cell: f64,
+    budget: u64,
+) -> (f64, UVec3, Vec<u64>) {
+    loop {
+        let dims = (extent / cell).floor().as_uvec3() + UVec3::ONE;
+        let sizes: Vec<u64> = boxes
+            .par_chunks(BLOCK)
+            .map(|c| {
+                c.iter()
+                    .map(|b| {
+                        let span = cell_index(lo, cell, dims, b.1.as_dvec3())
+                            - cell_index(lo, cell, dims, b.0.as_dvec3())
+                            + UVec3::ONE;
+                        u64::from(span.x) * u64::from(span.y) * u64::from(span.z)
+                    })
+                    .sum()
+            })
+            .collect();
+        if sizes.iter().sum::<u64>() <= budget || dims == UVec3::ONE {
+            return (cell, dims, sizes);
+        }
+        cell *= 2.0;
+    }
+}
+
 /// A uniform grid over a mesh's triangles.
 pub struct Bins {
     lo: DVec3,
@@ -28,7 +87,7 @@ pub struct Bins {
     /// 513 cells a side.
     pub entries: Vec<(u32, u32)>,
     /// Each occupied cell's run of `entries` (a hash lookup, not a binary
-    /// search over millions of entries, per cell visited), built on the
+    /// search over all the entries, per cell visited), built on the
     /// first lookup: a caller that only walks `entries` never pays for it
     /// (and one that takes `entries` away must not look up cells after).
     runs: std::sync::OnceLock<CellRuns>,
@@ -42,7 +101,8 @@ pub struct Bins {
 type CellRuns = std::collections::HashMap<u32, (u32, u32), BuildKeyHasher>;
 
 /// A multiplicative hash for the cell keys (and other small integer keys):
-/// deterministic, and a few cycles where SipHash takes tens.
+/// deterministic, and one multiply per word where SipHash runs rounds of
+/// mixing (`cargo bench --bench check` times the checks that look cells up).
 #[derive(Default, Clone, Copy)]
 pub struct KeyHasher(u64);
 
@@ -87,55 +147,16 @@ impl Bins {
                 (a.min(b).min(c), a.max(b).max(c))
             })
             .collect();
-        let (lo, hi) = boxes.iter().fold(
-            (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN)),
-            |(a, b), bx| (a.min(bx.0.as_dvec3()), b.max(bx.1.as_dvec3())),
-        );
-        let (lo, hi) = if boxes.is_empty() {
-            (DVec3::ZERO, DVec3::ONE)
-        } else {
-            (lo, hi)
-        };
+        let (lo, hi) = bounds(&boxes);
         let extent = (hi - lo).max(DVec3::splat(1e-9));
-        // A triangle's size is its box's middle side: a sliver's length
-        // would make cells that hold a whole thin rod.
-        let mean_size = boxes
-            .iter()
-            .map(|b| {
-                let e = b.1.as_dvec3() - b.0.as_dvec3();
-                e.x + e.y + e.z - e.max_element() - e.min_element()
-            })
-            .sum::<f64>()
-            / boxes.len().max(1) as f64;
         // Bounded memory: a few huge triangles among many small ones (a base
         // plate under fine detail) would list each huge one in most cells, so
         // the cells grow until the listing fits a budget of entries.
         let budget = 16 * boxes.len() as u64 + (1 << 20);
-        let mut cell = min_cell
-            .max(per_size * mean_size)
+        let cell = min_cell
+            .max(per_size * mean_size(&boxes))
             .max(extent.max_element() / 512.0);
-        // The entries each block of triangles lists, at this cell size.
-        const BLOCK: usize = 4096;
-        let (dims, sizes) = loop {
-            let dims = (extent / cell).floor().as_uvec3() + UVec3::ONE;
-            let sizes: Vec<u64> = boxes
-                .par_chunks(BLOCK)
-                .map(|c| {
-                    c.iter()
-                        .map(|b| {
-                            let span = cell_index(lo, cell, dims, b.1.as_dvec3())
-                                - cell_index(lo, cell, dims, b.0.as_dvec3())
-                                + UVec3::ONE;
-                            u64::from(span.x) * u64::from(span.y) * u64::from(span.z)
-                        })
-                        .sum()
-                })
-                .collect();
-            if sizes.iter().sum::<u64>() <= budget || dims == UVec3::ONE {
-                break (dims, sizes);
-            }
-            cell *= 2.0;
-        };
+        let (cell, dims, sizes) = fit_cells(&boxes, lo, extent, cell, budget);
         let mut bins = Self {
             lo,
             cell,
@@ -144,38 +165,44 @@ impl Bins {
             runs: std::sync::OnceLock::new(),
             boxes,
         };
-        // Each triangle's cells, written in blocks of triangles straight
-        // to their place in the list (no per-thread lists to join).
-        let b = &bins;
+        bins.entries = bins.listed(&sizes);
+        bins
+    }
+
+    /// Each triangle's cells, `sizes[k]` entries for block `k` of
+    /// [`BLOCK`] triangles, sorted by cell key: written in blocks of
+    /// triangles straight to their place in the list (no per-thread lists
+    /// to join).
+    fn listed(&self, sizes: &[u64]) -> Vec<(u32, u32)> {
         let mut entries = vec![(0u32, 0u32); sizes.iter().sum::<u64>() as usize];
         let mut parts = Vec::with_capacity(sizes.len());
         let mut rest = entries.as_mut_slice();
-        for &n in &sizes {
+        for &n in sizes {
             let (part, tail) = rest.split_at_mut(n as usize);
             parts.push(part);
             rest = tail;
         }
         parts.into_par_iter().enumerate().for_each(|(k, part)| {
             let mut out = 0;
-            for (i, bx) in b.boxes[k * BLOCK..].iter().take(BLOCK).enumerate() {
+            for (i, bx) in self.boxes[k * BLOCK..].iter().take(BLOCK).enumerate() {
                 let ti = (k * BLOCK + i) as u32;
-                let (c0, c1) = (b.cell_of(bx.0.as_dvec3()), b.cell_of(bx.1.as_dvec3()));
+                let (c0, c1) = (self.cell_of(bx.0.as_dvec3()), self.cell_of(bx.1.as_dvec3()));
                 for z in c0.z..=c1.z {
                     for y in c0.y..=c1.y {
                         for x in c0.x..=c1.x {
-                            part[out] = (b.key(UVec3::new(x, y, z)), ti);
+                            part[out] = (self.key(UVec3::new(x, y, z)), ti);
                             out += 1;
                         }
                     }
                 }
             }
         });
+        let dims = self.dims;
         let cells = u64::from(dims.x) * u64::from(dims.y) * u64::from(dims.z);
         super::radix::sort_by_key(&mut entries, super::radix::bits_for(cells), |e| {
             u64::from(e.0)
         });
-        bins.entries = entries;
-        bins
+        entries
     }
 
     /// The runs of equal keys in `entries`.
