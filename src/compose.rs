@@ -5,12 +5,13 @@
 //! touching and separate closed shells all come out as their union in one
 //! pass: by default ([`Strategy::Winding`], `raster::solids`)
 //! inside by winding number and distances only near the union's surface, so
-//! the cost follows what is kept (1.8 s for 24 copies of the walk at 400,
-//! against 3.2 s for OpenVDB's `meshToVolume` over the same triangles,
-//! [`Strategy::Combined`], and 7.4 s for [`Strategy::PerCopy`], which
-//! rasterises each stamp alone and CSG-unions; both kept for comparison in
-//! the benchmark). Parts left open after repair are rasterised as shells of
-//! thickness `shell` by OpenVDB and unioned in.
+//! the cost follows what is kept, not the stamps' overlapping triangles.
+//! OpenVDB's `meshToVolume` over the same triangles
+//! ([`Strategy::Combined`]), and [`Strategy::PerCopy`], which rasterises each
+//! stamp alone and CSG-unions, are slower on overlapping stamps and kept for
+//! comparison (`cargo bench --bench temporal` times the three). Parts left
+//! open after repair are rasterised as shells of thickness `shell` by
+//! OpenVDB and unioned in.
 
 use crate::error::{Error, Result};
 use crate::progress::Progress;
@@ -220,74 +221,19 @@ pub fn union_all(solids: &[Solid], s: &Settings, progress: &Progress) -> Result<
             "nothing to sculpt: no triangles in the chosen parts and times".into(),
         ));
     }
-    let radius = (s.shell * 0.5).max(s.voxel as f32);
     let mut result: Option<LevelSet> = None;
-    let mut add = |ls: LevelSet| union_into(&mut result, ls);
     match s.strategy {
         Strategy::Winding | Strategy::Combined => {
-            let mut closed = Solid::default();
-            let mut open = Solid::default();
-            let mut rounded: std::collections::BTreeMap<u32, Solid> = Default::default();
-            // Which of the closed solids the loop tests are sheets (those
-            // not rasterised by winding for a rounding or a sweep), in
-            // parallel.
-            let sheets: Vec<bool> = {
-                use rayon::prelude::*;
-                solids
-                    .par_iter()
-                    .map(|x| x.closed && x.rounding == 0.0 && !x.swept && x.is_sheet(s.voxel))
-                    .collect()
-            };
-            for (x, &sheet) in solids.iter().zip(&sheets) {
-                let by_winding = x.closed && (x.rounding > 0.0 || x.swept);
-                if by_winding && x.rounding == 0.0 && s.strategy == Strategy::Winding {
-                    append(&mut closed, x);
-                    continue;
-                }
-                if by_winding {
-                    let group = rounded.entry(x.rounding.to_bits()).or_insert(Solid {
-                        closed: true,
-                        rounding: x.rounding,
-                        ..Solid::default()
-                    });
-                    append(group, x);
-                    continue;
-                }
-                let solid = x.closed && !sheet;
-                append(if solid { &mut closed } else { &mut open }, x);
+            let groups = Groups::of(solids, s);
+            for r in groups.rounded.values() {
+                union_into(&mut result, rounded_level_set(r, s, progress)?)?;
             }
-            for r in rounded.values() {
-                add(rounded_level_set(r, s, progress)?)?;
+            if !groups.closed.triangles.is_empty() {
+                let closed = &groups.closed;
+                union_into(&mut result, closed_level_set(closed, s, progress)?)?;
             }
-            if !closed.triangles.is_empty() {
-                add(if s.strategy == Strategy::Winding {
-                    crate::raster::solids::level_set(
-                        &closed.points,
-                        &closed.triangles,
-                        s.voxel,
-                        s.half_width,
-                        0.0,
-                        progress,
-                    )?
-                } else {
-                    LevelSet::from_mesh(
-                        &closed.points,
-                        &closed.triangles,
-                        s.voxel,
-                        s.half_width,
-                        progress,
-                    )?
-                })?;
-            }
-            if !open.triangles.is_empty() {
-                add(LevelSet::shell_from_mesh(
-                    &open.points,
-                    &open.triangles,
-                    s.voxel,
-                    s.half_width,
-                    radius,
-                    progress,
-                )?)?;
+            if !groups.open.triangles.is_empty() {
+                union_into(&mut result, shell_level_set(&groups.open, s, progress)?)?;
             }
         }
         Strategy::PerCopy => {
@@ -295,24 +241,100 @@ pub fn union_all(solids: &[Solid], s: &Settings, progress: &Progress) -> Result<
             for (k, x) in copies.iter().enumerate() {
                 progress.checkpoint()?;
                 progress.part(k, copies.len());
-                add(if x.closed && (x.rounding > 0.0 || x.swept) {
-                    rounded_level_set(x, s, progress)?
-                } else if x.closed {
-                    LevelSet::from_mesh(&x.points, &x.triangles, s.voxel, s.half_width, progress)?
-                } else {
-                    LevelSet::shell_from_mesh(
-                        &x.points,
-                        &x.triangles,
-                        s.voxel,
-                        s.half_width,
-                        radius,
-                        progress,
-                    )?
-                })?;
+                union_into(
+                    &mut result,
+                    if x.closed && (x.rounding > 0.0 || x.swept) {
+                        rounded_level_set(x, s, progress)?
+                    } else if x.closed {
+                        let (voxel, half_width) = (s.voxel, s.half_width);
+                        LevelSet::from_mesh(&x.points, &x.triangles, voxel, half_width, progress)?
+                    } else {
+                        shell_level_set(x, s, progress)?
+                    },
+                )?;
             }
         }
     }
     result.ok_or_else(|| Error::Invalid("nothing to sculpt".into()))
+}
+
+/// The solids of a one-pass union ([`Strategy::Winding`] or
+/// [`Strategy::Combined`]), appended by how each is rasterised.
+#[derive(Default)]
+struct Groups {
+    /// The closed solids rasterised together, by the strategy's way.
+    closed: Solid,
+    /// Open parts and sheets, rasterised as shells.
+    open: Solid,
+    /// The solids rasterised by winding for a rounding (or, combined, a
+    /// sweep), one group per rounding.
+    rounded: std::collections::BTreeMap<u32, Solid>,
+}
+
+impl Groups {
+    fn of(solids: &[Solid], s: &Settings) -> Self {
+        let mut groups = Self::default();
+        // Which of the closed solids the loop tests are sheets (those not
+        // rasterised by winding for a rounding or a sweep), in parallel.
+        let sheets: Vec<bool> = {
+            use rayon::prelude::*;
+            solids
+                .par_iter()
+                .map(|x| x.closed && x.rounding == 0.0 && !x.swept && x.is_sheet(s.voxel))
+                .collect()
+        };
+        for (x, &sheet) in solids.iter().zip(&sheets) {
+            let by_winding = x.closed && (x.rounding > 0.0 || x.swept);
+            if by_winding && x.rounding == 0.0 && s.strategy == Strategy::Winding {
+                append(&mut groups.closed, x);
+                continue;
+            }
+            if by_winding {
+                let group = groups.rounded.entry(x.rounding.to_bits()).or_insert(Solid {
+                    closed: true,
+                    rounding: x.rounding,
+                    ..Solid::default()
+                });
+                append(group, x);
+                continue;
+            }
+            let solid = x.closed && !sheet;
+            append(
+                if solid {
+                    &mut groups.closed
+                } else {
+                    &mut groups.open
+                },
+                x,
+            );
+        }
+        groups
+    }
+}
+
+/// The closed solids of a one-pass union, in one pass: by winding number
+/// or by OpenVDB's `meshToVolume`, as the strategy says.
+fn closed_level_set(x: &Solid, s: &Settings, progress: &Progress) -> Result<LevelSet> {
+    let (points, triangles) = (&x.points, &x.triangles);
+    if s.strategy == Strategy::Winding {
+        crate::raster::solids::level_set(points, triangles, s.voxel, s.half_width, 0.0, progress)
+    } else {
+        LevelSet::from_mesh(points, triangles, s.voxel, s.half_width, progress)
+    }
+}
+
+/// Open parts (or sheets) as shells of thickness [`Settings::shell`], and
+/// at least two voxels, by OpenVDB.
+fn shell_level_set(x: &Solid, s: &Settings, progress: &Progress) -> Result<LevelSet> {
+    let radius = (s.shell * 0.5).max(s.voxel as f32);
+    LevelSet::shell_from_mesh(
+        &x.points,
+        &x.triangles,
+        s.voxel,
+        s.half_width,
+        radius,
+        progress,
+    )
 }
 
 /// A closed solid (or several appended, sharing one rounding) dilated by
