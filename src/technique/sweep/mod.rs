@@ -31,8 +31,9 @@
 //! interval's end lies in them, so only the solid at the start of each run
 //! of intervals (after a jump) is rasterised. The result has no gap
 //! however fast the motion, with the sampling needed only for the curvature
-//! of the paths (65 samples over CesiumMan's walk at 400 voxels, where
-//! samples half a voxel apart along the fastest path would take 1 100).
+//! of the paths: far fewer samples than half a voxel apart along the
+//! fastest path would take (the report's `samples` says how many;
+//! `cargo bench --bench sweep` times the sweep against the snapshot).
 //! Keys of STEP interpolation are jumps: the solid is taken on both sides
 //! of one, never swept across it. Parts that are open (shells) are swept as
 //! convex hulls of their moving triangles, dilated by half the shell, with
@@ -186,8 +187,45 @@ pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
         .flat_map(|i| (0..parts).map(move |p| (i, p)))
         .collect();
     report.intervals = jobs.len() / parts.max(1);
-    let swept: Vec<Swept> = jobs
-        .par_iter()
+    let swept = sweep_intervals(&jobs, &samples, &open, tol_mm);
+    report.tally(input, times, &jobs, &swept);
+    let runs = Runs {
+        input,
+        times,
+        jumps: &sampling.jumps,
+        samples: &samples,
+        open: &open,
+        by_job: jobs.iter().copied().zip(swept.iter()).collect(),
+        shell_radius: (input.shell * 0.5).max(input.voxel as f32),
+    };
+    let gathered = runs.gather();
+    let warnings = plan_warnings(settings, input, &tapered, &open, &sampling);
+    Ok(Plan {
+        solids: gathered.solids,
+        stamp_reports,
+        blend_groups: gathered.groups,
+        sequences: None,
+        bridge_along_motion: true,
+        stepping,
+        stamps,
+        band_area: Some(gathered.band_area),
+        times: gathered.times,
+        sweep: Some(report),
+        warnings,
+        ..Plan::new(frame)
+    })
+}
+
+/// Each (interval, part) of `jobs` swept, in parallel, between its two
+/// samples (`samples` sample by sample, each every part's solid).
+fn sweep_intervals(
+    jobs: &[(usize, usize)],
+    samples: &[Solid],
+    open: &[bool],
+    tol_mm: f32,
+) -> Vec<Swept> {
+    let parts = open.len();
+    jobs.par_iter()
         .map(|&(i, p)| {
             let (a, b) = (&samples[i * parts + p], &samples[(i + 1) * parts + p]);
             // Closed parts keep only the solid at a run's start: every
@@ -195,80 +233,138 @@ pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
             // over many intervals would be lost.
             sweep_interval(a, b, open[p], if open[p] { tol_mm } else { 0.0 })
         })
-        .collect();
-    for (&(i, p), s) in jobs.iter().zip(&swept) {
-        let speed = s.displacement / (times[i + 1] - times[i]);
-        if speed > report.fastest_mm_per_s {
-            report.fastest_mm_per_s = speed;
-            report.fastest_part = scene.parts[p].name.clone();
-            report.fastest_at_s = 0.5 * (times[i] + times[i + 1]);
+        .collect()
+}
+
+impl SweepReport {
+    /// Adds the swept intervals `jobs` (interval, part) to the report: the
+    /// fastest point and the triangles by kind.
+    fn tally(&mut self, input: &Input, times: &[f32], jobs: &[(usize, usize)], swept: &[Swept]) {
+        for (&(i, p), s) in jobs.iter().zip(swept) {
+            let speed = s.displacement / (times[i + 1] - times[i]);
+            if speed > self.fastest_mm_per_s {
+                self.fastest_mm_per_s = speed;
+                self.fastest_part = input.scene.parts[p].name.clone();
+                self.fastest_at_s = 0.5 * (times[i] + times[i + 1]);
+            }
+            self.facing += s.facing;
+            self.hulls += s.hulls;
+            self.left_out += s.left_out;
         }
-        report.facing += s.facing;
-        report.hulls += s.hulls;
-        report.left_out += s.left_out;
     }
-    // Runs of intervals with no jump: per part, the solid at the run's
-    // start, and one swept solid for the whole run.
-    let by_job: HashMap<(usize, usize), &Swept> = jobs.iter().copied().zip(swept.iter()).collect();
-    let shell_radius = (input.shell * 0.5).max(input.voxel as f32);
-    let mut solids = Vec::new();
-    let mut groups: Vec<Vec<usize>> = vec![Vec::new(); parts];
-    let mut band_area = 0.0;
-    let mut solid_times = Vec::new();
-    let is_break = |t: f32| input.breaks.contains(&t);
-    let mut first = 0;
-    while first < times.len() {
-        let mut last = first;
-        while last + 1 < times.len() && !sampling.jumps[last] {
-            last += 1;
-            if is_break(times[last]) {
-                break;
-            }
-        }
-        for p in 0..parts {
-            // Open parts keep every sample: their hulls are dilated, but the
-            // triangles that stay still are the samples' shells.
-            let keep: Vec<usize> = if open[p] {
-                (first..=last).collect()
-            } else {
-                vec![first]
-            };
-            for i in keep {
-                let solid = samples[i * parts + p].clone();
-                band_area += solid.area();
-                groups[p].push(solids.len());
-                solids.push(solid);
-                solid_times.push(SolidTime::At(times[i]));
-            }
-            if last > first {
-                let run: Vec<&Swept> = (first..last).map(|i| by_job[&(i, p)]).collect();
-                let run_samples: Vec<&Solid> =
-                    (first..=last).map(|i| &samples[i * parts + p]).collect();
-                let solid = Solid {
-                    rounding: if open[p] { shell_radius } else { 0.0 },
-                    ..join_run(&run_samples, &run)
-                };
-                band_area += run.iter().map(|s| s.band_area).sum::<f64>();
-                if !solid.triangles.is_empty() {
-                    let n = samples[first * parts + p].points.len() / 3;
-                    groups[p].push(solids.len());
-                    solids.push(solid);
-                    solid_times.push(SolidTime::Points(
-                        (first..=last)
-                            .flat_map(|i| std::iter::repeat_n(times[i], n))
-                            .collect(),
-                    ));
+}
+
+/// The samples and the swept intervals, to be gathered run by run.
+struct Runs<'a> {
+    input: &'a Input<'a>,
+    times: &'a [f32],
+    /// Per interval, whether the motion jumps there.
+    jumps: &'a [bool],
+    /// Every part's solid at every sample, sample by sample.
+    samples: &'a [Solid],
+    /// Per part, whether it is open (swept as dilated hulls).
+    open: &'a [bool],
+    /// Each swept (interval, part).
+    by_job: HashMap<(usize, usize), &'a Swept>,
+    shell_radius: f32,
+}
+
+/// The plan's solids, each with its blend group (its part) and its time.
+struct Gathered {
+    solids: Vec<Solid>,
+    groups: Vec<Vec<usize>>,
+    band_area: f64,
+    times: Vec<SolidTime>,
+}
+
+impl Gathered {
+    fn push(&mut self, part: usize, solid: Solid, time: SolidTime) {
+        self.groups[part].push(self.solids.len());
+        self.solids.push(solid);
+        self.times.push(time);
+    }
+}
+
+impl Runs<'_> {
+    /// Runs of intervals with no jump: per part, the solid at the run's
+    /// start, and one swept solid for the whole run.
+    fn gather(&self) -> Gathered {
+        let (times, jumps) = (self.times, self.jumps);
+        let mut out = Gathered {
+            solids: Vec::new(),
+            groups: vec![Vec::new(); self.open.len()],
+            band_area: 0.0,
+            times: Vec::new(),
+        };
+        let is_break = |t: f32| self.input.breaks.contains(&t);
+        let mut first = 0;
+        while first < times.len() {
+            let mut last = first;
+            while last + 1 < times.len() && !jumps[last] {
+                last += 1;
+                if is_break(times[last]) {
+                    break;
                 }
             }
+            for p in 0..self.open.len() {
+                self.part_run(p, first, last, &mut out);
+            }
+            // A run that ends at a band's boundary is followed by one that
+            // starts there; one that ends at a jump, by the sample after it.
+            first = if last > first && last + 1 < times.len() && !jumps[last] {
+                last
+            } else {
+                last + 1
+            };
         }
-        // A run that ends at a band's boundary is followed by one that
-        // starts there; one that ends at a jump, by the sample after it.
-        first = if last > first && last + 1 < times.len() && !sampling.jumps[last] {
-            last
-        } else {
-            last + 1
-        };
+        out
     }
+
+    /// Part `p`'s solids for the run of samples `first..=last`.
+    fn part_run(&self, p: usize, first: usize, last: usize, out: &mut Gathered) {
+        let (parts, open, samples, times) =
+            (self.open.len(), self.open[p], self.samples, self.times);
+        // Open parts keep every sample: their hulls are dilated, but the
+        // triangles that stay still are the samples' shells.
+        let keep: Vec<usize> = if open {
+            (first..=last).collect()
+        } else {
+            vec![first]
+        };
+        for i in keep {
+            let solid = samples[i * parts + p].clone();
+            out.band_area += solid.area();
+            out.push(p, solid, SolidTime::At(times[i]));
+        }
+        if last > first {
+            let run: Vec<&Swept> = (first..last).map(|i| self.by_job[&(i, p)]).collect();
+            let run_samples: Vec<&Solid> =
+                (first..=last).map(|i| &samples[i * parts + p]).collect();
+            let solid = Solid {
+                rounding: if open { self.shell_radius } else { 0.0 },
+                ..join_run(&run_samples, &run)
+            };
+            out.band_area += run.iter().map(|s| s.band_area).sum::<f64>();
+            if !solid.triangles.is_empty() {
+                let n = samples[first * parts + p].points.len() / 3;
+                let at = (first..=last)
+                    .flat_map(|i| std::iter::repeat_n(times[i], n))
+                    .collect();
+                out.push(p, solid, SolidTime::Points(at));
+            }
+        }
+    }
+}
+
+/// The plan's warnings: a clamped taper, a taper open parts ignore, jumps
+/// no key explains.
+fn plan_warnings(
+    settings: &Settings,
+    input: &Input,
+    tapered: &taper::Tapered,
+    open: &[bool],
+    sampling: &Sampling,
+) -> Vec<String> {
     let mut warnings = Vec::new();
     if tapered.clamped > 0 {
         warnings.push(format!(
@@ -285,20 +381,7 @@ pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
             sampling.discontinuities
         ));
     }
-    Ok(Plan {
-        solids,
-        stamp_reports,
-        blend_groups: groups,
-        sequences: None,
-        bridge_along_motion: true,
-        stepping,
-        stamps,
-        band_area: Some(band_area),
-        times: solid_times,
-        sweep: Some(report),
-        warnings,
-        ..Plan::new(frame)
-    })
+    warnings
 }
 
 /// Offsets every closed part's solid at every sample inward by the taper
@@ -355,18 +438,62 @@ struct Sampling {
 /// Times cut at every key and halved until the motion over each interval is
 /// straight to within `tol` (world units): see the module's doc.
 fn sample_times(input: &Input, tol: f64, max_samples: usize) -> Result<Sampling> {
-    let TimeRange { from, to } = input.range;
-    let scene = input.scene;
-    let pose_at = |t: f32| -> Posed {
-        let pose = scene.pose(input.clip, t);
-        (0..scene.parts.len())
-            .map(|p| scene.posed_points(p, &pose))
-            .collect()
+    let TimeRange { to, .. } = input.range;
+    let (breaks, step_keys) = breaks_and_steps(input);
+    let is_jump = |a: f32, b: f32| {
+        b == f32::from_bits(a.to_bits() + 1)
+            && step_keys.binary_search_by(|k| k.total_cmp(&b)).is_ok()
     };
+    let mut poses: HashMap<u32, Posed> = breaks
+        .par_iter()
+        .map(|&t| (t.to_bits(), pose_at(input, t)))
+        .collect();
+    let mut done: Vec<(f32, f32, bool)> = Vec::new();
+    let mut pending: Vec<(f32, f32)> = Vec::new();
+    for w in breaks.windows(2) {
+        if is_jump(w[0], w[1]) {
+            done.push((w[0], w[1], true));
+        } else {
+            pending.push((w[0], w[1]));
+        }
+    }
+    let discontinuities = halve(input, tol, max_samples, pending, &mut done, &mut poses)?;
+    done.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let mut times: Vec<f32> = done.iter().map(|d| d.0).collect();
+    times.push(to);
+    times.dedup();
+    let jumps = done.iter().map(|d| d.2).collect();
+    poses.retain(|t, _| {
+        times
+            .binary_search_by(|x| x.total_cmp(&f32::from_bits(*t)))
+            .is_ok()
+    });
+    Ok(Sampling {
+        times,
+        jumps,
+        discontinuities,
+        poses,
+    })
+}
+
+/// Every part posed at time `t`.
+fn pose_at(input: &Input, t: f32) -> Posed {
+    let scene = input.scene;
+    let pose = scene.pose(input.clip, t);
+    (0..scene.parts.len())
+        .map(|p| scene.posed_points(p, &pose))
+        .collect()
+}
+
+/// The times the range is first cut at (its ends, the bands' boundaries,
+/// every key inside it and the float before each STEP key), sorted and
+/// distinct, and the STEP keys, sorted.
+fn breaks_and_steps(input: &Input) -> (Vec<f32>, Vec<f32>) {
+    let TimeRange { from, to } = input.range;
     let mut breaks = vec![from, to];
     breaks.extend(input.breaks.iter().filter(|&&t| t > from && t < to));
     let mut step_keys = Vec::new();
-    if let Some(clip) = input.clip.and_then(|c| scene.clips.get(c)) {
+    if let Some(clip) = input.clip.and_then(|c| input.scene.clips.get(c)) {
         for ch in &clip.channels {
             for &t in &ch.times {
                 if t > from && t < to {
@@ -389,37 +516,38 @@ fn sample_times(input: &Input, tol: f64, max_samples: usize) -> Result<Sampling>
     breaks.sort_by(f32::total_cmp);
     breaks.dedup();
     step_keys.sort_by(f32::total_cmp);
-    let is_jump = |a: f32, b: f32| {
-        b == f32::from_bits(a.to_bits() + 1)
-            && step_keys.binary_search_by(|k| k.total_cmp(&b)).is_ok()
-    };
-    let mut poses: HashMap<u32, Posed> = breaks
-        .par_iter()
-        .map(|&t| (t.to_bits(), pose_at(t)))
-        .collect();
+    (breaks, step_keys)
+}
+
+/// Halves the `pending` intervals until the motion over each is straight
+/// to within `tol`, posing the scene at each new time into `poses`, and
+/// moves them to `done` (with whether the motion jumps there); returns how
+/// many jump with no key (too short to halve and still not straight).
+///
+/// # Errors
+/// More than `max_samples` samples.
+fn halve(
+    input: &Input,
+    tol: f64,
+    max_samples: usize,
+    mut pending: Vec<(f32, f32)>,
+    done: &mut Vec<(f32, f32, bool)>,
+    poses: &mut HashMap<u32, Posed>,
+) -> Result<usize> {
+    let TimeRange { from, to } = input.range;
     let min_dt = ((to - from) * 1e-6).max(1e-6);
-    let mut done: Vec<(f32, f32, bool)> = Vec::new();
-    let mut pending: Vec<(f32, f32)> = Vec::new();
-    for w in breaks.windows(2) {
-        if is_jump(w[0], w[1]) {
-            done.push((w[0], w[1], true));
-        } else {
-            pending.push((w[0], w[1]));
-        }
-    }
     let mut discontinuities = 0;
     while !pending.is_empty() {
         if done.len() + pending.len() + 1 > max_samples {
-            return Err(Error::Limit {
-                needed: "following the motion within {sweep_tolerance} needs more samples".into(),
-                setting: Some("max_copies"),
-                limit: max_samples as u64,
-                fixes: "raise {max_copies} or {sweep_tolerance}",
-            });
+            return Err(Error::max_copies(
+                "following the motion within {sweep_tolerance} needs more samples",
+                max_samples,
+                "raise {max_copies} or {sweep_tolerance}",
+            ));
         }
         let probes: Vec<[Posed; 3]> = pending
             .par_iter()
-            .map(|&(a, b)| [0.25, 0.5, 0.75].map(|u| pose_at(a + (b - a) * u)))
+            .map(|&(a, b)| [0.25, 0.5, 0.75].map(|u| pose_at(input, a + (b - a) * u)))
             .collect();
         let mut next = Vec::new();
         for ((a, b), mid) in pending.drain(..).zip(probes) {
@@ -442,22 +570,7 @@ fn sample_times(input: &Input, tol: f64, max_samples: usize) -> Result<Sampling>
         }
         pending = next;
     }
-    done.sort_by(|x, y| x.0.total_cmp(&y.0));
-    let mut times: Vec<f32> = done.iter().map(|d| d.0).collect();
-    times.push(to);
-    times.dedup();
-    let jumps = done.iter().map(|d| d.2).collect();
-    poses.retain(|t, _| {
-        times
-            .binary_search_by(|x| x.total_cmp(&f32::from_bits(*t)))
-            .is_ok()
-    });
-    Ok(Sampling {
-        times,
-        jumps,
-        discontinuities,
-        poses,
-    })
+    Ok(discontinuities)
 }
 
 /// The farthest any point of `mid` (the pose at fraction `u` of the
