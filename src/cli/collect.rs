@@ -346,17 +346,7 @@ fn entry(
     let st = batch::state(job, dir, hashes);
     let outputs = batch::outputs_of(&job.table, dir);
     let stem = format!("{:04}-{}", job.index, slug(&job.name));
-    let recipe_path = into.join("recipes").join(format!("{stem}.toml"));
-    let recipe = recipe_for(&job.table, dir, &into.join("recipes"));
-    let header = format!(
-        "# futurist batch job '{}' (index {}): `futurist sculpt --recipe {stem}.toml` makes it again.\n# Paths are relative to this file's folder.\n",
-        job.name.replace('\n', " "),
-        job.index
-    );
-    futurist::mesh::export::write_atomic(
-        &recipe_path,
-        format!("{header}{}", toml::to_string(&recipe)?).as_bytes(),
-    )?;
+    let recipe_path = write_recipe(job, dir, into, &stem)?;
     let (status, detail, manifest) = match st {
         State::Done(m) => ("ok", None, Some(m)),
         State::Stale(why, m) => ("stale", Some(why), Some(m).filter(|m| m.is_object())),
@@ -365,28 +355,12 @@ fn entry(
     };
     let has_outputs = manifest.is_some() && outputs.iter().all(|o| o.is_file());
     let output_refs: Vec<FileRef> = outputs.iter().map(|o| file_ref(into, o, hashes)).collect();
-    let own = batch::previews_of(&job.table, dir);
-    let (preview, by_collect) = if !own.is_empty() && own.iter().all(|p| p.is_file()) {
-        (
-            own.iter().map(|p| file_ref(into, p, hashes)).collect(),
-            false,
-        )
-    } else if has_outputs {
-        let p = into.join("previews").join(format!("{stem}.png"));
-        let rel = relative(into, &p);
-        let old = previous.get(&(job.index, job.name.clone()));
-        let kept = p.is_file() && {
-            let sha = batch::sha256_file(&p).ok();
-            reusable(old, &output_refs, &rel, sha.as_deref())
-        };
-        // An output that cannot be read (a stale job's damaged file) gets no picture.
-        if kept || render_preview(&outputs, &p).unwrap_or(false) {
-            (vec![file_ref(into, &p, hashes)], true)
-        } else {
-            (Vec::new(), false)
+    let (preview, by_collect) = match own_preview(job, dir, into, hashes) {
+        Some(own) => (own, false),
+        None if has_outputs => {
+            made_preview(job, into, &stem, (&outputs, &output_refs), hashes, previous)
         }
-    } else {
-        (Vec::new(), false)
+        None => (Vec::new(), false),
     };
     let mesh = match manifest.as_ref().map(|m| &m["mesh"]) {
         Some(m) if m.is_object() => Some(m.clone()),
@@ -428,6 +402,57 @@ fn entry(
             .and_then(|m| m["seconds"].as_f64())
             .filter(|_| status == "ok" || status == "stale"),
     })
+}
+
+/// Writes the job's recipe file `recipes/STEM.toml` under `into`; returns
+/// its path.
+fn write_recipe(job: &Job, dir: &Path, into: &Path, stem: &str) -> Result<PathBuf> {
+    let recipe_path = into.join("recipes").join(format!("{stem}.toml"));
+    let recipe = recipe_for(&job.table, dir, &into.join("recipes"));
+    let header = format!(
+        "# futurist batch job '{}' (index {}): `futurist sculpt --recipe {stem}.toml` makes it again.\n# Paths are relative to this file's folder.\n",
+        job.name.replace('\n', " "),
+        job.index
+    );
+    futurist::mesh::export::write_atomic(
+        &recipe_path,
+        format!("{header}{}", toml::to_string(&recipe)?).as_bytes(),
+    )?;
+    Ok(recipe_path)
+}
+
+/// The job's own previews, when it names some and all are there.
+fn own_preview(job: &Job, dir: &Path, into: &Path, hashes: &mut Hashes) -> Option<Vec<FileRef>> {
+    let own = batch::previews_of(&job.table, dir);
+    (!own.is_empty() && own.iter().all(|p| p.is_file()))
+        .then(|| own.iter().map(|p| file_ref(into, p, hashes)).collect())
+}
+
+/// The preview collect makes for a job whose outputs are all there and
+/// that has none of its own, from its first readable output (kept from the
+/// `previous` index when its outputs are unchanged), with whether there is
+/// one.
+fn made_preview(
+    job: &Job,
+    into: &Path,
+    stem: &str,
+    (outputs, output_refs): (&[PathBuf], &[FileRef]),
+    hashes: &mut Hashes,
+    previous: &Previous,
+) -> (Vec<FileRef>, bool) {
+    let p = into.join("previews").join(format!("{stem}.png"));
+    let rel = relative(into, &p);
+    let old = previous.get(&(job.index, job.name.clone()));
+    let kept = p.is_file() && {
+        let sha = batch::sha256_file(&p).ok();
+        reusable(old, output_refs, &rel, sha.as_deref())
+    };
+    // An output that cannot be read (a stale job's damaged file) gets no picture.
+    if kept || render_preview(outputs, &p).unwrap_or(false) {
+        (vec![file_ref(into, &p, hashes)], true)
+    } else {
+        (Vec::new(), false)
+    }
 }
 
 /// Collects a batch; returns the exit code (0 when every job is ok).

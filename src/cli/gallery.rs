@@ -225,14 +225,39 @@ const SCRIPT: &str = r#"
 })();
 "#;
 
-/// One card.
+/// One card: its opening tag with the sort and filter keys, the picture,
+/// then the name, the varying settings, the mesh's facts, the error and the
+/// links.
 fn card(out: &mut String, e: &Entry, index: &Index) {
     let facts = e.mesh.as_ref();
-    let num = |k: &str| facts.and_then(|m| m[k].as_f64());
     let size: Option<Vec<f64>> = facts
         .and_then(|m| m["size_mm"].as_array())
         .map(|a| a.iter().filter_map(|v| v.as_f64()).collect());
-    let longest = size.as_ref().map(|s| s.iter().copied().fold(0.0, f64::max));
+    card_tag(out, e, size.as_deref());
+    card_picture(out, e);
+    out.push_str("</div>\n<div class=\"body\">\n");
+    let _ = writeln!(
+        out,
+        "<h2>{} <span class=\"badge\">{}</span></h2>",
+        esc(&e.name),
+        e.status
+    );
+    card_settings(out, e, index);
+    if let Some(m) = facts {
+        card_facts(out, m, size.as_deref());
+    }
+    if let Some(d) = &e.detail {
+        let _ = writeln!(out, "<p class=\"error\">{}</p>", esc(d));
+    }
+    card_links(out, e);
+    out.push_str("</p>\n</div>\n</article>\n");
+}
+
+/// A card's `<article>` tag: its status, and the values it sorts and
+/// filters by as `data-` attributes (`size` the longest side of `size`).
+fn card_tag(out: &mut String, e: &Entry, size: Option<&[f64]>) {
+    let num = |k: &str| e.mesh.as_ref().and_then(|m| m[k].as_f64());
+    let longest = size.map(|s| s.iter().copied().fold(0.0, f64::max));
     let _ = write!(
         out,
         "<article class=\"card {}\" data-index=\"{}\" data-name=\"{}\" data-status=\"{}\"",
@@ -255,7 +280,11 @@ fn card(out: &mut String, e: &Entry, index: &Index) {
         let _ = write!(out, " data-s-{}=\"{}\"", esc(k), esc(v));
     }
     out.push_str(">\n");
-    // The picture, or what stands in for it.
+}
+
+/// A card's picture (a turntable's views, the first shown), or what
+/// stands in for it; leaves its `<div>` open.
+fn card_picture(out: &mut String, e: &Entry) {
     let frames = &e.preview;
     let _ = write!(
         out,
@@ -269,72 +298,74 @@ fn card(out: &mut String, e: &Entry, index: &Index) {
             _ => "NO PREVIEW",
         };
         let _ = write!(out, "<span class=\"none\">{label}</span>");
-    } else {
-        for (k, f) in frames.iter().enumerate() {
-            let _ = write!(
-                out,
-                "<img src=\"{}\" alt=\"{}{}\" loading=\"lazy\"{}>",
-                esc(&href(&f.path)),
-                esc(&e.name),
-                if frames.len() > 1 {
-                    format!(", view {}", k + 1)
-                } else {
-                    String::new()
-                },
-                if k == 0 { " class=\"on\"" } else { "" }
-            );
-        }
-        if frames.len() > 1 {
-            let _ = write!(
-                out,
-                "<span class=\"tt\">turntable · {}</span>",
-                frames.len()
-            );
-        }
+        return;
     }
-    out.push_str("</div>\n<div class=\"body\">\n");
-    let _ = writeln!(
-        out,
-        "<h2>{} <span class=\"badge\">{}</span></h2>",
-        esc(&e.name),
-        e.status
-    );
-    if !e.settings.is_empty() {
-        out.push_str("<dl>");
-        for (k, v) in &e.settings {
-            let differs = index.base.get(k) != Some(v);
-            let _ = write!(
-                out,
-                "<dt>{}</dt><dd{}>{}</dd>",
-                esc(k),
-                if differs { " class=\"differs\"" } else { "" },
-                esc(v)
-            );
-        }
-        out.push_str("</dl>\n");
-    }
-    if let Some(m) = facts {
-        let bodies = m["bodies"].as_u64().unwrap_or(0);
-        let size = size
-            .as_ref()
-            .map(|s| {
-                s.iter()
-                    .map(|v| format!("{v:.1}"))
-                    .collect::<Vec<_>>()
-                    .join(" × ")
-            })
-            .unwrap_or_default();
-        let _ = writeln!(
+    for (k, f) in frames.iter().enumerate() {
+        let _ = write!(
             out,
-            "<p class=\"facts\">{bodies} bod{} · {size} mm · {} triangles · {} mm³</p>",
-            if bodies == 1 { "y" } else { "ies" },
-            grouped(m["triangles"].as_u64().unwrap_or(0)),
-            grouped(m["volume_mm3"].as_f64().unwrap_or(0.0).max(0.0).round() as u64)
+            "<img src=\"{}\" alt=\"{}{}\" loading=\"lazy\"{}>",
+            esc(&href(&f.path)),
+            esc(&e.name),
+            if frames.len() > 1 {
+                format!(", view {}", k + 1)
+            } else {
+                String::new()
+            },
+            if k == 0 { " class=\"on\"" } else { "" }
         );
     }
-    if let Some(d) = &e.detail {
-        let _ = writeln!(out, "<p class=\"error\">{}</p>", esc(d));
+    if frames.len() > 1 {
+        let _ = write!(
+            out,
+            "<span class=\"tt\">turntable · {}</span>",
+            frames.len()
+        );
     }
+}
+
+/// A card's values of the varying settings, those that differ from
+/// `[base]` marked.
+fn card_settings(out: &mut String, e: &Entry, index: &Index) {
+    if e.settings.is_empty() {
+        return;
+    }
+    out.push_str("<dl>");
+    for (k, v) in &e.settings {
+        let differs = index.base.get(k) != Some(v);
+        let _ = write!(
+            out,
+            "<dt>{}</dt><dd{}>{}</dd>",
+            esc(k),
+            if differs { " class=\"differs\"" } else { "" },
+            esc(v)
+        );
+    }
+    out.push_str("</dl>\n");
+}
+
+/// A card's line of mesh facts `m`: bodies, size, triangles, volume.
+fn card_facts(out: &mut String, m: &serde_json::Value, size: Option<&[f64]>) {
+    let bodies = m["bodies"].as_u64().unwrap_or(0);
+    let size = size
+        .map(|s| {
+            s.iter()
+                .map(|v| format!("{v:.1}"))
+                .collect::<Vec<_>>()
+                .join(" × ")
+        })
+        .unwrap_or_default();
+    let _ = writeln!(
+        out,
+        "<p class=\"facts\">{bodies} bod{} · {size} mm · {} triangles · {} mm³</p>",
+        if bodies == 1 { "y" } else { "ies" },
+        grouped(m["triangles"].as_u64().unwrap_or(0)),
+        grouped(m["volume_mm3"].as_f64().unwrap_or(0.0).max(0.0).round() as u64)
+    );
+}
+
+/// A card's links: its outputs, preview, recipe, manifest, failure record
+/// and report; leaves its `<p>` open.
+fn card_links(out: &mut String, e: &Entry) {
     out.push_str("<p class=\"links\">");
     let link = |out: &mut String, path: &str, text: &str| {
         let _ = write!(out, "<a href=\"{}\">{}</a>", esc(&href(path)), esc(text));
@@ -342,7 +373,7 @@ fn card(out: &mut String, e: &Entry, index: &Index) {
     for o in e.outputs.iter().filter(|o| o.sha256.is_some()) {
         link(out, &o.path, file_name(&o.path));
     }
-    if let Some(f) = frames.first() {
+    if let Some(f) = e.preview.first() {
         link(out, &f.path, "preview");
     }
     link(out, &e.recipe_file, "recipe");
@@ -355,13 +386,35 @@ fn card(out: &mut String, e: &Entry, index: &Index) {
             link(out, p, text);
         }
     }
-    out.push_str("</p>\n</div>\n</article>\n");
 }
 
-/// The page.
+/// The page: its header, the controls, a card per job, the self-test.
 pub fn page(index: &Index) -> String {
     let c = &index.counts;
     let mut out = String::new();
+    page_header(&mut out, index);
+    out.push_str("<div id=\"controls\">\n");
+    sort_control(&mut out, index);
+    filter_controls(&mut out, index);
+    let _ = writeln!(
+        out,
+        "<label>Name <input id=\"q\" type=\"search\" placeholder=\"contains\"></label>\n<span id=\"shown\">{} of {} shown</span>\n</div>\n<main>",
+        c.jobs, c.jobs
+    );
+    for e in &index.jobs {
+        card(&mut out, e, index);
+    }
+    let _ = write!(
+        out,
+        "</main>\n<pre id=\"selftest\"></pre>\n<script>{SCRIPT}</script>\n</body>\n</html>\n"
+    );
+    out
+}
+
+/// The page's head and its header: the title, the counts, and a banner
+/// when the batch is not finished.
+fn page_header(out: &mut String, index: &Index) {
+    let c = &index.counts;
     let title = format!("futurist batch {}", index.batch);
     let _ = write!(
         out,
@@ -385,7 +438,13 @@ pub fn page(index: &Index) -> String {
             c.stale
         );
     }
-    out.push_str("</header>\n<div id=\"controls\">\n<label>Sort <select id=\"sort\">");
+    out.push_str("</header>\n");
+}
+
+/// The sort control: the cards' facts and each varying setting, and the
+/// direction's button.
+fn sort_control(out: &mut String, index: &Index) {
+    out.push_str("<label>Sort <select id=\"sort\">");
     let mut sort_keys: Vec<(String, String)> = [
         ("index", "job order"),
         ("name", "name"),
@@ -402,7 +461,11 @@ pub fn page(index: &Index) -> String {
         let _ = write!(out, "<option value=\"{}\">{}</option>", esc(k), esc(t));
     }
     out.push_str("</select></label> <button id=\"dir\" type=\"button\" title=\"direction\">\u{2191}</button>\n");
-    // Filters: status, then each varying setting, with the values present.
+}
+
+/// Filters: status, then each varying setting, with the values present
+/// (numerically sorted when they are numbers).
+fn filter_controls(out: &mut String, index: &Index) {
     let mut statuses: Vec<&str> = index.jobs.iter().map(|e| e.status).collect();
     statuses.sort();
     statuses.dedup();
@@ -436,19 +499,6 @@ pub fn page(index: &Index) -> String {
         values.dedup();
         filter(&format!("s-{k}"), k, values);
     }
-    let _ = writeln!(
-        out,
-        "<label>Name <input id=\"q\" type=\"search\" placeholder=\"contains\"></label>\n<span id=\"shown\">{} of {} shown</span>\n</div>\n<main>",
-        c.jobs, c.jobs
-    );
-    for e in &index.jobs {
-        card(&mut out, e, index);
-    }
-    let _ = write!(
-        out,
-        "</main>\n<pre id=\"selftest\"></pre>\n<script>{SCRIPT}</script>\n</body>\n</html>\n"
-    );
-    out
 }
 
 #[cfg(test)]

@@ -112,88 +112,31 @@ pub fn from_env(spec: &str) -> Result<Shard> {
 
 /// `--shard auto[/N]`.
 fn auto(spec: &str, given: Option<usize>, env: &dyn Fn(&str) -> Option<String>) -> Result<Shard> {
-    let get = |k: &str| {
-        env(k)
-            .map(|v| v.trim().to_string())
-            .filter(|v| !v.is_empty())
-    };
-    let num = |k: &str| -> Result<Option<usize>> {
-        match get(k) {
-            None => Ok(None),
-            Some(v) => match v.parse::<usize>() {
-                Ok(n) => Ok(Some(n)),
-                Err(_) => bail!("--shard {spec}: {k}={v} is not a whole number"),
-            },
-        }
-    };
-    // A count from the user: auto/N, or FUTURIST_SHARD_COUNT; both must agree.
-    let from_var = num(COUNT_VAR)?;
-    if from_var == Some(0) {
-        bail!("--shard {spec}: {COUNT_VAR}=0; the count must be at least 1");
-    }
-    let user = match (given, from_var) {
-        (Some(a), Some(b)) if a != b => {
-            bail!("--shard {spec} says {a} shards but {COUNT_VAR}={b}")
-        }
-        (a, b) => a.or(b),
-    };
-    let user_text = |n: usize| {
-        if given.is_some() {
-            format!("--shard auto/{n}")
-        } else {
-            format!("{COUNT_VAR}={n}")
-        }
-    };
-    let present: Vec<&str> = [
-        get(SLURM[0]).map(|_| "Slurm (SLURM_ARRAY_TASK_ID)"),
-        get(K8S).map(|_| "Kubernetes (JOB_COMPLETION_INDEX)"),
-        get(PARALLEL[0]).map(|_| "GNU parallel (PARALLEL_SEQ)"),
-    ]
-    .into_iter()
-    .flatten()
-    .collect();
-    if present.len() > 1 {
-        bail!(
-            "--shard {spec}: variables of more than one scheduler are set ({}); give --shard I/N",
-            present.join(", ")
-        );
-    }
-    let (index, count, source) = if let Some(id) = num(SLURM[0])? {
-        let (index, count, source) = slurm(spec, id, &num)?;
+    let vars = Vars { spec, given, env };
+    let user = vars.user_count()?;
+    vars.one_scheduler()?;
+    let (index, count, source) = if let Some(id) = vars.num(SLURM[0])? {
+        let (index, count, source) = slurm(spec, id, &|k| vars.num(k))?;
         if let Some(n) = user.filter(|&n| n != count) {
             bail!(
                 "--shard {spec}: {} but the Slurm array has {count} tasks (SLURM_ARRAY_TASK_COUNT={count})",
-                user_text(n)
+                vars.user_text(n)
             );
         }
         (index, count, source)
-    } else if let Some(index) = num(K8S)? {
+    } else if let Some(index) = vars.num(K8S)? {
         let Some(count) = user else {
             bail!(
                 "--shard {spec}: {K8S}={index} gives the index but not the count: use --shard auto/N (N = the Job's completions) or set {COUNT_VAR}"
             );
         };
-        (index, count, format!("{K8S}={index}, {}", user_text(count)))
-    } else if let Some(seq) = num(PARALLEL[0])? {
-        if seq == 0 {
-            bail!("--shard {spec}: PARALLEL_SEQ=0, but GNU parallel counts jobs from 1");
-        }
-        let (count, what) = match (user, num(PARALLEL[1])?) {
-            (Some(n), _) => (n, user_text(n)),
-            (None, Some(slots)) => (slots, format!("PARALLEL_JOBSLOTS={slots}")),
-            (None, None) => bail!(
-                "--shard {spec}: PARALLEL_SEQ={seq} gives the index but not the count: use --shard auto/N or set {COUNT_VAR} (or PARALLEL_JOBSLOTS)"
-            ),
-        };
-        if count == 0 {
-            bail!("--shard {spec}: {what}; the count must be at least 1");
-        }
-        if seq > count {
-            bail!(
-                "--shard {spec}: PARALLEL_SEQ={seq} is past {what}: give parallel as many inputs as shards (parallel -jJ -n0 futurist batch FILE --shard auto/N ::: 1 .. N)"
-            );
-        }
-        (seq - 1, count, format!("PARALLEL_SEQ={seq}, {what}"))
+        (
+            index,
+            count,
+            format!("{K8S}={index}, {}", vars.user_text(count)),
+        )
+    } else if let Some(seq) = vars.num(PARALLEL[0])? {
+        vars.parallel(seq, user)?
     } else {
         bail!(
             "--shard {spec}: no scheduler variables are set: expected Slurm's SLURM_ARRAY_TASK_ID (with SLURM_ARRAY_TASK_MIN and SLURM_ARRAY_TASK_COUNT), a Kubernetes indexed Job's JOB_COMPLETION_INDEX, or GNU parallel's PARALLEL_SEQ; or give --shard I/N"
@@ -209,6 +152,104 @@ fn auto(spec: &str, given: Option<usize>, env: &dyn Fn(&str) -> Option<String>) 
         count,
         source,
     })
+}
+
+/// What `--shard SPEC` (`auto` or `auto/N`) reads from the environment.
+struct Vars<'a> {
+    spec: &'a str,
+    /// The N of `auto/N`.
+    given: Option<usize>,
+    env: &'a dyn Fn(&str) -> Option<String>,
+}
+
+impl Vars<'_> {
+    /// Variable `k`, trimmed, when set and not empty.
+    fn get(&self, k: &str) -> Option<String> {
+        (self.env)(k)
+            .map(|v| v.trim().to_string())
+            .filter(|v| !v.is_empty())
+    }
+
+    /// Variable `k` as a whole number, when set.
+    fn num(&self, k: &str) -> Result<Option<usize>> {
+        match self.get(k) {
+            None => Ok(None),
+            Some(v) => match v.parse::<usize>() {
+                Ok(n) => Ok(Some(n)),
+                Err(_) => bail!("--shard {}: {k}={v} is not a whole number", self.spec),
+            },
+        }
+    }
+
+    /// A count from the user: auto/N, or FUTURIST_SHARD_COUNT; both must
+    /// agree.
+    fn user_count(&self) -> Result<Option<usize>> {
+        let spec = self.spec;
+        let from_var = self.num(COUNT_VAR)?;
+        if from_var == Some(0) {
+            bail!("--shard {spec}: {COUNT_VAR}=0; the count must be at least 1");
+        }
+        Ok(match (self.given, from_var) {
+            (Some(a), Some(b)) if a != b => {
+                bail!("--shard {spec} says {a} shards but {COUNT_VAR}={b}")
+            }
+            (a, b) => a.or(b),
+        })
+    }
+
+    /// Where the user's count `n` came from, as the user wrote it.
+    fn user_text(&self, n: usize) -> String {
+        if self.given.is_some() {
+            format!("--shard auto/{n}")
+        } else {
+            format!("{COUNT_VAR}={n}")
+        }
+    }
+
+    /// Refuses the variables of more than one scheduler.
+    fn one_scheduler(&self) -> Result<()> {
+        let present: Vec<&str> = [
+            self.get(SLURM[0]).map(|_| "Slurm (SLURM_ARRAY_TASK_ID)"),
+            self.get(K8S).map(|_| "Kubernetes (JOB_COMPLETION_INDEX)"),
+            self.get(PARALLEL[0]).map(|_| "GNU parallel (PARALLEL_SEQ)"),
+        ]
+        .into_iter()
+        .flatten()
+        .collect();
+        if present.len() > 1 {
+            bail!(
+                "--shard {}: variables of more than one scheduler are set ({}); give --shard I/N",
+                self.spec,
+                present.join(", ")
+            );
+        }
+        Ok(())
+    }
+
+    /// GNU parallel's job `seq` (1-based): (index, count, source), the count
+    /// the user's or the job slots.
+    fn parallel(&self, seq: usize, user: Option<usize>) -> Result<(usize, usize, String)> {
+        let spec = self.spec;
+        if seq == 0 {
+            bail!("--shard {spec}: PARALLEL_SEQ=0, but GNU parallel counts jobs from 1");
+        }
+        let (count, what) = match (user, self.num(PARALLEL[1])?) {
+            (Some(n), _) => (n, self.user_text(n)),
+            (None, Some(slots)) => (slots, format!("PARALLEL_JOBSLOTS={slots}")),
+            (None, None) => bail!(
+                "--shard {spec}: PARALLEL_SEQ={seq} gives the index but not the count: use --shard auto/N or set {COUNT_VAR} (or PARALLEL_JOBSLOTS)"
+            ),
+        };
+        if count == 0 {
+            bail!("--shard {spec}: {what}; the count must be at least 1");
+        }
+        if seq > count {
+            bail!(
+                "--shard {spec}: PARALLEL_SEQ={seq} is past {what}: give parallel as many inputs as shards (parallel -jJ -n0 futurist batch FILE --shard auto/N ::: 1 .. N)"
+            );
+        }
+        Ok((seq - 1, count, format!("PARALLEL_SEQ={seq}, {what}")))
+    }
 }
 
 /// A Slurm array task: (index, count, source). The array must be an evenly
