@@ -3,12 +3,24 @@
 //! cavity counts equal an independent count of the written file's shells.
 //! The model × technique matrix runs at a coarser resolution to keep the suite short; a few
 //! jobs run at full default resolution.
+//!
+//! The matrix is also the golden test: the SHA-256 of every job's STL bytes
+//! and of its JSON report less its timings (or, for a refusal, of the
+//! error's words) must equal `tests/golden/every_model.sha256`, one line per
+//! job and file, `model technique what sha256`, sorted. It is checked on the
+//! supported build only (x86-64 with the `x86-64-v2` features of
+//! `.cargo/config.toml`, OpenVDB 10.0.x), and skipped with its reason
+//! elsewhere. When output is meant to change, regenerate the file with
+//! `FUTURIST_BLESS=1 cargo test --release --test every_model`.
 
 mod common;
 
 use common::*;
 use futurist::sculpt::{Detail, PartsMode, Settings, Technique, sculpt};
 use futurist::technique::{elastic, exploded, spatial, sweep, temporal};
+use sha2::{Digest, Sha256};
+use std::collections::BTreeMap;
+use std::path::Path;
 
 const MODELS: [&str; 12] = [
     "AnimatedMorphCube/AnimatedMorphCube.glb",
@@ -63,8 +75,14 @@ fn techniques() -> Vec<(&'static str, Settings)> {
     ]
 }
 
+/// What a job's output hashes to: (what, SHA-256 in hex) for its STL and its
+/// report, or for its refusal.
+type Hashes = Vec<(&'static str, String)>;
+
 /// Sculpts, then asserts every invariant of a written sculpture and no dust.
-fn assert_prints(model: &str, name: &str, s: &Settings) {
+/// Returns the hashes of the written STL and of the report less its timings
+/// (of the error's words for a fair refusal).
+fn assert_prints(model: &str, name: &str, s: &Settings) -> Hashes {
     let what = format!("{model} {name}");
     let scene = futurist::scene::load_path(&data(model)).unwrap();
     let started = std::time::Instant::now();
@@ -72,15 +90,17 @@ fn assert_prints(model: &str, name: &str, s: &Settings) {
         Ok(x) => x,
         // A fair refusal, made before the work: RecursiveSkeletons' 84
         // meshes split by joint need more copies than the default limit.
-        Err(futurist::Error::Limit {
-            setting: Some("max_copies"),
-            ..
-        }) => {
+        Err(
+            e @ futurist::Error::Limit {
+                setting: Some("max_copies"),
+                ..
+            },
+        ) => {
             assert!(
                 started.elapsed().as_secs_f64() < 1.0,
                 "{what}: late refusal"
             );
-            return;
+            return vec![("refusal", sha256(e.to_string().as_bytes()))];
         }
         Err(e) => panic!("{what}: {e}"),
     };
@@ -90,19 +110,117 @@ fn assert_prints(model: &str, name: &str, s: &Settings) {
     let out = dir.path().join("out.stl");
     sculpture.write(&out).unwrap();
     assert!(out.is_file(), "{what}: nothing written");
+    let stl = std::fs::read(&out).unwrap();
+    vec![
+        ("stl", sha256(&stl)),
+        ("report", sha256(&report_without_timings(&sculpture.report))),
+    ]
+}
+
+/// The report as pretty JSON, less its one field of wall-clock figures
+/// (`timings`, the stage timings): everything else is a function of the
+/// input and the settings.
+fn report_without_timings(report: &futurist::sculpt::Report) -> Vec<u8> {
+    let mut v = serde_json::to_value(report).unwrap();
+    let fields = v.as_object_mut().expect("a report is a JSON object");
+    assert!(
+        fields.remove("timings").is_some(),
+        "the report has no `timings`"
+    );
+    serde_json::to_vec_pretty(&v).unwrap()
+}
+
+fn sha256(bytes: &[u8]) -> String {
+    Sha256::digest(bytes)
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// The golden file of the matrix's hashes.
+const GOLDEN: &str = "tests/golden/every_model.sha256";
+
+/// Why the golden hashes do not apply to this build, if they do not: they
+/// were made on x86-64-v2 with OpenVDB 10.0.x, and another instruction set
+/// or OpenVDB may round differently.
+fn unsupported_build() -> Option<String> {
+    if !cfg!(all(
+        target_arch = "x86_64",
+        target_feature = "sse4.2",
+        target_feature = "popcnt"
+    )) {
+        return Some("not an x86-64-v2 build (see .cargo/config.toml)".into());
+    }
+    let v = futurist::vdb::openvdb_version();
+    if !v.starts_with("10.0.") {
+        return Some(format!("OpenVDB {v}, not 10.0.x"));
+    }
+    None
+}
+
+/// Compares the jobs' hashes (`model technique what` -> hash) with the
+/// golden file, failing with every job that differs; with `FUTURIST_BLESS`
+/// set, writes them as the golden file instead (atomically).
+fn check_golden(found: &BTreeMap<String, String>) {
+    if let Some(why) = unsupported_build() {
+        println!("golden hashes not checked: {why}");
+        return;
+    }
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(GOLDEN);
+    if std::env::var_os("FUTURIST_BLESS").is_some() {
+        let text: String = found.iter().map(|(k, h)| format!("{k} {h}\n")).collect();
+        let tmp = path.with_extension("sha256.tmp");
+        std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+        std::fs::write(&tmp, text).unwrap();
+        std::fs::rename(&tmp, &path).unwrap();
+        println!("wrote {} ({} lines)", path.display(), found.len());
+        return;
+    }
+    let text = std::fs::read_to_string(&path)
+        .unwrap_or_else(|e| panic!("{}: {e} (FUTURIST_BLESS=1 writes it)", path.display()));
+    let expected: BTreeMap<String, String> = text
+        .lines()
+        .filter_map(|l| l.rsplit_once(' '))
+        .map(|(k, h)| (k.to_string(), h.to_string()))
+        .collect();
+    let mut differ = Vec::new();
+    for (k, h) in found {
+        match expected.get(k) {
+            Some(e) if e == h => {}
+            Some(_) => differ.push(format!("{k}: differs")),
+            None => differ.push(format!("{k}: not in the golden file")),
+        }
+    }
+    for k in expected.keys().filter(|k| !found.contains_key(*k)) {
+        differ.push(format!("{k}: in the golden file, not made"));
+    }
+    assert!(
+        differ.is_empty(),
+        "{} of {} outputs differ from {GOLDEN} (model technique file):\n  {}\n\
+         if the change is meant, regenerate it with \
+         `FUTURIST_BLESS=1 cargo test --release --test every_model`",
+        differ.len(),
+        found.len(),
+        differ.join("\n  ")
+    );
 }
 
 #[test]
-fn every_model_with_every_technique_prints_without_dust() {
+fn every_model_with_every_technique_prints_without_dust_and_as_golden() {
+    let mut found = BTreeMap::new();
     for model in MODELS {
         for (name, s) in techniques() {
             let s = Settings {
                 detail: Detail::Resolution(120),
                 ..s
             };
-            assert_prints(model, name, &s);
+            for (what, hash) in assert_prints(model, name, &s) {
+                let job = format!("{model} {} {what}", name.replace(' ', "-"));
+                found.insert(job, hash);
+            }
         }
     }
+    check_golden(&found);
 }
 
 #[test]
