@@ -8,7 +8,7 @@
 //!    triangle gets its exact distance to the nearest such triangle.
 //! 3. **Distance inward**, layer by layer: each inside voxel takes the
 //!    nearest of its neighbours' nearest triangles, for as many layers as
-//!    [`depth_layers`] says (the closest-feature propagation of distance
+//!    `depth_layers` says (the closest-feature propagation of distance
 //!    transforms); the voxels past them are core.
 //! 4. **Middles**: grid centres rarely fall on a wall's middle plane, so a
 //!    ridge voxel within a voxel of `r = min_wall / 2` takes half the
@@ -155,7 +155,7 @@ impl Field {
 /// Finds the thin walls of `mesh` (closed and consistently oriented; the
 /// caller checks that) at `min_wall`, on a grid of `voxel`. A mesh that
 /// crosses itself or nests its shells is measured too (the band then walks
-/// whole slabs, see [`band_distances`]), its walls as its windings have it.
+/// whole slabs, see `raster::band_distances`), its walls as its windings have it.
 pub fn probe(mesh: &TriMesh, lo: [f32; 3], hi: [f32; 3], voxel: f64, min_wall: f32) -> Probed {
     probe_then(mesh, lo, hi, voxel, min_wall, |_| ()).0
 }
