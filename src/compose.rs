@@ -246,8 +246,8 @@ pub fn union_all(solids: &[Solid], s: &Settings, progress: &Progress) -> Result<
                     if x.closed && (x.rounding > 0.0 || x.swept) {
                         rounded_level_set(x, s, progress)?
                     } else if x.closed {
-                        let (voxel, half_width) = (s.voxel, s.half_width);
-                        LevelSet::from_mesh(&x.points, &x.triangles, voxel, half_width, progress)?
+                        // Per copy is combined: OpenVDB's `meshToVolume`.
+                        closed_level_set(x, s, progress)?
                     } else {
                         shell_level_set(x, s, progress)?
                     },
@@ -312,8 +312,8 @@ impl Groups {
     }
 }
 
-/// The closed solids of a one-pass union, in one pass: by winding number
-/// or by OpenVDB's `meshToVolume`, as the strategy says.
+/// Closed solids in one pass: by winding number for [`Strategy::Winding`],
+/// else by OpenVDB's `meshToVolume`.
 fn closed_level_set(x: &Solid, s: &Settings, progress: &Progress) -> Result<LevelSet> {
     let (points, triangles) = (&x.points, &x.triangles);
     if s.strategy == Strategy::Winding {
