@@ -418,30 +418,32 @@ fn sculpt_meshes(
         let mut reports = Vec::new();
         for (k, frame) in args.frames(&scene)?.iter().enumerate() {
             let number = |p: &Path| numbered(p, k + 1);
-            let outputs: Vec<PathBuf> = args.output.iter().map(|o| number(o)).collect();
-            reports.push(write_sculpture(
-                args,
-                &scene,
-                frame,
-                &outputs,
-                args.report.as_deref().map(number).as_deref(),
-                args.preview.as_deref().map(number).as_deref(),
-                quiet,
-                progress,
-            )?);
+            let job = Job {
+                settings: frame,
+                outputs: args.output.iter().map(|o| number(o)).collect(),
+                report: args.report.as_deref().map(number),
+                preview: args.preview.as_deref().map(number),
+            };
+            reports.push(write_sculpture(args, &scene, &job, quiet, progress)?);
         }
         return Ok(reports);
     }
-    Ok(vec![write_sculpture(
-        args,
-        &scene,
-        &settings,
-        &args.output,
-        args.report.as_deref(),
-        args.preview.as_deref(),
-        quiet,
-        progress,
-    )?])
+    let job = Job {
+        settings: &settings,
+        outputs: args.output.clone(),
+        report: args.report.clone(),
+        preview: args.preview.clone(),
+    };
+    Ok(vec![write_sculpture(args, &scene, &job, quiet, progress)?])
+}
+
+/// One sculpture to make and where its files go (a sequence's frame has
+/// its own, numbered).
+struct Job<'a> {
+    settings: &'a Settings,
+    outputs: Vec<PathBuf>,
+    report: Option<PathBuf>,
+    preview: Option<PathBuf>,
 }
 
 /// `out.stl` -> `out_0007.stl`.
@@ -460,43 +462,39 @@ fn numbered(p: &Path, k: usize) -> PathBuf {
 /// Sculpts once and writes outputs, preview and report, with a progress bar
 /// on a terminal. `progress`, if given, is reported into instead (a batch
 /// shows it in its own bar). Returns the written mesh's check.
-#[allow(clippy::too_many_arguments)]
 fn write_sculpture(
     args: &Recipe,
     scene: &futurist::scene::Scene,
-    settings: &Settings,
-    outputs: &[PathBuf],
-    report: Option<&Path>,
-    preview: Option<&Path>,
+    job: &Job,
     quiet: bool,
     progress: Option<&Progress>,
 ) -> Result<MeshReport> {
     let label = format!(
         "{} {}",
         if args.sequence { "frame" } else { "sculpting" },
-        outputs.first().and_then(|o| o.file_name()).map_or_else(
+        job.outputs.first().and_then(|o| o.file_name()).map_or_else(
             || args.input.clone().unwrap_or_default().display().to_string(),
             |n| n.to_string_lossy().into_owned()
         )
     );
     bar::with_stages(quiet, &label, progress, |progress| {
-        write_sculpture_in(
-            args, scene, settings, outputs, report, preview, quiet, progress,
-        )
+        write_sculpture_in(args, scene, job, quiet, progress)
     })
 }
 
-#[allow(clippy::too_many_arguments)]
 fn write_sculpture_in(
     args: &Recipe,
     scene: &futurist::scene::Scene,
-    settings: &Settings,
-    outputs: &[PathBuf],
-    report: Option<&Path>,
-    preview: Option<&Path>,
+    job: &Job,
     quiet: bool,
     progress: &Progress,
 ) -> Result<MeshReport> {
+    let Job {
+        settings,
+        outputs,
+        report,
+        preview,
+    } = job;
     let sculpture = sculpt::sculpt(scene, settings, progress)?;
     let rep = &sculpture.report;
     if !quiet {
