@@ -22,6 +22,8 @@ use rayon::prelude::*;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 pub mod solids;
+#[cfg(test)]
+mod twins;
 
 /// Voxel centres at `origin + h (i, j, k)`, `k` (z) fastest.
 pub(crate) struct Grid {

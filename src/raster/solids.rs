@@ -65,6 +65,19 @@ pub fn level_set(
     dilation: f64,
     progress: &Progress,
 ) -> Result<LevelSet> {
+    let size = (voxel, half_width, dilation);
+    level_set_in_tiles(points, triangles, size, progress, TILE_VOXELS)
+}
+
+/// As [`level_set`], in tiles of about `tile_voxels` voxels (at least two
+/// leaves wide): the same level set whatever the tiles.
+pub(super) fn level_set_in_tiles(
+    points: &[f32],
+    triangles: &[u32],
+    (voxel, half_width, dilation): (f64, f32, f64),
+    progress: &Progress,
+    tile_voxels: usize,
+) -> Result<LevelSet> {
     if !(dilation.is_finite() && dilation >= 0.0) {
         return Err(Error::Invalid(format!(
             "a dilation must be zero or positive, got {dilation}"
@@ -92,7 +105,7 @@ pub fn level_set(
     let lo = (lo.floor().as_i64vec3() - margin).map(|c| c.div_euclid(LEAF) * LEAF);
     let hi = hi.ceil().as_i64vec3() + margin;
     let nz = (hi.z - lo.z + 1) as usize;
-    let side = ((TILE_VOXELS / nz) as f64).sqrt() as i64;
+    let side = ((tile_voxels / nz) as f64).sqrt() as i64;
     let tile = (side - 2 * margin).max(2 * LEAF) / LEAF * LEAF;
     let tiles: Vec<[i64; 2]> = (lo.x..=hi.x)
         .step_by(tile as usize)
