@@ -51,8 +51,8 @@ impl Grid {
         (i * self.n[1] + j) * self.n[2] + k
     }
     /// The voxel of index `idx`: in 32-bit divisions when the index fits
-    /// (every grid the probe and the tiles make), several times quicker
-    /// than 64-bit ones on x86-64.
+    /// (every grid the probe and the tiles make), which x86-64 does in
+    /// fewer cycles than 64-bit ones.
     pub fn coords(&self, idx: usize) -> [usize; 3] {
         if let (Ok(i), Ok(n1), Ok(n2)) = (
             u32::try_from(idx),
@@ -152,8 +152,8 @@ fn page_size() -> usize {
 }
 
 /// Asks the kernel to map in the whole pages (of `page` bytes) of `piece`
-/// now, in one call (`MADV_POPULATE_WRITE`, Linux 5.14 and later): about
-/// half the cost of faulting them in one at a time. Nothing happens where
+/// now, in one call (`MADV_POPULATE_WRITE`, Linux 5.14 and later): one
+/// call into the kernel, not a fault per page. Nothing happens where
 /// that is not available; the writes then fault the pages in as usual.
 fn populate<T>(piece: &mut [std::mem::MaybeUninit<T>], page: usize) {
     #[cfg(target_os = "linux")]
@@ -428,10 +428,17 @@ pub(crate) fn winding_inside(
     tris: &[[u32; 3]],
     dist: &mut Vec<f32>,
 ) -> bool {
+    let crossings = crossings_of(grid, local, tris);
+    let (start, by_column) = sorted_by_column(&crossings, grid.n[0] * grid.n[1]);
+    drop(crossings);
+    sum_up_columns(grid, &start, &by_column, dist)
+}
+
+/// Every triangle's crossings of the columns, as (column, (first centre
+/// above + 1) x winding change), in no particular order.
+fn crossings_of(grid: &Grid, local: &[DVec3], tris: &[[u32; 3]]) -> Vec<(u32, i32)> {
     let (nx, nz) = (grid.n[0], grid.n[2]);
-    // (column, (first centre above + 1) x winding change).
-    let crossings: Vec<(u32, i32)> = tris
-        .par_chunks(4096)
+    tris.par_chunks(4096)
         .map(|chunk| {
             let mut out = Vec::new();
             for t in chunk {
@@ -452,10 +459,14 @@ pub(crate) fn winding_inside(
             out
         })
         .flatten_iter()
-        .collect();
-    let columns = grid.n[0] * grid.n[1];
+        .collect()
+}
+
+/// The crossings' values grouped by column (a counting sort): column `c`'s
+/// are `by_column[start[c]..start[c + 1]]`.
+fn sorted_by_column(crossings: &[(u32, i32)], columns: usize) -> (Vec<usize>, Vec<i32>) {
     let mut start = vec![0usize; columns + 1];
-    for c in &crossings {
+    for c in crossings {
         start[c.0 as usize + 1] += 1;
     }
     for c in 0..columns {
@@ -463,11 +474,17 @@ pub(crate) fn winding_inside(
     }
     let mut by_column = vec![0i32; crossings.len()];
     let mut fill = start.clone();
-    for &(c, v) in &crossings {
+    for &(c, v) in crossings {
         by_column[fill[c as usize]] = v;
         fill[c as usize] += 1;
     }
-    drop(crossings);
+    (start, by_column)
+}
+
+/// Each column's running sum of its crossings' winding changes, as the
+/// signs into `dist` (refilled). Returns whether every sum is 0 or 1.
+fn sum_up_columns(grid: &Grid, start: &[usize], by_column: &[i32], dist: &mut Vec<f32>) -> bool {
+    let nz = grid.n[2];
     // Every centre is written below: the buffer's old values do not matter,
     // and a buffer grown for this grid is already all outside.
     let fresh = dist.len() < grid.len();
@@ -598,12 +615,41 @@ pub(crate) struct Only<'a> {
 pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3]], only: Only) {
     let behind = only.inside && field.simple;
     let g = &field.grid;
-    let slabs = g.n[0].div_ceil(SLAB);
     // Triangles with no marked voxel near them (buried in the union) are
     // not walked: a coarse map of the marked voxels answers for their box.
     let bricks = only.voxels.map(|m| Bricks::of(g, m));
-    // Each slab's triangles in increasing order: listed by runs of
-    // triangles in parallel, the runs' lists joined in order.
+    let lists = slab_lists(g, local, tris, only, bricks.as_ref());
+    let slab_len = SLAB * g.n[1] * g.n[2];
+    field
+        .dist
+        .par_chunks_mut(slab_len)
+        .zip(field.near.par_chunks_mut(slab_len))
+        .zip(lists.par_iter())
+        .enumerate()
+        .for_each(|(s, ((dist, near), list))| {
+            let mut out = SlabOut {
+                dist,
+                near,
+                first: s * slab_len,
+                only,
+            };
+            let x_range = (s * SLAB, (s * SLAB + SLAB).min(g.n[0]) - 1);
+            let walk = (x_range, bricks.as_ref(), behind);
+            walk_slab(g, local, tris, list, walk, &mut out);
+        });
+}
+
+/// Each slab's triangles (of those marked, near a marked voxel), in
+/// increasing order: listed by runs of triangles in parallel, the runs'
+/// lists joined in order.
+fn slab_lists(
+    g: &Grid,
+    local: &[DVec3],
+    tris: &[[u32; 3]],
+    only: Only,
+    bricks: Option<&Bricks>,
+) -> Vec<Vec<u32>> {
+    let slabs = g.n[0].div_ceil(SLAB);
     let runs: Vec<Vec<Vec<u32>>> = tris
         .par_chunks(LIST_RUN)
         .enumerate()
@@ -614,7 +660,7 @@ pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3
                 if only.triangles.is_some_and(|m| !m[ti]) {
                     continue;
                 }
-                if let Some(b) = &bricks {
+                if let Some(b) = bricks {
                     let v = t.map(|i| local[i as usize]);
                     let lo = v[0].min(v[1]).min(v[2]) - DVec3::ONE;
                     let hi = v[0].max(v[1]).max(v[2]) + DVec3::ONE;
@@ -633,60 +679,36 @@ pub(crate) fn band_distances(field: &mut Field, local: &[DVec3], tris: &[[u32; 3
             lists
         })
         .collect();
-    let lists: Vec<Vec<u32>> = (0..slabs)
+    (0..slabs)
         .into_par_iter()
         .map(|s| runs.iter().flat_map(|r| r[s].iter().copied()).collect())
-        .collect();
-    drop(runs);
-    let slab_len = SLAB * g.n[1] * g.n[2];
-    field
-        .dist
-        .par_chunks_mut(slab_len)
-        .zip(field.near.par_chunks_mut(slab_len))
-        .zip(lists.par_iter())
-        .enumerate()
-        .for_each(|(s, ((dist, near), list))| {
-            let x_range = (s * SLAB, (s * SLAB + SLAB).min(g.n[0]) - 1);
-            for &ti in list {
-                let v = tris[ti as usize].map(|i| local[i as usize]);
-                // The distance to the triangle's plane is a lower bound: a
-                // voxel already as near to another triangle as that (less
-                // rounding) would not change, since a slab's triangles come
-                // in increasing order and ties go to the lower (copies lying
-                // on one another cost one distance, not one each).
-                // So is the distance to the triangle's box, the better of
-                // the two for a triangle small beside a voxel.
-                let normal = (v[1] - v[0]).cross(v[2] - v[0]);
-                let unit = normal.normalize_or_zero();
-                let offset = unit.dot(v[0]);
-                let (lo, hi) = (v[0].min(v[1]).min(v[2]), v[0].max(v[1]).max(v[2]));
-                let tri = Walked {
-                    v,
-                    normal,
-                    unit,
-                    offset,
-                    lo,
-                    hi,
-                    ti,
-                };
-                let mut out = SlabOut {
-                    dist: &mut *dist,
-                    near: &mut *near,
-                    first: s * slab_len,
-                    only,
-                };
-                for_each_near_column(g, x_range, bricks.as_ref(), behind, &tri, &mut out);
+        .collect()
+}
+
+/// Measures the slab's triangles `list` into `out`, at the slab's x layers
+/// `x_range` (see [`band_distances`]); with `behind`, forgets the inside
+/// distances past a voxel after.
+fn walk_slab(
+    g: &Grid,
+    local: &[DVec3],
+    tris: &[[u32; 3]],
+    list: &[u32],
+    (x_range, bricks, behind): ((usize, usize), Option<&Bricks>, bool),
+    out: &mut SlabOut,
+) {
+    for &ti in list {
+        let tri = Walked::new(tris[ti as usize].map(|i| local[i as usize]), ti);
+        for_each_near_column(g, x_range, bricks, behind, &tri, out);
+    }
+    if behind && !list.is_empty() {
+        // Past a voxel the walk holds some triangles, not surely
+        // the nearest: those voxels are left to the propagation.
+        for (d, n) in out.dist.iter_mut().zip(out.near.iter_mut()) {
+            if *d < -1.0 && *n != NONE {
+                (*d, *n) = (f32::NEG_INFINITY, NONE);
             }
-            if behind && !list.is_empty() {
-                // Past a voxel the walk holds some triangles, not surely
-                // the nearest: those voxels are left to the propagation.
-                for (d, n) in dist.iter_mut().zip(near.iter_mut()) {
-                    if *d < -1.0 && *n != NONE {
-                        (*d, *n) = (f32::NEG_INFINITY, NONE);
-                    }
-                }
-            }
-        });
+        }
+    }
 }
 
 /// Which bricks of `BRICK`³ voxels hold a marked voxel.
@@ -753,6 +775,33 @@ struct Walked {
     lo: DVec3,
     hi: DVec3,
     ti: u32,
+}
+
+impl Walked {
+    /// Triangle `ti`, of corners `v`.
+    ///
+    /// The distance to the triangle's plane is a lower bound: a voxel
+    /// already as near to another triangle as that (less rounding) would
+    /// not change, since a slab's triangles come in increasing order and
+    /// ties go to the lower (copies lying on one another cost one distance,
+    /// not one each). So is the distance to the triangle's box, the better
+    /// of the two for a triangle small beside a voxel.
+    #[inline]
+    fn new(v: [DVec3; 3], ti: u32) -> Self {
+        let normal = (v[1] - v[0]).cross(v[2] - v[0]);
+        let unit = normal.normalize_or_zero();
+        let offset = unit.dot(v[0]);
+        let (lo, hi) = (v[0].min(v[1]).min(v[2]), v[0].max(v[1]).max(v[2]));
+        Self {
+            v,
+            normal,
+            unit,
+            offset,
+            lo,
+            hi,
+            ti,
+        }
+    }
 }
 
 /// The slab a walk measures in: its arrays, the grid index of its first
@@ -838,63 +887,12 @@ fn for_each_near_column(
     tri: &Walked,
     out: &mut SlabOut,
 ) {
-    let (lo, hi) = (tri.lo - DVec3::ONE, tri.hi + DVec3::ONE);
-    let mut r0 = [0usize; 3];
-    let mut r1 = [0usize; 3];
-    for k in 0..3 {
-        let cap = if k == 0 { x_range } else { (0, g.n[k] - 1) };
-        let a = ceil_i(lo[k]).max(cap.0 as i64);
-        let b = floor_i(hi[k]).min(cap.1 as i64);
-        if a > b {
-            return;
-        }
-        // Both at least 0: the caps are.
-        (r0[k], r1[k]) = (a as usize, b as usize);
-    }
-    let n = tri.normal;
-    let m = if n.abs().max_element() > 0.0 {
-        n.abs().to_array().iter().enumerate().fold(
-            0,
-            |best, (k, a)| {
-                if *a > n.abs()[best] { k } else { best }
-            },
-        )
-    } else {
-        2 // a degenerate triangle: walk its box
+    let Some((r0, r1)) = near_box(g, x_range, tri) else {
+        return;
     };
+    let slab = Slab::of(tri, behind);
+    let m = slab.m;
     let (u, w) = ((m + 1) % 3, (m + 2) % 3);
-    let d0 = n.dot(tri.v[0]);
-    let half = if n[m] != 0.0 {
-        n.length() / n[m].abs()
-    } else {
-        0.0
-    };
-    // The slab's extent below and above the plane along m: the back half
-    // lies below it where the normal points up m, above where it points
-    // down; the plane's own voxels are kept, whatever the rounding.
-    let reach = match (behind, n[m] > 0.0) {
-        (false, _) => (half, half),
-        (true, true) => (half, ON_PLANE),
-        (true, false) => (ON_PLANE, half),
-    };
-    // The slab's extent along m over columns cu, cw (inclusive ranges).
-    let span = |cu: (usize, usize), cw: (usize, usize)| -> Option<(usize, usize)> {
-        let (mut a, mut b) = (r0[m], r1[m]);
-        if n[m] != 0.0 {
-            let at = |x: usize, y: usize| (d0 - n[u] * real(x) - n[w] * real(y)) / n[m];
-            let ts = [
-                at(cu.0, cw.0),
-                at(cu.0, cw.1),
-                at(cu.1, cw.0),
-                at(cu.1, cw.1),
-            ];
-            let lo = ts.iter().copied().fold(f64::INFINITY, f64::min);
-            let hi = ts.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            a = a.max(ceil_i(lo - reach.0).max(0) as usize);
-            b = b.min(floor_i(hi + reach.1).max(0) as usize);
-        }
-        (a <= b).then_some((a, b))
-    };
     // Blocks of columns: one for the whole range, or BRICK x BRICK ones
     // passed over when no brick along their slab is marked.
     let step = if bricks.is_some() {
@@ -907,25 +905,132 @@ fn for_each_near_column(
         let us = block(u, bu);
         for bw in r0[w] / step..=r1[w] / step {
             let ws = block(w, bw);
-            if let Some(bricks) = bricks {
-                let Some((a, b)) = span(us, ws) else {
-                    continue;
-                };
-                let (mut lo, mut hi) = (DVec3::ZERO, DVec3::ZERO);
-                (lo[u], hi[u]) = (real(us.0), real(us.1));
-                (lo[w], hi[w]) = (real(ws.0), real(ws.1));
-                (lo[m], hi[m]) = (real(a), real(b));
-                if !bricks.any_in(lo, hi) {
-                    continue;
-                }
+            if let Some(bricks) = bricks
+                && !slab.marked_in(bricks, us, ws, (r0[m], r1[m]))
+            {
+                continue;
             }
             let columns = (us, ws, (r0[m], r1[m]));
+            let plane = (slab.n, slab.d0, slab.reach);
             match m {
-                0 => walk_columns::<0>(g, columns, (n, d0, reach), tri, out),
-                1 => walk_columns::<1>(g, columns, (n, d0, reach), tri, out),
-                _ => walk_columns::<2>(g, columns, (n, d0, reach), tri, out),
+                0 => walk_columns::<0>(g, columns, plane, tri, out),
+                1 => walk_columns::<1>(g, columns, plane, tri, out),
+                _ => walk_columns::<2>(g, columns, plane, tri, out),
             }
         }
+    }
+}
+
+/// The voxels within a voxel of `tri`'s box, at the x layers `x_range`:
+/// their least and greatest index along each axis, if any.
+#[inline]
+fn near_box(g: &Grid, x_range: (usize, usize), tri: &Walked) -> Option<([usize; 3], [usize; 3])> {
+    let (lo, hi) = (tri.lo - DVec3::ONE, tri.hi + DVec3::ONE);
+    let mut r0 = [0usize; 3];
+    let mut r1 = [0usize; 3];
+    for k in 0..3 {
+        let cap = if k == 0 { x_range } else { (0, g.n[k] - 1) };
+        let a = ceil_i(lo[k]).max(cap.0 as i64);
+        let b = floor_i(hi[k]).min(cap.1 as i64);
+        if a > b {
+            return None;
+        }
+        // Both at least 0: the caps are.
+        (r0[k], r1[k]) = (a as usize, b as usize);
+    }
+    Some((r0, r1))
+}
+
+/// The slab about a triangle's plane that its walk covers, along the axis
+/// `m` its normal is most along: the plane `n . q = d0` and the slab's
+/// reach below and above it along `m`.
+struct Slab {
+    n: DVec3,
+    m: usize,
+    d0: f64,
+    reach: (f64, f64),
+}
+
+impl Slab {
+    /// `tri`'s slab, a voxel wide each side of its plane, or with `behind`
+    /// only the back half.
+    #[inline]
+    fn of(tri: &Walked, behind: bool) -> Self {
+        let n = tri.normal;
+        let m = if n.abs().max_element() > 0.0 {
+            n.abs().to_array().iter().enumerate().fold(
+                0,
+                |best, (k, a)| {
+                    if *a > n.abs()[best] { k } else { best }
+                },
+            )
+        } else {
+            2 // a degenerate triangle: walk its box
+        };
+        let d0 = n.dot(tri.v[0]);
+        let half = if n[m] != 0.0 {
+            n.length() / n[m].abs()
+        } else {
+            0.0
+        };
+        // The slab's extent below and above the plane along m: the back half
+        // lies below it where the normal points up m, above where it points
+        // down; the plane's own voxels are kept, whatever the rounding.
+        let reach = match (behind, n[m] > 0.0) {
+            (false, _) => (half, half),
+            (true, true) => (half, ON_PLANE),
+            (true, false) => (ON_PLANE, half),
+        };
+        Self { n, m, d0, reach }
+    }
+
+    /// The slab's extent along `m` over columns `cu`, `cw` (inclusive
+    /// ranges), within `ms`.
+    #[inline]
+    fn span(
+        &self,
+        cu: (usize, usize),
+        cw: (usize, usize),
+        ms: (usize, usize),
+    ) -> Option<(usize, usize)> {
+        let (n, m, reach) = (self.n, self.m, self.reach);
+        let (u, w) = ((m + 1) % 3, (m + 2) % 3);
+        let (mut a, mut b) = ms;
+        if n[m] != 0.0 {
+            let at = |x: usize, y: usize| (self.d0 - n[u] * real(x) - n[w] * real(y)) / n[m];
+            let ts = [
+                at(cu.0, cw.0),
+                at(cu.0, cw.1),
+                at(cu.1, cw.0),
+                at(cu.1, cw.1),
+            ];
+            let lo = ts.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = ts.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            a = a.max(ceil_i(lo - reach.0).max(0) as usize);
+            b = b.min(floor_i(hi + reach.1).max(0) as usize);
+        }
+        (a <= b).then_some((a, b))
+    }
+
+    /// Whether a brick along the slab over columns `us` x `ws` (within
+    /// `ms` along `m`) may hold a marked voxel.
+    #[inline]
+    fn marked_in(
+        &self,
+        bricks: &Bricks,
+        us: (usize, usize),
+        ws: (usize, usize),
+        ms: (usize, usize),
+    ) -> bool {
+        let Some((a, b)) = self.span(us, ws, ms) else {
+            return false;
+        };
+        let (m, u, w) = (self.m, (self.m + 1) % 3, (self.m + 2) % 3);
+        let (mut lo, mut hi) = (DVec3::ZERO, DVec3::ZERO);
+        (lo[u], hi[u]) = (real(us.0), real(us.1));
+        (lo[w], hi[w]) = (real(ws.0), real(ws.1));
+        (lo[m], hi[m]) = (real(a), real(b));
+        bricks.any_in(lo, hi)
     }
 }
 
@@ -1054,16 +1159,52 @@ pub(crate) fn propagate(
 ) -> Vec<usize> {
     let offsets = neighbour_offsets(&field.grid);
     let planes = Planes::of(&field.grid, local, tris);
-    // One pass over the grid finds the seeds and fills two bit maps. Each
-    // voxel is claimed once, by whichever neighbour reaches it first: which
-    // one does not matter, as a voxel's distance is the least over all its
-    // neighbours' triangles, so the result does not depend on the order of
-    // the work (the layer's order varies, its members and values do not).
-    // `claimed`: one bit a voxel, set from the start for those with a
-    // triangle. `side`: the side propagated (none when both sides are), so
-    // that a claim reads two bit maps that stay in cache, not the grid's
-    // arrays. A layer is kept in pieces, as its parts of the work found it:
-    // no list of a whole layer is gathered and copied.
+    let (mut front, claims) = seeds_and_claims(field, outside, within);
+    // A voxel's coordinates are divided out once, its neighbours' follow
+    // from the steps.
+    let steps = neighbour_steps(&field.grid);
+    for layer in 0..layers {
+        let cap = if layer + 1 == layers {
+            beyond
+        } else {
+            f32::INFINITY
+        };
+        let next = claim_layer(&field.grid, &claims, &steps, &front);
+        if next.is_empty() {
+            break;
+        }
+        let measure = (local, tris, &planes, &offsets[..]);
+        measure_layer(field, &claims.claimed, &next, measure, cap);
+        front = next;
+    }
+    drop(front);
+    claimed_voxels(&claims.claimed, &field.dist, outside)
+}
+
+/// The bit maps of [`propagate`]: `claimed`, one bit a voxel, set from the
+/// start for those with a triangle; `side`, the side propagated (none when
+/// both sides are).
+struct Claims {
+    claimed: Vec<AtomicU64>,
+    side: Vec<u64>,
+    outside: bool,
+}
+
+/// The seeds (the voxels of the side propagated with a nearest triangle)
+/// in pieces, and the bit maps, from one pass over the grid.
+///
+/// Each voxel is claimed once, by whichever neighbour reaches it first:
+/// which one does not matter, as a voxel's distance is the least over all
+/// its neighbours' triangles, so the result does not depend on the order of
+/// the work (the layer's order varies, its members and values do not). A
+/// claim reads two bit maps that stay in cache, not the grid's arrays. A
+/// layer is kept in pieces, as its parts of the work found it: no list of a
+/// whole layer is gathered and copied.
+fn seeds_and_claims(
+    field: &Field,
+    outside: bool,
+    within: Option<&[bool]>,
+) -> (Vec<Vec<usize>>, Claims) {
     let (dist, near) = (&field.dist, &field.near);
     let scanned: Vec<(Vec<usize>, Vec<u64>, Vec<u64>)> = dist
         .par_chunks(PIECE)
@@ -1111,100 +1252,114 @@ pub(crate) fn propagate(
         claimed.extend(with.into_iter().map(AtomicU64::new));
         side.extend(inside);
     }
+    let claims = Claims {
+        claimed,
+        side,
+        outside,
+    };
+    (front, claims)
+}
+
+/// The next layer: the neighbours of the `front` (off the grid's outer
+/// layer) on the side propagated that no voxel has claimed, each claimed
+/// now, in pieces.
+fn claim_layer(
+    g: &Grid,
+    claims: &Claims,
+    steps: &[(isize, [i64; 3])],
+    front: &[Vec<usize>],
+) -> Vec<Vec<usize>> {
+    let (claimed, side, outside) = (&claims.claimed, &claims.side, claims.outside);
     let on_side = |j: usize| outside || has_bit(side[j / 64], j);
-    // A voxel's coordinates are divided out once, its neighbours' follow
-    // from the steps.
-    let steps = neighbour_steps(&field.grid);
-    let n = field.grid.n.map(|x| x as i64);
+    let n = g.n.map(|x| x as i64);
     let border = move |c: [i64; 3]| (0..3).any(|k| c[k] == 0 || c[k] + 1 == n[k]);
-    for layer in 0..layers {
-        let cap = if layer + 1 == layers {
-            beyond
-        } else {
-            f32::INFINITY
-        };
-        let near = &field.near;
-        let g = &field.grid;
-        let claim = |i: usize, out: &mut Vec<usize>| {
-            let c = g.coords(i).map(|x| x as i64);
-            if border(c) {
-                return;
-            }
-            // Two voxels or more from the grid's faces, no neighbour is on
-            // one.
-            let inner = (0..3).all(|k| c[k] >= 2 && c[k] + 2 < n[k]);
-            for (o, d) in &steps {
-                let j = i.wrapping_add_signed(*o);
-                // A clear bit: no nearest triangle yet, nor claimed.
-                let word = &claimed[j / 64];
-                if !has_bit(word.load(Ordering::Relaxed), j)
-                    && on_side(j)
-                    && (inner || !border([c[0] + d[0], c[1] + d[1], c[2] + d[2]]))
-                    && !has_bit(word.fetch_or(1 << (j % 64), Ordering::Relaxed), j)
-                {
-                    out.push(j);
-                }
-            }
-        };
-        let next: Vec<Vec<usize>> = front
-            .par_iter()
-            .flat_map(|p| p.par_chunks(PIECE))
-            .map(|part| {
-                let mut out = Vec::new();
-                for &i in part {
-                    claim(i, &mut out);
-                }
-                out
-            })
-            .filter(|p| !p.is_empty())
-            .collect();
-        if next.is_empty() {
-            break;
+    let claim = |i: usize, out: &mut Vec<usize>| {
+        let c = g.coords(i).map(|x| x as i64);
+        if border(c) {
+            return;
         }
-        let g = &field.grid;
-        let nearest = |j: usize| {
-            let c = g.coords(j);
-            let q = DVec3::new(real(c[0]), real(c[1]), real(c[2]));
-            // Neighbours mostly share their nearest triangles: each
-            // distinct one is a candidate, with its plane's distance as
-            // a lower bound on its own.
-            let mut cands = [(0.0f32, NONE); 26];
-            let mut count = 0;
-            for o in &offsets {
-                // Only a voxel with its bit set may have a triangle.
-                let k = j.wrapping_add_signed(*o);
-                if !has_bit(claimed[k / 64].load(Ordering::Relaxed), k) {
-                    continue;
-                }
-                let n = near[k];
-                if n == NONE || cands[..count].iter().any(|c| c.1 == n) {
-                    continue;
-                }
-                cands[count] = (planes.below(n, q), n);
-                count += 1;
-            }
-            nearest_of(&mut cands[..count], cap, |n| {
-                let v = tris[n as usize].map(|i| local[i as usize]);
-                point_triangle_sq(q, v).sqrt() as f32
-            })
-        };
-        let found: Vec<Vec<(f32, u32)>> = next
-            .par_iter()
-            .map(|p| p.iter().map(|&j| nearest(j)).collect())
-            .collect();
-        for (p, f) in next.iter().zip(found) {
-            for (&j, (d, t)) in p.iter().zip(f) {
-                field.dist[j] = if field.dist[j] < 0.0 { -d } else { d };
-                field.near[j] = t;
+        // Two voxels or more from the grid's faces, no neighbour is on
+        // one.
+        let inner = (0..3).all(|k| c[k] >= 2 && c[k] + 2 < n[k]);
+        for (o, d) in steps {
+            let j = i.wrapping_add_signed(*o);
+            // A clear bit: no nearest triangle yet, nor claimed.
+            let word = &claimed[j / 64];
+            if !has_bit(word.load(Ordering::Relaxed), j)
+                && on_side(j)
+                && (inner || !border([c[0] + d[0], c[1] + d[1], c[2] + d[2]]))
+                && !has_bit(word.fetch_or(1 << (j % 64), Ordering::Relaxed), j)
+            {
+                out.push(j);
             }
         }
-        front = next;
+    };
+    front
+        .par_iter()
+        .flat_map(|p| p.par_chunks(PIECE))
+        .map(|part| {
+            let mut out = Vec::new();
+            for &i in part {
+                claim(i, &mut out);
+            }
+            out
+        })
+        .filter(|p| !p.is_empty())
+        .collect()
+}
+
+/// Gives each voxel of the layer `next` the nearest of its neighbours'
+/// nearest triangles ([`nearest_of`], capped at `cap`), keeping its side.
+fn measure_layer(
+    field: &mut Field,
+    claimed: &[AtomicU64],
+    next: &[Vec<usize>],
+    (local, tris, planes, offsets): (&[DVec3], &[[u32; 3]], &Planes, &[isize]),
+    cap: f32,
+) {
+    let (g, near) = (&field.grid, &field.near);
+    let nearest = |j: usize| {
+        let c = g.coords(j);
+        let q = DVec3::new(real(c[0]), real(c[1]), real(c[2]));
+        // Neighbours mostly share their nearest triangles: each
+        // distinct one is a candidate, with its plane's distance as
+        // a lower bound on its own.
+        let mut cands = [(0.0f32, NONE); 26];
+        let mut count = 0;
+        for o in offsets {
+            // Only a voxel with its bit set may have a triangle.
+            let k = j.wrapping_add_signed(*o);
+            if !has_bit(claimed[k / 64].load(Ordering::Relaxed), k) {
+                continue;
+            }
+            let n = near[k];
+            if n == NONE || cands[..count].iter().any(|c| c.1 == n) {
+                continue;
+            }
+            cands[count] = (planes.below(n, q), n);
+            count += 1;
+        }
+        nearest_of(&mut cands[..count], cap, |n| {
+            let v = tris[n as usize].map(|i| local[i as usize]);
+            point_triangle_sq(q, v).sqrt() as f32
+        })
+    };
+    let found: Vec<Vec<(f32, u32)>> = next
+        .par_iter()
+        .map(|p| p.iter().map(|&j| nearest(j)).collect())
+        .collect();
+    for (p, f) in next.iter().zip(found) {
+        for (&j, (d, t)) in p.iter().zip(f) {
+            field.dist[j] = if field.dist[j] < 0.0 { -d } else { d };
+            field.near[j] = t;
+        }
     }
-    drop(front);
-    // Every voxel with a nearest triangle now has its bit: the seeds (and
-    // any voxel of a side not propagated) and every voxel a layer claimed.
-    // Read off in index order, the seeds' side only.
-    let dist = &field.dist;
+}
+
+/// Every voxel with a nearest triangle now has its bit: the seeds (and any
+/// voxel of a side not propagated) and every voxel a layer claimed. Read
+/// off in index order, the seeds' side only.
+fn claimed_voxels(claimed: &[AtomicU64], dist: &[f32], outside: bool) -> Vec<usize> {
     let words = PIECE / 64;
     let parts: Vec<Vec<usize>> = claimed
         .par_chunks(words)

@@ -191,12 +191,33 @@ fn tile_band(
     if list.is_empty() {
         return Leaves::default();
     }
-    let (tile, margin, half_width) = (tl.size, tl.margin, tl.half_width);
+    let (tile, margin) = (tl.size, tl.margin);
     let offset = DVec3::new((t[0] - margin) as f64, (t[1] - margin) as f64, tl.z0 as f64);
-    // The tile's own triangles, over compact vertex numbers (in order of
-    // first use), through the worker's table of every vertex's number in
-    // the tile, set back to none for the next tile.
-    let remap = &mut scratch.vertices;
+    let (local, own) = tile_triangles(global, tris, list, offset, &mut scratch.vertices);
+    let side = (tile + 2 * margin) as usize;
+    let grid = Grid {
+        origin: DVec3::ZERO,
+        h: 1.0,
+        n: [side, side, tl.nz],
+    };
+    let mut field = Field::inside_in(grid, &local, &own, scratch);
+    let measured = tile_distances(&mut field, &local, &own, tl, scratch);
+    let hits = band_hits(&field, measured, tl);
+    field.recycle(scratch);
+    hits_to_leaves(hits, t, tl)
+}
+
+/// The tile's own triangles, over compact vertex numbers (in order of first
+/// use), and those vertices less `offset`: through the worker's table
+/// `remap` of every vertex's number in the tile, set back to none for the
+/// next tile.
+fn tile_triangles(
+    global: &[DVec3],
+    tris: &[[u32; 3]],
+    list: &[u32],
+    offset: DVec3,
+    remap: &mut Vec<u32>,
+) -> (Vec<DVec3>, Vec<[u32; 3]>) {
     if remap.len() < global.len() {
         remap.resize(global.len(), NONE);
     }
@@ -216,13 +237,19 @@ fn tile_band(
     for &v in &used {
         remap[v as usize] = NONE;
     }
-    let side = (tile + 2 * margin) as usize;
-    let grid = Grid {
-        origin: DVec3::ZERO,
-        h: 1.0,
-        n: [side, side, tl.nz],
-    };
-    let mut field = Field::inside_in(grid, &local, &own, scratch);
+    (local, own)
+}
+
+/// The tile's distances: measured near the surface, then carried out to
+/// the band's half width (and the dilation). Returns the voxels with a
+/// distance, in index order.
+fn tile_distances(
+    field: &mut Field,
+    local: &[DVec3],
+    own: &[[u32; 3]],
+    tl: &Tiling,
+    scratch: &mut Scratch,
+) -> Vec<usize> {
     if tl.dilation > 0.0 {
         // The dilated solid's surface is `dilation` from any triangle that
         // no other copy buries: measure from every voxel near one (an
@@ -230,10 +257,10 @@ fn tile_band(
         // voxel within a voxel of its nearest triangle has measured it; one
         // farther may not have (the walk covers a triangle's box, not its
         // neighbourhood), so it is left to the propagation.
-        band_distances(&mut field, &local, &own, Only::default());
+        band_distances(field, local, own, Only::default());
         field.forget_beyond(1.0);
     } else {
-        union_surface_distances(&mut field, &local, &own, scratch);
+        union_surface_distances(field, local, own, scratch);
     }
     // Layers to the half width and no more. A voxel `v` within `half_width`
     // of a surface point `p` whose cell has a corner `c` on the other side
@@ -245,23 +272,19 @@ fn tile_band(
     // side), which the level set does not show, are farther. A dilation's
     // band starts from every voxel near a triangle instead, and keeps a
     // layer more.
-    let measured = propagate(
-        &mut field,
-        &local,
-        &own,
-        (
-            (half_width + tl.dilation).ceil() as usize + usize::from(tl.dilation > 0.0),
-            true,
-            half_width + tl.dilation,
-        ),
-        None,
-    );
-    // The measured voxels of the tile's own columns, in index order, as
-    // (leaf of the tile's own columns, offset in the leaf, value).
-    let g = &field.grid;
-    let own_columns = margin as usize..(margin + tile) as usize;
-    let (across, layers) = ((tile / LEAF) as usize, tl.nz.div_ceil(LEAF as usize));
-    let hits: Vec<(u32, u16, f32)> = measured
+    let reach = tl.half_width + tl.dilation;
+    let layers = reach.ceil() as usize + usize::from(tl.dilation > 0.0);
+    propagate(field, local, own, (layers, true, reach), None)
+}
+
+/// The `measured` voxels of the tile's own columns within the half width,
+/// in index order, as (leaf of the tile's own columns, offset in the leaf,
+/// value in world units).
+fn band_hits(field: &Field, measured: Vec<usize>, tl: &Tiling) -> Vec<(u32, u16, f32)> {
+    let (g, margin, half_width) = (&field.grid, tl.margin, tl.half_width);
+    let own_columns = margin as usize..(margin + tl.size) as usize;
+    let (across, layers) = ((tl.size / LEAF) as usize, tl.nz.div_ceil(LEAF as usize));
+    measured
         .into_par_iter()
         .filter_map(|i| {
             let d = field.dist[i] - tl.dilation;
@@ -277,11 +300,16 @@ fn tile_band(
             let offset = ((x % 8) << 6) | ((y % 8) << 3) | (z % 8);
             Some((leaf as u32, offset as u16, d * tl.scale))
         })
-        .collect();
-    field.recycle(scratch);
+        .collect()
+}
+
+/// The band's `hits` as the leaves of tile `t` that hold them, each leaf
+/// added at its first hit.
+fn hits_to_leaves(hits: Vec<(u32, u16, f32)>, t: [i64; 2], tl: &Tiling) -> Leaves {
+    let (across, layers) = ((tl.size / LEAF) as usize, tl.nz.div_ceil(LEAF as usize));
     let mut slot = vec![NONE; across * across * layers];
     let mut leaves = Leaves::default();
-    let background = half_width * tl.scale;
+    let background = tl.half_width * tl.scale;
     for (leaf, offset, value) in hits {
         let s = &mut slot[leaf as usize];
         if *s == NONE {
