@@ -247,11 +247,11 @@ fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
 fn no_function_in_src_is_over_80_lines_unless_listed() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let architecture = fs::read_to_string(root.join("ARCHITECTURE.md")).unwrap();
-    let allowed = allowed(&architecture);
     assert!(
-        !allowed.is_empty(),
-        "ARCHITECTURE.md has no list under {HEADING:?}"
+        architecture.lines().any(|l| l.trim() == HEADING),
+        "ARCHITECTURE.md has no heading {HEADING:?}"
     );
+    let allowed = allowed(&architecture);
     let mut files = Vec::new();
     rust_files(&root.join("src"), &mut files);
     files.sort();

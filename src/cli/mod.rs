@@ -498,27 +498,7 @@ fn write_sculpture_in(
     let sculpture = sculpt::sculpt(scene, settings, progress)?;
     let rep = &sculpture.report;
     if !quiet {
-        bar::above(|| {
-            for w in &rep.warnings {
-                eprintln!("futurist: warning: {}", recipe::words(w));
-            }
-        });
-        if let Some(s) = rep.sweep.as_ref().filter(|_| !args.json) {
-            let fastest = if s.fastest_mm_per_s > 0.0 {
-                format!(
-                    "fastest point {:.0} mm/s ({}, at {:.2} s)",
-                    s.fastest_mm_per_s, s.fastest_part, s.fastest_at_s
-                )
-            } else {
-                "nothing moves between samples".into()
-            };
-            bar::above(|| {
-                println!(
-                    "swept {} intervals between {} samples (within {:.3} mm); {fastest}",
-                    s.intervals, s.samples, s.tolerance_mm
-                )
-            });
-        }
+        print_notes(rep, args.json);
     }
     if let Some(why) = rep.mesh.failure() {
         bail!("the mesh failed the printability check ({why}); nothing written");
@@ -563,6 +543,31 @@ fn write_sculpture_in(
         futurist::mesh::export::write_atomic(r, &json)?;
     }
     Ok(rep.mesh.clone())
+}
+
+/// The report's warnings and the sweep's line, above the progress bar.
+fn print_notes(rep: &sculpt::Report, json: bool) {
+    bar::above(|| {
+        for w in &rep.warnings {
+            eprintln!("futurist: warning: {}", recipe::words(w));
+        }
+    });
+    if let Some(s) = rep.sweep.as_ref().filter(|_| !json) {
+        let fastest = if s.fastest_mm_per_s > 0.0 {
+            format!(
+                "fastest point {:.0} mm/s ({}, at {:.2} s)",
+                s.fastest_mm_per_s, s.fastest_part, s.fastest_at_s
+            )
+        } else {
+            "nothing moves between samples".into()
+        };
+        bar::above(|| {
+            println!(
+                "swept {} intervals between {} samples (within {:.3} mm); {fastest}",
+                s.intervals, s.samples, s.tolerance_mm
+            )
+        });
+    }
 }
 
 /// What time as colour made, one line each: the palette's range, or every
