@@ -2,12 +2,6 @@
 
 mod cli;
 
-/// Freed large blocks kept for the next stage, within a budget (see
-/// `cli::reuse`).
-#[cfg(target_os = "linux")]
-#[global_allocator]
-static ALLOC: cli::reuse::Reuse = cli::reuse::Reuse;
-
 fn main() {
     // Built for x86-64-v2 (`.cargo/config.toml`): a processor without it is
     // refused in words, first thing. Read by cpuid, not
@@ -37,20 +31,6 @@ fn main() {
     // thread starts; no handler runs Rust code.
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
-    }
-    // Big arrays (a tile's or the wall probe's dense grids, the check's edge
-    // lists) come and go a stage at a time. glibc's allocator raises its
-    // mmap threshold to the largest block freed (up to 32 MB) and then keeps
-    // such blocks in its arenas, so freed grids of one stage stay resident
-    // under the next: fixing the threshold at 1 MB returns them to the
-    // system when freed, so the peak follows the live stage, not the
-    // stages before it (docs/performance.md gives the peak memory). Rust's
-    // own blocks of 1 MB and more are `ALLOC`'s (kept within its budget);
-    // this is for the rest, OpenVDB's among them.
-    #[cfg(all(target_os = "linux", target_env = "gnu"))]
-    // SAFETY: an allocator setting, made before any thread starts.
-    unsafe {
-        libc::mallopt(libc::M_MMAP_THRESHOLD, 1 << 20);
     }
     std::process::exit(cli::run());
 }

@@ -10,8 +10,6 @@ mod gallery;
 mod inspect;
 mod place;
 mod recipe;
-#[cfg(target_os = "linux")]
-pub(crate) mod reuse;
 mod shard;
 mod sheet;
 

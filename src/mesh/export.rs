@@ -92,90 +92,45 @@ pub fn write_atomic_with(path: &Path, fill: impl FnOnce(&Path) -> Result<()>) ->
 /// File system errors.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     write_atomic_with(path, |tmp| {
-        #[cfg(target_os = "linux")]
-        if bytes.len() >= MAPPED && write_mapped(tmp, bytes)? {
-            return Ok(());
+        if bytes.len() >= 4 * PIECE {
+            return write_in_pieces(tmp, bytes);
         }
         let mut f = std::fs::File::create(tmp).map_err(|e| Error::io(tmp, e))?;
         f.write_all(bytes).map_err(|e| Error::io(tmp, e))
     })
 }
 
-/// Files from this size up are written through a mapping (Linux).
-#[cfg(target_os = "linux")]
-const MAPPED: usize = 4 << 20;
+/// The size of the pieces a large file (four pieces or more) is written in.
+const PIECE: usize = 1 << 20;
 
-/// Writes `bytes` into a new file at `tmp` through a shared mapping, its
-/// blocks reserved first with `fallocate`: `Ok(false)` (nothing written
-/// that matters) where the file system reserves no blocks or a signal cuts
-/// the reservation short, so the caller writes it plainly.
-///
-/// On this project's VM a 43 MB `write` into the page cache took 12 ms or
-/// 250-340 ms, run to run; copied into a mapping, 24-34 ms every time. The
-/// reservation is what makes the mapping safe: a page of a mapped file that
-/// finds no free block kills the process (`SIGBUS`), and `fallocate` either
-/// reserves every block or fails, before any is written. Only the real
-/// system call is used, never an emulation that writes zeros.
-#[cfg(target_os = "linux")]
-fn write_mapped(tmp: &Path, bytes: &[u8]) -> Result<bool> {
+/// Writes `bytes` into a new file at `tmp` a [`PIECE`] at a time, the
+/// pieces side by side (positioned writes, so their order does not
+/// matter): copying a large mesh into the page cache is then shared by
+/// the cores, as the rest of the job is (`benches/compare.sh` and
+/// docs/performance.md measure it against one plain write).
+fn write_in_pieces(tmp: &Path, bytes: &[u8]) -> Result<()> {
     use rayon::prelude::*;
-    use std::os::fd::AsRawFd;
-    let io = |e: std::io::Error| Error::io(tmp, e);
-    let f = std::fs::OpenOptions::new()
-        .read(true)
-        .write(true)
-        .create(true)
-        .truncate(true)
-        .open(tmp)
-        .map_err(io)?;
-    let len = bytes.len();
-    // SAFETY: a file of ours, open for writing; a whole-range reservation.
-    if unsafe { libc::fallocate(f.as_raw_fd(), 0, 0, len as libc::off_t) } != 0 {
-        let e = std::io::Error::last_os_error();
-        return match e.raw_os_error() {
-            // No reservation here (or a signal cut it short): the plain
-            // write, which needs none.
-            Some(libc::EOPNOTSUPP | libc::ENOSYS | libc::EINVAL | libc::ENODEV | libc::EINTR) => {
-                Ok(false)
-            }
-            _ => Err(io(e)),
-        };
-    }
-    // SAFETY: a shared mapping of the whole file, which is `len` bytes
-    // long and reserved; no one else holds the temporary file.
-    let p = unsafe {
-        libc::mmap(
-            std::ptr::null_mut(),
-            len,
-            libc::PROT_READ | libc::PROT_WRITE,
-            libc::MAP_SHARED,
-            f.as_raw_fd(),
-            0,
-        )
-    };
-    if p == libc::MAP_FAILED {
-        return Ok(false);
-    }
-    // SAFETY: the mapping is `len` bytes, writable, ours alone until unmapped.
-    let out = unsafe { std::slice::from_raw_parts_mut(p.cast::<u8>(), len) };
-    out.par_chunks_mut(1 << 20)
-        .zip(bytes.par_chunks(1 << 20))
-        .for_each(|(o, b)| o.copy_from_slice(b));
-    // SAFETY: the mapping made above, no longer referred to.
-    if unsafe { libc::munmap(p, len) } != 0 {
-        return Err(io(std::io::Error::last_os_error()));
-    }
-    Ok(true)
+    #[cfg(unix)]
+    use std::os::unix::fs::FileExt;
+    let f = std::fs::File::create(tmp).map_err(|e| Error::io(tmp, e))?;
+    #[cfg(unix)]
+    let written = bytes
+        .par_chunks(PIECE)
+        .enumerate()
+        .try_for_each(|(k, piece)| f.write_all_at(piece, (k * PIECE) as u64));
+    #[cfg(not(unix))]
+    let written = (&f).write_all(bytes);
+    written.map_err(|e| Error::io(tmp, e))
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// A file big enough to go through the mapping reads back as written,
+    /// A file big enough to be written in pieces reads back as written,
     /// and replaces an older, longer one whole.
     #[test]
-    fn a_large_file_is_written_whole_through_its_mapping() {
+    fn a_large_file_is_written_whole_in_pieces() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("big.bin");
         std::fs::write(&path, vec![9u8; 12 << 20]).unwrap();
@@ -184,14 +139,10 @@ mod tests {
             .collect();
         write_atomic(&path, &bytes).unwrap();
         assert_eq!(std::fs::read(&path).unwrap(), bytes);
-        #[cfg(target_os = "linux")]
-        {
-            // The mapped path itself, where the file system reserves blocks.
-            let tmp = dir.path().join("direct.bin");
-            if write_mapped(&tmp, &bytes).unwrap() {
-                assert_eq!(std::fs::read(&tmp).unwrap(), bytes);
-            }
-        }
+        // The pieces themselves, the last one short.
+        let tmp = dir.path().join("direct.bin");
+        write_in_pieces(&tmp, &bytes).unwrap();
+        assert_eq!(std::fs::read(&tmp).unwrap(), bytes);
         let hidden = std::fs::read_dir(dir.path())
             .unwrap()
             .filter(|e| {
