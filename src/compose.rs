@@ -20,7 +20,6 @@ use crate::vdb::{self, LevelSet};
 
 /// How stamps are turned into one level set.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum Strategy {
     /// Inside by winding number, exact distances near the union's surface
@@ -397,7 +396,6 @@ fn by_area(area: f64, solids: &[Solid], s: &Settings) -> u64 {
 
 /// Which copy of a sequence stays whole in surface differentiation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum KeepWhole {
     /// The first copy stays whole; each later copy has the one before it cut out.

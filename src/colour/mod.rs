@@ -40,7 +40,6 @@ pub enum Colouring {
 /// How the output shows time, by name (a recipe's `colour` key; the band
 /// count is its `bands` key).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Mode {
     /// One colour.

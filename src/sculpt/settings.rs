@@ -35,7 +35,6 @@ pub enum Detail {
 
 /// What to do with parts still open after welding.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum OpenParts {
     /// Fill holes with fans; parts that still have open edges become shells.

@@ -22,7 +22,6 @@ use crate::scene::Scene;
 
 /// How each piece's copies are spread over the range.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Timing {
     /// Every piece at the same evenly spaced times (ends included).

@@ -63,7 +63,6 @@ impl Default for Technique {
 /// A technique by name, without its settings (what a recipe's `technique`
 /// key and the command line's `--technique` choose).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Kind {
     /// Copies at equal time steps.

@@ -91,7 +91,6 @@ pub fn solids_from_posed(
 
 /// What bridging tubes follow between consecutive copies of a part.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum BridgeFrom {
     /// The path of each part's centre (the thesis's pointer to motion lines).

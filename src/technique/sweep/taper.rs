@@ -19,7 +19,6 @@ use crate::mesh::bins::Bins;
 
 /// Which end of the trace is thin.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum TaperTo {
     /// The start of the range (the oldest part: a comet's tail).
