@@ -24,7 +24,7 @@ fn clip_bounds(scene: &Scene, clip: Option<usize>) -> (Vec3, Vec3) {
 }
 
 pub fn run(input: &Path, json: bool, joints: bool) -> Result<i32> {
-    let mut scene = futurist::scene::load_path(input)?;
+    let mut scene = futurist::scene::open(input, &futurist::scene::ReadOptions::from_env()?)?;
     if joints {
         scene = scene.split_by_joints();
     }
@@ -79,6 +79,8 @@ fn print_json(input: &Path, scene: &Scene, clip: Option<usize>, lo: Vec3, hi: Ve
         "{}",
         serde_json::to_string_pretty(&serde_json::json!({
             "input": input.display().to_string(),
+            "source": scene.source,
+            "skins": scene.skins.len(),
             "clips": clips, "parts": parts,
             "bounds_m": {"min": lo.to_array(), "max": hi.to_array(), "over_clip": clip},
             "warnings": scene.warnings,
@@ -90,6 +92,11 @@ fn print_json(input: &Path, scene: &Scene, clip: Option<usize>, lo: Vec3, hi: Ve
 /// The report as text: clips, parts, bounds, warnings.
 fn print_text(input: &Path, scene: &Scene, clip: Option<usize>, lo: Vec3, hi: Vec3) {
     println!("{}", input.display());
+    println!("read as {}", scene.source.format);
+    for c in &scene.source.converted {
+        println!("  converted: {c}");
+    }
+    println!("skins: {}", scene.skins.len());
     println!("clips ({}):", scene.clips.len());
     for (i, c) in scene.clips.iter().enumerate() {
         println!(

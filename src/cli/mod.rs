@@ -411,7 +411,7 @@ fn sculpt_meshes(
     for o in &args.output {
         futurist::colour::check_output(o, settings.colour)?;
     }
-    let scene = futurist::scene::load_path(input)?;
+    let scene = futurist::scene::open(input, &args.read_options()?)?;
     if args.sequence {
         let mut reports = Vec::new();
         for (k, frame) in args.frames(&scene)?.iter().enumerate() {

@@ -28,7 +28,7 @@ fn place_one(
         );
     }
     let input = recipe.input()?;
-    let scene = futurist::scene::load_path(input)?;
+    let scene = recipe.open_input()?;
     let label = format!("place {} {}", i + 1, input.display());
     let s = super::bar::with_stages(quiet, &label, None, |progress| {
         futurist::sculpt::sculpt(&scene, &settings, progress)

@@ -633,6 +633,20 @@ impl Loader<'_> {
         Ok(out)
     }
 
+    /// "glTF 2.0", with the geometry extensions futurist decoded for it.
+    fn format(&self) -> String {
+        let decoded: Vec<&str> = DECODED
+            .iter()
+            .copied()
+            .filter(|e| self.doc.extensions_used().any(|u| u == *e))
+            .collect();
+        if decoded.is_empty() {
+            "glTF 2.0".into()
+        } else {
+            format!("glTF 2.0 ({})", decoded.join(", "))
+        }
+    }
+
     fn scene(mut self) -> Result<Scene> {
         let nodes = self.nodes()?;
         let roots: Vec<usize> = match self
@@ -696,6 +710,7 @@ impl Loader<'_> {
         let skins = self.skins(nodes.len())?;
         check_joints(&parts, &meshes, &skins)?;
         let clips = self.clips(&nodes, &meshes, &parts)?;
+        let format = self.format();
         Ok(Scene {
             nodes,
             meshes,
@@ -703,6 +718,10 @@ impl Loader<'_> {
             parts,
             clips,
             warnings: self.warnings,
+            source: super::Source {
+                format,
+                converted: Vec::new(),
+            },
         })
     }
 

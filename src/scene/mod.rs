@@ -12,11 +12,13 @@
 
 mod container;
 mod gltf;
+mod open;
 mod repair;
 mod sample;
 mod segment;
 
 pub use self::gltf::{display_name, load_path, load_path_with, load_slice, load_slice_with};
+pub use open::{ReadOptions, Source, open};
 pub use repair::Repair;
 pub use sample::{Channel, Clip, Interpolation, Property};
 
@@ -127,6 +129,8 @@ pub struct Scene {
     pub clips: Vec<Clip>,
     /// Things skipped or changed at load (point/line primitives, …).
     pub warnings: Vec<String>,
+    /// The format read and what was converted on the way.
+    pub source: Source,
 }
 
 /// Local transforms and morph weights of every node at one time.

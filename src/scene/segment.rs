@@ -86,6 +86,7 @@ impl Scene {
             parts,
             clips: self.clips.clone(),
             warnings: self.warnings.clone(),
+            source: self.source.clone(),
         }
     }
 }

@@ -642,8 +642,24 @@ impl Recipe {
             return Err(Error::setting("sequence", Rule::Excludes("sculpt"), ""));
         }
         let settings = self.settings()?;
-        let scene = crate::scene::load_path(self.input()?)?;
+        let scene = self.open_input()?;
         super::sculpt(&scene, &settings, progress)
+    }
+
+    /// How the input is read: the readers' settings and the limits.
+    ///
+    /// # Errors
+    /// A limit variable that is not a number.
+    pub fn read_options(&self) -> Result<crate::scene::ReadOptions> {
+        crate::scene::ReadOptions::from_env()
+    }
+
+    /// Reads the recipe's input with [`Recipe::read_options`].
+    ///
+    /// # Errors
+    /// No input, or what its reader refuses.
+    pub fn open_input(&self) -> Result<crate::scene::Scene> {
+        crate::scene::open(self.input()?, &self.read_options()?)
     }
 
     /// The composition's placements: each `[[place]]` recipe over the keys
