@@ -120,6 +120,7 @@ fn help(s: &Setting) -> String {
 fn heading(g: Group) -> &'static str {
     match g {
         Group::Files => "Files",
+        Group::Input => "Reading the input",
         Group::Technique => "Technique",
         Group::Temporal => "Temporal snapshot",
         Group::Spatial => "Spatial snapshot",

@@ -18,7 +18,7 @@ mod sample;
 mod segment;
 
 pub use self::gltf::{display_name, load_path, load_path_with, load_slice, load_slice_with};
-pub use open::{ReadOptions, Source, open};
+pub use open::{Body, InputKind, ReadOptions, Source, open};
 pub use repair::Repair;
 pub use sample::{Channel, Clip, Interpolation, Property};
 

@@ -16,10 +16,27 @@ use crate::error::Result;
 use crate::limits::Limits;
 
 /// What a reader is told beside the bytes.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ReadOptions {
     /// Size caps on what is read.
     pub limits: Limits,
+    /// A mesh sequence's frames per second.
+    pub frame_rate: f32,
+    /// The body a skeleton without a mesh (BVH) is given.
+    pub body: Body,
+    /// A skeleton's limb radius, as a fraction of each bone's length.
+    pub limb: f32,
+}
+
+impl Default for ReadOptions {
+    fn default() -> Self {
+        ReadOptions {
+            limits: Limits::default(),
+            frame_rate: 24.0,
+            body: Body::Capsules,
+            limb: 0.15,
+        }
+    }
 }
 
 impl ReadOptions {
@@ -30,7 +47,51 @@ impl ReadOptions {
     pub fn from_env() -> Result<Self> {
         Ok(ReadOptions {
             limits: Limits::from_env()?,
+            ..ReadOptions::default()
         })
+    }
+}
+
+/// The body a skeleton without a mesh is given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Body {
+    /// A printable figure: a capsule per bone, a ball per joint, a torso at the root.
+    Capsules,
+    /// Marey's thin-limbed figure: a thin rod per bone.
+    Sticks,
+}
+
+/// The kinds of input, as their names tell (content decides in [`open`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum InputKind {
+    /// `.glb`, `.gltf` (and anything not named otherwise).
+    Gltf,
+    /// `.fbx`.
+    Fbx,
+    /// `.bvh` motion capture.
+    Bvh,
+    /// A mesh per frame: a `####` pattern or a folder of numbered files.
+    Sequence,
+}
+
+impl InputKind {
+    /// The kind `input`'s name says (a folder or a `#` in the file name is a sequence).
+    pub fn of_name(input: &Path) -> InputKind {
+        let name = input
+            .file_name()
+            .map(|n| n.to_string_lossy().to_lowercase());
+        let ext = input
+            .extension()
+            .map(|e| e.to_string_lossy().to_lowercase());
+        if input.is_dir() || name.is_some_and(|n| n.contains('#')) {
+            return InputKind::Sequence;
+        }
+        match ext.as_deref() {
+            Some("fbx") => InputKind::Fbx,
+            Some("bvh") => InputKind::Bvh,
+            _ => InputKind::Gltf,
+        }
     }
 }
 

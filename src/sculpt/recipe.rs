@@ -107,7 +107,8 @@ macro_rules! settings {
 }
 
 settings! {
-    /// A .glb or .gltf file.
+    /// The animation: .glb/.gltf, .fbx, .bvh, or a mesh sequence (frames/walk_####.obj, .ply,
+    /// .stl, or a folder of numbered files).
     input: Option<PathBuf> => Files { value_name: Some("FILE") }
     /// Output file(s): .stl, .3mf, .obj, .ply, .glb (meshes) or .vdb (level set). Repeatable.
     output: Vec<PathBuf> => Files { value_name: Some("FILE") }
@@ -121,6 +122,20 @@ settings! {
     save_recipe: Option<PathBuf> => Files { value_name: Some("FILE.toml") }
     /// Print the report as JSON on stdout (instead of the summary lines).
     json: bool => Files {}
+    /// A mesh sequence's frames per second (the cache's rate, not elastic's `fps`).
+    frame_rate: Option<f32> => Input {
+        value_name: Some("FPS"),
+        rule: Some(Rule::Positive),
+        default_when: "input = \"frames/walk_####.obj\"",
+    }
+    /// The body a BVH skeleton is given: capsules (printable) or sticks (Marey's thin limbs).
+    body: Option<crate::scene::Body> => Input { default_when: "input = \"take.bvh\"" }
+    /// A BVH skeleton's limb radius, as a fraction of each bone's length.
+    limb: Option<f32> => Input {
+        value_name: Some("F"),
+        rule: Some(Rule::Positive),
+        default_when: "input = \"take.bvh\"",
+    }
     /// Technique.
     technique: Option<Kind> => Technique {}
     /// Temporal: number of copies (first and last at the ends of the range).
@@ -603,7 +618,7 @@ impl Recipe {
             json: self.json,
             sequence: self.sequence,
             fps: self.sequence.then(|| self.fps()),
-            ..Recipe::from(&self.settings()?)
+            ..self.reading(Recipe::from(&self.settings()?))?
         })
     }
 
@@ -651,7 +666,30 @@ impl Recipe {
     /// # Errors
     /// A limit variable that is not a number.
     pub fn read_options(&self) -> Result<crate::scene::ReadOptions> {
-        crate::scene::ReadOptions::from_env()
+        let d = crate::scene::ReadOptions::from_env()?;
+        let o = crate::scene::ReadOptions {
+            frame_rate: self.frame_rate.unwrap_or(d.frame_rate),
+            body: self.body.unwrap_or(d.body),
+            limb: self.limb.unwrap_or(d.limb),
+            ..d
+        };
+        super::schema::check("frame_rate", o.frame_rate)?;
+        super::schema::check("limb", o.limb)?;
+        Ok(o)
+    }
+
+    /// `r` with the reader settings the input's kind takes, given or default.
+    fn reading(&self, r: Recipe) -> Result<Recipe> {
+        use crate::scene::InputKind;
+        let o = self.read_options()?;
+        let kind = self.input.as_deref().map(InputKind::of_name);
+        let bvh = kind == Some(InputKind::Bvh);
+        Ok(Recipe {
+            frame_rate: (kind == Some(InputKind::Sequence)).then_some(o.frame_rate),
+            body: bvh.then_some(o.body),
+            limb: bvh.then_some(o.limb),
+            ..r
+        })
     }
 
     /// Reads the recipe's input with [`Recipe::read_options`].
@@ -829,7 +867,7 @@ mod tests {
         assert_eq!(keys.first(), Some(&"input"));
         assert_eq!(keys.last(), Some(&"place"));
         assert!(keys.contains(&"spacing_rel") && keys.contains(&"max_voxels"));
-        assert_eq!(keys.len(), 59);
+        assert_eq!(keys.len(), 62);
     }
 
     #[test]

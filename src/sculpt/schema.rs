@@ -64,6 +64,8 @@ pub enum Kind {
 pub enum Group {
     /// What is read and written.
     Files,
+    /// How an input other than glTF is read: frame rate, a skeleton's body.
+    Input,
     /// The technique.
     Technique,
     /// Temporal snapshots.
@@ -485,7 +487,8 @@ choice!(
     crate::compose::Strategy,
     crate::compose::KeepWhole,
     crate::technique::pose::BridgeFrom,
-    crate::colour::Mode
+    crate::colour::Mode,
+    crate::scene::Body
 );
 
 impl<T: Scalar> Field for Option<T> {
@@ -660,7 +663,9 @@ mod tests {
     fn settings_with(text: &str, key: &str, value: &str) -> Result<crate::sculpt::Settings> {
         let mut table: toml::Table = text.parse().unwrap();
         table.insert(key.into(), toml::Value::String(value.into()));
-        Recipe::from_table(&table, std::path::Path::new(""), "")?.settings()
+        let recipe = Recipe::from_table(&table, std::path::Path::new(""), "")?;
+        recipe.read_options()?;
+        recipe.settings()
     }
 
     fn context(s: &Setting, t: Technique) -> String {
