@@ -212,3 +212,45 @@ pub fn stl_shell_volumes(stl: &[u8]) -> Vec<f64> {
     }
     volume.into_values().collect()
 }
+
+/// The largest distance (mm) from a vertex of `a` to the surface of `b`, found
+/// by rasterising `b` into a level set of `voxel_mm` with a band of 4 voxels
+/// and sampling it at `a`'s vertices (a vertex farther than the band reads as
+/// the band's width: "at least that").
+pub fn one_sided_hausdorff(
+    a: &futurist::mesh::TriMesh,
+    b: &futurist::mesh::TriMesh,
+    voxel_mm: f64,
+) -> f64 {
+    let points: Vec<f32> = b.positions.iter().flatten().copied().collect();
+    let tris: Vec<u32> = b.triangles.iter().flatten().copied().collect();
+    let progress = futurist::progress::Progress::new();
+    let field = futurist::vdb::LevelSet::from_mesh(&points, &tris, voxel_mm, 4.0, &progress)
+        .expect("rasterise b");
+    let d = field.sample(&a.positions).expect("sample a on b");
+    d.iter().map(|v| f64::from(v.abs())).fold(0.0, f64::max)
+}
+
+/// The same shape read two ways: `a` and `b` have volumes within 1%, the
+/// same body count, and a symmetric Hausdorff distance of at most 2 voxels.
+pub fn assert_same_shape(
+    a: &futurist::sculpt::Sculpture,
+    b: &futurist::sculpt::Sculpture,
+    voxel_mm: f64,
+    what: &str,
+) {
+    let (ra, rb) = (&a.report.mesh, &b.report.mesh);
+    assert!(
+        (ra.volume - rb.volume).abs() <= 0.01 * ra.volume.abs(),
+        "{what}: volumes {} and {} mm³ differ by more than 1%",
+        ra.volume,
+        rb.volume
+    );
+    assert_eq!(ra.bodies, rb.bodies, "{what}: body counts");
+    let ab = one_sided_hausdorff(&a.mesh, &b.mesh, voxel_mm);
+    let ba = one_sided_hausdorff(&b.mesh, &a.mesh, voxel_mm);
+    assert!(
+        ab.max(ba) <= 2.0 * voxel_mm,
+        "{what}: Hausdorff distance {ab:.3} / {ba:.3} mm, more than 2 voxels of {voxel_mm} mm"
+    );
+}
