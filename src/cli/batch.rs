@@ -430,6 +430,14 @@ fn run_job(
         std::fs::create_dir_all(&d)
             .with_context(|| format!("creating output folder {}", d.display()))?;
     }
+    // A shard killed mid-write (preemption, a lost node) left hidden
+    // temporary files beside this job's outputs; this job alone writes them.
+    for f in outs.iter().chain(&previews_of(&job.table, dir)) {
+        futurist::mesh::export::remove_stale_temporaries(f);
+    }
+    for f in [manifest_path(first), failure_path(first)] {
+        futurist::mesh::export::remove_stale_temporaries(&f);
+    }
     let mut inputs = Hashes::default();
     let result = sculpt_job(job, file, text, dir, progress).and_then(|reports| {
         let mut m = manifest(job, dir, &mut inputs)?;

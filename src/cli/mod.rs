@@ -183,7 +183,8 @@ fn colour_shorthand(args: Vec<String>) -> Vec<String> {
 
 /// Runs the CLI; returns the process exit code.
 pub fn run() -> i32 {
-    // Ctrl-C: stop every job, remove half-written temporary files, exit 130.
+    // Ctrl-C, SIGTERM (a scheduler's cancel or preemption) or SIGHUP: stop
+    // every job, remove half-written temporary files, exit 130.
     let _ = ctrlc::set_handler(|| {
         futurist::progress::cancel_all();
         futurist::mesh::export::remove_temporary_files();

@@ -51,6 +51,40 @@ pub fn remove_temporary_files() {
     }
 }
 
+/// Removes the temporary files that a killed writer of `path` left beside it
+/// (`.NAME.PID.tmp.EXT`, whatever the PID; a kill by SIGKILL runs no
+/// handler); returns how many. Only for the one writer of `path` (a batch
+/// job, which alone writes its outputs): another process writing `path` at
+/// the same moment would lose its temporary file.
+pub fn remove_stale_temporaries(path: &Path) -> usize {
+    let (Some(dir), Some(name)) = (path.parent(), path.file_name()) else {
+        return 0;
+    };
+    let dir = if dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        dir
+    };
+    let prefix = format!(".{}.", name.to_string_lossy());
+    let ext = path
+        .extension()
+        .map(|e| format!(".{}", e.to_string_lossy()))
+        .unwrap_or_default();
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return 0;
+    };
+    let stale = |n: &str| {
+        n.strip_prefix(&prefix)
+            .and_then(|rest| rest.strip_suffix(&format!(".tmp{ext}")))
+            .is_some_and(|pid| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
+    };
+    entries
+        .flatten()
+        .filter(|e| stale(&e.file_name().to_string_lossy()))
+        .filter(|e| std::fs::remove_file(e.path()).is_ok())
+        .count()
+}
+
 /// Holds a written temporary file for `FUTURIST_TEST_SLOW_WRITE_MS`
 /// milliseconds before it is renamed, so the interrupt tests can press
 /// Ctrl-C mid-write. Unset (always, outside those tests), it does nothing.

@@ -254,3 +254,68 @@ pub fn assert_same_shape(
         "{what}: Hausdorff distance {ab:.3} / {ba:.3} mm, more than 2 voxels of {voxel_mm} mm"
     );
 }
+
+/// Writes `dir/jobs.toml`: `jobs` temporal snapshots of CesiumMan's walk
+/// (2, 3, ... copies) at `resolution` voxels, each with an STL and a preview
+/// under `out/`. Returns the job file.
+pub fn walk_batch(dir: &Path, jobs: usize, resolution: u32) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let counts: Vec<String> = (2..2 + jobs).map(|c| c.to_string()).collect();
+    let text = format!(
+        "[base]\ninput = {:?}\nresolution = {resolution}\noutput = \"out/{{name}}.stl\"\n\
+         preview = \"out/{{name}}.png\"\n\n[sweep]\ncount = [{}]\n\n[[job]]\nname = \"walk-{{count}}\"\n",
+        data("CesiumMan/CesiumMan.glb").display().to_string(),
+        counts.join(", ")
+    );
+    let file = dir.join("jobs.toml");
+    std::fs::write(&file, text).unwrap();
+    file
+}
+
+/// SHA-256 (hex) of every sculpture and preview under `dir/out`, by file name.
+pub fn output_hashes(dir: &Path) -> std::collections::BTreeMap<String, String> {
+    use sha2::Digest;
+    let mut out = std::collections::BTreeMap::new();
+    let Ok(entries) = std::fs::read_dir(dir.join("out")) else {
+        return out;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.ends_with(".stl") || name.ends_with(".png") {
+            let bytes = std::fs::read(e.path()).unwrap();
+            let hex: String = sha2::Sha256::digest(&bytes)
+                .iter()
+                .map(|b| format!("{b:02x}"))
+                .collect();
+            out.insert(name, hex);
+        }
+    }
+    out
+}
+
+/// The manifests under `dir/out`, by file name, with their bytes.
+pub fn manifests(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let Ok(entries) = std::fs::read_dir(dir.join("out")) else {
+        return Default::default();
+    };
+    entries
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".manifest.json"))
+        .map(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            (name, std::fs::read(e.path()).unwrap())
+        })
+        .collect()
+}
+
+/// Hidden temporary files (`.NAME.PID.tmp.EXT`) under `dir/out`.
+pub fn temporaries(dir: &Path) -> Vec<String> {
+    let Ok(entries) = std::fs::read_dir(dir.join("out")) else {
+        return Vec::new();
+    };
+    entries
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.') && n.contains(".tmp"))
+        .collect()
+}
