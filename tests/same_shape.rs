@@ -58,3 +58,23 @@ fn a_larger_ball_is_not_the_same_shape() {
         "a 6% larger radius passed as the same shape"
     );
 }
+
+#[test]
+fn point_triangle_distances_are_exact() {
+    use glam::DVec3;
+    let t = [DVec3::ZERO, DVec3::X, DVec3::Y];
+    let d = |p: [f64; 3]| point_triangle(DVec3::from(p), t);
+    assert!(
+        (d([0.25, 0.25, 2.0]) - 2.0).abs() < 1e-12,
+        "above the inside"
+    );
+    assert!((d([-1.0, 0.0, 0.0]) - 1.0).abs() < 1e-12, "past a corner");
+    assert!(
+        (d([1.0, 1.0, 0.0]) - 0.5f64.sqrt()).abs() < 1e-12,
+        "beside the long edge"
+    );
+    assert!(
+        (d([0.5, -3.0, 4.0]) - 5.0).abs() < 1e-12,
+        "below an edge, above the plane"
+    );
+}

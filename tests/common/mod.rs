@@ -213,22 +213,81 @@ pub fn stl_shell_volumes(stl: &[u8]) -> Vec<f64> {
     volume.into_values().collect()
 }
 
-/// The largest distance (mm) from a vertex of `a` to the surface of `b`, found
-/// by rasterising `b` into a level set of `voxel_mm` with a band of 4 voxels
-/// and sampling it at `a`'s vertices (a vertex farther than the band reads as
-/// the band's width: "at least that").
+/// The largest distance (mm) from a vertex of `a` to the surface of `b`,
+/// exact (closest point on each nearby triangle), with distances past four
+/// voxels reported as four voxels ("at least that"). `b`'s triangles are
+/// bucketed in cells of four voxels, so every triangle within four voxels
+/// of a vertex is in the 27 cells around it; a vertex stops looking once it
+/// is within the largest distance found so far.
 pub fn one_sided_hausdorff(
     a: &futurist::mesh::TriMesh,
     b: &futurist::mesh::TriMesh,
     voxel_mm: f64,
 ) -> f64 {
-    let points: Vec<f32> = b.positions.iter().flatten().copied().collect();
-    let tris: Vec<u32> = b.triangles.iter().flatten().copied().collect();
-    let progress = futurist::progress::Progress::new();
-    let field = futurist::vdb::LevelSet::from_mesh(&points, &tris, voxel_mm, 4.0, &progress)
-        .expect("rasterise b");
-    let d = field.sample(&a.positions).expect("sample a on b");
-    d.iter().map(|v| f64::from(v.abs())).fold(0.0, f64::max)
+    use glam::DVec3;
+    let cap = 4.0 * voxel_mm;
+    let cell = |p: DVec3| (p / cap).floor().as_ivec3();
+    let at = |i: u32| DVec3::from(b.positions[i as usize].map(f64::from));
+    let mut grid: std::collections::HashMap<glam::IVec3, Vec<usize>> = Default::default();
+    for (k, t) in b.triangles.iter().enumerate() {
+        let [p, q, r] = t.map(at);
+        let (lo, hi) = (cell(p.min(q).min(r)), cell(p.max(q).max(r)));
+        for x in lo.x..=hi.x {
+            for y in lo.y..=hi.y {
+                for z in lo.z..=hi.z {
+                    grid.entry(glam::IVec3::new(x, y, z)).or_default().push(k);
+                }
+            }
+        }
+    }
+    // The largest distance so far, shared by the threads (f64 bits: the
+    // order of non-negative floats is the order of their bits).
+    let worst = std::sync::atomic::AtomicU64::new(0);
+    let nearest = |v: &[f32; 3]| {
+        let p = DVec3::from(v.map(f64::from));
+        let c = cell(p);
+        let so_far = f64::from_bits(worst.load(std::sync::atomic::Ordering::Relaxed));
+        let mut best = cap;
+        for d in (0..27).map(|i| glam::IVec3::new(i % 3 - 1, i / 3 % 3 - 1, i / 9 - 1)) {
+            for &k in grid.get(&(c + d)).into_iter().flatten() {
+                best = best.min(point_triangle(p, b.triangles[k].map(at)));
+                if best <= so_far {
+                    return;
+                }
+            }
+        }
+        worst.fetch_max(best.to_bits(), std::sync::atomic::Ordering::Relaxed);
+    };
+    use rayon::prelude::*;
+    a.positions.par_iter().with_min_len(4096).for_each(nearest);
+    f64::from_bits(worst.into_inner())
+}
+
+/// The distance from `p` to the triangle `t` (its closest point: a vertex,
+/// an edge or the inside).
+pub fn point_triangle(p: glam::DVec3, t: [glam::DVec3; 3]) -> f64 {
+    let [a, b, c] = t;
+    let n = (b - a).cross(c - a);
+    if n.length_squared() > 0.0 {
+        let inside = [(a, b), (b, c), (c, a)]
+            .iter()
+            .all(|&(u, w)| (w - u).cross(p - u).dot(n) >= 0.0);
+        if inside {
+            return (p - a).dot(n).abs() / n.length();
+        }
+    }
+    [(a, b), (b, c), (c, a)]
+        .iter()
+        .map(|&(u, w)| {
+            let e = w - u;
+            let s = if e.length_squared() > 0.0 {
+                ((p - u).dot(e) / e.length_squared()).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            (p - (u + s * e)).length()
+        })
+        .fold(f64::INFINITY, f64::min)
 }
 
 /// The same shape read two ways: `a` and `b` have volumes within 1%, the
