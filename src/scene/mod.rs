@@ -10,6 +10,7 @@
 //! Limits: only the POSITION morph attribute is used; extensions that
 //! compress geometry (Draco, meshopt) are refused by name.
 
+pub mod checks;
 mod container;
 mod gltf;
 mod open;
