@@ -846,6 +846,15 @@ pub enum GltfError {
         /// The time of the key before (s).
         previous: f32,
     },
+    /// A rule of the glTF 2.0 specification the file breaks, as the Khronos
+    /// glTF-Validator reports it (see `scene::checks`).
+    #[error("{path}: {rule}")]
+    Spec {
+        /// Where, as a JSON path (`accessors[3].count`).
+        path: String,
+        /// What is wrong there.
+        rule: String,
+    },
     /// The gltf crate's own message.
     #[error("{0}")]
     Other(String),

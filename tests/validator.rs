@@ -54,9 +54,13 @@ struct Verdict {
 
 fn verdicts() -> BTreeMap<String, Verdict> {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(VERDICTS);
-    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{VERDICTS}: {e}; {RERUN}"));
+    let text =
+        std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{VERDICTS}: {e}; {RERUN}"));
     let mut out = BTreeMap::new();
-    for line in text.lines().filter(|l| !l.starts_with('#') && !l.is_empty()) {
+    for line in text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.is_empty())
+    {
         let f: Vec<&str> = line.split('\t').collect();
         assert!(f.len() >= 3, "{VERDICTS}: bad line {line:?}");
         let errors = f
@@ -133,8 +137,17 @@ fn every_mutant_has_a_current_verdict() {
         }
     }
     let ids: std::collections::BTreeSet<&str> = c.iter().map(|m| m.id.as_str()).collect();
-    stale.extend(v.keys().filter(|k| !ids.contains(k.as_str())).map(|k| format!("{k}: no such mutant")));
-    assert!(stale.is_empty(), "{} stale verdicts ({RERUN}):\n{}", stale.len(), stale.join("\n"));
+    stale.extend(
+        v.keys()
+            .filter(|k| !ids.contains(k.as_str()))
+            .map(|k| format!("{k}: no such mutant")),
+    );
+    assert!(
+        stale.is_empty(),
+        "{} stale verdicts ({RERUN}):\n{}",
+        stale.len(),
+        stale.join("\n")
+    );
 }
 
 /// What futurist did with one file.
@@ -146,7 +159,9 @@ enum Outcome {
 
 fn read(m: &Mutant) -> (Outcome, Duration) {
     let t = Instant::now();
-    let r = catch_unwind(AssertUnwindSafe(|| futurist::scene::load_slice(&m.bytes, None)));
+    let r = catch_unwind(AssertUnwindSafe(|| {
+        futurist::scene::load_slice(&m.bytes, None)
+    }));
     let o = match r {
         Ok(Ok(_)) => Outcome::Read,
         Ok(Err(e)) => Outcome::Refused(e.to_string()),
@@ -177,7 +192,10 @@ const REFUSED_WARNINGS: [(&str, &str); 2] = [
 fn may_refuse(m: &Mutant, v: &Verdict) -> bool {
     let text = String::from_utf8_lossy(&m.bytes);
     let unknown = text.contains("\"extensionsRequired\"") && text.contains("EXT_futurist_unknown");
-    unknown || v.warnings.iter().any(|w| REFUSED_WARNINGS.iter().any(|(c, _)| c == w))
+    unknown
+        || v.warnings
+            .iter()
+            .any(|w| REFUSED_WARNINGS.iter().any(|(c, _)| c == w))
 }
 
 #[test]
@@ -208,8 +226,16 @@ fn futurist_agrees_with_the_validator() {
                 }
             }
             Outcome::Read if verdict.error && !is_harmless => {
-                let codes: Vec<String> = verdict.errors.iter().map(|(c, p)| format!("{c} {p}")).collect();
-                wrong.push(format!("{}: validator errors, but read: {}", m.id, codes.join("; ")));
+                let codes: Vec<String> = verdict
+                    .errors
+                    .iter()
+                    .map(|(c, p)| format!("{c} {p}"))
+                    .collect();
+                wrong.push(format!(
+                    "{}: validator errors, but read: {}",
+                    m.id,
+                    codes.join("; ")
+                ));
             }
             Outcome::Read => harmless_read += usize::from(verdict.error),
         }
@@ -223,7 +249,12 @@ fn futurist_agrees_with_the_validator() {
         "{} files: validator {errors} error, {valid} valid; futurist refused {refused} ({refused_errors} of the errors), read {harmless_read} with harmless errors only",
         errors + valid
     );
-    assert!(wrong.is_empty(), "{} disagreements:\n{}", wrong.len(), wrong.join("\n"));
+    assert!(
+        wrong.is_empty(),
+        "{} disagreements:\n{}",
+        wrong.len(),
+        wrong.join("\n")
+    );
 }
 
 /// The binary on a few refused mutants: exit 1, one line on stderr, nothing
@@ -241,19 +272,31 @@ fn the_command_line_refuses_with_one_line_and_no_output() {
         "box/buffer-no-byte-length",
     ];
     for id in pick {
-        let m = c.iter().find(|m| m.id == id).unwrap_or_else(|| panic!("{id}"));
+        let m = c
+            .iter()
+            .find(|m| m.id == id)
+            .unwrap_or_else(|| panic!("{id}"));
         let input = dir.path().join(file_name(m));
         std::fs::write(&input, &m.bytes).unwrap();
         let out = dir.path().join("out.stl");
         for args in [
             vec!["inspect", input.to_str().unwrap()],
-            vec!["sculpt", input.to_str().unwrap(), "-o", out.to_str().unwrap()],
+            vec![
+                "sculpt",
+                input.to_str().unwrap(),
+                "-o",
+                out.to_str().unwrap(),
+            ],
         ] {
             let o = common::futurist(&args);
             let err = String::from_utf8_lossy(&o.stderr);
             assert_eq!(o.status.code(), Some(1), "{id} {args:?}: {err}");
             assert_eq!(err.lines().count(), 1, "{id} {args:?}: {err}");
-            assert!(o.stdout.is_empty(), "{id} {args:?}: stdout {:?}", String::from_utf8_lossy(&o.stdout));
+            assert!(
+                o.stdout.is_empty(),
+                "{id} {args:?}: stdout {:?}",
+                String::from_utf8_lossy(&o.stdout)
+            );
             assert!(!out.exists(), "{id}: output written");
         }
     }
@@ -261,5 +304,10 @@ fn the_command_line_refuses_with_one_line_and_no_output() {
     let input = dir.path().join(file_name(m));
     std::fs::write(&input, &m.bytes).unwrap();
     let o = common::futurist(&["inspect", input.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
 }

@@ -32,10 +32,15 @@ pub(super) fn split(bytes: &[u8]) -> Result<Split<'_>> {
     if bytes.starts_with(b"glTF") {
         return split_glb(bytes);
     }
-    let text = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
-    match text.iter().find(|b| !b.is_ascii_whitespace()) {
+    if bytes.starts_with(b"\xEF\xBB\xBF") {
+        return Err(bad(GltfError::Spec {
+            path: "JSON".into(),
+            rule: "starts with a byte order mark; glTF JSON is UTF-8 without one".into(),
+        }));
+    }
+    match bytes.iter().find(|b| !b.is_ascii_whitespace()) {
         Some(b'{') => Ok(Split {
-            json: text,
+            json: bytes,
             bin: None,
             notes: Vec::new(),
         }),

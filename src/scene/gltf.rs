@@ -104,10 +104,7 @@ pub fn load_slice_with(bytes: &[u8], base_dir: Option<&Path>, limits: &Limits) -
         .and_then(|n| n.as_array())
         .map_or(0, Vec::len);
     limits::check_count(nodes, limits.nodes, "nodes", "NODES")?;
-    drop(value);
-    // From the text again, so that a type error names its line and column.
-    let mut root: gltf::json::Root =
-        serde_json::from_slice(split.json).map_err(|e| refuse(GltfError::Json(e.to_string())))?;
+    let mut root = crate_root(split.json, &value)?;
     // What futurist reads itself, the gltf crate need not know is required.
     root.extensions_required
         .retain(|e| !DECODED.contains(&e.as_str()));
@@ -118,13 +115,34 @@ pub fn load_slice_with(bytes: &[u8], base_dir: Option<&Path>, limits: &Limits) -
         blob: split.bin.map(<[u8]>::to_vec),
     };
     let buffers = resolve_buffers(&doc, base_dir, limits, bytes.len())?;
-    Loader {
+    let scene = Loader {
         doc: &doc,
-        buffers,
+        buffers: &buffers,
         warnings: split.notes,
         limits: *limits,
     }
-    .scene()
+    .scene()?;
+    // The rest of what the validator calls an error, on what was read.
+    let slices: Vec<&[u8]> = buffers.iter().map(|b| &b[..]).collect();
+    super::checks::check(&value, &slices)?;
+    Ok(scene)
+}
+
+/// The gltf crate's document: from the text, so that a type error names its
+/// line and column, unless [`super::checks::prepare`] had to change the JSON
+/// or the text repeats a key (glTF takes the last, as `value` has it).
+fn crate_root(json: &[u8], value: &serde_json::Value) -> Result<gltf::json::Root> {
+    let from_value = |v: serde_json::Value| {
+        serde_json::from_value(v).map_err(|e| refuse(GltfError::Json(e.to_string())))
+    };
+    if let Some(v) = super::checks::prepare(value) {
+        return from_value(v);
+    }
+    match serde_json::from_slice(json) {
+        Ok(root) => Ok(root),
+        Err(e) if e.to_string().starts_with("duplicate field") => from_value(value.clone()),
+        Err(e) => Err(refuse(GltfError::Json(e.to_string()))),
+    }
 }
 
 /// The gltf crate's error on one line, without its own "invalid glTF:" prefix.
@@ -292,7 +310,7 @@ struct Layout {
 
 struct Loader<'a> {
     doc: &'a gltf::Gltf,
-    buffers: Vec<Cow<'a, [u8]>>,
+    buffers: &'a [Cow<'a, [u8]>],
     warnings: Vec<String>,
     limits: Limits,
 }

@@ -220,7 +220,11 @@ fn swap(v: &mut Value, ptr: &str, new: Value) -> Option<()> {
 type Edit = fn(&mut Doc) -> Option<()>;
 
 /// One rule: its name, the seeds it applies to and its edit.
-fn r(name: &'static str, seeds: &'static [&'static str], edit: Edit) -> (&'static str, &'static [&'static str], Edit) {
+fn r(
+    name: &'static str,
+    seeds: &'static [&'static str],
+    edit: Edit,
+) -> (&'static str, &'static [&'static str], Edit) {
     (name, seeds, edit)
 }
 
@@ -257,36 +261,92 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
     let mut e: Vec<(&'static str, &'static [&'static str], Edit)> = vec![
         r("identity", ALL, |_| Some(())),
         // asset
-        r("asset-version-3", ALL, |d| swap(&mut d.json, "/asset/version", json!("3.0"))),
-        r("asset-version-2.1", SOME, |d| swap(&mut d.json, "/asset/version", json!("2.1"))),
-        r("asset-version-number", SOME, |d| swap(&mut d.json, "/asset/version", json!(2))),
-        r("asset-version-word", &["box"], |d| swap(&mut d.json, "/asset/version", json!("two"))),
+        r("asset-version-3", ALL, |d| {
+            swap(&mut d.json, "/asset/version", json!("3.0"))
+        }),
+        r("asset-version-2.1", SOME, |d| {
+            swap(&mut d.json, "/asset/version", json!("2.1"))
+        }),
+        r("asset-version-number", SOME, |d| {
+            swap(&mut d.json, "/asset/version", json!(2))
+        }),
+        r("asset-version-word", &["box"], |d| {
+            swap(&mut d.json, "/asset/version", json!("two"))
+        }),
         r("asset-missing", SOME, |d| del(&mut d.json, "/asset")),
-        r("asset-version-missing", &["box"], |d| del(&mut d.json, "/asset/version")),
-        r("asset-min-version-above", SOME, |d| set(&mut d.json, "/asset/minVersion", json!("2.1"))),
-        r("asset-generator-number", &["box"], |d| swap(&mut d.json, "/asset/generator", json!(7))),
+        r("asset-version-missing", &["box"], |d| {
+            del(&mut d.json, "/asset/version")
+        }),
+        r("asset-min-version-above", SOME, |d| {
+            set(&mut d.json, "/asset/minVersion", json!("2.1"))
+        }),
+        r("asset-generator-number", &["box"], |d| {
+            swap(&mut d.json, "/asset/generator", json!(7))
+        }),
         // extensions
-        r("ext-used-unknown", SOME, |d| set(&mut d.json, "/extensionsUsed", json!(["EXT_futurist_unknown"]))),
-        r("ext-used-bad-name", &["box"], |d| set(&mut d.json, "/extensionsUsed", json!(["futurist"]))),
+        r("ext-used-unknown", SOME, |d| {
+            set(
+                &mut d.json,
+                "/extensionsUsed",
+                json!(["EXT_futurist_unknown"]),
+            )
+        }),
+        r("ext-used-bad-name", &["box"], |d| {
+            set(&mut d.json, "/extensionsUsed", json!(["futurist"]))
+        }),
         r("ext-used-duplicate", SOME, |d| {
-            set(&mut d.json, "/extensionsUsed", json!(["EXT_futurist_a", "EXT_futurist_a"]))
+            set(
+                &mut d.json,
+                "/extensionsUsed",
+                json!(["EXT_futurist_a", "EXT_futurist_a"]),
+            )
         }),
         r("ext-required-not-used", SOME, |d| {
-            set(&mut d.json, "/extensionsRequired", json!(["EXT_futurist_unknown"]))
+            set(
+                &mut d.json,
+                "/extensionsRequired",
+                json!(["EXT_futurist_unknown"]),
+            )
         }),
         r("ext-required-unknown", &["box"], |d| {
-            set(&mut d.json, "/extensionsUsed", json!(["EXT_futurist_unknown"]))?;
-            set(&mut d.json, "/extensionsRequired", json!(["EXT_futurist_unknown"]))
+            set(
+                &mut d.json,
+                "/extensionsUsed",
+                json!(["EXT_futurist_unknown"]),
+            )?;
+            set(
+                &mut d.json,
+                "/extensionsRequired",
+                json!(["EXT_futurist_unknown"]),
+            )
         }),
-        r("ext-required-string", &["box"], |d| set(&mut d.json, "/extensionsRequired", json!("KHR_x"))),
-        r("ext-undeclared-node", SOME, |d| set(&mut d.json, "/nodes/0/extensions", json!({"EXT_futurist_x": {}}))),
+        r("ext-required-string", &["box"], |d| {
+            set(&mut d.json, "/extensionsRequired", json!("KHR_x"))
+        }),
+        r("ext-undeclared-node", SOME, |d| {
+            set(
+                &mut d.json,
+                "/nodes/0/extensions",
+                json!({"EXT_futurist_x": {}}),
+            )
+        }),
         r("ext-declared-node", SOME, |d| {
             set(&mut d.json, "/extensionsUsed", json!(["EXT_futurist_x"]))?;
-            set(&mut d.json, "/nodes/0/extensions", json!({"EXT_futurist_x": {"a": 1}}))
+            set(
+                &mut d.json,
+                "/nodes/0/extensions",
+                json!({"EXT_futurist_x": {"a": 1}}),
+            )
         }),
-        r("ext-not-object", &["box"], |d| set(&mut d.json, "/nodes/0/extensions", json!(5))),
+        r("ext-not-object", &["box"], |d| {
+            set(&mut d.json, "/nodes/0/extensions", json!(5))
+        }),
         r("ext-texture-transform", &["interp"], |d| {
-            set(&mut d.json, "/extensionsUsed", json!(["KHR_texture_transform"]))?;
+            set(
+                &mut d.json,
+                "/extensionsUsed",
+                json!(["KHR_texture_transform"]),
+            )?;
             set(
                 &mut d.json,
                 "/materials/1/pbrMetallicRoughness/baseColorTexture/extensions",
@@ -297,21 +357,33 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
             del(&mut d.json, "/extensionsRequired")?;
             del(&mut d.json, "/extensionsUsed")
         }),
-        r("extras-number", SOME, |d| set(&mut d.json, "/nodes/0/extras", json!(5))),
-        r("extras-object", &["box"], |d| set(&mut d.json, "/extras", json!({"a": [1, 2]}))),
+        r("extras-number", SOME, |d| {
+            set(&mut d.json, "/nodes/0/extras", json!(5))
+        }),
+        r("extras-object", &["box"], |d| {
+            set(&mut d.json, "/extras", json!({"a": [1, 2]}))
+        }),
         // scenes and nodes
         r("scene-oob", SOME, |d| set(&mut d.json, "/scene", json!(5))),
-        r("scene-negative", &["box"], |d| set(&mut d.json, "/scene", json!(-1))),
-        r("scene-node-oob", SOME, |d| swap(&mut d.json, "/scenes/0/nodes/0", json!(99))),
+        r("scene-negative", &["box"], |d| {
+            set(&mut d.json, "/scene", json!(-1))
+        }),
+        r("scene-node-oob", SOME, |d| {
+            swap(&mut d.json, "/scenes/0/nodes/0", json!(99))
+        }),
         r("scene-nodes-duplicate", SOME, |d| {
             let first = d.json["scenes"][0]["nodes"][0].clone();
             d.json["scenes"][0]["nodes"].as_array_mut()?.push(first);
             Some(())
         }),
-        r("scene-nodes-empty", &["box"], |d| swap(&mut d.json, "/scenes/0/nodes", json!([]))),
+        r("scene-nodes-empty", &["box"], |d| {
+            swap(&mut d.json, "/scenes/0/nodes", json!([]))
+        }),
         r("scene-non-root", SOME, |d| {
             let child = d.u("/nodes/1/children/0").or(d.u("/nodes/0/children/0"))?;
-            d.json["scenes"][0]["nodes"].as_array_mut()?.push(json!(child));
+            d.json["scenes"][0]["nodes"]
+                .as_array_mut()?
+                .push(json!(child));
             Some(())
         }),
         r("scene-missing-scene", &["box", "morph"], |d| {
@@ -321,9 +393,15 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
         r("node-cycle", SOME, |d| {
             let last = d.json["nodes"].as_array()?.len() - 1;
             let root = d.u("/scenes/0/nodes/0")?;
-            set(&mut d.json, &format!("/nodes/{last}/children"), json!([root]))
+            set(
+                &mut d.json,
+                &format!("/nodes/{last}/children"),
+                json!([root]),
+            )
         }),
-        r("node-self-child", ALL, |d| set(&mut d.json, "/nodes/0/children", json!([0]))),
+        r("node-self-child", ALL, |d| {
+            set(&mut d.json, "/nodes/0/children", json!([0]))
+        }),
         r("node-two-parents", SOME, |d| {
             let c = d.u("/nodes/1/children/0").or(d.u("/nodes/0/children/0"))?;
             let n = d.push("nodes", json!({"children": [c]}));
@@ -331,65 +409,129 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
             Some(())
         }),
         r("node-children-duplicate", SOME, |d| {
-            let (p, c) = [0, 1].into_iter().find_map(|p| Some((p, d.u(&format!("/nodes/{p}/children/0"))?)))?;
+            let (p, c) = [0, 1]
+                .into_iter()
+                .find_map(|p| Some((p, d.u(&format!("/nodes/{p}/children/0"))?)))?;
             set(&mut d.json, &format!("/nodes/{p}/children"), json!([c, c]))
         }),
-        r("node-children-oob", SOME, |d| set(&mut d.json, "/nodes/0/children", json!([1000]))),
-        r("node-children-float", &["box"], |d| set(&mut d.json, "/nodes/0/children", json!([1.5]))),
-        r("node-children-empty", &["box"], |d| set(&mut d.json, "/nodes/0/children", json!([]))),
+        r("node-children-oob", SOME, |d| {
+            set(&mut d.json, "/nodes/0/children", json!([1000]))
+        }),
+        r("node-children-float", &["box"], |d| {
+            set(&mut d.json, "/nodes/0/children", json!([1.5]))
+        }),
+        r("node-children-empty", &["box"], |d| {
+            set(&mut d.json, "/nodes/0/children", json!([]))
+        }),
         r("node-matrix-and-trs", SOME, |d| {
             let i = d.json["nodes"].as_array()?.len() - 1;
-            set(&mut d.json, &format!("/nodes/{i}/matrix"), json!([1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]))?;
-            set(&mut d.json, &format!("/nodes/{i}/translation"), json!([1, 0, 0]))
+            set(
+                &mut d.json,
+                &format!("/nodes/{i}/matrix"),
+                json!([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]),
+            )?;
+            set(
+                &mut d.json,
+                &format!("/nodes/{i}/translation"),
+                json!([1, 0, 0]),
+            )
         }),
         r("node-matrix-shear", ALL, |d| {
-            set(&mut d.json, "/nodes/0/matrix", json!([1,0,0,0, 1,1,0,0, 0,0,1,0, 0,0,0,1]))?;
+            set(
+                &mut d.json,
+                "/nodes/0/matrix",
+                json!([1, 0, 0, 0, 1, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]),
+            )?;
             for k in ["translation", "rotation", "scale"] {
                 d.json["nodes"][0].as_object_mut()?.remove(k);
             }
             Some(())
         }),
         r("node-matrix-projective", SOME, |d| {
-            set(&mut d.json, "/nodes/0/matrix", json!([1,0,0,0.5, 0,1,0,0, 0,0,1,0, 0,0,0,1]))?;
+            set(
+                &mut d.json,
+                "/nodes/0/matrix",
+                json!([1, 0, 0, 0.5, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]),
+            )?;
             for k in ["translation", "rotation", "scale"] {
                 d.json["nodes"][0].as_object_mut()?.remove(k);
             }
             Some(())
         }),
         r("node-matrix-15", SOME, |d| {
-            set(&mut d.json, "/nodes/0/matrix", json!([1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0]))
+            set(
+                &mut d.json,
+                "/nodes/0/matrix",
+                json!([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0]),
+            )
         }),
         r("node-matrix-identity", &["box"], |d| {
             d.json["nodes"][1].as_object_mut()?.remove("rotation");
-            set(&mut d.json, "/nodes/1/matrix", json!([1,0,0,0, 0,1,0,0, 0,0,1,0, 0,0,0,1]))
+            set(
+                &mut d.json,
+                "/nodes/1/matrix",
+                json!([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1]),
+            )
         }),
-        r("node-rotation-non-unit", ALL, |d| set(&mut d.json, "/nodes/0/rotation", json!([0, 0, 0, 2]))),
-        r("node-rotation-slightly-off", SOME, |d| set(&mut d.json, "/nodes/0/rotation", json!([0, 0, 0, 0.999]))),
-        r("node-rotation-zero", &["box"], |d| set(&mut d.json, "/nodes/0/rotation", json!([0, 0, 0, 0]))),
-        r("node-rotation-3", SOME, |d| set(&mut d.json, "/nodes/0/rotation", json!([0, 0, 1]))),
-        r("node-scale-string", SOME, |d| set(&mut d.json, "/nodes/0/scale", json!("big"))),
-        r("node-scale-zero", &["box"], |d| set(&mut d.json, "/nodes/0/scale", json!([0, 0, 0]))),
-        r("node-translation-huge", &["box"], |d| set(&mut d.json, "/nodes/0/translation", json!([1e30, 0, 0]))),
-        r("node-mesh-oob", SOME, |d| set(&mut d.json, "/nodes/0/mesh", json!(40))),
-        r("node-skin-oob", SOME, |d| set(&mut d.json, "/nodes/0/skin", json!(40))),
-        r("node-camera-oob", &["box"], |d| set(&mut d.json, "/nodes/0/camera", json!(0))),
+        r("node-rotation-non-unit", ALL, |d| {
+            set(&mut d.json, "/nodes/0/rotation", json!([0, 0, 0, 2]))
+        }),
+        r("node-rotation-slightly-off", SOME, |d| {
+            set(&mut d.json, "/nodes/0/rotation", json!([0, 0, 0, 0.999]))
+        }),
+        r("node-rotation-zero", &["box"], |d| {
+            set(&mut d.json, "/nodes/0/rotation", json!([0, 0, 0, 0]))
+        }),
+        r("node-rotation-3", SOME, |d| {
+            set(&mut d.json, "/nodes/0/rotation", json!([0, 0, 1]))
+        }),
+        r("node-scale-string", SOME, |d| {
+            set(&mut d.json, "/nodes/0/scale", json!("big"))
+        }),
+        r("node-scale-zero", &["box"], |d| {
+            set(&mut d.json, "/nodes/0/scale", json!([0, 0, 0]))
+        }),
+        r("node-translation-huge", &["box"], |d| {
+            set(&mut d.json, "/nodes/0/translation", json!([1e30, 0, 0]))
+        }),
+        r("node-mesh-oob", SOME, |d| {
+            set(&mut d.json, "/nodes/0/mesh", json!(40))
+        }),
+        r("node-skin-oob", SOME, |d| {
+            set(&mut d.json, "/nodes/0/skin", json!(40))
+        }),
+        r("node-camera-oob", &["box"], |d| {
+            set(&mut d.json, "/nodes/0/camera", json!(0))
+        }),
         r("node-skin-without-mesh", &["skin", "rig"], |d| {
             let n = d.push("nodes", json!({"skin": 0}));
             d.json["scenes"][0]["nodes"].as_array_mut()?.push(json!(n));
             Some(())
         }),
         r("node-skin-non-skinned-mesh", &["skin", "rig"], |d| {
-            let attrs = d.json.pointer_mut("/meshes/0/primitives/0/attributes")?.as_object_mut()?;
+            let attrs = d
+                .json
+                .pointer_mut("/meshes/0/primitives/0/attributes")?
+                .as_object_mut()?;
             attrs.remove("JOINTS_0")?;
             attrs.remove("WEIGHTS_0").map(|_| ())
         }),
         r("node-skinned-mesh-without-skin", &["skin", "rig"], |d| {
-            let i = d.json["nodes"].as_array()?.iter().position(|n| n.get("skin").is_some())?;
+            let i = d.json["nodes"]
+                .as_array()?
+                .iter()
+                .position(|n| n.get("skin").is_some())?;
             del(&mut d.json, &format!("/nodes/{i}/skin"))
         }),
-        r("node-weights-no-morph", &["box"], |d| set(&mut d.json, "/nodes/2/weights", json!([0.5]))),
-        r("node-weights-count", &["morph"], |d| set(&mut d.json, "/nodes/0/weights", json!([0.5]))),
-        r("node-weights-ok", &["morph"], |d| set(&mut d.json, "/nodes/0/weights", json!([0.5, 0.25]))),
+        r("node-weights-no-morph", &["box"], |d| {
+            set(&mut d.json, "/nodes/2/weights", json!([0.5]))
+        }),
+        r("node-weights-count", &["morph"], |d| {
+            set(&mut d.json, "/nodes/0/weights", json!([0.5]))
+        }),
+        r("node-weights-ok", &["morph"], |d| {
+            set(&mut d.json, "/nodes/0/weights", json!([0.5, 0.25]))
+        }),
         r("node-empty-added", SOME, |d| {
             let n = d.push("nodes", json!({}));
             d.json["scenes"][0]["nodes"].as_array_mut()?.push(json!(n));
@@ -405,39 +547,83 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
             d.json["scenes"][0]["nodes"].as_array_mut()?.push(json!(n));
             Some(())
         }),
-        r("nodes-object", &["box"], |d| swap(&mut d.json, "/nodes", json!({}))),
+        r("nodes-object", &["box"], |d| {
+            swap(&mut d.json, "/nodes", json!({}))
+        }),
         // meshes and primitives
-        r("prim-no-position", ALL, |d| del(&mut d.json, "/meshes/0/primitives/0/attributes/POSITION")),
-        r("prim-mode-7", SOME, |d| set(&mut d.json, "/meshes/0/primitives/0/mode", json!(7))),
-        r("prim-mode-points", SOME, |d| set(&mut d.json, "/meshes/0/primitives/0/mode", json!(0))),
-        r("prim-mode-lines", &["box"], |d| set(&mut d.json, "/meshes/0/primitives/0/mode", json!(1))),
-        r("prim-mode-strip", &["box"], |d| set(&mut d.json, "/meshes/0/primitives/0/mode", json!(5))),
-        r("prim-mode-string", &["box"], |d| set(&mut d.json, "/meshes/0/primitives/0/mode", json!("TRIANGLES"))),
-        r("prim-indices-oob", SOME, |d| set(&mut d.json, "/meshes/0/primitives/0/indices", json!(99))),
+        r("prim-no-position", ALL, |d| {
+            del(&mut d.json, "/meshes/0/primitives/0/attributes/POSITION")
+        }),
+        r("prim-mode-7", SOME, |d| {
+            set(&mut d.json, "/meshes/0/primitives/0/mode", json!(7))
+        }),
+        r("prim-mode-points", SOME, |d| {
+            set(&mut d.json, "/meshes/0/primitives/0/mode", json!(0))
+        }),
+        r("prim-mode-lines", &["box"], |d| {
+            set(&mut d.json, "/meshes/0/primitives/0/mode", json!(1))
+        }),
+        r("prim-mode-strip", &["box"], |d| {
+            set(&mut d.json, "/meshes/0/primitives/0/mode", json!(5))
+        }),
+        r("prim-mode-string", &["box"], |d| {
+            set(
+                &mut d.json,
+                "/meshes/0/primitives/0/mode",
+                json!("TRIANGLES"),
+            )
+        }),
+        r("prim-indices-oob", SOME, |d| {
+            set(&mut d.json, "/meshes/0/primitives/0/indices", json!(99))
+        }),
         r("prim-indices-float", SOME, |d| {
             let p = d.attr("POSITION")?;
             set(&mut d.json, "/meshes/0/primitives/0/indices", json!(p))
         }),
-        r("prim-indices-removed", &["box", "rig"], |d| del(&mut d.json, "/meshes/0/primitives/0/indices")),
-        r("prim-index-value-oob", &["box", "rig", "morph", "interp"], |d| {
-            let i = d.u("/meshes/0/primitives/0/indices")?;
-            d.put(i, 1, 0, 200.0)
+        r("prim-indices-removed", &["box", "rig"], |d| {
+            del(&mut d.json, "/meshes/0/primitives/0/indices")
         }),
+        r(
+            "prim-index-value-oob",
+            &["box", "rig", "morph", "interp"],
+            |d| {
+                let i = d.u("/meshes/0/primitives/0/indices")?;
+                d.put(i, 1, 0, 200.0)
+            },
+        ),
         r("prim-index-restart", &["box", "rig", "morph"], |d| {
             let i = d.u("/meshes/0/primitives/0/indices")?;
             d.put(i, 2, 0, 65535.0)
         }),
         r("prim-attr-lowercase", SOME, |d| {
             let p = d.attr("POSITION")?;
-            set(&mut d.json, "/meshes/0/primitives/0/attributes/position", json!(p))
+            set(
+                &mut d.json,
+                "/meshes/0/primitives/0/attributes/position",
+                json!(p),
+            )
         }),
         r("prim-attr-custom", SOME, |d| {
             let p = d.attr("POSITION")?;
-            set(&mut d.json, "/meshes/0/primitives/0/attributes/_TEMPERATURE", json!(p))
+            set(
+                &mut d.json,
+                "/meshes/0/primitives/0/attributes/_TEMPERATURE",
+                json!(p),
+            )
         }),
-        r("prim-attr-oob", SOME, |d| set(&mut d.json, "/meshes/0/primitives/0/attributes/POSITION", json!(500))),
+        r("prim-attr-oob", SOME, |d| {
+            set(
+                &mut d.json,
+                "/meshes/0/primitives/0/attributes/POSITION",
+                json!(500),
+            )
+        }),
         r("prim-attr-string", &["box"], |d| {
-            set(&mut d.json, "/meshes/0/primitives/0/attributes/POSITION", json!("2"))
+            set(
+                &mut d.json,
+                "/meshes/0/primitives/0/attributes/POSITION",
+                json!("2"),
+            )
         }),
         r("prim-attributes-empty", &["box"], |d| {
             swap(&mut d.json, "/meshes/0/primitives/0/attributes", json!({}))
@@ -447,18 +633,30 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
             let c = d.u(&format!("/accessors/{n}/count"))?;
             swap(&mut d.json, &format!("/accessors/{n}/count"), json!(c - 1))
         }),
-        r("prim-position-count-short", &["box", "rig", "interp"], |d| {
-            let n = d.attr("POSITION")?;
-            let c = d.u(&format!("/accessors/{n}/count"))?;
-            swap(&mut d.json, &format!("/accessors/{n}/count"), json!(c - 1))
-        }),
+        r(
+            "prim-position-count-short",
+            &["box", "rig", "interp"],
+            |d| {
+                let n = d.attr("POSITION")?;
+                let c = d.u(&format!("/accessors/{n}/count"))?;
+                swap(&mut d.json, &format!("/accessors/{n}/count"), json!(c - 1))
+            },
+        ),
         r("prim-position-is-normal", &["box", "rig"], |d| {
             let n = d.attr("NORMAL")?;
-            set(&mut d.json, "/meshes/0/primitives/0/attributes/POSITION", json!(n))
+            set(
+                &mut d.json,
+                "/meshes/0/primitives/0/attributes/POSITION",
+                json!(n),
+            )
         }),
         r("prim-position-vec4", &["rig"], |d| {
             let w = d.attr("WEIGHTS_0")?;
-            set(&mut d.json, "/meshes/0/primitives/0/attributes/POSITION", json!(w))
+            set(
+                &mut d.json,
+                "/meshes/0/primitives/0/attributes/POSITION",
+                json!(w),
+            )
         }),
         r("prim-position-u16", &["box", "rig"], |d| {
             // POSITION read as unsigned shorts: the quantization extension is not used.
@@ -491,14 +689,22 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
             let p = d.attr("POSITION")?;
             del(&mut d.json, &format!("/accessors/{p}/max"))
         }),
-        r("prim-position-value-out-of-bounds", &["box", "rig", "morph"], |d| {
-            let p = d.attr("POSITION")?;
-            d.put(p, 0, 0, 50.0)
-        }),
-        r("prim-position-nan", &["box", "rig", "morph", "interp"], |d| {
-            let p = d.attr("POSITION")?;
-            d.put(p, 3, 1, f64::NAN)
-        }),
+        r(
+            "prim-position-value-out-of-bounds",
+            &["box", "rig", "morph"],
+            |d| {
+                let p = d.attr("POSITION")?;
+                d.put(p, 0, 0, 50.0)
+            },
+        ),
+        r(
+            "prim-position-nan",
+            &["box", "rig", "morph", "interp"],
+            |d| {
+                let p = d.attr("POSITION")?;
+                d.put(p, 3, 1, f64::NAN)
+            },
+        ),
         r("prim-normal-nan", &["box", "rig", "interp"], |d| {
             let p = d.attr("NORMAL")?;
             d.put(p, 3, 1, f64::NAN)
@@ -509,37 +715,68 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
         }),
         r("prim-normal-u8", &["box"], |d| {
             let p = d.attr("NORMAL")?;
-            swap(&mut d.json, &format!("/accessors/{p}/componentType"), json!(5121))
+            swap(
+                &mut d.json,
+                &format!("/accessors/{p}/componentType"),
+                json!(5121),
+            )
         }),
         r("prim-tangent-vec3", &["morph"], |d| {
             let n = d.attr("NORMAL")?;
-            set(&mut d.json, "/meshes/0/primitives/0/attributes/TANGENT", json!(n))
+            set(
+                &mut d.json,
+                "/meshes/0/primitives/0/attributes/TANGENT",
+                json!(n),
+            )
         }),
         r("prim-tangent-bad-sign", &["morph"], |d| {
             let t = d.attr("TANGENT")?;
             d.put(t, 0, 3, 0.5)
         }),
         r("prim-texcoord-vec3", &["interp"], |d| {
-            let n = d.json.pointer("/meshes/1/primitives/0/attributes/NORMAL")?.clone();
-            set(&mut d.json, "/meshes/1/primitives/0/attributes/TEXCOORD_0", n)
+            let n = d
+                .json
+                .pointer("/meshes/1/primitives/0/attributes/NORMAL")?
+                .clone();
+            set(
+                &mut d.json,
+                "/meshes/1/primitives/0/attributes/TEXCOORD_0",
+                n,
+            )
         }),
         r("prim-texcoord-missing", &["interp"], |d| {
             del(&mut d.json, "/meshes/1/primitives/0/attributes/TEXCOORD_0")
         }),
         r("prim-texcoord-set-1", &["interp"], |d| {
-            set(&mut d.json, "/materials/1/pbrMetallicRoughness/baseColorTexture/texCoord", json!(1))
+            set(
+                &mut d.json,
+                "/materials/1/pbrMetallicRoughness/baseColorTexture/texCoord",
+                json!(1),
+            )
         }),
         r("prim-joints-float", &["skin", "rig"], |d| {
             let w = d.attr("WEIGHTS_0")?;
-            set(&mut d.json, "/meshes/0/primitives/0/attributes/JOINTS_0", json!(w))
+            set(
+                &mut d.json,
+                "/meshes/0/primitives/0/attributes/JOINTS_0",
+                json!(w),
+            )
         }),
         r("prim-joints-vec3", &["rig"], |d| {
             let n = d.attr("NORMAL")?;
-            set(&mut d.json, "/meshes/0/primitives/0/attributes/JOINTS_0", json!(n))
+            set(
+                &mut d.json,
+                "/meshes/0/primitives/0/attributes/JOINTS_0",
+                json!(n),
+            )
         }),
         r("prim-weights-u16", &["skin", "rig"], |d| {
             let j = d.attr("JOINTS_0")?;
-            set(&mut d.json, "/meshes/0/primitives/0/attributes/WEIGHTS_0", json!(j))
+            set(
+                &mut d.json,
+                "/meshes/0/primitives/0/attributes/WEIGHTS_0",
+                json!(j),
+            )
         }),
         r("prim-joints-without-weights", &["skin", "rig"], |d| {
             del(&mut d.json, "/meshes/0/primitives/0/attributes/WEIGHTS_0")
@@ -548,7 +785,10 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
             del(&mut d.json, "/meshes/0/primitives/0/attributes/JOINTS_0")
         }),
         r("prim-joints-set-1-only", &["skin", "rig"], |d| {
-            let attrs = d.json.pointer_mut("/meshes/0/primitives/0/attributes")?.as_object_mut()?;
+            let attrs = d
+                .json
+                .pointer_mut("/meshes/0/primitives/0/attributes")?
+                .as_object_mut()?;
             let j = attrs.remove("JOINTS_0")?;
             let w = attrs.remove("WEIGHTS_0")?;
             attrs.insert("JOINTS_1".into(), j);
@@ -586,11 +826,21 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
             d.put(w, 4, 3, 0.0)?;
             d.put(j, 4, 3, 7.0)
         }),
-        r("mesh-primitives-empty", SOME, |d| swap(&mut d.json, "/meshes/0/primitives", json!([]))),
-        r("mesh-primitives-missing", &["box"], |d| del(&mut d.json, "/meshes/0/primitives")),
-        r("mesh-weights-count", &["morph"], |d| swap(&mut d.json, "/meshes/0/weights", json!([0.5]))),
-        r("mesh-weights-without-targets", &["box", "rig"], |d| set(&mut d.json, "/meshes/0/weights", json!([1.0]))),
-        r("mesh-primitive-material-oob", SOME, |d| set(&mut d.json, "/meshes/0/primitives/0/material", json!(9))),
+        r("mesh-primitives-empty", SOME, |d| {
+            swap(&mut d.json, "/meshes/0/primitives", json!([]))
+        }),
+        r("mesh-primitives-missing", &["box"], |d| {
+            del(&mut d.json, "/meshes/0/primitives")
+        }),
+        r("mesh-weights-count", &["morph"], |d| {
+            swap(&mut d.json, "/meshes/0/weights", json!([0.5]))
+        }),
+        r("mesh-weights-without-targets", &["box", "rig"], |d| {
+            set(&mut d.json, "/meshes/0/weights", json!([1.0]))
+        }),
+        r("mesh-primitive-material-oob", SOME, |d| {
+            set(&mut d.json, "/meshes/0/primitives/0/material", json!(9))
+        }),
         r("morph-targets-unequal", &["morph"], |d| {
             let mut p = d.json["meshes"][0]["primitives"][0].clone();
             p.as_object_mut()?.remove("targets");
@@ -606,35 +856,75 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
         }),
         r("morph-target-no-base", &["morph"], |d| {
             let p = d.u("/meshes/0/primitives/0/targets/0/POSITION")?;
-            set(&mut d.json, "/meshes/0/primitives/0/targets/0/TEXCOORD_0", json!(p))
+            set(
+                &mut d.json,
+                "/meshes/0/primitives/0/targets/0/TEXCOORD_0",
+                json!(p),
+            )
         }),
         r("morph-target-joints", &["morph"], |d| {
             let p = d.u("/meshes/0/primitives/0/targets/0/POSITION")?;
-            set(&mut d.json, "/meshes/0/primitives/0/targets/0/JOINTS_0", json!(p))
+            set(
+                &mut d.json,
+                "/meshes/0/primitives/0/targets/0/JOINTS_0",
+                json!(p),
+            )
         }),
-        r("morph-target-empty", &["morph"], |d| swap(&mut d.json, "/meshes/0/primitives/0/targets/0", json!({}))),
+        r("morph-target-empty", &["morph"], |d| {
+            swap(&mut d.json, "/meshes/0/primitives/0/targets/0", json!({}))
+        }),
         r("morph-target-position-vec4", &["morph"], |d| {
             let t = d.attr("TANGENT")?;
-            swap(&mut d.json, "/meshes/0/primitives/0/targets/0/POSITION", json!(t))
+            swap(
+                &mut d.json,
+                "/meshes/0/primitives/0/targets/0/POSITION",
+                json!(t),
+            )
         }),
-        r("morph-targets-not-array", &["morph"], |d| swap(&mut d.json, "/meshes/0/primitives/0/targets", json!({}))),
+        r("morph-targets-not-array", &["morph"], |d| {
+            swap(&mut d.json, "/meshes/0/primitives/0/targets", json!({}))
+        }),
         // accessors
-        r("acc-count-0", ALL, |d| swap(&mut d.json, "/accessors/0/count", json!(0))),
-        r("acc-count-negative", SOME, |d| swap(&mut d.json, "/accessors/0/count", json!(-1))),
-        r("acc-count-huge", SOME, |d| swap(&mut d.json, "/accessors/0/count", json!(1_000_000_000u64))),
+        r("acc-count-0", ALL, |d| {
+            swap(&mut d.json, "/accessors/0/count", json!(0))
+        }),
+        r("acc-count-negative", SOME, |d| {
+            swap(&mut d.json, "/accessors/0/count", json!(-1))
+        }),
+        r("acc-count-huge", SOME, |d| {
+            swap(&mut d.json, "/accessors/0/count", json!(1_000_000_000u64))
+        }),
         r("acc-count-plus-one", ALL, |d| {
             let c = d.u("/accessors/0/count")?;
             swap(&mut d.json, "/accessors/0/count", json!(c + 1))
         }),
-        r("acc-count-missing", &["box"], |d| del(&mut d.json, "/accessors/0/count")),
-        r("acc-component-double", SOME, |d| swap(&mut d.json, "/accessors/1/componentType", json!(5130))),
-        r("acc-component-missing", &["box"], |d| del(&mut d.json, "/accessors/1/componentType")),
-        r("acc-type-vec5", SOME, |d| swap(&mut d.json, "/accessors/1/type", json!("VEC5"))),
-        r("acc-type-missing", &["box"], |d| del(&mut d.json, "/accessors/1/type")),
-        r("acc-type-lowercase", &["box"], |d| swap(&mut d.json, "/accessors/1/type", json!("vec3"))),
-        r("acc-offset-unaligned", GLB2, |d| set(&mut d.json, "/accessors/1/byteOffset", json!(2))),
-        r("acc-offset-negative", GLB2, |d| set(&mut d.json, "/accessors/1/byteOffset", json!(-4))),
-        r("acc-offset-past-view", GLB2, |d| set(&mut d.json, "/accessors/1/byteOffset", json!(1 << 20))),
+        r("acc-count-missing", &["box"], |d| {
+            del(&mut d.json, "/accessors/0/count")
+        }),
+        r("acc-component-double", SOME, |d| {
+            swap(&mut d.json, "/accessors/1/componentType", json!(5130))
+        }),
+        r("acc-component-missing", &["box"], |d| {
+            del(&mut d.json, "/accessors/1/componentType")
+        }),
+        r("acc-type-vec5", SOME, |d| {
+            swap(&mut d.json, "/accessors/1/type", json!("VEC5"))
+        }),
+        r("acc-type-missing", &["box"], |d| {
+            del(&mut d.json, "/accessors/1/type")
+        }),
+        r("acc-type-lowercase", &["box"], |d| {
+            swap(&mut d.json, "/accessors/1/type", json!("vec3"))
+        }),
+        r("acc-offset-unaligned", GLB2, |d| {
+            set(&mut d.json, "/accessors/1/byteOffset", json!(2))
+        }),
+        r("acc-offset-negative", GLB2, |d| {
+            set(&mut d.json, "/accessors/1/byteOffset", json!(-4))
+        }),
+        r("acc-offset-past-view", GLB2, |d| {
+            set(&mut d.json, "/accessors/1/byteOffset", json!(1 << 20))
+        }),
         r("acc-offset-without-view", &["box", "morph"], |d| {
             let a = d.json["accessors"].as_array()?.len() - 1;
             del(&mut d.json, &format!("/accessors/{a}/bufferView"))?;
@@ -648,16 +938,26 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
             }
             Some(())
         }),
-        r("acc-normalized-float", SOME, |d| set(&mut d.json, "/accessors/1/normalized", json!(true))),
-        r("acc-normalized-string", &["box"], |d| set(&mut d.json, "/accessors/1/normalized", json!("yes"))),
-        r("acc-view-oob", SOME, |d| swap(&mut d.json, "/accessors/1/bufferView", json!(77))),
-        r("acc-name-number", &["box"], |d| set(&mut d.json, "/accessors/1/name", json!(3))),
+        r("acc-normalized-float", SOME, |d| {
+            set(&mut d.json, "/accessors/1/normalized", json!(true))
+        }),
+        r("acc-normalized-string", &["box"], |d| {
+            set(&mut d.json, "/accessors/1/normalized", json!("yes"))
+        }),
+        r("acc-view-oob", SOME, |d| {
+            swap(&mut d.json, "/accessors/1/bufferView", json!(77))
+        }),
+        r("acc-name-number", &["box"], |d| {
+            set(&mut d.json, "/accessors/1/name", json!(3))
+        }),
         r("acc-unused-added", SOME, |d| {
             let a = d.json["accessors"][1].clone();
             d.push("accessors", a);
             Some(())
         }),
-        r("accessors-object", &["box"], |d| swap(&mut d.json, "/accessors", json!({"a": 1}))),
+        r("accessors-object", &["box"], |d| {
+            swap(&mut d.json, "/accessors", json!({"a": 1}))
+        }),
         // sparse accessors
         r("sparse-ok", &["box", "rig"], |d| {
             let p = d.attr("POSITION")?;
@@ -695,12 +995,20 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
         r("sparse-index-float-type", &["box"], |d| {
             let p = d.attr("POSITION")?;
             sparse(d, p, &[0, 1], &[0, 1], 2)?;
-            set(&mut d.json, &format!("/accessors/{p}/sparse/indices/componentType"), json!(5126))
+            set(
+                &mut d.json,
+                &format!("/accessors/{p}/sparse/indices/componentType"),
+                json!(5126),
+            )
         }),
         r("sparse-values-view-oob", &["box"], |d| {
             let p = d.attr("POSITION")?;
             sparse(d, p, &[0, 1], &[0, 1], 2)?;
-            set(&mut d.json, &format!("/accessors/{p}/sparse/values/bufferView"), json!(99))
+            set(
+                &mut d.json,
+                &format!("/accessors/{p}/sparse/values/bufferView"),
+                json!(99),
+            )
         }),
         r("sparse-indices-missing", &["box"], |d| {
             let p = d.attr("POSITION")?;
@@ -711,7 +1019,11 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
             let p = d.attr("POSITION")?;
             sparse(d, p, &[0, 1], &[0, 1], 2)?;
             let v = d.u(&format!("/accessors/{p}/sparse/values/bufferView"))?;
-            swap(&mut d.json, &format!("/bufferViews/{v}/byteLength"), json!(12))
+            swap(
+                &mut d.json,
+                &format!("/bufferViews/{v}/byteLength"),
+                json!(12),
+            )
         }),
         r("sparse-changes-bounds", &["box"], |d| {
             let p = d.attr("POSITION")?;
@@ -725,46 +1037,88 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
             let p = d.attr("POSITION")?;
             sparse(d, p, &[0, 1], &[0, 1], 2)?;
             let v = d.u(&format!("/accessors/{p}/sparse/indices/bufferView"))?;
-            set(&mut d.json, &format!("/bufferViews/{v}/byteStride"), json!(4))
+            set(
+                &mut d.json,
+                &format!("/bufferViews/{v}/byteStride"),
+                json!(4),
+            )
         }),
         // buffer views
-        r("view-stride-2", GLB2, |d| set(&mut d.json, "/bufferViews/1/byteStride", json!(2))),
-        r("view-stride-13", GLB2, |d| set(&mut d.json, "/bufferViews/1/byteStride", json!(13))),
-        r("view-stride-256", GLB2, |d| set(&mut d.json, "/bufferViews/1/byteStride", json!(256))),
-        r("view-stride-removed", &["box", "interp"], |d| del(&mut d.json, "/bufferViews/1/byteStride")),
+        r("view-stride-2", GLB2, |d| {
+            set(&mut d.json, "/bufferViews/1/byteStride", json!(2))
+        }),
+        r("view-stride-13", GLB2, |d| {
+            set(&mut d.json, "/bufferViews/1/byteStride", json!(13))
+        }),
+        r("view-stride-256", GLB2, |d| {
+            set(&mut d.json, "/bufferViews/1/byteStride", json!(256))
+        }),
+        r("view-stride-removed", &["box", "interp"], |d| {
+            del(&mut d.json, "/bufferViews/1/byteStride")
+        }),
         r("view-stride-on-indices", &["box", "rig", "morph"], |d| {
             let i = d.u("/meshes/0/primitives/0/indices")?;
             let v = d.u(&format!("/accessors/{i}/bufferView"))?;
-            set(&mut d.json, &format!("/bufferViews/{v}/byteStride"), json!(4))
+            set(
+                &mut d.json,
+                &format!("/bufferViews/{v}/byteStride"),
+                json!(4),
+            )
         }),
         r("view-stride-on-keys", &["box", "rig", "morph"], |d| {
             let a = d.sampler_acc((0, 0, 0), "input")?;
             let v = d.u(&format!("/accessors/{a}/bufferView"))?;
-            set(&mut d.json, &format!("/bufferViews/{v}/byteStride"), json!(8))
+            set(
+                &mut d.json,
+                &format!("/bufferViews/{v}/byteStride"),
+                json!(8),
+            )
         }),
         r("view-stride-on-ibm", &["rig"], |d| {
             let a = d.u("/skins/0/inverseBindMatrices")?;
             let v = d.u(&format!("/accessors/{a}/bufferView"))?;
-            set(&mut d.json, &format!("/bufferViews/{v}/byteStride"), json!(64))
+            set(
+                &mut d.json,
+                &format!("/bufferViews/{v}/byteStride"),
+                json!(64),
+            )
         }),
-        r("view-length-0", SOME, |d| swap(&mut d.json, "/bufferViews/0/byteLength", json!(0))),
-        r("view-length-missing", SOME, |d| del(&mut d.json, "/bufferViews/0/byteLength")),
+        r("view-length-0", SOME, |d| {
+            swap(&mut d.json, "/bufferViews/0/byteLength", json!(0))
+        }),
+        r("view-length-missing", SOME, |d| {
+            del(&mut d.json, "/bufferViews/0/byteLength")
+        }),
         r("view-length-short", GLB2, |d| {
             let l = d.u("/bufferViews/1/byteLength")?;
             swap(&mut d.json, "/bufferViews/1/byteLength", json!(l - 12))
         }),
-        r("view-past-buffer", GLB2, |d| set(&mut d.json, "/bufferViews/0/byteOffset", json!(1 << 24))),
+        r("view-past-buffer", GLB2, |d| {
+            set(&mut d.json, "/bufferViews/0/byteOffset", json!(1 << 24))
+        }),
         r("view-offset-unaligned", &["box"], |d| {
             let o = d.u("/bufferViews/1/byteOffset")?;
             swap(&mut d.json, "/bufferViews/1/byteOffset", json!(o + 2))
         }),
-        r("view-buffer-oob", SOME, |d| swap(&mut d.json, "/bufferViews/0/buffer", json!(9))),
-        r("view-target-bad", SOME, |d| set(&mut d.json, "/bufferViews/0/target", json!(1234))),
-        r("view-target-swapped", &["box", "rig"], |d| swap(&mut d.json, "/bufferViews/0/target", json!(34962))),
-        r("view-target-on-keys", &["box"], |d| set(&mut d.json, "/bufferViews/2/target", json!(34962))),
+        r("view-buffer-oob", SOME, |d| {
+            swap(&mut d.json, "/bufferViews/0/buffer", json!(9))
+        }),
+        r("view-target-bad", SOME, |d| {
+            set(&mut d.json, "/bufferViews/0/target", json!(1234))
+        }),
+        r("view-target-swapped", &["box", "rig"], |d| {
+            swap(&mut d.json, "/bufferViews/0/target", json!(34962))
+        }),
+        r("view-target-on-keys", &["box"], |d| {
+            set(&mut d.json, "/bufferViews/2/target", json!(34962))
+        }),
         // buffers
-        r("buffer-no-byte-length", ALL, |d| del(&mut d.json, "/buffers/0/byteLength")),
-        r("buffer-byte-length-0", SOME, |d| swap(&mut d.json, "/buffers/0/byteLength", json!(0))),
+        r("buffer-no-byte-length", ALL, |d| {
+            del(&mut d.json, "/buffers/0/byteLength")
+        }),
+        r("buffer-byte-length-0", SOME, |d| {
+            swap(&mut d.json, "/buffers/0/byteLength", json!(0))
+        }),
         r("buffer-byte-length-above", ALL, |d| {
             let l = d.u("/buffers/0/byteLength")?;
             swap(&mut d.json, "/buffers/0/byteLength", json!(l + 8))
@@ -777,34 +1131,53 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
             let l = d.u("/buffers/0/byteLength")?;
             swap(&mut d.json, "/buffers/0/byteLength", json!(l as f64 + 0.5))
         }),
-        r("buffer-byte-length-string", &["box"], |d| swap(&mut d.json, "/buffers/0/byteLength", json!("9308"))),
-        r("buffer-uri-external", GLB2, |d| set(&mut d.json, "/buffers/0/uri", json!("missing.bin"))),
+        r("buffer-byte-length-string", &["box"], |d| {
+            swap(&mut d.json, "/buffers/0/byteLength", json!("9308"))
+        }),
+        r("buffer-uri-external", GLB2, |d| {
+            set(&mut d.json, "/buffers/0/uri", json!("missing.bin"))
+        }),
         r("buffer-second-glb", GLB2, |d| {
             d.push("buffers", json!({"byteLength": 4}));
             Some(())
         }),
         r("buffer-data-uri-in-glb", &["box"], |d| {
-            d.push("buffers", json!({"byteLength": 3, "uri": "data:application/octet-stream;base64,AAAA"}));
+            d.push(
+                "buffers",
+                json!({"byteLength": 3, "uri": "data:application/octet-stream;base64,AAAA"}),
+            );
             Some(())
         }),
         r("buffer-data-mime", &["skin"], |d| {
-            let u = d.json["buffers"][0]["uri"].as_str()?.replacen("application/gltf-buffer", "text/plain", 1);
+            let u = d.json["buffers"][0]["uri"].as_str()?.replacen(
+                "application/gltf-buffer",
+                "text/plain",
+                1,
+            );
             swap(&mut d.json, "/buffers/0/uri", json!(u))
         }),
         r("buffer-data-not-base64", &["skin"], |d| {
-            let u = d.json["buffers"][0]["uri"].as_str()?.replacen(";base64", "", 1);
+            let u = d.json["buffers"][0]["uri"]
+                .as_str()?
+                .replacen(";base64", "", 1);
             swap(&mut d.json, "/buffers/0/uri", json!(u))
         }),
         r("buffer-data-bad-base64", &["skin"], |d| {
-            let u = d.json["buffers"][1]["uri"].as_str()?.replacen("AAAA", "A*A!", 1);
+            let u = d.json["buffers"][1]["uri"]
+                .as_str()?
+                .replacen("AAAA", "A*A!", 1);
             swap(&mut d.json, "/buffers/1/uri", json!(u))
         }),
         r("buffer-data-short", &["skin"], |d| {
             let l = d.u("/buffers/2/byteLength")?;
             swap(&mut d.json, "/buffers/2/byteLength", json!(l + 3))
         }),
-        r("buffer-uri-leaves-folder", &["skin"], |d| swap(&mut d.json, "/buffers/0/uri", json!("../secret.bin"))),
-        r("buffers-empty", SOME, |d| swap(&mut d.json, "/buffers", json!([]))),
+        r("buffer-uri-leaves-folder", &["skin"], |d| {
+            swap(&mut d.json, "/buffers/0/uri", json!("../secret.bin"))
+        }),
+        r("buffers-empty", SOME, |d| {
+            swap(&mut d.json, "/buffers", json!([]))
+        }),
         // skins
         r("skin-joints-duplicate", &["skin", "rig"], |d| {
             let j = d.json["skins"][0]["joints"][0].clone();
@@ -815,14 +1188,25 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
             let j = d.json["skins"][0]["joints"][0].clone();
             swap(&mut d.json, "/skins/0/joints/1", j)
         }),
-        r("skin-joints-empty", &["skin", "rig"], |d| swap(&mut d.json, "/skins/0/joints", json!([]))),
-        r("skin-joints-missing", &["skin"], |d| del(&mut d.json, "/skins/0/joints")),
-        r("skin-joint-oob", &["skin", "rig"], |d| swap(&mut d.json, "/skins/0/joints/1", json!(99))),
+        r("skin-joints-empty", &["skin", "rig"], |d| {
+            swap(&mut d.json, "/skins/0/joints", json!([]))
+        }),
+        r("skin-joints-missing", &["skin"], |d| {
+            del(&mut d.json, "/skins/0/joints")
+        }),
+        r("skin-joint-oob", &["skin", "rig"], |d| {
+            swap(&mut d.json, "/skins/0/joints/1", json!(99))
+        }),
         r("skin-joint-is-mesh-node", &["skin", "rig"], |d| {
-            let m = d.json["nodes"].as_array()?.iter().position(|n| n.get("skin").is_some())?;
+            let m = d.json["nodes"]
+                .as_array()?
+                .iter()
+                .position(|n| n.get("skin").is_some())?;
             swap(&mut d.json, "/skins/0/joints/0", json!(m))
         }),
-        r("skin-ibm-oob", &["skin", "rig"], |d| swap(&mut d.json, "/skins/0/inverseBindMatrices", json!(99))),
+        r("skin-ibm-oob", &["skin", "rig"], |d| {
+            swap(&mut d.json, "/skins/0/inverseBindMatrices", json!(99))
+        }),
         r("skin-ibm-count", &["skin", "rig"], |d| {
             let a = d.u("/skins/0/inverseBindMatrices")?;
             swap(&mut d.json, &format!("/accessors/{a}/count"), json!(1))
@@ -831,7 +1215,9 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
             let w = d.attr("WEIGHTS_0")?;
             swap(&mut d.json, "/skins/0/inverseBindMatrices", json!(w))
         }),
-        r("skin-ibm-removed", &["skin", "rig"], |d| del(&mut d.json, "/skins/0/inverseBindMatrices")),
+        r("skin-ibm-removed", &["skin", "rig"], |d| {
+            del(&mut d.json, "/skins/0/inverseBindMatrices")
+        }),
         r("skin-ibm-not-affine", &["rig"], |d| {
             let a = d.u("/skins/0/inverseBindMatrices")?;
             d.put(a, 0, 3, 0.5)
@@ -840,9 +1226,15 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
             let a = d.u("/skins/0/inverseBindMatrices")?;
             d.put(a, 1, 12, f64::NAN)
         }),
-        r("skin-skeleton-not-ancestor", &["rig"], |d| swap(&mut d.json, "/skins/0/skeleton", json!(2))),
-        r("skin-skeleton-oob", &["rig"], |d| swap(&mut d.json, "/skins/0/skeleton", json!(20))),
-        r("skin-skeleton-root", &["rig"], |d| swap(&mut d.json, "/skins/0/skeleton", json!(0))),
+        r("skin-skeleton-not-ancestor", &["rig"], |d| {
+            swap(&mut d.json, "/skins/0/skeleton", json!(2))
+        }),
+        r("skin-skeleton-oob", &["rig"], |d| {
+            swap(&mut d.json, "/skins/0/skeleton", json!(20))
+        }),
+        r("skin-skeleton-root", &["rig"], |d| {
+            swap(&mut d.json, "/skins/0/skeleton", json!(0))
+        }),
         r("skin-no-common-root", &["skin", "rig"], |d| {
             let n = d.push("nodes", json!({"name": "stray"}));
             d.json["scenes"][0]["nodes"].as_array_mut()?.push(json!(n));
@@ -855,21 +1247,59 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
             Some(())
         }),
         // animations
-        r("anim-sampler-oob", ALL, |d| swap(&mut d.json, "/animations/0/channels/0/sampler", json!(9))),
-        r("anim-node-oob", ALL, |d| swap(&mut d.json, "/animations/0/channels/0/target/node", json!(90))),
-        r("anim-node-removed", SOME, |d| del(&mut d.json, "/animations/0/channels/0/target/node")),
-        r("anim-path-color", SOME, |d| swap(&mut d.json, "/animations/0/channels/0/target/path", json!("color"))),
-        r("anim-path-missing", &["box"], |d| del(&mut d.json, "/animations/0/channels/0/target/path")),
-        r("anim-target-missing", &["box"], |d| del(&mut d.json, "/animations/0/channels/0/target")),
-        r("anim-interp-cubic-typo", SOME, |d| {
-            swap(&mut d.json, "/animations/0/samplers/0/interpolation", json!("CUBIC"))
+        r("anim-sampler-oob", ALL, |d| {
+            swap(&mut d.json, "/animations/0/channels/0/sampler", json!(9))
         }),
-        r("anim-interp-step", SOME, |d| swap(&mut d.json, "/animations/0/samplers/0/interpolation", json!("STEP"))),
+        r("anim-node-oob", ALL, |d| {
+            swap(
+                &mut d.json,
+                "/animations/0/channels/0/target/node",
+                json!(90),
+            )
+        }),
+        r("anim-node-removed", SOME, |d| {
+            del(&mut d.json, "/animations/0/channels/0/target/node")
+        }),
+        r("anim-path-color", SOME, |d| {
+            swap(
+                &mut d.json,
+                "/animations/0/channels/0/target/path",
+                json!("color"),
+            )
+        }),
+        r("anim-path-missing", &["box"], |d| {
+            del(&mut d.json, "/animations/0/channels/0/target/path")
+        }),
+        r("anim-target-missing", &["box"], |d| {
+            del(&mut d.json, "/animations/0/channels/0/target")
+        }),
+        r("anim-interp-cubic-typo", SOME, |d| {
+            swap(
+                &mut d.json,
+                "/animations/0/samplers/0/interpolation",
+                json!("CUBIC"),
+            )
+        }),
+        r("anim-interp-step", SOME, |d| {
+            swap(
+                &mut d.json,
+                "/animations/0/samplers/0/interpolation",
+                json!("STEP"),
+            )
+        }),
         r("anim-interp-cubic-counts", &["box", "rig", "skin"], |d| {
-            swap(&mut d.json, "/animations/0/samplers/0/interpolation", json!("CUBICSPLINE"))
+            swap(
+                &mut d.json,
+                "/animations/0/samplers/0/interpolation",
+                json!("CUBICSPLINE"),
+            )
         }),
         r("anim-interp-linear-on-cubic", &["interp"], |d| {
-            swap(&mut d.json, "/animations/2/samplers/0/interpolation", json!("LINEAR"))
+            swap(
+                &mut d.json,
+                "/animations/2/samplers/0/interpolation",
+                json!("LINEAR"),
+            )
         }),
         r("anim-cubic-one-key", &["interp"], |d| {
             let i = d.u("/animations/2/samplers/0/input")?;
@@ -879,23 +1309,35 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
             d.json["accessors"][o]["count"] = json!(3);
             Some(())
         }),
-        r("anim-input-decreasing", &["box", "rig", "morph", "interp"], |d| {
-            let a = d.sampler_acc((0, 0, 0), "input")?;
-            let t = d.get(a, 0, 0)?;
-            d.put(a, 1, 0, t)
-        }),
-        r("anim-input-negative", &["box", "rig", "morph", "interp"], |d| {
-            let a = d.sampler_acc((0, 0, 0), "input")?;
-            d.put(a, 0, 0, -0.5)?;
-            swap(&mut d.json, &format!("/accessors/{a}/min"), json!([-0.5]))
-        }),
+        r(
+            "anim-input-decreasing",
+            &["box", "rig", "morph", "interp"],
+            |d| {
+                let a = d.sampler_acc((0, 0, 0), "input")?;
+                let t = d.get(a, 0, 0)?;
+                d.put(a, 1, 0, t)
+            },
+        ),
+        r(
+            "anim-input-negative",
+            &["box", "rig", "morph", "interp"],
+            |d| {
+                let a = d.sampler_acc((0, 0, 0), "input")?;
+                d.put(a, 0, 0, -0.5)?;
+                swap(&mut d.json, &format!("/accessors/{a}/min"), json!([-0.5]))
+            },
+        ),
         r("anim-input-nan", &["box", "rig"], |d| {
             let a = d.sampler_acc((0, 0, 0), "input")?;
             d.put(a, 1, 0, f64::NAN)
         }),
         r("anim-input-u16", &["box", "rig", "skin"], |d| {
             let a = d.sampler_acc((0, 0, 0), "input")?;
-            swap(&mut d.json, &format!("/accessors/{a}/componentType"), json!(5123))
+            swap(
+                &mut d.json,
+                &format!("/accessors/{a}/componentType"),
+                json!(5123),
+            )
         }),
         r("anim-input-no-bounds", ALL, |d| {
             let a = d.sampler_acc((0, 0, 0), "input")?;
@@ -915,17 +1357,25 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
             let c = d.u(&format!("/accessors/{a}/count"))?;
             swap(&mut d.json, &format!("/accessors/{a}/count"), json!(c - 1))
         }),
-        r("anim-rotation-vec3", &["box", "rig", "skin", "interp"], |d| {
-            let (a, _, s) = d.channel("rotation")?;
-            let t = d.channel("translation").or(d.channel("scale"));
-            let o = d.sampler_acc(t?, "output")?;
-            let ptr = format!("/animations/{a}/samplers/{s}/output");
-            swap(&mut d.json, &ptr, json!(o))
-        }),
+        r(
+            "anim-rotation-vec3",
+            &["box", "rig", "skin", "interp"],
+            |d| {
+                let (a, _, s) = d.channel("rotation")?;
+                let t = d.channel("translation").or(d.channel("scale"));
+                let o = d.sampler_acc(t?, "output")?;
+                let ptr = format!("/animations/{a}/samplers/{s}/output");
+                swap(&mut d.json, &ptr, json!(o))
+            },
+        ),
         r("anim-translation-vec4", &["box", "rig"], |d| {
             let (a, _, s) = d.channel("translation")?;
             let o = d.sampler_acc(d.channel("rotation")?, "output")?;
-            swap(&mut d.json, &format!("/animations/{a}/samplers/{s}/output"), json!(o))
+            swap(
+                &mut d.json,
+                &format!("/animations/{a}/samplers/{s}/output"),
+                json!(o),
+            )
         }),
         r("anim-quaternion-not-unit", &["box", "rig", "interp"], |d| {
             let o = d.sampler_acc(d.channel("rotation")?, "output")?;
@@ -939,7 +1389,11 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
             d.put(o, 1, 0, f64::INFINITY)
         }),
         r("anim-weights-no-morph", &["box", "rig"], |d| {
-            swap(&mut d.json, "/animations/0/channels/0/target/path", json!("weights"))
+            swap(
+                &mut d.json,
+                "/animations/0/channels/0/target/path",
+                json!("weights"),
+            )
         }),
         r("anim-weights-output-count", &["morph"], |d| {
             let o = d.sampler_acc((0, 0, 0), "output")?;
@@ -956,22 +1410,38 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
             Some(())
         }),
         r("anim-target-matrix-node", &["rig"], |d| {
-            swap(&mut d.json, "/animations/0/channels/0/target/node", json!(3))
+            swap(
+                &mut d.json,
+                "/animations/0/channels/0/target/node",
+                json!(3),
+            )
         }),
         r("anim-target-skinned-node", &["skin"], |d| {
             let o = d.u("/animations/0/samplers/0/output")?;
             let _ = o;
-            swap(&mut d.json, "/animations/0/channels/0/target/node", json!(0))
+            swap(
+                &mut d.json,
+                "/animations/0/channels/0/target/node",
+                json!(0),
+            )
         }),
-        r("anim-channels-empty", SOME, |d| swap(&mut d.json, "/animations/0/channels", json!([]))),
-        r("anim-samplers-empty", SOME, |d| swap(&mut d.json, "/animations/0/samplers", json!([]))),
+        r("anim-channels-empty", SOME, |d| {
+            swap(&mut d.json, "/animations/0/channels", json!([]))
+        }),
+        r("anim-samplers-empty", SOME, |d| {
+            swap(&mut d.json, "/animations/0/samplers", json!([]))
+        }),
         r("anim-sampler-unused", SOME, |d| {
             let s = d.json["animations"][0]["samplers"][0].clone();
             d.json["animations"][0]["samplers"].as_array_mut()?.push(s);
             Some(())
         }),
-        r("anim-sampler-input-oob", SOME, |d| swap(&mut d.json, "/animations/0/samplers/0/input", json!(200))),
-        r("anim-sampler-output-missing", &["box"], |d| del(&mut d.json, "/animations/0/samplers/0/output")),
+        r("anim-sampler-input-oob", SOME, |d| {
+            swap(&mut d.json, "/animations/0/samplers/0/input", json!(200))
+        }),
+        r("anim-sampler-output-missing", &["box"], |d| {
+            del(&mut d.json, "/animations/0/samplers/0/output")
+        }),
         r("anim-input-is-output", &["box", "morph"], |d| {
             let i = d.u("/animations/0/samplers/0/input")?;
             swap(&mut d.json, "/animations/0/samplers/0/output", json!(i))
@@ -979,33 +1449,71 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
         r("anim-output-is-position", &["box", "rig"], |d| {
             let p = d.attr("POSITION")?;
             let (a, _, s) = d.channel("translation")?;
-            swap(&mut d.json, &format!("/animations/{a}/samplers/{s}/output"), json!(p))
+            swap(
+                &mut d.json,
+                &format!("/animations/{a}/samplers/{s}/output"),
+                json!(p),
+            )
         }),
-        r("animations-object", &["box"], |d| swap(&mut d.json, "/animations", json!({}))),
+        r("animations-object", &["box"], |d| {
+            swap(&mut d.json, "/animations", json!({}))
+        }),
         // what futurist never reads: materials, textures, images, samplers, cameras
         r("material-metallic-2", SOME, |d| {
-            set(&mut d.json, "/materials/0/pbrMetallicRoughness/metallicFactor", json!(2.0))
+            set(
+                &mut d.json,
+                "/materials/0/pbrMetallicRoughness/metallicFactor",
+                json!(2.0),
+            )
         }),
         r("material-base-colour-3", &["box", "rig"], |d| {
-            set(&mut d.json, "/materials/0/pbrMetallicRoughness/baseColorFactor", json!([1, 1, 1]))
+            set(
+                &mut d.json,
+                "/materials/0/pbrMetallicRoughness/baseColorFactor",
+                json!([1, 1, 1]),
+            )
         }),
-        r("material-alpha-mode", &["box", "rig"], |d| set(&mut d.json, "/materials/0/alphaMode", json!("FOG"))),
+        r("material-alpha-mode", &["box", "rig"], |d| {
+            set(&mut d.json, "/materials/0/alphaMode", json!("FOG"))
+        }),
         r("material-alpha-cutoff-negative", &["box"], |d| {
             set(&mut d.json, "/materials/0/alphaMode", json!("MASK"))?;
             set(&mut d.json, "/materials/0/alphaCutoff", json!(-1))
         }),
-        r("material-emissive-2", &["box", "rig"], |d| set(&mut d.json, "/materials/0/emissiveFactor", json!([2, 0, 0]))),
-        r("material-texture-oob", &["interp"], |d| {
-            swap(&mut d.json, "/materials/1/pbrMetallicRoughness/baseColorTexture/index", json!(5))
+        r("material-emissive-2", &["box", "rig"], |d| {
+            set(&mut d.json, "/materials/0/emissiveFactor", json!([2, 0, 0]))
         }),
-        r("texture-source-oob", &["interp"], |d| swap(&mut d.json, "/textures/0/source", json!(4))),
-        r("texture-sampler-oob", &["interp"], |d| swap(&mut d.json, "/textures/0/sampler", json!(4))),
-        r("sampler-wrap-bad", &["interp"], |d| swap(&mut d.json, "/samplers/0/wrapS", json!(1))),
-        r("sampler-filter-bad", &["interp"], |d| set(&mut d.json, "/samplers/0/magFilter", json!(9729 + 1))),
-        r("image-mime-gif", &["interp"], |d| swap(&mut d.json, "/images/0/mimeType", json!("image/gif"))),
-        r("image-mime-png", &["interp"], |d| swap(&mut d.json, "/images/0/mimeType", json!("image/png"))),
-        r("image-view-and-uri", &["interp"], |d| set(&mut d.json, "/images/0/uri", json!("l.jpg"))),
-        r("image-no-mime", &["interp"], |d| del(&mut d.json, "/images/0/mimeType")),
+        r("material-texture-oob", &["interp"], |d| {
+            swap(
+                &mut d.json,
+                "/materials/1/pbrMetallicRoughness/baseColorTexture/index",
+                json!(5),
+            )
+        }),
+        r("texture-source-oob", &["interp"], |d| {
+            swap(&mut d.json, "/textures/0/source", json!(4))
+        }),
+        r("texture-sampler-oob", &["interp"], |d| {
+            swap(&mut d.json, "/textures/0/sampler", json!(4))
+        }),
+        r("sampler-wrap-bad", &["interp"], |d| {
+            swap(&mut d.json, "/samplers/0/wrapS", json!(1))
+        }),
+        r("sampler-filter-bad", &["interp"], |d| {
+            set(&mut d.json, "/samplers/0/magFilter", json!(9729 + 1))
+        }),
+        r("image-mime-gif", &["interp"], |d| {
+            swap(&mut d.json, "/images/0/mimeType", json!("image/gif"))
+        }),
+        r("image-mime-png", &["interp"], |d| {
+            swap(&mut d.json, "/images/0/mimeType", json!("image/png"))
+        }),
+        r("image-view-and-uri", &["interp"], |d| {
+            set(&mut d.json, "/images/0/uri", json!("l.jpg"))
+        }),
+        r("image-no-mime", &["interp"], |d| {
+            del(&mut d.json, "/images/0/mimeType")
+        }),
         r("image-data-corrupt", &["interp"], |d| {
             let v = d.u("/images/0/bufferView")?;
             let at = d.u(&format!("/bufferViews/{v}/byteOffset"))?;
@@ -1014,14 +1522,26 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
         }),
         r("image-data-truncated", &["interp"], |d| {
             let v = d.u("/images/0/bufferView")?;
-            swap(&mut d.json, &format!("/bufferViews/{v}/byteLength"), json!(100))
+            swap(
+                &mut d.json,
+                &format!("/bufferViews/{v}/byteLength"),
+                json!(100),
+            )
         }),
         r("image-view-with-stride", &["interp"], |d| {
             let v = d.u("/images/0/bufferView")?;
-            set(&mut d.json, &format!("/bufferViews/{v}/byteStride"), json!(4))
+            set(
+                &mut d.json,
+                &format!("/bufferViews/{v}/byteStride"),
+                json!(4),
+            )
         }),
         r("camera-znear-0", &["box", "rig"], |d| {
-            set(&mut d.json, "/cameras", json!([{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0}}]))?;
+            set(
+                &mut d.json,
+                "/cameras",
+                json!([{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0}}]),
+            )?;
             set(&mut d.json, "/nodes/0/camera", json!(0))
         }),
         r("camera-zfar-below-znear", &["box"], |d| {
@@ -1045,10 +1565,16 @@ fn edits() -> Vec<(&'static str, &'static [&'static str], Edit)> {
             set(&mut d.json, "/nodes/0/camera", json!(0))
         }),
         r("camera-ok", &["box"], |d| {
-            set(&mut d.json, "/cameras", json!([{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}]))?;
+            set(
+                &mut d.json,
+                "/cameras",
+                json!([{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}]),
+            )?;
             set(&mut d.json, "/nodes/0/camera", json!(0))
         }),
-        r("name-control-chars", SOME, |d| set(&mut d.json, "/nodes/0/name", json!("a\u{1b}[31mb"))),
+        r("name-control-chars", SOME, |d| {
+            set(&mut d.json, "/nodes/0/name", json!("a\u{1b}[31mb"))
+        }),
     ];
     e.sort_by_key(|r| r.0);
     e
@@ -1077,7 +1603,10 @@ fn byte_edits(seed: &[u8]) -> Vec<(String, Option<Vec<u8>>)> {
         dup.extend_from_slice(&seed[seed.iter().position(|&b| b == b'{').unwrap() + 1..]);
         out.push(("text-duplicate-key".into(), Some(dup)));
         out.push(("text-array".into(), Some(b"[]".to_vec())));
-        out.push(("text-trailing-garbage".into(), Some([seed, b" }x"].concat())));
+        out.push((
+            "text-trailing-garbage".into(),
+            Some([seed, b" }x"].concat()),
+        ));
         return out;
     }
     let jl = u32_at(12);
@@ -1105,14 +1634,32 @@ fn byte_edits(seed: &[u8]) -> Vec<(String, Option<Vec<u8>>)> {
     out.push(("glb-magic".into(), put(0, b"gltf")));
     out.push(("glb-version-1".into(), put(4, &1u32.to_le_bytes())));
     out.push(("glb-version-3".into(), put(4, &3u32.to_le_bytes())));
-    out.push(("glb-length-above".into(), put(8, &(len as u32 + 4).to_le_bytes())));
-    out.push(("glb-length-below".into(), put(8, &(len as u32 - 4).to_le_bytes())));
+    out.push((
+        "glb-length-above".into(),
+        put(8, &(len as u32 + 4).to_le_bytes()),
+    ));
+    out.push((
+        "glb-length-below".into(),
+        put(8, &(len as u32 - 4).to_le_bytes()),
+    ));
     out.push(("glb-json-type".into(), put(16, b"JSOX")));
-    out.push(("glb-json-length-above".into(), put(12, &(jl as u32 + 4).to_le_bytes())));
-    out.push(("glb-json-length-below".into(), put(12, &(jl as u32 - 4).to_le_bytes())));
-    out.push(("glb-json-length-huge".into(), put(12, &u32::MAX.to_le_bytes())));
+    out.push((
+        "glb-json-length-above".into(),
+        put(12, &(jl as u32 + 4).to_le_bytes()),
+    ));
+    out.push((
+        "glb-json-length-below".into(),
+        put(12, &(jl as u32 - 4).to_le_bytes()),
+    ));
+    out.push((
+        "glb-json-length-huge".into(),
+        put(12, &u32::MAX.to_le_bytes()),
+    ));
     out.push(("glb-bin-type".into(), put(bin_at + 4, b"BIX\0")));
-    out.push(("glb-bin-length-above".into(), put(bin_at, &(u32_at(bin_at) as u32 + 4).to_le_bytes())));
+    out.push((
+        "glb-bin-length-above".into(),
+        put(bin_at, &(u32_at(bin_at) as u32 + 4).to_le_bytes()),
+    ));
     out.push(("glb-bin-length-below".into(), {
         let mut b = seed.to_vec();
         let n = u32_at(bin_at) - 4;
@@ -1129,15 +1676,28 @@ fn byte_edits(seed: &[u8]) -> Vec<(String, Option<Vec<u8>>)> {
         b[8..12].copy_from_slice(&n.to_le_bytes());
         Some(b)
     };
-    out.push(("glb-unknown-chunk".into(), with_tail(b"\x04\x00\x00\x00XTRA\x01\x02\x03\x04")));
-    out.push(("glb-second-bin".into(), with_tail(b"\x04\x00\x00\x00BIN\x00\x01\x02\x03\x04")));
-    out.push(("glb-second-json".into(), with_tail(b"\x04\x00\x00\x00JSON{}  ")));
+    out.push((
+        "glb-unknown-chunk".into(),
+        with_tail(b"\x04\x00\x00\x00XTRA\x01\x02\x03\x04"),
+    ));
+    out.push((
+        "glb-second-bin".into(),
+        with_tail(b"\x04\x00\x00\x00BIN\x00\x01\x02\x03\x04"),
+    ));
+    out.push((
+        "glb-second-json".into(),
+        with_tail(b"\x04\x00\x00\x00JSON{}  "),
+    ));
     out.push(("glb-empty-chunk".into(), with_tail(b"\x00\x00\x00\x00XTRA")));
     out.push(("glb-chunk-header-cut".into(), with_tail(b"\x04\x00\x00")));
     out.push(("glb-extra-data".into(), Some([seed, b"\0\0\0\0"].concat())));
     out.push(("glb-json-unaligned".into(), {
         // The JSON chunk without its padding spaces (when it has any).
-        let pad = seed[20..bin_at].iter().rev().take_while(|&&b| b == b' ').count();
+        let pad = seed[20..bin_at]
+            .iter()
+            .rev()
+            .take_while(|&&b| b == b' ')
+            .count();
         (pad > 0).then(|| {
             let mut b = seed[..bin_at - pad].to_vec();
             b[12..16].copy_from_slice(&((jl - pad) as u32).to_le_bytes());
