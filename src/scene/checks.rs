@@ -349,6 +349,10 @@ struct Ctx<'a> {
     nodes: &'a [Value],
     quantized: bool,
     parents: Vec<Option<usize>>,
+    /// Accessors whose bytes a compression extension gives (Draco
+    /// primitives, meshopt bufferViews): their decoders check them, the
+    /// data rules here skip them.
+    decoded: HashSet<usize>,
 }
 
 impl<'a> Ctx<'a> {
@@ -372,6 +376,7 @@ impl<'a> Ctx<'a> {
                 .iter()
                 .any(|e| e == "KHR_mesh_quantization"),
             parents,
+            decoded: decoded(root),
         }
     }
 
@@ -411,7 +416,7 @@ impl<'a> Ctx<'a> {
         if v.0 != 2 {
             return Err(fail(
                 "asset.version",
-                format!("is {}.{}: futurist reads glTF 2.x", v.0, v.1),
+                format!("is {}.{}; futurist reads glTF 2.x", v.0, v.1),
             ));
         }
         if let Some(min) = version("minVersion")?
@@ -540,6 +545,41 @@ impl<'a> Ctx<'a> {
             .and_then(|v| self.views.get(v))
             .is_some_and(|v| v.get("byteStride").is_some())
     }
+}
+
+/// Accessors whose bytes come from a compression extension: those of a
+/// primitive with `KHR_draco_mesh_compression`, and those on a bufferView
+/// with `EXT_meshopt_compression` or `KHR_meshopt_compression`.
+fn decoded(root: &Value) -> HashSet<usize> {
+    let mut out = HashSet::new();
+    for prim in arr(root, "meshes")
+        .iter()
+        .flat_map(|m| arr(m, "primitives"))
+    {
+        if prim
+            .pointer("/extensions/KHR_draco_mesh_compression")
+            .is_some()
+        {
+            let attrs = prim["attributes"].as_object().into_iter().flatten();
+            out.extend(attrs.filter_map(|(_, a)| a.as_u64()).map(|a| a as usize));
+            out.extend(ix(prim, "indices"));
+        }
+    }
+    let views = arr(root, "bufferViews");
+    let meshopt = |v: &Value| {
+        ["EXT_meshopt_compression", "KHR_meshopt_compression"]
+            .iter()
+            .any(|e| v.get("extensions").and_then(|x| x.get(e)).is_some())
+    };
+    for (a, acc) in arr(root, "accessors").iter().enumerate() {
+        if ix(acc, "bufferView")
+            .and_then(|v| views.get(v))
+            .is_some_and(meshopt)
+        {
+            out.insert(a);
+        }
+    }
+    out
 }
 
 /// Refuses an `extensions` object that is not an object or names an
@@ -713,8 +753,10 @@ impl Ctx<'_> {
         let Some(l) = self.layout(a) else {
             return Ok(());
         };
-        if l.comps > 4 && l.comps != 16 && csize(l.ctype) < 4 {
-            return Ok(()); // MAT2/MAT3 of bytes or shorts: padded columns futurist never reads
+        if l.comps > 4 && l.comps != 16 && csize(l.ctype) < 4 || self.decoded.contains(&a) {
+            // MAT2/MAT3 of bytes or shorts (padded columns futurist never
+            // reads), or bytes a decoder gives.
+            return Ok(());
         }
         let acc = &self.accessors[a];
         let what = format!("accessors[{a}]");

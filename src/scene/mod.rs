@@ -7,6 +7,9 @@
 //! Guarantees: every index, count and float in the file was validated at load,
 //! so posing cannot panic; a part's solid triangles reference only its own
 //! posed points. `KHR_mesh_quantization`'s integer attributes are read.
+//! A file is read as strictly as the Khronos glTF-Validator: what it reports
+//! as an error is refused ([`checks`]), except the errors listed in
+//! [`checks::HARMLESS`], which cannot change the geometry or the motion.
 //! Limits: only the POSITION morph attribute is used; extensions that
 //! compress geometry (Draco, meshopt) are refused by name.
 
