@@ -11,6 +11,7 @@
 //! compress geometry (Draco, meshopt) are refused by name.
 
 mod container;
+mod fbx;
 mod gltf;
 mod open;
 mod repair;
