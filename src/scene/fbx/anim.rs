@@ -41,11 +41,27 @@ pub(super) fn clips(
             display_name(&stack.element.name)
         };
         let times = sample_times(stack.time_begin, stack.time_end, fps, &name, limits)?;
-        let weighted = parts.iter().filter(|p| !channels[p.mesh].is_empty()).count();
+        let weighted = parts
+            .iter()
+            .filter(|p| !channels[p.mesh].is_empty())
+            .count();
         work = work.saturating_add(times.len().saturating_mul(nodes.len() + weighted));
-        limits::check_count(work, limits.keyframes, "keyframes to sample (or more)", "KEYFRAMES")?;
+        limits::check_count(
+            work,
+            limits.keyframes,
+            "keyframes to sample (or more)",
+            "KEYFRAMES",
+        )?;
         let mut chans = transforms(root, &stack.anim, nodes, &times, &name)?;
-        chans.extend(weights(root, &stack.anim, parts, meshes, channels, &times, &name)?);
+        chans.extend(weights(
+            root,
+            &stack.anim,
+            parts,
+            meshes,
+            channels,
+            &times,
+            &name,
+        )?);
         clips.push(Clip {
             name,
             channels: chans,
@@ -140,7 +156,13 @@ fn flat3(v: &[Vec3]) -> Vec<f32> {
     v.iter().flat_map(|x| x.to_array()).collect()
 }
 
-fn channel(node: usize, property: Property, keys: &[f32], values: Vec<f32>, width: usize) -> Channel {
+fn channel(
+    node: usize,
+    property: Property,
+    keys: &[f32],
+    values: Vec<f32>,
+    width: usize,
+) -> Channel {
     Channel {
         node,
         property,
@@ -174,7 +196,9 @@ fn weights(
         for &time in times {
             for &id in ids {
                 let Some(c) = all.get(id as usize) else {
-                    return Err(invalid(format!("take '{name}': a blend channel is not there")));
+                    return Err(invalid(format!(
+                        "take '{name}': a blend channel is not there"
+                    )));
                 };
                 let w = ufbx::evaluate_blend_weight(anim, c, time) as f32;
                 if !w.is_finite() {

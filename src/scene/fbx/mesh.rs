@@ -4,7 +4,7 @@
 
 use std::collections::HashMap;
 
-use glam::Vec3;
+use glam::{Mat4, Vec3};
 
 use super::{invalid, mat4, vec3};
 use crate::error::Result;
@@ -144,10 +144,14 @@ fn gather(m: &ufbx::Mesh, name: &str, warnings: &mut Vec<String>) -> Result<Gath
         for t in buf[..(n * 3).min(buf.len())].chunks_exact(3) {
             let corner = |k: u32| corners.get(k as usize).copied();
             let (Some(a), Some(b), Some(c)) = (corner(t[0]), corner(t[1]), corner(t[2])) else {
-                return Err(invalid(format!("mesh '{name}' has a face corner out of range")));
+                return Err(invalid(format!(
+                    "mesh '{name}' has a face corner out of range"
+                )));
             };
             if [a, b, c].iter().any(|&v| v as usize >= positions.len()) {
-                return Err(invalid(format!("mesh '{name}' has a vertex index out of range")));
+                return Err(invalid(format!(
+                    "mesh '{name}' has a vertex index out of range"
+                )));
             }
             triangles.push([a, b, c]);
         }
@@ -182,30 +186,22 @@ fn skin(
             m.skin_deformers.len()
         ));
     }
-    if !matches!(deformer.skinning_method, ufbx::SkinningMethod::Linear | ufbx::SkinningMethod::Rigid) {
+    if !matches!(
+        deformer.skinning_method,
+        ufbx::SkinningMethod::Linear | ufbx::SkinningMethod::Rigid
+    ) {
         warnings.push(format!(
             "mesh '{name}': dual-quaternion skinning is read as linear skinning"
         ));
     }
     let clusters = deformer.clusters.as_ref();
     if clusters.len() > usize::from(u16::MAX) {
-        return Err(invalid(format!("mesh '{name}' has {} skin clusters", clusters.len())));
+        return Err(invalid(format!(
+            "mesh '{name}' has {} skin clusters",
+            clusters.len()
+        )));
     }
-    let mut joints = Vec::with_capacity(clusters.len());
-    let mut inverse_bind = Vec::with_capacity(clusters.len());
-    for (k, c) in clusters.iter().enumerate() {
-        let Some(bone) = c.bone_node.as_ref() else {
-            return Err(invalid(format!("mesh '{name}' skin cluster {k} has no bone")));
-        };
-        let ibm = mat4(&c.geometry_to_bone);
-        if !ibm.is_finite() {
-            return Err(invalid(format!(
-                "mesh '{name}' skin cluster {k} has a bind matrix that is not finite"
-            )));
-        }
-        joints.push(bone.element.typed_id as usize);
-        inverse_bind.push(ibm);
-    }
+    let (joints, inverse_bind) = joints(clusters, name)?;
     let vertices = deformer.vertices.as_ref();
     let weights = deformer.weights.as_ref();
     let n = into.positions.len();
@@ -220,7 +216,9 @@ fn skin(
     for (v, sv) in vertices[..n].iter().enumerate() {
         let begin = sv.weight_begin as usize;
         let Some(list) = weights.get(begin..begin.saturating_add(sv.num_weights as usize)) else {
-            return Err(invalid(format!("mesh '{name}' vertex {v} skin weights out of range")));
+            return Err(invalid(format!(
+                "mesh '{name}' vertex {v} skin weights out of range"
+            )));
         };
         let (inf, dropped) = influence(list, clusters.len())
             .ok_or_else(|| invalid(format!("mesh '{name}' vertex {v} has a bad skin weight")))?;
@@ -237,6 +235,32 @@ fn skin(
         joints,
         inverse_bind,
     }))
+}
+
+/// Each cluster's bone (a node index) and its geometry-to-bone matrix, the
+/// inverse bind.
+fn joints(
+    clusters: &[ufbx::Ref<ufbx::SkinCluster>],
+    name: &str,
+) -> Result<(Vec<usize>, Vec<Mat4>)> {
+    let mut joints = Vec::with_capacity(clusters.len());
+    let mut inverse_bind = Vec::with_capacity(clusters.len());
+    for (k, c) in clusters.iter().enumerate() {
+        let Some(bone) = c.bone_node.as_ref() else {
+            return Err(invalid(format!(
+                "mesh '{name}' skin cluster {k} has no bone"
+            )));
+        };
+        let ibm = mat4(&c.geometry_to_bone);
+        if !ibm.is_finite() {
+            return Err(invalid(format!(
+                "mesh '{name}' skin cluster {k} has a bind matrix that is not finite"
+            )));
+        }
+        joints.push(bone.element.typed_id as usize);
+        inverse_bind.push(ibm);
+    }
+    Ok((joints, inverse_bind))
 }
 
 /// One vertex's weights: positive ones, the eight largest, summing to one;
@@ -299,7 +323,9 @@ fn blend(
     let mut defaults = Vec::with_capacity(channels.len());
     let mut ids = Vec::with_capacity(channels.len());
     for c in channels {
-        let Some(shape) = c.target_shape.as_ref() else { continue };
+        let Some(shape) = c.target_shape.as_ref() else {
+            continue;
+        };
         if c.keyframes.len() > 1 {
             warnings.push(format!(
                 "mesh '{name}': blend channel '{}' has {} in-between shapes; only its full shape is used",
@@ -310,7 +336,9 @@ fn blend(
         into.targets.push(deltas(shape, n, name)?);
         let w = c.weight as f32;
         if !w.is_finite() {
-            return Err(invalid(format!("mesh '{name}' has a blend weight that is not finite")));
+            return Err(invalid(format!(
+                "mesh '{name}' has a blend weight that is not finite"
+            )));
         }
         defaults.push(w);
         ids.push(c.element.typed_id);

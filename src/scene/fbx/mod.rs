@@ -111,9 +111,110 @@ pub fn load_slice(bytes: &[u8], options: &ReadOptions) -> Result<Scene> {
             "INPUT_MB",
         ));
     }
+    complete(bytes)?;
     let root = ufbx::load_memory(bytes, load_options(limits, bytes.len()))
         .map_err(|e| refusal(&e, limits))?;
     build(&root, limits)
+}
+
+/// The last bytes of every binary FBX file (its footer's magic).
+const FOOTER_MAGIC: [u8; 16] = [
+    0xf8, 0x5a, 0x8c, 0x6a, 0xde, 0xf5, 0xd9, 0x7e, 0xec, 0xe9, 0x0c, 0xe3, 0x75, 0x8f, 0x29, 0x0b,
+];
+
+/// Refuses a file cut short where ufbx would read what is there, and an
+/// ASCII array whose `*N` count is not its number of values (ufbx reads the
+/// values and ignores the count): a binary file must end with its footer,
+/// an ASCII file's braces must close (outside strings and comments).
+fn complete(bytes: &[u8]) -> Result<()> {
+    if bytes.starts_with(BINARY_MAGIC) {
+        if !bytes.ends_with(&FOOTER_MAGIC) {
+            return Err(invalid("the file is truncated (its footer is missing)"));
+        }
+        return Ok(());
+    }
+    let mut scan = AsciiScan::default();
+    for &b in bytes {
+        scan.byte(b)?;
+    }
+    if scan.depth != 0 || scan.in_string {
+        return Err(invalid(format!(
+            "the file is truncated ({} records still open at line {})",
+            scan.depth, scan.line
+        )));
+    }
+    Ok(())
+}
+
+/// The state of [`complete`]'s pass over ASCII FBX.
+#[derive(Default)]
+struct AsciiScan {
+    depth: i64,
+    line: usize,
+    in_string: bool,
+    in_comment: bool,
+    /// The `*N` being read, and then the count an array's braces must hold.
+    declared: Option<u64>,
+    reading_count: bool,
+    /// Inside an array's braces: (declared, commas, any value seen).
+    array: Option<(u64, u64, bool)>,
+}
+
+impl AsciiScan {
+    fn byte(&mut self, b: u8) -> Result<()> {
+        let line = self.line + 1;
+        if b == b'\n' {
+            self.line += 1;
+            self.in_comment = false;
+        }
+        if self.in_comment || (self.in_string && b != b'"') {
+            return Ok(());
+        }
+        if self.reading_count {
+            if b.is_ascii_digit() {
+                let d = self.declared.unwrap_or(0);
+                self.declared = Some(d.saturating_mul(10).saturating_add(u64::from(b - b'0')));
+                return Ok(());
+            }
+            self.reading_count = false;
+        }
+        match b {
+            b'"' => self.in_string = !self.in_string,
+            b';' => self.in_comment = true,
+            b'*' if self.array.is_none() => {
+                self.declared = None;
+                self.reading_count = true;
+            }
+            b'{' => {
+                self.depth += 1;
+                if let Some(n) = self.declared.take() {
+                    self.array = Some((n, 0, false));
+                }
+            }
+            b'}' => {
+                self.depth -= 1;
+                if self.depth < 0 {
+                    return Err(invalid(format!("line {line}: a '}}' closes nothing")));
+                }
+                if let Some((n, commas, any)) = self.array.take() {
+                    let values = if any { commas + 1 } else { 0 };
+                    if values != n {
+                        return Err(invalid(format!(
+                            "line {line}: an array says it has {n} values and has {values}"
+                        )));
+                    }
+                }
+            }
+            b',' if self.array.is_some() => {
+                self.array = self.array.map(|(n, c, a)| (n, c + 1, a));
+            }
+            b'0'..=b'9' if self.array.is_some() => {
+                self.array = self.array.map(|(n, c, _)| (n, c, true));
+            }
+            _ => {}
+        }
+        Ok(())
+    }
 }
 
 /// ufbx's options: FBX only, strict indices, the memory and depth limits,
@@ -158,7 +259,13 @@ fn refusal(e: &ufbx::Error, limits: &Limits) -> Error {
         .split_once("error: ")
         .map_or(first, |(_, rest)| rest)
         .trim();
-    let what = super::display_name(what);
+    // ufbx's generic "Failed to load" says more in its innermost frame.
+    let detail = text.lines().nth(1).and_then(|l| l.splitn(3, ':').nth(2));
+    let what = match detail {
+        Some(d) if what == "Failed to load" => format!("{what}: {}", d.trim()),
+        _ => what.to_string(),
+    };
+    let what = super::display_name(&what);
     match e.type_ {
         ufbx::ErrorType::MemoryLimit
         | ufbx::ErrorType::AllocationLimit
@@ -215,7 +322,10 @@ pub(super) fn trs(t: &ufbx::Transform, what: &dyn Fn() -> String) -> Result<(Vec
     let (tr, r, s) = (vec3(t.translation), quat(t.rotation), vec3(t.scale));
     let finite = tr.is_finite() && r.is_finite() && s.is_finite() && r.length_squared() > 0.0;
     if !finite {
-        return Err(invalid(format!("{} has a transform that is not finite", what())));
+        return Err(invalid(format!(
+            "{} has a transform that is not finite",
+            what()
+        )));
     }
     Ok((tr, r.normalize(), s))
 }
@@ -263,7 +373,9 @@ fn nodes(root: &ufbx::Scene) -> Result<Vec<Node>> {
         let parent = n.parent.as_ref().map(|p| index(p));
         let children: Vec<usize> = n.children.as_ref().iter().map(|c| index(c)).collect();
         if parent.is_some_and(|p| p >= count) || children.iter().any(|&c| c >= count) {
-            return Err(invalid(format!("node '{name}' links a node that is not there")));
+            return Err(invalid(format!(
+                "node '{name}' links a node that is not there"
+            )));
         }
         out.push(Node {
             name,
@@ -322,7 +434,11 @@ fn parts(
 /// "FBX 7.4 binary", "FBX 6.1 ASCII", …
 fn format(root: &ufbx::Scene) -> String {
     let v = root.metadata.version;
-    let kind = if root.metadata.ascii { "ASCII" } else { "binary" };
+    let kind = if root.metadata.ascii {
+        "ASCII"
+    } else {
+        "binary"
+    };
     format!("FBX {}.{} {kind}", v / 1000, (v % 1000) / 100)
 }
 

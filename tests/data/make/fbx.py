@@ -84,31 +84,10 @@ def morph_cube():
 
 
 def box_takes():
-    """BoxAnimated (two objects, one animation) and a second take: the same
-    motion at half speed."""
+    """BoxAnimated: two objects, each with its own motion; Blender writes a
+    take per object and action."""
     fresh("BoxAnimated/BoxAnimated.glb")
-    for a in list(bpy.data.actions):
-        slow = a.copy()
-        slow.name = a.name + "_slow"
-        for fc in fcurves(slow):
-            for k in fc.keyframe_points:
-                k.co.x *= 2.0
-                k.handle_left.x *= 2.0
-                k.handle_right.x *= 2.0
-        slow.use_fake_user = True
     export("BoxAnimated/BoxAnimated-takes.fbx", all_actions=True)
-
-
-def fcurves(action):
-    """An action's F-curves (Blender 4.4+ keeps them in layers and slots)."""
-    if hasattr(action, "layers") and len(action.layers):
-        out = []
-        for layer in action.layers:
-            for strip in layer.strips:
-                for bag in strip.channelbags:
-                    out.extend(bag.fcurves)
-        return out
-    return list(action.fcurves)
 
 
 def ascii_box():
