@@ -4,7 +4,7 @@
 //! | limit | default | raised with |
 //! |---|---|---|
 //! | bytes of an input: a mesh file, or a glTF file and its external buffers together | 1024 MB | `FUTURIST_MAX_INPUT_MB` |
-//! | bytes a ZIP (3MF) entry inflates to, over the archive | 1024 MB | `FUTURIST_MAX_INFLATED_MB` |
+//! | bytes a ZIP (3MF) entry inflates to, over the archive; the memory an FBX file is read into | 1024 MB | `FUTURIST_MAX_INFLATED_MB` |
 //! | glTF nodes | 1 000 000 | `FUTURIST_MAX_NODES` |
 //! | glTF node depth (levels from a root, the root is 1) | 100 000 | `FUTURIST_MAX_DEPTH` |
 //! | triangles (a glTF scene's parts together, or a mesh file) | 20 000 000 | `FUTURIST_MAX_TRIANGLES` |
@@ -31,7 +31,8 @@ pub struct Limits {
     /// Most bytes read for one input (a glTF file's external buffers count
     /// with it).
     pub input_bytes: u64,
-    /// Most bytes inflated from one ZIP (3MF) archive.
+    /// Most bytes inflated from one ZIP (3MF) archive; the most memory ufbx
+    /// reads one FBX file into (and its blend shapes' deltas).
     pub inflated_bytes: u64,
     /// Most glTF nodes.
     pub nodes: usize,

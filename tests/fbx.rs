@@ -260,6 +260,19 @@ fn mutations() -> Vec<(String, Vec<u8>)> {
     ] {
         out.push((format!("binary cut at {cut}"), bin[..cut].to_vec()));
     }
+    // Cut, with the footer put back: ufbx itself must find the hole.
+    let footer = &bin[bin.len() - 176..];
+    for cut in [
+        100,
+        5000,
+        bin.len() / 3,
+        bin.len() / 2,
+        bin.len() * 9 / 10,
+        bin.len() - 300,
+    ] {
+        let bytes = [&bin[..cut], footer].concat();
+        out.push((format!("binary cut at {cut}, footer kept"), bytes));
+    }
     for cut in [text.len() / 4, text.len() / 2, text.len() - 3] {
         out.push((format!("ASCII cut at {cut}"), text[..cut].to_vec()));
     }
