@@ -15,6 +15,7 @@
 
 pub mod checks;
 mod container;
+mod fbx;
 mod gltf;
 mod open;
 mod repair;
