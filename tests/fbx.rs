@@ -78,12 +78,9 @@ fn skins_and_blend_shapes_pose_as_the_gltf() {
 }
 
 /// Temporal copies at 0.5, 0.75, …, 1.5 s (frames 12 to 36, keys of both),
-/// default settings but for the resolution: at the default 0.25 mm voxel the
-/// Hausdorff measure of `assert_same_shape` reads 0.66 mm between the glTF's
-/// sculpture and itself, so it is taken at 120 voxels.
+/// default settings otherwise.
 fn walk(scene: &Scene) -> futurist::sculpt::Sculpture {
     let settings = Settings {
-        detail: Detail::Resolution(120),
         technique: Technique::Temporal(temporal::Settings {
             steps: temporal::Steps::Count(5),
             ..Default::default()
