@@ -654,6 +654,26 @@ pub enum GltfError {
         /// The extension.
         extension: String,
     },
+    /// An `EXT_meshopt_compression` bufferView that is malformed or does not
+    /// decode.
+    #[error("bufferView {view} (EXT_meshopt_compression): {problem}")]
+    Meshopt {
+        /// The bufferView.
+        view: usize,
+        /// What is wrong.
+        problem: String,
+    },
+    /// A `KHR_draco_mesh_compression` primitive that is malformed or does not
+    /// decode.
+    #[error("mesh {mesh} primitive {primitive} (KHR_draco_mesh_compression): {problem}")]
+    Draco {
+        /// Mesh index.
+        mesh: usize,
+        /// Primitive index in the mesh.
+        primitive: usize,
+        /// What is wrong.
+        problem: String,
+    },
     /// A `%` in a URI not followed by two hex digits.
     #[error("bad %-escape in URI {uri:?}")]
     UriEscape {

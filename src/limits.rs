@@ -4,6 +4,7 @@
 //! | limit | default | raised with |
 //! |---|---|---|
 //! | bytes of an input: a mesh file, or a glTF file and its external buffers together | 1024 MB | `FUTURIST_MAX_INPUT_MB` |
+//! | bytes a glTF's compressed geometry (meshopt, Draco) decodes to, apart from the input | the input limit | `FUTURIST_MAX_INPUT_MB` |
 //! | bytes a ZIP (3MF) entry inflates to, over the archive | 1024 MB | `FUTURIST_MAX_INFLATED_MB` |
 //! | glTF nodes | 1 000 000 | `FUTURIST_MAX_NODES` |
 //! | glTF node depth (levels from a root, the root is 1) | 100 000 | `FUTURIST_MAX_DEPTH` |

@@ -117,12 +117,12 @@ fn each_broken_file_gets_its_own_error() {
             "declares",
         ),
         (
-            "draco.glb",
+            "instanced.glb",
             edit_json(&good, |j| {
-                j["extensionsUsed"] = serde_json::json!(["KHR_draco_mesh_compression"]);
-                j["extensionsRequired"] = serde_json::json!(["KHR_draco_mesh_compression"]);
+                j["extensionsUsed"] = serde_json::json!(["EXT_mesh_gpu_instancing"]);
+                j["extensionsRequired"] = serde_json::json!(["EXT_mesh_gpu_instancing"]);
             }),
-            "KHR_draco_mesh_compression",
+            "EXT_mesh_gpu_instancing",
         ),
         (
             "garbage.glb",

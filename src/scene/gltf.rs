@@ -14,6 +14,7 @@ use glam::{Mat4, Quat, Vec3};
 use gltf::accessor::{DataType, Dimensions};
 use gltf::mesh::Mode;
 
+use super::compressed;
 use super::container;
 use super::repair::{close, weld};
 use super::sample::{Channel, Clip, Interpolation, Property};
@@ -21,13 +22,14 @@ use super::{Influence, Mesh, Node, Part, Scene, Skin};
 use crate::error::{Error, GltfError, Result};
 use crate::limits::{self, Limits};
 
-/// Geometry extensions futurist cannot decode; a file that requires one is refused.
-const UNSUPPORTED: [&str; 2] = ["KHR_draco_mesh_compression", "EXT_meshopt_compression"];
-
 /// Required extensions futurist reads itself: `KHR_mesh_quantization`'s
 /// integer attributes (normalised or not) are the accessor reader's own
-/// component types.
-const DECODED: [&str; 1] = ["KHR_mesh_quantization"];
+/// component types; meshopt and Draco are decoded by [`compressed`] first.
+const DECODED: [&str; 3] = [
+    "KHR_mesh_quantization",
+    compressed::MESHOPT,
+    compressed::DRACO,
+];
 
 /// The most elements of an accessor without a bufferView (zeros that no
 /// byte of the file backs) futurist fills: 2^24, a 16-million-vertex mesh.
@@ -88,17 +90,9 @@ pub fn load_slice_with(bytes: &[u8], base_dir: Option<&Path>, limits: &Limits) -
     let split = container::split(bytes)?;
     let value: serde_json::Value =
         serde_json::from_slice(split.json).map_err(|e| refuse(GltfError::Json(e.to_string())))?;
-    if let Some(required) = value.get("extensionsRequired").and_then(|v| v.as_array()) {
-        for ext in required.iter().filter_map(serde_json::Value::as_str) {
-            if UNSUPPORTED.contains(&ext) {
-                return Err(refuse(GltfError::RequiredExtension {
-                    extension: ext.into(),
-                }));
-            }
-        }
-    }
     // Every index is checked before the gltf crate follows any of them.
     container::check_json(&value)?;
+    let compression = compressed::Plan::read(&value)?;
     let nodes = value
         .get("nodes")
         .and_then(|n| n.as_array())
@@ -111,15 +105,17 @@ pub fn load_slice_with(bytes: &[u8], base_dir: Option<&Path>, limits: &Limits) -
     // What futurist reads itself, the gltf crate need not know is required.
     root.extensions_required
         .retain(|e| !DECODED.contains(&e.as_str()));
+    compression.prepare(&mut root);
     let document =
         gltf::Document::from_json(root).map_err(|e| refuse(GltfError::Other(gltf_error(&e))))?;
     let doc = gltf::Gltf {
         document,
         blob: split.bin.map(<[u8]>::to_vec),
     };
-    let buffers = resolve_buffers(&doc, base_dir, limits, bytes.len())?;
+    let mut buffers = resolve_buffers(&doc, base_dir, limits, bytes.len(), &compression)?;
+    let decoded = compression.decode(&doc, &mut buffers, limits)?;
     Loader {
-        doc: &doc,
+        doc: decoded.as_ref().unwrap_or(&doc),
         buffers,
         warnings: split.notes,
         limits: *limits,
@@ -224,16 +220,22 @@ fn external_buffer(
 }
 
 /// Every buffer's bytes; a `.gltf` and its external buffers together stay
-/// within the input limit, counting the file's own `file_bytes`.
+/// within the input limit, counting the file's own `file_bytes`. A meshopt
+/// fallback buffer has none.
 fn resolve_buffers<'a>(
     doc: &'a gltf::Gltf,
     base_dir: Option<&Path>,
     limits: &Limits,
     file_bytes: usize,
+    compression: &compressed::Plan,
 ) -> Result<Vec<Cow<'a, [u8]>>> {
     let mut out = Vec::new();
     let mut used = file_bytes as u64;
     for buf in doc.buffers() {
+        if compression.fallbacks().contains(&buf.index()) {
+            out.push(Cow::Borrowed(&[][..]));
+            continue;
+        }
         let data: Cow<[u8]> = match buf.source() {
             gltf::buffer::Source::Bin => Cow::Borrowed(doc.blob.as_deref().ok_or_else(|| {
                 refuse(GltfError::MissingBin {
@@ -1279,15 +1281,6 @@ mod tests {
         assert_eq!(
             e.to_string(),
             "truncated GLB: header declares 20 bytes, file has 12"
-        );
-        let json =
-            br#"{"asset":{"version":"2.0"},"extensionsRequired":["KHR_draco_mesh_compression"]}"#;
-        let e = gltf(load_slice(json, None).unwrap_err());
-        assert_eq!(
-            e,
-            GltfError::RequiredExtension {
-                extension: "KHR_draco_mesh_compression".into()
-            }
         );
         let json = br#"{"asset":{"version":"2.0"},"scenes":[{"nodes":[3]}],"nodes":[{}]}"#;
         let e = gltf(load_slice(json, None).unwrap_err());

@@ -6,10 +6,14 @@
 //!
 //! Guarantees: every index, count and float in the file was validated at load,
 //! so posing cannot panic; a part's solid triangles reference only its own
-//! posed points. `KHR_mesh_quantization`'s integer attributes are read.
-//! Limits: only the POSITION morph attribute is used; extensions that
-//! compress geometry (Draco, meshopt) are refused by name.
+//! posed points. Compressed glTF is read: `KHR_mesh_quantization`'s integer
+//! attributes, `EXT_meshopt_compression` bufferViews and
+//! `KHR_draco_mesh_compression` primitives (decoded first, then checked as
+//! plain data; see `compressed`).
+//! Limits: only the POSITION morph attribute is used; any other required
+//! extension is refused by name.
 
+mod compressed;
 mod container;
 mod gltf;
 mod open;

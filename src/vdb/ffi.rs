@@ -1,6 +1,8 @@
-//! The one cxx bridge. Everything that can throw returns `Result`, so a C++
+//! The one cxx bridge: OpenVDB, and Draco's decoder for compressed glTF
+//! (`scene::compressed`). Everything that can throw returns `Result`, so a C++
 //! exception becomes an `Err`, never `std::terminate`. Callers go through
-//! [`super::LevelSet`], which validates inputs before they reach C++.
+//! [`super::LevelSet`] and `scene::compressed`, which validate inputs before
+//! they reach C++.
 
 use crate::progress::Progress;
 
@@ -89,6 +91,42 @@ pub(crate) mod bridge {
         ) -> Result<()>;
         fn seal_band(grid: Pin<&mut Grid>) -> Result<()>;
         fn openvdb_version() -> String;
+    }
+
+    /// One attribute wanted from a Draco stream: its unique id, and the glTF
+    /// component type (5120..=5126) and component count to convert it to.
+    struct DracoRequest {
+        unique_id: u32,
+        component_type: u32,
+        components: u32,
+    }
+
+    /// One decoded attribute: every point's value as the requested type's
+    /// little-endian bytes, tightly packed.
+    struct DracoAttribute {
+        bytes: Vec<u8>,
+    }
+
+    /// A decoded Draco mesh: its point count, its triangles (three point
+    /// indices each) and the requested attributes in the requests' order.
+    struct DracoMesh {
+        points: u32,
+        faces: Vec<u32>,
+        attributes: Vec<DracoAttribute>,
+    }
+
+    unsafe extern "C++" {
+        include!("futurist/cpp/draco.h");
+
+        /// Decodes a KHR_draco_mesh_compression stream, which must hold
+        /// exactly `points` points and `faces` triangles (refused before
+        /// anything is copied otherwise).
+        fn decode_draco(
+            data: &[u8],
+            points: u32,
+            faces: u32,
+            requests: &[DracoRequest],
+        ) -> Result<DracoMesh>;
     }
 }
 

@@ -15,6 +15,8 @@ mod ffi;
 use crate::error::{Error, Result, Rule};
 use crate::progress::Progress;
 use ffi::bridge;
+/// Draco's decoder, for `scene::compressed` (the bridge is one for all C++).
+pub(crate) use ffi::bridge::{DracoRequest, decode_draco};
 
 /// Default narrow-band half width in voxels (OpenVDB's `LEVEL_SET_HALF_WIDTH`).
 pub const DEFAULT_HALF_WIDTH: f32 = 3.0;
