@@ -232,7 +232,7 @@ fn resolve_buffers<'a>(
     let mut out = Vec::new();
     let mut used = file_bytes as u64;
     for buf in doc.buffers() {
-        if compression.fallbacks().contains(&buf.index()) {
+        if compression.is_fallback(buf.index()) {
             out.push(Cow::Borrowed(&[][..]));
             continue;
         }

@@ -120,9 +120,10 @@ impl Plan {
         }
     }
 
-    /// Buffers that are meshopt fallbacks: they hold no bytes to read.
-    pub(super) fn fallbacks(&self) -> &[usize] {
-        &self.fallbacks
+    /// Whether buffer `index` is a meshopt fallback: it holds no bytes to read.
+    pub(super) fn is_fallback(&self, index: usize) -> bool {
+        // In increasing order, as `read` found them.
+        self.fallbacks.binary_search(&index).is_ok()
     }
 
     /// Decodes everything compressed into a new buffer appended to
