@@ -6,14 +6,18 @@
 //!
 //! Guarantees: every index, count and float in the file was validated at load,
 //! so posing cannot panic; a part's solid triangles reference only its own
-//! posed points. `KHR_mesh_quantization`'s integer attributes are read.
-//! A file is read as strictly as the Khronos glTF-Validator: what it reports
-//! as an error is refused ([`checks`]), except the errors listed in
-//! [`checks::HARMLESS`], which cannot change the geometry or the motion.
-//! Limits: only the POSITION morph attribute is used; extensions that
-//! compress geometry (Draco, meshopt) are refused by name.
+//! posed points. Compressed glTF is read: `KHR_mesh_quantization`'s integer
+//! attributes, `EXT_meshopt_compression` bufferViews and
+//! `KHR_draco_mesh_compression` primitives (decoded first, then checked as
+//! plain data; see `compressed`). A file is read as strictly as the Khronos
+//! glTF-Validator: what it reports as an error is refused ([`checks`]), except
+//! the errors listed in [`checks::HARMLESS`], which cannot change the geometry
+//! or the motion.
+//! Limits: only the POSITION morph attribute is used; any other required
+//! extension is refused by name.
 
 pub mod checks;
+mod compressed;
 mod container;
 mod fbx;
 mod gltf;
