@@ -11,6 +11,7 @@
 mod common;
 
 use common::*;
+use futurist::progress::Progress;
 use futurist::scene::{Scene, load_path, load_slice};
 use futurist::sculpt::{Detail, Sculpture, Settings, Technique, sculpt};
 use futurist::technique::temporal;
@@ -22,19 +23,24 @@ fn glb(path: &str) -> (Value, Vec<u8>) {
     split_glb(&std::fs::read(data(path)).unwrap())
 }
 
-/// Default settings at 80 voxels, copies every 0.25 s from the clip's start:
-/// on CesiumMan's keys (every 1/24 s from 1/24 s).
-fn sculpted(path: &str) -> Sculpture {
-    let scene = load_path(&data(path)).unwrap();
-    let settings = Settings {
+/// Default settings, copies every 0.25 s from 0.5 s to 1.5 s: on CesiumMan's
+/// keys (every 1/24 s from 1/24 s).
+fn walk() -> Settings {
+    Settings {
         technique: Technique::Temporal(temporal::Settings {
             steps: temporal::Steps::Every(0.25),
             ..Default::default()
         }),
-        detail: Detail::Resolution(80),
+        from: Some(0.5),
+        to: Some(1.5),
         ..Settings::default()
-    };
-    let s = sculpt(&scene, &settings, &futurist::progress::Progress::new()).unwrap();
+    }
+}
+
+/// [`walk`] of the file at `path`, checked printable.
+fn sculpted(path: &str) -> Sculpture {
+    let scene = load_path(&data(path)).unwrap();
+    let s = sculpt(&scene, &walk(), &Progress::new()).unwrap();
     assert_sculpture(&s, path);
     s
 }
@@ -69,7 +75,8 @@ fn cesium_man_sculpts_the_same_compressed_three_ways() {
 
 /// `gltf-transform optimize` welds, simplifies (fewer triangles), resamples
 /// the animation and compresses with meshopt: it reads, and sculpts as the
-/// original does.
+/// original does at 80 voxels (at the default voxel the simplification
+/// itself, up to 0.9 mm, shows).
 #[test]
 fn optimized_cesium_man_reads() {
     let path = "CesiumMan/CesiumMan-optimized.glb";
@@ -82,7 +89,14 @@ fn optimized_cesium_man_reads() {
     let original = load_path(&data("CesiumMan/CesiumMan.glb")).unwrap();
     let tris = |s: &Scene| s.meshes[0].triangles.len();
     assert!(tris(&scene) < tris(&original), "simplified");
-    let (a, b) = (sculpted("CesiumMan/CesiumMan.glb"), sculpted(path));
+    let coarse = |p: &str| {
+        let settings = Settings {
+            detail: Detail::Resolution(80),
+            ..walk()
+        };
+        sculpt(&load_path(&data(p)).unwrap(), &settings, &Progress::new()).unwrap()
+    };
+    let (a, b) = (coarse("CesiumMan/CesiumMan.glb"), coarse(path));
     assert_same_shape(&a, &b, a.report.voxel_mm, path);
 }
 

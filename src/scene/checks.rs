@@ -189,14 +189,23 @@ pub(super) fn prepare(root: &Value) -> Option<Value> {
         p.get("attributes")
             .is_some_and(|a| a.get("POSITION").is_none())
     };
-    let zeros = |a: &Value| a.get("bufferView").is_none() && a.get("sparse").is_none();
+    // Accessors of Draco primitives have no bufferView: their decoder fills them.
+    let draco = draco_accessors(root);
+    let zeros: Vec<usize> = arr(root, "accessors")
+        .iter()
+        .enumerate()
+        .filter(|(i, a)| {
+            a.get("bufferView").is_none() && a.get("sparse").is_none() && !draco.contains(i)
+        })
+        .map(|(i, _)| i)
+        .collect();
     let anims = arr(root, "animations")
         .iter()
         .any(|a| arr(a, "channels").iter().any(no_node));
     let prims = arr(root, "meshes")
         .iter()
         .any(|m| arr(m, "primitives").iter().any(no_pos));
-    let empty = arr(root, "accessors").iter().any(zeros);
+    let empty = !zeros.is_empty();
     if !(anims || prims || empty) {
         return None;
     }
@@ -235,18 +244,43 @@ pub(super) fn prepare(root: &Value) -> Option<Value> {
             json!({"buffer": buffer, "byteLength": 64}),
         );
         let sparse = json!({"count": 1, "indices": {"bufferView": view, "componentType": 5121}, "values": {"bufferView": view}});
-        for a in v
+        for (i, a) in v
             .get_mut("accessors")
             .and_then(Value::as_array_mut)
             .into_iter()
             .flatten()
+            .enumerate()
         {
-            if zeros(a) && a.is_object() {
+            if zeros.contains(&i) && a.is_object() {
                 a["sparse"] = sparse.clone();
             }
         }
     }
     Some(v)
+}
+
+/// The accessors that primitives compressed by `KHR_draco_mesh_compression`
+/// name (attributes and indices).
+fn draco_accessors(root: &Value) -> Vec<usize> {
+    let mut out = Vec::new();
+    for m in arr(root, "meshes") {
+        for p in arr(m, "primitives") {
+            if p.pointer("/extensions/KHR_draco_mesh_compression")
+                .is_none()
+            {
+                continue;
+            }
+            let attributes = p.get("attributes").and_then(Value::as_object);
+            out.extend(
+                attributes
+                    .into_iter()
+                    .flatten()
+                    .filter_map(|(_, a)| a.as_u64()),
+            );
+            out.extend(p.get("indices").and_then(Value::as_u64));
+        }
+    }
+    out.into_iter().map(|i| i as usize).collect()
 }
 
 /// Appends `item` to the top-level array `name` (made if missing); its index.
