@@ -95,6 +95,10 @@ pub enum Error {
     /// (Boxed: it is larger than the other variants.)
     #[error(transparent)]
     MeshRead(Box<MeshReadError>),
+    /// A BVH motion capture file that cannot be read (boxed, as
+    /// [`Error::MeshRead`]).
+    #[error(transparent)]
+    Bvh(Box<crate::scene::BvhError>),
     /// A request that cannot be satisfied (bad option value, unknown clip, …).
     #[error("{0}")]
     Invalid(String),

@@ -10,6 +10,8 @@
 //! Limits: only the POSITION morph attribute is used; extensions that
 //! compress geometry (Draco, meshopt) are refused by name.
 
+mod body;
+mod bvh;
 mod container;
 mod gltf;
 mod open;
@@ -18,6 +20,7 @@ mod sample;
 mod segment;
 
 pub use self::gltf::{display_name, load_path, load_path_with, load_slice, load_slice_with};
+pub use bvh::BvhError;
 pub use open::{Body, InputKind, ReadOptions, Source, open};
 pub use repair::Repair;
 pub use sample::{Channel, Clip, Interpolation, Property};

@@ -110,5 +110,8 @@ pub struct Source {
 /// # Errors
 /// What the chosen reader refuses, with the file's name.
 pub fn open(input: &Path, options: &ReadOptions) -> Result<Scene> {
+    if super::bvh::is_bvh(input) {
+        return super::bvh::read(input, options);
+    }
     super::gltf::load_path_with(input, &options.limits)
 }
