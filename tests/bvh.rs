@@ -83,6 +83,30 @@ fn rotation_channels_compose_in_the_order_listed() {
 }
 
 #[test]
+fn windows_lines_braces_on_a_line_and_two_roots_are_read() {
+    let text = "HIERARCHY\r\nROOT a {\r\n OFFSET 0 0 0\r\n CHANNELS 3 Xposition Yposition \
+                Zposition\r\n End Site { OFFSET 0 1 0 }\r\n}\r\nROOT b\r\n{\r\n OFFSET 1 0 \
+                0\r\n CHANNELS 0\r\n JOINT c\r\n {\r\n OFFSET 0 0.5 0\r\n CHANNELS 1 \
+                yrotation\r\n }\r\n}\r\nMOTION\r\nFrames:2\r\nFrame Time: 0.5\r\n0 0 0 \
+                0\r\n1 0 0 90\r\n";
+    let (_d, path) = written("two.bvh", text);
+    let scene = open(&path, &ReadOptions::default()).unwrap();
+    let names: Vec<&str> = scene.nodes.iter().map(|n| n.name.as_str()).collect();
+    assert_eq!(names, ["a", "a/End Site", "b", "c"]);
+    assert_eq!(scene.skins[0].joints, [0, 2, 3]);
+    // The position channels replace a's translation; keys are LINEAR.
+    assert!(at(&scene, "a", 0.25).distance(Vec3::new(0.5, 0.0, 0.0)) < 1e-6);
+    assert!(at(&scene, "a/End Site", 0.5).distance(Vec3::new(1.0, 1.0, 0.0)) < 1e-6);
+    assert!(at(&scene, "c", 0.5).distance(Vec3::new(1.0, 0.5, 0.0)) < 1e-6);
+    assert!(
+        scene
+            .source
+            .format
+            .starts_with("BVH motion capture, 3 joints, 2 frames at 2 fps")
+    );
+}
+
+#[test]
 fn the_bend_moves_the_end_site_through_a_quarter_circle() {
     let scene = open(&data("bvh/bend.bvh"), &ReadOptions::default()).unwrap();
     assert_eq!(scene.clips.len(), 1);

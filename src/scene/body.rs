@@ -334,6 +334,50 @@ mod tests {
             .sum()
     }
 
+    /// A node at `t` from `parent`.
+    fn node(parent: Option<usize>, t: Vec3) -> Node {
+        Node {
+            name: String::new(),
+            translation: t,
+            rotation: glam::Quat::IDENTITY,
+            scale: Vec3::ONE,
+            parent,
+            children: Vec::new(),
+            weights: None,
+        }
+    }
+
+    #[test]
+    fn radii_are_clamped_to_the_skeleton_size() {
+        // A long bone (1), a tiny one (0.001) at its end, a middle one (0.2); size 1.001.
+        let nodes = vec![
+            node(None, Vec3::ZERO),
+            node(Some(0), Vec3::Y),
+            node(Some(1), Vec3::Y * 0.001),
+            node(Some(0), Vec3::X * 0.2),
+        ];
+        let joint = [true, true, false, false];
+        let rest = rest_positions(&nodes);
+        let size = 1.001f32;
+        let (capsules, _) = shells(&nodes, &joint, &rest, size, (Body::Capsules, 0.15));
+        let radii: Vec<f32> = capsules.iter().map(|s| s.radius).collect();
+        let torso = (TORSO_OVER * MAX_RADIUS * size).max(TORSO * size);
+        let expect = [MAX_RADIUS * size, MIN_RADIUS * size, 0.03, torso];
+        assert_eq!(radii.len(), expect.len(), "{radii:?}");
+        for (r, e) in radii.iter().zip(expect) {
+            assert!((r - e).abs() < 1e-6, "{radii:?} vs {expect:?}");
+        }
+        // Sticks: one radius, a ball at each joint (the root and the joint at 1).
+        let (sticks, _) = shells(&nodes, &joint, &rest, size, (Body::Sticks, 0.15));
+        let balls = sticks.iter().filter(|s| s.a == s.b).count();
+        assert_eq!((sticks.len(), balls), (5, 2));
+        assert!(
+            sticks
+                .iter()
+                .all(|s| s.a == s.b || s.radius == STICK * size)
+        );
+    }
+
     #[test]
     fn capsules_and_balls_are_closed_outward_and_of_their_volume() {
         use std::f64::consts::PI;

@@ -173,6 +173,23 @@ impl<'a> Cursor<'a> {
         self.tokens.by_ref().collect()
     }
 
+    /// At most `n` more tokens of the current line.
+    fn on_line(&mut self, n: usize) -> Vec<&'a str> {
+        self.tokens.by_ref().take(n).collect()
+    }
+
+    /// The current line's tokens up to a `{` (taken too, and said), or all of them.
+    fn up_to_brace(&mut self) -> (Vec<&'a str>, bool) {
+        let mut words = Vec::new();
+        for t in self.tokens.by_ref() {
+            if t == "{" {
+                return (words, true);
+            }
+            words.push(t);
+        }
+        (words, false)
+    }
+
     /// The next line that is not blank, whole, with its number.
     fn line(&mut self) -> Option<(usize, &'a str)> {
         self.tokens = "".split_whitespace();
@@ -311,11 +328,7 @@ fn open_joint(
     if end_site {
         c.expect("Site", "End")?;
     }
-    let mut words = c.rest();
-    let braced = words.last() == Some(&"{");
-    if braced {
-        words.pop();
-    }
+    let (words, braced) = c.up_to_brace();
     let name = match (end_site, parent) {
         (true, Some(p)) => format!("{}/End Site", joints[p].name),
         _ if words.is_empty() => return fail(line, format!("{key} needs a name")),
@@ -363,7 +376,7 @@ fn read_offset(c: &mut Cursor, joints: &mut [Joint], open: &[usize]) -> Parse<()
     if joints[j].offset.is_some() {
         return fail(line, format!("a second OFFSET in '{}'", joints[j].name));
     }
-    let words = c.rest();
+    let words = c.on_line(3);
     if words.len() != 3 {
         return fail(
             line,
@@ -390,11 +403,11 @@ fn read_channels(c: &mut Cursor, joints: &mut [Joint], open: &[usize]) -> Parse<
     if joints[j].channels.is_some() {
         return fail(line, format!("a second CHANNELS in '{}'", joints[j].name));
     }
-    let words = c.rest();
-    let n = match words.first().map(|w| w.parse::<usize>()) {
+    let count = c.on_line(1);
+    let n = match count.first().map(|w| w.parse::<usize>()) {
         Some(Ok(n)) if n <= 6 => n,
         Some(_) => {
-            let w = shown(words[0]);
+            let w = shown(count[0]);
             return fail(
                 line,
                 format!("CHANNELS count '{w}' is not a whole number 0 to 6"),
@@ -402,12 +415,13 @@ fn read_channels(c: &mut Cursor, joints: &mut [Joint], open: &[usize]) -> Parse<
         }
         None => return fail(line, "CHANNELS needs a count"),
     };
-    if words.len() != n + 1 {
-        let found = words.len() - 1;
+    let words = c.on_line(n);
+    if words.len() != n {
+        let found = words.len();
         return fail(line, format!("CHANNELS {n} lists {found} channels"));
     }
     let mut chans = Vec::with_capacity(n);
-    for w in &words[1..] {
+    for w in &words {
         let Some(ch) = Chan::parse(w) else {
             return fail(
                 line,
@@ -595,17 +609,11 @@ pub(crate) fn scene(bvh: &Bvh, stem: &str, options: &ReadOptions) -> Parse<Scene
     let clip = clip(bvh, stem)?;
     let m = &bvh.motion;
     let joints = joint.iter().filter(|&&j| j).count();
-    let mut warnings = Vec::new();
-    if clip.is_none() {
-        warnings.push(format!(
-            "{stem}: no motion ({} frames, no channels or none): the rest pose only",
-            m.frames
-        ));
-    }
     let source = Source {
         format: format!(
-            "BVH motion capture, {joints} joints, {} frames at {} fps",
-            m.frames,
+            "BVH motion capture, {}, {} at {} fps",
+            plural(joints, "joint"),
+            plural(m.frames, "frame"),
             fps(m.frame_time)
         ),
         converted: vec![
@@ -625,9 +633,18 @@ pub(crate) fn scene(bvh: &Bvh, stem: &str, options: &ReadOptions) -> Parse<Scene
         meshes: vec![built.mesh],
         skins: vec![built.skin],
         clips: clip.into_iter().collect(),
-        warnings,
+        warnings: Vec::new(),
         source,
     })
+}
+
+/// `n thing` or `n things`.
+fn plural(n: usize, thing: &str) -> String {
+    if n == 1 {
+        format!("1 {thing}")
+    } else {
+        format!("{n} {thing}s")
+    }
 }
 
 /// Frames per second of `frame_time`, to two decimals, trailing zeros cut.

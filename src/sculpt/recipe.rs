@@ -130,7 +130,8 @@ settings! {
     }
     /// The body a BVH skeleton is given: capsules (printable) or sticks (Marey's thin limbs).
     body: Option<crate::scene::Body> => Input { default_when: "input = \"take.bvh\"" }
-    /// A BVH skeleton's limb radius (`body` capsules), as a fraction of each bone's length, kept within 1.5%..8% of the skeleton's size.
+    /// A BVH skeleton's limb radius (`body` capsules), as a fraction of each bone's length,
+    /// kept within 1.5%..8% of the skeleton's size.
     limb: Option<f32> => Input {
         value_name: Some("F"),
         rule: Some(Rule::Positive),
