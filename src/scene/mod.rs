@@ -16,6 +16,8 @@
 //! Limits: only the POSITION morph attribute is used; any other required
 //! extension is refused by name.
 
+mod body;
+mod bvh;
 pub mod checks;
 mod compressed;
 mod container;
@@ -27,6 +29,7 @@ mod sample;
 mod segment;
 
 pub use self::gltf::{display_name, load_path, load_path_with, load_slice, load_slice_with};
+pub use bvh::BvhError;
 pub use open::{Body, InputKind, ReadOptions, Source, open};
 pub use repair::Repair;
 pub use sample::{Channel, Clip, Interpolation, Property};

@@ -110,6 +110,9 @@ pub struct Source {
 /// # Errors
 /// What the chosen reader refuses, with the file's name.
 pub fn open(input: &Path, options: &ReadOptions) -> Result<Scene> {
+    if super::bvh::is_bvh(input) {
+        return super::bvh::read(input, options);
+    }
     if super::fbx::claims(input) {
         return super::fbx::load_path(input, options);
     }
