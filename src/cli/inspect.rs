@@ -81,7 +81,7 @@ fn print_json(input: &Path, scene: &Scene, clip: Option<usize>, lo: Vec3, hi: Ve
             "input": input.display().to_string(),
             "source": scene.source,
             "skins": scene.skins.len(),
-            "clips": clips, "parts": parts,
+            "clips": clips, "parts": parts, "sequence": scene.sequence_summary(),
             "bounds_m": {"min": lo.to_array(), "max": hi.to_array(), "over_clip": clip},
             "warnings": scene.warnings,
         }))?
@@ -112,6 +112,7 @@ fn print_text(input: &Path, scene: &Scene, clip: Option<usize>, lo: Vec3, hi: Ve
     for p in &scene.parts {
         print_part(scene, p);
     }
+    print_sequence(scene);
     let size = hi - lo;
     println!(
         "bounds over {}: min ({:.3}, {:.3}, {:.3}) max ({:.3}, {:.3}, {:.3}) m, size {:.3} x {:.3} x {:.3} m",
@@ -167,4 +168,40 @@ fn print_part(scene: &Scene, p: &Part) {
             String::new()
         },
     );
+}
+
+/// A mesh sequence's frames and its runs of corresponding frames.
+fn print_sequence(scene: &Scene) {
+    let Some(s) = scene.sequence_summary() else {
+        return;
+    };
+    println!(
+        "mesh sequence: {} frames ({} to {}) at {} fps, {} run(s) of corresponding frames:",
+        s.frames,
+        s.numbers[0],
+        s.numbers[1],
+        s.frame_rate,
+        s.runs.len()
+    );
+    for r in &s.runs {
+        let n = r.numbers[1] - r.numbers[0] + 1;
+        println!(
+            "  frames {:>6} to {:<6} {:>8} vertices {:>8} triangles  {}",
+            r.numbers[0],
+            r.numbers[1],
+            r.vertices,
+            r.triangles,
+            if n > 1 {
+                format!("{n} frames: interpolated between frames, elastic follows its points")
+            } else {
+                "1 frame".to_string()
+            }
+        );
+    }
+    for w in s.runs.windows(2) {
+        println!(
+            "  frames {} and {} differ ({} -> {} vertices): between them a copy takes the nearer frame",
+            w[0].numbers[1], w[1].numbers[0], w[0].vertices, w[1].vertices
+        );
+    }
 }

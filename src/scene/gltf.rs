@@ -697,6 +697,7 @@ impl Loader<'_> {
                 node: i,
                 mesh: slot,
                 skin: n.skin().map(|s| s.index()),
+                span: None,
             });
             // Instances count: each is posed and rasterised.
             triangles = triangles.saturating_add(meshes[slot].solid_triangle_count());

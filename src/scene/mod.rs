@@ -16,11 +16,13 @@ mod open;
 mod repair;
 mod sample;
 mod segment;
+mod sequence;
 
 pub use self::gltf::{display_name, load_path, load_path_with, load_slice, load_slice_with};
 pub use open::{Body, InputKind, ReadOptions, Source, open};
 pub use repair::Repair;
 pub use sample::{Channel, Clip, Interpolation, Property};
+pub use sequence::{CHUNK, FrameAt, RunSummary, SequenceSummary, Span};
 
 use glam::{Mat4, Quat, Vec3};
 use rayon::prelude::*;
@@ -112,6 +114,10 @@ pub struct Part {
     pub mesh: usize,
     /// Index into [`Scene::skins`] when skinned.
     pub skin: Option<usize>,
+    /// When the part exists (a mesh sequence's run of frames); `None`:
+    /// always. Techniques skip a part at a time outside it
+    /// ([`Scene::present`]).
+    pub span: Option<Span>,
 }
 
 /// An animated glTF scene, validated and ready to pose.

@@ -110,5 +110,8 @@ pub struct Source {
 /// # Errors
 /// What the chosen reader refuses, with the file's name.
 pub fn open(input: &Path, options: &ReadOptions) -> Result<Scene> {
+    if input.is_dir() || (!input.is_file() && InputKind::of_name(input) == InputKind::Sequence) {
+        return super::sequence::load(input, options);
+    }
     super::gltf::load_path_with(input, &options.limits)
 }

@@ -76,6 +76,7 @@ impl Scene {
                     node: part.node,
                     mesh: meshes.len() - 1,
                     skin: Some(skin),
+                    span: part.span.clone(),
                 });
             }
         }

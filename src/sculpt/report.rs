@@ -118,6 +118,7 @@ pub fn assemble(
         warnings.push("the file has no animation: sculpting the rest pose".into());
     }
     warnings.extend(plan.warnings);
+    warnings.extend(scene.nearest_frames(plan.stamps.iter().map(|st| st.time)));
     warnings.extend(finishing_warnings(finished, s.print.min_wall));
     let (parts, part_warnings) = parts(scene, input.shell_part, s.shell);
     warnings.extend(part_warnings);

@@ -16,7 +16,10 @@
 //! takes the distance found back along its velocity), then one
 //! renormalisation pass. Where the motion reverses sharply and lagging parts
 //! run into each other, the level set merges them instead of turning inside
-//! out, so every frame is a valid solid. On a translating sphere stretched to
+//! out, so every frame is a valid solid. A mesh sequence's points are
+//! followed only where its frames correspond (the same vertices and
+//! triangles over the whole lag window, [`crate::scene::Scene::counterpart`]);
+//! elsewhere the plan is refused, saying which runs differ. On a translating sphere stretched to
 //! twice its volume the result is within 1.6% of the exact volume and its
 //! back pole within 0.15 voxel of the exact lag (`tests/elastic.rs`).
 
@@ -135,13 +138,20 @@ pub fn plan(e: &Settings, input: &Input) -> Result<Plan> {
     e.validate()?;
     let scene = input.scene;
     let at = e.at.unwrap_or(input.range.to);
-    let stamps: Vec<Stamp> = (0..scene.parts.len())
-        .map(|part| Stamp { part, time: at })
+    let h = 1.0 / 120.0;
+    // A mesh sequence's points are followed only within corresponding frames.
+    if let Some(why) = scene.uncorresponding(at, at - e.stretch - h, at + h) {
+        return Err(crate::error::Error::Invalid(why));
+    }
+    let parts: Vec<usize> = (0..scene.parts.len())
+        .filter(|&p| scene.present(p, at))
         .collect();
+    let stamps: Vec<Stamp> = parts.iter().map(|&part| Stamp { part, time: at }).collect();
     let pose_parts = |t: f32| -> Vec<Vec<Vec3>> {
         let pose = scene.pose(input.clip, t);
-        (0..scene.parts.len())
-            .map(|p| scene.posed_points(p, &pose))
+        parts
+            .iter()
+            .map(|&p| scene.posed_points(scene.counterpart(p, t).unwrap_or(p), &pose))
             .collect()
     };
     let fit = e.fit.unwrap_or(TimeRange {
@@ -152,7 +162,9 @@ pub fn plan(e: &Settings, input: &Input) -> Result<Plan> {
     let (mut lo, mut hi) = bounds_of(std::iter::empty());
     for k in 0..=probes {
         let t = fit.from + (fit.to - fit.from) * k as f32 / probes as f32;
-        let (a, b) = bounds_of(pose_parts(t).into_iter().flatten());
+        let pose = scene.pose(input.clip, t);
+        let present = (0..scene.parts.len()).filter(|&p| scene.present(p, t));
+        let (a, b) = bounds_of(present.flat_map(|p| scene.posed_points(p, &pose)));
         (lo, hi) = (lo.min(a), hi.max(b));
     }
     let frame = Frame::fit_points([lo, hi].into_iter(), input.size)?;
@@ -169,14 +181,13 @@ pub fn plan(e: &Settings, input: &Input) -> Result<Plan> {
     let samples: Vec<Vec<Vec3>> = (0..=j)
         .map(|k| mapped(at - e.stretch * k as f32 / j as f32))
         .collect();
-    let h = 1.0 / 120.0;
     let (ahead, behind) = (mapped(at + h), mapped(at - h));
     let velocity: Vec<Vec3> = ahead
         .iter()
         .zip(&behind)
         .map(|(a, b)| (*a - *b) / (2.0 * h))
         .collect();
-    let tris = outward_triangles(input, &posed, &samples[0]);
+    let tris = outward_triangles(input, &parts, &posed, &samples[0]);
     let particles = Particles::sample(&tris, &samples[0], &velocity, input.voxel as f32, e);
     let copies = super::copies_by_time(&stamps);
     Ok(Plan {
@@ -196,15 +207,20 @@ pub fn plan(e: &Settings, input: &Input) -> Result<Plan> {
     })
 }
 
-/// Every part's solid triangles in one index space over all parts' points
+/// Every part's (of `parts`) solid triangles in one index space over their points
 /// (`now`), wound outward whatever the file's winding (a part whose solid is
 /// inside out is flipped).
-fn outward_triangles(input: &Input, posed: &[Vec<Vec3>], now: &[Vec3]) -> Vec<[u32; 3]> {
+fn outward_triangles(
+    input: &Input,
+    parts: &[usize],
+    posed: &[Vec<Vec3>],
+    now: &[Vec3],
+) -> Vec<[u32; 3]> {
     let scene = input.scene;
     let mut tris: Vec<[u32; 3]> = Vec::new();
     let mut base = 0u32;
-    for (p, part) in scene.parts.iter().enumerate() {
-        let local: Vec<[u32; 3]> = scene.meshes[part.mesh].solid_triangles().collect();
+    for (p, &part) in parts.iter().enumerate() {
+        let local: Vec<[u32; 3]> = scene.meshes[scene.parts[part].mesh].solid_triangles().collect();
         let pts = &now[base as usize..base as usize + posed[p].len()];
         let vol: f32 = local
             .iter()

@@ -1,7 +1,9 @@
 //! Exploded snapshot ("geometric blur"): the surface broken into small pieces,
 //! each extruded inward into a closed block, each block snapshotted at its own
 //! seeded random times. Works for deforming meshes: at time t a piece is the
-//! block built on its vertices as skinning and morphs put them at t.
+//! block built on its vertices as skinning and morphs put them at t. A
+//! mesh sequence's pieces are the cells of a fixed grid ([`grid_pieces`]),
+//! each stamped at its times on the run of frames that exists then.
 //!
 //! Guarantees: every block is a closed, consistently wound prism over its
 //! patch (top = the patch, bottom = the patch moved inward along the patch's
@@ -109,10 +111,17 @@ fn printable_areas(input: &Input, thickness: f32) -> Result<(Vec<f32>, Vec<Vec<f
     let scale = Frame::fit_points(probe.iter().flatten().copied(), input.size)?.scale;
     let floor_mm2 = (input.dust_floor / f64::from(thickness)) as f32;
     let scene = input.scene;
-    let pose = scene.pose(input.clip, input.range.from);
+    let from = input.range.from;
+    let pose = scene.pose(input.clip, from);
     let areas = (0..scene.parts.len())
         .map(|part| {
-            let pts = scene.posed_points(part, &pose);
+            // A mesh sequence's run at its own frame nearest the start.
+            let t = scene.within_span(part, from);
+            let pts = if t == from {
+                scene.posed_points(part, &pose)
+            } else {
+                scene.posed_points(part, &scene.pose(input.clip, t))
+            };
             scene.meshes[scene.parts[part].mesh]
                 .triangles
                 .iter()
@@ -166,8 +175,7 @@ pub fn plan(e: &Settings, input: &Input) -> Result<Plan> {
     let min_thickness = (2.0 * input.voxel) as f32;
     let thickness = e.thickness.max(min_thickness);
     let (min_area, areas) = printable_areas(input, thickness)?;
-    let pieces = pieces(scene, e.piece_size, &min_area, &areas);
-    let stamps = stamps(e, input.range, pieces.len())?;
+    let (pieces, stamps, copy) = piece_stamps(e, input, &min_area, &areas)?;
     let local = piece_meshes(scene, &pieces);
     let posed: Vec<Vec<Vec3>> = stamps
         .par_iter()
@@ -208,7 +216,7 @@ pub fn plan(e: &Settings, input: &Input) -> Result<Plan> {
     Ok(Plan {
         solids,
         blend_groups: (0..n)
-            .map(|k| (k..stamps.len()).step_by(n).collect())
+            .map(|k| (0..stamps.len()).filter(|&i| copy[i] == k).collect())
             .collect(),
         exploded: Some(ExplodedReport {
             pieces: pieces.len(),
@@ -227,6 +235,90 @@ pub fn plan(e: &Settings, input: &Input) -> Result<Plan> {
         warnings,
         ..Plan::new(frame)
     })
+}
+
+/// The pieces, their stamps, and each stamp's copy index (`k` of a
+/// piece's `copies`): [`pieces`] and [`stamps`], or for a mesh sequence
+/// [`grid_pieces`] stamped cell by cell.
+///
+/// # Errors
+/// As [`stamps`].
+fn piece_stamps(
+    e: &Settings,
+    input: &Input,
+    min_area: &[f32],
+    areas: &[Vec<f32>],
+) -> Result<(Vec<Piece>, Vec<PieceStamp>, Vec<usize>)> {
+    let scene = input.scene;
+    let n = e.copies.max(1);
+    if scene.parts.iter().all(|p| p.span.is_none()) {
+        let pieces = pieces(scene, e.piece_size, min_area, areas);
+        let stamps = stamps(e, input.range, pieces.len())?;
+        let copy = (0..stamps.len()).map(|i| i % n).collect();
+        return Ok((pieces, stamps, copy));
+    }
+    let (pieces, cells) = grid_pieces(scene, e.piece_size, min_area, areas);
+    let by_cell: HashMap<(usize, u32), u32> = pieces
+        .iter()
+        .zip(&cells)
+        .enumerate()
+        .map(|(i, (pc, &c))| ((pc.part, c), i as u32))
+        .collect();
+    let count = cells.iter().max().map_or(0, |&c| c as usize + 1);
+    let mut out = Vec::new();
+    let mut copy = Vec::new();
+    for (i, st) in stamps(e, input.range, count)?.into_iter().enumerate() {
+        let Some(part) = (0..scene.parts.len()).find(|&p| scene.present(p, st.time)) else {
+            continue;
+        };
+        if let Some(&piece) = by_cell.get(&(part, st.piece)) {
+            out.push(PieceStamp { piece, ..st });
+            copy.push(i % n);
+        }
+    }
+    Ok((pieces, out, copy))
+}
+
+/// A mesh sequence's pieces: every part's triangles grouped by the cell of
+/// a fixed grid (cubes from the world origin) their centre lies in at the
+/// part's first frame, so a cell is the same piece in every frame, and
+/// each piece's cell (cells numbered in their order). The cell's edge is
+/// that of a square of `size` of the first frame's mean triangles, and at
+/// least twice the side of a square of the least printable area, so a
+/// piece that fills its cell is not dust (one that clips a cell's corner
+/// may be, and is removed with the dust).
+pub fn grid_pieces(
+    scene: &Scene,
+    size: usize,
+    min_area: &[f32],
+    areas: &[Vec<f32>],
+) -> (Vec<Piece>, Vec<u32>) {
+    let first = areas.first().map_or(0.0, |a| a.iter().sum::<f32>() / a.len().max(1) as f32);
+    let floor = min_area.first().copied().unwrap_or(0.0);
+    let edge = (size.max(1) as f32 * first).sqrt().max(2.0 * floor.sqrt());
+    let edge = if edge.is_finite() && edge > 0.0 { edge } else { 1.0 };
+    let mut by_part: Vec<std::collections::BTreeMap<[i32; 3], Vec<u32>>> = Vec::new();
+    let mut all = std::collections::BTreeSet::new();
+    for p in &scene.parts {
+        let m = &scene.meshes[p.mesh];
+        let mut cells: std::collections::BTreeMap<[i32; 3], Vec<u32>> = Default::default();
+        for (t, tri) in m.triangles.iter().enumerate() {
+            let c = tri.iter().map(|&i| m.positions[i as usize]).sum::<Vec3>() / 3.0;
+            let key = (c / edge).floor().to_array().map(|v| v.clamp(-1e9, 1e9) as i32);
+            cells.entry(key).or_default().push(t as u32);
+            all.insert(key);
+        }
+        by_part.push(cells);
+    }
+    let index: HashMap<[i32; 3], u32> = all.iter().enumerate().map(|(i, &k)| (k, i as u32)).collect();
+    let (mut pieces, mut cells) = (Vec::new(), Vec::new());
+    for (part, groups) in by_part.into_iter().enumerate() {
+        for (key, triangles) in groups {
+            pieces.push(Piece { part, triangles });
+            cells.push(index[&key]);
+        }
+    }
+    (pieces, cells)
 }
 
 /// SplitMix64: small, fast, and the same on every platform.

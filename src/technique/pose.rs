@@ -16,13 +16,16 @@ pub fn pose_stamps(input: &Input, stamps: &[Stamp]) -> Vec<Vec<Vec3>> {
 }
 
 /// Stamps of every part at `n + 1` equally spaced times over the range
-/// (what a frame is fitted to when the stamps are not known yet).
+/// (what a frame is fitted to when the stamps are not known yet), but for
+/// parts that do not exist at a time ([`crate::scene::Scene::present`]).
 pub fn probe_stamps(input: &Input, n: usize) -> Vec<Stamp> {
-    let (r, parts) = (input.range, input.scene.parts.len());
+    let (r, scene) = (input.range, input.scene);
     (0..=n)
         .flat_map(|i| {
             let time = r.from + (r.to - r.from) * i as f32 / n.max(1) as f32;
-            (0..parts).map(move |part| Stamp { part, time })
+            (0..scene.parts.len())
+                .filter(move |&part| scene.present(part, time))
+                .map(move |part| Stamp { part, time })
         })
         .collect()
 }

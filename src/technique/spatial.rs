@@ -6,7 +6,11 @@
 //! by bracketing and bisection on the exact pose, the time at which the centre
 //! has travelled each multiple of the spacing. Pauses add no copies, reversals
 //! keep counting distance, and the end of the range gets a last copy (which may
-//! be closer than the spacing). Limits: the distance between samples is a
+//! be closer than the spacing). A mesh sequence's runs are one track
+//! ([`crate::scene::Scene::tracks`]): its path is the centre of the run
+//! that exists at each time, so it follows the motion of the points where
+//! frames correspond and jumps with the frame's centre where they do not.
+//! Limits: the distance between samples is a
 //! chord, so on a path that curves sharply within 1/`samples_per_second`
 //! seconds the spacing is measured along the chord.
 
@@ -91,38 +95,53 @@ pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
     let frame = Frame::fit_points(probe.iter().flatten().copied(), input.size)?;
     drop(probe);
     let scene = input.scene;
+    let tracks = scene.tracks();
     let centre_of = |pts: &[Vec3], part: usize| {
         let n = scene.meshes[scene.parts[part].mesh].positions.len();
         pts[..n].iter().map(|&p| frame.apply(p)).sum::<Vec3>() / n as f32
     };
+    // A track's part at a time: a mesh sequence's run that exists then.
+    let part_at = |track: usize, t: f32| scene.present_in(&tracks[track], t).unwrap_or(tracks[track][0]);
     let centres = |t: f32| -> Vec<Vec3> {
         let pose = scene.pose(input.clip, t);
-        (0..scene.parts.len())
-            .map(|part| centre_of(&scene.posed_points(part, &pose), part))
+        (0..tracks.len())
+            .map(|k| {
+                let part = part_at(k, t);
+                centre_of(&scene.posed_points(part, &pose), part)
+            })
             .collect()
     };
-    let centre = |part: usize, t: f32| {
+    let centre = |track: usize, t: f32| {
+        let part = part_at(track, t);
         centre_of(&scene.posed_points(part, &scene.pose(input.clip, t)), part)
     };
-    let diagonal = |part: usize| {
+    let diagonal = |track: usize| {
+        let part = part_at(track, r.from);
         let (a, b) =
             crate::frame::bounds_of(pose::surface(input, &frame, part, r.from).into_iter());
         a.distance(b)
     };
     let paths = Paths {
-        parts: scene.parts.len(),
+        parts: tracks.len(),
         centres: &centres,
         centre: &centre,
         diagonal: &diagonal,
     };
-    let (stamps, reports) = stamps(settings, r, &paths)?;
+    let (mut stamps, mut reports) = stamps(settings, r, &paths)?;
+    for st in &mut stamps {
+        st.part = part_at(st.part, st.time);
+    }
+    for rep in &mut reports {
+        rep.part = tracks[rep.part][0];
+    }
     let stepping = t0.elapsed().as_secs_f64();
     let posed = pose::pose_stamps(input, &stamps);
     let (solids, stamp_reports) = pose::solids_from_posed(input, &stamps, &posed, &frame);
-    let per_part: Vec<Vec<Vec<usize>>> = (0..scene.parts.len())
-        .map(|p| {
+    let per_part: Vec<Vec<Vec<usize>>> = tracks
+        .iter()
+        .map(|track| {
             (0..stamps.len())
-                .filter(|&i| stamps[i].part == p)
+                .filter(|&i| track.contains(&stamps[i].part))
                 .map(|i| vec![i])
                 .collect()
         })
@@ -150,7 +169,9 @@ fn refuse_early(settings: &Settings, input: &Input) -> Result<()> {
         return Ok(());
     };
     let (scene, r) = (input.scene, input.range);
-    let n = scene.parts.len();
+    let tracks = scene.tracks();
+    let n = tracks.len();
+    let part_at = |k: usize, t: f32| scene.present_in(&tracks[k], t).unwrap_or(tracks[k][0]);
     let centre = |pts: &[Vec3], part: usize| {
         let m = scene.meshes[scene.parts[part].mesh].positions.len();
         pts[..m].iter().copied().sum::<Vec3>() / m as f32
@@ -161,13 +182,14 @@ fn refuse_early(settings: &Settings, input: &Input) -> Result<()> {
     for k in 0..=16 {
         let t = r.from + (r.to - r.from) * k as f32 / 16.0;
         let pose = scene.pose(input.clip, t);
-        let posed: Vec<Vec<Vec3>> = (0..n).map(|p| scene.posed_points(p, &pose)).collect();
-        let c: Vec<Vec3> = (0..n).map(|p| centre(&posed[p], p)).collect();
+        let parts: Vec<usize> = (0..n).map(|k| part_at(k, t)).collect();
+        let posed: Vec<Vec<Vec3>> = parts.iter().map(|&p| scene.posed_points(p, &pose)).collect();
+        let c: Vec<Vec3> = (0..n).map(|k| centre(&posed[k], parts[k])).collect();
         if k == 0 {
-            for (p, pts) in posed.iter().enumerate() {
-                let m = scene.meshes[scene.parts[p].mesh].positions.len();
+            for (k, pts) in posed.iter().enumerate() {
+                let m = scene.meshes[scene.parts[parts[k]].mesh].positions.len();
                 let (a, b) = crate::frame::bounds_of(pts[..m].iter().copied());
-                diagonal[p] = a.distance(b);
+                diagonal[k] = a.distance(b);
             }
         }
         if let Some(q) = &prev {

@@ -49,13 +49,15 @@ impl Settings {
     }
 }
 
-/// The plan: every part at every time, the frame fitted to all copies; a
+/// The plan: every part at every time (but where a part does not exist,
+/// [`crate::scene::Scene::present`]), the frame fitted to all copies; a
 /// blend group and a differentiation copy per time.
 ///
 /// # Errors
 /// As [`times`], or non-finite posed geometry.
 pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
-    let stamps = stamps(settings, input.range, input.scene.parts.len())?;
+    let mut stamps = stamps(settings, input.range, input.scene.parts.len())?;
+    stamps.retain(|st| input.scene.present(st.part, st.time));
     let posed = pose::pose_stamps(input, &stamps);
     let frame = Frame::fit_points(posed.iter().flatten().copied(), input.size)?;
     let (solids, stamp_reports) = pose::solids_from_posed(input, &stamps, &posed, &frame);

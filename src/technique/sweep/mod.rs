@@ -35,7 +35,9 @@
 //! fastest path would take (the report's `samples` says how many;
 //! `cargo bench --bench sweep` times the sweep against the snapshot).
 //! Keys of STEP interpolation are jumps: the solid is taken on both sides
-//! of one, never swept across it. Parts that are open (shells) are swept as
+//! of one, never swept across it; so is the start of a mesh sequence's
+//! run (where the frames stop corresponding), and a part is sampled and
+//! swept only where it exists. Parts that are open (shells) are swept as
 //! convex hulls of their moving triangles, dilated by half the shell, with
 //! their shells at every sample (for the triangles that hardly move).
 //!
@@ -151,19 +153,37 @@ pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
     let sampling = sample_times(input, f64::from(tol_mm / scale), settings.max_samples)?;
     let stepping = t0.elapsed().as_secs_f64();
     let times = &sampling.times;
+    let parts = scene.parts.len();
+    // Every part at every sample, but where it does not exist (a mesh
+    // sequence's runs): there its sample is empty and it is not swept.
+    let present: Vec<bool> = times
+        .iter()
+        .flat_map(|&t| (0..parts).map(move |p| scene.present(p, t)))
+        .collect();
     let stamps: Vec<Stamp> = times
         .iter()
-        .flat_map(|&time| (0..scene.parts.len()).map(move |part| Stamp { part, time }))
+        .flat_map(|&time| (0..parts).map(move |part| Stamp { part, time }))
+        .zip(&present)
+        .filter_map(|(st, &here)| here.then_some(st))
         .collect();
     let posed: Vec<Vec<Vec3>> = times
         .iter()
         .flat_map(|t| sampling.poses[&t.to_bits()].iter().cloned())
+        .zip(&present)
+        .filter_map(|(pts, &here)| here.then_some(pts))
         .collect();
     let frame = Frame::fit_points(posed.iter().flatten().copied(), input.size)?;
-    let (mut samples, stamp_reports) = pose::solids_from_posed(input, &stamps, &posed, &frame);
-    let parts = scene.parts.len();
+    let (kept, stamp_reports) = pose::solids_from_posed(input, &stamps, &posed, &frame);
+    let mut kept = kept.into_iter();
+    let mut samples: Vec<Solid> = present
+        .iter()
+        .map(|&here| if here { kept.next() } else { None }.unwrap_or_else(nothing))
+        .collect();
     let open: Vec<bool> = (0..parts)
-        .map(|p| input.shell_part[p] || samples[p].is_sheet(input.voxel))
+        .map(|p| {
+            let first = (0..times.len()).find(|&i| present[i * parts + p]);
+            input.shell_part[p] || first.is_some_and(|i| samples[i * parts + p].is_sheet(input.voxel))
+        })
         .collect();
     let tapered = taper_samples(settings, input, times, &open, &mut samples);
     let mut report = SweepReport {
@@ -183,8 +203,9 @@ pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
     let jobs: Vec<(usize, usize)> = (0..times.len().saturating_sub(1))
         .filter(|&i| !sampling.jumps[i])
         .flat_map(|i| (0..parts).map(move |p| (i, p)))
+        .filter(|&(i, p)| present[i * parts + p] && present[(i + 1) * parts + p])
         .collect();
-    report.intervals = jobs.len() / parts.max(1);
+    report.intervals = jobs.chunk_by(|a, b| a.0 == b.0).count();
     let swept = sweep_intervals(&jobs, &samples, &open, tol_mm);
     report.tally(input, times, &jobs, &swept);
     let runs = Runs {
@@ -212,6 +233,17 @@ pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
         warnings,
         ..Plan::new(frame)
     })
+}
+
+/// The empty sample of a part where it does not exist.
+fn nothing() -> Solid {
+    Solid {
+        points: Vec::new(),
+        triangles: Vec::new(),
+        closed: true,
+        rounding: 0.0,
+        swept: false,
+    }
 }
 
 /// Each (interval, part) of `jobs` swept, in parallel, between its two
@@ -322,6 +354,10 @@ impl Runs<'_> {
     fn part_run(&self, p: usize, first: usize, last: usize, out: &mut Gathered) {
         let (parts, open, samples, times) =
             (self.open.len(), self.open[p], self.samples, self.times);
+        if samples[first * parts + p].points.is_empty() {
+            // Not there over this run (a mesh sequence's other frames).
+            return;
+        }
         // Open parts keep every sample: their hulls are dilated, but the
         // triangles that stay still are the samples' shells.
         let keep: Vec<usize> = if open {
@@ -399,7 +435,7 @@ fn taper_samples(
     let results: Vec<taper::Tapered> = samples
         .par_iter_mut()
         .enumerate()
-        .filter(|(k, _)| !open[k % parts])
+        .filter(|(k, s)| !open[k % parts] && !s.points.is_empty())
         .map(|(k, s)| {
             let t = times[k / parts];
             let age = match settings.taper_to {
@@ -479,7 +515,13 @@ fn pose_at(input: &Input, t: f32) -> Posed {
     let scene = input.scene;
     let pose = scene.pose(input.clip, t);
     (0..scene.parts.len())
-        .map(|p| scene.posed_points(p, &pose))
+        .map(|p| {
+            if scene.present(p, t) {
+                scene.posed_points(p, &pose)
+            } else {
+                Vec::new()
+            }
+        })
         .collect()
 }
 
@@ -501,6 +543,16 @@ fn breaks_and_steps(input: &Input) -> (Vec<f32>, Vec<f32>) {
                     step_keys.push(t);
                 }
             }
+        }
+    }
+    // A mesh sequence's run starts at its span: a jump, as at a STEP key.
+    for p in &input.scene.parts {
+        if let Some(span) = &p.span
+            && span.from > from
+            && span.from <= to
+        {
+            breaks.push(span.from);
+            step_keys.push(span.from);
         }
     }
     // A STEP key holds the old value until its time: the interval from the
