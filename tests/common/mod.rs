@@ -212,3 +212,110 @@ pub fn stl_shell_volumes(stl: &[u8]) -> Vec<f64> {
     }
     volume.into_values().collect()
 }
+
+/// The largest distance (mm) from a vertex of `a` to the surface of `b`, found
+/// by rasterising `b` into a level set of `voxel_mm` with a band of 4 voxels
+/// and sampling it at `a`'s vertices (a vertex farther than the band reads as
+/// the band's width: "at least that").
+pub fn one_sided_hausdorff(
+    a: &futurist::mesh::TriMesh,
+    b: &futurist::mesh::TriMesh,
+    voxel_mm: f64,
+) -> f64 {
+    let points: Vec<f32> = b.positions.iter().flatten().copied().collect();
+    let tris: Vec<u32> = b.triangles.iter().flatten().copied().collect();
+    let progress = futurist::progress::Progress::new();
+    let field = futurist::vdb::LevelSet::from_mesh(&points, &tris, voxel_mm, 4.0, &progress)
+        .expect("rasterise b");
+    let d = field.sample(&a.positions).expect("sample a on b");
+    d.iter().map(|v| f64::from(v.abs())).fold(0.0, f64::max)
+}
+
+/// The same shape read two ways: `a` and `b` have volumes within 1%, the
+/// same body count, and a symmetric Hausdorff distance of at most 2 voxels.
+pub fn assert_same_shape(
+    a: &futurist::sculpt::Sculpture,
+    b: &futurist::sculpt::Sculpture,
+    voxel_mm: f64,
+    what: &str,
+) {
+    let (ra, rb) = (&a.report.mesh, &b.report.mesh);
+    assert!(
+        (ra.volume - rb.volume).abs() <= 0.01 * ra.volume.abs(),
+        "{what}: volumes {} and {} mm³ differ by more than 1%",
+        ra.volume,
+        rb.volume
+    );
+    assert_eq!(ra.bodies, rb.bodies, "{what}: body counts");
+    let ab = one_sided_hausdorff(&a.mesh, &b.mesh, voxel_mm);
+    let ba = one_sided_hausdorff(&b.mesh, &a.mesh, voxel_mm);
+    assert!(
+        ab.max(ba) <= 2.0 * voxel_mm,
+        "{what}: Hausdorff distance {ab:.3} / {ba:.3} mm, more than 2 voxels of {voxel_mm} mm"
+    );
+}
+
+/// Writes `dir/jobs.toml`: `jobs` temporal snapshots of CesiumMan's walk
+/// (2, 3, ... copies) at `resolution` voxels, each with an STL and a preview
+/// under `out/`. Returns the job file.
+pub fn walk_batch(dir: &Path, jobs: usize, resolution: u32) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let counts: Vec<String> = (2..2 + jobs).map(|c| c.to_string()).collect();
+    let text = format!(
+        "[base]\ninput = {:?}\nresolution = {resolution}\noutput = \"out/{{name}}.stl\"\n\
+         preview = \"out/{{name}}.png\"\n\n[sweep]\ncount = [{}]\n\n[[job]]\nname = \"walk-{{count}}\"\n",
+        data("CesiumMan/CesiumMan.glb").display().to_string(),
+        counts.join(", ")
+    );
+    let file = dir.join("jobs.toml");
+    std::fs::write(&file, text).unwrap();
+    file
+}
+
+/// SHA-256 (hex) of every sculpture and preview under `dir/out`, by file name.
+pub fn output_hashes(dir: &Path) -> std::collections::BTreeMap<String, String> {
+    use sha2::Digest;
+    let mut out = std::collections::BTreeMap::new();
+    let Ok(entries) = std::fs::read_dir(dir.join("out")) else {
+        return out;
+    };
+    for e in entries.flatten() {
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name.ends_with(".stl") || name.ends_with(".png") {
+            let bytes = std::fs::read(e.path()).unwrap();
+            let hex: String = sha2::Sha256::digest(&bytes)
+                .iter()
+                .map(|b| format!("{b:02x}"))
+                .collect();
+            out.insert(name, hex);
+        }
+    }
+    out
+}
+
+/// The manifests under `dir/out`, by file name, with their bytes.
+pub fn manifests(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let Ok(entries) = std::fs::read_dir(dir.join("out")) else {
+        return Default::default();
+    };
+    entries
+        .flatten()
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".manifest.json"))
+        .map(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            (name, std::fs::read(e.path()).unwrap())
+        })
+        .collect()
+}
+
+/// Hidden temporary files (`.NAME.PID.tmp.EXT`) under `dir/out`.
+pub fn temporaries(dir: &Path) -> Vec<String> {
+    let Ok(entries) = std::fs::read_dir(dir.join("out")) else {
+        return Vec::new();
+    };
+    entries
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.starts_with('.') && n.contains(".tmp"))
+        .collect()
+}
