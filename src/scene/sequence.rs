@@ -178,7 +178,10 @@ fn names_in(dir: &Path, cap: usize, what: &str) -> Result<Vec<String>> {
     let mut names = Vec::new();
     for entry in entries {
         let entry = entry.map_err(|e| Error::io(dir, e))?;
-        if entry.file_type().is_ok_and(|t| t.is_file() || t.is_symlink()) {
+        if entry
+            .file_type()
+            .is_ok_and(|t| t.is_file() || t.is_symlink())
+        {
             names.push(entry.file_name().to_string_lossy().into_owned());
         }
         if names.len() > cap {
@@ -215,7 +218,9 @@ fn find_in_folder(dir: &Path, limits: &Limits) -> Result<Found> {
             continue;
         }
         let number = digits.parse::<u64>().map_err(|_| {
-            Error::Invalid(format!("mesh sequence {shown}: frame number too large in {name}"))
+            Error::Invalid(format!(
+                "mesh sequence {shown}: frame number too large in {name}"
+            ))
         })?;
         width = width.min(digits.len());
         groups
@@ -224,7 +229,10 @@ fn find_in_folder(dir: &Path, limits: &Limits) -> Result<Found> {
             .push((number, dir.join(&name)));
     }
     let hashes = "#".repeat(width.min(16));
-    let patterns: Vec<String> = groups.keys().map(|(p, e)| format!("{p}{hashes}.{e}")).collect();
+    let patterns: Vec<String> = groups
+        .keys()
+        .map(|(p, e)| format!("{p}{hashes}.{e}"))
+        .collect();
     let mut groups = groups.into_iter();
     match (groups.next(), groups.next()) {
         (None, _) => Err(Error::Invalid(format!(
@@ -250,11 +258,15 @@ fn find_by_pattern(pattern: &Path, limits: &Limits) -> Result<Found> {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .ok_or_else(|| bad("names no file"))?;
-    let start = name.find('#').ok_or_else(|| bad("has no # for the frame number"))?;
+    let start = name
+        .find('#')
+        .ok_or_else(|| bad("has no # for the frame number"))?;
     let count = name[start..].len() - name[start..].trim_start_matches('#').len();
     let (prefix, suffix) = (&name[..start], &name[start + count..]);
     if suffix.contains('#') {
-        return Err(bad("has more than one run of # (one frame number per name)"));
+        return Err(bad(
+            "has more than one run of # (one frame number per name)",
+        ));
     }
     let ext = suffix
         .rsplit_once('.')
@@ -440,7 +452,9 @@ fn build(found: &Found, frames: Vec<TriMesh>, fps: f32) -> Scene {
         skins: Vec::new(),
         parts: Vec::new(),
         clips: Vec::new(),
-        warnings: topology_warning(&ranges, &frames, &at).into_iter().collect(),
+        warnings: topology_warning(&ranges, &frames, &at)
+            .into_iter()
+            .collect(),
         source: source(found, at.len(), fps),
     };
     let mut channels = Vec::new();
@@ -489,7 +503,8 @@ fn source(found: &Found, frames: usize, fps: f32) -> Source {
     let last = found.files[found.files.len() - 1].0;
     let mut converted = Vec::new();
     if found.ext == "stl" {
-        converted.push("STL triangles welded into shared vertices (bit-identical positions)".into());
+        converted
+            .push("STL triangles welded into shared vertices (bit-identical positions)".into());
     }
     converted.push(format!("frame N at N / {fps} s"));
     Source {
@@ -575,7 +590,11 @@ fn one_hot(node: usize, frames: &[FrameAt]) -> Channel {
 }
 
 /// One warning naming the frames between which the topology changes.
-fn topology_warning(ranges: &[(usize, usize)], frames: &[TriMesh], at: &[FrameAt]) -> Option<String> {
+fn topology_warning(
+    ranges: &[(usize, usize)],
+    frames: &[TriMesh],
+    at: &[FrameAt],
+) -> Option<String> {
     let changes: Vec<String> = ranges
         .windows(2)
         .filter(|w| w[0].1 != w[1].0)
@@ -641,9 +660,12 @@ impl Scene {
         if self.present(part, t) {
             return Some(part);
         }
-        let q = (0..self.parts.len())
-            .find(|&q| self.parts[q].span.is_some() && self.present(q, t))?;
-        let (a, b) = (&self.meshes[self.parts[part].mesh], &self.meshes[self.parts[q].mesh]);
+        let q =
+            (0..self.parts.len()).find(|&q| self.parts[q].span.is_some() && self.present(q, t))?;
+        let (a, b) = (
+            &self.meshes[self.parts[part].mesh],
+            &self.meshes[self.parts[q].mesh],
+        );
         (a.positions.len() == b.positions.len() && a.triangles == b.triangles).then_some(q)
     }
 
@@ -663,14 +685,20 @@ impl Scene {
     /// exist at `at` over `[from, to]`: the first frames in that window
     /// whose meshes do not correspond; `None` when they all do.
     pub fn uncorresponding(&self, at: f32, from: f32, to: f32) -> Option<String> {
-        let track = self.tracks().into_iter().find(|t| self.parts[t[0]].span.is_some())?;
+        let track = self
+            .tracks()
+            .into_iter()
+            .find(|t| self.parts[t[0]].span.is_some())?;
         let p = self.present_in(&track, at)?;
         let (a, b) = (from.min(at), to.max(at));
         for &q in &track {
             let s = self.parts[q].span.as_ref()?;
             let overlaps = s.from <= b && s.to > a;
             if overlaps && self.counterpart(p, a.max(s.from)) != Some(q) {
-                let (mp, mq) = (&self.meshes[self.parts[p].mesh], &self.meshes[self.parts[q].mesh]);
+                let (mp, mq) = (
+                    &self.meshes[self.parts[p].mesh],
+                    &self.meshes[self.parts[q].mesh],
+                );
                 return Some(format!(
                     "`elastic` follows each point over its lag, from {a:.3} s to {b:.3} s, but the mesh sequence's {} ({} vertices) and {} ({} vertices) are not the same points (their vertex counts or triangles differ), so their points cannot be followed from one frame to the next; choose `at` and `stretch` within one run of frames (`futurist inspect` lists them) or use another technique",
                     self.parts[q].name,
@@ -694,7 +722,10 @@ impl Scene {
         }
         let mut taken: std::collections::BTreeSet<(u32, u64)> = Default::default();
         for t in times {
-            let Some(p) = self.parts.iter().position(|p| p.span.as_ref().is_some_and(|s| s.holds(t)))
+            let Some(p) = self
+                .parts
+                .iter()
+                .position(|p| p.span.as_ref().is_some_and(|s| s.holds(t)))
             else {
                 continue;
             };

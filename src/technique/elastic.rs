@@ -220,7 +220,9 @@ fn outward_triangles(
     let mut tris: Vec<[u32; 3]> = Vec::new();
     let mut base = 0u32;
     for (p, &part) in parts.iter().enumerate() {
-        let local: Vec<[u32; 3]> = scene.meshes[scene.parts[part].mesh].solid_triangles().collect();
+        let local: Vec<[u32; 3]> = scene.meshes[scene.parts[part].mesh]
+            .solid_triangles()
+            .collect();
         let pts = &now[base as usize..base as usize + posed[p].len()];
         let vol: f32 = local
             .iter()

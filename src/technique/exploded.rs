@@ -293,10 +293,16 @@ pub fn grid_pieces(
     min_area: &[f32],
     areas: &[Vec<f32>],
 ) -> (Vec<Piece>, Vec<u32>) {
-    let first = areas.first().map_or(0.0, |a| a.iter().sum::<f32>() / a.len().max(1) as f32);
+    let first = areas
+        .first()
+        .map_or(0.0, |a| a.iter().sum::<f32>() / a.len().max(1) as f32);
     let floor = min_area.first().copied().unwrap_or(0.0);
     let edge = (size.max(1) as f32 * first).sqrt().max(2.0 * floor.sqrt());
-    let edge = if edge.is_finite() && edge > 0.0 { edge } else { 1.0 };
+    let edge = if edge.is_finite() && edge > 0.0 {
+        edge
+    } else {
+        1.0
+    };
     let mut by_part: Vec<std::collections::BTreeMap<[i32; 3], Vec<u32>>> = Vec::new();
     let mut all = std::collections::BTreeSet::new();
     for p in &scene.parts {
@@ -304,13 +310,20 @@ pub fn grid_pieces(
         let mut cells: std::collections::BTreeMap<[i32; 3], Vec<u32>> = Default::default();
         for (t, tri) in m.triangles.iter().enumerate() {
             let c = tri.iter().map(|&i| m.positions[i as usize]).sum::<Vec3>() / 3.0;
-            let key = (c / edge).floor().to_array().map(|v| v.clamp(-1e9, 1e9) as i32);
+            let key = (c / edge)
+                .floor()
+                .to_array()
+                .map(|v| v.clamp(-1e9, 1e9) as i32);
             cells.entry(key).or_default().push(t as u32);
             all.insert(key);
         }
         by_part.push(cells);
     }
-    let index: HashMap<[i32; 3], u32> = all.iter().enumerate().map(|(i, &k)| (k, i as u32)).collect();
+    let index: HashMap<[i32; 3], u32> = all
+        .iter()
+        .enumerate()
+        .map(|(i, &k)| (k, i as u32))
+        .collect();
     let (mut pieces, mut cells) = (Vec::new(), Vec::new());
     for (part, groups) in by_part.into_iter().enumerate() {
         for (key, triangles) in groups {

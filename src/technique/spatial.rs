@@ -101,7 +101,11 @@ pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
         pts[..n].iter().map(|&p| frame.apply(p)).sum::<Vec3>() / n as f32
     };
     // A track's part at a time: a mesh sequence's run that exists then.
-    let part_at = |track: usize, t: f32| scene.present_in(&tracks[track], t).unwrap_or(tracks[track][0]);
+    let part_at = |track: usize, t: f32| {
+        scene
+            .present_in(&tracks[track], t)
+            .unwrap_or(tracks[track][0])
+    };
     let centres = |t: f32| -> Vec<Vec3> {
         let pose = scene.pose(input.clip, t);
         (0..tracks.len())
@@ -183,7 +187,10 @@ fn refuse_early(settings: &Settings, input: &Input) -> Result<()> {
         let t = r.from + (r.to - r.from) * k as f32 / 16.0;
         let pose = scene.pose(input.clip, t);
         let parts: Vec<usize> = (0..n).map(|k| part_at(k, t)).collect();
-        let posed: Vec<Vec<Vec3>> = parts.iter().map(|&p| scene.posed_points(p, &pose)).collect();
+        let posed: Vec<Vec<Vec3>> = parts
+            .iter()
+            .map(|&p| scene.posed_points(p, &pose))
+            .collect();
         let c: Vec<Vec3> = (0..n).map(|k| centre(&posed[k], parts[k])).collect();
         if k == 0 {
             for (k, pts) in posed.iter().enumerate() {

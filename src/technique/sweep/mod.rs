@@ -53,7 +53,7 @@ use std::collections::HashMap;
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 
-use super::{Input, Plan, SolidTime, Stamp, TimeRange, pose};
+use super::{Input, Plan, SolidTime, Stamp, StampReport, TimeRange, pose};
 use crate::compose::Solid;
 use crate::error::{Error, Result};
 use crate::frame::Frame;
@@ -154,37 +154,14 @@ pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
     let stepping = t0.elapsed().as_secs_f64();
     let times = &sampling.times;
     let parts = scene.parts.len();
-    // Every part at every sample, but where it does not exist (a mesh
-    // sequence's runs): there its sample is empty and it is not swept.
-    let present: Vec<bool> = times
-        .iter()
-        .flat_map(|&t| (0..parts).map(move |p| scene.present(p, t)))
-        .collect();
-    let stamps: Vec<Stamp> = times
-        .iter()
-        .flat_map(|&time| (0..parts).map(move |part| Stamp { part, time }))
-        .zip(&present)
-        .filter_map(|(st, &here)| here.then_some(st))
-        .collect();
-    let posed: Vec<Vec<Vec3>> = times
-        .iter()
-        .flat_map(|t| sampling.poses[&t.to_bits()].iter().cloned())
-        .zip(&present)
-        .filter_map(|(pts, &here)| here.then_some(pts))
-        .collect();
-    let frame = Frame::fit_points(posed.iter().flatten().copied(), input.size)?;
-    let (kept, stamp_reports) = pose::solids_from_posed(input, &stamps, &posed, &frame);
-    let mut kept = kept.into_iter();
-    let mut samples: Vec<Solid> = present
-        .iter()
-        .map(|&here| if here { kept.next() } else { None }.unwrap_or_else(nothing))
-        .collect();
-    let open: Vec<bool> = (0..parts)
-        .map(|p| {
-            let first = (0..times.len()).find(|&i| present[i * parts + p]);
-            input.shell_part[p] || first.is_some_and(|i| samples[i * parts + p].is_sheet(input.voxel))
-        })
-        .collect();
+    let Posing {
+        present,
+        stamps,
+        stamp_reports,
+        frame,
+        mut samples,
+        open,
+    } = posing(input, &sampling)?;
     let tapered = taper_samples(settings, input, times, &open, &mut samples);
     let mut report = SweepReport {
         samples: times.len(),
@@ -244,6 +221,65 @@ fn nothing() -> Solid {
         rounding: 0.0,
         swept: false,
     }
+}
+
+/// The samples as solids in the print frame fitted to them all.
+struct Posing {
+    /// Per sample and part (sample by sample): whether the part exists then.
+    present: Vec<bool>,
+    /// The parts that exist at each sample, as stamps.
+    stamps: Vec<Stamp>,
+    stamp_reports: Vec<StampReport>,
+    frame: Frame,
+    /// Every part's solid at every sample (empty where it does not exist).
+    samples: Vec<Solid>,
+    /// Per part, whether it is open (swept as dilated hulls).
+    open: Vec<bool>,
+}
+
+/// Every part at every sample, but where it does not exist (a mesh
+/// sequence's runs): there its sample is empty and it is not swept.
+fn posing(input: &Input, sampling: &Sampling) -> Result<Posing> {
+    let (scene, times) = (input.scene, &sampling.times);
+    let parts = scene.parts.len();
+    let present: Vec<bool> = times
+        .iter()
+        .flat_map(|&t| (0..parts).map(move |p| scene.present(p, t)))
+        .collect();
+    let stamps: Vec<Stamp> = times
+        .iter()
+        .flat_map(|&time| (0..parts).map(move |part| Stamp { part, time }))
+        .zip(&present)
+        .filter_map(|(st, &here)| here.then_some(st))
+        .collect();
+    let posed: Vec<Vec<Vec3>> = times
+        .iter()
+        .flat_map(|t| sampling.poses[&t.to_bits()].iter().cloned())
+        .zip(&present)
+        .filter_map(|(pts, &here)| here.then_some(pts))
+        .collect();
+    let frame = Frame::fit_points(posed.iter().flatten().copied(), input.size)?;
+    let (kept, stamp_reports) = pose::solids_from_posed(input, &stamps, &posed, &frame);
+    let mut kept = kept.into_iter();
+    let samples: Vec<Solid> = present
+        .iter()
+        .map(|&here| if here { kept.next() } else { None }.unwrap_or_else(nothing))
+        .collect();
+    let open: Vec<bool> = (0..parts)
+        .map(|p| {
+            let first = (0..times.len()).find(|&i| present[i * parts + p]);
+            input.shell_part[p]
+                || first.is_some_and(|i| samples[i * parts + p].is_sheet(input.voxel))
+        })
+        .collect();
+    Ok(Posing {
+        present,
+        stamps,
+        stamp_reports,
+        frame,
+        samples,
+        open,
+    })
 }
 
 /// Each (interval, part) of `jobs` swept, in parallel, between its two
