@@ -803,3 +803,78 @@ impl Scene {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A triangle pair at height `y` (`extra`: one more vertex and triangle).
+    fn frame(y: f32, extra: bool) -> TriMesh {
+        let mut positions = vec![[0.0, y, 0.0], [1.0, y, 0.0], [0.0, y, 1.0], [1.0, y, 1.0]];
+        let mut triangles = vec![[0, 1, 2], [2, 1, 3]];
+        if extra {
+            positions.push([2.0, y, 0.0]);
+            triangles.push([1, 4, 3]);
+        }
+        TriMesh {
+            positions,
+            triangles,
+        }
+    }
+
+    fn found(n: u64) -> Found {
+        Found {
+            name: "t_####.obj".into(),
+            files: (0..n).map(|k| (k, PathBuf::new())).collect(),
+            ext: "obj".into(),
+        }
+    }
+
+    #[test]
+    fn long_runs_are_cut_into_parts_that_share_a_frame_and_still_correspond() {
+        // 600 corresponding frames, then 2 of another topology, at 10 fps.
+        let mut frames: Vec<TriMesh> = (0..600).map(|k| frame(k as f32, false)).collect();
+        frames.extend([frame(600.0, true), frame(601.0, true)]);
+        assert_eq!(
+            chunks(&frames),
+            [(0, 255), (255, 510), (510, 599), (600, 601)]
+        );
+        let scene = build(&found(602), frames, 10.0);
+        assert_eq!(scene.parts.len(), 4);
+        assert!(scene.meshes.iter().all(|m| m.targets.len() < CHUNK));
+        // Frame k at k / 10 s is at height k; between frames, linearly.
+        for t in [0.0f32, 25.5, 25.55, 50.0, 59.9, 59.95] {
+            let part = (0..4).find(|&p| scene.present(p, t)).unwrap();
+            let pts = scene.posed_points(part, &scene.pose(Some(0), t));
+            let want = if t < 59.95 { t * 10.0 } else { 600.0 };
+            assert!(
+                (pts[0].y - want).abs() < 1e-3,
+                "t {t}: {} not {want}",
+                pts[0].y
+            );
+        }
+        // Elastic may follow points from part to part of one run, not across the change.
+        assert_eq!(scene.counterpart(1, 20.0), Some(0));
+        assert_eq!(scene.uncorresponding(26.0, 25.0, 26.0), None);
+        assert_eq!(scene.counterpart(3, 59.0), None);
+        let why = scene.uncorresponding(60.0, 59.5, 60.1).unwrap();
+        assert!(
+            why.contains("frames 510-599 (4 vertices) and frames 600-601 (5 vertices)"),
+            "{why}"
+        );
+        // The report names copies that took a nearer frame, and only those.
+        assert!(scene.nearest_frames([25.55, 59.9]).is_empty());
+        let said = scene.nearest_frames([59.93, 59.97, 59.97]);
+        assert!(
+            said[0].starts_with("2 copies") && said[0].contains("59.970 s took frame 600"),
+            "{said:?}"
+        );
+        let summary = scene.sequence_summary().unwrap();
+        assert_eq!(summary.frames, 602);
+        assert_eq!(summary.runs.len(), 2);
+        assert_eq!(
+            (summary.runs[0].numbers, summary.runs[0].parts.len()),
+            ([0, 599], 3)
+        );
+    }
+}
