@@ -3,8 +3,9 @@
 //! A [`Scene`] is loaded once from glTF ([`load_path`], [`load_slice`]) or
 //! from a mesh sequence (a file per frame, see `sequence.rs`: a part per run
 //! of corresponding frames, each frame a morph target, and [`Part::span`]
-//! the times the part exists), through [`open`], and is then read-only. [`Scene::pose`] evaluates a clip at a time; a [`Pose`] gives
-//! every part's surface in world space (metres, +Y up, as glTF has it).
+//! the times the part exists), through [`open`], and is then read-only.
+//! [`Scene::pose`] evaluates a clip at a time; a [`Pose`] gives every part's
+//! surface in world space (metres, +Y up, as glTF has it).
 //!
 //! Guarantees: every index, count and float in the file was validated at load,
 //! so posing cannot panic; a part's solid triangles reference only its own

@@ -16,12 +16,14 @@
 //! takes the distance found back along its velocity), then one
 //! renormalisation pass. Where the motion reverses sharply and lagging parts
 //! run into each other, the level set merges them instead of turning inside
-//! out, so every frame is a valid solid. A mesh sequence's points are
-//! followed only where its frames correspond (the same vertices and
-//! triangles over the whole lag window, [`crate::scene::Scene::counterpart`]);
-//! elsewhere the plan is refused, saying which runs differ. On a translating sphere stretched to
-//! twice its volume the result is within 1.6% of the exact volume and its
+//! out, so every frame is a valid solid. On a translating sphere stretched
+//! to twice its volume the result is within 1.6% of the exact volume and its
 //! back pole within 0.15 voxel of the exact lag (`tests/elastic.rs`).
+//!
+//! A mesh sequence's points are followed only where its frames correspond
+//! (the same vertices and triangles over the whole lag window,
+//! [`crate::scene::Scene::counterpart`]); elsewhere the plan is refused,
+//! naming the runs that differ.
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -207,7 +209,7 @@ pub fn plan(e: &Settings, input: &Input) -> Result<Plan> {
     })
 }
 
-/// Every part's (of `parts`) solid triangles in one index space over their points
+/// The solid triangles of `parts` in one index space over their points
 /// (`now`), wound outward whatever the file's winding (a part whose solid is
 /// inside out is flipped).
 fn outward_triangles(

@@ -10,9 +10,9 @@
 //! ([`crate::scene::Scene::tracks`]): its path is the centre of the run
 //! that exists at each time, so it follows the motion of the points where
 //! frames correspond and jumps with the frame's centre where they do not.
-//! Limits: the distance between samples is a
-//! chord, so on a path that curves sharply within 1/`samples_per_second`
-//! seconds the spacing is measured along the chord.
+//! Limits: the distance between samples is a chord, so on a path that
+//! curves sharply within 1/`samples_per_second` seconds the spacing is
+//! measured along the chord.
 
 use glam::Vec3;
 
