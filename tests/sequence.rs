@@ -274,6 +274,18 @@ fn a_changing_topology_takes_the_nearer_frame_and_says_so() {
     let volume = (0.2f64.powi(3) + 0.4f64.powi(3)) * scale.powi(3);
     let v = out.report.mesh.volume;
     assert!((v / volume - 1.0).abs() < 0.02, "volume {v} not {volume}");
+    // The spatial snapshot follows the frame's centre across the change:
+    // along x from 0 to 0.4 m, a jump to 0.8 m, on to 1.2 m.
+    let spatial = settings(Technique::Spatial(spatial::Settings::default()), 60);
+    let out = sculpted(&scene, &spatial, "changing boxes, spatial");
+    let path = &out.report.paths[0];
+    let length = 1.2 * 100.0 / (1.2 + 0.25 + 0.1);
+    assert!(
+        (path.length_mm / length - 1.0).abs() < 0.01,
+        "{path:?}, not {length} mm"
+    );
+    let parts: Vec<usize> = out.report.stamps.iter().map(|s| s.part).collect();
+    assert!(parts.contains(&0) && parts.contains(&1), "{parts:?}");
     // `inspect` lists the runs.
     let shown = futurist(&["inspect", "--json", dir.path().to_str().unwrap()]);
     assert!(shown.status.success());
