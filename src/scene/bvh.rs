@@ -628,6 +628,7 @@ pub(crate) fn scene(bvh: &Bvh, stem: &str, options: &ReadOptions) -> Parse<Scene
             node: 0,
             mesh: 0,
             skin: Some(0),
+            span: None,
         }],
         nodes,
         meshes: vec![built.mesh],

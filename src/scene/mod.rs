@@ -1,8 +1,11 @@
 //! The animated scene: nodes, meshes, skins, clips, and the parts that move.
 //!
-//! A [`Scene`] is loaded once from glTF ([`load_path`], [`load_slice`]) and is
-//! then read-only. [`Scene::pose`] evaluates a clip at a time; a [`Pose`] gives
-//! every part's surface in world space (metres, +Y up, as glTF has it).
+//! A [`Scene`] is loaded once from glTF ([`load_path`], [`load_slice`]) or
+//! from a mesh sequence (a file per frame, see `sequence.rs`: a part per run
+//! of corresponding frames, each frame a morph target, and [`Part::span`]
+//! the times the part exists), through [`open`], and is then read-only.
+//! [`Scene::pose`] evaluates a clip at a time; a [`Pose`] gives every part's
+//! surface in world space (metres, +Y up, as glTF has it).
 //!
 //! Guarantees: every index, count and float in the file was validated at load,
 //! so posing cannot panic; a part's solid triangles reference only its own
@@ -27,12 +30,14 @@ mod open;
 mod repair;
 mod sample;
 mod segment;
+mod sequence;
 
 pub use self::gltf::{display_name, load_path, load_path_with, load_slice, load_slice_with};
 pub use bvh::BvhError;
 pub use open::{Body, InputKind, ReadOptions, Source, open};
 pub use repair::Repair;
 pub use sample::{Channel, Clip, Interpolation, Property};
+pub use sequence::{CHUNK, FrameAt, RunSummary, SequenceSummary, Span};
 
 use glam::{Mat4, Quat, Vec3};
 use rayon::prelude::*;
@@ -124,6 +129,10 @@ pub struct Part {
     pub mesh: usize,
     /// Index into [`Scene::skins`] when skinned.
     pub skin: Option<usize>,
+    /// When the part exists (a mesh sequence's run of frames); `None`:
+    /// always. Techniques skip a part at a time outside it
+    /// ([`Scene::present`]).
+    pub span: Option<Span>,
 }
 
 /// An animated glTF scene, validated and ready to pose.

@@ -110,6 +110,9 @@ pub struct Source {
 /// # Errors
 /// What the chosen reader refuses, with the file's name.
 pub fn open(input: &Path, options: &ReadOptions) -> Result<Scene> {
+    if input.is_dir() || (!input.is_file() && InputKind::of_name(input) == InputKind::Sequence) {
+        return super::sequence::load(input, options);
+    }
     if super::bvh::is_bvh(input) {
         return super::bvh::read(input, options);
     }

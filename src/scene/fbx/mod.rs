@@ -426,6 +426,7 @@ fn parts(
             node: i,
             mesh: slot,
             skin: skin_of_mesh[slot],
+            span: None,
         });
     }
     parts
