@@ -39,7 +39,7 @@ impl clap::Args for SculptArgs {
     fn augment_args(cmd: Command) -> Command {
         let input = Arg::new("input_pos")
             .value_name("INPUT")
-            .help("A .glb or .gltf file.")
+            .help("The animation: .glb/.gltf (plain, quantized, meshopt or Draco), .fbx, .bvh, or a mesh sequence ('frames/walk_####.obj', .ply, .stl, or a folder of numbered files).")
             .required_unless_present_any(["input", "recipe"]);
         let recipe = Arg::new("recipe")
             .long("recipe")

@@ -1,4 +1,4 @@
-//! `futurist inspect`: what is in a glTF file, as futurist sees it.
+//! `futurist inspect`: what is in an animation file, as futurist reads it.
 
 use std::path::Path;
 
@@ -23,8 +23,13 @@ fn clip_bounds(scene: &Scene, clip: Option<usize>) -> (Vec3, Vec3) {
     (lo, hi)
 }
 
-pub fn run(input: &Path, json: bool, joints: bool) -> Result<i32> {
-    let mut scene = futurist::scene::open(input, &futurist::scene::ReadOptions::from_env()?)?;
+pub fn run(
+    input: &Path,
+    options: &futurist::scene::ReadOptions,
+    json: bool,
+    joints: bool,
+) -> Result<i32> {
+    let mut scene = futurist::scene::open(input, options)?;
     if joints {
         scene = scene.split_by_joints();
     }

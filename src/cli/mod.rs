@@ -41,10 +41,13 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Show clips, parts, bounds and closedness of a glTF file.
-    #[command(after_help = "Example:\n  futurist inspect CesiumMan.glb")]
+    /// Show what an animation holds as futurist reads it: format and conversions, clips, parts,
+    /// skins, morphs, bounds, closedness.
+    #[command(
+        after_help = "Examples:\n  futurist inspect CesiumMan.glb\n  futurist inspect walk.fbx\n  futurist inspect 'cache/cloth_####.obj'"
+    )]
     Inspect {
-        /// A .glb or .gltf file.
+        /// The animation: .glb/.gltf, .fbx, .bvh, or a mesh sequence (a #### pattern or a folder).
         input: PathBuf,
         /// Machine-readable JSON on stdout.
         #[arg(long)]
@@ -52,6 +55,15 @@ enum Command {
         /// List parts as `sculpt --parts` would make them.
         #[arg(long, value_enum, default_value_t = PartsMode::default())]
         parts: PartsMode,
+        /// A mesh sequence's frames per second, as `sculpt --frame-rate`.
+        #[arg(long, value_name = "FPS")]
+        frame_rate: Option<f32>,
+        /// A BVH skeleton's body, as `sculpt --body`.
+        #[arg(long, value_name = "capsules|sticks")]
+        body: Option<String>,
+        /// A BVH skeleton's limb radius, as `sculpt --limb`.
+        #[arg(long, value_name = "F")]
+        limb: Option<f32>,
     },
     /// Make a sculpture from an animation.
     #[command(
@@ -260,8 +272,27 @@ fn sculpt_entry(args: &flags::SculptArgs, m: &clap::ArgMatches, quiet: bool) -> 
 
 fn dispatch(cli: &Cli) -> Result<i32> {
     match &cli.command {
-        Command::Inspect { input, json, parts } => {
-            inspect::run(input, *json, matches!(parts, PartsMode::Joints))
+        Command::Inspect {
+            input,
+            json,
+            parts,
+            frame_rate,
+            body,
+            limb,
+        } => {
+            let mut text = String::new();
+            if let Some(v) = frame_rate {
+                text.push_str(&format!("frame_rate = {v}\n"));
+            }
+            if let Some(v) = body {
+                text.push_str(&format!("body = {v:?}\n"));
+            }
+            if let Some(v) = limb {
+                text.push_str(&format!("limb = {v}\n"));
+            }
+            let reading = futurist::sculpt::recipe::Recipe::from_toml(&text, Path::new(""))?;
+            let options = reading.read_options()?;
+            inspect::run(input, &options, *json, matches!(parts, PartsMode::Joints))
         }
         Command::Sculpt(_) => unreachable!("sculpt runs through sculpt_entry"),
         Command::Check {

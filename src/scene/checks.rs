@@ -3,12 +3,12 @@
 //! leave open, and [`HARMLESS`]: the validator's errors that cannot change
 //! the geometry or the motion futurist reads, which it may read through.
 //!
-//! [`check`] runs after the scene was read, so a file the loader already
+//! `check` runs after the scene was read, so a file the loader already
 //! refuses keeps its error; it reads the JSON and every accessor's bytes
 //! again (bounded: an accessor's bytes are checked to lie in its bufferView
 //! before any is read, and one without a bufferView is at most
-//! [`super::gltf::MAX_ZERO_ELEMENTS`] zeros). Each refusal names the field as
-//! a JSON path. [`prepare`] gives the gltf crate a file it would otherwise
+//! `MAX_ZERO_ELEMENTS` zeros). Each refusal names the field as
+//! a JSON path. `prepare` gives the gltf crate a file it would otherwise
 //! refuse although glTF allows it (a channel without a target node, a
 //! primitive without POSITION, an accessor of zeros without a bufferView).
 

@@ -1,7 +1,8 @@
 //! The animated scene: nodes, meshes, skins, clips, and the parts that move.
 //!
-//! A [`Scene`] is loaded once from glTF ([`load_path`], [`load_slice`]) or
-//! from a mesh sequence (a file per frame, see `sequence.rs`: a part per run
+//! A [`Scene`] is loaded once from glTF ([`load_path`], [`load_slice`]), FBX
+//! (`fbx`, through ufbx: metres and +Y up), BVH motion capture (`bvh`, a body
+//! given by `body`) or a mesh sequence (a file per frame, see `sequence.rs`: a part per run
 //! of corresponding frames, each frame a morph target, and [`Part::span`]
 //! the times the part exists), through [`open`], and is then read-only.
 //! [`Scene::pose`] evaluates a clip at a time; a [`Pose`] gives every part's
