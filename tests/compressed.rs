@@ -100,20 +100,6 @@ fn optimized_cesium_man_reads() {
     assert_same_shape(&a, &b, a.report.voxel_mm, path);
 }
 
-/// The largest distance from a point of `a` to the nearest of `b`, either way.
-fn hausdorff(a: &[Vec3], b: &[Vec3]) -> f32 {
-    let one = |a: &[Vec3], b: &[Vec3]| {
-        a.iter()
-            .map(|p| {
-                b.iter()
-                    .map(|q| p.distance(*q))
-                    .fold(f32::INFINITY, f32::min)
-            })
-            .fold(0.0f32, f32::max)
-    };
-    one(a, b).max(one(b, a))
-}
-
 /// Every part's posed points of `scene` at `time` of clip `clip`, together.
 fn posed(scene: &Scene, clip: usize, time: f32) -> Vec<Vec3> {
     let pose = scene.pose(Some(clip), time);
@@ -149,7 +135,7 @@ fn morphs_and_skins_pose_as_the_original() {
                     let (lo, hi) = a.iter().fold((Vec3::MAX, Vec3::MIN), |(lo, hi), p| {
                         (lo.min(*p), hi.max(*p))
                     });
-                    let d = hausdorff(&a, &b);
+                    let d = point_set_hausdorff(&a, &b);
                     let size = (hi - lo).max_element();
                     assert!(
                         d <= tolerance * size,

@@ -16,8 +16,7 @@
 mod common;
 
 use common::*;
-use futurist::sculpt::{Detail, PartsMode, Settings, Technique, sculpt};
-use futurist::technique::{elastic, exploded, spatial, sweep, temporal};
+use futurist::sculpt::{Detail, Settings, sculpt};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -41,38 +40,7 @@ const MODELS: [&str; 12] = [
 /// `--parts joints`, exploded `--copies 3`, elastic, the sweep; all else
 /// default.
 fn techniques() -> Vec<(&'static str, Settings)> {
-    let with = |technique| Settings {
-        technique,
-        ..Settings::default()
-    };
-    vec![
-        (
-            "temporal",
-            with(Technique::Temporal(temporal::Settings {
-                steps: temporal::Steps::Count(8),
-                ..Default::default()
-            })),
-        ),
-        (
-            "spatial by joints",
-            Settings {
-                parts: PartsMode::Joints,
-                ..with(Technique::Spatial(spatial::Settings::default()))
-            },
-        ),
-        (
-            "exploded",
-            with(Technique::Exploded(exploded::Settings {
-                copies: 3,
-                ..Default::default()
-            })),
-        ),
-        (
-            "elastic",
-            with(Technique::Elastic(elastic::Settings::default())),
-        ),
-        ("sweep", with(Technique::Sweep(sweep::Settings::default()))),
-    ]
+    every_technique(8, &Settings::default())
 }
 
 /// What a job's output hashes to: (what, SHA-256 in hex) for its STL and its

@@ -8,27 +8,12 @@ mod common;
 
 use common::*;
 use futurist::scene::{ReadOptions, Scene};
-use futurist::sculpt::{Detail, PartsMode, Settings, Technique, sculpt};
-use futurist::technique::{elastic, exploded, spatial, sweep, temporal};
+use futurist::sculpt::{Detail, Settings, Technique, sculpt};
+use futurist::technique::temporal;
 use glam::Vec3;
 
 fn open(rel: &str) -> Scene {
     futurist::scene::open(&data(rel), &ReadOptions::default()).unwrap()
-}
-
-/// The largest distance from a point of `a` to the nearest point of `b`,
-/// both ways (brute force: the meshes here have a few thousand points).
-fn hausdorff(a: &[Vec3], b: &[Vec3]) -> f32 {
-    let one = |a: &[Vec3], b: &[Vec3]| {
-        a.iter()
-            .map(|p| {
-                b.iter()
-                    .map(|q| p.distance(*q))
-                    .fold(f32::INFINITY, f32::min)
-            })
-            .fold(0.0, f32::max)
-    };
-    one(a, b).max(one(b, a))
 }
 
 /// Every part's posed points at `time` of clip 0, in one list.
@@ -68,7 +53,7 @@ fn skins_and_blend_shapes_pose_as_the_gltf() {
         let mut worst = 0.0f32;
         for k in frames.step_by(6) {
             let t = k as f32 / 24.0;
-            worst = worst.max(hausdorff(&posed(&a, t), &posed(&b, t)));
+            worst = worst.max(point_set_hausdorff(&posed(&a, t), &posed(&b, t)));
         }
         assert!(
             worst < 1e-4,
@@ -107,39 +92,13 @@ fn cesium_man_fbx_sculpts_as_the_gltf() {
 #[test]
 fn every_technique_prints_from_fbx() {
     let scene = open("CesiumMan/CesiumMan.fbx");
-    let with = |technique| Settings {
-        technique,
-        detail: Detail::Resolution(70),
-        ..Settings::default()
-    };
-    let runs = [
-        (
-            "temporal",
-            with(Technique::Temporal(temporal::Settings {
-                steps: temporal::Steps::Count(4),
-                ..Default::default()
-            })),
-        ),
-        (
-            "spatial by joints",
-            Settings {
-                parts: PartsMode::Joints,
-                ..with(Technique::Spatial(spatial::Settings::default()))
-            },
-        ),
-        (
-            "exploded",
-            with(Technique::Exploded(exploded::Settings {
-                copies: 3,
-                ..Default::default()
-            })),
-        ),
-        (
-            "elastic",
-            with(Technique::Elastic(elastic::Settings::default())),
-        ),
-        ("sweep", with(Technique::Sweep(sweep::Settings::default()))),
-    ];
+    let runs = every_technique(
+        4,
+        &Settings {
+            detail: Detail::Resolution(70),
+            ..Settings::default()
+        },
+    );
     for (name, settings) in runs {
         let s = sculpt(&scene, &settings, &futurist::progress::Progress::new())
             .unwrap_or_else(|e| panic!("{name}: {e}"));
@@ -407,7 +366,8 @@ fn takes_of_several_objects_are_clips() {
                     .iter()
                     .position(|x| x.name == fbx.parts[p].name)
                     .unwrap();
-                let d = hausdorff(&from_start(&fbx, i, p, t), &from_start(&only, 0, q, t));
+                let d =
+                    point_set_hausdorff(&from_start(&fbx, i, p, t), &from_start(&only, 0, q, t));
                 assert!(d < 1e-4, "{} part {p} at {t} s: {d} m", clip.name);
             }
         }

@@ -267,14 +267,7 @@ fn a_job_array_on_slurm_matches_an_unsharded_run_even_after_a_cancel() {
     let work = tempfile::tempdir().unwrap();
     let reference = work.path().join("reference");
     let file = walk_batch(&reference, JOBS, 70);
-    let out = futurist(&["batch", file.to_str().unwrap()]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let expected = output_hashes(&reference);
-    assert_eq!(expected.len(), 2 * JOBS);
+    let expected = unsharded_hashes(&file, JOBS);
 
     // Three array tasks of one CPU each: two run side by side on two CPUs.
     let array = work.path().join("array");

@@ -378,3 +378,75 @@ pub fn temporaries(dir: &Path) -> Vec<String> {
         .filter(|n| n.starts_with('.') && n.contains(".tmp"))
         .collect()
 }
+
+/// The techniques as the issues name them, each on `base` (its technique
+/// replaced): temporal with `count` copies, spatial by joints, exploded
+/// `--copies 3`, elastic and the sweep at their defaults.
+pub fn every_technique(
+    count: usize,
+    base: &futurist::sculpt::Settings,
+) -> Vec<(&'static str, futurist::sculpt::Settings)> {
+    use futurist::sculpt::{PartsMode, Settings, Technique};
+    use futurist::technique::{elastic, exploded, spatial, sweep, temporal};
+    let with = |technique| Settings {
+        technique,
+        ..base.clone()
+    };
+    vec![
+        (
+            "temporal",
+            with(Technique::Temporal(temporal::Settings {
+                steps: temporal::Steps::Count(count),
+                ..Default::default()
+            })),
+        ),
+        (
+            "spatial by joints",
+            Settings {
+                parts: PartsMode::Joints,
+                ..with(Technique::Spatial(spatial::Settings::default()))
+            },
+        ),
+        (
+            "exploded",
+            with(Technique::Exploded(exploded::Settings {
+                copies: 3,
+                ..Default::default()
+            })),
+        ),
+        (
+            "elastic",
+            with(Technique::Elastic(elastic::Settings::default())),
+        ),
+        ("sweep", with(Technique::Sweep(sweep::Settings::default()))),
+    ]
+}
+
+/// The largest distance from a point of either set to the nearest point of
+/// the other (brute force: for the posed points of small models).
+pub fn point_set_hausdorff(a: &[glam::Vec3], b: &[glam::Vec3]) -> f32 {
+    let one = |a: &[glam::Vec3], b: &[glam::Vec3]| {
+        a.iter()
+            .map(|p| {
+                b.iter()
+                    .map(|q| p.distance(*q))
+                    .fold(f32::INFINITY, f32::min)
+            })
+            .fold(0.0f32, f32::max)
+    };
+    one(a, b).max(one(b, a))
+}
+
+/// Runs the batch `file` unsharded with `futurist batch`; the SHA-256 of its
+/// sculptures and previews (two a job).
+pub fn unsharded_hashes(file: &Path, jobs: usize) -> std::collections::BTreeMap<String, String> {
+    let out = futurist(&["batch", file.to_str().unwrap()]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let expected = output_hashes(file.parent().unwrap());
+    assert_eq!(expected.len(), 2 * jobs);
+    expected
+}
