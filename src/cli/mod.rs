@@ -193,6 +193,44 @@ fn colour_shorthand(args: Vec<String>) -> Vec<String> {
     out
 }
 
+/// `futurist inspect`.
+fn inspect_cmd(c: &Command) -> Result<i32> {
+    let Command::Inspect {
+        input,
+        json,
+        parts,
+        frame_rate,
+        body,
+        limb,
+    } = c
+    else {
+        unreachable!("inspect_cmd is called with inspect's arguments");
+    };
+    let options = reading_options(*frame_rate, body.as_deref(), *limb)?;
+    inspect::run(input, &options, *json, matches!(parts, PartsMode::Joints))
+}
+
+/// `inspect`'s reader flags as the recipe keys `sculpt` reads them with (the
+/// same limits and messages).
+fn reading_options(
+    frame_rate: Option<f32>,
+    body: Option<&str>,
+    limb: Option<f32>,
+) -> Result<futurist::scene::ReadOptions> {
+    let mut text = String::new();
+    if let Some(v) = frame_rate {
+        text.push_str(&format!("frame_rate = {v}\n"));
+    }
+    if let Some(v) = body {
+        text.push_str(&format!("body = {v:?}\n"));
+    }
+    if let Some(v) = limb {
+        text.push_str(&format!("limb = {v}\n"));
+    }
+    let reading = futurist::sculpt::recipe::Recipe::from_toml(&text, Path::new(""))?;
+    Ok(reading.read_options()?)
+}
+
 /// Runs the CLI; returns the process exit code.
 pub fn run() -> i32 {
     // Ctrl-C, SIGTERM (a scheduler's cancel or preemption) or SIGHUP: stop
@@ -272,28 +310,7 @@ fn sculpt_entry(args: &flags::SculptArgs, m: &clap::ArgMatches, quiet: bool) -> 
 
 fn dispatch(cli: &Cli) -> Result<i32> {
     match &cli.command {
-        Command::Inspect {
-            input,
-            json,
-            parts,
-            frame_rate,
-            body,
-            limb,
-        } => {
-            let mut text = String::new();
-            if let Some(v) = frame_rate {
-                text.push_str(&format!("frame_rate = {v}\n"));
-            }
-            if let Some(v) = body {
-                text.push_str(&format!("body = {v:?}\n"));
-            }
-            if let Some(v) = limb {
-                text.push_str(&format!("limb = {v}\n"));
-            }
-            let reading = futurist::sculpt::recipe::Recipe::from_toml(&text, Path::new(""))?;
-            let options = reading.read_options()?;
-            inspect::run(input, &options, *json, matches!(parts, PartsMode::Joints))
-        }
+        c @ Command::Inspect { .. } => inspect_cmd(c),
         Command::Sculpt(_) => unreachable!("sculpt runs through sculpt_entry"),
         Command::Check {
             input,
