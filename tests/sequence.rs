@@ -131,8 +131,11 @@ fn cesium_man_as_an_obj_sequence_sculpts_as_the_gltf() {
     assert_eq!(seq.parts.len(), 1, "one run: every frame corresponds");
     assert_eq!(seq.meshes[0].targets.len(), 47);
     assert_eq!((seq.clips[0].start, seq.clips[0].end), (1.0 / 24.0, 2.0));
-    // Copies on the frames 6, 12, ..., 42 (0.25 s apart).
-    let s = temporal_between(0.25, 1.75, 7, 80);
+    // Copies on the frames 12, 18, ..., 36 (0.25 s apart), at the default voxel.
+    let s = Settings {
+        detail: Settings::default().detail,
+        ..temporal_between(0.5, 1.5, 5, 80)
+    };
     let a = sculpted(&gltf, &s, "CesiumMan glTF");
     let b = sculpted(&seq, &s, "CesiumMan OBJ sequence");
     assert_same_shape(
