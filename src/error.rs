@@ -652,12 +652,6 @@ pub enum GltfError {
         /// What it is, as shown.
         found: String,
     },
-    /// A required extension futurist cannot decode.
-    #[error("requires extension {extension}, which futurist cannot decode")]
-    RequiredExtension {
-        /// The extension.
-        extension: String,
-    },
     /// An `EXT_meshopt_compression` bufferView that is malformed or does not
     /// decode.
     #[error("bufferView {view} (EXT_meshopt_compression): {problem}")]

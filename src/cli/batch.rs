@@ -432,11 +432,13 @@ fn run_job(
     }
     // A shard killed mid-write (preemption, a lost node) left hidden
     // temporary files beside this job's outputs; this job alone writes them.
-    for f in outs.iter().chain(&previews_of(&job.table, dir)) {
+    let records = [manifest_path(first), failure_path(first)];
+    for f in outs
+        .iter()
+        .chain(&previews_of(&job.table, dir))
+        .chain(&records)
+    {
         futurist::mesh::export::remove_stale_temporaries(f);
-    }
-    for f in [manifest_path(first), failure_path(first)] {
-        futurist::mesh::export::remove_stale_temporaries(&f);
     }
     let mut inputs = Hashes::default();
     let result = sculpt_job(job, file, text, dir, progress).and_then(|reports| {

@@ -26,7 +26,9 @@ pub fn refuse_overwriting(out: &Path, input: &Path) -> Result<()> {
     Ok(())
 }
 
-fn temp_path(path: &Path) -> PathBuf {
+/// What a temporary file of `path` is named around the writer's PID:
+/// `.NAME.` before it, `.tmp.EXT` after it.
+fn temp_affixes(path: &Path) -> (String, String) {
     let name = path
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
@@ -35,7 +37,12 @@ fn temp_path(path: &Path) -> PathBuf {
         .extension()
         .map(|e| format!(".{}", e.to_string_lossy()))
         .unwrap_or_default();
-    path.with_file_name(format!(".{name}.{}.tmp{ext}", std::process::id()))
+    (format!(".{name}."), format!(".tmp{ext}"))
+}
+
+fn temp_path(path: &Path) -> PathBuf {
+    let (before, after) = temp_affixes(path);
+    path.with_file_name(format!("{before}{}{after}", std::process::id()))
 }
 
 /// Temporary files being written right now (for [`remove_temporary_files`]).
@@ -57,7 +64,7 @@ pub fn remove_temporary_files() {
 /// job, which alone writes its outputs): another process writing `path` at
 /// the same moment would lose its temporary file.
 pub fn remove_stale_temporaries(path: &Path) -> usize {
-    let (Some(dir), Some(name)) = (path.parent(), path.file_name()) else {
+    let Some(dir) = path.parent() else {
         return 0;
     };
     let dir = if dir.as_os_str().is_empty() {
@@ -65,17 +72,13 @@ pub fn remove_stale_temporaries(path: &Path) -> usize {
     } else {
         dir
     };
-    let prefix = format!(".{}.", name.to_string_lossy());
-    let ext = path
-        .extension()
-        .map(|e| format!(".{}", e.to_string_lossy()))
-        .unwrap_or_default();
+    let (before, after) = temp_affixes(path);
     let Ok(entries) = std::fs::read_dir(dir) else {
         return 0;
     };
     let stale = |n: &str| {
-        n.strip_prefix(&prefix)
-            .and_then(|rest| rest.strip_suffix(&format!(".tmp{ext}")))
+        n.strip_prefix(&before)
+            .and_then(|rest| rest.strip_suffix(&after))
             .is_some_and(|pid| !pid.is_empty() && pid.bytes().all(|b| b.is_ascii_digit()))
     };
     entries
