@@ -22,6 +22,7 @@ use futurist::mesh::check::MeshReport;
 use futurist::mesh::units::Units;
 use futurist::print::PrintSettings;
 use futurist::progress::Progress;
+use futurist::render::{Copies, Style, Subject};
 use futurist::sculpt::recipe::Recipe;
 use futurist::sculpt::{self, PartsMode, Settings};
 
@@ -145,6 +146,19 @@ enum Command {
         /// Picture size in pixels.
         #[arg(long, default_value_t = 800)]
         pixels: u32,
+        /// opaque, see-through (every part translucent, depth-ordered) or edges (the creases
+        /// between a file's parts drawn; a file of one part has none).
+        #[arg(
+            long,
+            visible_alias = "style",
+            value_name = "STYLE",
+            default_value = "opaque",
+            value_parser = clap::builder::TypedValueParser::map(
+                clap::builder::PossibleValuesParser::new(Style::NAMES),
+                |s| Style::parse(&s).unwrap_or_default()
+            )
+        )]
+        preview_style: Style,
         /// The unit the file is in (mesh files carry none; futurist works in millimetres).
         #[arg(long, value_enum, default_value_t = Units::Mm)]
         units: Units,
@@ -355,13 +369,13 @@ fn dispatch(cli: &Cli) -> Result<i32> {
             output,
             turntable,
             pixels,
+            preview_style,
             units,
             scale,
         } => render_cmd(
             input,
             output,
-            *turntable,
-            *pixels,
+            (*turntable, *pixels, *preview_style),
             unit_factor(*units, *scale)?,
             cli.quiet,
         ),
@@ -579,7 +593,9 @@ fn write_sculpture_in(
     if let Some(p) = preview {
         progress.begin("preview");
         let (mesh, colours) = sculpture.preview()?;
-        write_pictures_coloured(&mesh, colours.as_deref(), p, args.turntable, 800)?;
+        let subject = Subject::with(&mesh, colours.as_deref(), &sculpture.copies);
+        let style = args.preview_style.unwrap_or_default();
+        write_pictures(&subject, style, p, args.turntable, 800)?;
     }
     if let Some(r) = report {
         let json = serde_json::to_vec_pretty(&serde_json::json!({
@@ -652,17 +668,17 @@ fn colour_lines(s: &sculpt::Sculpture) -> Vec<String> {
     lines
 }
 
-/// One picture, or `n` around the object numbered `stem_01.png`, ..., the
-/// mesh in `colours` (one per vertex) when given, else grey.
-pub(crate) fn write_pictures_coloured(
-    mesh: &futurist::mesh::TriMesh,
-    colours: Option<&[Rgb]>,
+/// One picture, or `n` around the object numbered `stem_01.png`, ..., of
+/// `subject` in `style`.
+pub(crate) fn write_pictures(
+    subject: &Subject,
+    style: Style,
     path: &Path,
     turntable: Option<u32>,
     pixels: u32,
 ) -> Result<()> {
-    use futurist::render::{View, render_coloured};
-    let render = |view: &View| render_coloured(mesh, colours, view);
+    use futurist::render::{View, render_styled};
+    let render = |view: &View| render_styled(subject, style, view);
     match turntable {
         None => futurist::mesh::export::write_atomic(
             path,
@@ -723,11 +739,11 @@ pub(crate) fn unit_hint(mesh: &futurist::mesh::TriMesh) -> Option<String> {
     futurist::mesh::units::hint((0..3).map(|k| hi[k] - lo[k]).fold(0.0, f32::max))
 }
 
+/// `futurist render`: `(turntable, pixels, style)` as its flags give them.
 fn render_cmd(
     input: &Path,
     output: &Path,
-    turntable: Option<u32>,
-    pixels: u32,
+    (turntable, pixels, style): (Option<u32>, u32, Style),
     factor: f32,
     quiet: bool,
 ) -> Result<i32> {
@@ -751,7 +767,12 @@ fn render_cmd(
     } else {
         read_scaled(input, factor)?
     };
-    write_pictures_coloured(&mesh, colours.as_deref(), output, turntable, pixels)?;
+    let copies = file_parts(input, is_vdb, style, factor)?;
+    let subject = Subject::with(&mesh, colours.as_deref(), &copies);
+    write_pictures(&subject, style, output, turntable, pixels)?;
+    if let Some(n) = futurist::render::style_note(&subject, style).filter(|_| !quiet) {
+        eprintln!("futurist: note: {n}");
+    }
     if let Some(h) = unit_hint(&mesh).filter(|_| !quiet) {
         eprintln!("futurist: note: {}", recipe::words(&h));
     }
@@ -759,6 +780,21 @@ fn render_cmd(
         println!("rendered {} -> {}", input.display(), output.display());
     }
     Ok(0)
+}
+
+/// A file's parts as layers for the see-through and edges styles (none
+/// for opaque, a level set, or a file of one part).
+fn file_parts(input: &Path, is_vdb: bool, style: Style, factor: f32) -> Result<Copies> {
+    if style == Style::Opaque || is_vdb {
+        return Ok(Copies::default());
+    }
+    let mut parts: Vec<_> = futurist::mesh::formats::read_mesh_parts(input)?
+        .into_iter()
+        .map(|(_, m)| m)
+        .collect();
+    parts.iter_mut().for_each(|m| scale_mesh(m, factor));
+    let palette = futurist::colour::palette::Palette::parse(sculpt::DEFAULT_PALETTE)?;
+    Ok(Copies::from_parts(parts, &palette))
 }
 
 fn check_cmd(

@@ -51,6 +51,9 @@ pub struct Sculpture {
     pub times: Option<Vec<f32>>,
     /// The sculpture cut into time bands (`--colour bands N`).
     pub bands: Vec<crate::colour::bands::Band>,
+    /// The plan's posed solids in time order, for the see-through and
+    /// edges previews ([`crate::render::Style`]).
+    pub copies: crate::render::Copies,
     /// What was done and found.
     pub report: Report,
 }
@@ -99,7 +102,7 @@ pub fn sculpt(scene: &Scene, s: &Settings, progress: &Progress) -> Result<Sculpt
     let mut timings = Timings::default();
     let t = Instant::now();
     progress.begin("pose");
-    let plan = s.technique.plan(&input)?;
+    let mut plan = s.technique.plan(&input)?;
     progress.checkpoint()?;
     timings.stamps = plan.stepping;
     timings.pose = t.elapsed().as_secs_f64() - plan.stepping;
@@ -129,12 +132,16 @@ pub fn sculpt(scene: &Scene, s: &Settings, progress: &Progress) -> Result<Sculpt
         elastic: composed.elastic,
         timings,
     };
+    let reach = colour_input(&input, s, &cs).reach as f32 + s.blend;
+    let palette = Palette::parse(&s.palette)?;
+    let copies = crate::render::Copies::from_plan(&mut plan, input.range, &palette, reach);
     let report = report::assemble(facts, plan, &finished, &coloured);
     Ok(Sculpture {
         level_set: finished.level_set,
         mesh: finished.mesh,
         times: coloured.times,
         bands: coloured.bands,
+        copies,
         report,
     })
 }

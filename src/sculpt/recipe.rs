@@ -118,6 +118,13 @@ settings! {
     preview: Option<PathBuf> => Files { value_name: Some("FILE.png") }
     /// With `preview`: N pictures around the sculpture (FILE_01.png, ...).
     turntable: Option<u32> => Files { value_name: Some("N"), requires: Some("preview") }
+    /// With `preview`: opaque, see-through (every copy translucent, in time order, so the
+    /// overlaps show) or edges (the creases between copies drawn).
+    preview_style: Option<crate::render::Style> => Files {
+        value_name: Some("STYLE"),
+        requires: Some("preview"),
+        default_text: Some("opaque"),
+    }
     /// Write the choices used, as a recipe.
     save_recipe: Option<PathBuf> => Files { value_name: Some("FILE.toml") }
     /// Print the report as JSON on stdout (instead of the summary lines).
@@ -616,6 +623,7 @@ impl Recipe {
             report: self.report.clone(),
             preview: self.preview.clone(),
             turntable: self.turntable,
+            preview_style: self.preview_style,
             json: self.json,
             sequence: self.sequence,
             fps: self.sequence.then(|| self.fps()),

@@ -488,7 +488,8 @@ choice!(
     crate::compose::KeepWhole,
     crate::technique::pose::BridgeFrom,
     crate::colour::Mode,
-    crate::scene::Body
+    crate::scene::Body,
+    crate::render::Style
 );
 
 impl<T: Scalar> Field for Option<T> {
