@@ -251,3 +251,53 @@ fn the_command_line_takes_the_style_for_sculpt_and_render() {
     );
     assert_ne!(read("see.png"), Vec::<u8>::new());
 }
+
+#[test]
+fn a_batch_cards_preview_is_see_through_past_eight_copies() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("ball.glb"), glb(&ball(0.5))).unwrap();
+    let jobs = "[base]\ninput = \"ball.glb\"\nresolution = 60\noutput = \"out/{name}.stl\"\n\
+                preview = \"out/{name}.png\"\n\
+                [[job]]\nname = \"nine\"\ncount = 9\n\
+                [[job]]\nname = \"eight\"\ncount = 8\n\
+                [[job]]\nname = \"nine-opaque\"\ncount = 9\npreview_style = \"opaque\"\n";
+    std::fs::write(dir.path().join("jobs.toml"), jobs).unwrap();
+    let p = |name: &str| dir.path().join(name).display().to_string();
+    let out = futurist(&["batch", &p("jobs.toml")]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    // The same sculptures by `sculpt`, in each style.
+    let lone = |count: &str, style: &str| {
+        let png = p(&format!("{count}-{style}.png"));
+        let stl = p(&format!("{count}-{style}.stl"));
+        let args = [
+            "sculpt",
+            &p("ball.glb"),
+            "-o",
+            &stl,
+            "--resolution",
+            "60",
+            "--count",
+            count,
+        ];
+        let o = futurist(&[&args[..], &["--preview", &png, "--preview-style", style]].concat());
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read(png).unwrap()
+    };
+    let card = |name: &str| std::fs::read(p(&format!("out/{name}.png"))).unwrap();
+    assert_eq!(
+        card("nine"),
+        lone("9", "see-through"),
+        "nine copies: see-through"
+    );
+    assert_eq!(
+        card("nine-opaque"),
+        lone("9", "opaque"),
+        "the recipe's style wins"
+    );
+    assert_eq!(card("eight"), lone("8", "opaque"), "eight copies: opaque");
+    assert_ne!(card("nine"), card("nine-opaque"));
+}

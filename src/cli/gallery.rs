@@ -20,10 +20,34 @@
 //! exactly the cards that have it; the result is written as JSON into
 //! `<pre id="selftest">` (the browser test reads it with headless
 //! Chromium's `--dump-dom`).
+//!
+//! A card's picture is the job's own preview; a job whose recipe names no
+//! `preview_style` has it drawn see-through when its sculpture has more
+//! than [`SEE_THROUGH_ABOVE`] copies of a part ([`card_style`]), so a dense
+//! snapshot reads as the sequence it is. A picture `--collect` makes for a
+//! job without a preview is drawn from the job's output file, which holds
+//! no copies: opaque.
 
 use std::fmt::Write;
 
+use futurist::render::Style;
+
 use super::collect::{Entry, Index};
+
+/// Copies of a part above which a batch job's preview (its card's
+/// picture) is drawn see-through when its recipe names no style.
+pub(crate) const SEE_THROUGH_ABOVE: usize = 8;
+
+/// The style of a batch job's preview: the one its recipe `asked` for,
+/// else see-through for a sculpture with more than [`SEE_THROUGH_ABOVE`]
+/// `copies` of a part, else opaque.
+pub(crate) fn card_style(asked: Option<Style>, copies: usize) -> Style {
+    asked.unwrap_or(if copies > SEE_THROUGH_ABOVE {
+        Style::SeeThrough
+    } else {
+        Style::Opaque
+    })
+}
 
 /// Escapes text for HTML content and attribute values.
 fn esc(s: &str) -> String {

@@ -484,6 +484,7 @@ fn sculpt_meshes(
                 outputs: args.output.iter().map(|o| number(o)).collect(),
                 report: args.report.as_deref().map(number),
                 preview: args.preview.as_deref().map(number),
+                card: progress.is_some(),
             };
             reports.push(write_sculpture(args, &scene, &job, quiet, progress)?);
         }
@@ -494,6 +495,7 @@ fn sculpt_meshes(
         outputs: args.output.clone(),
         report: args.report.clone(),
         preview: args.preview.clone(),
+        card: progress.is_some(),
     };
     Ok(vec![write_sculpture(args, &scene, &job, quiet, progress)?])
 }
@@ -505,6 +507,8 @@ struct Job<'a> {
     outputs: Vec<PathBuf>,
     report: Option<PathBuf>,
     preview: Option<PathBuf>,
+    /// The preview is a batch job's gallery card ([`gallery::card_style`]).
+    card: bool,
 }
 
 /// `out.stl` -> `out_0007.stl`.
@@ -555,6 +559,7 @@ fn write_sculpture_in(
         outputs,
         report,
         preview,
+        card,
     } = job;
     let sculpture = sculpt::sculpt(scene, settings, progress)?;
     let rep = &sculpture.report;
@@ -594,7 +599,11 @@ fn write_sculpture_in(
         progress.begin("preview");
         let (mesh, colours) = sculpture.preview()?;
         let subject = Subject::with(&mesh, colours.as_deref(), &sculpture.copies);
-        let style = args.preview_style.unwrap_or_default();
+        let copies = rep.copies_per_part.iter().copied().max().unwrap_or(0);
+        let style = match card {
+            true => gallery::card_style(args.preview_style, copies),
+            false => args.preview_style.unwrap_or_default(),
+        };
         write_pictures(&subject, style, p, args.turntable, 800)?;
     }
     if let Some(r) = report {
