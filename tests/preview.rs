@@ -250,6 +250,36 @@ fn the_command_line_takes_the_style_for_sculpt_and_render() {
         "edges without copies is the opaque picture"
     );
     assert_ne!(read("see.png"), Vec::<u8>::new());
+    // A file of several parts (two time bands in a 3MF): edges inks where
+    // they meet, and says nothing.
+    let bands = ["--colour", "bands", "--bands", "2", "-o", &p("bands.3mf")];
+    let made = futurist(&[&base[..2], &bands[..], &base[4..]].concat());
+    assert!(
+        made.status.success(),
+        "{}",
+        String::from_utf8_lossy(&made.stderr)
+    );
+    let args = [
+        "render",
+        &p("bands.3mf"),
+        "-o",
+        &p("be.png"),
+        "--pixels",
+        "200",
+        "--style",
+        "edges",
+    ];
+    let parts = futurist(&args);
+    assert!(parts.status.success() && parts.stderr.is_empty());
+    let png = png::Decoder::new(std::io::Cursor::new(read("be.png")));
+    let mut reader = png.read_info().unwrap();
+    let mut rgb = vec![0; reader.output_buffer_size().unwrap()];
+    reader.next_frame(&mut rgb).unwrap();
+    let ink = rgb
+        .chunks_exact(3)
+        .filter(|c| c.iter().all(|&v| v < 30))
+        .count();
+    assert!(ink > 20, "{ink} inked pixels between the bands");
 }
 
 #[test]
