@@ -250,3 +250,31 @@ pub fn glb(objects: &[Object]) -> Vec<u8> {
     }
     crate::mesh::formats::glb_container(&doc, &bin.data)
 }
+
+/// A bar `length` long with a square section `thickness` wide, centred on
+/// the origin along +X, turning `turns` of a turn about the vertical axis
+/// (+Y) through its own centre over `seconds`, at an even rate (rotation
+/// keys a quarter turn or less apart, so each interpolates the short way).
+pub fn spinning_bar(length: f32, thickness: f32, turns: f32, seconds: f32) -> Object {
+    let segments = (turns.abs() * 4.0).ceil().max(1.0) as usize;
+    let times: Vec<f32> = (0..=segments)
+        .map(|k| seconds * k as f32 / segments as f32)
+        .collect();
+    let rotations = (0..=segments)
+        .map(|k| {
+            let half = std::f32::consts::PI * turns * k as f32 / segments as f32;
+            [0.0, half.sin(), 0.0, half.cos()]
+        })
+        .collect();
+    Object {
+        name: "bar".into(),
+        shape: Shape::cuboid([0.5 * length, 0.5 * thickness, 0.5 * thickness]),
+        translation: [0.0; 3],
+        track: Some(Track {
+            times,
+            translations: None,
+            rotations: Some(rotations),
+            interpolation: "LINEAR",
+        }),
+    }
+}

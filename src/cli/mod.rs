@@ -624,6 +624,9 @@ fn print_notes(rep: &sculpt::Report, json: bool) {
             eprintln!("futurist: warning: {}", recipe::words(w));
         }
     });
+    for p in rep.paths.iter().filter(|_| !json) {
+        bar::above(|| println!("{}", p.line()));
+    }
     if let Some(s) = rep.sweep.as_ref().filter(|_| !json) {
         let fastest = if s.fastest_mm_per_s > 0.0 {
             format!(

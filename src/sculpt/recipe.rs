@@ -162,6 +162,9 @@ settings! {
         rule: Some(Rule::Positive),
         excludes: Some("spacing"),
     }
+    /// Spatial: what travels the spacing: the fastest point of each part's surface (straight
+    /// from where it was at the last copy), or its centre along its path (the thesis's rule).
+    spacing_by: Option<spatial::SpacingBy> => Spatial { value_name: Some("BY") }
     /// Refuse more copies than this (blocks for exploded, samples for a sweep).
     max_copies: Option<usize> => Limits { value_name: Some("N"), rule: Some(Rule::AtLeast(1)) }
     /// Exploded: adjacent triangles per piece.
@@ -568,6 +571,7 @@ impl Recipe {
                         (None, Some(f)) => Spacing::Relative(f),
                         (None, None) => t.spacing,
                     },
+                    spacing_by: self.spacing_by.unwrap_or(t.spacing_by),
                     max_copies: self.max_copies.unwrap_or(t.max_copies),
                     ..t
                 })
@@ -786,6 +790,7 @@ impl From<&Settings> for Recipe {
                     Spacing::Mm(mm) => r.spacing = Some(mm),
                     Spacing::Relative(f) => r.spacing_rel = Some(f),
                 }
+                r.spacing_by = Some(t.spacing_by);
                 r.max_copies = Some(t.max_copies);
             }
             Technique::Elastic(t) => {
@@ -946,6 +951,7 @@ mod tests {
             }),
             Technique::Spatial(spatial::Settings {
                 spacing: Spacing::Mm(3.3),
+                spacing_by: spatial::SpacingBy::Centre,
                 ..Default::default()
             }),
             Technique::Elastic(elastic::Settings {

@@ -481,6 +481,7 @@ macro_rules! choice {
 choice!(
     crate::technique::Kind,
     crate::technique::exploded::Timing,
+    crate::technique::spatial::SpacingBy,
     crate::technique::sweep::TaperTo,
     crate::sculpt::PartsMode,
     crate::sculpt::OpenParts,

@@ -1,128 +1,65 @@
-//! Spatial motion snapshot: copies at equal *distances* along each part's own
-//! path, not at equal times — the thesis's object-space method.
+//! Spacing by the centre (the thesis's rule): copies at equal distances
+//! along each part's centre's path.
 //!
 //! Each part's centre (the mean of its posed vertices, in print millimetres)
 //! is sampled densely over the range; the arc length of that polyline gives,
 //! by bracketing and bisection on the exact pose, the time at which the centre
 //! has travelled each multiple of the spacing. Pauses add no copies, reversals
 //! keep counting distance, and the end of the range gets a last copy (which may
-//! be closer than the spacing). A mesh sequence's runs are one track
-//! ([`crate::scene::Scene::tracks`]): its path is the centre of the run
-//! that exists at each time, so it follows the motion of the points where
-//! frames correspond and jumps with the frame's centre where they do not.
+//! be closer than the spacing). A mesh sequence's track follows the centre of
+//! the run that exists at each time, so it follows the motion of the points
+//! where frames correspond and jumps with the frame's centre where they do not.
 //! Limits: the distance between samples is a chord, so on a path that
 //! curves sharply within 1/`samples_per_second` seconds the spacing is
-//! measured along the chord.
+//! measured along the chord; a part that turns about its centre gets one copy.
 
 use glam::Vec3;
 
-use super::{Input, Plan, Stamp, TimeRange, pose};
-use crate::error::{Error, Result, Rule};
+use super::super::{Input, Stamp, TimeRange};
+use super::{PathReport, Settings, Spacing, SpacingBy, part_at};
+use crate::error::{Error, Result};
 use crate::frame::Frame;
 
-/// How far apart copies are.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Spacing {
-    /// Millimetres along the path (print frame).
-    Mm(f32),
-    /// A multiple of the part's bounding-box diagonal at its first pose, so
-    /// small parts get more frequent copies than large ones.
-    Relative(f32),
+/// The mean of points.
+pub fn centre_of(points: &[Vec3]) -> Vec3 {
+    points.iter().copied().sum::<Vec3>() / points.len().max(1) as f32
 }
 
-/// Settings of the spatial snapshot.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
-pub struct Settings {
-    /// Spacing of copies.
-    pub spacing: Spacing,
-    /// Refuse more copies than this (all parts together).
-    pub max_copies: usize,
-    /// Path samples per second of animation (at least 64 in all).
-    pub samples_per_second: f32,
-}
-
-impl Default for Settings {
-    fn default() -> Self {
-        Self {
-            spacing: Spacing::Relative(0.5),
-            max_copies: 10_000,
-            samples_per_second: 240.0,
-        }
-    }
-}
-
-/// One part's path, as reported.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct PathReport {
-    /// Part index.
-    pub part: usize,
-    /// Spacing used (mm).
-    pub spacing_mm: f32,
-    /// Path length over the range (mm).
-    pub length_mm: f32,
-    /// Copies placed.
-    pub copies: usize,
-}
-
-impl Settings {
-    /// Checks the settings before any work.
-    ///
-    /// # Errors
-    /// A spacing that is not positive.
-    pub fn validate(&self) -> Result<()> {
-        match self.spacing {
-            Spacing::Mm(v) => crate::sculpt::schema::check("spacing", v),
-            Spacing::Relative(v) => crate::sculpt::schema::check("spacing_rel", v),
-        }?;
-        crate::sculpt::schema::check("max_copies", self.max_copies)
-    }
-}
-
-/// The plan: the frame fitted to the whole swept motion first (spacing is in
-/// its millimetres), then each part's stamps at equal distances along its
-/// centre's path; a blend group and a differentiation sequence of its own
-/// copies per part.
+/// Every track's stamps along its centre's path (their `part` the track)
+/// and its path report.
 ///
 /// # Errors
-/// As [`stamps`], or non-finite posed geometry.
-pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
-    let t0 = std::time::Instant::now();
-    refuse_early(settings, input)?;
-    let r = input.range;
-    let n = ((r.to - r.from) * 60.0).ceil().clamp(1.0, 2000.0) as usize;
-    let probe = pose::pose_stamps(input, &pose::probe_stamps(input, n));
-    let frame = Frame::fit_points(probe.iter().flatten().copied(), input.size)?;
-    drop(probe);
+/// As [`stamps`].
+pub fn track_stamps(
+    settings: &Settings,
+    input: &Input,
+    frame: &Frame,
+    tracks: &[Vec<usize>],
+) -> Result<(Vec<Stamp>, Vec<PathReport>)> {
     let scene = input.scene;
-    let tracks = scene.tracks();
+    let r = input.range;
     let centre_of = |pts: &[Vec3], part: usize| {
         let n = scene.meshes[scene.parts[part].mesh].positions.len();
         pts[..n].iter().map(|&p| frame.apply(p)).sum::<Vec3>() / n as f32
-    };
-    // A track's part at a time: a mesh sequence's run that exists then.
-    let part_at = |track: usize, t: f32| {
-        scene
-            .present_in(&tracks[track], t)
-            .unwrap_or(tracks[track][0])
     };
     let centres = |t: f32| -> Vec<Vec3> {
         let pose = scene.pose(input.clip, t);
         (0..tracks.len())
             .map(|k| {
-                let part = part_at(k, t);
+                let part = part_at(scene, tracks, k, t);
                 centre_of(&scene.posed_points(part, &pose), part)
             })
             .collect()
     };
     let centre = |track: usize, t: f32| {
-        let part = part_at(track, t);
+        let part = part_at(scene, tracks, track, t);
         centre_of(&scene.posed_points(part, &scene.pose(input.clip, t)), part)
     };
     let diagonal = |track: usize| {
-        let part = part_at(track, r.from);
-        let (a, b) =
-            crate::frame::bounds_of(pose::surface(input, &frame, part, r.from).into_iter());
+        let part = part_at(scene, tracks, track, r.from);
+        let (a, b) = crate::frame::bounds_of(
+            crate::technique::pose::surface(input, frame, part, r.from).into_iter(),
+        );
         a.distance(b)
     };
     let paths = Paths {
@@ -131,36 +68,7 @@ pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
         centre: &centre,
         diagonal: &diagonal,
     };
-    let (mut stamps, mut reports) = stamps(settings, r, &paths)?;
-    for st in &mut stamps {
-        st.part = part_at(st.part, st.time);
-    }
-    for rep in &mut reports {
-        rep.part = tracks[rep.part][0];
-    }
-    let stepping = t0.elapsed().as_secs_f64();
-    let posed = pose::pose_stamps(input, &stamps);
-    let (solids, stamp_reports) = pose::solids_from_posed(input, &stamps, &posed, &frame);
-    let per_part: Vec<Vec<Vec<usize>>> = tracks
-        .iter()
-        .map(|track| {
-            (0..stamps.len())
-                .filter(|&i| track.contains(&stamps[i].part))
-                .map(|i| vec![i])
-                .collect()
-        })
-        .collect();
-    Ok(Plan {
-        solids,
-        stamp_reports,
-        blend_groups: (0..stamps.len()).map(|i| vec![i]).collect(),
-        sequences: Some(per_part),
-        bridge_along_motion: true,
-        paths: reports,
-        stepping,
-        stamps,
-        ..Plan::new(frame)
-    })
+    stamps(settings, r, &paths)
 }
 
 /// Refuses, from 16 chords of every part's path, a job whose copies will
@@ -168,7 +76,7 @@ pub fn plan(settings: &Settings, input: &Input) -> Result<Plan> {
 /// spacing the count does not depend on the print frame, and a polyline
 /// through points of a path is never longer than the path, so a job that
 /// fits is never refused here.
-fn refuse_early(settings: &Settings, input: &Input) -> Result<()> {
+pub fn refuse_early(settings: &Settings, input: &Input) -> Result<()> {
     let Spacing::Relative(f) = settings.spacing else {
         return Ok(());
     };
@@ -269,21 +177,7 @@ pub fn stamps(
     let mut sampled = Vec::with_capacity(paths.parts);
     let mut total = 0;
     for part in 0..paths.parts {
-        let spacing = match settings.spacing {
-            Spacing::Mm(s) => s,
-            Spacing::Relative(f) => f * (paths.diagonal)(part),
-        };
-        if !(spacing.is_finite() && spacing > 0.0) {
-            let setting = match settings.spacing {
-                Spacing::Mm(_) => "spacing",
-                Spacing::Relative(_) => "spacing_rel",
-            };
-            return Err(Error::setting(
-                setting,
-                Rule::Positive,
-                format!("{spacing} mm for part {part}"),
-            ));
-        }
+        let spacing = settings.spacing_of((paths.diagonal)(part), part)?;
         let pts: Vec<Vec3> = all.iter().map(|c| c[part]).collect();
         let mut arc = vec![0.0f64; pts.len()];
         for i in 1..pts.len() {
@@ -322,9 +216,12 @@ pub fn stamps(
         .enumerate()
         .map(|(part, s)| PathReport {
             part,
+            part_name: String::new(),
+            spacing_by: SpacingBy::Centre,
             spacing_mm: s.spacing,
             length_mm: *s.arc.last().unwrap_or(&0.0) as f32,
             copies: s.copies(),
+            pace: None,
         })
         .collect();
     Ok((per_part.into_iter().flatten().collect(), reports))
@@ -402,6 +299,7 @@ mod tests {
         };
         let s = Settings {
             spacing: Spacing::Mm(1.0),
+            spacing_by: SpacingBy::Centre,
             ..Settings::default()
         };
         let (st, rep) = stamps(&s, TimeRange { from: 0.0, to: 3.0 }, &paths).unwrap();
