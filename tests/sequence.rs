@@ -277,10 +277,24 @@ fn a_changing_topology_takes_the_nearer_frame_and_says_so() {
     let volume = (0.2f64.powi(3) + 0.4f64.powi(3)) * scale.powi(3);
     let v = out.report.mesh.volume;
     assert!((v / volume - 1.0).abs() < 0.02, "volume {v} not {volume}");
-    // The spatial snapshot follows the frame's centre across the change:
-    // along x from 0 to 0.4 m, a jump to 0.8 m, on to 1.2 m.
-    let spatial = settings(Technique::Spatial(spatial::Settings::default()), 60);
-    let out = sculpted(&scene, &spatial, "changing boxes, spatial");
+    // The spatial snapshot by the centre follows the frame's centre across
+    // the change: along x from 0 to 0.4 m, a jump to 0.8 m, on to 1.2 m.
+    let by = |spacing_by| {
+        let t = spatial::Settings {
+            spacing_by,
+            ..Default::default()
+        };
+        settings(Technique::Spatial(t), 60)
+    };
+    // By the fastest point (the default) it follows both runs too.
+    let out = sculpted(&scene, &by(spatial::SpacingBy::Fastest), "changing boxes");
+    let parts: Vec<usize> = out.report.stamps.iter().map(|s| s.part).collect();
+    assert!(parts.contains(&0) && parts.contains(&1), "{parts:?}");
+    let out = sculpted(
+        &scene,
+        &by(spatial::SpacingBy::Centre),
+        "changing boxes, spatial",
+    );
     let path = &out.report.paths[0];
     let length = 1.2 * 100.0 / (1.2 + 0.25 + 0.1);
     assert!(

@@ -24,9 +24,11 @@
 //! (other vertices) have no common points: across such a change the
 //! distance is that of the frames' centres, as the centre rule's.
 //!
-//! Work is bounded: poses are at most the grid's steps plus
-//! [`MAX_BISECTIONS`] per copy, and copies are counted after every chunk of
-//! steps and refused once all parts together pass `max_copies`.
+//! Work is bounded: poses are at most the grid's steps (and a quarter of
+//! them again for [`fewest_copies`], which refuses a job over `max_copies`
+//! before the search) plus [`MAX_BISECTIONS`] per copy; copies are counted
+//! after every chunk of steps and refused once all parts together pass
+//! `max_copies`.
 
 use glam::Vec3;
 use rayon::prelude::*;
