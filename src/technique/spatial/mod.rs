@@ -123,7 +123,10 @@ impl PathReport {
             self.spacing_mm
         );
         match &self.pace {
-            None => format!("{head}; nothing moved"),
+            None if self.spacing_by == SpacingBy::Centre => {
+                format!("{head}; its centre did not move")
+            }
+            None => format!("{head}; no point travelled the spacing"),
             Some(p) if p.vertex.is_none() => {
                 format!("{head} of its centre's {:.1} mm path", self.length_mm)
             }

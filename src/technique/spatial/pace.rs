@@ -436,6 +436,34 @@ mod tests {
             ),
             "{err}"
         );
+        // The lower bound is never above the count (and well above one copy
+        // a part here), and refuses before the search.
+        let g = grid(range(1.0), 240.0);
+        let swing = Moving {
+            points: |k, t: f32| {
+                vec![Vec3::new(
+                    40.0 * (std::f32::consts::TAU * t).sin() * (k + 1) as f32,
+                    0.0,
+                    0.0,
+                )]
+            },
+            jump_at: f32::INFINITY,
+        };
+        let tracks: Vec<usize> = (0..8).collect();
+        let spacings = vec![3.0; 8];
+        let fewest = fewest_copies(&swing, &tracks, &spacings, &g);
+        let walked: usize = walk(&swing, &tracks, &spacings, &g, 10_000)
+            .unwrap()
+            .iter()
+            .map(|w| w.times.len())
+            .sum();
+        assert!(fewest <= walked && fewest > 8 * 10, "{fewest} of {walked}");
+        let err = walk(&swing, &tracks, &spacings, &g, fewest - 1).unwrap_err();
+        assert!(
+            err.to_string()
+                .contains(&format!("at least {fewest} copies")),
+            "{err}"
+        );
         let g = grid(range(1e6), 240.0);
         assert_eq!(g.len(), MAX_STEPS + 1);
         assert_eq!(grid(range(0.0), 240.0).len(), MIN_STEPS + 1);
