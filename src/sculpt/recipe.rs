@@ -881,7 +881,7 @@ mod tests {
         assert_eq!(keys.first(), Some(&"input"));
         assert_eq!(keys.last(), Some(&"place"));
         assert!(keys.contains(&"spacing_rel") && keys.contains(&"max_voxels"));
-        assert_eq!(keys.len(), 63);
+        assert_eq!(keys.len(), 64);
     }
 
     #[test]
