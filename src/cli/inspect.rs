@@ -49,6 +49,30 @@ pub fn run(
 
 /// The report as one JSON object.
 fn print_json(input: &Path, scene: &Scene, clip: Option<usize>, lo: Vec3, hi: Vec3) -> Result<()> {
+    let summary = json_summary(input, scene, clip, lo, hi);
+    println!("{}", serde_json::to_string_pretty(&summary)?);
+    Ok(())
+}
+
+/// What `inspect --json` prints for `input`, as a value (the studio shows it).
+pub fn summary(input: &Path, options: &futurist::scene::ReadOptions) -> Result<serde_json::Value> {
+    let scene = futurist::scene::open(input, options)?;
+    let clip = (!scene.clips.is_empty()).then_some(0);
+    let (lo, hi) = if scene.parts.is_empty() {
+        (Vec3::ZERO, Vec3::ZERO)
+    } else {
+        clip_bounds(&scene, clip)
+    };
+    Ok(json_summary(input, &scene, clip, lo, hi))
+}
+
+fn json_summary(
+    input: &Path,
+    scene: &Scene,
+    clip: Option<usize>,
+    lo: Vec3,
+    hi: Vec3,
+) -> serde_json::Value {
     let clips: Vec<_> = scene
         .clips
         .iter()
@@ -80,18 +104,14 @@ fn print_json(input: &Path, scene: &Scene, clip: Option<usize>, lo: Vec3, hi: Ve
             })
         })
         .collect();
-    println!(
-        "{}",
-        serde_json::to_string_pretty(&serde_json::json!({
-            "input": input.display().to_string(),
-            "source": scene.source,
-            "skins": scene.skins.len(),
-            "clips": clips, "parts": parts, "sequence": scene.sequence_summary(),
-            "bounds_m": {"min": lo.to_array(), "max": hi.to_array(), "over_clip": clip},
-            "warnings": scene.warnings,
-        }))?
-    );
-    Ok(())
+    serde_json::json!({
+        "input": input.display().to_string(),
+        "source": scene.source,
+        "skins": scene.skins.len(),
+        "clips": clips, "parts": parts, "sequence": scene.sequence_summary(),
+        "bounds_m": {"min": lo.to_array(), "max": hi.to_array(), "over_clip": clip},
+        "warnings": scene.warnings,
+    })
 }
 
 /// The report as text: clips, parts, bounds, warnings.

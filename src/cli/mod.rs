@@ -12,6 +12,7 @@ mod place;
 mod recipe;
 mod shard;
 mod sheet;
+mod studio;
 
 use std::path::{Path, PathBuf};
 
@@ -163,6 +164,11 @@ enum Command {
     /// Print the manual page (roff).
     #[command(after_help = "Example:\n  futurist man > futurist.1 && man ./futurist.1")]
     Man,
+    /// Choose a sculpture by looking at it: a local web studio (127.0.0.1 only, with a per-run token).
+    #[command(
+        after_help = "Prints the page's address (http://127.0.0.1:PORT/?token=...) on stdout; Ctrl-C stops it (exit 130).\nSee docs/studio.md (ssh -L for a remote machine, the security model).\n\nExamples:\n  futurist studio tests/data/CesiumMan/CesiumMan.glb --open\n  futurist studio animations/ --port 8765 --out exports"
+    )]
+    Studio(studio::StudioArgs),
     /// Write example sculptures from built-in animations (no input needed).
     #[command(after_help = "Example:\n  futurist demo --out demo-out")]
     Demo {
@@ -328,6 +334,7 @@ fn dispatch(cli: &Cli) -> Result<i32> {
             cli.quiet,
         ),
         Command::Demo { out } => demo::run(out, cli.quiet),
+        Command::Studio(args) => studio::run(args, cli.quiet),
         Command::Settings { json } => flags::print_settings(*json),
         Command::Batch {
             jobs_file,

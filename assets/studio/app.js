@@ -1,0 +1,152 @@
+// futurist studio's page: the settings form (from the library's schema),
+// a debounced preview on every change (a newer one cancels the older on the
+// server), the 3D view, the check's verdict, undo, recipes and export.
+// For tests it shows its state as data- attributes: #view's data-state
+// (idle|running|done|error), data-triangles, data-components, data-bodies,
+// data-printable; body's data-job, data-export-state, data-export-files.
+import { SettingsForm } from './form.js';
+import { View } from './view.js';
+
+const token = new URLSearchParams(location.search).get('token') || '';
+const client = (crypto.randomUUID ? crypto.randomUUID() : String(Math.random()).slice(2)).replace(/[^A-Za-z0-9-]/g, '');
+const $ = (id) => document.getElementById(id);
+const viewEl = $('view');
+
+async function api(path, body, text) {
+  const init = { headers: { 'x-futurist-token': token } };
+  if (body !== undefined) {
+    init.method = 'POST';
+    init.headers['content-type'] = text ? 'text/plain' : 'application/json';
+    init.body = text ? body : JSON.stringify(body);
+  }
+  const r = await fetch(path, init);
+  const kind = r.headers.get('content-type') || '';
+  const data = kind.includes('json') ? await r.json() : await r.arrayBuffer();
+  return { status: r.status, ok: r.ok, data };
+}
+
+const state = { form: null, view: null, undo: [], last: {}, timer: 0, seq: 0 };
+
+function list(el, items) {
+  el.replaceChildren(...(items || []).map((t) => { const li = document.createElement('li'); li.textContent = t; return li; }));
+}
+
+function setState(s) { viewEl.dataset.state = s; }
+
+function changed() {
+  state.undo.push(state.last);
+  state.last = state.form.values();
+  $('undo').disabled = state.undo.length === 0;
+  schedule();
+}
+
+function schedule() {
+  clearTimeout(state.timer);
+  state.timer = setTimeout(preview, 350);
+}
+
+async function preview() {
+  const seq = ++state.seq;
+  setState('running');
+  const settings = state.form.values();
+  const r = await api('/api/preview', { client, file: $('file').value, settings });
+  if (seq !== state.seq) return; // a newer preview is on its way
+  if (r.status === 409) return;
+  const rest = state.form.showErrors(r.data.errors || []);
+  if (!r.ok) {
+    $('verdict').textContent = rest.join('; ') || r.data.error || `refused (${r.status})`;
+    setState('error');
+    return;
+  }
+  const glb = await api(r.data.glb);
+  if (seq !== state.seq) return;
+  if (!glb.ok) { setState('error'); return; }
+  const shown = await state.view.show(glb.data, settings.bed);
+  const rep = r.data.report;
+  viewEl.dataset.triangles = shown.triangles;
+  viewEl.dataset.components = shown.components;
+  viewEl.dataset.bodies = rep.bodies;
+  viewEl.dataset.printable = rep.printable;
+  document.body.dataset.job = r.data.job;
+  $('verdict').textContent = rep.verdict;
+  $('bodies').textContent = `${rep.bodies} bod${rep.bodies === 1 ? 'y' : 'ies'} (the view counts ${shown.components})`;
+  list($('skipped'), r.data.skipped);
+  list($('warnings'), [...rep.problems, ...rep.warnings]);
+  setState('done');
+}
+
+function showProgress(bar, label, slot) {
+  const running = slot && (slot.state === 'running' || slot.state === 'queued');
+  bar.style.width = running ? `${Math.round(100 * (slot.fraction ?? 0.5))}%` : '0';
+  if (label) label.textContent = running ? `${slot.stage || slot.state}` : '';
+}
+
+function progressStream() {
+  const events = new EventSource(`/api/progress?client=${client}&token=${token}`);
+  events.onmessage = (e) => {
+    const p = JSON.parse(e.data);
+    showProgress($('bar'), $('stage'), p.preview);
+    showProgress($('export-bar'), null, p.export);
+  };
+}
+
+async function exportNow() {
+  const formats = [...document.querySelectorAll('#export-formats input:checked')].map((i) => i.value);
+  document.body.dataset.exportState = 'running';
+  $('export-result').textContent = 'exporting…';
+  const r = await api('/api/export', { client, file: $('file').value, settings: state.form.values(), name: $('export-name').value, formats });
+  if (!r.ok) {
+    const rest = state.form.showErrors(r.data.errors || []);
+    $('export-result').textContent = rest.join('; ') || r.data.error;
+    document.body.dataset.exportState = 'error';
+    return;
+  }
+  $('export-result').textContent = `wrote ${r.data.files.join(', ')}: ${r.data.verdicts.join('; ')}`;
+  document.body.dataset.exportFiles = r.data.files.join(',');
+  document.body.dataset.exportState = 'done';
+}
+
+async function openRecipe(file) {
+  const r = await api('/api/recipe', await file.text(), true);
+  $('recipe-error').textContent = r.ok ? '' : (r.data.errors || []).map((e) => e.message).join('; ');
+  if (!r.ok) return;
+  state.form.set(r.data.settings);
+  changed();
+}
+
+async function showInput() {
+  const r = await api(`/api/inspect?file=${encodeURIComponent($('file').value)}`);
+  $('summary').textContent = r.ok
+    ? `${r.data.source.format}; ${r.data.parts.length} part(s); clips: ${r.data.clips.map((c) => `${c.name || c.index} ${c.duration.toFixed(2)} s`).join(', ') || 'none'}`
+    : r.data.error;
+}
+
+async function main() {
+  const [schema, studio] = await Promise.all([api('/api/schema'), api('/api/studio')]);
+  for (const f of studio.data.files) $('file').append(new Option(f, f));
+  for (const f of studio.data.formats) {
+    const label = document.createElement('label');
+    const box = document.createElement('input');
+    box.type = 'checkbox'; box.value = f; box.checked = f === 'stl';
+    label.append(box, ` ${f} `);
+    $('export-formats').append(label);
+  }
+  state.view = new View(viewEl);
+  state.form = new SettingsForm($('settings'), schema.data, changed);
+  state.last = state.form.values();
+  $('undo').onclick = () => {
+    if (!state.undo.length) return;
+    state.last = state.undo.pop();
+    state.form.set(state.last);
+    $('undo').disabled = state.undo.length === 0;
+    schedule();
+  };
+  $('file').onchange = () => { showInput(); schedule(); };
+  $('open-recipe').onchange = (e) => e.target.files[0] && openRecipe(e.target.files[0]);
+  $('export').onclick = exportNow;
+  progressStream();
+  showInput();
+  schedule();
+}
+
+main().catch((e) => { setState('error'); $('verdict').textContent = String(e); });
