@@ -6,6 +6,7 @@
 // data-printable; body's data-job, data-export-state, data-export-files.
 import { SettingsForm } from './form.js';
 import { View } from './view.js';
+import { Player } from './anim.js';
 
 const token = new URLSearchParams(location.search).get('token') || '';
 const client = (crypto.randomUUID ? crypto.randomUUID() : String(Math.random()).slice(2)).replace(/[^A-Za-z0-9-]/g, '');
@@ -25,7 +26,7 @@ async function api(path, body, text) {
   return { status: r.status, ok: r.ok, data };
 }
 
-const state = { form: null, view: null, undo: [], last: {}, timer: 0, seq: 0 };
+const state = { form: null, view: null, player: null, undo: [], last: {}, timer: 0, seq: 0 };
 
 function list(el, items) {
   el.replaceChildren(...(items || []).map((t) => { const li = document.createElement('li'); li.textContent = t; return li; }));
@@ -72,6 +73,7 @@ async function preview() {
   $('bodies').textContent = `${rep.bodies} bod${rep.bodies === 1 ? 'y' : 'ies'} (the view counts ${shown.components})`;
   list($('skipped'), r.data.skipped);
   list($('warnings'), [...rep.problems, ...rep.warnings]);
+  state.player.setMarks([...new Set(rep.times)].sort((a, b) => a - b));
   setState('done');
 }
 
@@ -114,7 +116,14 @@ async function openRecipe(file) {
   changed();
 }
 
+async function playInput() {
+  const r = await api(`/api/animation?file=${encodeURIComponent($('file').value)}`);
+  $('anim-note').textContent = r.ok ? 'the animation, with the sampled poses as ghosts' : r.data.error;
+  if (r.ok) await state.player.load(r.data);
+}
+
 async function showInput() {
+  playInput().catch((e) => { $('anim-note').textContent = String(e); });
   const r = await api(`/api/inspect?file=${encodeURIComponent($('file').value)}`);
   $('summary').textContent = r.ok
     ? `${r.data.source.format}; ${r.data.parts.length} part(s); clips: ${r.data.clips.map((c) => `${c.name || c.index} ${c.duration.toFixed(2)} s`).join(', ') || 'none'}`
@@ -132,6 +141,7 @@ async function main() {
     $('export-formats').append(label);
   }
   state.view = new View(viewEl);
+  state.player = new Player($('anim'), { clip: $('clip'), play: $('play'), time: $('time'), marks: $('marks'), label: $('time-label') });
   state.form = new SettingsForm($('settings'), schema.data, changed);
   state.last = state.form.values();
   $('undo').onclick = () => {

@@ -122,6 +122,41 @@ pub async fn inspect(State(app): State<Arc<App>>, Query(q): Query<Which>) -> Res
     }
 }
 
+/// Most bytes of an animation the page plays.
+const MAX_PLAYED: u64 = 64 << 20;
+
+/// `GET /api/animation?file=`: a `.glb` input's bytes, for the page to play
+/// with three.js (other formats are sculpted, not played).
+pub async fn animation(State(app): State<Arc<App>>, Query(q): Query<Which>) -> Response {
+    let path = match app.files.resolve(&q.file) {
+        Ok(p) => p,
+        Err(e) => return error(StatusCode::FORBIDDEN, e.to_string()),
+    };
+    let glb = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("glb"));
+    if !glb {
+        return error(
+            StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            "the page plays .glb files; this one is sculpted, not played",
+        );
+    }
+    let size = std::fs::metadata(&path)
+        .map(|m| m.len())
+        .unwrap_or(u64::MAX);
+    if size > MAX_PLAYED {
+        return error(
+            StatusCode::PAYLOAD_TOO_LARGE,
+            format!("the page plays files of at most {} MB", MAX_PLAYED >> 20),
+        );
+    }
+    match tokio::task::spawn_blocking(move || std::fs::read(&path)).await {
+        Ok(Ok(bytes)) => ([(header::CONTENT_TYPE, "model/gltf-binary")], bytes).into_response(),
+        Ok(Err(e)) => error(StatusCode::NOT_FOUND, e.to_string()),
+        Err(e) => error(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()),
+    }
+}
+
 /// `POST /api/validate`: `{ok}` or the library's message per refused setting.
 pub async fn validate(State(app): State<Arc<App>>, Json(ask): Json<Ask>) -> Response {
     match recipe_of(&app.files, &ask.file, &ask.settings, app.caps) {

@@ -123,6 +123,7 @@ fn router(app: Arc<App>) -> axum::Router {
         .route("/api/schema", get(api::schema))
         .route("/api/studio", get(api::studio))
         .route("/api/inspect", get(api::inspect))
+        .route("/api/animation", get(api::animation))
         .route("/api/validate", post(api::validate))
         .route("/api/recipe", post(api::open_recipe))
         .route("/api/preview", post(api::preview))
