@@ -1,0 +1,472 @@
+//! `futurist studio`: its security over plain HTTP (token, Host, Origin,
+//! files, limits, bodies, a flood of previews) and its page in a real
+//! browser (Debian's Chromium, headless, WebGL through SwiftShader, driven
+//! over the DevTools protocol): a preview's view shows the body count the
+//! library reports, and an export's recipe sculpts the exported STL again,
+//! byte for byte.
+
+use std::io::{BufRead, BufReader, Read, Write};
+use std::net::TcpStream;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+const BIN: &str = env!("CARGO_BIN_EXE_futurist");
+
+fn cesium() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/CesiumMan/CesiumMan.glb")
+}
+
+/// A running `futurist studio`, stopped (by its process id) when dropped.
+struct Studio {
+    child: Child,
+    port: u16,
+    token: String,
+}
+
+impl Drop for Studio {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Studio {
+    fn start(args: &[&std::ffi::OsStr]) -> Studio {
+        let mut child = Command::new(BIN)
+            .arg("studio")
+            .args(args)
+            .args(["--port", "0", "--quiet"])
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("futurist studio starts");
+        let mut line = String::new();
+        let stdout = child.stdout.take().expect("stdout");
+        BufReader::new(stdout)
+            .read_line(&mut line)
+            .expect("address line");
+        let rest = line
+            .trim()
+            .strip_prefix("http://127.0.0.1:")
+            .unwrap_or_else(|| panic!("address line: {line:?}"));
+        let (port, token) = rest.split_once("/?token=").expect("port and token");
+        Studio {
+            child,
+            port: port.parse().expect("port"),
+            token: token.to_string(),
+        }
+    }
+
+    fn url(&self) -> String {
+        format!("http://127.0.0.1:{}/?token={}", self.port, self.token)
+    }
+
+    /// One request; returns the status and the body.
+    fn http(
+        &self,
+        method: &str,
+        path: &str,
+        headers: &[(&str, String)],
+        body: &str,
+    ) -> (u16, String) {
+        let mut s = TcpStream::connect(("127.0.0.1", self.port)).expect("connect");
+        s.set_read_timeout(Some(Duration::from_secs(120))).ok();
+        let mut req = format!(
+            "{method} {path} HTTP/1.1\r\nConnection: close\r\nContent-Length: {}\r\n",
+            body.len()
+        );
+        if !headers.iter().any(|(k, _)| k.eq_ignore_ascii_case("host")) {
+            req.push_str(&format!("Host: 127.0.0.1:{}\r\n", self.port));
+        }
+        for (k, v) in headers {
+            req.push_str(&format!("{k}: {v}\r\n"));
+        }
+        if !body.is_empty() {
+            req.push_str("Content-Type: application/json\r\n");
+        }
+        req.push_str("\r\n");
+        s.write_all(req.as_bytes()).expect("send");
+        s.write_all(body.as_bytes()).expect("send body");
+        let mut out = Vec::new();
+        let _ = s.read_to_end(&mut out);
+        let text = String::from_utf8_lossy(&out).into_owned();
+        let status = text
+            .split(' ')
+            .nth(1)
+            .and_then(|c| c.parse().ok())
+            .unwrap_or_else(|| panic!("no status in {text:?}"));
+        let body = text
+            .split_once("\r\n\r\n")
+            .map(|(_, b)| b.to_string())
+            .unwrap_or_default();
+        (status, body)
+    }
+
+    fn with_token(&self) -> Vec<(&'static str, String)> {
+        vec![("x-futurist-token", self.token.clone())]
+    }
+
+    fn post(&self, path: &str, body: &serde_json::Value) -> (u16, String) {
+        self.http("POST", path, &self.with_token(), &body.to_string())
+    }
+}
+
+fn files_under(dir: &Path) -> Vec<PathBuf> {
+    let mut out: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map(|d| d.flatten().map(|e| e.path()).collect())
+        .unwrap_or_default();
+    out.sort();
+    out
+}
+
+#[test]
+fn refuses_what_it_must_and_writes_nothing() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let out = tmp.path().join("out");
+    let s = Studio::start(&[
+        cesium().as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--max-voxels".as_ref(),
+        "2000000".as_ref(),
+    ]);
+    let t = s.with_token();
+    assert_eq!(s.http("GET", "/api/schema", &[], "").0, 401, "no token");
+    assert_eq!(
+        s.http(
+            "GET",
+            "/api/schema",
+            &[("x-futurist-token", "0".repeat(32))],
+            ""
+        )
+        .0,
+        401
+    );
+    let (ok, schema) = s.http("GET", "/api/schema", &t, "");
+    assert_eq!(ok, 200);
+    let schema: serde_json::Value = serde_json::from_str(&schema).expect("schema json");
+    assert_eq!(
+        schema,
+        futurist::sculpt::schema::to_json(),
+        "the library's schema"
+    );
+    let query = format!("/api/schema?token={}", s.token);
+    assert_eq!(s.http("GET", &query, &[], "").0, 200, "token in the query");
+    let evil_host = [t[0].clone(), ("Host", format!("evil.example:{}", s.port))];
+    assert_eq!(
+        s.http("GET", "/api/schema", &evil_host, "").0,
+        403,
+        "bad Host"
+    );
+    let foreign = [t[0].clone(), ("Origin", "http://evil.example".to_string())];
+    assert_eq!(
+        s.http("GET", "/api/schema", &foreign, "").0,
+        403,
+        "foreign Origin"
+    );
+    let own = [
+        t[0].clone(),
+        ("Origin", format!("http://127.0.0.1:{}", s.port)),
+    ];
+    assert_eq!(s.http("GET", "/api/schema", &own, "").0, 200, "own Origin");
+    let client = "flood-0";
+    let ask = |settings: serde_json::Value, file: &str| serde_json::json!({"client": client, "file": file, "settings": settings});
+    for file in ["../../Cargo.toml", "/etc/passwd", "CesiumMan.fbx"] {
+        let (code, _) = s.post("/api/preview", &ask(serde_json::json!({}), file));
+        assert_eq!(code, 403, "{file}");
+        let (code, _) = s.http("GET", &format!("/api/inspect?file={file}"), &t, "");
+        assert_eq!(code, 403, "{file}");
+    }
+    let (code, body) = s.post(
+        "/api/preview",
+        &ask(serde_json::json!({"max_voxels": "3000000"}), ""),
+    );
+    assert_eq!(code, 422, "{body}");
+    assert!(body.contains("max_voxels"), "{body}");
+    let (code, _) = s.post(
+        "/api/preview",
+        &ask(serde_json::json!({"max_copies": "20000"}), ""),
+    );
+    assert_eq!(
+        code, 422,
+        "max_copies above the default the command line keeps"
+    );
+    let (code, body) = s.post(
+        "/api/validate",
+        &ask(serde_json::json!({"count": "0", "size": "-2"}), ""),
+    );
+    assert_eq!(code, 422);
+    assert!(
+        body.contains("\"key\":\"count\"") && body.contains("\"key\":\"size\""),
+        "{body}"
+    );
+    let (code, _) = s.post(
+        "/api/preview",
+        &ask(serde_json::json!({"output": "/tmp/x.stl"}), ""),
+    );
+    assert_eq!(code, 422, "the page names no files");
+    let huge = serde_json::json!({"client": client, "settings": {"clip": "x".repeat(100_000)}});
+    assert_eq!(s.post("/api/validate", &huge).0, 413, "a bounded body");
+    let export = |name: &str| serde_json::json!({"client": client, "settings": {}, "name": name, "formats": ["stl"]});
+    assert_eq!(s.post("/api/export", &export("../escape")).0, 400);
+    let over = serde_json::json!({"client": client, "settings": {"max_voxels": 9000000}, "name": "x", "formats": ["stl"]});
+    assert_eq!(s.post("/api/export", &over).0, 422);
+    assert_eq!(files_under(&out), Vec::<PathBuf>::new(), "nothing written");
+    assert!(!tmp.path().join("escape.stl").exists());
+    flood(&s);
+    assert_eq!(
+        files_under(&out),
+        Vec::<PathBuf>::new(),
+        "previews write nothing"
+    );
+}
+
+/// 50 previews at once from two pages: at most one preview per page runs
+/// at a time, at most two jobs in all, and the server answers meanwhile.
+fn flood(s: &Studio) {
+    let settings = serde_json::json!({"count": "2", "resolution": "40"});
+    let statuses: Vec<(usize, u16)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (0..50)
+            .map(|k| {
+                let body =
+                    serde_json::json!({"client": format!("page-{}", k % 2), "settings": settings});
+                scope.spawn(move || (k % 2, s.post("/api/preview", &body).0))
+            })
+            .collect();
+        std::thread::sleep(Duration::from_millis(200));
+        let (code, _) = s.http("GET", "/api/schema", &s.with_token(), "");
+        assert_eq!(code, 200, "answers during the flood");
+        handles
+            .into_iter()
+            .map(|h| h.join().expect("request"))
+            .collect()
+    });
+    for page in 0..2 {
+        let own: Vec<u16> = statuses
+            .iter()
+            .filter(|(p, _)| *p == page)
+            .map(|(_, c)| *c)
+            .collect();
+        assert!(own.iter().all(|c| [200, 409, 503].contains(c)), "{own:?}");
+        assert!(own.contains(&200), "the page's latest preview ran: {own:?}");
+    }
+    let (code, jobs) = s.http("GET", "/api/jobs", &s.with_token(), "");
+    assert_eq!(code, 200);
+    let jobs: serde_json::Value = serde_json::from_str(&jobs).expect("jobs json");
+    assert_eq!(jobs["running"], 0, "{jobs}");
+    assert_eq!(jobs["peak_previews_per_page"], 1, "{jobs}");
+    let peak = jobs["peak_running"].as_u64().unwrap_or(99);
+    assert!((1..=2).contains(&peak), "{jobs}");
+}
+
+#[test]
+fn folders_offer_their_animations_only() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let root = tmp.path().join("anims");
+    std::fs::create_dir_all(root.join("sub")).expect("dirs");
+    std::fs::copy(cesium(), root.join("sub/walk.glb")).expect("copy");
+    std::fs::write(tmp.path().join("secret.glb"), b"not yours").expect("secret");
+    std::os::unix::fs::symlink(tmp.path().join("secret.glb"), root.join("link.glb")).expect("link");
+    std::fs::write(root.join("notes.txt"), b"not an animation").expect("notes");
+    let out = tmp.path().join("out");
+    let s = Studio::start(&[root.as_os_str(), "--out".as_ref(), out.as_os_str()]);
+    let (code, studio) = s.http("GET", "/api/studio", &s.with_token(), "");
+    assert_eq!(code, 200);
+    let studio: serde_json::Value = serde_json::from_str(&studio).expect("json");
+    assert_eq!(
+        studio["files"],
+        serde_json::json!(["sub/walk.glb"]),
+        "{studio}"
+    );
+    for file in [
+        "link.glb",
+        "../secret.glb",
+        "notes.txt",
+        "sub/../../secret.glb",
+    ] {
+        let (code, _) = s.http(
+            "GET",
+            &format!("/api/inspect?file={file}"),
+            &s.with_token(),
+            "",
+        );
+        assert_eq!(code, 403, "{file}");
+    }
+    let (code, summary) = s.http("GET", "/api/inspect?file=sub/walk.glb", &s.with_token(), "");
+    assert_eq!(code, 200, "{summary}");
+    assert!(summary.contains("\"clips\""), "{summary}");
+}
+
+/// Set to 1 to skip the browser test where no Chromium is installed.
+const SKIP_BROWSER: &str = "FUTURIST_SKIP_BROWSER_TEST";
+
+/// Headless Chromium: `FUTURIST_CHROMIUM`, or `chromium` (Debian's package)
+/// or `chromium-browser` on the PATH.
+fn chromium() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("FUTURIST_CHROMIUM") {
+        return Some(PathBuf::from(p));
+    }
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .flat_map(|d| ["chromium", "chromium-browser"].map(|n| d.join(n)))
+        .find(|p| p.is_file())
+}
+
+/// Polls `js` in the tab until it gives `want` (as text), for up to `secs`.
+fn wait_for(tab: &headless_chrome::Tab, js: &str, want: &str, secs: u64) -> String {
+    let start = Instant::now();
+    loop {
+        let got = tab
+            .evaluate(js, false)
+            .ok()
+            .and_then(|r| r.value)
+            .map(|v| v.as_str().map_or_else(|| v.to_string(), str::to_string))
+            .unwrap_or_default();
+        if got == want {
+            return got;
+        }
+        assert!(
+            start.elapsed().as_secs() < secs,
+            "{js}: {got:?}, not {want:?}"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+}
+
+fn attr(tab: &headless_chrome::Tab, js: &str) -> String {
+    let v = tab
+        .evaluate(js, false)
+        .ok()
+        .and_then(|r| r.value)
+        .unwrap_or_default();
+    v.as_str().map_or_else(|| v.to_string(), str::to_string)
+}
+
+/// Waits for the preview after a change and checks that the view's mesh
+/// has the library's body count.
+fn preview_shows_the_bodies(tab: &headless_chrome::Tab, change: &str) -> u64 {
+    let job = attr(tab, "document.body.dataset.job");
+    tab.evaluate(change, false).expect("change the settings");
+    let fresh = format!(
+        "(document.body.dataset.job !== '{job}' && document.getElementById('view').dataset.state) || 'waiting'"
+    );
+    wait_for(tab, &fresh, "done", 120);
+    let components = attr(tab, "document.getElementById('view').dataset.components");
+    let bodies = attr(tab, "document.getElementById('view').dataset.bodies");
+    let triangles: u64 = attr(tab, "document.getElementById('view').dataset.triangles")
+        .parse()
+        .unwrap_or(0);
+    assert!(triangles > 100, "a mesh is shown: {triangles} triangles");
+    assert_eq!(components, bodies, "the view's bodies are the library's");
+    bodies.parse().expect("a count")
+}
+
+#[test]
+fn the_page_previews_and_exports_in_a_real_browser() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let out = tmp.path().join("out");
+    let s = Studio::start(&[
+        cesium().as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--preview-resolution".as_ref(),
+        "50".as_ref(),
+    ]);
+    let Some(chromium) = chromium() else {
+        if std::env::var(SKIP_BROWSER).is_ok_and(|v| v == "1") {
+            eprintln!("skipped: no chromium and {SKIP_BROWSER}=1");
+            return;
+        }
+        panic!(
+            "the studio test needs headless Chromium: apt-get install chromium (it is on the README's apt line), point FUTURIST_CHROMIUM at a Chromium binary, or set {SKIP_BROWSER}=1 to skip this test"
+        );
+    };
+    let options = headless_chrome::LaunchOptions {
+        path: Some(chromium),
+        headless: true,
+        sandbox: false,
+        window_size: Some((1100, 700)),
+        idle_browser_timeout: Duration::from_secs(300),
+        args: vec![
+            "--use-gl=swiftshader".as_ref(),
+            "--enable-unsafe-swiftshader".as_ref(),
+        ],
+        ..Default::default()
+    };
+    let browser =
+        headless_chrome::Browser::new(options).expect("Chromium starts (apt install chromium)");
+    let tab = browser.new_tab().expect("a tab");
+    tab.navigate_to(&s.url()).expect("open the page");
+    wait_for(
+        &tab,
+        "document.getElementById('view').dataset.state",
+        "done",
+        120,
+    );
+    let set = |pairs: &str| {
+        format!(
+            "for (const [k, v] of {pairs}) {{ const i = document.querySelector(`[name=${{k}}]`); i.value = v; i.dispatchEvent(new Event('change')); }}"
+        )
+    };
+    let spatial = preview_shows_the_bodies(&tab, &set("[['technique', 'spatial']]"));
+    assert!(spatial >= 1);
+    let temporal = set("[['technique', 'temporal'], ['count', '3'], ['resolution', '70']]");
+    preview_shows_the_bodies(&tab, &temporal);
+    assert_eq!(
+        attr(&tab, "document.querySelector('[name=count]').value"),
+        "3"
+    );
+    tab.evaluate(
+        "document.getElementById('export-name').value = 'walk'; document.getElementById('export').click()",
+        false,
+    )
+    .expect("export");
+    wait_for(&tab, "document.body.dataset.exportState", "done", 300);
+    let files = attr(&tab, "document.body.dataset.exportFiles");
+    assert_eq!(files, "walk.stl,walk.json,walk.toml");
+    let again = tmp.path().join("again.stl");
+    let status = Command::new(BIN)
+        .args(["sculpt", "--quiet", "--recipe"])
+        .arg(out.join("walk.toml"))
+        .arg("-o")
+        .arg(&again)
+        .status()
+        .expect("sculpt --recipe");
+    assert!(status.success());
+    let exported = std::fs::read(out.join("walk.stl")).expect("exported STL");
+    assert_eq!(
+        std::fs::read(&again).expect("again"),
+        exported,
+        "the same STL bytes"
+    );
+    let saved = out.join("cli.toml");
+    let cli = Command::new(BIN)
+        .args([
+            "sculpt",
+            "--quiet",
+            "--technique",
+            "temporal",
+            "--count",
+            "3",
+            "--resolution",
+            "70",
+        ])
+        .arg(cesium())
+        .arg("-o")
+        .arg(out.join("walk.stl"))
+        .arg("--report")
+        .arg(out.join("walk.json"))
+        .arg("--save-recipe")
+        .arg(&saved)
+        .status()
+        .expect("sculpt --save-recipe");
+    assert!(cli.success());
+    let text = |p: &Path| std::fs::read_to_string(p).expect("recipe");
+    assert_eq!(
+        text(&out.join("walk.toml")),
+        text(&saved),
+        "--save-recipe's bytes"
+    );
+    assert_eq!(std::fs::read(out.join("walk.stl")).expect("stl"), exported);
+}
