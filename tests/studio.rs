@@ -343,6 +343,15 @@ fn attr(tab: &headless_chrome::Tab, js: &str) -> String {
     v.as_str().map_or_else(|| v.to_string(), str::to_string)
 }
 
+/// The share of the 3D view's pixels bright enough to be the (light)
+/// sculpture rather than the dark background or the plate's grid.
+const LIT_PIXELS: &str = "(() => { const c = document.querySelector('#view canvas'); \
+    const t = document.createElement('canvas'); t.width = c.width; t.height = c.height; \
+    const g = t.getContext('2d'); g.drawImage(c, 0, 0); \
+    const d = g.getImageData(0, 0, t.width, t.height).data; let n = 0; \
+    for (let i = 0; i < d.length; i += 4) if (d[i] > 150) n++; \
+    return String(n / (d.length / 4)); })()";
+
 /// Waits for the preview after a change and checks that the view's mesh
 /// has the library's body count.
 fn preview_shows_the_bodies(tab: &headless_chrome::Tab, change: &str) -> u64 {
@@ -359,6 +368,11 @@ fn preview_shows_the_bodies(tab: &headless_chrome::Tab, change: &str) -> u64 {
         .unwrap_or(0);
     assert!(triangles > 100, "a mesh is shown: {triangles} triangles");
     assert_eq!(components, bodies, "the view's bodies are the library's");
+    let lit: f64 = attr(tab, LIT_PIXELS).parse().unwrap_or(0.0);
+    assert!(
+        lit > 0.02,
+        "the sculpture is drawn: {lit} of the view's pixels are lit"
+    );
     bodies.parse().expect("a count")
 }
 
@@ -411,11 +425,29 @@ fn the_page_previews_and_exports_in_a_real_browser() {
     };
     let spatial = preview_shows_the_bodies(&tab, &set("[['technique', 'spatial']]"));
     assert!(spatial >= 1);
+    tab.evaluate("document.getElementById('keep').click()", false)
+        .expect("keep as A");
+    let kept = "document.getElementById('view-a').dataset.components";
+    wait_for(&tab, kept, &spatial.to_string(), 30);
     let temporal = set("[['technique', 'temporal'], ['count', '3'], ['resolution', '70']]");
     preview_shows_the_bodies(&tab, &temporal);
     assert_eq!(
         attr(&tab, "document.querySelector('[name=count]').value"),
         "3"
+    );
+    // A beside it, with the three settings that differ.
+    wait_for(
+        &tab,
+        "document.getElementById('diff').dataset.count",
+        "3",
+        10,
+    );
+    // The animation plays beside it, its three sample times marked.
+    wait_for(
+        &tab,
+        "document.getElementById('marks').dataset.count",
+        "3",
+        30,
     );
     tab.evaluate(
         "document.getElementById('export-name').value = 'walk'; document.getElementById('export').click()",
@@ -469,4 +501,73 @@ fn the_page_previews_and_exports_in_a_real_browser() {
         "--save-recipe's bytes"
     );
     assert_eq!(std::fs::read(out.join("walk.stl")).expect("stl"), exported);
+}
+
+#[test]
+fn ctrl_c_stops_it_with_130() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let out = tmp.path().join("out");
+    let mut s = Studio::start(&[cesium().as_os_str(), "--out".as_ref(), out.as_os_str()]);
+    assert_eq!(s.http("GET", "/api/jobs", &s.with_token(), "").0, 200);
+    let pid = libc::pid_t::try_from(s.child.id()).expect("a pid");
+    // SAFETY: signalling the child this test started, by its id.
+    assert_eq!(unsafe { libc::kill(pid, libc::SIGINT) }, 0);
+    let start = Instant::now();
+    let status = loop {
+        if let Some(status) = s.child.try_wait().expect("wait") {
+            break status;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "still running after Ctrl-C"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    assert_eq!(status.code(), Some(130));
+    assert_eq!(files_under(&out), Vec::<PathBuf>::new());
+}
+
+/// The picture of the page in docs/studio.png (for the README):
+/// `cargo test --release --test studio screenshot -- --ignored`, on a
+/// quiet machine.
+#[test]
+#[ignore = "writes docs/studio.png; run by hand"]
+fn screenshot() {
+    use headless_chrome::protocol::cdp::Page::CaptureScreenshotFormatOption;
+    let tmp = tempfile::tempdir().expect("tmp");
+    let out = tmp.path().join("out");
+    let s = Studio::start(&[cesium().as_os_str(), "--out".as_ref(), out.as_os_str()]);
+    let options = headless_chrome::LaunchOptions {
+        path: Some(chromium().expect("chromium")),
+        sandbox: false,
+        window_size: Some((1400, 860)),
+        args: vec![
+            "--use-gl=swiftshader".as_ref(),
+            "--enable-unsafe-swiftshader".as_ref(),
+        ],
+        ..Default::default()
+    };
+    let browser = headless_chrome::Browser::new(options).expect("Chromium starts");
+    let tab = browser.new_tab().expect("a tab");
+    tab.navigate_to(&s.url()).expect("open the page");
+    wait_for(
+        &tab,
+        "document.getElementById('view').dataset.state",
+        "done",
+        120,
+    );
+    wait_for(
+        &tab,
+        "document.getElementById('marks').dataset.count",
+        "8",
+        30,
+    );
+    let png = tab
+        .capture_screenshot(CaptureScreenshotFormatOption::Png, None, None, true)
+        .expect("a screenshot");
+    std::fs::write(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/studio.png"),
+        png,
+    )
+    .expect("write");
 }

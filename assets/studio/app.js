@@ -26,7 +26,7 @@ async function api(path, body, text) {
   return { status: r.status, ok: r.ok, data };
 }
 
-const state = { form: null, view: null, player: null, undo: [], last: {}, timer: 0, seq: 0 };
+const state = { form: null, view: null, player: null, a: null, aView: null, glb: null, shown: {}, undo: [], last: {}, timer: 0, seq: 0 };
 
 function list(el, items) {
   el.replaceChildren(...(items || []).map((t) => { const li = document.createElement('li'); li.textContent = t; return li; }));
@@ -62,7 +62,10 @@ async function preview() {
   const glb = await api(r.data.glb);
   if (seq !== state.seq) return;
   if (!glb.ok) { setState('error'); return; }
-  const shown = await state.view.show(glb.data, settings.bed);
+  const shown = await state.view.show(glb.data.slice(0), settings.bed);
+  state.glb = glb.data;
+  state.shown = settings;
+  $('keep').disabled = false;
   const rep = r.data.report;
   viewEl.dataset.triangles = shown.triangles;
   viewEl.dataset.components = shown.components;
@@ -74,7 +77,30 @@ async function preview() {
   list($('skipped'), r.data.skipped);
   list($('warnings'), [...rep.problems, ...rep.warnings]);
   state.player.setMarks([...new Set(rep.times)].sort((a, b) => a - b));
+  showDiff();
   setState('done');
+}
+
+// Compare: the sculpture kept as A beside the current one, and their
+// settings' differences.
+async function keepAsA() {
+  if (!state.glb) return;
+  $('view-a').hidden = false;
+  if (!state.aView) state.aView = new View($('view-a'));
+  const shown = await state.aView.show(state.glb.slice(0), state.shown.bed);
+  $('view-a').dataset.components = shown.components;
+  state.a = { ...state.shown };
+  state.view.resize();
+  showDiff();
+}
+
+function showDiff() {
+  if (!state.a) return;
+  const now = state.shown;
+  const keys = [...new Set([...Object.keys(state.a), ...Object.keys(now)])].sort();
+  const lines = keys.filter((k) => state.a[k] !== now[k]).map((k) => `${k}: ${state.a[k] ?? '(default)'} (A) → ${now[k] ?? '(default)'}`);
+  list($('diff'), lines.length ? lines : ['A has the same settings']);
+  $('diff').dataset.count = lines.length;
 }
 
 function showProgress(bar, label, slot) {
@@ -154,6 +180,7 @@ async function main() {
   $('file').onchange = () => { showInput(); schedule(); };
   $('open-recipe').onchange = (e) => e.target.files[0] && openRecipe(e.target.files[0]);
   $('export').onclick = exportNow;
+  $('keep').onclick = () => keepAsA().catch((e) => { $('verdict').textContent = String(e); });
   progressStream();
   showInput();
   schedule();

@@ -1,5 +1,6 @@
-// The 3D view: the sculpture's GLB (print frame: millimetres, +Z up) on a
-// build plate, with the `bed` box when one is set; orbit and zoom.
+// The 3D view: the sculpture's GLB (glTF's metres and +Y up, shown in
+// millimetres) on a build plate, with the `bed` box (X x Y x Z, Z up) when
+// one is set; orbit and zoom.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
@@ -47,9 +48,9 @@ export class View {
     const sun = new THREE.DirectionalLight(0xffffff, 1.6);
     sun.position.set(1, 2, 1.5);
     this.scene.add(sun);
-    // The print frame (+Z up) turned into three.js's (+Y up).
+    // The GLB's metres as the print's millimetres.
     this.frame = new THREE.Group();
-    this.frame.rotation.x = -Math.PI / 2;
+    this.frame.scale.setScalar(1000);
     this.scene.add(this.frame);
     this.plate = null;
     this.model = null;
@@ -79,40 +80,39 @@ export class View {
     if (this.model) { this.frame.remove(this.model); this.model.geometry.dispose(); }
     this.model = new THREE.Mesh(geometry, material);
     this.frame.add(this.model);
-    geometry.computeBoundingBox();
-    this.placePlate(geometry.boundingBox, bed);
-    this.fit(geometry.boundingBox);
+    this.frame.updateMatrixWorld(true);
+    const box = new THREE.Box3().setFromObject(this.model);
+    this.placePlate(box, bed);
+    this.fit(box);
     this.render();
     return countComponents(geometry);
   }
 
   placePlate(box, bed) {
-    if (this.plate) this.frame.remove(this.plate);
+    if (this.plate) this.scene.remove(this.plate);
     this.plate = new THREE.Group();
     const c = box.getCenter(new THREE.Vector3());
     const m = /^\s*([\d.]+)\s*x\s*([\d.]+)\s*x\s*([\d.]+)\s*$/i.exec(bed || '');
     const size = box.getSize(new THREE.Vector3());
-    const side = m ? Math.max(+m[1], +m[2]) : Math.max(200, 1.5 * Math.max(size.x, size.y));
+    const side = m ? Math.max(+m[1], +m[2]) : Math.max(200, 1.5 * Math.max(size.x, size.z));
     const grid = new THREE.GridHelper(side, 20, 0x667788, 0x3c4148);
-    grid.rotation.x = Math.PI / 2;
-    grid.position.set(c.x, c.y, box.min.z);
+    grid.position.set(c.x, box.min.y, c.z);
     this.plate.add(grid);
     if (m) {
-      const bedBox = new THREE.BoxGeometry(+m[1], +m[2], +m[3]);
+      const bedBox = new THREE.BoxGeometry(+m[1], +m[3], +m[2]);
       const lines = new THREE.LineSegments(new THREE.EdgesGeometry(bedBox), new THREE.LineBasicMaterial({ color: 0x88aacc }));
-      lines.position.set(c.x, c.y, box.min.z + +m[3] / 2);
+      lines.position.set(c.x, box.min.y + +m[3] / 2, c.z);
       this.plate.add(lines);
     }
-    this.frame.add(this.plate);
+    this.scene.add(this.plate);
   }
 
   fit(box) {
-    this.frame.updateMatrixWorld();
-    const centre = box.getCenter(new THREE.Vector3()).applyMatrix4(this.frame.matrixWorld);
+    const centre = box.getCenter(new THREE.Vector3());
     const r = box.getSize(new THREE.Vector3()).length() / 2 || 50;
     const dir = this.camera.position.clone().sub(this.controls.target).normalize();
     this.controls.target.copy(centre);
-    this.camera.position.copy(this.controls.target).addScaledVector(dir, 2.6 * r);
+    this.camera.position.copy(this.controls.target).addScaledVector(dir, 3.2 * r);
     this.controls.update();
   }
 }
