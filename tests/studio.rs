@@ -296,6 +296,14 @@ fn folders_offer_their_animations_only() {
     let (code, summary) = s.http("GET", "/api/inspect?file=sub/walk.glb", &s.with_token(), "");
     assert_eq!(code, 200, "{summary}");
     assert!(summary.contains("\"clips\""), "{summary}");
+    let recipe = "technique = \"spatial\"\nspacing_rel = 0.25\noutput = [\"x.stl\"]\n";
+    let (code, opened) = s.http("POST", "/api/recipe", &s.with_token(), recipe);
+    assert_eq!(code, 200, "{opened}");
+    let opened: serde_json::Value = serde_json::from_str(&opened).expect("json");
+    let want = serde_json::json!({"technique": "spatial", "spacing_rel": "0.25"});
+    assert_eq!(opened["settings"], want, "the page's keys, not the files");
+    let (code, _) = s.http("POST", "/api/recipe", &s.with_token(), "cuont = 3\n");
+    assert_eq!(code, 422, "the library refuses an unknown key");
 }
 
 /// Set to 1 to skip the browser test where no Chromium is installed.
