@@ -443,6 +443,10 @@ fn the_page_previews_and_exports_in_a_real_browser() {
         attr(&tab, "document.querySelector('[name=count]').value"),
         "3"
     );
+    assert_eq!(
+        attr(&tab, "document.getElementById('view').dataset.coloured"),
+        "false"
+    );
     // A beside it, with the three settings that differ.
     wait_for(
         &tab,
@@ -457,6 +461,11 @@ fn the_page_previews_and_exports_in_a_real_browser() {
         "3",
         30,
     );
+    // Time as colour, when asked, in the view's vertex colours.
+    preview_shows_the_bodies(&tab, &set("[['colour', 'time']]"));
+    let coloured = "document.getElementById('view').dataset.coloured";
+    assert_eq!(attr(&tab, coloured), "true");
+    preview_shows_the_bodies(&tab, &set("[['colour', '']]"));
     tab.evaluate(
         "document.getElementById('export-name').value = 'walk'; document.getElementById('export').click()",
         false,

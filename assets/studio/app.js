@@ -3,7 +3,7 @@
 // server), the 3D view, the check's verdict, undo, recipes and export.
 // For tests it shows its state as data- attributes: #view's data-state
 // (idle|running|done|error), data-triangles, data-components, data-bodies,
-// data-printable; body's data-job, data-export-state, data-export-files.
+// data-printable, data-coloured; body's data-job, data-export-state, data-export-files.
 import { SettingsForm } from './form.js';
 import { View } from './view.js';
 import { Player } from './anim.js';
@@ -69,6 +69,7 @@ async function preview() {
   const rep = r.data.report;
   viewEl.dataset.triangles = shown.triangles;
   viewEl.dataset.components = shown.components;
+  viewEl.dataset.coloured = shown.coloured;
   viewEl.dataset.bodies = rep.bodies;
   viewEl.dataset.printable = rep.printable;
   document.body.dataset.job = r.data.job;

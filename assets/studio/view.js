@@ -85,7 +85,7 @@ export class View {
     this.placePlate(box, bed);
     this.fit(box);
     this.render();
-    return countComponents(geometry);
+    return { ...countComponents(geometry), coloured };
   }
 
   placePlate(box, bed) {
