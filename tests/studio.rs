@@ -184,9 +184,15 @@ fn refuses_what_it_must_and_writes_nothing() {
     );
     assert_eq!(code, 422, "{body}");
     assert!(body.contains("max_voxels"), "{body}");
+    // One more copy than the library's default for the (default) technique.
+    let default_copies = futurist::sculpt::schema::find("max_copies")
+        .and_then(|m| m.default_for(futurist::technique::Kind::default()))
+        .and_then(|d| d.parse::<u64>().ok())
+        .expect("max_copies has a default");
+    let more = (default_copies + 1).to_string();
     let (code, _) = s.post(
         "/api/preview",
-        &ask(serde_json::json!({"max_copies": "20000"}), ""),
+        &ask(serde_json::json!({"max_copies": more}), ""),
     );
     assert_eq!(
         code, 422,
