@@ -212,6 +212,20 @@ fn refuses_what_it_must_and_writes_nothing() {
         &ask(serde_json::json!({"output": "/tmp/x.stl"}), ""),
     );
     assert_eq!(code, 422, "the page names no files");
+    let sweep = |sweep: serde_json::Value| serde_json::json!({"client": client, "settings": {}, "sweep": sweep});
+    let three_keys = sweep(serde_json::json!({"count": [2], "size": [50], "seed": [1]}));
+    assert_eq!(s.post("/api/sweep", &three_keys).0, 400, "one or two keys");
+    let many: Vec<String> = (1..=13).map(|n| n.to_string()).collect();
+    assert_eq!(
+        s.post("/api/sweep", &sweep(serde_json::json!({"count": many})))
+            .0,
+        400
+    );
+    let (code, body) = s.post(
+        "/api/sweep",
+        &sweep(serde_json::json!({"count": ["2", "0"]})),
+    );
+    assert_eq!(code, 422, "a refused cell: {body}");
     let huge = serde_json::json!({"client": client, "settings": {"clip": "x".repeat(100_000)}});
     assert_eq!(s.post("/api/validate", &huge).0, 413, "a bounded body");
     let export = |name: &str| serde_json::json!({"client": client, "settings": {}, "name": name, "formats": ["stl"]});
@@ -472,6 +486,27 @@ fn the_page_previews_and_exports_in_a_real_browser() {
     let coloured = "document.getElementById('view').dataset.coloured";
     assert_eq!(attr(&tab, coloured), "true");
     preview_shows_the_bodies(&tab, &set("[['colour', '']]"));
+    // A [sweep] of the copy count as a contact grid, each cell's view
+    // showing its library's body count.
+    tab.evaluate(
+        "document.getElementById('sweep-key-1').value = 'count'; document.getElementById('sweep-values-1').value = '2, 4'; document.getElementById('sweep').click()",
+        false,
+    )
+    .expect("sweep");
+    wait_for(
+        &tab,
+        "document.getElementById('grid').dataset.state",
+        "done",
+        120,
+    );
+    assert_eq!(
+        attr(&tab, "document.getElementById('grid').dataset.cells"),
+        "2"
+    );
+    assert_eq!(
+        attr(&tab, "document.getElementById('grid').dataset.agree"),
+        "2"
+    );
     tab.evaluate(
         "document.getElementById('export-name').value = 'walk'; document.getElementById('export').click()",
         false,

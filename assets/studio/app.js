@@ -104,6 +104,55 @@ function showDiff() {
   $('diff').dataset.count = lines.length;
 }
 
+// A [sweep] from the page: a contact grid of previews, one per combination
+// of one or two settings' values; any cell can be opened into the form.
+function sweepAsk() {
+  const sweep = {};
+  for (const k of [1, 2]) {
+    const key = $(`sweep-key-${k}`).value.trim();
+    const values = $(`sweep-values-${k}`).value.split(',').map((v) => v.trim()).filter((v) => v);
+    if (key && values.length) sweep[key] = values;
+  }
+  return sweep;
+}
+
+async function sweepNow() {
+  const grid = $('grid');
+  grid.dataset.state = 'running';
+  $('sweep-result').textContent = 'sweeping…';
+  const base = state.form.values();
+  const r = await api('/api/sweep', { client, file: $('file').value, settings: base, sweep: sweepAsk() });
+  if (!r.ok) {
+    $('sweep-result').textContent = (r.data.errors || []).map((e) => `${e.key}: ${e.message}`).join('; ') || r.data.error;
+    grid.dataset.state = 'error';
+    return;
+  }
+  grid.replaceChildren();
+  let agree = 0;
+  for (const c of r.data.cells) {
+    const cell = document.createElement('div');
+    cell.className = 'cell';
+    const box = document.createElement('div');
+    const caption = document.createElement('div');
+    const open = document.createElement('button');
+    open.type = 'button';
+    open.textContent = 'open';
+    open.onclick = () => { state.form.set(c.settings); changed(); };
+    cell.append(box, caption, open);
+    grid.append(cell);
+    const view = new View(box);
+    const glb = await api(c.glb);
+    const shown = await view.show(glb.data, c.settings.bed);
+    if (shown.components === c.report.bodies) agree++;
+    const swept = Object.keys(sweepAsk()).map((k) => `${k}=${c.settings[k]}`).join(' ');
+    caption.textContent = `${swept}: ${c.report.bodies} bod${c.report.bodies === 1 ? 'y' : 'ies'}${c.report.printable ? '' : ', NOT printable'}`;
+  }
+  $('sweep-result').textContent = `${r.data.cells.length} sculptures`;
+  grid.dataset.cells = r.data.cells.length;
+  grid.dataset.agree = agree;
+  grid.dataset.state = 'done';
+}
+
 function showProgress(bar, label, slot) {
   const running = slot && (slot.state === 'running' || slot.state === 'queued');
   bar.style.width = running ? `${Math.round(100 * (slot.fraction ?? 0.5))}%` : '0';
@@ -115,7 +164,7 @@ function progressStream() {
   events.onmessage = (e) => {
     const p = JSON.parse(e.data);
     showProgress($('bar'), $('stage'), p.preview);
-    showProgress($('export-bar'), null, p.export);
+    showProgress($('export-bar'), null, p.export && p.export.state === 'running' ? p.export : p.sweep);
   };
 }
 
@@ -181,6 +230,7 @@ async function main() {
   $('file').onchange = () => { showInput(); schedule(); };
   $('open-recipe').onchange = (e) => e.target.files[0] && openRecipe(e.target.files[0]);
   $('export').onclick = exportNow;
+  $('sweep').onclick = () => sweepNow().catch((e) => { $('sweep-result').textContent = String(e); });
   $('keep').onclick = () => keepAsA().catch((e) => { $('verdict').textContent = String(e); });
   progressStream();
   showInput();

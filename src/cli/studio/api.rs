@@ -19,7 +19,7 @@ use futurist::sculpt::recipe::Recipe;
 use serde::Deserialize;
 
 use super::App;
-use super::jobs::{Refused, Slot, valid_client};
+use super::jobs::{Kind, Refused, Slot, valid_client};
 use super::recipes::{Bad, FieldError, preview_recipe, recipe_of};
 
 /// A page's request for a preview, a validation or an export.
@@ -40,6 +40,9 @@ pub struct Ask {
     /// An export's formats (extensions).
     #[serde(default)]
     formats: Vec<String>,
+    /// A sweep: one or two recipe keys, each with the values to try.
+    #[serde(default)]
+    sweep: serde_json::Map<String, serde_json::Value>,
 }
 
 /// A `?client=` (and `&job=`) query.
@@ -51,6 +54,8 @@ pub struct Which {
     job: u64,
     #[serde(default)]
     file: String,
+    #[serde(default)]
+    cell: usize,
 }
 
 fn error(status: StatusCode, message: impl Into<String>) -> Response {
@@ -252,7 +257,7 @@ pub async fn preview(State(app): State<Arc<App>>, Json(ask): Json<Ask>) -> Respo
     };
     let ran = app
         .jobs
-        .run(&ask.client, false, move |progress| {
+        .run(&ask.client, Kind::Preview, move |progress| {
             let s = p.sculpt(progress)?;
             progress.begin("glb");
             Ok((glb_of(&s)?, summary(&s.report)))
@@ -326,6 +331,7 @@ pub async fn progress(
                 Some(c) => serde_json::json!({
                     "preview": slot_json(&c.preview),
                     "export": slot_json(&c.export),
+                "sweep": slot_json(&c.sweep),
                 }),
                 None => serde_json::json!({"preview": null, "export": null}),
             };
@@ -381,7 +387,7 @@ pub async fn export(State(app): State<Arc<App>>, Json(ask): Json<Ask>) -> Respon
     let recipe_file = at("toml");
     let ran = app
         .jobs
-        .run(&ask.client, true, move |progress| {
+        .run(&ask.client, Kind::Export, move |progress| {
             let meshes = super::super::sculpt_meshes(&r, true, Some(progress))?;
             super::super::recipe::save(&r, &recipe_file)?;
             Ok((written(&r, &recipe_file), meshes))
@@ -409,4 +415,123 @@ fn written(r: &Recipe, recipe_file: &std::path::Path) -> Vec<String> {
         .filter(|p| p.is_file())
         .filter_map(|p| p.file_name().map(|n| n.to_string_lossy().into_owned()))
         .collect()
+}
+
+/// Most sculptures in a sweep's contact grid.
+const MAX_CELLS: usize = 12;
+
+/// The cells of a sweep: every combination of one or two keys' values
+/// (the first key's values vary slowest), each as settings over `base`.
+fn cells_of(
+    base: &serde_json::Map<String, serde_json::Value>,
+    sweep: &serde_json::Map<String, serde_json::Value>,
+) -> Result<Vec<serde_json::Map<String, serde_json::Value>>, String> {
+    if sweep.is_empty() || sweep.len() > 2 {
+        return Err("a sweep varies one or two settings".into());
+    }
+    let mut cells = vec![base.clone()];
+    for (key, values) in sweep {
+        let Some(values) = values.as_array().filter(|v| !v.is_empty()) else {
+            return Err(format!("sweep {key}: a list of values"));
+        };
+        cells = cells
+            .iter()
+            .flat_map(|c| {
+                values.iter().map(move |v| {
+                    let mut c = c.clone();
+                    c.insert(key.clone(), v.clone());
+                    c
+                })
+            })
+            .collect();
+        if cells.len() > MAX_CELLS {
+            return Err(format!("a sweep makes at most {MAX_CELLS} sculptures"));
+        }
+    }
+    Ok(cells)
+}
+
+/// `POST /api/sweep {client, file, settings, sweep}`: a contact grid of
+/// previews, one per combination of the swept values, each checked by the
+/// library; their GLBs are then at `/api/cell?client=&job=&cell=`.
+pub async fn sweep(State(app): State<Arc<App>>, Json(ask): Json<Ask>) -> Response {
+    if !valid_client(&ask.client) {
+        return error(
+            StatusCode::BAD_REQUEST,
+            "client: 1 to 64 letters, digits or '-'",
+        );
+    }
+    let cells = match cells_of(&ask.settings, &ask.sweep) {
+        Ok(c) => c,
+        Err(e) => return error(StatusCode::BAD_REQUEST, e),
+    };
+    let mut recipes = Vec::new();
+    for c in &cells {
+        let r = match recipe_of(&app.files, &ask.file, c, app.caps) {
+            Ok(r) => r,
+            Err(b) => return bad(b),
+        };
+        match preview_recipe(&r, app.preview_resolution) {
+            Ok((p, _)) => recipes.push(p),
+            Err(e) => {
+                return bad(Bad::Settings(vec![FieldError {
+                    key: String::new(),
+                    message: e.to_string(),
+                }]));
+            }
+        }
+    }
+    let ran = app
+        .jobs
+        .run(&ask.client, Kind::Sweep, move |progress| {
+            let mut out = Vec::new();
+            for p in &recipes {
+                let s = p.sculpt(progress)?;
+                out.push((Arc::new(glb_of(&s)?), summary(&s.report)));
+            }
+            Ok(out)
+        })
+        .await;
+    let (job, made) = match ran {
+        Ok(x) => x,
+        Err(r) => return refused(r),
+    };
+    let reports: Vec<serde_json::Value> = made
+        .iter()
+        .zip(&cells)
+        .enumerate()
+        .map(|(k, ((_, report), settings))| {
+            serde_json::json!({
+                "settings": settings,
+                "report": report,
+                "glb": format!("/api/cell?client={}&job={job}&cell={k}", ask.client),
+            })
+        })
+        .collect();
+    if let Some(c) = app.jobs.find(&ask.client)
+        && let Ok(mut g) = c.cells.lock()
+    {
+        *g = Some((job, made.into_iter().map(|(glb, _)| glb).collect()));
+    }
+    Json(serde_json::json!({"job": job, "cells": reports})).into_response()
+}
+
+/// `GET /api/cell?client=&job=&cell=`: one GLB of the page's latest sweep.
+pub async fn cell(State(app): State<Arc<App>>, Query(q): Query<Which>) -> Response {
+    let found = app.jobs.find(&q.client).and_then(|c| {
+        let g = c.cells.lock().ok()?;
+        let (job, glbs) = g.as_ref()?;
+        (*job == q.job).then(|| glbs.get(q.cell).cloned()).flatten()
+    });
+    match found {
+        Some(bytes) => (
+            [(header::CONTENT_TYPE, "model/gltf-binary")],
+            bytes.as_ref().clone(),
+        )
+            .into_response(),
+        None => error(
+            StatusCode::NOT_FOUND,
+            "no such cell (a newer sweep replaced it?)",
+        ),
+    }
 }

@@ -27,6 +27,17 @@ pub const MAX_CLIENTS: usize = 64;
 /// How long a request waits for a free job.
 pub const WAIT: Duration = Duration::from_secs(60);
 
+/// What a job is for: a page has one of each at a time.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// A preview: a newer one cancels the older.
+    Preview,
+    /// An export: refused while the page's last one runs.
+    Export,
+    /// A sweep's contact grid: refused while the page's last one runs.
+    Sweep,
+}
+
 /// Why a job did not run.
 #[derive(Debug)]
 pub enum Refused {
@@ -58,6 +69,10 @@ pub struct Client {
     pub preview: Mutex<Slot>,
     /// The page's latest export.
     pub export: Mutex<Slot>,
+    /// The page's latest sweep.
+    pub sweep: Mutex<Slot>,
+    /// The latest finished sweep's GLBs, with its job number.
+    pub cells: Mutex<Option<(u64, Vec<Arc<Vec<u8>>>)>>,
     /// The latest finished preview's GLB, with its job number.
     pub glb: Mutex<Option<(u64, Arc<Vec<u8>>)>>,
     /// The page's previews running now.
@@ -135,12 +150,12 @@ impl Jobs {
     }
 
     /// Runs `work` as page `id`'s preview (cancelling the page's older one)
-    /// or, with `export`, as its export, on a blocking thread once a job is
+    /// or as its export or sweep (`kind`), on a blocking thread once a job is
     /// free. Returns the job's number and what `work` returned.
     pub async fn run<T: Send + 'static>(
         &self,
         id: &str,
-        export: bool,
+        kind: Kind,
         work: impl FnOnce(&Progress) -> anyhow::Result<T> + Send + 'static,
     ) -> Result<(u64, T), Refused> {
         let client = self.client(id)?;
@@ -151,15 +166,18 @@ impl Jobs {
         let waiting = Waiting(&self.waiting);
         let job = self.next.fetch_add(1, Ordering::SeqCst);
         let progress = Arc::new(Progress::new());
-        let slot = if export {
-            &client.export
-        } else {
-            &client.preview
+        let export = kind != Kind::Preview;
+        let slot = match kind {
+            Kind::Preview => &client.preview,
+            Kind::Export => &client.export,
+            Kind::Sweep => &client.sweep,
         };
         {
             let mut s = lock(slot);
             if export && s.state == "running" {
-                return Err(Refused::Busy("this page's export is still running"));
+                return Err(Refused::Busy(
+                    "this page's last export or sweep is still running",
+                ));
             }
             if let Some(old) = s.progress.replace(progress.clone()) {
                 old.cancel();

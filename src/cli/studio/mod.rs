@@ -131,6 +131,8 @@ fn router(app: Arc<App>) -> axum::Router {
         .route("/api/progress", get(api::progress))
         .route("/api/jobs", get(api::jobs))
         .route("/api/export", post(api::export))
+        .route("/api/sweep", post(api::sweep))
+        .route("/api/cell", get(api::cell))
         .layer(axum::extract::DefaultBodyLimit::max(MAX_BODY))
         .layer(axum::middleware::from_fn_with_state(app.clone(), guard))
         .with_state(app)
