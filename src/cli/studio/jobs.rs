@@ -60,6 +60,9 @@ pub struct Slot {
     pub state: &'static str,
 }
 
+/// GLBs made by one job, with its number.
+pub type Made = Option<(u64, Vec<Arc<Vec<u8>>>)>;
+
 /// One page's jobs.
 #[derive(Default)]
 pub struct Client {
@@ -72,7 +75,7 @@ pub struct Client {
     /// The page's latest sweep.
     pub sweep: Mutex<Slot>,
     /// The latest finished sweep's GLBs, with its job number.
-    pub cells: Mutex<Option<(u64, Vec<Arc<Vec<u8>>>)>>,
+    pub cells: Mutex<Made>,
     /// The latest finished preview's GLB, with its job number.
     pub glb: Mutex<Option<(u64, Arc<Vec<u8>>)>>,
     /// The page's previews running now.
