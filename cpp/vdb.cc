@@ -148,6 +148,72 @@ std::unique_ptr<Grid> rebuild(const Grid& grid, float isovalue, float half_width
   return wrap(g);
 }
 
+std::unique_ptr<Grid> rebuild_at(const Grid& grid, double voxel_size, float half_width) {
+  auto xform = make_transform(voxel_size);
+  auto g = openvdb::tools::levelSetRebuild(*grid.impl->ptr, 0.0f, half_width, xform.get());
+  g->setGridClass(openvdb::GRID_LEVEL_SET);
+  return wrap(g);
+}
+
+namespace {
+// The quadratic B-spline's three weights at offset t in [-0.5, 0.5] from the
+// nearest sample: C1 across cells, and exact for linear fields.
+inline void spline_weights(double t, double w[3]) {
+  w[0] = 0.5 * (0.5 - t) * (0.5 - t);
+  w[1] = 0.75 - t * t;
+  w[2] = 0.5 * (0.5 + t) * (0.5 + t);
+}
+}  // namespace
+
+// Each fine voxel belongs to the one source voxel nearest its centre and is
+// the quadratic B-spline of the 27 source voxels around that one. Only
+// source voxels within `reach` of the zero crossing can give a fine voxel
+// within the fine band (a 1-Lipschitz source varies by at most sqrt(3)
+// source voxels across the stencil).
+std::unique_ptr<Grid> resample_level_set(const Grid& grid, double voxel_size, float half_width) {
+  const auto& src = *grid.impl->ptr;
+  auto out = openvdb::createLevelSet<openvdb::FloatGrid>(voxel_size, half_width);
+  const double coarse = src.voxelSize()[0];
+  const float background = out->background();
+  const float reach = background + float(std::sqrt(3.0) * coarse);
+  const double ratio = coarse / voxel_size;
+  const auto source = src.getConstAccessor();
+  auto acc = out->getAccessor();
+  for (auto it = src.tree().cbeginValueOn(); it; ++it) {
+    if (!it.isVoxelValue() || std::abs(*it) >= reach) continue;
+    const auto c = it.getCoord();
+    double v[3][3][3];
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b)
+        for (int d = 0; d < 3; ++d) v[a][b][d] = source.getValue(c.offsetBy(a - 1, b - 1, d - 1));
+    openvdb::Coord lo, hi;
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = int32_t(std::ceil((c[k] - 0.5) * ratio));
+      hi[k] = int32_t(std::ceil((c[k] + 0.5) * ratio)) - 1;
+    }
+    double wx[3], wy[3], wz[3];
+    for (int32_t x = lo[0]; x <= hi[0]; ++x) {
+      spline_weights(x / ratio - c[0], wx);
+      for (int32_t y = lo[1]; y <= hi[1]; ++y) {
+        spline_weights(y / ratio - c[1], wy);
+        for (int32_t z = lo[2]; z <= hi[2]; ++z) {
+          spline_weights(z / ratio - c[2], wz);
+          double sum = 0.0;
+          for (int a = 0; a < 3; ++a)
+            for (int b = 0; b < 3; ++b)
+              for (int d = 0; d < 3; ++d) sum += wx[a] * wy[b] * wz[d] * v[a][b][d];
+          if (std::abs(sum) < background) acc.setValueOn(openvdb::Coord(x, y, z), float(sum));
+        }
+      }
+    }
+  }
+  // The band is closed around every inside region: the flood gives the
+  // inactive voxels and tiles their sides.
+  openvdb::tools::signedFloodFill(out->tree());
+  openvdb::tools::pruneLevelSet(out->tree());
+  return wrap(out);
+}
+
 // Polynomial smooth minimum of two signed distances over the union of their
 // bands (inactive values are +/- background, so the sign is right everywhere).
 void smooth_union(Grid& a, const Grid& b, float radius) {
@@ -309,8 +375,9 @@ void write_vdb(const Grid& grid, rust::Str path, rust::Str name) {
 
 void sample_world(const Grid& grid, rust::Slice<const float> points, rust::Vec<float>& values) {
   const auto& g = *grid.impl->ptr;
+  const auto source = g.getConstAccessor();  // the sampler holds a reference to it
   openvdb::tools::GridSampler<openvdb::FloatGrid::ConstAccessor, openvdb::tools::BoxSampler> sampler(
-      g.getConstAccessor(), g.transform());
+      source, g.transform());
   values.reserve(points.size() / 3);
   for (size_t i = 0; i + 2 < points.size(); i += 3) {
     values.push_back(sampler.wsSample(openvdb::Vec3R(points[i], points[i + 1], points[i + 2])));

@@ -31,6 +31,11 @@ std::unique_ptr<Grid> mesh_to_shell(rust::Slice<const float> points,
 std::unique_ptr<Grid> deep_copy(const Grid& grid);
 std::unique_ptr<Grid> rebuild(const Grid& grid, float isovalue, float half_width);
 void smooth_union(Grid& a, const Grid& b, float radius);
+// levelSetRebuild onto a grid of another voxel size (a coarser copy).
+std::unique_ptr<Grid> rebuild_at(const Grid& grid, double voxel_size, float half_width);
+// A level set at a finer voxel size whose band values are the quadratic
+// B-spline of this one's, sealed by signedFloodFill and pruneLevelSet.
+std::unique_ptr<Grid> resample_level_set(const Grid& grid, double voxel_size, float half_width);
 std::unique_ptr<Grid> spheres_to_level_set(rust::Slice<const float> centres, rust::Slice<const float> radii,
                                            double voxel_size, float half_width);
 void offset_level_set(Grid& grid, float amount);

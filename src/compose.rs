@@ -118,19 +118,49 @@ pub fn estimate(plan: &Plan, s: &Settings) -> Result<u64> {
     if let Some(d) = &s.differentiate {
         let hw = cutter_half_width(d, s)?;
         estimated = (estimated as f64 * f64::from(hw / s.half_width) * 2.0) as u64;
+    } else if s.blend > 0.0 {
+        estimated = fillet_voxels(estimated, s);
     }
     Ok(estimated)
 }
 
+/// The voxels a fillet holds beside `sharp`, the sharp union's estimate on
+/// `s`'s band: at the sculpture's voxel, the union of the groups' bands
+/// widened to the fillet's and one group's more (twice the widened
+/// estimate); on a coarser grid, twice the sharp union's (it and the
+/// resampled fillet) and twice the coarse bands' (their voxels fewer by the
+/// square of the voxels' ratio).
+fn fillet_voxels(sharp: u64, s: &Settings) -> u64 {
+    let band = vdb::fillet_band(s.blend, s.voxel);
+    let widen = f64::from(band.half_width.max(s.half_width) / s.half_width);
+    let factor = if band.at(s.voxel) {
+        2.0 * widen
+    } else {
+        2.0 + 2.0 * widen * (s.voxel / band.voxel).powi(2)
+    };
+    (sharp as f64 * factor).min(u64::MAX as f64) as u64
+}
+
 /// `acc = acc ∪ other` with a fillet of `radius` (polynomial smooth minimum),
-/// the one smooth union of the pipeline. Both bands are widened to cover the
-/// fillet first when they are narrower; the result keeps the wide band (call
-/// [`LevelSet::rebuild`] to narrow it).
+/// the one smooth union of the pipeline, on the band [`vdb::fillet_band`]
+/// gives, computed once from the radius: at `acc`'s voxel, both bands are
+/// widened to it first when narrower and the result keeps the wide band
+/// (call [`LevelSet::rebuild`] to narrow it); past it, the smooth minimum
+/// is taken of coarse copies of both and fused with their sharp union
+/// ([`fuse_coarse`]), on `acc`'s own band. Either way the result contains
+/// the sharp union and lies within `radius` of it.
 ///
 /// # Errors
-/// A radius wider than the widest band, or an OpenVDB failure.
+/// An OpenVDB failure.
 pub fn smooth_union_into(acc: &mut LevelSet, other: &LevelSet, radius: f32) -> Result<()> {
-    let hw = vdb::widened_half_width(acc.half_width(), radius, acc.voxel_size(), "blend")?;
+    let band = vdb::fillet_band(radius, acc.voxel_size());
+    let hw = band.half_width;
+    if !band.at(acc.voxel_size()) {
+        let mut coarse = acc.rebuild_at(band.voxel, hw)?;
+        coarse.smooth_union(&other.rebuild_at(band.voxel, hw)?, radius)?;
+        acc.csg_union(other.try_clone()?)?;
+        return fuse_coarse(acc, &coarse);
+    }
     if acc.half_width() < hw {
         *acc = acc.rebuild(0.0, hw)?;
     }
@@ -139,6 +169,26 @@ pub fn smooth_union_into(acc: &mut LevelSet, other: &LevelSet, radius: f32) -> R
     } else {
         acc.smooth_union(other, radius)
     }
+}
+
+/// `sharp = sharp ∪ smooth`, `smooth` a smooth union computed on a coarser
+/// grid: renormalised there, then resampled to `sharp`'s voxel and band
+/// (trilinear, so the fillet stays smooth) and unioned sharply. `sharp`
+/// keeps every detail of the sharp union; where the coarse copy reaches
+/// past it (the fillets) the coarse surface shows.
+///
+/// # Errors
+/// An OpenVDB failure.
+fn fuse_coarse(sharp: &mut LevelSet, smooth: &LevelSet) -> Result<()> {
+    let (voxel, hw) = (sharp.voxel_size(), sharp.half_width());
+    // Renormalised on the band the resampling reads (`LevelSet::resample`):
+    // the fine band and two coarse voxels' diagonals more.
+    let coarse = smooth.voxel_size();
+    let reach = (f64::from(hw) * voxel / coarse + 2.0 * 3f64.sqrt()).ceil() as f32 + 1.0;
+    let smooth = smooth.rebuild(0.0, reach.min(smooth.half_width()))?;
+    let most = (f64::from(smooth.half_width()) - 2.0 * 3f64.sqrt()) * coarse / voxel;
+    let fine = smooth.resample(voxel, hw.min(most.floor() as f32))?;
+    sharp.csg_union(fine)
 }
 
 /// `acc = acc ∪ ls`, starting from nothing.
@@ -477,12 +527,16 @@ pub fn differentiate(
 }
 
 /// Smooth union of groups of solids: each group is rasterised (its members
-/// unioned sharply), and the groups are fused with a fillet of `radius`
-/// (polynomial smooth minimum on bands widened to cover it), then
-/// renormalised to a signed distance.
+/// unioned sharply), and the groups are fused one after another with a
+/// fillet of `radius` by [`smooth_union_into`], on the band
+/// [`vdb::fillet_band`] gives, computed once from the radius. At the
+/// sculpture's voxel, the groups are rasterised on that band and the
+/// result renormalised to a signed distance; past it, the groups are
+/// rasterised and fused on the coarser grid and the result fused with the
+/// sharp union of every solid at the sculpture's voxel ([`fuse_coarse`]).
 ///
 /// # Errors
-/// A radius wider than a 64-voxel band, no solids, or an OpenVDB failure.
+/// No solids, or an OpenVDB failure.
 pub fn union_smooth(
     solids: &[Solid],
     groups: &[Vec<usize>],
@@ -490,9 +544,18 @@ pub fn union_smooth(
     s: &Settings,
     progress: &Progress,
 ) -> Result<LevelSet> {
+    let band = vdb::fillet_band(radius, s.voxel);
+    let direct = band.at(s.voxel);
     let wide = Settings {
-        half_width: vdb::widened_half_width(s.half_width, radius, s.voxel, "blend")?,
-        strategy: s.strategy.one_pass(),
+        voxel: band.voxel,
+        half_width: if direct {
+            band.half_width.max(s.half_width)
+        } else {
+            band.half_width
+        },
+        // OpenVDB's distances hold far from the surface, where a fillet
+        // reads them; the winding rasteriser's are exact near it only.
+        strategy: Strategy::Combined,
         ..*s
     };
     let mut acc: Option<LevelSet> = None;
@@ -507,6 +570,11 @@ pub fn union_smooth(
             Some(a) => smooth_union_into(a, &ls, radius)?,
         }
     }
-    acc.ok_or_else(|| Error::Invalid("nothing to sculpt".into()))?
-        .rebuild(0.0, s.half_width)
+    let smooth = acc.ok_or_else(|| Error::Invalid("nothing to sculpt".into()))?;
+    if direct {
+        return smooth.rebuild(0.0, s.half_width);
+    }
+    let mut sharp = union_all(solids, s, progress)?;
+    fuse_coarse(&mut sharp, &smooth)?;
+    Ok(sharp)
 }

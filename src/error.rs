@@ -164,6 +164,15 @@ pub enum Rule {
         /// The value that works.
         instead: &'static str,
     },
+    /// More than another setting allows (a fillet wider than the sculpture).
+    PastSetting {
+        /// The other setting, by recipe key.
+        other: &'static str,
+        /// Its value (mm).
+        limit: f64,
+        /// What it is, in words ("the sculpture's longest side").
+        what: &'static str,
+    },
     /// A dilation (mm) wider than the narrow band can hold at this voxel.
     BandTooWide {
         /// The dilation in voxels.
@@ -1125,6 +1134,12 @@ fn describe_rule(setting: &str, rule: &Rule, value: &str, name: &dyn Fn(&str) ->
         }
         Rule::Format(expected) => write!(s, " \"{value}\": expected {expected}"),
         Rule::Refused { why, instead } => write!(s, " {value}: {why}; use {setting} {instead}"),
+        Rule::PastSetting { other, limit, what } => write!(
+            s,
+            " {value} mm is more than {what} ({} {limit} mm); lower {setting} or raise {}",
+            name(other),
+            name(other)
+        ),
         Rule::BandTooWide {
             voxels,
             voxel,

@@ -176,8 +176,19 @@ impl Settings {
             ));
         }
         let voxel = self.voxel()?;
-        if self.blend > 0.0 {
-            crate::vdb::widened_half_width(self.half_width, self.blend, voxel, "blend")?;
+        // Any fillet up to the sculpture's size has a band (computed once
+        // from it, on a coarser grid past `vdb::FILLET_HALF_WIDTH`): the one
+        // limit is the size, whatever the copies.
+        if self.blend > self.size {
+            return Err(Error::setting(
+                "blend",
+                Rule::PastSetting {
+                    other: "size",
+                    limit: f64::from(self.size),
+                    what: "the sculpture's longest side",
+                },
+                self.blend,
+            ));
         }
         if let Some(d) = &self.differentiate {
             check("gap", d.gap)?;

@@ -39,6 +39,12 @@ pub(crate) mod bridge {
         fn deep_copy(grid: &Grid) -> Result<UniquePtr<Grid>>;
         fn rebuild(grid: &Grid, isovalue: f32, half_width: f32) -> Result<UniquePtr<Grid>>;
         fn smooth_union(a: Pin<&mut Grid>, b: &Grid, radius: f32) -> Result<()>;
+        fn rebuild_at(grid: &Grid, voxel_size: f64, half_width: f32) -> Result<UniquePtr<Grid>>;
+        fn resample_level_set(
+            grid: &Grid,
+            voxel_size: f64,
+            half_width: f32,
+        ) -> Result<UniquePtr<Grid>>;
         fn spheres_to_level_set(
             centres: &[f32],
             radii: &[f32],

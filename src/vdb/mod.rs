@@ -55,6 +55,51 @@ pub fn widened_half_width(
     Ok(hw)
 }
 
+/// The widest band (half width, voxels) a fillet is computed on: past it,
+/// the fillet is computed on a coarser grid (see [`fillet_band`]).
+pub const FILLET_HALF_WIDTH: f32 = 12.0;
+
+/// Where a fillet of some radius is computed: the voxel edge (mm) of its
+/// grid and the band (half width, voxels) its distances need there.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilletBand {
+    /// Voxel edge (mm): the sculpture's, or a coarser one.
+    pub voxel: f64,
+    /// Half width (voxels) at that voxel.
+    pub half_width: f32,
+}
+
+impl FilletBand {
+    /// Whether the fillet is computed at `voxel` itself.
+    pub fn at(&self, voxel: f64) -> bool {
+        self.voxel == voxel
+    }
+}
+
+/// The band a fillet of `radius` mm needs at `voxel` mm, computed once from
+/// the radius (never from a band already widened): the band-widening rule
+/// ([`widened_half_width`]) from [`DEFAULT_HALF_WIDTH`], which holds
+/// distances out to the radius and four voxels more (the polynomial smooth
+/// minimum reads distances out to 1.25 times the radius where it fills, a
+/// quarter of the radius past the sharp union). When that is wider than
+/// [`FILLET_HALF_WIDTH`] (a radius past 8 voxels), the fillet is computed
+/// on a grid whose voxel is the radius over 8 (the band is then exactly
+/// [`FILLET_HALF_WIDTH`]), whatever the radius: the cost of a fillet does
+/// not grow with its radius, and no radius is too wide for a band.
+pub fn fillet_band(radius: f32, voxel: f64) -> FilletBand {
+    let across = f64::from(FILLET_HALF_WIDTH - DEFAULT_HALF_WIDTH - 1.0);
+    // A coarse grid's own radius is `across` voxels, give or take rounding.
+    if f64::from(radius) / voxel <= across * (1.0 + 1e-6) {
+        let half_width = widened_half_width(DEFAULT_HALF_WIDTH, radius, voxel, "blend")
+            .map_or(FILLET_HALF_WIDTH, |h| h.min(FILLET_HALF_WIDTH));
+        return FilletBand { voxel, half_width };
+    }
+    FilletBand {
+        voxel: f64::from(radius) / across,
+        half_width: FILLET_HALF_WIDTH,
+    }
+}
+
 /// A sparse narrow-band signed-distance grid.
 pub struct LevelSet {
     grid: cxx::UniquePtr<bridge::Grid>,
@@ -326,6 +371,49 @@ impl LevelSet {
         }
         Ok(Self {
             grid: bridge::rebuild(&self.grid, isovalue, half_width)?,
+        })
+    }
+
+    /// The same surface on a grid of voxel `voxel` (usually coarser) with a
+    /// band of `half_width` voxels there (OpenVDB `levelSetRebuild` onto
+    /// the new transform: the zero crossing meshed, the mesh rasterised).
+    ///
+    /// # Errors
+    /// A bad voxel size or half width, or an OpenVDB exception.
+    pub fn rebuild_at(&self, voxel: f64, half_width: f32) -> Result<Self> {
+        check_mesh(&[], &[], voxel)?;
+        check_half_width(half_width)?;
+        Ok(Self {
+            grid: bridge::rebuild_at(&self.grid, voxel, half_width)?,
+        })
+    }
+
+    /// This level set on a grid of voxel `voxel` (finer than this one's)
+    /// with a band of `half_width` voxels: each voxel of the new band takes
+    /// the quadratic B-spline of this grid's 27 distances around its
+    /// centre (continuous with its gradient, exact for a plane), so a
+    /// surface smooth at this grid's scale stays smooth, neither faceted
+    /// nor creased at its cells. The rest is filled by sign. This band must
+    /// reach past the new one by two of its own voxels' diagonals (so every
+    /// sample reads distances, not the background).
+    ///
+    /// # Errors
+    /// A bad voxel size or half width, a band too narrow for the new one,
+    /// or an OpenVDB exception.
+    pub fn resample(&self, voxel: f64, half_width: f32) -> Result<Self> {
+        check_mesh(&[], &[], voxel)?;
+        check_half_width(half_width)?;
+        let own = self.voxel_size();
+        let need = f64::from(half_width) * voxel + 2.0 * 3f64.sqrt() * own;
+        if voxel > own || need > f64::from(self.half_width()) * own {
+            return Err(Error::Invalid(format!(
+                "cannot resample a band of {} voxels of {own} mm to {half_width} voxels of \
+                 {voxel} mm",
+                self.half_width()
+            )));
+        }
+        Ok(Self {
+            grid: bridge::resample_level_set(&self.grid, voxel, half_width)?,
         })
     }
 

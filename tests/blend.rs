@@ -1,0 +1,196 @@
+//! Fillets of any radius (`--blend`): 4, 8 and 15 mm at the default voxel,
+//! on the demo's bouncing ball and on CesiumMan x 8, are written, printable,
+//! one body, grow in volume with the radius, contain the sharp union (every
+//! vertex of its mesh inside the blended solid or within a voxel of it) and
+//! stay within the radius of it (every vertex of the blended mesh within the
+//! radius and a voxel of a vertex of the sharp one); a blend past the
+//! sculpture's size is refused in the same words whatever the copy count.
+
+mod common;
+
+use common::{assert_sculpture, data, futurist};
+use futurist::progress::Progress;
+use futurist::scene::Scene;
+use futurist::sculpt::{Detail, Sculpture, Settings, Technique, sculpt};
+use futurist::synth::{Object, Shape, Track, glb};
+use futurist::technique::temporal::{self, Steps};
+
+/// The demo's bouncing ball (`futurist demo`): a ball hopping along +x in
+/// decaying arcs, keyed at 60 Hz.
+fn bouncing_ball() -> Scene {
+    let (mut times, mut tr) = (Vec::new(), Vec::new());
+    let hops = [(0.0f32, 0.8f32, 1.0f32), (0.8, 1.4, 0.55), (1.4, 1.8, 0.25)];
+    for k in 0..=108 {
+        let t = k as f32 / 60.0;
+        let (a, b, h) = hops
+            .iter()
+            .copied()
+            .find(|&(a, b, _)| t >= a && t <= b)
+            .unwrap_or((1.8, 1.8, 0.0));
+        let u = if b > a { (t - a) / (b - a) } else { 0.0 };
+        times.push(t);
+        tr.push([t * 1.6, 0.25 + 4.0 * h * u * (1.0 - u), 0.0]);
+    }
+    let bytes = glb(&[Object {
+        name: "ball".into(),
+        shape: Shape::icosphere(0.25, 4),
+        translation: [0.0; 3],
+        track: Some(Track {
+            times,
+            translations: Some(tr),
+            rotations: None,
+            interpolation: "LINEAR",
+        }),
+    }]);
+    futurist::scene::load_slice(&bytes, None).unwrap()
+}
+
+fn copies(scene: &Scene, n: usize, detail: Option<u32>, blend: f32) -> Sculpture {
+    let d = Settings::default();
+    let s = Settings {
+        technique: Technique::Temporal(temporal::Settings {
+            steps: Steps::Count(n),
+            ..Default::default()
+        }),
+        detail: detail.map_or(d.detail, Detail::Resolution),
+        blend,
+        ..d
+    };
+    sculpt(scene, &s, &Progress::new()).unwrap()
+}
+
+/// The largest distance from a vertex of `of` to the nearest vertex of `to`
+/// (which is at least its distance to `to`'s surface), through a grid of
+/// `to`'s vertices in 1 mm cells searched ring by ring.
+fn farthest_vertex(of: &futurist::mesh::TriMesh, to: &futurist::mesh::TriMesh) -> f32 {
+    use rayon::prelude::*;
+    let cell = |p: glam::Vec3| p.floor().as_ivec3();
+    let mut grid: std::collections::HashMap<glam::IVec3, Vec<glam::Vec3>> = Default::default();
+    for p in &to.positions {
+        let p = glam::Vec3::from(*p);
+        grid.entry(cell(p)).or_default().push(p);
+    }
+    let nearest = |p: &[f32; 3]| {
+        let p = glam::Vec3::from(*p);
+        let c = cell(p);
+        let mut best = f32::INFINITY;
+        // A vertex outside ring k of the cells is more than k mm away.
+        for k in 0..64i32 {
+            for x in -k..=k {
+                for y in -k..=k {
+                    for z in -k..=k {
+                        if x.abs().max(y.abs()).max(z.abs()) != k {
+                            continue;
+                        }
+                        for q in grid
+                            .get(&(c + glam::IVec3::new(x, y, z)))
+                            .into_iter()
+                            .flatten()
+                        {
+                            best = best.min(p.distance(*q));
+                        }
+                    }
+                }
+            }
+            if best <= k as f32 {
+                break;
+            }
+        }
+        best
+    };
+    of.positions
+        .par_iter()
+        .with_min_len(4096)
+        .map(nearest)
+        .reduce(|| 0.0, f32::max)
+}
+
+/// Written, printable, one body; containing `sharp` and within `radius` of
+/// it (and a voxel); returns the volume.
+fn check_fillet(s: &Sculpture, sharp: &Sculpture, radius: f32, what: &str) -> f64 {
+    let shells = assert_sculpture(s, what);
+    assert_eq!(shells.bodies.len(), 1, "{what}: {:?}", shells.bodies);
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("blended.stl");
+    s.write(&out).unwrap();
+    assert!(std::fs::metadata(&out).unwrap().len() > 84, "{what}");
+    let voxel = s.report.voxel_mm as f32;
+    let inside = s.level_set.sample(&sharp.mesh.positions).unwrap();
+    let worst = inside.iter().copied().fold(f32::MIN, f32::max);
+    assert!(
+        worst <= voxel,
+        "{what}: a vertex of the sharp union is {worst} mm outside the blended solid"
+    );
+    let far = farthest_vertex(&s.mesh, &sharp.mesh);
+    assert!(
+        far <= radius + voxel,
+        "{what}: a vertex of the blended mesh is {far} mm from the sharp union, past {radius} mm"
+    );
+    s.report.mesh.volume
+}
+
+fn fillets_grow_and_hold(scene: &Scene, n: usize, detail: Option<u32>, what: &str) {
+    let sharp = copies(scene, n, detail, 0.0);
+    assert_sculpture(&sharp, what);
+    let mut volumes = vec![sharp.report.mesh.volume];
+    for radius in [4.0f32, 8.0, 15.0] {
+        let s = copies(scene, n, detail, radius);
+        let what = format!("{what} --blend {radius}");
+        volumes.push(check_fillet(&s, &sharp, radius, &what));
+    }
+    assert!(
+        volumes.windows(2).all(|w| w[0] < w[1]),
+        "{what}: volumes {volumes:?} do not grow with the radius"
+    );
+}
+
+/// At the default voxel (0.25 mm) every one of these radii is past the
+/// band's 8 voxels: each is computed on a coarser grid.
+#[test]
+fn fillets_of_4_8_and_15_mm_on_the_bouncing_ball() {
+    fillets_grow_and_hold(&bouncing_ball(), 24, None, "bouncing ball x 24");
+}
+
+/// At 0.5 mm (`--resolution 200`: the default voxel's run is three times
+/// as long), 4 mm is the band's 8 voxels and is computed at the
+/// sculpture's voxel, 8 and 15 mm on coarser grids.
+#[test]
+fn fillets_of_4_8_and_15_mm_on_cesium_man_x_8() {
+    let scene = futurist::scene::load_path(&data("CesiumMan/CesiumMan.glb")).unwrap();
+    fillets_grow_and_hold(&scene, 8, Some(200), "CesiumMan x 8");
+}
+
+/// A blend past the sculpture's size is the one impossible request, and its
+/// refusal does not move with the copy count; one up to it is not refused.
+#[test]
+fn a_blend_past_the_size_is_refused_alike_for_any_copy_count() {
+    let input = data("CesiumMan/CesiumMan.glb").display().to_string();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.stl").display().to_string();
+    let refusal = |count: &str| {
+        let o = futurist(&[
+            "sculpt", &input, "-o", &out, "--count", count, "--blend", "150",
+        ]);
+        assert!(!o.status.success(), "{count} copies");
+        String::from_utf8_lossy(&o.stderr).trim().to_string()
+    };
+    let (two, eight) = (refusal("2"), refusal("8"));
+    assert_eq!(two, eight);
+    assert_eq!(two.lines().count(), 1, "{two}");
+    assert!(
+        two.contains("--blend") && two.contains("--size 100 mm"),
+        "{two}"
+    );
+    assert!(!std::path::Path::new(&out).exists());
+    for n in [2, 8] {
+        let s = Settings {
+            technique: Technique::Temporal(temporal::Settings {
+                steps: Steps::Count(n),
+                ..Default::default()
+            }),
+            blend: 100.0,
+            ..Settings::default()
+        };
+        s.validate().unwrap();
+    }
+}
