@@ -12,6 +12,21 @@
 //! comparison (`cargo bench --bench temporal` times the three). Parts left
 //! open after repair are rasterised as shells of thickness `shell` by
 //! OpenVDB and unioned in.
+//!
+//! Fillets (`blend`, [`smooth_union_into`], [`union_smooth`]): the groups
+//! are fused by the polynomial smooth minimum of radius R, which never
+//! exceeds the minimum and never falls more than R below it, so the result
+//! contains the sharp union and lies within R of it, whatever the number of
+//! groups. The band it needs is computed once from R
+//! ([`vdb::fillet_band`]): up to 8 voxels of R it is computed at the
+//! sculpture's voxel on a band of R and four voxels; past that, on a grid
+//! whose voxel is R / 8 (so any R up to the sculpture's size has a band,
+//! and the cost does not grow with R), resampled to the sculpture's voxel
+//! by a quadratic B-spline and unioned with the sharp union rasterised at
+//! the sculpture's voxel: the detail of the copies is kept, the fillets are
+//! as smooth as the coarse grid's B-spline, and containment is exact by the
+//! union. The groups of a fillet are rasterised by OpenVDB's `meshToVolume`
+//! (its distances hold far from the surface, where a fillet reads them).
 
 use crate::error::{Error, Result};
 use crate::progress::Progress;
@@ -119,7 +134,7 @@ pub fn estimate(plan: &Plan, s: &Settings) -> Result<u64> {
         let hw = cutter_half_width(d, s)?;
         estimated = (estimated as f64 * f64::from(hw / s.half_width) * 2.0) as u64;
     } else if s.blend > 0.0 {
-        estimated = fillet_voxels(estimated, s);
+        estimated = fillet_voxels(estimated, &plan.solids, s);
     }
     Ok(estimated)
 }
@@ -129,8 +144,10 @@ pub fn estimate(plan: &Plan, s: &Settings) -> Result<u64> {
 /// widened to the fillet's and one group's more (twice the widened
 /// estimate); on a coarser grid, twice the sharp union's (it and the
 /// resampled fillet) and twice the coarse bands' (their voxels fewer by the
-/// square of the voxels' ratio).
-fn fillet_voxels(sharp: u64, s: &Settings) -> u64 {
+/// square of the voxels' ratio). Either way, and the band around the
+/// surface a fillet may add, at most that of the solids' box widened by the
+/// radius.
+fn fillet_voxels(sharp: u64, solids: &[Solid], s: &Settings) -> u64 {
     let band = vdb::fillet_band(s.blend, s.voxel);
     let widen = f64::from(band.half_width.max(s.half_width) / s.half_width);
     let factor = if band.at(s.voxel) {
@@ -138,7 +155,24 @@ fn fillet_voxels(sharp: u64, s: &Settings) -> u64 {
     } else {
         2.0 + 2.0 * widen * (s.voxel / band.voxel).powi(2)
     };
-    (sharp as f64 * factor).min(u64::MAX as f64) as u64
+    let (lo, hi) = bounds(solids);
+    let side: Vec<f64> = (0..3)
+        .map(|k| f64::from(hi[k] - lo[k]).max(0.0) + 2.0 * f64::from(s.blend))
+        .collect();
+    let added = 2.0 * (side[0] * side[1] + side[1] * side[2] + side[2] * side[0]);
+    (sharp as f64 * factor + by_area(added, solids, s) as f64).min(u64::MAX as f64) as u64
+}
+
+/// The box around every solid's points (empty: `lo` above `hi`).
+fn bounds(solids: &[Solid]) -> ([f32; 3], [f32; 3]) {
+    let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
+    for p in solids.iter().flat_map(|x| x.points.chunks_exact(3)) {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    (lo, hi)
 }
 
 /// `acc = acc ∪ other` with a fillet of `radius` (polynomial smooth minimum),
@@ -416,13 +450,7 @@ fn band_voxels(area: f64, solids: &[Solid], s: &Settings) -> u64 {
 /// The voxels of the box around all solids, widened by the band, the
 /// shells' thickness and the largest rounding.
 fn box_voxels(solids: &[Solid], s: &Settings) -> u64 {
-    let (mut lo, mut hi) = ([f32::MAX; 3], [f32::MIN; 3]);
-    for p in solids.iter().flat_map(|x| x.points.chunks_exact(3)) {
-        for k in 0..3 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
-        }
-    }
+    let (lo, hi) = bounds(solids);
     if lo[0] > hi[0] {
         return 0;
     }

@@ -3,7 +3,7 @@
 //! one body, grow in volume with the radius, contain the sharp union (every
 //! vertex of its mesh inside the blended solid or within a voxel of it) and
 //! stay within the radius of it (every vertex of the blended mesh within the
-//! radius and a voxel of a vertex of the sharp one); a blend past the
+//! radius and a voxel of its surface); a blend past the
 //! sculpture's size is refused in the same words whatever the copy count.
 
 mod common;
@@ -59,55 +59,59 @@ fn copies(scene: &Scene, n: usize, detail: Option<u32>, blend: f32) -> Sculpture
     sculpt(scene, &s, &Progress::new()).unwrap()
 }
 
-/// The largest distance from a vertex of `of` to the nearest vertex of `to`
-/// (which is at least its distance to `to`'s surface), through a grid of
-/// `to`'s vertices in 1 mm cells searched ring by ring.
-fn farthest_vertex(of: &futurist::mesh::TriMesh, to: &futurist::mesh::TriMesh) -> f32 {
-    use rayon::prelude::*;
-    let cell = |p: glam::Vec3| p.floor().as_ivec3();
-    let mut grid: std::collections::HashMap<glam::IVec3, Vec<glam::Vec3>> = Default::default();
-    for p in &to.positions {
-        let p = glam::Vec3::from(*p);
-        grid.entry(cell(p)).or_default().push(p);
+/// Voxel (mm) of [`DistanceField`].
+const FIELD_VOXEL: f64 = 0.5;
+
+/// The sharp union's signed distance out to `reach` mm, rasterised from its
+/// mesh by OpenVDB on a 0.5 mm grid: at each grid point the distance to the
+/// nearest triangle found, never less than the true one.
+struct DistanceField(futurist::vdb::LevelSet);
+
+impl DistanceField {
+    fn of(mesh: &futurist::mesh::TriMesh, reach: f32) -> Self {
+        let points: Vec<f32> = mesh.positions.iter().flatten().copied().collect();
+        let triangles: Vec<u32> = mesh.triangles.iter().flatten().copied().collect();
+        let hw = (f64::from(reach) / FIELD_VOXEL).ceil() as f32 + 3.0;
+        let ls = futurist::vdb::LevelSet::from_mesh(
+            &points,
+            &triangles,
+            FIELD_VOXEL,
+            hw,
+            &Progress::new(),
+        )
+        .unwrap();
+        Self(ls)
     }
-    let nearest = |p: &[f32; 3]| {
-        let p = glam::Vec3::from(*p);
-        let c = cell(p);
-        let mut best = f32::INFINITY;
-        // A vertex outside ring k of the cells is more than k mm away.
-        for k in 0..64i32 {
-            for x in -k..=k {
-                for y in -k..=k {
-                    for z in -k..=k {
-                        if x.abs().max(y.abs()).max(z.abs()) != k {
-                            continue;
-                        }
-                        for q in grid
-                            .get(&(c + glam::IVec3::new(x, y, z)))
-                            .into_iter()
-                            .flatten()
-                        {
-                            best = best.min(p.distance(*q));
-                        }
-                    }
-                }
-            }
-            if best <= k as f32 {
-                break;
-            }
-        }
-        best
-    };
-    of.positions
-        .par_iter()
-        .with_min_len(4096)
-        .map(nearest)
-        .reduce(|| 0.0, f32::max)
+
+    /// The largest distance from a vertex of `mesh` to the sharp union, from
+    /// above: at each vertex, the distance at the nearest grid point plus
+    /// the way there (distances are 1-Lipschitz).
+    fn farthest(&self, mesh: &futurist::mesh::TriMesh) -> f32 {
+        let v = FIELD_VOXEL as f32;
+        let grid: Vec<[f32; 3]> = mesh
+            .positions
+            .iter()
+            .map(|p| p.map(|c| (c / v).round() * v))
+            .collect();
+        let at = self.0.sample(&grid).unwrap();
+        mesh.positions
+            .iter()
+            .zip(&grid)
+            .zip(at)
+            .map(|((p, q), d)| d + glam::Vec3::from(*p).distance(glam::Vec3::from(*q)))
+            .fold(f32::MIN, f32::max)
+    }
 }
 
 /// Written, printable, one body; containing `sharp` and within `radius` of
 /// it (and a voxel); returns the volume.
-fn check_fillet(s: &Sculpture, sharp: &Sculpture, radius: f32, what: &str) -> f64 {
+fn check_fillet(
+    s: &Sculpture,
+    sharp: &Sculpture,
+    field: &DistanceField,
+    radius: f32,
+    what: &str,
+) -> f64 {
     let shells = assert_sculpture(s, what);
     assert_eq!(shells.bodies.len(), 1, "{what}: {:?}", shells.bodies);
     let dir = tempfile::tempdir().unwrap();
@@ -121,10 +125,11 @@ fn check_fillet(s: &Sculpture, sharp: &Sculpture, radius: f32, what: &str) -> f6
         worst <= voxel,
         "{what}: a vertex of the sharp union is {worst} mm outside the blended solid"
     );
-    let far = farthest_vertex(&s.mesh, &sharp.mesh);
+    let far = field.farthest(&s.mesh);
     assert!(
         far <= radius + voxel,
-        "{what}: a vertex of the blended mesh is {far} mm from the sharp union, past {radius} mm"
+        "{what}: a vertex of the blended mesh is up to {far} mm from the sharp union, past \
+         {radius} mm"
     );
     s.report.mesh.volume
 }
@@ -133,10 +138,12 @@ fn fillets_grow_and_hold(scene: &Scene, n: usize, detail: Option<u32>, what: &st
     let sharp = copies(scene, n, detail, 0.0);
     assert_sculpture(&sharp, what);
     let mut volumes = vec![sharp.report.mesh.volume];
+    let voxel = sharp.report.voxel_mm as f32;
+    let field = DistanceField::of(&sharp.mesh, 15.0 + voxel);
     for radius in [4.0f32, 8.0, 15.0] {
         let s = copies(scene, n, detail, radius);
         let what = format!("{what} --blend {radius}");
-        volumes.push(check_fillet(&s, &sharp, radius, &what));
+        volumes.push(check_fillet(&s, &sharp, &field, radius, &what));
     }
     assert!(
         volumes.windows(2).all(|w| w[0] < w[1]),

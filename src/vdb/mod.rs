@@ -793,6 +793,59 @@ mod tests {
     }
 
     #[test]
+    fn a_fillet_band_is_computed_once_from_its_radius() {
+        // Up to 8 voxels: the sculpture's voxel, the radius and 4 voxels.
+        let direct = fillet_band(2.0, 0.25);
+        assert_eq!((direct.voxel, direct.half_width), (0.25, 12.0));
+        assert!(direct.at(0.25));
+        // Past it: a voxel of R / 8 and the widest fillet band, for any R.
+        for r in [2.5f32, 4.0, 15.0, 100.0] {
+            let b = fillet_band(r, 0.25);
+            assert!(!b.at(0.25), "{r}");
+            assert_eq!(b.half_width, FILLET_HALF_WIDTH);
+            assert!(
+                (b.voxel - f64::from(r) / 8.0).abs() < 1e-9,
+                "{r}: {}",
+                b.voxel
+            );
+            // On its own grid the radius fits the band.
+            assert!(fillet_band(r, b.voxel).at(b.voxel), "{r}");
+        }
+    }
+
+    #[test]
+    fn a_coarse_sphere_resampled_finer_keeps_its_distances() {
+        // A ball of radius 20 at 1 mm, rebuilt at 2 mm, resampled to 0.5 mm:
+        // the B-spline's error is about a voxel squared over the radius.
+        let fine = LevelSet::from_spheres(&[[0.0; 3]], &[20.0], 1.0, 3.0).unwrap();
+        let coarse = fine.rebuild_at(2.0, 8.0).unwrap();
+        assert_eq!(coarse.voxel_size(), 2.0);
+        let back = coarse.resample(0.5, 3.0).unwrap();
+        assert_eq!((back.voxel_size(), back.half_width()), (0.5, 3.0));
+        let probes: Vec<[f32; 3]> = (0..40)
+            .map(|k| {
+                let a = k as f32 * 0.37;
+                let r = 19.0 + 0.05 * k as f32;
+                [r * a.cos(), r * a.sin(), (k as f32 - 20.0) * 0.1]
+            })
+            .collect();
+        let at = back.sample(&probes).unwrap();
+        for (p, d) in probes.iter().zip(at) {
+            let exact = glam::Vec3::from(*p).length() - 20.0;
+            assert!((d - exact).abs() < 0.1, "{p:?}: {d} vs {exact}");
+        }
+        // Deep inside and far outside by sign.
+        let s = back.sample(&[[0.0; 3], [40.0, 0.0, 0.0]]).unwrap();
+        assert!(s[0] < 0.0 && s[1] > 0.0, "{s:?}");
+        let v = back.volume().unwrap();
+        let want = 4.0 / 3.0 * std::f64::consts::PI * 8000.0;
+        assert!((v - want).abs() < 0.02 * want, "{v} vs {want}");
+        // A band too narrow for the finer one is refused.
+        assert!(coarse.resample(0.5, 40.0).is_err());
+        assert!(coarse.resample(4.0, 3.0).is_err());
+    }
+
+    #[test]
     fn malformed_leaves_are_refused() {
         let band = cube_band(8, 1.0);
         let twice = LevelSet::from_leaves(&[band.clone(), band.clone()], 1.0, 3.0);
