@@ -396,6 +396,16 @@ fn preview_shows_the_bodies(tab: &headless_chrome::Tab, change: &str) -> u64 {
         .unwrap_or(0);
     assert!(triangles > 100, "a mesh is shown: {triangles} triangles");
     assert_eq!(components, bodies, "the view's bodies are the library's");
+    let drawn: u64 = attr(tab, "document.getElementById('view').dataset.thin")
+        .parse()
+        .expect("the thin-wall overlay's count");
+    let found: u64 = attr(tab, "document.getElementById('view').dataset.thinFound")
+        .parse()
+        .expect("the check's thin-wall count");
+    assert!(
+        drawn <= found.min(4096) && (drawn == 0) == (found == 0),
+        "the overlay marks the check's thin walls: {drawn} drawn of {found}"
+    );
     let lit: f64 = attr(tab, LIT_PIXELS).parse().unwrap_or(0.0);
     assert!(
         lit > 0.02,
@@ -486,6 +496,13 @@ fn the_page_previews_and_exports_in_a_real_browser() {
     let coloured = "document.getElementById('view').dataset.coloured";
     assert_eq!(attr(&tab, coloured), "true");
     preview_shows_the_bodies(&tab, &set("[['colour', '']]"));
+    // Walls thinner than a raised min_wall are marked in the view.
+    preview_shows_the_bodies(&tab, &set("[['min_wall', '3']]"));
+    let marked: u64 = attr(&tab, "document.getElementById('view').dataset.thin")
+        .parse()
+        .expect("the overlay's count");
+    assert!(marked > 0, "walls under 3 mm are marked: {marked}");
+    preview_shows_the_bodies(&tab, &set("[['min_wall', '']]"));
     // A [sweep] of the copy count as a contact grid, each cell's view
     // showing its library's body count.
     tab.evaluate(

@@ -72,6 +72,11 @@ async function preview() {
   viewEl.dataset.coloured = shown.coloured;
   viewEl.dataset.bodies = rep.bodies;
   viewEl.dataset.printable = rep.printable;
+  viewEl.dataset.thin = state.view.showThin(rep.thin.points_mm);
+  viewEl.dataset.thinFound = rep.thin.found;
+  $('thin').textContent = rep.thin.found === 0
+    ? 'no wall thinner than min_wall'
+    : `thin walls (red): ${rep.thin.found} places, down to ${rep.thin.thinnest_mm.toFixed(2)} mm; the export thickens them`;
   document.body.dataset.job = r.data.job;
   $('verdict').textContent = rep.verdict;
   $('bodies').textContent = `${rep.bodies} bod${rep.bodies === 1 ? 'y' : 'ies'} (the view counts ${shown.components})`;

@@ -88,6 +88,23 @@ export class View {
     return { ...countComponents(geometry), coloured };
   }
 
+  // Marks `points` (print mm, +Z up: where the check found thin walls) in
+  // red over the sculpture, in the GLB's frame (x, z, -y) / 1000.
+  showThin(points) {
+    if (this.thin) { this.frame.remove(this.thin); this.thin.geometry.dispose(); this.thin = null; }
+    if (!points || points.length === 0) { this.render(); return 0; }
+    const xyz = new Float32Array(points.length * 3);
+    points.forEach((p, i) => { xyz[3 * i] = p[0] / 1000; xyz[3 * i + 1] = p[2] / 1000; xyz[3 * i + 2] = -p[1] / 1000; });
+    const geometry = new THREE.BufferGeometry();
+    geometry.setAttribute('position', new THREE.BufferAttribute(xyz, 3));
+    const material = new THREE.PointsMaterial({ color: 0xff3b30, size: 4, sizeAttenuation: false, depthTest: false });
+    this.thin = new THREE.Points(geometry, material);
+    this.thin.renderOrder = 1;
+    this.frame.add(this.thin);
+    this.render();
+    return points.length;
+  }
+
   placePlate(box, bed) {
     if (this.plate) this.scene.remove(this.plate);
     this.plate = new THREE.Group();

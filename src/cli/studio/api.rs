@@ -218,6 +218,24 @@ fn summary(rep: &futurist::sculpt::Report) -> serde_json::Value {
         "voxel_mm": rep.voxel_mm,
         "timings": rep.timings,
         "bbox_mm": [rep.mesh.bbox_min, rep.mesh.bbox_max],
+        "thin": thin_overlay(&rep.print),
+    })
+}
+
+/// The most thin-wall points a preview sends for the overlay.
+const THIN_POINTS: usize = 4096;
+
+/// Where the print check found walls thinner than `min_wall` (print mm), at
+/// most [`THIN_POINTS`] of them, evenly taken: the preview does not thicken,
+/// so these are the places an export will thicken.
+fn thin_overlay(print: &futurist::print::PrintReport) -> serde_json::Value {
+    let all = &print.thin_points;
+    let step = all.len().div_ceil(THIN_POINTS).max(1);
+    let points: Vec<[f32; 3]> = all.iter().step_by(step).copied().collect();
+    serde_json::json!({
+        "found": all.len(),
+        "thinnest_mm": print.thinnest_wall,
+        "points_mm": points,
     })
 }
 

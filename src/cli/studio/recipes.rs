@@ -200,7 +200,7 @@ pub fn preview_recipe(r: &Recipe, resolution: u32) -> futurist::Result<(Recipe, 
     }
     if s.thicken {
         p.keep_thin = true;
-        skipped.push("wall thickening: thin walls are shown as they are".into());
+        skipped.push("wall thickening: thin walls are shown as they are, marked in red".into());
     }
     if p.max_triangles.take().is_some() {
         skipped.push("triangle reduction".into());
