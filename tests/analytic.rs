@@ -41,6 +41,7 @@ fn separate_copies_have_the_analytic_volume_and_one_body_each() {
         &scene,
         &Settings {
             technique: temporal(4),
+            bridge: None,
             ..geometry_only()
         },
         &futurist::progress::Progress::new(),

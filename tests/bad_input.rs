@@ -246,6 +246,7 @@ fn check_command_reports_faults_and_exit_codes() {
         "3",
         "--resolution",
         "120",
+        "--pieces",
     ]);
     assert!(o.status.success());
     let o = futurist(&["check", stl.to_str().unwrap(), "--json"]);

@@ -238,7 +238,7 @@ fn write_batch(dir: &Path) {
     ball_glb(dir, "moving.glb", 0.5);
     std::fs::write(
         dir.join("jobs.toml"),
-        "[base]\ninput = \"moving.glb\"\nresolution = 48\nmin_wall = 0\noutput = \"out/{name}/sculpture.stl\"\n\n[sweep]\ncount = [1, 2, 3]\n\n[[job]]\nname = \"still-{count}\"\ninput = \"ball.glb\"\n\n[[job]]\nname = \"move-{count}\"\n\n[[job]]\nname = \"spin-{count}\"\noutput = [\"views/{name}.stl\", \"views/{name}.obj\"]\npreview = \"views/pictures/{name}.png\"\nturntable = 2\n",
+        "[base]\ninput = \"moving.glb\"\nresolution = 48\nmin_wall = 0\noutput = \"out/{name}/sculpture.stl\"\n\n[sweep]\ncount = [1, 2, 3]\n\n[[job]]\nname = \"still-{count}\"\ninput = \"ball.glb\"\n\n[[job]]\nname = \"move-{count}\"\nbridge = false\n\n[[job]]\nname = \"spin-{count}\"\noutput = [\"views/{name}.stl\", \"views/{name}.obj\"]\npreview = \"views/pictures/{name}.png\"\nturntable = 2\n",
     )
     .unwrap();
 }
@@ -409,7 +409,7 @@ fn shards_one_after_another_then_collect_equal_one_unsharded_run() {
         assert!(a.join(j["recipe_file"].as_str().unwrap()).is_file());
     }
     // Bodies: the still ball is one body whatever the count; 0.5 m of motion
-    // for a 0.2 m ball gives separate copies.
+    // for a 0.2 m ball gives separate copies, kept apart (`bridge = false`).
     let bodies = |name: &str| {
         jobs.iter().find(|j| j["name"] == name).unwrap()["mesh"]["bodies"]
             .as_u64()

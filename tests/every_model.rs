@@ -1,13 +1,17 @@
 //! Printable by construction: every bundled model with every technique at
-//! default settings is written, printable, free of dust, and its body and
-//! cavity counts equal an independent count of the written file's shells.
+//! default settings is written, printable, free of dust, one piece (the
+//! default bridging), and its body and cavity counts equal an independent
+//! count of the written file's shells. A job that is several bodies before
+//! joining runs again with `--pieces` (`bridge: None`): it writes exactly
+//! those bodies, as many as [`PIECES`] says.
 //! The model × technique matrix runs at a coarser resolution to keep the suite short; a few
 //! jobs run at full default resolution.
 //!
 //! The matrix is also the golden test: the SHA-256 of every job's STL bytes
 //! and of its JSON report less its timings (or, for a refusal, of the
-//! error's words) must equal `tests/golden/every_model.sha256`, one line per
-//! job and file, `model technique what sha256`, sorted. It is checked on the
+//! error's words), and of the `--pieces` STL where it differs, must equal
+//! `tests/golden/every_model.sha256`, one line per job and file, `model
+//! technique what sha256`, sorted. It is checked on the
 //! supported build only (x86-64 with the `x86-64-v2` features of
 //! `.cargo/config.toml`, OpenVDB 10.0.x), and skipped with its reason
 //! elsewhere. When output is meant to change, regenerate the file with
@@ -43,14 +47,49 @@ fn techniques() -> Vec<(&'static str, Settings)> {
     every_technique(8, &Settings::default())
 }
 
+/// The jobs of the matrix that are several bodies with `--pieces`, and how
+/// many: every other job that writes is one body with it too.
+const PIECES: &[(&str, &str, usize)] = &[
+    ("CesiumMan/CesiumMan.glb", "spatial by joints", 5),
+    ("CesiumMan/CesiumMan.glb", "exploded", 47),
+    ("Fox/Fox.glb", "exploded", 4),
+    ("InterpolationTest/InterpolationTest.glb", "temporal", 10),
+    (
+        "InterpolationTest/InterpolationTest.glb",
+        "spatial by joints",
+        10,
+    ),
+    ("InterpolationTest/InterpolationTest.glb", "exploded", 10),
+    ("InterpolationTest/InterpolationTest.glb", "elastic", 10),
+    ("InterpolationTest/InterpolationTest.glb", "sweep", 10),
+    ("KayKit_Knight/Knight.glb", "exploded", 20),
+    ("MorphStressTest/MorphStressTest.gltf", "exploded", 14),
+    ("RecursiveSkeletons/RecursiveSkeletons.glb", "temporal", 4),
+    ("RecursiveSkeletons/RecursiveSkeletons.glb", "exploded", 63),
+    ("RecursiveSkeletons/RecursiveSkeletons.glb", "elastic", 4),
+    ("RecursiveSkeletons/RecursiveSkeletons.glb", "sweep", 4),
+    ("RiggedFigure/RiggedFigure.glb", "spatial by joints", 3),
+    ("RiggedFigure/RiggedFigure.glb", "exploded", 2),
+    ("RobotExpressive/RobotExpressive.glb", "exploded", 55),
+    ("RobotExpressive/RobotExpressive.glb", "elastic", 2),
+];
+
 /// What a job's output hashes to: (what, SHA-256 in hex) for its STL and its
 /// report, or for its refusal.
 type Hashes = Vec<(&'static str, String)>;
 
-/// Sculpts, then asserts every invariant of a written sculpture and no dust.
-/// Returns the hashes of the written STL and of the report less its timings
-/// (of the error's words for a fair refusal).
-fn assert_prints(model: &str, name: &str, s: &Settings) -> Hashes {
+/// What a job made: its hashes, and the bodies of the solid before bridging
+/// (those written with `--pieces`; 0 for a refusal).
+struct Job {
+    hashes: Hashes,
+    apart: usize,
+}
+
+/// Sculpts, then asserts every invariant of a written sculpture, no dust,
+/// and, with bridging on, one body. Returns the hashes of the written STL
+/// and of the report less its timings (of the error's words for a fair
+/// refusal) and the bodies before bridging.
+fn assert_prints(model: &str, name: &str, s: &Settings) -> Job {
     let what = format!("{model} {name}");
     let scene = futurist::scene::load_path(&data(model)).unwrap();
     let started = std::time::Instant::now();
@@ -68,21 +107,34 @@ fn assert_prints(model: &str, name: &str, s: &Settings) -> Hashes {
                 started.elapsed().as_secs_f64() < 1.0,
                 "{what}: late refusal"
             );
-            return vec![("refusal", sha256(e.to_string().as_bytes()))];
+            return Job {
+                hashes: vec![("refusal", sha256(e.to_string().as_bytes()))],
+                apart: 0,
+            };
         }
         Err(e) => panic!("{what}: {e}"),
     };
     let shells = assert_sculpture(&sculpture, &what);
     assert_no_dust(&shells, &what);
+    let apart = match &sculpture.report.bridge {
+        Some(b) => {
+            assert_eq!(shells.bodies.len(), 1, "{what}: not one piece: {b:?}");
+            b.bodies_before
+        }
+        None => shells.bodies.len(),
+    };
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("out.stl");
     sculpture.write(&out).unwrap();
     assert!(out.is_file(), "{what}: nothing written");
     let stl = std::fs::read(&out).unwrap();
-    vec![
-        ("stl", sha256(&stl)),
-        ("report", sha256(&report_without_timings(&sculpture.report))),
-    ]
+    Job {
+        hashes: vec![
+            ("stl", sha256(&stl)),
+            ("report", sha256(&report_without_timings(&sculpture.report))),
+        ],
+        apart,
+    }
 }
 
 /// The report as pretty JSON, less its one field of wall-clock figures
@@ -174,20 +226,42 @@ fn check_golden(found: &BTreeMap<String, String>) {
 }
 
 #[test]
-fn every_model_with_every_technique_prints_without_dust_and_as_golden() {
+fn every_model_with_every_technique_prints_one_piece_without_dust_and_as_golden() {
     let mut found = BTreeMap::new();
+    let mut miscounted = Vec::new();
     for model in MODELS {
         for (name, s) in techniques() {
             let s = Settings {
                 detail: Detail::Resolution(120),
                 ..s
             };
-            for (what, hash) in assert_prints(model, name, &s) {
-                let job = format!("{model} {} {what}", name.replace(' ', "-"));
-                found.insert(job, hash);
+            let job = assert_prints(model, name, &s);
+            let key = |what: &str| format!("{model} {} {what}", name.replace(' ', "-"));
+            for (what, hash) in job.hashes {
+                found.insert(key(what), hash);
+            }
+            let want = PIECES
+                .iter()
+                .find(|(m, t, _)| *m == model && *t == name)
+                .map_or(1, |p| p.2);
+            // One body before bridging is one body kept apart: thickening
+            // only merges bodies.
+            let mut pieces = job.apart.min(1);
+            if job.apart > 1 {
+                let apart = assert_prints(model, name, &Settings { bridge: None, ..s });
+                found.insert(key("pieces-stl"), apart.hashes[0].1.clone());
+                pieces = apart.apart;
+            }
+            if job.apart > 0 && pieces != want {
+                miscounted.push(format!("(\"{model}\", \"{name}\", {pieces})"));
             }
         }
     }
+    assert!(
+        miscounted.is_empty(),
+        "bodies apart differ from PIECES:\n{}",
+        miscounted.join("\n")
+    );
     check_golden(&found);
 }
 

@@ -38,18 +38,20 @@ fn bridging_joins_separate_copies_into_one_body() {
         detail: Detail::Resolution(250),
         ..Settings::default()
     };
-    let apart = sculpt(&scene, &base, &futurist::progress::Progress::new()).unwrap();
-    assert!(apart.report.mesh.bodies > 1);
-    let radius = 1.5f32;
-    let joined = sculpt(
+    let apart = sculpt(
         &scene,
         &Settings {
-            bridge: Some(radius),
+            bridge: None,
             ..base.clone()
         },
         &futurist::progress::Progress::new(),
     )
     .unwrap();
+    assert!(apart.report.mesh.bodies > 1);
+    // Joined by default, with tubes of the default radius.
+    let radius = 1.5f32;
+    let joined = sculpt(&scene, &base, &futurist::progress::Progress::new()).unwrap();
+    assert_eq!(joined.report.bridge.as_ref().unwrap().radius_mm, radius);
     let m = &joined.report.mesh;
     assert_eq!(m.bodies, 1, "{:?}", joined.report.bridge);
     assert!(

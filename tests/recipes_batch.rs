@@ -282,6 +282,7 @@ fn help_completions_man_and_json() {
         "--min-wall",
         "0",
         "--json",
+        "--pieces",
     ]);
     let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(
@@ -316,8 +317,9 @@ fn a_composition_places_several_sculptures_in_one_output() {
         "0",
     ]);
     let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    // The still ball, and the moving one's three separate copies.
-    assert_eq!(r["mesh"]["bodies"], 4, "{r}");
+    // The still ball, and the moving one's three copies joined into one
+    // piece (each placed sculpture is bridged on its own).
+    assert_eq!(r["mesh"]["bodies"], 2, "{r}");
     // The second, turned 90°, runs along y: 40 mm long there; x spans from -10 to 50 + its radius.
     let ext = |k: usize| {
         r["mesh"]["bbox_max"][k].as_f64().unwrap() - r["mesh"]["bbox_min"][k].as_f64().unwrap()

@@ -66,6 +66,7 @@ fn eased_motion_bunches_temporal_copies_but_not_spatial_ones() {
         &scene,
         &Settings {
             technique: spatial(Spacing::Mm(12.0)),
+            bridge: None,
             ..geometry_only()
         },
         &futurist::progress::Progress::new(),
@@ -192,6 +193,7 @@ fn differencing_two_balls_matches_the_analytic_volume() {
                     keep_whole: keep,
                     gap,
                 }),
+                bridge: None,
                 ..geometry_only()
             },
             &futurist::progress::Progress::new(),

@@ -91,6 +91,7 @@ fn an_eased_motion_sweeps_the_same_capsule_without_gaps() {
                 steps: temporal::Steps::Count(samples),
                 ..Default::default()
             }),
+            bridge: None,
             ..geometry_only()
         },
     );
@@ -185,7 +186,14 @@ fn a_step_key_is_not_swept_across() {
     if let Some(t) = ball.track.as_mut() {
         t.interpolation = "STEP";
     }
-    let s = swept(&[ball]);
+    let s = run(
+        &[ball],
+        &Settings {
+            technique: sweep(),
+            bridge: None,
+            ..geometry_only()
+        },
+    );
     let sh = assert_sculpture(&s, "step");
     assert_eq!(sh.bodies.len(), 2, "{sh:?}");
     let rep = s.report.sweep.as_ref().unwrap();

@@ -50,7 +50,13 @@ impl clap::Args for SculptArgs {
         SETTINGS
             .iter()
             .filter(|s| s.group != Group::Placement)
-            .fold(cmd, |cmd, s| cmd.arg(flag(s)))
+            .fold(cmd, |cmd, s| {
+                let cmd = cmd.arg(flag(s));
+                match s.negation {
+                    Some(_) => cmd.arg(negation(s)),
+                    None => cmd,
+                }
+            })
     }
 
     fn augment_args_for_update(cmd: Command) -> Command {
@@ -93,16 +99,38 @@ fn flag(s: &'static Setting) -> Arg {
     }
 }
 
+/// The flag that turns off setting `s`, a flag on by default (`--pieces`
+/// for `--bridge`); read back as the setting's key set to `false`.
+fn negation(s: &'static Setting) -> Arg {
+    let name = s.negation.unwrap_or_default();
+    Arg::new(name)
+        .long(name.replace('_', "-"))
+        .help(in_flags(s.negation_help))
+        .help_heading(heading(s.group))
+        .hide(s.hidden)
+        .action(ArgAction::SetTrue)
+        .conflicts_with(s.key)
+}
+
+/// Library text with the settings it names (`` `key` ``) named by their
+/// flags, the negating flags (`pieces`) included.
+fn in_flags(text: &str) -> String {
+    let as_flag = |k: &str| {
+        let known = futurist::sculpt::schema::find(k).is_some()
+            || futurist::sculpt::schema::negated(k).is_some();
+        if known {
+            format!("--{}", k.replace('_', "-"))
+        } else {
+            format!("`{k}`")
+        }
+    };
+    futurist::error::name_settings(text.strip_suffix('.').unwrap_or(text), &as_flag)
+}
+
 /// The setting's help in the command line's words (settings named by their
 /// flags), with its defaults where they are words or differ by technique.
 fn help(s: &Setting) -> String {
-    let as_flag = |k: &str| match futurist::sculpt::schema::find(k) {
-        Some(_) => format!("--{}", k.replace('_', "-")),
-        None => format!("`{k}`"),
-    };
-    let help = s.help();
-    let mut text =
-        futurist::error::name_settings(help.strip_suffix('.').unwrap_or(&help), &as_flag);
+    let mut text = in_flags(&s.help());
     let defaults = s.defaults();
     if let Some(words) = s.default_text {
         text.push_str(&format!(" [default: {words}]"));
@@ -167,6 +195,10 @@ pub fn print_settings(json: bool) -> anyhow::Result<i32> {
         println!("      {}", help(s));
         if let [(_, d)] = &s.defaults()[..] {
             println!("      [default: {d}]");
+        }
+        if let Some(name) = s.negation {
+            println!("  --{}  (recipe {} = false)", name.replace('_', "-"), s.key);
+            println!("      {}", in_flags(s.negation_help));
         }
     }
     Ok(0)

@@ -634,6 +634,9 @@ fn print_notes(rep: &sculpt::Report, json: bool) {
     for p in rep.paths.iter().filter(|_| !json) {
         bar::above(|| println!("{}", p.line()));
     }
+    if let Some(line) = rep.joining().filter(|_| !json) {
+        bar::above(|| println!("{}", recipe::words(&line)));
+    }
     if let Some(s) = rep.sweep.as_ref().filter(|_| !json) {
         let fastest = if s.fastest_mm_per_s > 0.0 {
             format!(

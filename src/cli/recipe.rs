@@ -37,6 +37,10 @@ pub fn of_flags(m: &ArgMatches) -> Result<Recipe> {
             None if id == "input_pos" => "input".into(),
             None => continue,
         };
+        if let Some(s) = futurist::sculpt::schema::negated(&key) {
+            t.insert(s.key.into(), toml::Value::Boolean(false));
+            continue;
+        }
         let value = match a.get_action() {
             ArgAction::SetTrue => toml::Value::Boolean(m.get_flag(id)),
             action => {
@@ -155,6 +159,7 @@ mod tests {
             .filter_map(|a| a.get_long())
             .filter(|l| !matches!(*l, "help" | "recipe"))
             .map(|l| l.replace('-', "_"))
+            .filter(|k| futurist::sculpt::schema::negated(k).is_none())
             .collect();
         let mut keys: Vec<String> = Recipe::keys()
             .iter()

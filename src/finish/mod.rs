@@ -4,7 +4,10 @@
 //! solid once per change and hands that mesh along.
 //!
 //! Guarantees: the returned mesh is the mesh of the returned level set, and
-//! the returned print report is the check of that mesh.
+//! the returned print report is the check of that mesh. With bridging on
+//! (the default), bodies the tubes could not join are stood on a base with
+//! a strut from each, so the sculpture is one piece; a solid that is one
+//! body already is meshed once and left as it is.
 
 pub mod base;
 pub mod bridge;
@@ -262,14 +265,16 @@ fn nothing_left(mesh: &MeshReport, cleaned: &Cleaning, voxel: f64) -> Option<Str
     None
 }
 
-/// Bridges (along `paths` first), adds the base, meshes, checks and
-/// thickens; times go into `timings` (`finish`, `mesh`, `check`).
+/// Bridges (along the motion `paths` first, made only when there are
+/// bodies to join), adds the base (also where bridging left bodies apart),
+/// meshes, checks and thickens; times go into `timings` (`finish`, `mesh`,
+/// `check`).
 ///
 /// # Errors
-/// An OpenVDB failure, or a triangle budget no mesh meets.
+/// An OpenVDB failure, cancellation, or a triangle budget no mesh meets.
 pub fn finish(
     ls: LevelSet,
-    paths: &[Vec<Vec3>],
+    paths: &dyn Fn() -> Vec<Vec<Vec3>>,
     s: &Settings,
     progress: &Progress,
     timings: &mut Timings,
@@ -283,15 +288,29 @@ pub fn finish(
     if s.bridge.is_some() || s.base.is_some() {
         progress.begin("finish");
     }
-    let bridge = match s.bridge {
-        Some(radius) => Some(bridge::bridge(&mut state, paths, radius, s.blend)?),
+    let mut bridge = match s.bridge {
+        Some(radius) => Some(bridge::bridge(
+            &mut state, paths, radius, s.blend, progress,
+        )?),
         None => None,
     };
-    let strut = s.bridge.unwrap_or(DEFAULT_STRUT_RADIUS);
-    let base = match s.base {
+    let stand = bridge.as_ref().is_some_and(|b| b.bodies_after > 1) && s.base.is_none();
+    // Struts that stand bodies the tubes could not join are thick enough
+    // for the voxel: 1.5 voxels at least.
+    let strut = if stand {
+        s.bridge.unwrap_or_default().max(1.5 * state.voxel() as f32)
+    } else {
+        s.bridge.unwrap_or(DEFAULT_STRUT_RADIUS)
+    };
+    let thickness = s.base.or(stand.then_some(base::DEFAULT_THICKNESS));
+    let base = match thickness {
         Some(thickness) => Some(base::base(&mut state, thickness, strut, s.blend)?),
         None => None,
     };
+    if let Some(b) = bridge.as_mut().filter(|_| stand) {
+        b.on_base = true;
+        b.bodies_after = bridge::count_bodies(state.mesh()?);
+    }
     timings.finish += t.elapsed().as_secs_f64();
     let (print, thickening) =
         thicken::check_and_thicken(&mut state, &s.print, s.thicken, progress, timings)?;

@@ -107,7 +107,7 @@ pub fn sculpt(scene: &Scene, s: &Settings, progress: &Progress) -> Result<Sculpt
     timings.stamps = plan.stepping;
     timings.pose = t.elapsed().as_secs_f64() - plan.stepping;
     let composed = compose(&plan, s, progress, &mut timings)?;
-    let paths = match s.bridge {
+    let paths = || match s.bridge {
         Some(_) if plan.bridge_along_motion => {
             pose::motion_paths(&input, &plan.stamps, &plan.frame, s.bridge_from)
         }

@@ -230,15 +230,18 @@ settings! {
     strategy: Option<Strategy> => Detail { hidden: true }
     /// Fuse copies with a smooth (filleted) union of this radius in mm.
     blend: Option<f32> => Union { value_name: Some("MM"), rule: Some(Rule::NonNegative) }
-    /// Join separate bodies into one piece with tubes along the motion.
-    bridge: bool => Finish {}
+    /// Join separate bodies into one piece (the default): tubes along the motion, then straight
+    /// tubes, and a base where tubes cannot reach.
+    bridge: Option<bool> => Finish {
+        negation: Some("pieces"),
+        negation_help: "Keep separate bodies apart (`bridge` off): the summary says how many.",
+    }
     /// What bridging tubes follow: each part's centre, or points on its surface.
     bridge_from: Option<BridgeFrom> => Finish { value_name: Some("FROM") }
     /// Radius of bridging tubes and base struts in mm.
     bridge_radius: Option<f32> => Finish {
         value_name: Some("MM"),
         rule: Some(Rule::Positive),
-        default_when: "bridge = true",
     }
     /// Add a plinth under the sculpture, joined to its lowest points.
     base: bool => Finish {}
@@ -504,8 +507,9 @@ impl Recipe {
                 gap: self.gap.unwrap_or(Differentiate::default().gap),
             }),
             blend: self.blend.unwrap_or(d.blend),
-            bridge: self.bridge.then(|| {
+            bridge: self.bridge.unwrap_or(d.bridge.is_some()).then(|| {
                 self.bridge_radius
+                    .or(d.bridge)
                     .unwrap_or(crate::finish::DEFAULT_STRUT_RADIUS)
             }),
             bridge_from: self.bridge_from.unwrap_or(d.bridge_from),
@@ -759,7 +763,7 @@ impl From<&Settings> for Recipe {
             keep_whole: s.differentiate.map(|d| d.keep_whole),
             gap: s.differentiate.map(|d| d.gap),
             blend: Some(s.blend),
-            bridge: s.bridge.is_some(),
+            bridge: Some(s.bridge.is_some()),
             bridge_radius: s.bridge,
             bridge_from: Some(s.bridge_from),
             base: s.base.is_some(),

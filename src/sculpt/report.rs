@@ -103,6 +103,51 @@ pub struct Facts<'a> {
     pub timings: Timings,
 }
 
+impl Report {
+    /// The joining finishing did, in one line (the summary's): how many
+    /// bodies were joined and with what ("joined 308 bodies into one with 12
+    /// motion tubes and 296 straight tubes"), or, with bridging off, how
+    /// many bodies were kept apart; `None` for a solid that was one body.
+    pub fn joining(&self) -> Option<String> {
+        let Some(b) = &self.bridge else {
+            return (self.mesh.bodies > 1).then(|| {
+                format!(
+                    "{} separate bodies kept apart (`pieces`): not one piece",
+                    self.mesh.bodies
+                )
+            });
+        };
+        if b.bodies_before < 2 {
+            return None;
+        }
+        let mut with = Vec::new();
+        for (n, what) in [
+            (b.path_tubes, "motion tube"),
+            (b.gap_tubes, "straight tube"),
+        ] {
+            if n > 0 {
+                with.push(format!("{n} {what}{}", if n == 1 { "" } else { "s" }));
+            }
+        }
+        if let Some(base) = self.base.as_ref().filter(|_| b.on_base) {
+            with.push(format!(
+                "a base with {} strut{} where tubes could not reach",
+                base.struts,
+                if base.struts == 1 { "" } else { "s" }
+            ));
+        }
+        let into = match b.bodies_after {
+            1 => "one".to_string(),
+            n => n.to_string(),
+        };
+        Some(format!(
+            "joined {} bodies into {into} with {}",
+            b.bodies_before,
+            with.join(" and ")
+        ))
+    }
+}
+
 /// The report of a sculpture: warnings in the order loading, technique,
 /// finishing and parts gave them.
 pub fn assemble(

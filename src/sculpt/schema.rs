@@ -140,6 +140,13 @@ pub struct Setting {
     pub default_text: Option<&'static str>,
     /// Kept out of the command line's help (benchmarking switches).
     pub hidden: bool,
+    /// For a flag that is on by default, the name of the flag that turns it
+    /// off (`pieces` for `bridge`: the command line's `--pieces`, a
+    /// recipe's `bridge = false`).
+    pub negation: Option<&'static str>,
+    /// The help of [`Setting::negation`]'s flag.
+    #[serde(skip)]
+    pub negation_help: &'static str,
     /// The choices of a [`Kind::Choice`], from the type itself.
     #[serde(skip)]
     pub choices_of: fn() -> &'static [&'static str],
@@ -163,6 +170,8 @@ impl Setting {
         default_when: "",
         default_text: None,
         hidden: false,
+        negation: None,
+        negation_help: "",
         choices_of: no_choices,
         parses: |_| Ok(()),
     };
@@ -242,6 +251,13 @@ pub fn find(key: &str) -> Option<&'static Setting> {
     crate::sculpt::recipe::SETTINGS
         .iter()
         .find(|s| s.key == key)
+}
+
+/// The setting whose [`Setting::negation`] is `name` (`pieces` -> `bridge`).
+pub fn negated(name: &str) -> Option<&'static Setting> {
+    crate::sculpt::recipe::SETTINGS
+        .iter()
+        .find(|s| s.negation == Some(name))
 }
 
 /// A number a rule can be checked on, shown as it was given.
@@ -528,6 +544,34 @@ impl Field for bool {
     }
     fn absent(&self) -> bool {
         !*self
+    }
+    fn parses(_: &str) -> std::result::Result<(), String> {
+        Ok(())
+    }
+}
+
+/// A flag that is on by default: `None` is "not given" (the default
+/// applies), `Some(false)` turns it off.
+impl Field for Option<bool> {
+    const KIND: Kind = Kind::Flag;
+    fn read(v: toml::Value) -> std::result::Result<Self, String> {
+        match v {
+            toml::Value::Boolean(b) => Ok(Some(b)),
+            toml::Value::String(s) if s == "true" || s == "false" => Ok(Some(s == "true")),
+            v => Err(format!(
+                "invalid type: {}, expected a boolean",
+                v.type_str()
+            )),
+        }
+    }
+    fn write<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        match self {
+            Some(b) => s.serialize_bool(*b),
+            None => s.serialize_none(),
+        }
+    }
+    fn absent(&self) -> bool {
+        self.is_none()
     }
     fn parses(_: &str) -> std::result::Result<(), String> {
         Ok(())

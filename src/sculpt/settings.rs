@@ -80,7 +80,8 @@ pub struct Settings {
     pub differentiate: Option<Differentiate>,
     /// Fillet radius (mm) where copies are unioned; 0 is the sharp union.
     pub blend: f32,
-    /// Tube radius (mm) to bridge separate bodies into one, if wanted.
+    /// Tube radius (mm) to bridge separate bodies into one; `None` keeps
+    /// them apart. On by default: a sculpture is one piece.
     pub bridge: Option<f32>,
     /// What the bridging tubes follow.
     pub bridge_from: BridgeFrom,
@@ -134,7 +135,7 @@ impl Default for Settings {
             parts: PartsMode::Nodes,
             differentiate: None,
             blend: 0.0,
-            bridge: None,
+            bridge: Some(crate::finish::DEFAULT_STRUT_RADIUS),
             bridge_from: BridgeFrom::Centre,
             base: None,
             print: PrintSettings::default(),
@@ -237,10 +238,11 @@ impl Settings {
 
     /// The band the compositor rasterises: [`MESHING_HALF_WIDTH`] when what
     /// follows only cleans, meshes and thickens the union (snapshots and
-    /// exploded blocks, sharp, uncoloured, with no bridge or base), which
-    /// reads no distance past a voxel and a half from the surface; the full
-    /// `half_width` for everything else (advection, fillets, cutters,
-    /// tubes, bases and colour read distances farther out). A `.vdb` is
+    /// exploded blocks, sharp, uncoloured, with no base; sharp bridging
+    /// tubes only union in and re-mesh), which reads no distance past a
+    /// voxel and a half from the surface; the full `half_width` for
+    /// everything else (advection, fillets, cutters, bases and colour read
+    /// distances farther out). A `.vdb` is
     /// written with the full band whatever was rasterised
     /// ([`crate::vdb::LevelSet::write_vdb_full_band`]).
     pub fn compose_half_width(&self) -> f32 {
@@ -250,7 +252,6 @@ impl Settings {
         ) && self.strategy == Strategy::Winding
             && self.blend == 0.0
             && self.differentiate.is_none()
-            && self.bridge.is_none()
             && self.base.is_none()
             && self.colour == Colouring::None;
         if meshing_only {
