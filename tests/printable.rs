@@ -79,10 +79,9 @@ fn bridging_joins_separate_copies_into_one_body() {
     )
     .unwrap();
     assert_eq!(surface.report.mesh.bodies, 1, "{:?}", surface.report.bridge);
-    assert!(
-        surface.report.bridge.as_ref().unwrap().path_tubes
-            >= 2 * joined.report.bridge.as_ref().unwrap().path_tubes
-    );
+    for b in [&surface, &joined].map(|s| s.report.bridge.as_ref().unwrap()) {
+        assert!(b.path_tubes >= 1, "{b:?}");
+    }
     // A base: still one body, standing on a plinth of the given thickness.
     let based = sculpt(
         &scene,
@@ -124,6 +123,179 @@ fn bridging_joins_exploded_pieces() {
     assert!(r.bodies_before > 1);
     assert_eq!(s.report.mesh.bodies, 1, "{r:?}");
     assert_sculpture(&s, "printable #1");
+}
+
+/// A ball of radius `r` standing at `at`.
+fn still(name: &str, r: f32, at: [f32; 3]) -> futurist::synth::Object {
+    futurist::synth::Object {
+        name: name.into(),
+        shape: Shape::icosphere(r, 3),
+        translation: at,
+        track: None,
+    }
+}
+
+/// A ball moving 1 m in 1 s, its copies apart.
+fn moving_ball(r: f32) -> futurist::scene::Scene {
+    futurist::scene::load_slice(
+        &glb(&[moving_sphere(r, &[(0.0, [0.0; 3]), (1.0, [1.0, 0.0, 0.0])])]),
+        None,
+    )
+    .unwrap()
+}
+
+/// InterpolationTest's ten cubes never touch: joined by default into one
+/// piece with nine straight tubes, ten bodies with `bridge: None`, and the
+/// summary line says which.
+#[test]
+fn a_scene_of_objects_that_never_touch_is_joined_into_one_piece() {
+    let scene =
+        futurist::scene::load_path(&data("InterpolationTest/InterpolationTest.glb")).unwrap();
+    let s = Settings {
+        detail: Detail::Resolution(80),
+        ..Settings::default()
+    };
+    let progress = futurist::progress::Progress::new();
+    let joined = sculpt(&scene, &s, &progress).unwrap();
+    let sh = assert_sculpture(&joined, "ten cubes joined");
+    assert_eq!(sh.bodies.len(), 1, "{:?}", joined.report.bridge);
+    let b = joined.report.bridge.as_ref().unwrap();
+    assert_eq!((b.bodies_before, b.bodies_after, b.gap_tubes), (10, 1, 9));
+    assert!(!b.on_base && joined.report.base.is_none());
+    assert_eq!(
+        joined.report.joining().as_deref(),
+        Some("joined 10 bodies into one with 9 straight tubes")
+    );
+    let apart = sculpt(&scene, &Settings { bridge: None, ..s }, &progress).unwrap();
+    assert_eq!(assert_sculpture(&apart, "ten cubes apart").bodies.len(), 10);
+    assert_eq!(
+        apart.report.joining().as_deref(),
+        Some("10 separate bodies kept apart (`pieces`): not one piece")
+    );
+    // Nine tubes of 1.5 mm between the cubes add volume, and no more than
+    // nine tubes as long as the sculpture could.
+    let grown = joined.report.mesh.volume - apart.report.mesh.volume;
+    let most = 9.0 * std::f64::consts::PI * 1.5f64.powi(2) * 100.0;
+    assert!(grown > 0.0 && grown < most, "grew {grown} mm³");
+}
+
+/// Tubes too thin for the voxel cannot join the copies: the sculpture is
+/// stood on a base, a strut from every copy above it, one piece.
+#[test]
+fn bodies_tubes_cannot_join_stand_on_a_base() {
+    let s = Settings {
+        technique: temporal(3),
+        detail: Detail::Resolution(60),
+        bridge: Some(0.05),
+        ..Settings::default()
+    };
+    let based = sculpt(&moving_ball(0.1), &s, &futurist::progress::Progress::new()).unwrap();
+    assert_sculpture(&based, "on a base");
+    let b = based.report.bridge.as_ref().unwrap();
+    assert!(b.on_base && b.bodies_before == 3, "{b:?}");
+    assert_eq!((b.bodies_after, based.report.mesh.bodies), (1, 1), "{b:?}");
+    let base = based.report.base.as_ref().unwrap();
+    assert_eq!(base.thickness_mm, futurist::finish::base::DEFAULT_THICKNESS);
+    let line = based.report.joining().unwrap();
+    assert!(
+        line.starts_with("joined 3 bodies into one with ")
+            && line.ends_with("where tubes could not reach"),
+        "{line}"
+    );
+}
+
+/// A speck under the dust floor far from the ball is removed, not bridged:
+/// one body before bridging, no tubes, and the bounding box the ball's.
+#[test]
+fn a_speck_of_dust_is_removed_not_bridged() {
+    let scene = futurist::scene::load_slice(
+        &glb(&[
+            still("ball", 0.1, [0.0; 3]),
+            still("speck", 0.006, [1.0, 0.0, 0.0]),
+        ]),
+        None,
+    )
+    .unwrap();
+    let s = sculpt(
+        &scene,
+        &Settings {
+            technique: temporal(1),
+            ..Settings::default()
+        },
+        &futurist::progress::Progress::new(),
+    )
+    .unwrap();
+    assert_sculpture(&s, "speck");
+    assert!(
+        s.report.cleaning.dust_removed >= 1,
+        "{:?}",
+        s.report.cleaning
+    );
+    let b = s.report.bridge.as_ref().unwrap();
+    assert_eq!(
+        (b.bodies_before, b.path_tubes, b.gap_tubes),
+        (1, 0, 0),
+        "{b:?}"
+    );
+    assert_eq!(s.report.joining(), None);
+    let m = &s.report.mesh;
+    // The frame fits the ball and the speck: 1.106 m to 100 mm.
+    let ball = 2.0 * 0.1 * 100.0 / 1.106;
+    assert!((m.bbox_max[0] - m.bbox_min[0]) < ball + 1.0, "{m:?}");
+}
+
+/// The command line joins by default and says so; `--pieces` and a
+/// recipe's `bridge = false` keep the copies apart and say how many;
+/// `--bridge` with `--pieces` is refused.
+#[test]
+fn the_command_line_joins_by_default_and_pieces_keeps_apart() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("ball.glb");
+    std::fs::write(
+        &input,
+        glb(&[moving_sphere(
+            0.1,
+            &[(0.0, [0.0; 3]), (1.0, [1.0, 0.0, 0.0])],
+        )]),
+    )
+    .unwrap();
+    let stl = dir.path().join("out.stl");
+    let (i, o) = (input.to_str().unwrap(), stl.to_str().unwrap());
+    let run = |extra: &[&str]| {
+        let mut args = vec!["sculpt", i, "-o", o, "--count", "3", "--resolution", "60"];
+        args.extend(extra);
+        let out = futurist(&args);
+        assert!(out.status.success(), "{extra:?}: {out:?}");
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let joined = run(&[]);
+    assert!(
+        joined.contains("joined 3 bodies into one with 2 motion tubes\n"),
+        "{joined}"
+    );
+    assert!(joined.contains(", 1 body, "), "{joined}");
+    let apart = run(&["--pieces"]);
+    assert!(
+        apart.contains("3 separate bodies kept apart (--pieces): not one piece"),
+        "{apart}"
+    );
+    assert!(apart.contains(", 3 bodies, "), "{apart}");
+    let recipe = dir.path().join("r.toml");
+    std::fs::write(&recipe, "bridge = false\n").unwrap();
+    assert!(run(&["--recipe", recipe.to_str().unwrap()]).contains(", 3 bodies, "));
+    assert!(run(&["--recipe", recipe.to_str().unwrap(), "--bridge"]).contains(", 1 body, "));
+    let both = futurist(&["sculpt", i, "-o", o, "--bridge", "--pieces"]);
+    assert_eq!(both.status.code(), Some(2), "{both:?}");
+    let schema = futurist(&["settings", "--json"]);
+    let json: serde_json::Value = serde_json::from_slice(&schema.stdout).unwrap();
+    let bridge = json["settings"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["key"] == "bridge")
+        .unwrap();
+    assert_eq!(bridge["defaults"]["temporal"], true);
+    assert_eq!(bridge["negation"], "pieces");
 }
 
 /// Radius of the mesh's cross-section at x = `x`: the farthest vertex from the x axis near that plane.

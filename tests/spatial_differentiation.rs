@@ -367,3 +367,73 @@ fn joint_segments_partition_the_triangles() {
         .collect();
     assert!(seg_pts.iter().all(|p| whole_set.contains(p)));
 }
+
+/// With a gap, the crescents keep it and the bridging tube crosses it: one
+/// body (two kept apart), the middle of the gap empty but where a tube
+/// crosses, and the volume grown by no more than a tube across the gap.
+#[test]
+fn bridging_crosses_a_differentiation_gap_and_keeps_it() {
+    let (r, d, gap) = (0.1f32, 0.12f32, 1.0f32);
+    let scene = futurist::scene::load_slice(
+        &glb(&[moving_sphere(r, &[(0.0, [0.0; 3]), (1.0, [d, 0.0, 0.0])])]),
+        None,
+    )
+    .unwrap();
+    let s = Settings {
+        technique: Technique::Temporal(temporal::Settings {
+            steps: Steps::Count(2),
+            ..Default::default()
+        }),
+        detail: Detail::Resolution(200),
+        differentiate: Some(Differentiate {
+            keep_whole: KeepWhole::First,
+            gap,
+        }),
+        ..geometry_only()
+    };
+    let progress = futurist::progress::Progress::new();
+    let joined = sculpt(&scene, &s, &progress).unwrap();
+    let apart = sculpt(&scene, &Settings { bridge: None, ..s }, &progress).unwrap();
+    assert_eq!(apart.report.mesh.bodies, 2);
+    assert_eq!(joined.report.mesh.bodies, 1, "{:?}", joined.report.bridge);
+    assert_sculpture(&joined, "gap bridged");
+    // The sphere halfway across the gap about the whole copy A, where it
+    // lies well inside B's ball: the gap's middle surface.
+    let k = 100.0 / (d + 2.0 * r);
+    let (rm, voxel) = (r * k, joined.report.voxel_mm as f32);
+    let centre = |i: usize| glam::Vec3::from(joined.report.stamps[i].centre_mm);
+    let (a, b) = (centre(0), centre(1));
+    let u = (b - a).normalize();
+    let (v, w) = u.any_orthonormal_pair();
+    let mut middle = Vec::new();
+    for i in 1..=12 {
+        let theta = (5.0 * i as f32).to_radians();
+        for j in 0..24 {
+            let phi = (15.0 * j as f32).to_radians();
+            let dir = u * theta.cos() + (v * phi.cos() + w * phi.sin()) * theta.sin();
+            let p = a + dir * (rm + 0.5 * gap);
+            if p.distance(b) < rm - 2.0 * voxel {
+                middle.push(p.to_array());
+            }
+        }
+    }
+    assert!(middle.len() > 100, "{}", middle.len());
+    let open = |sc: &futurist::sculpt::Sculpture| {
+        let values = sc.level_set.sample(&middle).unwrap();
+        values.iter().filter(|&&x| x > 0.0).count()
+    };
+    assert_eq!(open(&apart), middle.len());
+    assert!(
+        open(&joined) * 10 >= middle.len() * 9,
+        "{} of {} open",
+        open(&joined),
+        middle.len()
+    );
+    let tube = joined.report.bridge.as_ref().unwrap().radius_mm;
+    let grown = joined.report.mesh.volume - apart.report.mesh.volume;
+    let across = std::f64::consts::PI * f64::from(tube).powi(2) * f64::from(gap + 2.0 * tube);
+    assert!(
+        grown > 0.0 && grown < across,
+        "grew {grown} mm³, a tube across {across}"
+    );
+}

@@ -282,6 +282,7 @@ pub fn bridge(
         ..Default::default()
     };
     if bodies.len() > 1 {
+        progress.begin("finish");
         let along = joining_paths(&bodies, &paths());
         if !along.is_empty() {
             report.path_tubes = along.len();

@@ -120,6 +120,11 @@ impl Finishing {
         }
     }
 
+    /// Whether the mesh of the solid as it stands is made.
+    pub fn meshed(&self) -> bool {
+        self.mesh.is_some()
+    }
+
     /// The level set as it stands.
     pub fn level_set(&self) -> &LevelSet {
         &self.ls
@@ -285,9 +290,13 @@ pub fn finish(
         keep_cavities: s.keep_cavities,
     };
     let mut state = Finishing::new(ls, s.adaptivity, s.max_triangles, clean);
-    if s.bridge.is_some() || s.base.is_some() {
-        progress.begin("finish");
+    if s.bridge.is_some() {
+        // Bridging counts the bodies on the mesh the checks read after.
+        progress.begin("mesh");
+        state.mesh()?;
+        timings.mesh += t.elapsed().as_secs_f64();
     }
+    let t = std::time::Instant::now();
     let mut bridge = match s.bridge {
         Some(radius) => Some(bridge::bridge(
             &mut state, paths, radius, s.blend, progress,
@@ -303,6 +312,9 @@ pub fn finish(
         s.bridge.unwrap_or(DEFAULT_STRUT_RADIUS)
     };
     let thickness = s.base.or(stand.then_some(base::DEFAULT_THICKNESS));
+    if thickness.is_some() {
+        progress.begin("finish");
+    }
     let base = match thickness {
         Some(thickness) => Some(base::base(&mut state, thickness, strut, s.blend)?),
         None => None,

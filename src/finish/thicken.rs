@@ -59,7 +59,9 @@ pub fn check_and_thicken(
     loop {
         progress.checkpoint()?;
         let t = std::time::Instant::now();
-        progress.begin("mesh");
+        if !state.meshed() {
+            progress.begin("mesh");
+        }
         state.mesh()?;
         timings.mesh += t.elapsed().as_secs_f64();
         let t = std::time::Instant::now();

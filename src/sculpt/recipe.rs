@@ -1011,6 +1011,35 @@ mod tests {
         }
     }
 
+    /// Bridging is the default; a recipe's `bridge = false` (the command
+    /// line's `--pieces`) keeps bodies apart, and stays so written out.
+    #[test]
+    fn bridging_is_on_unless_a_recipe_turns_it_off() {
+        let on = Settings::default().bridge;
+        assert_eq!(on, Some(crate::finish::DEFAULT_STRUT_RADIUS));
+        assert_eq!(read("").unwrap().settings().unwrap().bridge, on);
+        assert_eq!(
+            read("bridge = true\n").unwrap().settings().unwrap().bridge,
+            on
+        );
+        let radius = read("bridge_radius = 2\n").unwrap().settings().unwrap();
+        assert_eq!(radius.bridge, Some(2.0));
+        let off = read("bridge = false\nbridge_radius = 2\n")
+            .unwrap()
+            .settings()
+            .unwrap();
+        assert_eq!(off.bridge, None);
+        let text = Recipe::from(&off).to_toml().unwrap();
+        assert!(text.contains("bridge = false"), "{text}");
+        assert_eq!(read(&text).unwrap().settings().unwrap(), off);
+        let over = read("bridge = false\n")
+            .unwrap()
+            .overlay(&read("bridge = true\n").unwrap())
+            .unwrap();
+        assert_eq!(over.settings().unwrap().bridge, on);
+        assert!(read("bridge = 1\n").is_err());
+    }
+
     #[test]
     fn an_overlay_replaces_keys_and_their_alternatives() {
         let file = read("count = 9\nresolution = 120\noutput = \"a.stl\"\n").unwrap();

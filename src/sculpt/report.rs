@@ -130,20 +130,27 @@ impl Report {
             }
         }
         if let Some(base) = self.base.as_ref().filter(|_| b.on_base) {
-            with.push(format!(
-                "a base with {} strut{} where tubes could not reach",
-                base.struts,
-                if base.struts == 1 { "" } else { "s" }
-            ));
+            with.push(match base.struts {
+                0 => "a base where tubes could not reach".to_string(),
+                n => format!(
+                    "a base with {n} strut{} where tubes could not reach",
+                    if n == 1 { "" } else { "s" }
+                ),
+            });
         }
         let into = match b.bodies_after {
             1 => "one".to_string(),
             n => n.to_string(),
         };
+        let last = with.pop().unwrap_or_default();
+        let with = if with.is_empty() {
+            last
+        } else {
+            format!("{} and {last}", with.join(", "))
+        };
         Some(format!(
-            "joined {} bodies into {into} with {}",
-            b.bodies_before,
-            with.join(" and ")
+            "joined {} bodies into {into} with {with}",
+            b.bodies_before
         ))
     }
 }
