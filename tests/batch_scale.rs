@@ -381,7 +381,7 @@ fn shards_one_after_another_then_collect_equal_one_unsharded_run() {
     assert_eq!(ia["counts"]["ok"], 9);
     assert_eq!(
         ia["settings"],
-        serde_json::json!(["count", "input", "turntable"])
+        serde_json::json!(["bridge", "count", "input", "turntable"])
     );
     let jobs = ia["jobs"].as_array().unwrap();
     let names: Vec<&str> = jobs.iter().map(|j| j["name"].as_str().unwrap()).collect();
