@@ -384,7 +384,7 @@ fn bridging_crosses_a_differentiation_gap_and_keeps_it() {
             steps: Steps::Count(2),
             ..Default::default()
         }),
-        detail: Detail::Resolution(200),
+        detail: Detail::Resolution(250),
         differentiate: Some(Differentiate {
             keep_whole: KeepWhole::First,
             gap,

@@ -61,9 +61,9 @@ pub struct Sculpture {
 /// Makes the sculpture, reporting its stages into `progress` (for a
 /// progress bar; [`Progress::new`] when nobody watches) and stopping with
 /// [`Error::Cancelled`] when it is cancelled: `pose`, `rasterise`, `advect`
-/// (elastic), `mesh`, `finish` (bridging bodies apart, a base), `mesh` if
-/// finishing changed the solid, and `check`, and `thicken`, `mesh`, `check`
-/// for each round of thickening.
+/// (elastic), `mesh`, `finish` (bridging bodies apart, re-meshing as it
+/// joins them; a base), `mesh` again after a base, and `check`, and
+/// `thicken`, `mesh`, `check` for each round of thickening.
 ///
 /// # Errors
 /// Bad settings, an unknown clip, too many voxels, cancellation, or an
