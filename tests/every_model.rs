@@ -50,7 +50,6 @@ fn techniques() -> Vec<(&'static str, Settings)> {
 /// The jobs of the matrix that are several bodies with `--pieces`, and how
 /// many: every other job that writes is one body with it too.
 const PIECES: &[(&str, &str, usize)] = &[
-    ("CesiumMan/CesiumMan.glb", "spatial by joints", 5),
     ("CesiumMan/CesiumMan.glb", "exploded", 47),
     ("Fox/Fox.glb", "exploded", 4),
     ("InterpolationTest/InterpolationTest.glb", "temporal", 10),
