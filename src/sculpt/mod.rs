@@ -61,7 +61,8 @@ pub struct Sculpture {
 /// Makes the sculpture, reporting its stages into `progress` (for a
 /// progress bar; [`Progress::new`] when nobody watches) and stopping with
 /// [`Error::Cancelled`] when it is cancelled: `pose`, `rasterise`, `advect`
-/// (elastic), `finish` (bridge, base), then `mesh` and `check`, and
+/// (elastic), `mesh`, `finish` (bridging bodies apart, re-meshing as it
+/// joins them; a base), `mesh` again after a base, and `check`, and
 /// `thicken`, `mesh`, `check` for each round of thickening.
 ///
 /// # Errors
@@ -107,7 +108,7 @@ pub fn sculpt(scene: &Scene, s: &Settings, progress: &Progress) -> Result<Sculpt
     timings.stamps = plan.stepping;
     timings.pose = t.elapsed().as_secs_f64() - plan.stepping;
     let composed = compose(&plan, s, progress, &mut timings)?;
-    let paths = match s.bridge {
+    let paths = || match s.bridge {
         Some(_) if plan.bridge_along_motion => {
             pose::motion_paths(&input, &plan.stamps, &plan.frame, s.bridge_from)
         }
