@@ -181,7 +181,7 @@ fn bounds(solids: &[Solid]) -> ([f32; 3], [f32; 3]) {
 /// widened to it first when narrower and the result keeps the wide band
 /// (call [`LevelSet::rebuild`] to narrow it); past it, the smooth minimum
 /// is taken of coarse copies of both and fused with their sharp union
-/// ([`fuse_coarse`]), on `acc`'s own band. Either way the result contains
+/// (`fuse_coarse`), on `acc`'s own band. Either way the result contains
 /// the sharp union and lies within `radius` of it.
 ///
 /// # Errors
@@ -561,7 +561,7 @@ pub fn differentiate(
 /// sculpture's voxel, the groups are rasterised on that band and the
 /// result renormalised to a signed distance; past it, the groups are
 /// rasterised and fused on the coarser grid and the result fused with the
-/// sharp union of every solid at the sculpture's voxel ([`fuse_coarse`]).
+/// sharp union of every solid at the sculpture's voxel (`fuse_coarse`).
 ///
 /// # Errors
 /// No solids, or an OpenVDB failure.

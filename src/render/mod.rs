@@ -8,7 +8,7 @@
 //! [`render_styled`] draws a [`Subject`] (the finished mesh and, for a
 //! sculpture, its posed copies as [`Layer`]s in time order) in a [`Style`]:
 //! - `opaque`: [`render_coloured`], byte for byte.
-//! - `see-through` ([`seethrough`]): every layer translucent (each in its
+//! - `see-through` (`seethrough.rs`): every layer translucent (each in its
 //!   colour along the palette by its time, faces turned away at half the
 //!   opacity of faces turned to the eye), and the finished mesh as a faint
 //!   envelope over them (what bridges, base and thickening add), composited
@@ -18,7 +18,7 @@
 //!   once less than 1/256 of the background would show through it. Memory:
 //!   a few buffers of the picture's size, whatever the layers hold. A mesh
 //!   without layers is drawn translucent on its own.
-//! - `edges` ([`edges`]): the opaque picture with the creases between copies
+//! - `edges` (`edges.rs`): the opaque picture with the creases between copies
 //!   inked: pixels where the copy whose surface is nearest the eye changes
 //!   from one pixel to the next while the surface stays continuous (within
 //!   three pixels in depth), where the finished surface lies within the
