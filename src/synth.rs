@@ -278,3 +278,31 @@ pub fn spinning_bar(length: f32, thickness: f32, turns: f32, seconds: f32) -> Ob
         }),
     }
 }
+
+/// A ball bouncing along +x with decaying hops: parabolic arcs keyed at 60 Hz.
+pub fn bouncing_ball() -> Vec<u8> {
+    let (mut times, mut tr) = (Vec::new(), Vec::new());
+    let hops = [(0.0f32, 0.8f32, 1.0f32), (0.8, 1.4, 0.55), (1.4, 1.8, 0.25)];
+    for k in 0..=108 {
+        let t = k as f32 / 60.0;
+        let (a, b, h) = hops
+            .iter()
+            .copied()
+            .find(|&(a, b, _)| t >= a && t <= b)
+            .unwrap_or((1.8, 1.8, 0.0));
+        let u = if b > a { (t - a) / (b - a) } else { 0.0 };
+        times.push(t);
+        tr.push([t * 1.6, 0.25 + 4.0 * h * u * (1.0 - u), 0.0]);
+    }
+    glb(&[Object {
+        name: "ball".into(),
+        shape: Shape::icosphere(0.25, 4),
+        translation: [0.0; 3],
+        track: Some(Track {
+            times,
+            translations: Some(tr),
+            rotations: None,
+            interpolation: "LINEAR",
+        }),
+    }])
+}

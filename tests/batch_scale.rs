@@ -5,7 +5,7 @@
 
 mod common;
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Output};
 
 use common::*;
@@ -592,22 +592,6 @@ fn decode(p: &Path) -> (u32, u32, Vec<u8>) {
     assert_eq!(info.color_type, png::ColorType::Rgb);
     buf.truncate(info.buffer_size());
     (info.width, info.height, buf)
-}
-
-/// Set to 1 to skip the browser test where Chromium cannot be installed
-/// (CI installs it: the README's apt line).
-const SKIP_BROWSER: &str = "FUTURIST_SKIP_BROWSER_TEST";
-
-/// Headless Chromium: `FUTURIST_CHROMIUM`, or `chromium` (Debian's package)
-/// or `chromium-browser` on the PATH.
-fn chromium() -> Option<PathBuf> {
-    if let Some(p) = std::env::var_os("FUTURIST_CHROMIUM") {
-        return Some(PathBuf::from(p));
-    }
-    let path = std::env::var_os("PATH")?;
-    std::env::split_paths(&path)
-        .flat_map(|d| ["chromium", "chromium-browser"].map(|n| d.join(n)))
-        .find(|p| p.is_file())
 }
 
 /// Runs headless Chromium with `args` (a fresh profile, no network

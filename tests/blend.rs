@@ -12,37 +12,11 @@ use common::{assert_sculpture, data, futurist};
 use futurist::progress::Progress;
 use futurist::scene::Scene;
 use futurist::sculpt::{Detail, Sculpture, Settings, Technique, sculpt};
-use futurist::synth::{Object, Shape, Track, glb};
 use futurist::technique::temporal::{self, Steps};
 
-/// The demo's bouncing ball (`futurist demo`): a ball hopping along +x in
-/// decaying arcs, keyed at 60 Hz.
+/// The demo's bouncing ball (`futurist demo`, `synth::bouncing_ball`).
 fn bouncing_ball() -> Scene {
-    let (mut times, mut tr) = (Vec::new(), Vec::new());
-    let hops = [(0.0f32, 0.8f32, 1.0f32), (0.8, 1.4, 0.55), (1.4, 1.8, 0.25)];
-    for k in 0..=108 {
-        let t = k as f32 / 60.0;
-        let (a, b, h) = hops
-            .iter()
-            .copied()
-            .find(|&(a, b, _)| t >= a && t <= b)
-            .unwrap_or((1.8, 1.8, 0.0));
-        let u = if b > a { (t - a) / (b - a) } else { 0.0 };
-        times.push(t);
-        tr.push([t * 1.6, 0.25 + 4.0 * h * u * (1.0 - u), 0.0]);
-    }
-    let bytes = glb(&[Object {
-        name: "ball".into(),
-        shape: Shape::icosphere(0.25, 4),
-        translation: [0.0; 3],
-        track: Some(Track {
-            times,
-            translations: Some(tr),
-            rotations: None,
-            interpolation: "LINEAR",
-        }),
-    }]);
-    futurist::scene::load_slice(&bytes, None).unwrap()
+    futurist::scene::load_slice(&futurist::synth::bouncing_ball(), None).unwrap()
 }
 
 fn copies(scene: &Scene, n: usize, detail: Option<u32>, blend: f32) -> Sculpture {

@@ -5,6 +5,9 @@
 //! library reports, and an export's recipe sculpts the exported STL again,
 //! byte for byte.
 
+mod common;
+
+use common::{SKIP_BROWSER, chromium};
 use std::io::{BufRead, BufReader, Read, Write};
 use std::net::TcpStream;
 use std::path::{Path, PathBuf};
@@ -324,21 +327,6 @@ fn folders_offer_their_animations_only() {
     assert_eq!(opened["settings"], want, "the page's keys, not the files");
     let (code, _) = s.http("POST", "/api/recipe", &s.with_token(), "cuont = 3\n");
     assert_eq!(code, 422, "the library refuses an unknown key");
-}
-
-/// Set to 1 to skip the browser test where no Chromium is installed.
-const SKIP_BROWSER: &str = "FUTURIST_SKIP_BROWSER_TEST";
-
-/// Headless Chromium: `FUTURIST_CHROMIUM`, or `chromium` (Debian's package)
-/// or `chromium-browser` on the PATH.
-fn chromium() -> Option<PathBuf> {
-    if let Some(p) = std::env::var_os("FUTURIST_CHROMIUM") {
-        return Some(PathBuf::from(p));
-    }
-    let path = std::env::var_os("PATH")?;
-    std::env::split_paths(&path)
-        .flat_map(|d| ["chromium", "chromium-browser"].map(|n| d.join(n)))
-        .find(|p| p.is_file())
 }
 
 /// Polls `js` in the tab until it gives `want` (as text), for up to `secs`.

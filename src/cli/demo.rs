@@ -15,34 +15,6 @@ use futurist::technique::temporal::{self, Steps};
 
 const CESIUM_MAN: &[u8] = include_bytes!("../../tests/data/CesiumMan/CesiumMan.glb");
 
-/// A ball bouncing along +x with decaying hops: parabolic arcs keyed at 60 Hz.
-pub fn bouncing_ball() -> Vec<u8> {
-    let (mut times, mut tr) = (Vec::new(), Vec::new());
-    let hops = [(0.0f32, 0.8f32, 1.0f32), (0.8, 1.4, 0.55), (1.4, 1.8, 0.25)];
-    for k in 0..=108 {
-        let t = k as f32 / 60.0;
-        let (a, b, h) = hops
-            .iter()
-            .copied()
-            .find(|&(a, b, _)| t >= a && t <= b)
-            .unwrap_or((1.8, 1.8, 0.0));
-        let u = if b > a { (t - a) / (b - a) } else { 0.0 };
-        times.push(t);
-        tr.push([t * 1.6, 0.25 + 4.0 * h * u * (1.0 - u), 0.0]);
-    }
-    glb(&[Object {
-        name: "ball".into(),
-        shape: Shape::icosphere(0.25, 4),
-        translation: [0.0; 3],
-        track: Some(Track {
-            times,
-            translations: Some(tr),
-            rotations: None,
-            interpolation: "LINEAR",
-        }),
-    }])
-}
-
 /// A bar swinging through 150° about one end, like a pendulum arm, with a
 /// ball at its tip that also slides outward.
 pub fn swinging_arm() -> Vec<u8> {
@@ -96,7 +68,7 @@ fn demo_jobs() -> Vec<(&'static str, Vec<u8>, Settings)> {
     vec![
         (
             "bouncing-ball-bridged",
-            bouncing_ball(),
+            futurist::synth::bouncing_ball(),
             Settings {
                 technique: temporal(9),
                 size: 120.0,
@@ -118,7 +90,7 @@ fn demo_jobs() -> Vec<(&'static str, Vec<u8>, Settings)> {
         ),
         (
             "bouncing-ball",
-            bouncing_ball(),
+            futurist::synth::bouncing_ball(),
             Settings {
                 technique: temporal(14),
                 size: 120.0,

@@ -450,3 +450,19 @@ pub fn unsharded_hashes(file: &Path, jobs: usize) -> std::collections::BTreeMap<
     assert_eq!(expected.len(), 2 * jobs);
     expected
 }
+
+/// Set to 1 to skip the browser test where Chromium cannot be installed
+/// (CI installs it: the README's apt line).
+pub const SKIP_BROWSER: &str = "FUTURIST_SKIP_BROWSER_TEST";
+
+/// Headless Chromium: `FUTURIST_CHROMIUM`, or `chromium` (Debian's package)
+/// or `chromium-browser` on the PATH.
+pub fn chromium() -> Option<PathBuf> {
+    if let Some(p) = std::env::var_os("FUTURIST_CHROMIUM") {
+        return Some(PathBuf::from(p));
+    }
+    let path = std::env::var_os("PATH")?;
+    std::env::split_paths(&path)
+        .flat_map(|d| ["chromium", "chromium-browser"].map(|n| d.join(n)))
+        .find(|p| p.is_file())
+}
