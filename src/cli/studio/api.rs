@@ -251,6 +251,22 @@ fn glb_of(s: &futurist::sculpt::Sculpture) -> futurist::Result<Vec<u8>> {
     })
 }
 
+/// The recipe of `file` with the page's `settings` at the preview's
+/// detail, and what the preview leaves out; or the response refusing them.
+fn preview_of(
+    app: &App,
+    file: &str,
+    settings: &serde_json::Map<String, serde_json::Value>,
+) -> Result<(futurist::sculpt::recipe::Recipe, Vec<String>), Response> {
+    let r = recipe_of(&app.files, file, settings, app.caps).map_err(bad)?;
+    preview_recipe(&r, app.preview_resolution).map_err(|e| {
+        bad(Bad::Settings(vec![FieldError {
+            key: String::new(),
+            message: e.to_string(),
+        }]))
+    })
+}
+
 /// `POST /api/preview`: the sculpture at the preview's detail; its GLB is
 /// then at `/api/glb?client=&job=`.
 pub async fn preview(State(app): State<Arc<App>>, Json(ask): Json<Ask>) -> Response {
@@ -260,18 +276,9 @@ pub async fn preview(State(app): State<Arc<App>>, Json(ask): Json<Ask>) -> Respo
             "client: 1 to 64 letters, digits or '-'",
         );
     }
-    let r = match recipe_of(&app.files, &ask.file, &ask.settings, app.caps) {
-        Ok(r) => r,
-        Err(b) => return bad(b),
-    };
-    let (p, skipped) = match preview_recipe(&r, app.preview_resolution) {
+    let (p, skipped) = match preview_of(&app, &ask.file, &ask.settings) {
         Ok(x) => x,
-        Err(e) => {
-            return bad(Bad::Settings(vec![FieldError {
-                key: String::new(),
-                message: e.to_string(),
-            }]));
-        }
+        Err(refused) => return refused,
     };
     let ran = app
         .jobs
@@ -485,18 +492,9 @@ pub async fn sweep(State(app): State<Arc<App>>, Json(ask): Json<Ask>) -> Respons
     };
     let mut recipes = Vec::new();
     for c in &cells {
-        let r = match recipe_of(&app.files, &ask.file, c, app.caps) {
-            Ok(r) => r,
-            Err(b) => return bad(b),
-        };
-        match preview_recipe(&r, app.preview_resolution) {
+        match preview_of(&app, &ask.file, c) {
             Ok((p, _)) => recipes.push(p),
-            Err(e) => {
-                return bad(Bad::Settings(vec![FieldError {
-                    key: String::new(),
-                    message: e.to_string(),
-                }]));
-            }
+            Err(refused) => return refused,
         }
     }
     let ran = app
