@@ -2,24 +2,17 @@
 // GLTFLoader): its clips, a timeline with play/pause/scrub, the times the
 // current settings sample marked on it, and the copies' poses as ghosts.
 import * as THREE from 'three';
-import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { GLTFLoader } from 'three/addons/loaders/GLTFLoader.js';
 import * as SkeletonUtils from 'three/addons/utils/SkeletonUtils.js';
+import { Stage } from './view.js';
 
 const MAX_GHOSTS = 24;
 
-export class Player {
+export class Player extends Stage {
   constructor(el, ui) {
-    this.el = el;
+    super(el, { background: 0x24262a, near: 0.01, far: 1000 });
     this.ui = ui; // { clip, play, time, marks, label }
-    this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
-    el.append(this.renderer.domElement);
-    this.scene = new THREE.Scene();
-    this.scene.background = new THREE.Color(0x24262a);
     this.scene.add(new THREE.HemisphereLight(0xffffff, 0x444455, 2.4));
-    this.camera = new THREE.PerspectiveCamera(40, 1, 0.01, 1000);
-    this.controls = new OrbitControls(this.camera, this.renderer.domElement);
-    this.controls.addEventListener('change', () => this.render());
     this.model = null;
     this.ghosts = [];
     this.times = [];
@@ -27,19 +20,8 @@ export class Player {
     ui.play.onclick = () => this.toggle();
     ui.time.oninput = () => this.seek(+ui.time.value);
     ui.clip.onchange = () => this.choose(+ui.clip.value);
-    new ResizeObserver(() => this.resize()).observe(el);
     this.resize();
   }
-
-  resize() {
-    const w = Math.max(1, this.el.clientWidth), h = Math.max(1, this.el.clientHeight);
-    this.renderer.setSize(w, h, false);
-    this.camera.aspect = w / h;
-    this.camera.updateProjectionMatrix();
-    this.render();
-  }
-
-  render() { this.renderer.render(this.scene, this.camera); }
 
   async load(buffer) {
     this.gltf = await new GLTFLoader().parseAsync(buffer, '');

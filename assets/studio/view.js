@@ -32,30 +32,21 @@ export function countComponents(geometry) {
   return { components: count, triangles: Math.floor(n / 3) };
 }
 
-export class View {
-  constructor(el) {
+// A three.js view in `el`: renderer, scene, camera with orbit controls,
+// kept to the element's size; the sculpture's view and the animation's
+// player both are one.
+export class Stage {
+  constructor(el, { background, near, far, pixelRatio }) {
     this.el = el;
     this.renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
-    this.renderer.setPixelRatio(window.devicePixelRatio || 1);
+    if (pixelRatio) this.renderer.setPixelRatio(window.devicePixelRatio || 1);
     el.append(this.renderer.domElement);
     this.scene = new THREE.Scene();
-    this.scene.background = new THREE.Color(0x2a2c30);
-    this.camera = new THREE.PerspectiveCamera(40, 1, 1, 20000);
-    this.camera.position.set(180, 160, 220);
+    this.scene.background = new THREE.Color(background);
+    this.camera = new THREE.PerspectiveCamera(40, 1, near, far);
     this.controls = new OrbitControls(this.camera, this.renderer.domElement);
     this.controls.addEventListener('change', () => this.render());
-    this.scene.add(new THREE.HemisphereLight(0xffffff, 0x444455, 2.2));
-    const sun = new THREE.DirectionalLight(0xffffff, 1.6);
-    sun.position.set(1, 2, 1.5);
-    this.scene.add(sun);
-    // The GLB's metres as the print's millimetres.
-    this.frame = new THREE.Group();
-    this.frame.scale.setScalar(1000);
-    this.scene.add(this.frame);
-    this.plate = null;
-    this.model = null;
     new ResizeObserver(() => this.resize()).observe(el);
-    this.resize();
   }
 
   resize() {
@@ -67,6 +58,24 @@ export class View {
   }
 
   render() { this.renderer.render(this.scene, this.camera); }
+}
+
+export class View extends Stage {
+  constructor(el) {
+    super(el, { background: 0x2a2c30, near: 1, far: 20000, pixelRatio: true });
+    this.camera.position.set(180, 160, 220);
+    this.scene.add(new THREE.HemisphereLight(0xffffff, 0x444455, 2.2));
+    const sun = new THREE.DirectionalLight(0xffffff, 1.6);
+    sun.position.set(1, 2, 1.5);
+    this.scene.add(sun);
+    // The GLB's metres as the print's millimetres.
+    this.frame = new THREE.Group();
+    this.frame.scale.setScalar(1000);
+    this.scene.add(this.frame);
+    this.plate = null;
+    this.model = null;
+    this.resize();
+  }
 
   // Shows the GLB in `buffer`; `bed` is the recipe's XxYxZ text, if any.
   async show(buffer, bed) {

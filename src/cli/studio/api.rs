@@ -306,6 +306,18 @@ pub async fn preview(State(app): State<Arc<App>>, Json(ask): Json<Ask>) -> Respo
     .into_response()
 }
 
+/// A GLB kept for the page, or 404 with `missing`.
+fn glb_or(found: Option<Arc<Vec<u8>>>, missing: &str) -> Response {
+    match found {
+        Some(bytes) => (
+            [(header::CONTENT_TYPE, "model/gltf-binary")],
+            bytes.as_ref().clone(),
+        )
+            .into_response(),
+        None => error(StatusCode::NOT_FOUND, missing),
+    }
+}
+
 /// `GET /api/glb?client=&job=`: the page's latest preview.
 pub async fn glb(State(app): State<Arc<App>>, Query(q): Query<Which>) -> Response {
     let found = app.jobs.find(&q.client).and_then(|c| {
@@ -314,17 +326,7 @@ pub async fn glb(State(app): State<Arc<App>>, Query(q): Query<Which>) -> Respons
             .filter(|(job, _)| *job == q.job)
             .map(|(_, b)| b.clone())
     });
-    match found {
-        Some(bytes) => (
-            [(header::CONTENT_TYPE, "model/gltf-binary")],
-            bytes.as_ref().clone(),
-        )
-            .into_response(),
-        None => error(
-            StatusCode::NOT_FOUND,
-            "no such preview (a newer one replaced it?)",
-        ),
-    }
+    glb_or(found, "no such preview (a newer one replaced it?)")
 }
 
 fn slot_json(slot: &std::sync::Mutex<Slot>) -> serde_json::Value {
@@ -539,15 +541,5 @@ pub async fn cell(State(app): State<Arc<App>>, Query(q): Query<Which>) -> Respon
         let (job, glbs) = g.as_ref()?;
         (*job == q.job).then(|| glbs.get(q.cell).cloned()).flatten()
     });
-    match found {
-        Some(bytes) => (
-            [(header::CONTENT_TYPE, "model/gltf-binary")],
-            bytes.as_ref().clone(),
-        )
-            .into_response(),
-        None => error(
-            StatusCode::NOT_FOUND,
-            "no such cell (a newer sweep replaced it?)",
-        ),
-    }
+    glb_or(found, "no such cell (a newer sweep replaced it?)")
 }
