@@ -367,6 +367,69 @@ mod tests {
         assert_eq!(*w.times.last().unwrap(), 2.0);
     }
 
+    /// The simple twin of [`walk`]: every time of a fine grid posed, a copy
+    /// at the first grid time whose largest vertex displacement from the
+    /// last copy reaches the spacing.
+    fn dense_copies(
+        points: impl Fn(f32) -> Vec<Vec3>,
+        spacing: f32,
+        to: f32,
+        n: usize,
+    ) -> Vec<f32> {
+        let mut times = vec![0.0];
+        let mut last = points(0.0);
+        for k in 1..=n {
+            let t = to * k as f32 / n as f32;
+            let now = points(t);
+            let d = now
+                .iter()
+                .zip(&last)
+                .map(|(a, b)| a.distance(*b))
+                .fold(0.0, f32::max);
+            if d >= spacing {
+                times.push(t);
+                last = now;
+            }
+        }
+        times
+    }
+
+    #[test]
+    fn bisection_places_the_copies_dense_stepping_does() {
+        // A bending, turning, stretching rod: points move at different speeds.
+        let rod = |_: usize, t: f32| -> Vec<Vec3> {
+            (0..9)
+                .map(|i| {
+                    let r = 10.0 * i as f32 * (1.0 + 0.3 * (3.0 * t).sin());
+                    let a = 1.3 * t + 0.02 * i as f32 * (2.0 * t).cos();
+                    Vec3::new(r * a.cos(), r * a.sin(), 5.0 * (t * i as f32).sin())
+                })
+                .collect()
+        };
+        let m = Moving {
+            points: rod,
+            jump_at: f32::INFINITY,
+        };
+        let w = walk(&m, &[0], &[12.0], &grid(range(3.0), 240.0), 1000).unwrap();
+        let dense = dense_copies(|t| rod(0, t), 12.0, 3.0, 300_000);
+        let searched = &w[0].times[..w[0].times.len() - 1];
+        assert_eq!(
+            searched.len(),
+            dense.len(),
+            "{searched:?} against {dense:?}"
+        );
+        // Dense stepping places each copy up to one of its 10 µs steps late,
+        // and a late copy delays the next: the lateness adds up along the
+        // walk, at most a few steps per copy.
+        let allowed = 3e-5 * dense.len() as f32;
+        for (a, b) in searched.iter().zip(&dense) {
+            assert!(
+                (a - b).abs() < allowed,
+                "copy at {a} s, dense stepping {b} s"
+            );
+        }
+    }
+
     #[test]
     fn the_first_crossing_of_a_swing_not_a_later_one() {
         // x(t) = 40 sin(2πt): out to 40, back through 0 to -40, over 1 s.
