@@ -4,8 +4,10 @@
 #
 #   benches/performance.sh                 # 5 runs of each job, on a quiet machine
 #   RUNS=10 benches/performance.sh         # more runs
-#   QUICK=1 RUNS=1 benches/performance.sh  # a smoke test at --resolution 100; writes
-#                                          # $TMPDIR/performance-quick.md, not docs/
+#   TABLES=resolutions benches/performance.sh  # only the resolution table
+#   QUICK=1 RUNS=1 RES_RUNS=1 benches/performance.sh  # a smoke test at --resolution
+#                                          # 100 (and 60, 100 for the resolution
+#                                          # table); writes $TMPDIR/performance-quick.md
 #
 # The jobs (CesiumMan, bundled in tests/data): 24 copies at --resolution 400
 # by default and with --min-wall 0; the exploded snapshot, every triangle x 4
@@ -18,27 +20,46 @@
 # first (WARMUP=0 skips it); then the jobs alternate, in reverse order every
 # other round, so that the machine's drift falls on all of them alike.
 #
-# The table goes to stdout and, atomically, into $OUT (default
-# docs/performance.md) between its two `performance.sh` markers; a file
+# The resolution table (TABLES=resolutions, or both by default): 24 copies at
+# --resolution 400, 800, 1200, 1600 and 2000 (RESOLUTIONS), by default and
+# with --min-wall 0, and Blender at those up to 1200 (BLENDER_UP_TO), each
+# job RES_RUNS times (default 2), alternated as above, with the triangles
+# and the size of the STL written (from futurist's report and the file).
+#
+# The tables go to stdout and, atomically, into $OUT (default
+# docs/performance.md) between their `performance.sh` markers; a file
 # without them is written whole.
 set -euo pipefail
 export LC_ALL=C
 cd "$(dirname "$0")/.."
 
 RUNS=${RUNS:-5}
+RES_RUNS=${RES_RUNS:-2}
 QUICK=${QUICK:-0}
 WARMUP=${WARMUP:-1}
+TABLES=${TABLES:-all}
 PYTHON=${PYTHON:-python3}
 MODEL=tests/data/CesiumMan/CesiumMan.glb
 if [ "$QUICK" = 1 ]; then
     RES=100
+    RESOLUTIONS=${RESOLUTIONS:-60 100}
+    BLENDER_UP_TO=${BLENDER_UP_TO:-100}
     OUT=${OUT:-${TMPDIR:-/tmp}/performance-quick.md}
 else
     RES=400
+    RESOLUTIONS=${RESOLUTIONS:-400 800 1200 1600 2000}
+    BLENDER_UP_TO=${BLENDER_UP_TO:-1200}
     OUT=${OUT:-docs/performance.md}
 fi
-case $RUNS in '' | *[!0-9]* | 0)
-    echo "performance.sh: RUNS must be a whole number above 0, not '$RUNS'" >&2
+for n in "$RUNS" "$RES_RUNS"; do
+    case $n in '' | *[!0-9]* | 0)
+        echo "performance.sh: RUNS and RES_RUNS must be whole numbers above 0, not '$n'" >&2
+        exit 2
+        ;;
+    esac
+done
+case $TABLES in all | reference | resolutions) ;; *)
+    echo "performance.sh: TABLES must be all, reference or resolutions, not '$TABLES'" >&2
     exit 2
     ;;
 esac
@@ -54,15 +75,15 @@ BIN=${CARGO_TARGET_DIR:-target}/release/futurist
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 
-JOBS=(default min-wall-0 exploded elastic spatial-joints)
 if "$PYTHON" -c 'import bpy' >/dev/null 2>&1; then
-    JOBS+=(blender)
     BLENDER=1
 else
     BLENDER=0
 fi
 
-# The job's flags after `futurist sculpt MODEL -o OUT`, or the peer's command.
+# A job's name says what it runs: the reference jobs by name; r<N> and
+# r<N>-mw0 the 24 copies at --resolution N (by default, --min-wall 0); b<N>
+# Blender's remesh of them at N voxels, like `blender` at $RES.
 flags() {
     case $1 in
     default) echo "--count 24 --resolution $RES" ;;
@@ -70,27 +91,42 @@ flags() {
     exploded) echo "--technique exploded --copies 4 --resolution $RES" ;;
     elastic) echo "--technique elastic --resolution $RES" ;;
     spatial-joints) echo "--technique spatial --parts joints --resolution $RES" ;;
+    r*-mw0) n=${1#r} && echo "--count 24 --resolution ${n%-mw0} --min-wall 0" ;;
+    r*) echo "--count 24 --resolution ${1#r}" ;;
+    esac
+}
+
+# Blender's voxels along the longest side for a peer job, or nothing.
+peer_res() {
+    case $1 in
+    blender) echo "$RES" ;;
+    b*) echo "${1#b}" ;;
     esac
 }
 
 # The command a reader would type, for the table.
 shown() {
-    if [ "$1" = blender ]; then
-        echo "python3 benches/peers/blender.py $MODEL 24 $RES out.stl"
+    local n
+    n=$(peer_res "$1")
+    if [ -n "$n" ]; then
+        echo "python3 benches/peers/blender.py $MODEL 24 $n out.stl"
     else
         echo "futurist sculpt $MODEL -o out.stl $(flags "$1")"
     fi
 }
 
-# Runs job $1 once; with $2 = record, appends "seconds kilobytes" to its file.
+# Runs job $1 once; with $2 = record, appends "seconds kilobytes triangles
+# bytes" to its file (triangles from futurist's report or Blender's line,
+# bytes of the STL written).
 run() {
-    local job=$1 t0 t1 kb
+    local job=$1 t0 t1 kb tris bytes n
     local cmd
-    if [ "$job" = blender ]; then
-        cmd=("$PYTHON" benches/peers/blender.py "$MODEL" 24 "$RES" "$work/blender.stl")
+    n=$(peer_res "$job")
+    if [ -n "$n" ]; then
+        cmd=("$PYTHON" benches/peers/blender.py "$MODEL" 24 "$n" "$work/$job.stl")
     else
         # shellcheck disable=SC2207 # the flags are words without spaces
-        cmd=("$BIN" sculpt "$MODEL" -o "$work/$job.stl" -q $(flags "$job"))
+        cmd=("$BIN" sculpt "$MODEL" -o "$work/$job.stl" -q --report "$work/$job.json" $(flags "$job"))
     fi
     t0=$EPOCHREALTIME
     if ! /usr/bin/time -v -o "$work/time" "${cmd[@]}" >"$work/stdout" 2>"$work/stderr"; then
@@ -99,29 +135,44 @@ run() {
         exit 1
     fi
     t1=$EPOCHREALTIME
-    [ "$job" = blender ] && cp "$work/stdout" "$work/blender.out"
+    if [ -n "$n" ]; then
+        cp "$work/stdout" "$work/$job.out"
+        tris=$(grep -o 'polys_out=[0-9]*' "$work/$job.out" | cut -d= -f2)
+    else
+        tris=$(grep -o '"triangles": *[0-9]*' "$work/$job.json" | tail -1 | grep -o '[0-9]*$')
+    fi
+    bytes=$(stat -c %s "$work/$job.stl")
+    rm -f "$work/$job.stl"
     kb=$(awk -F': ' '/Maximum resident set size/ { print $2 }' "$work/time")
-    [ "${2:-}" = record ] && echo "$t0 $t1 $kb" | awk '{ printf "%.3f %d\n", $2 - $1, $3 }' >>"$work/$job.runs"
+    [ "${2:-}" = record ] && echo "$t0 $t1 $kb ${tris:-0} $bytes" |
+        awk '{ printf "%.3f %d %d %d\n", $2 - $1, $3, $4, $5 }' >>"$work/$job.runs"
     return 0
 }
 
-if [ "$WARMUP" != 0 ]; then
-    for job in "${JOBS[@]}"; do
-        echo "performance.sh: warm-up $job" >&2
-        run "$job"
-    done
-fi
-for ((round = 1; round <= RUNS; round++)); do
-    order=("${JOBS[@]}")
-    if ((round % 2 == 0)); then
-        order=()
-        for ((k = ${#JOBS[@]} - 1; k >= 0; k--)); do order+=("${JOBS[k]}"); done
+# Runs the jobs named after $1 (runs per job) once each to warm up, then
+# the rounds, in reverse order every other round.
+measure() {
+    local runs=$1 job round k
+    shift
+    local jobs=("$@") order
+    if [ "$WARMUP" != 0 ]; then
+        for job in "${jobs[@]}"; do
+            echo "performance.sh: warm-up $job" >&2
+            run "$job"
+        done
     fi
-    for job in "${order[@]}"; do
-        echo "performance.sh: run $round/$RUNS $job" >&2
-        run "$job" record
+    for ((round = 1; round <= runs; round++)); do
+        order=("${jobs[@]}")
+        if ((round % 2 == 0)); then
+            order=()
+            for ((k = ${#jobs[@]} - 1; k >= 0; k--)); do order+=("${jobs[k]}"); done
+        fi
+        for job in "${order[@]}"; do
+            echo "performance.sh: run $round/$runs $job" >&2
+            run "$job" record
+        done
     done
-done
+}
 
 # Median of column $2 of file $1 (the mean of the middle two for an even count).
 median() {
@@ -133,6 +184,29 @@ range() {
     sort -n -k"$2","$2" "$1" | awk -v c="$2" -v f="$3" 'NR == 1 { lo = $c } { hi = $c }
         END { printf f "-" f "\n", lo, hi }'
 }
+# Median peak memory of job $1's runs, as "N MB" or "N.NN GB".
+memory() {
+    median "$work/$1.runs" 2 | awk '{ m = $1 / 1024; if (m >= 1000) printf "%.2f GB", m / 1024; else printf "%.0f MB", m }'
+}
+# Median time of job $1, "T s (fastest-slowest)" over several runs.
+timed() {
+    local f=$work/$1.runs
+    if [ "$(wc -l <"$f")" -gt 1 ]; then
+        printf '%.2f s (%s)' "$(median "$f" 1)" "$(range "$f" 1 %.2f)"
+    else
+        printf '%.2f s' "$(median "$f" 1)"
+    fi
+}
+
+REFERENCE=(default min-wall-0 exploded elastic spatial-joints)
+[ "$BLENDER" = 1 ] && REFERENCE+=(blender)
+SWEEP=()
+for n in $RESOLUTIONS; do
+    SWEEP+=("r$n" "r$n-mw0")
+    [ "$BLENDER" = 1 ] && [ "$n" -le "$BLENDER_UP_TO" ] && SWEEP+=("b$n")
+done
+[ "$TABLES" != resolutions ] && measure "$RUNS" "${REFERENCE[@]}"
+[ "$TABLES" != reference ] && measure "$RES_RUNS" "${SWEEP[@]}"
 
 cpu=$(awk -F': ' '/^model name/ { print $2; exit }' /proc/cpuinfo)
 mem=$(awk '/^MemTotal/ { printf "%.1f GB", $2 / 1048576 }' /proc/meminfo)
@@ -144,8 +218,11 @@ else
     vdb=$(dpkg-query -W -f='${Version}' libopenvdb-dev 2>/dev/null || echo unknown)
 fi
 commit=$(git describe --always --dirty --abbrev=12 2>/dev/null || echo unknown)
-peer=blender
-[ "$BLENDER" = 1 ] && peer=$(grep -o 'tool=[^ ]*' "$work/blender.out" | cut -d= -f2 | sed 's/^blender-/Blender /')
+peer=Blender
+for f in "$work"/*.out; do
+    [ -f "$f" ] && peer=$(grep -o 'tool=[^ ]*' "$f" | cut -d= -f2 | sed 's/^blender-/Blender /') && break
+done
+not_run="not run: \`bpy\` does not import in \`$PYTHON\` (see [benches/peers/blender.py](../benches/peers/blender.py))"
 
 label() {
     case $1 in
@@ -158,29 +235,22 @@ label() {
     esac
 }
 
-table=$work/table.md
-{
-    echo "Measured by \`benches/performance.sh\` on $(date -u '+%Y-%m-%d') at futurist \`$commit\`:"
-    echo "$(nproc) cores ($cpu), $mem of memory, OpenVDB $vdb."
-    [ "$QUICK" = 1 ] && echo "**QUICK=1: a smoke test at \`--resolution $RES\`, not the reference jobs.**"
-    echo
-    runs="$RUNS runs of each job, alternated"
+# The reference table.
+reference_table() {
+    local job f t m d g b ratio line runs="$RUNS runs of each job, alternated"
     [ "$RUNS" = 1 ] && runs="one run of each job"
     echo "Whole processes, STL out, CesiumMan (\`$MODEL\`), $runs;"
     echo "the median wall time, the fastest and slowest run, and the median peak memory (maximum resident set size)."
     echo
     echo "| job | command | time (median) | fastest-slowest | peak memory (median) |"
     echo "|---|---|---|---|---|"
-    for job in "${JOBS[@]}"; do
+    for job in "${REFERENCE[@]}"; do
         f=$work/$job.runs
         t=$(median "$f" 1)
-        m=$(median "$f" 2)
-        printf '| %s | `%s` | %.2f s | %s s | %.0f MB |\n' "$(label "$job")" "$(shown "$job")" \
-            "$t" "$(range "$f" 1 %.2f)" "$(echo "$m" | awk '{ print $1 / 1024 }')"
+        printf '| %s | `%s` | %.2f s | %s s | %s |\n' "$(label "$job")" "$(shown "$job")" \
+            "$t" "$(range "$f" 1 %.2f)" "$(memory "$job")"
     done
-    if [ "$BLENDER" = 0 ]; then
-        echo "| Blender voxel remesh, 24 copies | \`$(shown blender)\` | not run: \`bpy\` does not import in \`$PYTHON\` (see [benches/peers/blender.py](../benches/peers/blender.py)) | | |"
-    fi
+    [ "$BLENDER" = 0 ] && echo "| Blender voxel remesh, 24 copies | \`$(shown blender)\` | $not_run | | |"
     echo
     d=$(median "$work/default.runs" 1)
     g=$(median "$work/min-wall-0.runs" 1)
@@ -192,20 +262,67 @@ table=$work/table.md
         line="$line and $(awk -v a="$b" -v c="$g" 'BEGIN { printf "%.2f", a / c }')x the \`--min-wall 0\` one"
     fi
     echo "$line."
-} >"$table"
+}
 
-cat "$table"
+# The resolution table.
+resolution_table() {
+    local n r b runs="$RES_RUNS runs of each job, alternated"
+    [ "$RES_RUNS" = 1 ] && runs="one run of each job"
+    echo "24 copies of CesiumMan's walk, 100 mm tall, whole processes, STL out, $runs: median wall time"
+    echo "(fastest-slowest), median peak memory, the triangles and the size of the STL written; the last"
+    echo "column is $peer's median time over futurist's default one."
+    echo
+    echo "| voxels along the longest side | futurist default | memory | triangles | STL | futurist \`--min-wall 0\` | $peer | its memory | $peer / futurist |"
+    echo "|---|---|---|---|---|---|---|---|---|"
+    for n in $RESOLUTIONS; do
+        r=$work/r$n.runs
+        printf '| %s | %s | %s | %s | %s | %s |' "$n" "$(timed "r$n")" "$(memory "r$n")" \
+            "$(median "$r" 3 | awk '{ printf "%.2f M", $1 / 1e6 }')" \
+            "$(median "$r" 4 | awk '{ printf "%.0f MB", $1 / 1e6 }')" "$(timed "r$n-mw0")"
+        b=$work/b$n.runs
+        if [ -f "$b" ]; then
+            printf ' %s | %s | %.1fx |\n' "$(timed "b$n")" "$(memory "b$n")" \
+                "$(awk -v a="$(median "$b" 1)" -v c="$(median "$r" 1)" 'BEGIN { print a / c }')"
+        elif [ "$BLENDER" = 0 ]; then
+            echo " $not_run | | |"
+        else
+            echo " not run past $BLENDER_UP_TO | | |"
+        fi
+    done
+}
 
-begin='<!-- performance.sh: begin -->'
-end='<!-- performance.sh: end -->'
-tmp=$OUT.tmp.$$
-if [ -f "$OUT" ] && grep -qF "$begin" "$OUT" && grep -qF "$end" "$OUT"; then
-    awk -v b="$begin" -v e="$end" -v t="$table" '
-        $0 == b { print; while ((getline l < t) > 0) print l; skip = 1; next }
-        $0 == e { skip = 0 }
-        !skip' "$OUT" >"$tmp"
-else
-    { echo "# Performance"; echo; echo "$begin"; cat "$table"; echo "$end"; } >"$tmp"
+# Writes table $2 between the markers named $1 in $OUT (atomically).
+put() {
+    local begin="<!-- performance.sh: $1begin -->" end="<!-- performance.sh: $1end -->"
+    local tmp=$OUT.tmp.$$
+    if [ -f "$OUT" ] && grep -qF "$begin" "$OUT" && grep -qF "$end" "$OUT"; then
+        awk -v b="$begin" -v e="$end" -v t="$2" '
+            $0 == b { print; while ((getline l < t) > 0) print l; skip = 1; next }
+            $0 == e { skip = 0 }
+            !skip' "$OUT" >"$tmp"
+    elif [ -f "$OUT" ]; then
+        { cat "$OUT"; echo; echo "$begin"; cat "$2"; echo "$end"; } >"$tmp"
+    else
+        { echo "# Performance"; echo; echo "$begin"; cat "$2"; echo "$end"; } >"$tmp"
+    fi
+    mv "$tmp" "$OUT"
+}
+
+stamp() {
+    echo "Measured by \`benches/performance.sh\` on $(date -u '+%Y-%m-%d') at futurist \`$commit\`:"
+    echo "$(nproc) cores ($cpu), $mem of memory, OpenVDB $vdb."
+    [ "$QUICK" = 1 ] && echo "**QUICK=1: a smoke test at \`--resolution $RES\`, not the reference jobs.**"
+    echo
+}
+
+if [ "$TABLES" != resolutions ]; then
+    { stamp; reference_table; } >"$work/reference.md"
+    cat "$work/reference.md"
+    put "" "$work/reference.md"
 fi
-mv "$tmp" "$OUT"
+if [ "$TABLES" != reference ]; then
+    { stamp; resolution_table; } >"$work/resolutions.md"
+    cat "$work/resolutions.md"
+    put "resolutions " "$work/resolutions.md"
+fi
 echo "performance.sh: wrote $OUT" >&2

@@ -128,13 +128,20 @@ pub fn write_atomic_with(path: &Path, fill: impl FnOnce(&Path) -> Result<()>) ->
 /// # Errors
 /// File system errors.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    write_atomic_with(path, |tmp| {
-        if bytes.len() >= 4 * PIECE {
-            return write_in_pieces(tmp, bytes);
-        }
-        let mut f = std::fs::File::create(tmp).map_err(|e| Error::io(tmp, e))?;
-        f.write_all(bytes).map_err(|e| Error::io(tmp, e))
-    })
+    write_atomic_with(path, |tmp| write_new(tmp, bytes))
+}
+
+/// Writes `bytes` into a new file at `tmp` (not atomically: the caller's
+/// temporary file), a large file in pieces side by side.
+///
+/// # Errors
+/// File system errors.
+pub fn write_new(tmp: &Path, bytes: &[u8]) -> Result<()> {
+    if bytes.len() >= 4 * PIECE {
+        return write_in_pieces(tmp, bytes);
+    }
+    let mut f = std::fs::File::create(tmp).map_err(|e| Error::io(tmp, e))?;
+    f.write_all(bytes).map_err(|e| Error::io(tmp, e))
 }
 
 /// The size of the pieces a large file (four pieces or more) is written in.

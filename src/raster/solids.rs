@@ -24,6 +24,7 @@ use crate::vdb::{Leaves, LevelSet};
 const TILE_VOXELS: usize = 4_000_000;
 
 /// How the columns are cut into tiles.
+#[derive(Clone, Copy)]
 struct Tiling {
     /// Columns along x and y per tile.
     size: i64,
@@ -148,6 +149,34 @@ pub(super) fn level_set_in_tiles(
     LevelSet::from_leaves(&parts, voxel, half_width)
 }
 
+impl Tiling {
+    /// The tiling of one tile whose triangles are `list`: its layers cut to
+    /// those within the margin of the triangles' z range (from a leaf
+    /// boundary). Nothing is lost: the list holds every triangle over the
+    /// tile's columns, so below the cut no crossing counts (outside), and
+    /// above it a closed surface's crossings have summed to zero (outside);
+    /// every voxel cut is farther than the band from every triangle. The
+    /// work and the arrays then follow the tile's surface, not the box.
+    fn layers_for(&self, global: &[DVec3], tris: &[[u32; 3]], list: &[u32]) -> Self {
+        let (lo, hi) =
+            list.iter()
+                .flat_map(|&t| tris[t as usize])
+                .fold((f64::MAX, f64::MIN), |(a, b), v| {
+                    let z = global[v as usize].z;
+                    (a.min(z), b.max(z))
+                });
+        let top = self.z0 + self.nz as i64 - 1;
+        let first = (lo.floor() as i64 - self.margin).max(self.z0);
+        let first = self.z0 + (first - self.z0) / LEAF * LEAF;
+        let last = (hi.ceil() as i64 + self.margin).min(top);
+        Self {
+            z0: first,
+            nz: (last - first + 1).max(1) as usize,
+            ..*self
+        }
+    }
+}
+
 /// The triangles each tile (with its margin, and a voxel more for the band)
 /// needs, by their boxes in x and y.
 fn tile_lists(
@@ -191,6 +220,7 @@ fn tile_band(
     if list.is_empty() {
         return Leaves::default();
     }
+    let tl = &tl.layers_for(global, tris, list);
     let (tile, margin) = (tl.size, tl.margin);
     let offset = DVec3::new((t[0] - margin) as f64, (t[1] - margin) as f64, tl.z0 as f64);
     let (local, own) = tile_triangles(global, tris, list, offset, &mut scratch.vertices);

@@ -319,14 +319,14 @@ impl Sculpture {
                 return export::write_atomic(path, &m.parts_bytes(&parts)?);
             }
             for (p, part) in self.band_paths(path).iter().zip(&parts) {
-                export::write_atomic(p, &m.bytes(part.mesh))?;
+                export::write_atomic_with(p, |tmp| m.write_file(part.mesh, tmp))?;
             }
         } else if let Some(times) = &self.times {
             let colours = crate::colour::paint(times, self.report.time_range, &palette);
             let base = palette.at(0.5);
             return export::write_atomic(path, &m.coloured_bytes(&self.mesh, &colours, base)?);
         }
-        export::write_atomic(path, &m.bytes(&self.mesh))
+        export::write_atomic_with(path, |tmp| m.write_file(&self.mesh, tmp))
     }
 
     /// The files a band's STL goes to beside `path` (`out_band1.stl`, ...);
@@ -374,7 +374,7 @@ fn write_solid(path: &Path, mesh: &TriMesh, ls: &LevelSet, failure: Option<Strin
         return Err(Error::NotPrintable(why));
     }
     match format {
-        Format::Mesh(m) => export::write_atomic(path, &m.bytes(mesh)),
+        Format::Mesh(m) => export::write_atomic_with(path, |tmp| m.write_file(mesh, tmp)),
         Format::Vdb => {
             export::write_atomic_with(path, |tmp| ls.write_vdb_full_band(tmp, "futurist"))
         }

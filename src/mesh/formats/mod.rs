@@ -33,6 +33,7 @@ pub use stl::stl_bytes;
 pub use threemf::unzip;
 
 mod package;
+mod records;
 
 /// One solid of a multi-part output.
 #[derive(Debug, Clone)]
@@ -53,6 +54,13 @@ trait Format: Sync {
 
     /// The file bytes of `mesh`.
     fn write(&self, mesh: &TriMesh) -> Vec<u8>;
+
+    /// The file of `mesh` as fixed-size records after a header, for a
+    /// format that can be written a piece at a time (the same bytes as
+    /// `write`); `None` for one whose bytes are made whole.
+    fn records<'a>(&self, _mesh: &'a TriMesh) -> Option<records::Records<'a>> {
+        None
+    }
 
     /// Whether it holds vertex colours; one that does not is never asked
     /// to write them or parts.
@@ -151,6 +159,20 @@ impl MeshFormat {
     /// File bytes of `mesh` (print frame, millimetres, +Z up).
     pub fn bytes(self, mesh: &TriMesh) -> Vec<u8> {
         self.format().write(mesh)
+    }
+
+    /// Writes the file of `mesh` into a new file at `path` (the bytes of
+    /// [`MeshFormat::bytes`]). STL and PLY are streamed: made and written a
+    /// megabyte piece at a time, so a large mesh's file is never held
+    /// whole beside the mesh; the other formats' bytes are made whole first.
+    ///
+    /// # Errors
+    /// File system errors.
+    pub fn write_file(self, mesh: &TriMesh, path: &Path) -> Result<()> {
+        match self.format().records(mesh) {
+            Some(r) => r.write_to(path),
+            None => super::export::write_new(path, &self.bytes(mesh)),
+        }
     }
 
     /// Whether the format holds vertex colours (all but STL).
@@ -502,4 +524,33 @@ fn checked(format: MeshFormat, parts: &[RawPart]) -> std::result::Result<(), Mes
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every format's file is its bytes, the streamed ones (STL, PLY) over
+    /// several pieces.
+    #[test]
+    fn a_written_file_is_the_formats_bytes() {
+        let s = crate::synth::Shape::icosphere(10.0, 6);
+        let mesh = TriMesh {
+            positions: s.positions,
+            triangles: s
+                .indices
+                .chunks_exact(3)
+                .map(|t| [t[0], t[1], t[2]])
+                .collect(),
+        };
+        assert!(mesh.triangles.len() * 50 > 2 * records::PIECE);
+        let dir = tempfile::tempdir().unwrap();
+        for &f in MeshFormat::ALL {
+            let path = dir
+                .path()
+                .join(format!("ball.{}", f.format().extensions()[0]));
+            f.write_file(&mesh, &path).unwrap();
+            assert_eq!(std::fs::read(&path).unwrap(), f.bytes(&mesh), "{f:?}");
+        }
+    }
 }

@@ -6,6 +6,7 @@
 //! after the faces read past. The header's counts are claims: nothing is
 //! reserved past what the body can hold.
 
+use super::records::Records;
 use super::{Format, MeshFormat, Part, RawPart, Rgb, push_fan, unit_channel};
 use crate::error::{At, MeshReadError, Result};
 use crate::limits::Limits;
@@ -21,6 +22,10 @@ impl Format for Ply {
 
     fn write(&self, mesh: &TriMesh) -> Vec<u8> {
         ply_with(mesh, None)
+    }
+
+    fn records<'a>(&self, mesh: &'a TriMesh) -> Option<Records<'a>> {
+        Some(ply_records(mesh, None))
     }
 
     fn write_coloured(&self, mesh: &TriMesh, colours: &[Rgb], _: Rgb) -> Result<Vec<u8>> {
@@ -47,6 +52,12 @@ fn bad(rule: impl Into<String>) -> MeshReadError {
 /// Binary PLY bytes, with `uchar red green blue` after `x y z` when there
 /// are colours (one per vertex).
 fn ply_with(mesh: &TriMesh, colours: Option<&[Rgb]>) -> Vec<u8> {
+    ply_records(mesh, colours).bytes()
+}
+
+/// Binary PLY as records: the header, a vertex record (12 bytes, 15 with
+/// colour) per vertex, a face record (13 bytes) per triangle.
+fn ply_records<'a>(mesh: &'a TriMesh, colours: Option<&'a [Rgb]>) -> Records<'a> {
     let header = format!(
         "ply\nformat binary_little_endian 1.0\ncomment futurist, units: millimetres, +Z up\nelement vertex {}\nproperty float x\nproperty float y\nproperty float z\n{}element face {}\nproperty list uchar uint vertex_indices\nend_header\n",
         mesh.positions.len(),
@@ -57,22 +68,22 @@ fn ply_with(mesh: &TriMesh, colours: Option<&[Rgb]>) -> Vec<u8> {
         },
         mesh.triangles.len()
     );
-    let mut out = header.into_bytes();
-    for (k, p) in mesh.positions.iter().enumerate() {
-        for c in p {
-            out.extend_from_slice(&c.to_le_bytes());
-        }
-        if let Some(c) = colours {
-            out.extend_from_slice(&c[k]);
-        }
-    }
-    for t in &mesh.triangles {
-        out.push(3);
-        for i in t {
-            out.extend_from_slice(&i.to_le_bytes());
-        }
-    }
-    out
+    let vertex = if colours.is_some() { 15 } else { 12 };
+    Records::new(header.into_bytes())
+        .run(mesh.positions.len(), vertex, move |k, out| {
+            for (c, at) in mesh.positions[k].iter().zip([0, 4, 8]) {
+                out[at..at + 4].copy_from_slice(&c.to_le_bytes());
+            }
+            if let Some(c) = colours {
+                out[12..15].copy_from_slice(&c[k]);
+            }
+        })
+        .run(mesh.triangles.len(), 13, |k, out| {
+            out[0] = 3;
+            for (i, at) in mesh.triangles[k].iter().zip([1, 5, 9]) {
+                out[at..at + 4].copy_from_slice(&i.to_le_bytes());
+            }
+        })
 }
 
 /// A PLY's positions, triangles, and vertex colours when every vertex has

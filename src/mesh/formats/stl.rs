@@ -2,6 +2,7 @@
 //! colour, millimetres by convention. The 80-byte header is fixed, so the
 //! same mesh gives the same bytes; facet normals come from the winding.
 
+use super::records::Records;
 use super::{Format, NO_COLOUR, Part, RawPart, Rgb};
 use crate::error::{At, Error, MeshReadError, Result};
 use crate::limits::Limits;
@@ -17,6 +18,10 @@ impl Format for Stl {
 
     fn write(&self, mesh: &TriMesh) -> Vec<u8> {
         stl_bytes(mesh)
+    }
+
+    fn records<'a>(&self, mesh: &'a TriMesh) -> Option<Records<'a>> {
+        Some(stl_records(mesh))
     }
 
     fn holds_colour(&self) -> bool {
@@ -57,27 +62,27 @@ fn bad(rule: impl Into<String>) -> MeshReadError {
 /// Binary STL bytes: a fixed 80-byte header, facet normals from the winding.
 /// Deterministic: the same mesh gives the same bytes.
 pub fn stl_bytes(mesh: &TriMesh) -> Vec<u8> {
-    use rayon::prelude::*;
-    let mut out = vec![0u8; 84 + mesh.triangles.len() * 50];
-    let (header, facets) = out.split_at_mut(84);
-    header[..80].fill(b' ');
+    stl_records(mesh).bytes()
+}
+
+/// The binary STL of `mesh` as records: the 84-byte header, then a facet
+/// of 50 bytes per triangle (its normal from the winding, its corners, 0 in
+/// the attribute bytes).
+pub(super) fn stl_records(mesh: &TriMesh) -> Records<'_> {
+    let mut header = vec![b' '; 80];
     let tag = b"futurist binary STL, units: millimetres, +Z up";
     header[..tag.len()].copy_from_slice(tag);
-    header[80..].copy_from_slice(&(mesh.triangles.len() as u32).to_le_bytes());
-    // Each facet's 50 bytes, in parallel (the attribute bytes stay 0).
-    facets
-        .par_chunks_mut(50)
-        .zip(&mesh.triangles)
-        .for_each(|(f, t)| {
-            let [a, b, c] = t.map(|i| glam::Vec3::from(mesh.positions[i as usize]));
-            let n = (b - a).cross(c - a).normalize_or_zero();
-            for (v, at) in [n, a, b, c].into_iter().zip((0..48).step_by(12)) {
-                for k in 0..3 {
-                    f[at + 4 * k..at + 4 * k + 4].copy_from_slice(&v[k].to_le_bytes());
-                }
+    header.extend_from_slice(&(mesh.triangles.len() as u32).to_le_bytes());
+    Records::new(header).run(mesh.triangles.len(), 50, |i, f| {
+        let t = mesh.triangles[i];
+        let [a, b, c] = t.map(|i| glam::Vec3::from(mesh.positions[i as usize]));
+        let n = (b - a).cross(c - a).normalize_or_zero();
+        for (v, at) in [n, a, b, c].into_iter().zip((0..48).step_by(12)) {
+            for k in 0..3 {
+                f[at + 4 * k..at + 4 * k + 4].copy_from_slice(&v[k].to_le_bytes());
             }
-        });
-    out
+        }
+    })
 }
 
 /// A binary or ASCII STL's corners, three per facet.
