@@ -20,6 +20,7 @@ fn bench(c: &mut Criterion) {
         print: futurist::print::PrintSettings {
             min_wall: 0.0,
             bed: None,
+            probe_voxel: None,
         },
         thicken: false,
         ..Settings::default()

@@ -26,6 +26,7 @@ fn geometry_only() -> Settings {
         print: futurist::print::PrintSettings {
             min_wall: 0.0,
             bed: None,
+            probe_voxel: None,
         },
         thicken: false,
         ..Settings::default()

@@ -1096,6 +1096,7 @@ fn duplicate_and_crowded_triangles_are_checked_in_bounded_time() {
         &futurist::print::PrintSettings {
             min_wall: 0.0,
             bed: None,
+            probe_voxel: None,
         },
         &futurist::progress::Progress::default(),
     )

@@ -205,6 +205,7 @@ fn a_copy_between_corresponding_frames_is_their_linear_blend() {
         print: futurist::print::PrintSettings {
             min_wall: 0.0,
             bed: None,
+            probe_voxel: None,
         },
         thicken: false,
         ..temporal_between(0.0, 0.15, 2, 100)

@@ -331,6 +331,7 @@ fn a_taper_deeper_than_the_solid_keeps_a_printable_core_and_says_so() {
             print: futurist::print::PrintSettings {
                 min_wall,
                 bed: None,
+                probe_voxel: None,
             },
             ..Settings::default()
         },

@@ -93,6 +93,7 @@ fn walls(m: &TriMesh, min_wall: f32) -> Option<f32> {
         &PrintSettings {
             min_wall,
             bed: None,
+            probe_voxel: None,
         },
         &futurist::progress::Progress::new(),
     )

@@ -30,6 +30,7 @@ pub fn copies(count: usize) -> Settings {
 pub const GEOMETRY_ONLY: futurist::print::PrintSettings = futurist::print::PrintSettings {
     min_wall: 0.0,
     bed: None,
+    probe_voxel: None,
 };
 
 /// Benchmarks `base` as given (the default print settings) and with

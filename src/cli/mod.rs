@@ -833,6 +833,7 @@ fn check_cmd(
     let settings = futurist::print::PrintSettings {
         min_wall,
         bed: bed.map(futurist::print::parse_bed).transpose()?,
+        probe_voxel: None,
     };
     let label = format!("checking {}", input.display());
     let checked = bar::with_stages(quiet, &label, None, |progress| -> Result<_> {

@@ -204,6 +204,7 @@ pub fn partition(
         let own = crate::print::PrintSettings {
             min_wall: 0.0,
             bed: None,
+            probe_voxel: None,
         };
         let print = crate::print::print_check(&mesh, &own, progress)?;
         bands.push(Band {

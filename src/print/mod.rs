@@ -16,6 +16,13 @@ pub struct PrintSettings {
     pub min_wall: f32,
     /// Build volume (mm), x by y by z, if a check against it is wanted.
     pub bed: Option<[f32; 3]>,
+    /// The wall probe's finest voxel (mm): `None` lets the probe choose
+    /// ([`walls::voxel_for`]). A preview whose own voxel is coarser than
+    /// that choice sets its voxel here, so the check costs what the
+    /// preview's grid does (the studio's previews do; `sculpt` and `check`
+    /// never set it, so their reports depend on the mesh alone).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub probe_voxel: Option<f64>,
 }
 
 impl Default for PrintSettings {
@@ -23,6 +30,7 @@ impl Default for PrintSettings {
         Self {
             min_wall: 0.8,
             bed: None,
+            probe_voxel: None,
         }
     }
 }
@@ -156,7 +164,13 @@ pub fn check_mesh(
     progress: &Progress,
 ) -> crate::Result<Checked> {
     let wanted = s.min_wall > 0.0;
-    let walls_of = |outline: Outline| walls_of_mesh(mesh, &outline, s.min_wall, progress);
+    let walls_of = |outline: Outline| {
+        let outline = Outline {
+            finest: s.probe_voxel,
+            ..outline
+        };
+        walls_of_mesh(mesh, &outline, s.min_wall, progress)
+    };
     let early = wanted && schedule.walls_early && crate::mesh::check::all_valid(mesh);
     let ((facts, crossings), walls) = rayon::join(
         || {
@@ -252,6 +266,9 @@ pub struct Outline {
     pub hi: [f32; 3],
     /// Surface area (model units squared).
     pub area: f64,
+    /// The probe's finest voxel (model units), if coarser than its own
+    /// choice is wanted ([`PrintSettings::probe_voxel`]).
+    pub finest: Option<f64>,
 }
 
 impl Outline {
@@ -262,6 +279,7 @@ impl Outline {
             lo,
             hi,
             area: mesh.area(),
+            finest: None,
         }
     }
 }
@@ -272,6 +290,7 @@ impl From<&MeshReport> for Outline {
             lo: r.bbox_min,
             hi: r.bbox_max,
             area: r.area,
+            finest: None,
         }
     }
 }
@@ -315,7 +334,8 @@ impl Walls {
 
 /// Walls thinner than `min_wall` in a mesh alone (what `futurist check`
 /// does): the wall probe of [`walls`] at the voxel [`walls::voxel_for`]
-/// chooses, and inward rays against the mesh.
+/// chooses (or `outline.finest`, when coarser), and inward rays against the
+/// mesh.
 ///
 /// # Errors
 /// Cancellation.
@@ -325,8 +345,13 @@ pub fn walls_of_mesh(
     min_wall: f32,
     progress: &Progress,
 ) -> crate::Result<Walls> {
-    let Outline { lo, hi, area } = *outline;
-    let voxel = walls::voxel_for(lo, hi, area, min_wall);
+    let Outline {
+        lo,
+        hi,
+        area,
+        finest,
+    } = *outline;
+    let voxel = walls::voxel_for(lo, hi, area, min_wall).max(finest.unwrap_or(0.0));
     progress.span(0.0, 0.7);
     // The rays go once the probe's grid is freed (unless cancelled).
     let (probed, rays) = walls::probe_then(mesh, lo, hi, voxel, min_wall, |p| {

@@ -524,6 +524,7 @@ impl Recipe {
                     .as_deref()
                     .map(crate::print::parse_bed)
                     .transpose()?,
+                probe_voxel: None,
             },
             thicken: !self.keep_thin,
             max_triangles: self.max_triangles,
@@ -994,6 +995,7 @@ mod tests {
                 print: PrintSettings {
                     min_wall: 0.7,
                     bed: Some([220.0, 220.5, 250.0]),
+                    probe_voxel: None,
                 },
                 thicken: false,
                 max_triangles: Some(5000),

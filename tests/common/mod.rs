@@ -73,6 +73,7 @@ pub fn geometry_only() -> futurist::sculpt::Settings {
         print: futurist::print::PrintSettings {
             min_wall: 0.0,
             bed: None,
+            probe_voxel: None,
         },
         thicken: false,
         ..futurist::sculpt::Settings::default()
