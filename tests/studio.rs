@@ -73,6 +73,18 @@ impl Studio {
         headers: &[(&str, String)],
         body: &str,
     ) -> (u16, String) {
+        let (status, _, body) = self.raw(method, path, headers, body);
+        (status, String::from_utf8_lossy(&body).into_owned())
+    }
+
+    /// One request; returns the status, the response's head and its body.
+    fn raw(
+        &self,
+        method: &str,
+        path: &str,
+        headers: &[(&str, String)],
+        body: &str,
+    ) -> (u16, String, Vec<u8>) {
         let mut s = TcpStream::connect(("127.0.0.1", self.port)).expect("connect");
         s.set_read_timeout(Some(Duration::from_secs(120))).ok();
         let mut req = format!(
@@ -93,17 +105,18 @@ impl Studio {
         s.write_all(body.as_bytes()).expect("send body");
         let mut out = Vec::new();
         let _ = s.read_to_end(&mut out);
-        let text = String::from_utf8_lossy(&out).into_owned();
-        let status = text
+        let at = out.windows(4).position(|w| w == b"\r\n\r\n");
+        let (head, body) = match at {
+            Some(at) => (&out[..at], out[at + 4..].to_vec()),
+            None => (&out[..], Vec::new()),
+        };
+        let head = String::from_utf8_lossy(head).into_owned();
+        let status = head
             .split(' ')
             .nth(1)
             .and_then(|c| c.parse().ok())
-            .unwrap_or_else(|| panic!("no status in {text:?}"));
-        let body = text
-            .split_once("\r\n\r\n")
-            .map(|(_, b)| b.to_string())
-            .unwrap_or_default();
-        (status, body)
+            .unwrap_or_else(|| panic!("no status in {head:?}"));
+        (status, head, body)
     }
 
     fn with_token(&self) -> Vec<(&'static str, String)> {
@@ -394,6 +407,19 @@ fn preview_shows_the_bodies(tab: &headless_chrome::Tab, change: &str) -> u64 {
         drawn <= found.min(4096) && (drawn == 0) == (found == 0),
         "the overlay marks the check's thin walls: {drawn} drawn of {found}"
     );
+    let grown: u64 = attr(tab, "document.getElementById('view').dataset.thickened")
+        .parse()
+        .expect("the thickening overlay's count");
+    let changed: u64 = attr(
+        tab,
+        "document.getElementById('view').dataset.thickenedFound",
+    )
+    .parse()
+    .expect("the vertices thickening changed");
+    assert!(
+        grown <= changed.min(4096) && (grown == 0) == (changed == 0),
+        "the overlay marks what thickening changed: {grown} drawn of {changed}"
+    );
     let lit: f64 = attr(tab, LIT_PIXELS).parse().unwrap_or(0.0);
     assert!(
         lit > 0.02,
@@ -484,12 +510,36 @@ fn the_page_previews_and_exports_in_a_real_browser() {
     let coloured = "document.getElementById('view').dataset.coloured";
     assert_eq!(attr(&tab, coloured), "true");
     preview_shows_the_bodies(&tab, &set("[['colour', '']]"));
-    // Walls thinner than a raised min_wall are marked in the view.
-    preview_shows_the_bodies(&tab, &set("[['min_wall', '3']]"));
-    let marked: u64 = attr(&tab, "document.getElementById('view').dataset.thin")
+    // Walls thinner than a raised min_wall: the preview thickens them, as
+    // the export does, and marks where thickening changed the solid; with
+    // keep_thin it marks the thin walls instead; with walls thicker than
+    // min_wall (0.5 mm here) thickening changes nothing.
+    let count = |key: &str| -> u64 {
+        attr(
+            &tab,
+            &format!("document.getElementById('view').dataset.{key}"),
+        )
         .parse()
-        .expect("the overlay's count");
-    assert!(marked > 0, "walls under 3 mm are marked: {marked}");
+        .expect("an overlay's count")
+    };
+    preview_shows_the_bodies(&tab, &set("[['min_wall', '3']]"));
+    assert!(count("thickened") > 0, "thickening under 3 mm is marked");
+    let keep_thin = |on: bool| {
+        format!(
+            "{{ const i = document.querySelector('[name=keep_thin]'); i.checked = {on}; i.dispatchEvent(new Event('change')); }}"
+        )
+    };
+    preview_shows_the_bodies(&tab, &keep_thin(true));
+    assert!(count("thin") > 0, "walls under 3 mm kept thin are marked");
+    assert_eq!(count("thickened"), 0, "nothing thickened");
+    preview_shows_the_bodies(&tab, &keep_thin(false));
+    preview_shows_the_bodies(&tab, &set("[['min_wall', '0.5']]"));
+    assert_eq!(count("thin"), 0, "no wall under 0.5 mm");
+    assert_eq!(
+        count("thickened"),
+        0,
+        "thick walls: thickening changed nothing"
+    );
     preview_shows_the_bodies(&tab, &set("[['min_wall', '']]"));
     // A [sweep] of the copy count as a contact grid, each cell's view
     // showing its library's body count.
@@ -564,6 +614,187 @@ fn the_page_previews_and_exports_in_a_real_browser() {
         "--save-recipe's bytes"
     );
     assert_eq!(std::fs::read(out.join("walk.stl")).expect("stl"), exported);
+}
+
+/// The JSON chunk of a GLB.
+fn glb_json(glb: &[u8]) -> serde_json::Value {
+    assert_eq!(&glb[..4], b"glTF", "a GLB");
+    let len = u32::from_le_bytes(glb[12..16].try_into().expect("4 bytes")) as usize;
+    serde_json::from_slice(&glb[20..20 + len]).expect("the GLB's JSON")
+}
+
+/// A header's value in a response's head.
+fn header<'a>(head: &'a str, name: &str) -> Option<&'a str> {
+    head.lines().find_map(|l| {
+        let (k, v) = l.split_once(':')?;
+        k.eq_ignore_ascii_case(name).then(|| v.trim())
+    })
+}
+
+/// The highest point (m, +Y up) of `scene` posed at `t` in its first clip:
+/// every part's surface vertices.
+fn top_at(scene: &futurist::scene::Scene, t: f32) -> f32 {
+    let pose = scene.pose(Some(0), t);
+    let mut top = f32::MIN;
+    for (k, part) in scene.parts.iter().enumerate() {
+        let n = scene.meshes[part.mesh].positions.len();
+        let posed = scene.posed_points(k, &pose);
+        top = posed[..n].iter().fold(top, |a, v| a.max(v.y));
+    }
+    top
+}
+
+/// A folder with CesiumMan as glTF, FBX and BVH.
+fn three_walks(tmp: &Path) -> PathBuf {
+    let root = tmp.join("walks");
+    std::fs::create_dir_all(&root).expect("dir");
+    for ext in ["glb", "fbx", "bvh"] {
+        let from = cesium().with_extension(ext);
+        std::fs::copy(&from, root.join(format!("CesiumMan.{ext}"))).expect("copy");
+    }
+    root
+}
+
+/// FBX and BVH inputs are played as the library poses them: a GLB of
+/// frames (one node each) with their times, the clip's start to its end;
+/// each frame's highest point is the library's pose at its time, and the
+/// FBX walk's the glTF original's. A .glb is sent as it is.
+#[test]
+fn every_input_is_played() {
+    let tmp = tempfile::tempdir().expect("tmp");
+    let root = three_walks(tmp.path());
+    let out = tmp.path().join("out");
+    let s = Studio::start(&[
+        root.as_os_str(),
+        "--out".as_ref(),
+        out.as_os_str(),
+        "--preview-resolution".as_ref(),
+        "40".as_ref(),
+    ]);
+    let options = futurist::sculpt::recipe::Recipe::default()
+        .read_options()
+        .expect("options");
+    let original = futurist::scene::open(&cesium(), &options).expect("the glTF");
+    for ext in ["bvh", "fbx"] {
+        let file = format!("CesiumMan.{ext}");
+        let (code, head, glb) = s.raw(
+            "GET",
+            &format!("/api/animation?file={file}"),
+            &s.with_token(),
+            "",
+        );
+        assert_eq!(code, 200, "{file}: {}", String::from_utf8_lossy(&glb));
+        let times: Vec<f32> = header(&head, "x-futurist-times")
+            .expect("the frames' times")
+            .split(',')
+            .map(|t| t.parse().expect("a time"))
+            .collect();
+        let scene = futurist::scene::open(&root.join(&file), &options).expect("reads");
+        let clip = &scene.clips[0];
+        assert!(times.len() > 10, "{file}: {} frames", times.len());
+        assert!(
+            (times[0] - clip.start).abs() < 1e-4
+                && (times[times.len() - 1] - clip.end).abs() < 1e-4
+        );
+        let json = glb_json(&glb);
+        let meshes = json["meshes"].as_array().expect("meshes");
+        assert_eq!(meshes.len(), times.len(), "{file}: a mesh per frame");
+        for (k, &t) in times.iter().enumerate().step_by(7) {
+            let position = meshes[k]["primitives"][0]["attributes"]["POSITION"]
+                .as_u64()
+                .expect("POSITION") as usize;
+            let top = json["accessors"][position]["max"][1]
+                .as_f64()
+                .expect("bounds") as f32;
+            assert!(
+                (top - top_at(&scene, t)).abs() < 1e-3,
+                "{file} at {t}: the library's pose"
+            );
+            if ext == "fbx" {
+                let gltf = top_at(&original, t);
+                assert!(
+                    (top - gltf).abs() < 0.01,
+                    "{file} at {t}: {top} m against the glTF's {gltf} m"
+                );
+            }
+        }
+    }
+    let (code, head, glb) = s.raw(
+        "GET",
+        "/api/animation?file=CesiumMan.glb",
+        &s.with_token(),
+        "",
+    );
+    assert_eq!(code, 200);
+    assert!(
+        header(&head, "x-futurist-times").is_none(),
+        "a .glb is played as it is"
+    );
+    assert_eq!(glb, std::fs::read(cesium()).expect("CesiumMan"));
+    let (code, _) = s.http(
+        "GET",
+        "/api/animation?file=CesiumMan.bvh&clip=9",
+        &s.with_token(),
+        "",
+    );
+    assert_eq!(code, 422, "no clip 9");
+    assert_eq!(
+        s.http("GET", "/api/animation?file=../x.bvh", &s.with_token(), "")
+            .0,
+        403
+    );
+    let Some(chromium) = chromium() else {
+        if std::env::var(SKIP_BROWSER).is_ok_and(|v| v == "1") {
+            eprintln!("skipped the browser: no chromium and {SKIP_BROWSER}=1");
+            return;
+        }
+        panic!(
+            "the studio test needs headless Chromium (see the_page_previews_and_exports_in_a_real_browser)"
+        );
+    };
+    played_in_the_browser(&s, chromium);
+}
+
+/// The page's player shows the BVH's and then the FBX's frames, the
+/// preview's sample times marked on its timeline.
+fn played_in_the_browser(s: &Studio, chromium: PathBuf) {
+    let options = headless_chrome::LaunchOptions {
+        path: Some(chromium),
+        headless: true,
+        sandbox: false,
+        window_size: Some((1100, 700)),
+        idle_browser_timeout: Duration::from_secs(300),
+        args: vec![
+            "--use-gl=swiftshader".as_ref(),
+            "--enable-unsafe-swiftshader".as_ref(),
+        ],
+        ..Default::default()
+    };
+    let browser = headless_chrome::Browser::new(options).expect("Chromium starts");
+    let tab = browser.new_tab().expect("a tab");
+    tab.navigate_to(&s.url()).expect("open the page");
+    let frames = "(+document.getElementById('anim').dataset.frames > 10) ? 'frames' : 'waiting'";
+    wait_for(
+        &tab,
+        "document.getElementById('file').value",
+        "CesiumMan.bvh",
+        30,
+    );
+    wait_for(&tab, frames, "frames", 120);
+    wait_for(
+        &tab,
+        "document.getElementById('view').dataset.state",
+        "done",
+        120,
+    );
+    let marks = "(+document.getElementById('marks').dataset.count > 0) ? 'marked' : 'waiting'";
+    wait_for(&tab, marks, "marked", 30);
+    tab.evaluate(
+        "document.getElementById('anim').dataset.frames = '0'; const f = document.getElementById('file'); f.value = 'CesiumMan.fbx'; f.dispatchEvent(new Event('change'))",
+        false,
+    )
+    .expect("open the FBX");
+    wait_for(&tab, frames, "frames", 120);
 }
 
 #[test]

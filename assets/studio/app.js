@@ -3,7 +3,8 @@
 // server), the 3D view, the check's verdict, undo, recipes and export.
 // For tests it shows its state as data- attributes: #view's data-state
 // (idle|running|done|error), data-triangles, data-components, data-bodies,
-// data-printable, data-coloured; body's data-job, data-export-state, data-export-files.
+// data-printable, data-coloured, data-thin(-found) and data-thickened(-found)
+// (the overlays' points drawn and found); #anim's data-frames; body's data-job, data-export-state, data-export-files.
 import { SettingsForm } from './form.js';
 import { View } from './view.js';
 import { Player } from './anim.js';
@@ -23,7 +24,8 @@ async function api(path, body, text) {
   const r = await fetch(path, init);
   const kind = r.headers.get('content-type') || '';
   const data = kind.includes('json') ? await r.json() : await r.arrayBuffer();
-  return { status: r.status, ok: r.ok, data };
+  const times = r.headers.get('x-futurist-times');
+  return { status: r.status, ok: r.ok, data, times: times ? times.split(',').map(Number) : null };
 }
 
 const state = { form: null, view: null, player: null, a: null, aView: null, glb: null, shown: {}, undo: [], last: {}, timer: 0, seq: 0 };
@@ -72,11 +74,18 @@ async function preview() {
   viewEl.dataset.coloured = shown.coloured;
   viewEl.dataset.bodies = rep.bodies;
   viewEl.dataset.printable = rep.printable;
-  viewEl.dataset.thin = state.view.showThin(rep.thin.points_mm);
-  viewEl.dataset.thinFound = rep.thin.found;
-  $('thin').textContent = rep.thin.found === 0
+  const { thin, thickened } = rep;
+  viewEl.dataset.thin = state.view.showPoints('thin', thin.points_mm, 0xff3b30);
+  viewEl.dataset.thinFound = thin.found;
+  viewEl.dataset.thickened = state.view.showPoints('thickened', thickened.points_mm, 0xffa020);
+  viewEl.dataset.thickenedFound = thickened.found;
+  const mm = (t) => (t == null ? '' : `, from walls of ${t.toFixed(2)} mm`);
+  $('thin').textContent = thin.found === 0
     ? 'no wall thinner than min_wall'
-    : `thin walls (red): ${rep.thin.found} places, down to ${rep.thin.thinnest_mm.toFixed(2)} mm; the export thickens them`;
+    : `thin walls (red): ${thin.found} places, down to ${thin.thinnest_mm.toFixed(2)} mm`;
+  $('thickened').textContent = thickened.found === 0
+    ? 'thickening changed nothing'
+    : `thickened (orange): ${thickened.found} vertices of the solid are where thickening grew it${mm(thickened.thinnest_mm)}`;
   document.body.dataset.job = r.data.job;
   $('verdict').textContent = rep.verdict;
   $('bodies').textContent = `${rep.bodies} bod${rep.bodies === 1 ? 'y' : 'ies'} (the view counts ${shown.components})`;
@@ -197,15 +206,23 @@ async function openRecipe(file) {
   changed();
 }
 
-async function playInput() {
-  const r = await api(`/api/animation?file=${encodeURIComponent($('file').value)}`);
-  $('anim-note').textContent = r.ok ? 'the animation, with the sampled poses as ghosts' : r.data.error;
-  if (r.ok) await state.player.load(r.data);
+// The animation: a .glb as it is, any other input as the library poses
+// it (frames, their times in a header), clip by clip.
+async function playInput(clip) {
+  const file = encodeURIComponent($('file').value);
+  const r = await api(`/api/animation?file=${file}${clip === undefined ? '' : `&clip=${clip}`}`);
+  $('anim-note').textContent = r.ok
+    ? `the animation${r.times ? ' as the library poses it' : ''}, with the sampled poses as ghosts`
+    : r.data.error;
+  if (!r.ok) return;
+  if (r.times) await state.player.loadFrames(r.data, r.times, clip || 0);
+  else await state.player.load(r.data);
 }
 
 async function showInput() {
   playInput().catch((e) => { $('anim-note').textContent = String(e); });
   const r = await api(`/api/inspect?file=${encodeURIComponent($('file').value)}`);
+  state.player.setClips(r.ok ? r.data.clips : []);
   $('summary').textContent = r.ok
     ? `${r.data.source.format}; ${r.data.parts.length} part(s); clips: ${r.data.clips.map((c) => `${c.name || c.index} ${c.duration.toFixed(2)} s`).join(', ') || 'none'}`
     : r.data.error;
@@ -223,6 +240,7 @@ async function main() {
   }
   state.view = new View(viewEl);
   state.player = new Player($('anim'), { clip: $('clip'), play: $('play'), time: $('time'), marks: $('marks'), label: $('time-label') });
+  state.player.reload = (k) => playInput(k).catch((e) => { $('anim-note').textContent = String(e); });
   state.form = new SettingsForm($('settings'), schema.data, changed);
   state.last = state.form.values();
   $('undo').onclick = () => {

@@ -97,19 +97,24 @@ export class View extends Stage {
     return { ...countComponents(geometry), coloured };
   }
 
-  // Marks `points` (print mm, +Z up: where the check found thin walls) in
-  // red over the sculpture, in the GLB's frame (x, z, -y) / 1000.
-  showThin(points) {
-    if (this.thin) { this.frame.remove(this.thin); this.thin.geometry.dispose(); this.thin = null; }
+  // Marks `points` (print mm, +Z up) in `colour` over the sculpture, in
+  // the GLB's frame (x, z, -y) / 1000, as the overlay `name` (one of each
+  // name: 'thin' for the check's thin walls, 'thickened' for what
+  // thickening changed). Returns how many it drew.
+  showPoints(name, points, colour) {
+    this.overlays = this.overlays || {};
+    const old = this.overlays[name];
+    if (old) { this.frame.remove(old); old.geometry.dispose(); delete this.overlays[name]; }
     if (!points || points.length === 0) { this.render(); return 0; }
     const xyz = new Float32Array(points.length * 3);
     points.forEach((p, i) => { xyz[3 * i] = p[0] / 1000; xyz[3 * i + 1] = p[2] / 1000; xyz[3 * i + 2] = -p[1] / 1000; });
     const geometry = new THREE.BufferGeometry();
     geometry.setAttribute('position', new THREE.BufferAttribute(xyz, 3));
-    const material = new THREE.PointsMaterial({ color: 0xff3b30, size: 4, sizeAttenuation: false, depthTest: false });
-    this.thin = new THREE.Points(geometry, material);
-    this.thin.renderOrder = 1;
-    this.frame.add(this.thin);
+    const material = new THREE.PointsMaterial({ color: colour, size: 4, sizeAttenuation: false, depthTest: false });
+    const dots = new THREE.Points(geometry, material);
+    dots.renderOrder = 1;
+    this.frame.add(dots);
+    this.overlays[name] = dots;
     this.render();
     return points.length;
   }

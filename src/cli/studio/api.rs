@@ -56,6 +56,9 @@ pub struct Which {
     file: String,
     #[serde(default)]
     cell: usize,
+    /// A clip's index (`/api/animation`).
+    #[serde(default)]
+    clip: Option<usize>,
 }
 
 fn error(status: StatusCode, message: impl Into<String>) -> Response {
@@ -130,8 +133,11 @@ pub async fn inspect(State(app): State<Arc<App>>, Query(q): Query<Which>) -> Res
 /// Most bytes of an animation the page plays.
 const MAX_PLAYED: u64 = 64 << 20;
 
-/// `GET /api/animation?file=`: a `.glb` input's bytes, for the page to play
-/// with three.js (other formats are sculpted, not played).
+/// `GET /api/animation?file=&clip=`: what the page plays. A `.glb` input is
+/// sent as it is (three.js plays its clips); any other input (FBX, BVH, a
+/// mesh sequence, a `.gltf` with files beside it) as the library reads and
+/// poses it: clip `clip` (default the first) as posed frames, one GLB node
+/// each, their times in the `x-futurist-times` header (see [`super::frames`]).
 pub async fn animation(State(app): State<Arc<App>>, Query(q): Query<Which>) -> Response {
     let path = match app.files.resolve(&q.file) {
         Ok(p) => p,
@@ -141,10 +147,7 @@ pub async fn animation(State(app): State<Arc<App>>, Query(q): Query<Which>) -> R
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("glb"));
     if !glb {
-        return error(
-            StatusCode::UNSUPPORTED_MEDIA_TYPE,
-            "the page plays .glb files; this one is sculpted, not played",
-        );
+        return posed_frames(path, q.clip).await;
     }
     let size = std::fs::metadata(&path)
         .map(|m| m.len())
@@ -158,6 +161,39 @@ pub async fn animation(State(app): State<Arc<App>>, Query(q): Query<Which>) -> R
     match tokio::task::spawn_blocking(move || std::fs::read(&path)).await {
         Ok(Ok(bytes)) => ([(header::CONTENT_TYPE, "model/gltf-binary")], bytes).into_response(),
         Ok(Err(e)) => error(StatusCode::NOT_FOUND, e.to_string()),
+        Err(e) => error(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()),
+    }
+}
+
+/// The posed frames of `path`'s clip `clip` (its first when it has clips
+/// and `clip` is `None`), as a GLB with the frames' times in a header.
+async fn posed_frames(path: PathBuf, clip: Option<usize>) -> Response {
+    let made = tokio::task::spawn_blocking(move || {
+        let options = Recipe::default().read_options()?;
+        let scene = futurist::scene::open(&path, &options)?;
+        let clip = clip.or((!scene.clips.is_empty()).then_some(0));
+        super::frames::frames(&scene, clip)
+    })
+    .await;
+    match made {
+        Ok(Ok(f)) => {
+            let times: Vec<String> = f.times.iter().map(|t| format!("{t:.4}")).collect();
+            (
+                [
+                    (header::CONTENT_TYPE, "model/gltf-binary".to_string()),
+                    (
+                        header::HeaderName::from_static("x-futurist-times"),
+                        times.join(","),
+                    ),
+                ],
+                f.glb,
+            )
+                .into_response()
+        }
+        Ok(Err(e)) => error(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            super::super::one_line(&super::super::message(&e)),
+        ),
         Err(e) => error(StatusCode::INTERNAL_SERVER_ERROR, e.to_string()),
     }
 }
@@ -204,8 +240,10 @@ pub async fn open_recipe(body: String) -> Response {
     Json(serde_json::json!({"settings": settings})).into_response()
 }
 
-/// What the page shows of a sculpture's report.
-fn summary(rep: &futurist::sculpt::Report) -> serde_json::Value {
+/// What the page shows of a preview's report, with what thickening
+/// changed.
+fn summary(preview: &super::preview::Preview) -> serde_json::Value {
+    let rep = &preview.sculpture.report;
     serde_json::json!({
         "bodies": rep.mesh.bodies,
         "triangles": rep.mesh.triangles,
@@ -218,23 +256,25 @@ fn summary(rep: &futurist::sculpt::Report) -> serde_json::Value {
         "voxel_mm": rep.voxel_mm,
         "timings": rep.timings,
         "bbox_mm": [rep.mesh.bbox_min, rep.mesh.bbox_max],
-        "thin": thin_overlay(&rep.print),
+        "thin": overlay(&rep.print.thin_points, rep.print.thinnest_wall),
+        "thickened": overlay(&preview.thickened, rep.thickening.and_then(|t| t.thinnest_before)),
     })
 }
 
-/// The most thin-wall points a preview sends for the overlay.
-const THIN_POINTS: usize = 4096;
+/// The most points a preview sends for one overlay.
+const OVERLAY_POINTS: usize = 4096;
 
-/// Where the print check found walls thinner than `min_wall` (print mm), at
-/// most [`THIN_POINTS`] of them, evenly taken: the preview does not thicken,
-/// so these are the places an export will thicken.
-fn thin_overlay(print: &futurist::print::PrintReport) -> serde_json::Value {
-    let all = &print.thin_points;
-    let step = all.len().div_ceil(THIN_POINTS).max(1);
+/// An overlay's places (print mm): how many there are, at most
+/// [`OVERLAY_POINTS`] of them, evenly taken, and the thinnest wall they
+/// are about. The thin walls are where the check found walls thinner than
+/// `min_wall` in the finished mesh; the thickened places are where
+/// thickening changed the solid ([`super::preview`]).
+fn overlay(all: &[[f32; 3]], thinnest: Option<f32>) -> serde_json::Value {
+    let step = all.len().div_ceil(OVERLAY_POINTS).max(1);
     let points: Vec<[f32; 3]> = all.iter().step_by(step).copied().collect();
     serde_json::json!({
         "found": all.len(),
-        "thinnest_mm": print.thinnest_wall,
+        "thinnest_mm": thinnest,
         "points_mm": points,
     })
 }
@@ -283,9 +323,9 @@ pub async fn preview(State(app): State<Arc<App>>, Json(ask): Json<Ask>) -> Respo
     let ran = app
         .jobs
         .run(&ask.client, Kind::Preview, move |progress| {
-            let s = p.sculpt(progress)?;
+            let s = super::preview::sculpt(&p, progress)?;
             progress.begin("glb");
-            Ok((glb_of(&s)?, summary(&s.report)))
+            Ok((glb_of(&s.sculpture)?, summary(&s)))
         })
         .await;
     let (job, (glb, report)) = match ran {
@@ -504,8 +544,8 @@ pub async fn sweep(State(app): State<Arc<App>>, Json(ask): Json<Ask>) -> Respons
         .run(&ask.client, Kind::Sweep, move |progress| {
             let mut out = Vec::new();
             for p in &recipes {
-                let s = p.sculpt(progress)?;
-                out.push((Arc::new(glb_of(&s)?), summary(&s.report)));
+                let s = super::preview::sculpt(p, progress)?;
+                out.push((Arc::new(glb_of(&s.sculpture)?), summary(&s)));
             }
             Ok(out)
         })

@@ -17,7 +17,9 @@
 
 mod api;
 mod assets;
+mod frames;
 mod jobs;
+mod preview;
 mod recipes;
 mod security;
 

@@ -181,8 +181,9 @@ fn within_caps(r: &mut Recipe, caps: Caps) -> Result<(), FieldError> {
 }
 
 /// The recipe a preview runs: at most `resolution` voxels along the longest
-/// side, no wall thickening, no triangle reduction, one frame of a
-/// sequence; with what it left out, in words.
+/// side, no triangle reduction, one frame of a sequence; with what it left
+/// out, in words. Walls are thickened as the export thickens them; the
+/// wall probe is no finer than the preview's voxel ([`super::preview`]).
 ///
 /// # Errors
 /// What [`Recipe::settings`] refuses.
@@ -198,9 +199,11 @@ pub fn preview_recipe(r: &Recipe, resolution: u32) -> futurist::Result<(Recipe, 
             "detail: {resolution} voxels along the longest side, not {own}"
         ));
     }
-    if s.thicken {
-        p.keep_thin = true;
-        skipped.push("wall thickening: thin walls are shown as they are, marked in red".into());
+    if s.print.min_wall > 0.0 {
+        skipped.push(
+            "the wall check's detail: walls probed on a grid no finer than the preview's voxel"
+                .into(),
+        );
     }
     if p.max_triangles.take().is_some() {
         skipped.push("triangle reduction".into());
@@ -280,6 +283,6 @@ mod tests {
         assert!(matches!(files_key, Err(Bad::Settings(e)) if e[0].key == "output"));
         let (p, skipped) = preview_recipe(&r, 60).expect("a preview");
         assert_eq!(p.resolution, Some(60));
-        assert!(p.keep_thin && skipped.len() == 2, "{skipped:?}");
+        assert!(!p.keep_thin && skipped.len() == 2, "{skipped:?}");
     }
 }
