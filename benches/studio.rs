@@ -2,8 +2,8 @@
 //! shows, CesiumMan x 8 (temporal) at the studio's preview resolution
 //! (100 voxels along the longest side), over HTTP to a running
 //! `futurist studio`, as the page asks (`POST /api/preview`, then
-//! `GET /api/glb`). Prints the preview's body count and what it left out
-//! once.
+//! `GET /api/glb`). Prints the preview's body count, its check's time, what
+//! thickening changed and what it left out once.
 //!
 //! Run: `cargo bench --bench studio`.
 
@@ -62,8 +62,11 @@ fn bench(c: &mut Criterion) {
     };
     let (reply, bytes) = preview();
     eprintln!(
-        "CesiumMan x 8 preview: {} bodies, {bytes} bytes of GLB; left out: {}",
-        reply["report"]["bodies"], reply["skipped"]
+        "CesiumMan x 8 preview: {} bodies, {bytes} bytes of GLB, {} s of print check, {} vertices thickened; left out: {}",
+        reply["report"]["bodies"],
+        reply["report"]["timings"]["check"],
+        reply["report"]["thickened"]["found"],
+        reply["skipped"]
     );
     let mut g = c.benchmark_group("studio_preview");
     g.sample_size(10);
