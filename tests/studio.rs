@@ -652,6 +652,15 @@ fn three_walks(tmp: &Path) -> PathBuf {
         let from = cesium().with_extension(ext);
         std::fs::copy(&from, root.join(format!("CesiumMan.{ext}"))).expect("copy");
     }
+    // A mesh sequence: a folder of numbered OBJ frames.
+    let wave = root.join("wave");
+    std::fs::create_dir_all(&wave).expect("dir");
+    let data = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/SequenceWave");
+    for e in std::fs::read_dir(&data).expect("SequenceWave").flatten() {
+        if e.path().extension().is_some_and(|x| x == "obj") {
+            std::fs::copy(e.path(), wave.join(e.file_name())).expect("copy");
+        }
+    }
     root
 }
 
@@ -731,6 +740,25 @@ fn every_input_is_played() {
         "a .glb is played as it is"
     );
     assert_eq!(glb, std::fs::read(cesium()).expect("CesiumMan"));
+    // The sequence folder is offered as `wave/` and played frame by frame.
+    let (code, list) = s.http("GET", "/api/studio", &s.with_token(), "");
+    assert_eq!(code, 200);
+    assert!(list.contains("\"wave/\""), "{list}");
+    let (code, head, glb) = s.raw("GET", "/api/animation?file=wave/", &s.with_token(), "");
+    assert_eq!(code, 200, "{}", String::from_utf8_lossy(&glb));
+    let frames = header(&head, "x-futurist-times")
+        .expect("times")
+        .split(',')
+        .count();
+    let json = glb_json(&glb);
+    assert!(frames > 10, "{frames} frames of the wave");
+    assert_eq!(json["meshes"].as_array().expect("meshes").len(), frames);
+    let (code, summary) = s.http("GET", "/api/inspect?file=wave/", &s.with_token(), "");
+    assert_eq!(code, 200, "{summary}");
+    assert!(
+        summary.contains("wave_####.obj"),
+        "the sequence read: {summary}"
+    );
     let (code, _) = s.http(
         "GET",
         "/api/animation?file=CesiumMan.bvh&clip=9",

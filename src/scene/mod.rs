@@ -38,7 +38,7 @@ pub use bvh::BvhError;
 pub use open::{Body, InputKind, ReadOptions, Source, open};
 pub use repair::Repair;
 pub use sample::{Channel, Clip, Interpolation, Property};
-pub use sequence::{CHUNK, FrameAt, RunSummary, SequenceSummary, Span};
+pub use sequence::{CHUNK, FrameAt, RunSummary, SequenceSummary, Span, is_sequence_folder};
 
 use glam::{Mat4, Quat, Vec3};
 use rayon::prelude::*;

@@ -196,6 +196,13 @@ fn names_in(dir: &Path, cap: usize, what: &str) -> Result<Vec<String>> {
     Ok(names)
 }
 
+/// Whether `dir` holds one mesh sequence (its numbered `.obj`, `.ply` or
+/// `.stl` files of one stem, numbered without gaps), from the names alone:
+/// nothing is read.
+pub fn is_sequence_folder(dir: &Path) -> bool {
+    dir.is_dir() && find_in_folder(dir, &Limits::default()).is_ok()
+}
+
 /// The frames of a folder: its files `<stem><number>.<ext>` of one stem
 /// and one of [`EXTENSIONS`].
 fn find_in_folder(dir: &Path, limits: &Limits) -> Result<Found> {

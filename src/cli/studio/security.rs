@@ -9,7 +9,8 @@
 //! `Origin` other than the server's own is refused before any handler runs;
 //! a file is served only when its canonical path is the named file or lies
 //! under the named folder (no `..`, no absolute path, no symlink out) and
-//! has an animation's extension.
+//! has an animation's extension, or is a folder there holding one mesh
+//! sequence (listed as `name/`, the named folder itself as `./`).
 
 use std::path::{Component, Path, PathBuf};
 
@@ -117,6 +118,9 @@ impl Files {
         if !self.folder {
             return vec![self.file_name()];
         }
+        if futurist::scene::is_sequence_folder(&self.root) {
+            return vec!["./".into()];
+        }
         let mut out = Vec::new();
         walk(&self.root, &self.root, 0, &mut out);
         out.sort();
@@ -148,6 +152,9 @@ impl Files {
         } else {
             name.to_string()
         };
+        if let Some(folder) = name.strip_suffix('/') {
+            return self.sequence(folder);
+        }
         let rel = Path::new(&name);
         if name.is_empty() || !rel.components().all(|c| matches!(c, Component::Normal(_))) {
             bail!("{name:?} is not a file under the studio's folder");
@@ -159,6 +166,27 @@ impl Files {
             .with_context(|| format!("{name}: no such file"))?;
         if !path.starts_with(&self.root) || !path.is_file() || !is_animation(&path) {
             bail!("{name:?} is not an animation under the studio's folder");
+        }
+        Ok(path)
+    }
+}
+
+impl Files {
+    /// The sequence folder `folder` names (`.` for the named folder),
+    /// canonical.
+    fn sequence(&self, folder: &str) -> Result<PathBuf> {
+        let rel = Path::new(folder);
+        let plain = rel.components().all(|c| matches!(c, Component::Normal(_)));
+        if !(folder == "." || (!folder.is_empty() && plain)) {
+            bail!("{folder:?} is not a folder under the studio's folder");
+        }
+        let path = self
+            .root
+            .join(rel)
+            .canonicalize()
+            .with_context(|| format!("{folder}/: no such folder"))?;
+        if !path.starts_with(&self.root) || !futurist::scene::is_sequence_folder(&path) {
+            bail!("{folder:?} is not a mesh sequence under the studio's folder");
         }
         Ok(path)
     }
@@ -183,7 +211,11 @@ fn walk(root: &Path, dir: &Path, depth: usize, out: &mut Vec<String>) {
         }
         let Ok(kind) = e.file_type() else { continue };
         let path = e.path();
-        if kind.is_dir() && depth < MAX_DEPTH {
+        if kind.is_dir() && futurist::scene::is_sequence_folder(&path) {
+            if let Ok(rel) = path.strip_prefix(root) {
+                out.push(format!("{}/", rel.to_string_lossy().replace('\\', "/")));
+            }
+        } else if kind.is_dir() && depth < MAX_DEPTH {
             walk(root, &path, depth + 1, out);
         } else if kind.is_file()
             && is_animation(&path)
@@ -212,6 +244,34 @@ pub fn export_name(name: &str) -> Result<&str> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A folder of numbered frames is offered as `name/` and resolved
+    /// there; the named folder itself as `./`; nothing climbs out.
+    #[test]
+    fn sequence_folders_are_offered_and_confined() {
+        let tmp = tempfile::tempdir().unwrap();
+        let root = tmp.path().join("r");
+        let (wave, other) = (root.join("wave"), root.join("notes"));
+        std::fs::create_dir_all(&wave).unwrap();
+        std::fs::create_dir_all(&other).unwrap();
+        for k in 1..=3 {
+            std::fs::write(wave.join(format!("w_{k:04}.obj")), "v 0 0 0\n").unwrap();
+        }
+        std::fs::write(other.join("readme.txt"), "x").unwrap();
+        let files = Files::new(Some(&root)).unwrap();
+        assert_eq!(files.list(), vec!["wave/".to_string()]);
+        assert_eq!(
+            files.resolve("wave/").unwrap(),
+            wave.canonicalize().unwrap()
+        );
+        assert_eq!(files.resolve("").unwrap(), wave.canonicalize().unwrap());
+        for bad in ["notes/", "../r/wave/", "/wave/", "./", "wave/../wave/"] {
+            assert!(files.resolve(bad).is_err(), "{bad}");
+        }
+        let itself = Files::new(Some(&wave)).unwrap();
+        assert_eq!(itself.list(), vec!["./".to_string()]);
+        assert_eq!(itself.resolve("./").unwrap(), wave.canonicalize().unwrap());
+    }
 
     #[test]
     fn hosts_origins_and_tokens() {
