@@ -186,6 +186,17 @@ fn bad_requests_are_refused_before_any_work() {
         &["--max-voxels", "1000"],
         "--max-voxels",
     );
+    // Resin-printer detail past what this machine holds (0.025 mm on
+    // 100 mm: 4000 voxels along CesiumMan's walk of 24 copies) is refused
+    // by the estimate, naming the flag, before anything is rasterised.
+    let started = std::time::Instant::now();
+    fails(
+        dir.path(),
+        &data("CesiumMan/CesiumMan.glb"),
+        &["--count", "24", "--resolution", "4000"],
+        "more than --max-voxels 500000000; lower --resolution, raise --voxel, or raise --max-voxels",
+    );
+    assert!(started.elapsed().as_secs() < 20, "refused before any work");
     fails(dir.path(), &input, &["--clip", "dance"], "no clip 'dance'");
     fails(
         dir.path(),
