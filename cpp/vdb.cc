@@ -315,6 +315,18 @@ void advect(Grid& grid, rust::Slice<const int32_t> ijk, rust::Slice<const float>
   grid.impl->ptr = out;
 }
 
+void renormalise(Grid& grid, int32_t passes) {
+  // Renormalisation passes of the level-set tracker (first-order upwind,
+  // forward Euler, as after an advection step), then the band trimmed to
+  // its width and pruned.
+  openvdb::tools::LevelSetTracker<openvdb::FloatGrid> tracker(*grid.impl->ptr);
+  tracker.setSpatialScheme(openvdb::math::FIRST_BIAS);
+  tracker.setTemporalScheme(openvdb::math::TVD_RK1);
+  tracker.setNormCount(passes);
+  tracker.normalize();
+  tracker.prune();
+}
+
 void csg_union(Grid& a, Grid& b) { openvdb::tools::csgUnion(*a.impl->ptr, *b.impl->ptr, true); }
 void csg_difference(Grid& a, Grid& b) { openvdb::tools::csgDifference(*a.impl->ptr, *b.impl->ptr, true); }
 void csg_intersection(Grid& a, Grid& b) { openvdb::tools::csgIntersection(*a.impl->ptr, *b.impl->ptr, true); }

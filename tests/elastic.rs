@@ -63,6 +63,12 @@ fn a_translating_sphere_stretches_back_by_k_times_v() {
         // becomes a half-ellipsoid of semi-axis r + K v, so the volume is
         // the sphere's times 1 + K v / 2 r, within 2%.
         let (grown, exact) = (m.volume / (sphere * scale.powi(3)), 1.0 + lag / (2.0 * r));
+        eprintln!(
+            "K={k}: volume {:.4} of exact, back pole {:.3} voxel from the lag, length {:.3} voxel",
+            grown / exact,
+            (back - lag) / voxel,
+            (length - (2.0 * r + lag)) / voxel
+        );
         assert!(
             (grown / exact - 1.0).abs() < 0.02,
             "K={k}: volume {grown} x the sphere's, exactly {exact}"

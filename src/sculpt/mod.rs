@@ -203,7 +203,7 @@ fn compose(
     let elastic = match &plan.advection {
         Some(a) => {
             progress.begin("advect");
-            Some(a.apply(&mut level_set, progress)?)
+            Some(a.apply(&mut level_set, s.max_voxels, progress)?)
         }
         None => None,
     };

@@ -340,6 +340,24 @@ impl LevelSet {
         Ok(())
     }
 
+    /// Makes the values near the zero crossing a signed distance again
+    /// (OpenVDB's `LevelSetTracker`: `passes` first-order renormalisation
+    /// passes, each moving information about a voxel), then trims the band
+    /// to its width (voxels past it inactive, ± the background) and prunes.
+    /// The zero crossing stays where it is, within a fraction of a voxel.
+    ///
+    /// # Errors
+    /// `passes` outside 1..=16, or an OpenVDB exception.
+    pub fn renormalise(&mut self, passes: i32) -> Result<()> {
+        if !(1..=16).contains(&passes) {
+            return Err(Error::Invalid(format!(
+                "renormalisation passes must be 1..=16, got {passes}"
+            )));
+        }
+        bridge::renormalise(self.grid.pin_mut(), passes)?;
+        Ok(())
+    }
+
     /// Writes the level set to a `.vdb` with a band of at least
     /// [`DEFAULT_HALF_WIDTH`] voxels, what tools reading it expect: one
     /// rasterised narrower (for meshing only, see

@@ -8,22 +8,32 @@
 //! `stretch * s` seconds, so the lag is proportional to speed and a part at
 //! rest is unchanged.
 //!
-//! The level set, not the mesh, is moved: surface particles (about one per
-//! voxel face) carry the lag displacement, split into sub-steps of at most
-//! two voxels; at every sub-step the narrow band's voxels take the velocity
-//! of their nearest particle (within the band's width) and OpenVDB advects
-//! the level set through that field: one semi-Lagrangian step (each voxel
-//! takes the distance found back along its velocity), then one
-//! renormalisation pass. Where the motion reverses sharply and lagging parts
-//! run into each other, the level set merges them instead of turning inside
-//! out, so every frame is a valid solid. On a translating sphere stretched
-//! to twice its volume the result is within 1.6% of the exact volume and its
-//! back pole within 0.15 voxel of the exact lag (`tests/elastic.rs`).
+//! The level set, not the mesh, is moved, in one pass ([`trace`]): surface
+//! particles (about one per voxel face) carry the lag displacement, split
+//! into sub-steps of at most two voxels; every voxel the motion can reach
+//! is traced back through the sub-steps along a velocity lattice (each
+//! node, every two voxels, takes the step of its nearest particle within the
+//! band's width; trilinear between nodes), the start level set is sampled
+//! once where each trace ends, and the result is renormalised into a narrow
+//! band once. A level set composed with a back-trace is a valid solid, so where
+//! the motion reverses sharply and lagging parts run into each other they
+//! merge instead of turning inside out. On a translating sphere stretched to
+//! twice its volume the result is within 1% of the exact volume and its back
+//! pole within 0.15 voxel of the exact lag (`tests/elastic.rs`). The voxels
+//! traced (the band dilated along the particles' lag paths) are counted
+//! before any is allocated and held to `max_voxels`. The sub-stepped
+//! advection it replaced (every sub-step advecting and renormalising the
+//! whole band) is kept as its test twin (`substep.rs`).
 //!
 //! A mesh sequence's points are followed only where its frames correspond
 //! (the same vertices and triangles over the whole lag window,
 //! [`crate::scene::Scene::counterpart`]); elsewhere the plan is refused,
 //! naming the runs that differ.
+
+mod points;
+#[cfg(test)]
+mod substep;
+mod trace;
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -86,7 +96,8 @@ pub struct ElasticReport {
     pub particles: usize,
     /// Largest lag displacement (mm).
     pub max_lag_mm: f32,
-    /// Advection sub-steps (each at most a voxel).
+    /// Sub-steps of the back-traced characteristics (each at most two
+    /// voxels; 0 when nothing moves).
     pub advection_steps: usize,
 }
 
@@ -101,12 +112,25 @@ pub struct Advection {
 }
 
 impl Advection {
-    /// Stretches `ls` (see [`stretch`]).
+    /// Stretches `ls` in one pass (see [`trace::stretch`]), tracing at most
+    /// `max_voxels` voxels with the band.
     ///
     /// # Errors
-    /// An OpenVDB failure.
-    pub fn apply(&self, ls: &mut LevelSet, progress: &Progress) -> Result<ElasticReport> {
-        let (steps, max_lag_mm) = stretch(ls, &self.particles, &self.trajectories, progress)?;
+    /// More voxels to trace than `max_voxels`, cancellation, or an OpenVDB
+    /// failure.
+    pub fn apply(
+        &self,
+        ls: &mut LevelSet,
+        max_voxels: u64,
+        progress: &Progress,
+    ) -> Result<ElasticReport> {
+        let (steps, max_lag_mm) = trace::stretch(
+            ls,
+            &self.particles,
+            &self.trajectories,
+            max_voxels,
+            progress,
+        )?;
         Ok(ElasticReport {
             at: self.at,
             particles: self.particles.lag.len(),
@@ -333,230 +357,4 @@ impl Particles {
             })
             .reduce(|| 0.0, f32::max)
     }
-}
-
-/// The cells (of side `radius`) within a cell of a moving particle: a point
-/// outside them has no moving particle within `radius`, so whatever its
-/// nearest particle is, that particle is at rest.
-struct NearMotion {
-    origin: Vec3,
-    cell: f32,
-    dims: [usize; 3],
-    marked: Vec<bool>,
-}
-
-impl NearMotion {
-    fn new(points: &[Vec3], moving: impl Fn(usize) -> bool + Sync, radius: f32) -> Self {
-        let (lo, hi) = (0..points.len()).filter(|&i| moving(i)).fold(
-            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-            |(a, b), i| (a.min(points[i]), b.max(points[i])),
-        );
-        if lo.x > hi.x {
-            return Self {
-                origin: Vec3::ZERO,
-                cell: 1.0,
-                dims: [0; 3],
-                marked: Vec::new(),
-            };
-        }
-        let cell = radius.max((hi - lo).max_element() / 256.0);
-        let origin = lo - Vec3::splat(cell);
-        let dims = [0, 1, 2].map(|k| ((hi[k] - origin[k]) / cell).floor() as usize + 2);
-        let mut marked = vec![false; dims[0] * dims[1] * dims[2]];
-        for i in (0..points.len()).filter(|&i| moving(i)) {
-            let c = [0, 1, 2].map(|k| ((points[i][k] - origin[k]) / cell).floor() as usize);
-            for z in c[2] - 1..=c[2] + 1 {
-                for y in c[1] - 1..=c[1] + 1 {
-                    for x in c[0] - 1..=c[0] + 1 {
-                        marked[(z * dims[1] + y) * dims[0] + x] = true;
-                    }
-                }
-            }
-        }
-        Self {
-            origin,
-            cell,
-            dims,
-            marked,
-        }
-    }
-
-    fn near(&self, q: Vec3) -> bool {
-        let c = [0, 1, 2].map(|k| ((q[k] - self.origin[k]) / self.cell).floor());
-        if (0..3).any(|k| c[k] < 0.0 || c[k] >= self.dims[k] as f32) {
-            return false;
-        }
-        let [x, y, z] = c.map(|v| v as usize);
-        self.marked[(z * self.dims[1] + y) * self.dims[0] + x]
-    }
-}
-
-/// A uniform grid of points for nearest-point queries. The points are kept
-/// in cell order, so a query reads each cell's points in one run of memory.
-struct PointGrid {
-    origin: Vec3,
-    cell: f32,
-    dims: [usize; 3],
-    starts: Vec<u32>,
-    /// The points' indices, in cell order.
-    order: Vec<u32>,
-    /// The points, in cell order.
-    sorted: Vec<Vec3>,
-}
-
-impl PointGrid {
-    fn new(points: &[Vec3], cell: f32) -> Self {
-        let (lo, hi) = points.iter().fold(
-            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-            |(a, b), &p| (a.min(p), b.max(p)),
-        );
-        let extent = (hi - lo).max(Vec3::splat(1e-6));
-        let cell = cell.max(extent.max_element() / 160.0);
-        let dims = [0, 1, 2].map(|k| (extent[k] / cell).floor() as usize + 1);
-        let mut g = Self {
-            origin: lo,
-            cell,
-            dims,
-            starts: vec![0; dims[0] * dims[1] * dims[2] + 1],
-            order: vec![0; points.len()],
-            sorted: Vec::new(),
-        };
-        let ids: Vec<usize> = points.iter().map(|&p| g.index(g.cell_of(p))).collect();
-        for &c in &ids {
-            g.starts[c + 1] += 1;
-        }
-        for c in 1..g.starts.len() {
-            g.starts[c] += g.starts[c - 1];
-        }
-        let mut fill = g.starts.clone();
-        for (i, &c) in ids.iter().enumerate() {
-            g.order[fill[c] as usize] = i as u32;
-            fill[c] += 1;
-        }
-        g.sorted = g.order.iter().map(|&i| points[i as usize]).collect();
-        g
-    }
-
-    fn cell_of(&self, p: Vec3) -> [usize; 3] {
-        [0, 1, 2].map(|k| {
-            (((p[k] - self.origin[k]) / self.cell).floor().max(0.0) as usize).min(self.dims[k] - 1)
-        })
-    }
-
-    fn index(&self, c: [usize; 3]) -> usize {
-        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
-    }
-
-    /// Nearest point within `radius` of `q`: cells are visited in rings of
-    /// growing Chebyshev distance, stopping once no closer point can be
-    /// further out (any cell of ring `k` is at least `(k - 1) * cell` away).
-    fn nearest(&self, q: Vec3, radius: f32) -> Option<u32> {
-        let rings = (radius / self.cell).ceil() as isize + 1;
-        let c = [0, 1, 2].map(|k| ((q[k] - self.origin[k]) / self.cell).floor() as isize);
-        let mut best = (radius * radius, None);
-        for ring in 0..=rings {
-            let reach = (ring - 1).max(0) as f32 * self.cell;
-            if reach * reach > best.0 {
-                break;
-            }
-            self.visit_ring(c, ring, |k| {
-                let d = self.sorted[k].distance_squared(q);
-                if d < best.0 {
-                    best = (d, Some(k));
-                }
-            });
-        }
-        best.1.map(|k| self.order[k])
-    }
-
-    /// Calls `f` on the place in cell order of every point of the cells at
-    /// Chebyshev distance `ring` from cell `c`, in a fixed order.
-    fn visit_ring(&self, c: [isize; 3], ring: isize, mut f: impl FnMut(usize)) {
-        let inside = |v: isize, k: usize| v >= 0 && (v as usize) < self.dims[k];
-        for z in c[2] - ring..=c[2] + ring {
-            if !inside(z, 2) {
-                continue;
-            }
-            for y in c[1] - ring..=c[1] + ring {
-                if !inside(y, 1) {
-                    continue;
-                }
-                let on_shell = (z - c[2]).abs() == ring || (y - c[1]).abs() == ring;
-                let step = if on_shell {
-                    1
-                } else {
-                    (2 * ring).max(1) as usize
-                };
-                for x in (c[0] - ring..=c[0] + ring).step_by(step) {
-                    if !inside(x, 0) {
-                        continue;
-                    }
-                    let ci = self.index([x as usize, y as usize, z as usize]);
-                    for k in self.starts[ci] as usize..self.starts[ci + 1] as usize {
-                        f(k);
-                    }
-                }
-            }
-        }
-    }
-}
-
-/// Stretches `ls` (print mm) by the particles' lags along their trajectories.
-/// Returns the number of sub-steps taken (each one a part of `progress`) and
-/// the largest lag displacement (mm).
-///
-/// # Errors
-/// An OpenVDB failure.
-pub fn stretch(
-    ls: &mut LevelSet,
-    particles: &Particles,
-    traj: &Trajectories,
-    progress: &Progress,
-) -> Result<(usize, f32)> {
-    let voxel = ls.voxel_size() as f32;
-    let max_lag = particles.max_lag(traj);
-    if particles.lag.is_empty() || max_lag < 0.05 * voxel {
-        return Ok((0, max_lag));
-    }
-    // Each sub-step moves the surface at most two voxels: it stays inside the
-    // band where the field is defined.
-    let steps = ((max_lag / (2.0 * voxel)).ceil() as usize).clamp(1, 400);
-    // Voxels take the velocity of the nearest particle within a band's width
-    // and a voxel, zero farther: the surface and the stencils around it move
-    // with the particles, the band's far edge is renormalised from them
-    // (measured on CesiumMan: the volume within 0.05% of a reach to the
-    // band's edge, 12% less advection time).
-    let radius = (ls.half_width() + 1.0) * voxel;
-    for m in 0..steps {
-        progress.checkpoint()?;
-        progress.part(m, steps);
-        let (t0, t1) = (m as f32 / steps as f32, (m + 1) as f32 / steps as f32);
-        let p0: Vec<Vec3> = (0..particles.lag.len())
-            .into_par_iter()
-            .map(|i| particles.position(traj, i, t0))
-            .collect();
-        let vel: Vec<Vec3> = (0..particles.lag.len())
-            .into_par_iter()
-            .map(|i| (particles.position(traj, i, t1) - p0[i]) * steps as f32)
-            .collect();
-        let grid = PointGrid::new(&p0, 2.0 * voxel);
-        let near_motion = NearMotion::new(&p0, |i| vel[i] != Vec3::ZERO, radius);
-        // The field reaches two voxels past the band: the step writes the
-        // band widened by the sub-step's two voxels, each voxel traced back
-        // along its own velocity.
-        let voxels = ls.active_voxels(2)?;
-        let field: Vec<[f32; 3]> = voxels
-            .par_iter()
-            .map(|ijk| {
-                let q = Vec3::new(ijk[0] as f32, ijk[1] as f32, ijk[2] as f32) * voxel;
-                if !near_motion.near(q) {
-                    return [0.0; 3];
-                }
-                grid.nearest(q, radius)
-                    .map_or([0.0; 3], |i| vel[i as usize].to_array())
-            })
-            .collect();
-        ls.advect(&voxels, &field, 1.0 / steps as f64)?;
-    }
-    Ok((steps, max_lag))
 }
