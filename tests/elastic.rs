@@ -53,15 +53,15 @@ fn a_translating_sphere_stretches_back_by_k_times_v() {
             "K={k}: length {length} vs {}",
             2.0 * r + lag
         );
-        // Back pole displaced by K v within 2% and a quarter voxel.
+        // Back pole displaced by K v within 0.15 voxel.
         let back = f64::from(centre[0] - m.bbox_min[0]) - r;
         assert!(
-            (back - lag).abs() <= 0.02 * lag + 0.25 * voxel,
+            (back - lag).abs() <= 0.15 * voxel,
             "K={k}: back pole lag {back} vs {lag}"
         );
         // Each back point n r moves by K v (-n_x) along -x: the back half
         // becomes a half-ellipsoid of semi-axis r + K v, so the volume is
-        // the sphere's times 1 + K v / 2 r, within 2%.
+        // the sphere's times 1 + K v / 2 r, within 1%.
         let (grown, exact) = (m.volume / (sphere * scale.powi(3)), 1.0 + lag / (2.0 * r));
         eprintln!(
             "K={k}: volume {:.4} of exact, back pole {:.3} voxel from the lag, length {:.3} voxel",
@@ -70,7 +70,7 @@ fn a_translating_sphere_stretches_back_by_k_times_v() {
             (length - (2.0 * r + lag)) / voxel
         );
         assert!(
-            (grown / exact - 1.0).abs() < 0.02,
+            (grown / exact - 1.0).abs() < 0.01,
             "K={k}: volume {grown} x the sphere's, exactly {exact}"
         );
         // Front half unchanged within a voxel: every point ahead of the centre is on the sphere.

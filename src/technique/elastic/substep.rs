@@ -179,7 +179,7 @@ mod tests {
             "volume {v1} vs the twin's {v2}"
         );
         assert!(
-            mean < 0.25 && max < 1.0,
+            mean < 0.2 && max < 0.75,
             "surfaces {mean} (mean), {max} (max) voxels apart"
         );
     }
@@ -194,11 +194,11 @@ mod tests {
         let (mean, max) = surface_distance(&one, &twin);
         eprintln!("CesiumMan: volume {v1} vs twin {v2}; distance mean {mean} max {max} voxels");
         assert!(
-            (v1 / v2 - 1.0).abs() < 0.03,
+            (v1 / v2 - 1.0).abs() < 0.02,
             "volume {v1} vs the twin's {v2}"
         );
         assert!(
-            mean < 0.35 && max < 2.0,
+            mean < 0.15 && max < 1.5,
             "surfaces {mean} (mean), {max} (max) voxels apart"
         );
     }
