@@ -30,6 +30,7 @@
 //! side) blurs the velocity over its cell.
 
 use std::collections::HashMap;
+use std::collections::hash_map::Entry;
 
 use glam::Vec3;
 use rayon::prelude::*;
@@ -334,8 +335,8 @@ fn assemble(ls: &LevelSet, lat: &Lattice, cells: &[usize], ends: &[[f32; 3]]) ->
             for y in (0..lat.cell).step_by(8) {
                 for z in (0..lat.cell).step_by(8) {
                     let o = leaf_of([c[0] + x, c[1] + y, c[2] + z]);
-                    if !index.contains_key(&o) {
-                        index.insert(o, usize::MAX);
+                    if let Entry::Vacant(e) = index.entry(o) {
+                        e.insert(usize::MAX);
                         fresh.push(o);
                     }
                 }
