@@ -1036,10 +1036,12 @@ impl Error {
                 fill(fixes, name)
             ),
             Error::Reduce { limit, smallest } => format!(
-                "cannot reduce the mesh to {} {limit} and keep it printable (smallest printable \
-                 try: {smallest} triangles); raise {} or lower {}",
+                "cannot reduce the mesh to {} {limit} within {} and keep it printable \
+                 (smallest printable try: {smallest} triangles); raise {} or {}, or lower {}",
                 name("max_triangles"),
+                name("tolerance"),
                 name("max_triangles"),
+                name("tolerance"),
                 name("resolution")
             ),
             Error::TimeRange {

@@ -277,3 +277,43 @@ fn characters_at_full_default_resolution_print_without_dust() {
         assert_prints(model, t[k].0, &t[k].1);
     }
 }
+
+/// Adaptive output on every model with every technique at a coarse
+/// resolution, reduction forced by `tolerance` (0.2 voxel): what is written
+/// is the verified reduction, printable, one piece, free of crossings and
+/// within the tolerance both ways as measured.
+#[test]
+fn every_model_reduced_keeps_its_guarantees() {
+    for model in MODELS {
+        for (name, s) in techniques() {
+            let what = format!("{model} {name} reduced");
+            let s = Settings {
+                detail: Detail::Resolution(60),
+                tolerance: Some(0.2 * 100.0 / 60.0),
+                ..s
+            };
+            let scene = futurist::scene::load_path(&data(model)).unwrap();
+            let sculpture = match sculpt(&scene, &s, &futurist::progress::Progress::new()) {
+                Ok(x) => x,
+                Err(futurist::Error::Limit {
+                    setting: Some("max_copies"),
+                    ..
+                }) => continue,
+                Err(e) => panic!("{what}: {e}"),
+            };
+            let r =
+                sculpture.report.reduction.clone().unwrap_or_else(|| {
+                    panic!("{what}: not reduced: {:?}", sculpture.report.warnings)
+                });
+            let tol = r.tolerance_mm;
+            assert!(
+                r.to_full_mm <= tol && r.from_full_mm <= tol,
+                "{what}: {r:?}"
+            );
+            assert!(r.triangles <= r.full_triangles, "{what}: {r:?}");
+            let shells = assert_sculpture(&sculpture, &what);
+            assert_eq!(shells.bodies.len(), 1, "{what}: not one piece");
+            assert_eq!(sculpture.report.print.self_intersections, 0, "{what}");
+        }
+    }
+}

@@ -755,7 +755,7 @@ fn max_triangles_reduces_and_rechecks() {
         s.report.mesh.triangles,
         full / 3
     );
-    assert!(s.report.mesh.printable() && s.report.adaptivity > 0.0);
+    assert!(s.report.mesh.printable() && s.report.reduction.is_some());
     let err = sculpt(
         &scene,
         &Settings {

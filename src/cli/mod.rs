@@ -589,6 +589,9 @@ fn write_sculpture_in(
             .with_context(|| format!("writing {}", o.display()))?;
         if !quiet && !args.json {
             bar::above(|| println!("wrote {}: {}", o.display(), describe(&rep.mesh)));
+            if let Some(r) = &rep.reduction {
+                bar::above(|| println!("  {}", r.summary()));
+            }
             for (b, p) in sculpture.bands.iter().zip(sculpture.band_paths(o)) {
                 bar::above(|| println!("wrote {}: {}", p.display(), describe(&b.print.mesh)));
             }

@@ -3,15 +3,20 @@
 //! thicken loop ([`thicken`]), all on one [`Finishing`] state that meshes the
 //! solid once per change and hands that mesh along.
 //!
-//! Guarantees: the returned mesh is the mesh of the returned level set, and
-//! the returned print report is the check of that mesh. With bridging on
+//! Guarantees: the returned mesh is the guaranteed mesh of the returned level
+//! set ([`crate::mesh::solid::mesh_clean`]) or its reduction
+//! ([`crate::mesh::simplify`]: within the tolerance of it both ways, closed,
+//! 2-manifold, outward, no crossing, the same bodies, all measured before it
+//! is returned; otherwise the full mesh with a warning), and the returned
+//! print report is the check of that mesh, its walls probed on the full
+//! mesh (see [`thicken`]). With bridging on
 //! (the default), bodies the tubes could not join are stood on a base with
 //! a strut from each, so the sculpture is one piece; a solid that is one
 //! body already is meshed once and left as it is.
 
 pub mod base;
 pub mod bridge;
-pub mod mesh;
+pub mod reduce;
 pub mod thicken;
 
 use glam::Vec3;
@@ -20,14 +25,29 @@ use crate::compose::smooth_union_into;
 use crate::error::{Error, Result};
 use crate::mesh::TriMesh;
 use crate::mesh::check::MeshReport;
+use crate::mesh::simplify::Shape;
 use crate::mesh::solid::{CleanReport, CleanSettings, mesh_clean};
 use crate::print::{PrintReport, PrintSettings};
 use crate::progress::{Progress, Timings};
 use crate::vdb::LevelSet;
 
+pub use crate::mesh::simplify::Reduction;
 pub use base::BaseReport;
 pub use bridge::BridgeReport;
 pub use thicken::Thickening;
+
+/// Full meshes of more triangles than this are reduced by default (to the
+/// default tolerance, [`DEFAULT_TOLERANCE_VOXELS`]); smaller ones are
+/// written whole unless `tolerance` or `max_triangles` asks otherwise.
+pub const REDUCE_ABOVE: usize = 4_000_000;
+
+/// The default tolerance of a reduced mesh, in voxels: 0.01 mm at 0.05 mm
+/// voxels.
+pub const DEFAULT_TOLERANCE_VOXELS: f64 = 0.2;
+
+/// The tolerance, in voxels, a triangle budget may spend when no tolerance
+/// is given.
+pub const BUDGET_TOLERANCE_VOXELS: f64 = 1.0;
 
 /// The default radius (mm) of base struts when no bridge radius is given.
 pub const DEFAULT_STRUT_RADIUS: f32 = 1.5;
@@ -60,9 +80,7 @@ pub fn rounding(min_wall: f32, thicken: bool, voxel: f64) -> f32 {
 pub struct Finishing {
     ls: LevelSet,
     mesh: Option<TriMesh>,
-    adaptivity: f64,
-    adaptivity_used: f64,
-    max_triangles: Option<usize>,
+    shape: Shape,
     clean: CleanSettings,
     cleaned: Cleaning,
 }
@@ -98,20 +116,15 @@ impl Cleaning {
 }
 
 impl Finishing {
-    /// The state for `ls`, meshed at `adaptivity` within `max_triangles`,
-    /// cleaned by `clean`.
-    pub fn new(
-        ls: LevelSet,
-        adaptivity: f64,
-        max_triangles: Option<usize>,
-        clean: CleanSettings,
-    ) -> Self {
+    /// The state for `ls`, cleaned by `clean`.
+    pub fn new(ls: LevelSet, clean: CleanSettings) -> Self {
         Self {
             ls,
             mesh: None,
-            adaptivity,
-            adaptivity_used: adaptivity,
-            max_triangles,
+            shape: Shape {
+                bodies: 0,
+                cavities: 0,
+            },
             cleaned: Cleaning {
                 floor_mm3: clean.floor_mm3,
                 ..Cleaning::default()
@@ -138,28 +151,18 @@ impl Finishing {
     /// The mesh of the level set as it stands (made if the solid changed).
     ///
     /// # Errors
-    /// An OpenVDB failure, or a triangle budget no mesh meets.
+    /// An OpenVDB failure.
     pub fn mesh(&mut self) -> Result<&TriMesh> {
         if self.mesh.is_none() {
-            self.mesh = Some(self.make_mesh()?);
-        }
-        Ok(self.mesh.get_or_insert_with(TriMesh::default))
-    }
-
-    /// The guaranteed mesh at adaptivity 0 within the budget; otherwise
-    /// OpenVDB's adaptive mesher, checked (see [`mesh::mesh_within`]).
-    fn make_mesh(&mut self) -> Result<TriMesh> {
-        if self.adaptivity == 0.0 {
             let (m, report) = mesh_clean(&mut self.ls, &self.clean)?;
             self.cleaned.add(&report);
-            if self.max_triangles.is_none_or(|n| m.triangles.len() <= n) {
-                self.adaptivity_used = 0.0;
-                return Ok(m);
-            }
+            self.shape = Shape {
+                bodies: report.bodies,
+                cavities: report.cavities_kept,
+            };
+            self.mesh = Some(m);
         }
-        let (m, a) = mesh::mesh_within(&self.ls, self.adaptivity, self.max_triangles)?;
-        self.adaptivity_used = a;
-        Ok(m)
+        Ok(self.mesh.get_or_insert_with(TriMesh::default))
     }
 
     /// The level set and its mesh together.
@@ -207,9 +210,10 @@ pub struct Settings {
     pub base: Option<f32>,
     /// Fillet radius (mm) of tubes and base; 0 is sharp.
     pub blend: f32,
-    /// Mesher adaptivity, 0 ..= 1.
-    pub adaptivity: f64,
-    /// Triangle budget.
+    /// The reduced mesh's tolerance (mm), if given: then the mesh is
+    /// reduced whatever its size.
+    pub tolerance: Option<f32>,
+    /// Triangle budget: a full mesh over it is reduced to it, or refused.
     pub max_triangles: Option<usize>,
     /// Wall and bed checks.
     pub print: PrintSettings,
@@ -223,10 +227,12 @@ pub struct Settings {
 pub struct Finished {
     /// The final level set.
     pub level_set: LevelSet,
-    /// Its checked mesh.
+    /// Its checked mesh: the full mesh or its reduction.
     pub mesh: TriMesh,
-    /// Adaptivity used (raised by the triangle budget).
-    pub adaptivity: f64,
+    /// What reducing did, if the mesh was reduced.
+    pub reduction: Option<Reduction>,
+    /// Warnings of the finishing (a reduction that was not kept).
+    pub warnings: Vec<String>,
     /// The check of `mesh`.
     pub print: PrintReport,
     /// Bridging, if asked for.
@@ -272,11 +278,13 @@ fn nothing_left(mesh: &MeshReport, cleaned: &Cleaning, voxel: f64) -> Option<Str
 
 /// Bridges (along the motion `paths` first, made only when there are
 /// bodies to join), adds the base (also where bridging left bodies apart),
-/// meshes, checks and thickens; times go into `timings` (`finish`, `mesh`,
-/// `check`).
+/// meshes, checks and thickens, then reduces the final mesh when it is asked
+/// for or over [`REDUCE_ABOVE`] (see [`reduce`]); times go into `timings`
+/// (`finish`, `mesh` with the reduction, `check` with its verification).
 ///
 /// # Errors
-/// An OpenVDB failure, cancellation, or a triangle budget no mesh meets.
+/// An OpenVDB failure, cancellation, or a triangle budget no reduction
+/// meets within the tolerance.
 pub fn finish(
     ls: LevelSet,
     paths: &dyn Fn() -> Vec<Vec<Vec3>>,
@@ -289,7 +297,7 @@ pub fn finish(
         floor_mm3: dust_floor(s.print.min_wall, ls.voxel_size()),
         keep_cavities: s.keep_cavities,
     };
-    let mut state = Finishing::new(ls, s.adaptivity, s.max_triangles, clean);
+    let mut state = Finishing::new(ls, clean);
     if s.bridge.is_some() {
         // Bridging counts the bodies on the mesh the checks read after.
         progress.begin("mesh");
@@ -324,15 +332,19 @@ pub fn finish(
         b.bodies_after = bridge::count_bodies(state.mesh()?);
     }
     timings.finish += t.elapsed().as_secs_f64();
-    let (print, thickening) =
+    let (walls, thickening) =
         thicken::check_and_thicken(&mut state, &s.print, s.thicken, progress, timings)?;
     state.mesh()?;
+    let full = state.mesh.take().unwrap_or_default();
+    let written = reduce::written(full, state.shape, s, state.voxel(), progress, timings)?;
+    let print = reduce::check_written(&written.mesh, walls, &s.print, progress, timings)?;
     if let Some(why) = nothing_left(&print.mesh, &state.cleaned, state.ls.voxel_size()) {
         return Err(Error::NotPrintable(why));
     }
     Ok(Finished {
-        mesh: state.mesh.take().unwrap_or_default(),
-        adaptivity: state.adaptivity_used,
+        mesh: written.mesh,
+        reduction: written.reduction,
+        warnings: written.warnings,
         level_set: state.ls,
         print,
         bridge,

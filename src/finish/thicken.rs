@@ -3,7 +3,7 @@
 
 use super::Finishing;
 use crate::error::Result;
-use crate::print::{PrintReport, PrintSettings, Schedule, check_mesh, print_report};
+use crate::print::{Outline, PrintSettings, Walls, walls_of_mesh};
 use crate::progress::{Progress, Timings};
 use crate::vdb::LevelSet;
 
@@ -40,21 +40,25 @@ pub fn thicken(ls: &mut LevelSet, thin_points: &[[f32; 3]], min_wall: f32) -> Re
     Ok(thin_points.len() as u64)
 }
 
-/// Meshes the solid and checks it with the check `futurist check` runs on
-/// the written file (so what `sculpt` reports is what `check` finds); when
-/// `thicken`, thickens on the level set what is thin and checks the walls
-/// again, up to four rounds. The crossings and the bed are checked once, on
-/// the last mesh. Returns the last check and what thickening did.
+/// Meshes the solid and probes its walls as `futurist check` does on a file
+/// ([`walls_of_mesh`]); when `thicken`, thickens on the level set what is
+/// thin and probes again, up to four rounds. Returns the last round's walls
+/// and what thickening did.
+///
+/// Each round checks only the walls: the mesh is the guaranteed mesher's,
+/// closed, 2-manifold and outward by construction, and its facts, crossings
+/// and bed are checked once, on the mesh that is written (see
+/// [`super::reduce::check_written`]).
 ///
 /// # Errors
-/// An OpenVDB failure, or a triangle budget no mesh meets.
+/// An OpenVDB failure, or cancellation.
 pub fn check_and_thicken(
     state: &mut Finishing,
     print: &PrintSettings,
     thicken_walls: bool,
     progress: &Progress,
     timings: &mut Timings,
-) -> Result<(PrintReport, Option<Thickening>)> {
+) -> Result<(Walls, Option<Thickening>)> {
     let mut thickening: Option<Thickening> = None;
     loop {
         progress.checkpoint()?;
@@ -62,41 +66,29 @@ pub fn check_and_thicken(
         if !state.meshed() {
             progress.begin("mesh");
         }
-        state.mesh()?;
+        let mesh = state.mesh()?;
         timings.mesh += t.elapsed().as_secs_f64();
         let t = std::time::Instant::now();
         progress.begin("check");
-        // Walls every round; the crossings and the bed once, on the last.
-        let mesh = state.mesh()?;
         let rounds = thickening.map_or(0, |t| t.rounds);
-        // A round that cannot thicken (no thickening, no walls to find, or
-        // the rounds spent) is the last: its crossings are tested beside the
-        // rest. A first round's are not, though it is mostly the last: beside
-        // the wall probe they would finish sooner, but their arrays would
-        // add to the probe's grid at the job's peak memory.
-        let last = !thicken_walls || print.min_wall <= 0.0 || rounds == 4;
-        let schedule = Schedule {
-            crossings: last,
-            walls_early: true,
+        let walls = if print.min_wall > 0.0 && !mesh.triangles.is_empty() {
+            walls_of_mesh(mesh, &Outline::of(mesh), print.min_wall, progress)?
+        } else {
+            Walls::default()
         };
-        let checked = check_mesh(mesh, print, schedule, progress)?;
-        if last || !checked.facts.printable() || checked.walls.points.is_empty() {
-            let found = print_report(mesh, checked, print);
-            progress.set(1.0);
-            timings.check += t.elapsed().as_secs_f64();
-            return Ok((found, thickening));
-        }
         timings.check += t.elapsed().as_secs_f64();
-        let thin_points = checked.walls.points;
-        let thinnest = checked.walls.thinnest;
+        let last = !thicken_walls || print.min_wall <= 0.0 || rounds == 4;
+        if last || walls.points.is_empty() {
+            return Ok((walls, thickening));
+        }
         let t = std::time::Instant::now();
         progress.begin("thicken");
-        let grown = state.edit(|ls| thicken(ls, &thin_points, print.min_wall))?;
+        let grown = state.edit(|ls| thicken(ls, &walls.points, print.min_wall))?;
         timings.finish += t.elapsed().as_secs_f64();
         thickening = Some(Thickening {
             rounds: rounds + 1,
             voxels: thickening.map_or(0, |t| t.voxels) + grown,
-            thinnest_before: thickening.map_or(thinnest, |t| t.thinnest_before),
+            thinnest_before: thickening.map_or(walls.thinnest, |t| t.thinnest_before),
         });
     }
 }

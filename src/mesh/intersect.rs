@@ -127,9 +127,16 @@ fn cell_groups(entries: &[(u32, u32)]) -> Vec<(usize, usize)> {
 /// `budget` candidate pairs (triangles crowded into few cells), before any
 /// is tested. Repeated triangles (the same three vertices) count once.
 pub fn self_intersections_within(mesh: &TriMesh, limit: usize, budget: u64) -> Option<usize> {
+    crossing_pairs_within(mesh, limit, budget).map(|pairs| pairs.len())
+}
+
+/// The pairs of triangles that cross (indices into `mesh.triangles`, the
+/// lower first), at most `limit` of them, in the grid's cell order; `None`
+/// as [`self_intersections_within`].
+pub fn crossing_pairs_within(mesh: &TriMesh, limit: usize, budget: u64) -> Option<Vec<[u32; 2]>> {
     let n = mesh.triangles.len();
     if n < 2 {
-        return Some(0);
+        return Some(Vec::new());
     }
     let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
     // About one triangle per cell; the repeats found beside the binning
@@ -147,33 +154,39 @@ pub fn self_intersections_within(mesh: &TriMesh, limit: usize, budget: u64) -> O
         return None;
     }
     let found = std::sync::atomic::AtomicUsize::new(0);
-    groups.par_iter().for_each(|&(s, e)| {
-        if found.load(std::sync::atomic::Ordering::Relaxed) >= limit {
-            return;
-        }
-        let cell_key = entries[s].0;
-        for a in s..e {
-            for b in a + 1..e {
-                let (ta, tb) = (entries[a].1 as usize, entries[b].1 as usize);
-                let (x, y) = (&mesh.triangles[ta], &mesh.triangles[tb]);
-                if x.iter().any(|v| y.contains(v)) {
-                    continue;
-                }
-                let (ba, bb) = (boxes[ta], boxes[tb]);
-                if (ba.0.cmpgt(bb.1)).any() || (bb.0.cmpgt(ba.1)).any() {
-                    continue;
-                }
-                // Count a pair only in the first cell both boxes share.
-                if bins.key(bins.cell_of(ba.0.max(bb.0).as_dvec3())) != cell_key {
-                    continue;
-                }
-                if triangles_intersect(x.map(p), y.map(p)) {
-                    found.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let crossing: Vec<[u32; 2]> = groups
+        .par_iter()
+        .flat_map_iter(|&(s, e)| {
+            let mut here = Vec::new();
+            if found.load(std::sync::atomic::Ordering::Relaxed) >= limit {
+                return here;
+            }
+            let cell_key = entries[s].0;
+            for a in s..e {
+                for b in a + 1..e {
+                    let (ta, tb) = (entries[a].1 as usize, entries[b].1 as usize);
+                    let (x, y) = (&mesh.triangles[ta], &mesh.triangles[tb]);
+                    if x.iter().any(|v| y.contains(v)) {
+                        continue;
+                    }
+                    let (ba, bb) = (boxes[ta], boxes[tb]);
+                    if (ba.0.cmpgt(bb.1)).any() || (bb.0.cmpgt(ba.1)).any() {
+                        continue;
+                    }
+                    // Count a pair only in the first cell both boxes share.
+                    if bins.key(bins.cell_of(ba.0.max(bb.0).as_dvec3())) != cell_key {
+                        continue;
+                    }
+                    if triangles_intersect(x.map(p), y.map(p)) {
+                        found.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                        here.push([ta.min(tb) as u32, ta.max(tb) as u32]);
+                    }
                 }
             }
-        }
-    });
-    Some(found.into_inner().min(limit))
+            here
+        })
+        .collect();
+    Some(crossing.into_iter().take(limit).collect())
 }
 
 #[cfg(test)]

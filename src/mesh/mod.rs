@@ -17,6 +17,7 @@ pub mod formats;
 pub mod intersect;
 pub mod nets;
 pub mod radix;
+pub mod simplify;
 pub mod solid;
 pub mod thickness;
 pub mod units;

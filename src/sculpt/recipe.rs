@@ -224,8 +224,6 @@ settings! {
     open: Option<OpenParts> => Detail {}
     /// Wall thickness (mm) of shells made from open parts.
     shell: Option<f32> => Detail { value_name: Some("MM"), rule: Some(Rule::Positive) }
-    /// Mesher adaptivity 0..1 (0 keeps every voxel's detail).
-    adaptivity: Option<f64> => Detail { rule: Some(Rule::Between(0.0, 1.0)) }
     /// Rasterisation strategy (for benchmarking; the same solid within a fraction of a voxel).
     strategy: Option<Strategy> => Detail { hidden: true }
     /// Fuse copies with a smooth (filleted) union of this radius in mm.
@@ -258,8 +256,17 @@ settings! {
     keep_thin: bool => Print {}
     /// Warn if the result does not fit this build volume, XxYxZ mm.
     bed: Option<String> => Print { value_name: Some("XxYxZ"), default_text: Some("none") }
-    /// Reduce the mesh to at most N triangles (re-checked; never writes a failing mesh).
+    /// Reduce the mesh to at most N triangles (within `tolerance`, one voxel when it is not given;
+    /// re-checked, never writes a failing mesh, refused when no reduction within the tolerance meets it).
     max_triangles: Option<usize> => Finish { value_name: Some("N"), default_text: Some("no limit") }
+    /// Reduce the mesh so that every point is within MM of the full-resolution surface and the full
+    /// surface within MM of it (measured before writing). Without it, meshes over 4 million triangles
+    /// are reduced within 0.2 voxel (0.01 mm at 0.05 mm voxels) and smaller ones written whole.
+    tolerance: Option<f32> => Finish {
+        value_name: Some("MM"),
+        rule: Some(Rule::Positive),
+        default_text: Some("0.2 voxel over 4 M triangles"),
+    }
     /// Surface differentiation: each copy minus the one before it.
     differentiate: bool => Union {}
     /// Which copy stays whole when differentiating.
@@ -352,6 +359,16 @@ impl Recipe {
         let keys = Self::keys();
         let mut plain = toml::Table::new();
         for (key, value) in table {
+            if key == "adaptivity" {
+                return Err(RecipeError::BadValue {
+                    key: key.clone(),
+                    line: line(key),
+                    message: "OpenVDB's adaptive mesher is gone: the reduced mesh is asked for by \
+                              `tolerance` (mm) and `max_triangles`"
+                        .into(),
+                }
+                .into());
+            }
             if !keys.contains(&key.as_str()) {
                 return Err(RecipeError::UnknownKey {
                     key: key.clone(),
@@ -499,7 +516,6 @@ impl Recipe {
             max_voxels: self.max_voxels.unwrap_or(d.max_voxels),
             open: self.open.unwrap_or(d.open),
             shell: self.shell.unwrap_or(d.shell),
-            adaptivity: self.adaptivity.unwrap_or(d.adaptivity),
             strategy: self.strategy.unwrap_or(d.strategy),
             parts: self.parts.unwrap_or(d.parts),
             differentiate: self.differentiate.then(|| Differentiate {
@@ -527,6 +543,7 @@ impl Recipe {
             },
             thicken: !self.keep_thin,
             max_triangles: self.max_triangles,
+            tolerance: self.tolerance,
             colour: Colouring::of(
                 self.colour.unwrap_or_default(),
                 self.bands.unwrap_or(DEFAULT_BANDS),
@@ -756,7 +773,6 @@ impl From<&Settings> for Recipe {
             max_voxels: Some(s.max_voxels),
             open: Some(s.open),
             shell: Some(s.shell),
-            adaptivity: Some(s.adaptivity),
             strategy: Some(s.strategy),
             parts: Some(s.parts),
             differentiate: s.differentiate.is_some(),
@@ -772,6 +788,7 @@ impl From<&Settings> for Recipe {
             keep_thin: !s.thicken,
             bed: s.print.bed.map(|[x, y, z]| format!("{x}x{y}x{z}")),
             max_triangles: s.max_triangles,
+            tolerance: s.tolerance,
             colour: Some(colour),
             bands,
             palette: Some(s.palette.clone()),
@@ -997,6 +1014,7 @@ mod tests {
                 },
                 thicken: false,
                 max_triangles: Some(5000),
+                tolerance: Some(0.03),
                 colour: if matches!(technique, Technique::Elastic(_)) {
                     Colouring::Time
                 } else {

@@ -75,8 +75,8 @@ pub struct Report {
     pub thickening: Option<Thickening>,
     /// Dust removed and cavities filled before meshing.
     pub cleaning: Cleaning,
-    /// Mesher adaptivity used (raised by `max_triangles`).
-    pub adaptivity: f64,
+    /// The reduction of the full mesh, when what is written is reduced.
+    pub reduction: Option<crate::finish::Reduction>,
     /// Walls, crossings and bed.
     pub print: PrintReport,
     /// The checked mesh.
@@ -201,7 +201,7 @@ pub fn assemble(
         base: finished.base.clone(),
         thickening: finished.thickening,
         cleaning: finished.cleaning.clone(),
-        adaptivity: finished.adaptivity,
+        reduction: finished.reduction.clone(),
         mesh: finished.print.mesh.clone(),
         print: finished.print.clone(),
         colour: crate::colour::ColourReport::of(coloured, s.colour, &s.palette, input.range),
@@ -251,7 +251,7 @@ fn parts(scene: &Scene, shell_part: &[bool], shell_mm: f32) -> (Vec<PartReport>,
 /// Warnings about what finishing did and what the check found (the first
 /// mesh failure is the error itself, not repeated here).
 fn finishing_warnings(f: &Finished, min_wall: f32) -> Vec<String> {
-    let mut warnings = Vec::new();
+    let mut warnings = f.warnings.clone();
     if let Some(b) = &f.bridge
         && b.bodies_after > 1
     {

@@ -70,8 +70,6 @@ pub struct Settings {
     pub shell: f32,
     /// Narrow-band half width in voxels.
     pub half_width: f32,
-    /// Mesher adaptivity, 0 (exact, default) ..= 1.
-    pub adaptivity: f64,
     /// Rasterisation strategy.
     pub strategy: Strategy,
     /// What counts as a part.
@@ -93,6 +91,10 @@ pub struct Settings {
     pub thicken: bool,
     /// Reduce the mesh to at most this many triangles.
     pub max_triangles: Option<usize>,
+    /// Reduce the mesh within this tolerance (mm), whatever its size; by
+    /// default meshes over [`crate::finish::REDUCE_ABOVE`] triangles are
+    /// reduced within [`crate::finish::DEFAULT_TOLERANCE_VOXELS`].
+    pub tolerance: Option<f32>,
     /// Time as colour: per-vertex colours, or the solid cut into bands.
     pub colour: Colouring,
     /// The gradient colours and bands are drawn from (a name, or
@@ -130,7 +132,6 @@ impl Default for Settings {
             open: OpenParts::Fill,
             shell: DEFAULT_SHELL,
             half_width: crate::vdb::DEFAULT_HALF_WIDTH,
-            adaptivity: 0.0,
             strategy: Strategy::default(),
             parts: PartsMode::Nodes,
             differentiate: None,
@@ -141,6 +142,7 @@ impl Default for Settings {
             print: PrintSettings::default(),
             thicken: true,
             max_triangles: None,
+            tolerance: None,
             colour: Colouring::None,
             palette: DEFAULT_PALETTE.into(),
         }
@@ -168,7 +170,9 @@ impl Settings {
         if let Some(t) = self.base {
             check("base_thickness", t)?;
         }
-        check("adaptivity", self.adaptivity)?;
+        if let Some(t) = self.tolerance {
+            check("tolerance", t)?;
+        }
         if !(self.half_width.is_finite() && self.half_width >= 2.0) {
             return Err(Error::setting(
                 "half_width",
@@ -267,7 +271,7 @@ impl Settings {
             bridge: self.bridge,
             base: self.base,
             blend: self.blend,
-            adaptivity: self.adaptivity,
+            tolerance: self.tolerance,
             max_triangles: self.max_triangles,
             print: self.print,
             thicken: self.thicken,

@@ -202,7 +202,7 @@ pub fn preview_recipe(r: &Recipe, resolution: u32) -> futurist::Result<(Recipe, 
         p.keep_thin = true;
         skipped.push("wall thickening: thin walls are shown as they are, marked in red".into());
     }
-    if p.max_triangles.take().is_some() {
+    if p.max_triangles.take().is_some() | p.tolerance.take().is_some() {
         skipped.push("triangle reduction".into());
     }
     if p.sequence {
