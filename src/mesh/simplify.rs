@@ -2,24 +2,31 @@
 //! simplified to a tolerance, and kept only when every guarantee of the full
 //! mesh is measured on the result.
 //!
-//! [`reduce`] runs meshoptimizer's edge collapse (`meshopt::simplify` with
-//! an absolute error, collapses onto existing vertices only, so every vertex
-//! of the result is a vertex of the full mesh), then [`verify`]s the result:
-//! - closed, 2-manifold at edges and vertices, outward, no degenerate
-//!   triangle ([`check::check`]);
-//! - as many bodies and cavities as the full mesh;
-//! - no pair of triangles crossing ([`super::intersect`]);
+//! [`reduce`] cuts the mesh into cubes of [`BLOCK_VOXELS`] voxels (a
+//! triangle goes with its first vertex) and reduces each on its own, in
+//! parallel, with meshoptimizer's edge collapse (`meshopt::simplify`, an
+//! absolute error of the tolerance, the cube's border locked, collapses onto
+//! existing vertices only, so every vertex of the result is a vertex of the
+//! full mesh and the cubes meet along the full mesh's own edges). A cube's
+//! result is kept only when ([`block_passes`]):
+//! - every edge is wound once each way inside the cube, and its border
+//!   edges are the full mesh's there;
+//! - every vertex has as many fans as before (a closed fan inside the cube);
 //! - the two-sided bound, measured: every sample of the result within the
-//!   tolerance of the full mesh (each triangle's centroid, its edges and
-//!   its inside sampled at most [`SPACING`] voxels apart; the vertices are
-//!   the full mesh's own), and every vertex and triangle centroid of the
-//!   full mesh within the tolerance of the result. Distances are exact
-//!   point-to-triangle distances in `f64` to the nearest triangle found in
-//!   the cells around the sample.
+//!   tolerance of the cube's full mesh (each triangle's centroid, its edges
+//!   and its inside sampled at most [`SPACING`] voxels apart), and every
+//!   vertex and triangle centroid of the cube's full mesh within the
+//!   tolerance of its result; exact point-to-triangle distances in `f64`.
+//!   The distance to a part of a mesh bounds the distance to the whole, so
+//!   the bound holds for the whole mesh.
 //!
-//! A result that fails any of these is never returned: the collapse runs
-//! again at half the error, up to [`TRIES`] times, and [`reduce`] then says
-//! why it failed, so the caller keeps the full mesh.
+//! Otherwise it tries at half the error, then keeps the cube's full mesh.
+//! The whole is then checked: closed, 2-manifold, outward, no degenerate
+//! triangle ([`check::check`]), as many bodies and cavities as the full mesh,
+//! no pair of triangles crossing ([`super::intersect`]); cubes with
+//! triangles on a bad edge or in a crossing go back to the full mesh's and
+//! the whole is checked again, up to [`TRIES`] times. A result that fails is
+//! never returned: [`reduce`] says why, and the caller keeps the full mesh.
 //!
 //! # Limits
 //! - The bound is measured at the samples: between samples it can exceed
@@ -43,6 +50,9 @@ use super::check::{MeshReport, check};
 /// The most samples a voxel apart on the result's triangles: at most this
 /// many voxels lie between two samples along an edge or across a face.
 pub const SPACING: f64 = 1.0;
+
+/// The share of the budget (in percent) each block aims at.
+pub const BUDGET_AIM_PERCENT: usize = 85;
 
 /// Collapses tried, each at half the error of the one before.
 pub const TRIES: usize = 3;
@@ -132,9 +142,12 @@ pub struct Reduced {
 /// (then with its triangle count).
 pub fn reduce(full: &TriMesh, shape: Shape, ask: &Ask) -> Result<Reduced, Failed> {
     let blocks = blocks_of(full, BLOCK_VOXELS * ask.voxel);
+    // Each block aims at its share of the budget less a margin for the
+    // blocks whose reduction fails a check and stay as they were.
     let share = |n: usize| {
-        ask.budget
-            .map_or(0, |b| (3 * n * b).div_ceil(full.triangles.len().max(1)))
+        ask.budget.map_or(0, |b| {
+            (3 * n * b * BUDGET_AIM_PERCENT).div_ceil(100 * full.triangles.len().max(1))
+        })
     };
     let mut done: Vec<Block> = blocks
         .par_iter()
