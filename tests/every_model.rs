@@ -278,14 +278,14 @@ fn characters_at_full_default_resolution_print_without_dust() {
     }
 }
 
-/// Adaptive output on every model with every technique at a coarse
-/// resolution, reduction forced by `tolerance` (0.2 voxel): what is written
+/// Adaptive output on every model with every technique (3 copies) at a
+/// coarse resolution, reduction forced by `tolerance` (0.2 voxel): what is written
 /// is the verified reduction, printable, one piece, free of crossings and
 /// within the tolerance both ways as measured.
 #[test]
 fn every_model_reduced_keeps_its_guarantees() {
     for model in MODELS {
-        for (name, s) in techniques() {
+        for (name, s) in every_technique(3, &Settings::default()) {
             let what = format!("{model} {name} reduced");
             let s = Settings {
                 detail: Detail::Resolution(60),

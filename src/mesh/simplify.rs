@@ -44,7 +44,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use super::TriMesh;
-use super::bins::Bins;
+use super::bins::{Bins, BuildKeyHasher};
 use super::check::{MeshReport, check};
 
 /// The most samples a voxel apart on the result's triangles: at most this
@@ -301,7 +301,8 @@ fn assemble(full: &TriMesh, done: &[Block]) -> (TriMesh, Vec<u32>) {
 /// keeping the first result whose topology and two-sided distance pass
 /// ([`block_passes`]); the original block when none does.
 fn reduce_block(full: &TriMesh, tris: &[u32], ask: &Ask, target: usize) -> Block {
-    let mut local = std::collections::HashMap::with_capacity(tris.len());
+    let mut local: std::collections::HashMap<u32, u32, BuildKeyHasher> =
+        std::collections::HashMap::with_capacity_and_hasher(tris.len(), BuildKeyHasher::default());
     let mut global = Vec::new();
     let indices: Vec<u32> = tris
         .iter()
@@ -371,10 +372,13 @@ fn directed(tris: &[[u32; 3]]) -> Vec<u64> {
 /// The fans of each vertex: how many runs of triangles around it (a run
 /// ends at an edge no other triangle of `tris` shares), a closed fan one.
 fn fans(tris: &[[u32; 3]], vertices: usize) -> Vec<u32> {
-    use std::collections::{HashMap, HashSet};
+    type HashMap<K, V> = std::collections::HashMap<K, V, BuildKeyHasher>;
+    type HashSet<K> = std::collections::HashSet<K, BuildKeyHasher>;
     // Corner (v, a, b): around v, a is followed by b.
-    let mut next: HashMap<(u32, u32), u32> = HashMap::with_capacity(3 * tris.len());
-    let mut follows: HashSet<(u32, u32)> = HashSet::with_capacity(3 * tris.len());
+    let mut next: HashMap<(u32, u32), u32> =
+        HashMap::with_capacity_and_hasher(3 * tris.len(), BuildKeyHasher::default());
+    let mut follows: HashSet<(u32, u32)> =
+        HashSet::with_capacity_and_hasher(3 * tris.len(), BuildKeyHasher::default());
     for t in tris {
         for k in 0..3 {
             next.insert((t[k], t[(k + 1) % 3]), t[(k + 2) % 3]);
@@ -383,7 +387,8 @@ fn fans(tris: &[[u32; 3]], vertices: usize) -> Vec<u32> {
     }
     let mut keys: Vec<(u32, u32)> = next.keys().copied().collect();
     keys.sort_unstable();
-    let mut seen: HashSet<(u32, u32)> = HashSet::with_capacity(keys.len());
+    let mut seen: HashSet<(u32, u32)> =
+        HashSet::with_capacity_and_hasher(keys.len(), BuildKeyHasher::default());
     let mut count = vec![0u32; vertices];
     let walk = |v: u32, mut at: u32, seen: &mut HashSet<(u32, u32)>| {
         while seen.insert((v, at)) {
@@ -425,7 +430,8 @@ fn block_passes(before: &TriMesh, after: &TriMesh, ask: &Ask) -> Option<(f64, f6
     }
     let n = before.positions.len();
     let (f_old, f_new) = (fans(&before.triangles, n), fans(&after.triangles, n));
-    let used: std::collections::HashSet<u32> = after.triangles.iter().flatten().copied().collect();
+    let used: std::collections::HashSet<u32, BuildKeyHasher> =
+        after.triangles.iter().flatten().copied().collect();
     if used.iter().any(|&v| f_new[v as usize] != f_old[v as usize]) {
         return None;
     }
