@@ -205,7 +205,7 @@ pub fn preview_recipe(r: &Recipe, resolution: u32) -> futurist::Result<(Recipe, 
                 .into(),
         );
     }
-    if p.max_triangles.take().is_some() {
+    if p.max_triangles.take().is_some() | p.tolerance.take().is_some() {
         skipped.push("triangle reduction".into());
     }
     if p.sequence {
