@@ -36,15 +36,6 @@ pub use base::BaseReport;
 pub use bridge::BridgeReport;
 pub use thicken::Thickening;
 
-/// Full meshes of more triangles than this are reduced by default (to the
-/// default tolerance, [`DEFAULT_TOLERANCE_VOXELS`]); smaller ones are
-/// written whole unless `tolerance` or `max_triangles` asks otherwise.
-pub const REDUCE_ABOVE: usize = 4_000_000;
-
-/// The default tolerance of a reduced mesh, in voxels: 0.01 mm at 0.05 mm
-/// voxels.
-pub const DEFAULT_TOLERANCE_VOXELS: f64 = 0.2;
-
 /// The tolerance, in voxels, a triangle budget may spend when no tolerance
 /// is given.
 pub const BUDGET_TOLERANCE_VOXELS: f64 = 1.0;
@@ -279,7 +270,7 @@ fn nothing_left(mesh: &MeshReport, cleaned: &Cleaning, voxel: f64) -> Option<Str
 /// Bridges (along the motion `paths` first, made only when there are
 /// bodies to join), adds the base (also where bridging left bodies apart),
 /// meshes, checks and thickens, then reduces the final mesh when it is asked
-/// for or over [`REDUCE_ABOVE`] (see [`reduce`]); times go into `timings`
+/// for (see [`reduce`]); times go into `timings`
 /// (`finish`, `mesh` with the reduction, `check` with its verification).
 ///
 /// # Errors

@@ -1,6 +1,8 @@
 //! The written mesh: the full mesh, or its reduction when one is asked for
-//! (`tolerance`, a `max_triangles` the full mesh is over) or the full mesh
-//! is over [`super::REDUCE_ABOVE`] triangles; and its check.
+//! (`tolerance`, a `max_triangles` the full mesh is over); and its check.
+//! Without either the full mesh is written: at print resolution the
+//! reduction costs more than the rest of the job and can fail its
+//! crossing check, so it is not made unasked.
 //!
 //! Guarantees: a reduced mesh is written only when
 //! [`crate::mesh::simplify::reduce`] measured every guarantee on it (closed,
@@ -34,16 +36,13 @@ pub struct Written {
 /// is asked for under `s`, or `None` when the full mesh is written as it is.
 pub fn ask(s: &Settings, triangles: usize, voxel: f64) -> Option<Ask> {
     let over_budget = s.max_triangles.is_some_and(|n| triangles > n);
-    if s.tolerance.is_none() && !over_budget && triangles <= super::REDUCE_ABOVE {
+    if s.tolerance.is_none() && !over_budget {
         return None;
     }
-    let voxels = if s.max_triangles.is_some() {
-        super::BUDGET_TOLERANCE_VOXELS
-    } else {
-        super::DEFAULT_TOLERANCE_VOXELS
-    };
     Some(Ask {
-        tolerance: s.tolerance.map_or(voxels * voxel, f64::from),
+        tolerance: s
+            .tolerance
+            .map_or(super::BUDGET_TOLERANCE_VOXELS * voxel, f64::from),
         budget: s.max_triangles,
         voxel,
     })

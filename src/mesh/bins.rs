@@ -255,6 +255,26 @@ impl Bins {
 }
 
 impl Bins {
+    /// Calls `f` with the triangles listed in the cells the box `lo..=hi`
+    /// touches, those of `q`'s own cell first, until `f` returns true.
+    pub fn until_near(&self, q: DVec3, lo: DVec3, hi: DVec3, mut f: impl FnMut(u32) -> bool) {
+        let own = self.cell_of(q);
+        if self.cell(self.key(own)).iter().any(|e| f(e.1)) {
+            return;
+        }
+        let (c0, c1) = (self.cell_of(lo), self.cell_of(hi));
+        for z in c0.z..=c1.z {
+            for y in c0.y..=c1.y {
+                for x in c0.x..=c1.x {
+                    let c = UVec3::new(x, y, z);
+                    if c != own && self.cell(self.key(c)).iter().any(|e| f(e.1)) {
+                        return;
+                    }
+                }
+            }
+        }
+    }
+
     /// Walks the cells a ray from `o` along unit `dir` crosses, nearest
     /// first, out to `len`, calling `visit` with every triangle listed in
     /// each; `visit` returns the nearest hit so far, and the walk stops once

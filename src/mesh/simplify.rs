@@ -16,7 +16,9 @@
 //!   tolerance of the cube's full mesh (each triangle's centroid, its edges
 //!   and its inside sampled at most [`SPACING`] voxels apart), and every
 //!   vertex and triangle centroid of the cube's full mesh within the
-//!   tolerance of its result; exact point-to-triangle distances in `f64`.
+//!   tolerance of its result; exact point-to-triangle distances in `f64`,
+//!   each sample's search stopping at the first triangle within the
+//!   tolerance, so the figures reported are upper bounds.
 //!   The distance to a part of a mesh bounds the distance to the whole, so
 //!   the bound holds for the whole mesh.
 //!
@@ -81,10 +83,10 @@ pub struct Reduction {
 
 impl Reduction {
     /// The summary line: "reduced 22.1 M triangles to 2.4 M within 0.01 mm
-    /// (measured: 0.0093 mm to the full mesh, 0.0088 mm from it)".
+    /// (measured: at most 0.0093 mm to the full mesh, 0.0088 mm from it)".
     pub fn summary(&self) -> String {
         format!(
-            "reduced {} triangles to {} within {} mm (measured: {:.4} mm to the full mesh, {:.4} mm from it)",
+            "reduced {} triangles to {} within {} mm (measured: at most {:.4} mm to the full mesh, {:.4} mm from it)",
             count(self.full_triangles),
             count(self.triangles),
             self.tolerance_mm as f32,
@@ -527,12 +529,10 @@ fn distance(q: DVec3, mesh: &TriMesh, bins: &Bins, reach: f64, enough: f64) -> f
     let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
     let mut best = f64::INFINITY;
     let r = DVec3::splat(reach);
-    bins.for_each_near(q - r, q + r, |t| {
-        if best <= enough {
-            return;
-        }
+    bins.until_near(q, q - r, q + r, |t| {
         let [a, b, c] = mesh.triangles[t as usize].map(p);
         best = best.min(point_triangle(q, a, b, c));
+        best <= enough
     });
     best
 }
@@ -540,11 +540,12 @@ fn distance(q: DVec3, mesh: &TriMesh, bins: &Bins, reach: f64, enough: f64) -> f
 /// The farthest sample of `mesh` from `full`, counted up to twice `tol`
 /// (a figure past that is twice `tol`): each triangle's centroid, the
 /// inside points of its edges (each edge once) and of its face, at most
-/// `spacing` apart. A sample within a quarter of `tol` counts as that
-/// near (the search stops there).
+/// `spacing` apart. A sample's search stops at the first triangle within
+/// `tol` (its own cell's first), so the figure is an upper bound of the
+/// farthest sample's distance: exact only past `tol`, where it fails.
 fn farthest_of_result(mesh: &TriMesh, full: &TriMesh, bins: &Bins, tol: f64, spacing: f64) -> f64 {
     let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
-    let far = |q: DVec3| distance(q, full, bins, 2.0 * tol, 0.25 * tol).min(2.0 * tol);
+    let far = |q: DVec3| distance(q, full, bins, 2.0 * tol, tol).min(2.0 * tol);
     let mut worst = 0.0f64;
     for t in &mesh.triangles {
         let v = t.map(p);
@@ -575,7 +576,7 @@ fn farthest_of_result(mesh: &TriMesh, full: &TriMesh, bins: &Bins, tol: f64, spa
 /// as in [`farthest_of_result`].
 fn farthest_of_full(full: &TriMesh, mesh: &TriMesh, tol: f64) -> f64 {
     let bins = Bins::new(mesh, 0.0, 1.0);
-    let far = |q: DVec3| distance(q, mesh, &bins, 2.0 * tol, 0.25 * tol).min(2.0 * tol);
+    let far = |q: DVec3| distance(q, mesh, &bins, 2.0 * tol, tol).min(2.0 * tol);
     let p = |i: u32| DVec3::from(full.positions[i as usize].map(f64::from));
     let vertices = (0..full.positions.len() as u32)
         .map(|i| far(p(i)))

@@ -91,9 +91,9 @@ pub struct Settings {
     pub thicken: bool,
     /// Reduce the mesh to at most this many triangles.
     pub max_triangles: Option<usize>,
-    /// Reduce the mesh within this tolerance (mm), whatever its size; by
-    /// default meshes over [`crate::finish::REDUCE_ABOVE`] triangles are
-    /// reduced within [`crate::finish::DEFAULT_TOLERANCE_VOXELS`].
+    /// Reduce the mesh within this tolerance (mm), whatever its size;
+    /// `None` writes the full mesh (unless `max_triangles` asks for a
+    /// reduction).
     pub tolerance: Option<f32>,
     /// Time as colour: per-vertex colours, or the solid cut into bands.
     pub colour: Colouring,
