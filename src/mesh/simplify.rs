@@ -8,7 +8,7 @@
 //! absolute error of the tolerance, the cube's border locked, collapses onto
 //! existing vertices only, so every vertex of the result is a vertex of the
 //! full mesh and the cubes meet along the full mesh's own edges). A cube's
-//! result is kept only when ([`block_passes`]):
+//! result is kept only when (`block_passes`):
 //! - every edge is wound once each way inside the cube, and its border
 //!   edges are the full mesh's there;
 //! - every vertex has as many fans as before (a closed fan inside the cube);
@@ -24,7 +24,7 @@
 //!
 //! Otherwise it tries at half the error, then keeps the cube's full mesh.
 //! The whole is then checked: closed, 2-manifold, outward, no degenerate
-//! triangle ([`check::check`]), as many bodies and cavities as the full mesh,
+//! triangle ([`super::check::check`]), as many bodies and cavities as the full mesh,
 //! no pair of triangles crossing ([`super::intersect`]); cubes with
 //! triangles on a bad edge or in a crossing go back to the full mesh's and
 //! the whole is checked again, up to [`TRIES`] times. A result that fails is
@@ -107,7 +107,7 @@ fn count(n: usize) -> String {
     }
 }
 
-/// What the full mesh is, for [`verify`]: its bodies and cavities.
+/// What the full mesh is, for `verify`: its bodies and cavities.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Shape {
     /// Bodies (positive shells).

@@ -8,7 +8,7 @@
 //! `stretch * s` seconds, so the lag is proportional to speed and a part at
 //! rest is unchanged.
 //!
-//! The level set, not the mesh, is moved, in one pass ([`trace`]): surface
+//! The level set, not the mesh, is moved, in one pass (`trace.rs`): surface
 //! particles (about one per voxel face) carry the lag displacement, split
 //! into sub-steps of at most two voxels; every voxel the motion can reach
 //! is traced back through the sub-steps along a velocity lattice (each
@@ -112,7 +112,7 @@ pub struct Advection {
 }
 
 impl Advection {
-    /// Stretches `ls` in one pass (see [`trace::stretch`]), tracing at most
+    /// Stretches `ls` in one pass (see `trace::stretch`), tracing at most
     /// `max_voxels` voxels with the band.
     ///
     /// # Errors
