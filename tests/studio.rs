@@ -448,18 +448,7 @@ fn the_page_previews_and_exports_in_a_real_browser() {
             "the studio test needs headless Chromium: apt-get install chromium (it is on the README's apt line), point FUTURIST_CHROMIUM at a Chromium binary, or set {SKIP_BROWSER}=1 to skip this test"
         );
     };
-    let options = headless_chrome::LaunchOptions {
-        path: Some(chromium),
-        headless: true,
-        sandbox: false,
-        window_size: Some((1100, 700)),
-        idle_browser_timeout: Duration::from_secs(300),
-        args: vec![
-            "--use-gl=swiftshader".as_ref(),
-            "--enable-unsafe-swiftshader".as_ref(),
-        ],
-        ..Default::default()
-    };
+    let options = browser_options(chromium);
     let browser =
         headless_chrome::Browser::new(options).expect("Chromium starts (apt install chromium)");
     let tab = browser.new_tab().expect("a tab");
@@ -786,18 +775,7 @@ fn every_input_is_played() {
 /// The page's player shows the BVH's and then the FBX's frames, the
 /// preview's sample times marked on its timeline.
 fn played_in_the_browser(s: &Studio, chromium: PathBuf) {
-    let options = headless_chrome::LaunchOptions {
-        path: Some(chromium),
-        headless: true,
-        sandbox: false,
-        window_size: Some((1100, 700)),
-        idle_browser_timeout: Duration::from_secs(300),
-        args: vec![
-            "--use-gl=swiftshader".as_ref(),
-            "--enable-unsafe-swiftshader".as_ref(),
-        ],
-        ..Default::default()
-    };
+    let options = browser_options(chromium);
     let browser = headless_chrome::Browser::new(options).expect("Chromium starts");
     let tab = browser.new_tab().expect("a tab");
     tab.navigate_to(&s.url()).expect("open the page");
@@ -892,4 +870,20 @@ fn screenshot() {
         png,
     )
     .expect("write");
+}
+
+/// Headless Chromium with software GL, as every browser test launches it.
+fn browser_options(chromium: PathBuf) -> headless_chrome::LaunchOptions<'static> {
+    headless_chrome::LaunchOptions {
+        path: Some(chromium),
+        headless: true,
+        sandbox: false,
+        window_size: Some((1100, 700)),
+        idle_browser_timeout: Duration::from_secs(300),
+        args: vec![
+            "--use-gl=swiftshader".as_ref(),
+            "--enable-unsafe-swiftshader".as_ref(),
+        ],
+        ..Default::default()
+    }
 }
