@@ -838,14 +838,8 @@ fn screenshot() {
     let out = tmp.path().join("out");
     let s = Studio::start(&[cesium().as_os_str(), "--out".as_ref(), out.as_os_str()]);
     let options = headless_chrome::LaunchOptions {
-        path: Some(chromium().expect("chromium")),
-        sandbox: false,
         window_size: Some((1400, 860)),
-        args: vec![
-            "--use-gl=swiftshader".as_ref(),
-            "--enable-unsafe-swiftshader".as_ref(),
-        ],
-        ..Default::default()
+        ..browser_options(chromium().expect("chromium"))
     };
     let browser = headless_chrome::Browser::new(options).expect("Chromium starts");
     let tab = browser.new_tab().expect("a tab");

@@ -72,7 +72,11 @@ pub fn check_and_thicken(
         progress.begin("check");
         let rounds = thickening.map_or(0, |t| t.rounds);
         let walls = if print.min_wall > 0.0 && !mesh.triangles.is_empty() {
-            walls_of_mesh(mesh, &Outline::of(mesh), print.min_wall, progress)?
+            let outline = Outline {
+                finest: print.probe_voxel,
+                ..Outline::of(mesh)
+            };
+            walls_of_mesh(mesh, &outline, print.min_wall, progress)?
         } else {
             Walls::default()
         };
@@ -90,5 +94,48 @@ pub fn check_and_thicken(
             voxels: thickening.map_or(0, |t| t.voxels) + grown,
             thinnest_before: thickening.map_or(walls.thinnest, |t| t.thinnest_before),
         });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mesh::solid::CleanSettings;
+
+    /// The thin points the loop finds on a ball of 1 mm radius, thin at a
+    /// 3 mm limit, with the probe's finest voxel at `probe_voxel`.
+    fn thin_points(probe_voxel: Option<f64>) -> usize {
+        let ball = LevelSet::from_spheres(&[[0.0; 3]], &[1.0], 0.05, 3.0).expect("ball");
+        let mut state = Finishing::new(ball, CleanSettings::default());
+        let print = PrintSettings {
+            min_wall: 3.0,
+            bed: None,
+            probe_voxel,
+        };
+        let progress = Progress::new();
+        let (walls, _) = check_and_thicken(
+            &mut state,
+            &print,
+            false,
+            &progress,
+            &mut Timings::default(),
+        )
+        .expect("checked");
+        assert!(walls.thinnest.is_some(), "a ball under the limit is thin");
+        walls.points.len()
+    }
+
+    /// A preview's probe voxel reaches the rounds' wall probe: on a grid
+    /// four times coarser than the probe's own (1/48 of the 2 mm ball), a
+    /// thin solid holds some 64 times fewer thin voxel centres.
+    #[test]
+    fn the_rounds_probe_no_finer_than_asked() {
+        let own = thin_points(None);
+        let coarse = thin_points(Some(4.0 * 2.0 / 48.0));
+        assert!(coarse > 0, "the coarse probe finds the ball thin");
+        assert!(
+            coarse * 20 < own,
+            "{coarse} thin points on the coarse probe, {own} on its own"
+        );
     }
 }
