@@ -1,6 +1,8 @@
 //! Self-intersection: pairs of triangles that cross each other (two
 //! overlapping shells, a surface folded through itself). Triangles that share
-//! a vertex are neighbours, not intersections; coplanar contact is not counted.
+//! an edge are neighbours; triangles that share one vertex cross when the
+//! edge of one opposite that vertex passes through the other (a fold, as an
+//! edge collapse can make); coplanar contact is not counted.
 //!
 //! Triangles are binned ([`Bins`]) in a grid of about one triangle per cell;
 //! pairs in a cell with overlapping boxes get Möller's interval test in f64.
@@ -60,6 +62,66 @@ pub fn triangles_intersect(a: [DVec3; 3], b: [DVec3; 3]) -> bool {
         }
         _ => false,
     }
+}
+
+/// The side of the plane through `a b c` that `d` is on: the sign of
+/// `((b - a) x (c - a)) . (d - a)`, exact (Shewchuk's adaptive predicate),
+/// so a point on the plane gives 0 and a point off it never does.
+fn orient(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> i8 {
+    let at = |p: DVec3| robust::Coord3D {
+        x: p.x,
+        y: p.y,
+        z: p.z,
+    };
+    // Shewchuk's sign is the opposite (positive below a counter-clockwise
+    // `a b c`).
+    let v = robust::orient3d(at(a), at(b), at(c), at(d));
+    (v < 0.0) as i8 - (v > 0.0) as i8
+}
+
+/// True when the segment `p q` passes through the inside of triangle `t`,
+/// crossing its plane (touching it, or lying in it, does not count), by
+/// exact signs.
+fn segment_crosses(p: DVec3, q: DVec3, t: [DVec3; 3]) -> bool {
+    if orient(t[0], t[1], t[2], p) * orient(t[0], t[1], t[2], q) >= 0 {
+        return false;
+    }
+    let s = [0, 1, 2].map(|k| orient(p, q, t[k], t[(k + 1) % 3]));
+    s.iter().all(|&v| v > 0) || s.iter().all(|&v| v < 0)
+}
+
+/// True when triangles `a` and `b`, which share the vertex at `a[i]` and
+/// `b[j]` and no other, cross beyond it: the edge of one opposite the shared
+/// vertex passes through the other. Their common part is then more than the
+/// vertex and not in a plane of either (a fold through the surface).
+pub fn fold_at_vertex(a: [DVec3; 3], i: usize, b: [DVec3; 3], j: usize) -> bool {
+    let opposite = |t: [DVec3; 3], k: usize| (t[(k + 1) % 3], t[(k + 2) % 3]);
+    let (a1, a2) = opposite(a, i);
+    let (b1, b2) = opposite(b, j);
+    segment_crosses(a1, a2, b) || segment_crosses(b1, b2, a)
+}
+
+/// What two triangles (vertex indices) share.
+enum Shared {
+    Nothing,
+    /// One vertex: corner `.0` of the first, `.1` of the second.
+    Vertex(usize, usize),
+    /// An edge or more.
+    Edge,
+}
+
+/// What triangles `x` and `y` share.
+fn shared(x: &[u32; 3], y: &[u32; 3]) -> Shared {
+    let mut found = Shared::Nothing;
+    for (i, v) in x.iter().enumerate() {
+        if let Some(j) = y.iter().position(|w| w == v) {
+            found = match found {
+                Shared::Nothing => Shared::Vertex(i, j),
+                _ => return Shared::Edge,
+            };
+        }
+    }
+    found
 }
 
 /// Number of intersecting triangle pairs, counting at most `limit`. Time
@@ -166,9 +228,6 @@ pub fn crossing_pairs_within(mesh: &TriMesh, limit: usize, budget: u64) -> Optio
                 for b in a + 1..e {
                     let (ta, tb) = (entries[a].1 as usize, entries[b].1 as usize);
                     let (x, y) = (&mesh.triangles[ta], &mesh.triangles[tb]);
-                    if x.iter().any(|v| y.contains(v)) {
-                        continue;
-                    }
                     let (ba, bb) = (boxes[ta], boxes[tb]);
                     if (ba.0.cmpgt(bb.1)).any() || (bb.0.cmpgt(ba.1)).any() {
                         continue;
@@ -177,7 +236,12 @@ pub fn crossing_pairs_within(mesh: &TriMesh, limit: usize, budget: u64) -> Optio
                     if bins.key(bins.cell_of(ba.0.max(bb.0).as_dvec3())) != cell_key {
                         continue;
                     }
-                    if triangles_intersect(x.map(p), y.map(p)) {
+                    let crosses = match shared(x, y) {
+                        Shared::Nothing => triangles_intersect(x.map(p), y.map(p)),
+                        Shared::Vertex(i, j) => fold_at_vertex(x.map(p), i, y.map(p), j),
+                        Shared::Edge => false,
+                    };
+                    if crosses {
                         found.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                         here.push([ta.min(tb) as u32, ta.max(tb) as u32]);
                     }
@@ -205,5 +269,35 @@ mod tests {
         assert!(!triangles_intersect(flat, above));
         let beside = t([3.0, 0.0, -1.0], [3.0, 0.0, 1.0], [3.1, 0.1, 1.0]);
         assert!(!triangles_intersect(flat, beside));
+    }
+
+    /// Two triangles on the shared vertex at the origin: a fan neighbour
+    /// meets it there only; one folded back through it crosses; one whose
+    /// far corner only touches its plane does not.
+    #[test]
+    fn a_fold_at_a_shared_vertex() {
+        let v = |x: f64, y: f64, z: f64| DVec3::new(x, y, z);
+        let base = [v(0.0, 0.0, 0.0), v(2.0, 0.0, 0.0), v(0.0, 2.0, 0.0)];
+        let neighbour = [v(0.0, 0.0, 0.0), v(0.0, 2.0, 0.0), v(-2.0, 0.0, 0.5)];
+        assert!(!fold_at_vertex(base, 0, neighbour, 0));
+        // Its far edge runs through the base's inside, below and above it.
+        let folded = [v(0.0, 0.0, 0.0), v(1.0, 0.5, -1.0), v(0.5, 1.0, 1.0)];
+        assert!(fold_at_vertex(base, 0, folded, 0));
+        assert!(fold_at_vertex(folded, 0, base, 0), "either way round");
+        // A corner on the base's plane, inside it, the other above: contact.
+        let touching = [v(0.0, 0.0, 0.0), v(0.5, 0.5, 0.0), v(0.5, 1.0, 1.0)];
+        assert!(!fold_at_vertex(base, 0, touching, 0));
+        // The mesh-level count sees the fold: the two triangles, sharing
+        // vertex 0, and nothing in a plain fan.
+        let positions: Vec<[f32; 3]> = base
+            .iter()
+            .chain(&folded[1..])
+            .map(|p| p.to_array().map(|c| c as f32))
+            .collect();
+        let mesh = TriMesh {
+            positions,
+            triangles: vec![[0, 1, 2], [0, 3, 4]],
+        };
+        assert_eq!(self_intersections(&mesh, 10), 1);
     }
 }

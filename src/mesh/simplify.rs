@@ -36,9 +36,13 @@
 //!   (the distance to a surface changes no faster than the point moves):
 //!   half a voxel on the result's sampling, half a triangle of the full
 //!   mesh (well under a voxel) the other way.
-//! - Triangles that share a vertex are neighbours to the crossing test (see
-//!   [`super::intersect`]); meshoptimizer refuses a collapse that flips a
-//!   triangle, which is what would fold two neighbours into each other.
+//! - The crossing test counts a fold (two triangles sharing a corner, the
+//!   edge of one opposite it through the other), which meshoptimizer's
+//!   refusal of flipped triangles does not rule out, but not contact: a
+//!   collapse can leave a corner exactly on another triangle's edge (the
+//!   vertex of a straight chain beside the edge that replaced the chain),
+//!   which MeshLab's self-intersection filter selects
+//!   (`benches/peers/meshlab_check.py`; docs/performance.md).
 //! - Deterministic: meshoptimizer is sequential and the measurements
 //!   reduce to maxima, which do not depend on the order.
 
