@@ -212,7 +212,8 @@ pub fn crossing_pairs_within(mesh: &TriMesh, limit: usize, budget: u64) -> Optio
         .iter()
         .map(|&(s, e)| ((e - s) as u64).saturating_mul((e - s - 1) as u64) / 2)
         .fold(0, u64::saturating_add);
-    if pairs > budget {
+    let fans = Fans::of(mesh, &repeat);
+    if pairs.saturating_add(fans.pairs()) > budget {
         return None;
     }
     let found = std::sync::atomic::AtomicUsize::new(0);
@@ -228,6 +229,10 @@ pub fn crossing_pairs_within(mesh: &TriMesh, limit: usize, budget: u64) -> Optio
                 for b in a + 1..e {
                     let (ta, tb) = (entries[a].1 as usize, entries[b].1 as usize);
                     let (x, y) = (&mesh.triangles[ta], &mesh.triangles[tb]);
+                    // Neighbours are the fans' (`folds`).
+                    if x.iter().any(|v| y.contains(v)) {
+                        continue;
+                    }
                     let (ba, bb) = (boxes[ta], boxes[tb]);
                     if (ba.0.cmpgt(bb.1)).any() || (bb.0.cmpgt(ba.1)).any() {
                         continue;
@@ -236,12 +241,7 @@ pub fn crossing_pairs_within(mesh: &TriMesh, limit: usize, budget: u64) -> Optio
                     if bins.key(bins.cell_of(ba.0.max(bb.0).as_dvec3())) != cell_key {
                         continue;
                     }
-                    let crosses = match shared(x, y) {
-                        Shared::Nothing => triangles_intersect(x.map(p), y.map(p)),
-                        Shared::Vertex(i, j) => fold_at_vertex(x.map(p), i, y.map(p), j),
-                        Shared::Edge => false,
-                    };
-                    if crosses {
+                    if triangles_intersect(x.map(p), y.map(p)) {
                         found.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                         here.push([ta.min(tb) as u32, ta.max(tb) as u32]);
                     }
@@ -250,7 +250,88 @@ pub fn crossing_pairs_within(mesh: &TriMesh, limit: usize, budget: u64) -> Optio
             here
         })
         .collect();
+    let mut crossing = crossing;
+    if crossing.len() < limit {
+        crossing.extend(fans.folds(mesh, limit - crossing.len()));
+    }
     Some(crossing.into_iter().take(limit).collect())
+}
+
+/// Each vertex's triangles (repeats left out): every pair of triangles that
+/// share exactly one vertex is in that vertex's fan, and only there.
+struct Fans {
+    starts: Vec<u32>,
+    triangles: Vec<u32>,
+}
+
+impl Fans {
+    fn of(mesh: &TriMesh, repeat: &[bool]) -> Self {
+        let mut starts = vec![0u32; mesh.positions.len() + 1];
+        let kept = || {
+            mesh.triangles
+                .iter()
+                .enumerate()
+                .filter(|(t, _)| !repeat[*t])
+        };
+        for (_, tri) in kept() {
+            for &v in tri {
+                starts[v as usize + 1] += 1;
+            }
+        }
+        for v in 1..starts.len() {
+            starts[v] += starts[v - 1];
+        }
+        let mut fill = starts.clone();
+        let mut triangles = vec![0u32; starts[starts.len() - 1] as usize];
+        for (t, tri) in kept() {
+            for &v in tri {
+                triangles[fill[v as usize] as usize] = t as u32;
+                fill[v as usize] += 1;
+            }
+        }
+        Self { starts, triangles }
+    }
+
+    fn fan(&self, v: usize) -> &[u32] {
+        &self.triangles[self.starts[v] as usize..self.starts[v + 1] as usize]
+    }
+
+    /// The pairs the fans hold (a fold test each at most).
+    fn pairs(&self) -> u64 {
+        self.starts
+            .windows(2)
+            .map(|w| {
+                let n = u64::from(w[1] - w[0]);
+                n * n.saturating_sub(1) / 2
+            })
+            .fold(0, u64::saturating_add)
+    }
+
+    /// The pairs that share one vertex and fold ([`fold_at_vertex`]), the
+    /// lower first, in vertex order, at most `limit`.
+    fn folds(&self, mesh: &TriMesh, limit: usize) -> Vec<[u32; 2]> {
+        let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
+        let corners = |t: u32| mesh.triangles[t as usize].map(p);
+        let found: Vec<[u32; 2]> = (0..mesh.positions.len())
+            .into_par_iter()
+            .flat_map_iter(|v| {
+                let fan = self.fan(v);
+                let mut here = Vec::new();
+                for (k, &a) in fan.iter().enumerate() {
+                    for &b in &fan[k + 1..] {
+                        let (x, y) = (&mesh.triangles[a as usize], &mesh.triangles[b as usize]);
+                        if let Shared::Vertex(i, j) = shared(x, y)
+                            && fold_at_vertex(corners(a), i, corners(b), j)
+                        {
+                            here.push([a.min(b), a.max(b)]);
+                        }
+                    }
+                }
+                here
+            })
+            .collect();
+        found.into_iter().take(limit).collect()
+    }
 }
 
 #[cfg(test)]
