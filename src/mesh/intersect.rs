@@ -64,41 +64,39 @@ pub fn triangles_intersect(a: [DVec3; 3], b: [DVec3; 3]) -> bool {
     }
 }
 
-/// The side of the plane through `a b c` that `d` is on: the sign of
-/// `((b - a) x (c - a)) . (d - a)`, exact (Shewchuk's adaptive predicate),
-/// so a point on the plane gives 0 and a point off it never does.
-fn orient(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> i8 {
-    let at = |p: DVec3| robust::Coord3D {
-        x: p.x,
-        y: p.y,
-        z: p.z,
+/// True when triangles `a` and `b`, which share the vertex at `a[i]` and
+/// `b[j]` and no other, cross beyond it (a fold through the surface). Their
+/// planes meet in a line through the shared vertex; the triangles' common
+/// part is more than the vertex exactly when one direction of that line
+/// points into both triangles' corners there. Strictly into both, by more
+/// than rounding, counts; along an edge is contact, and coplanar triangles
+/// are contact, as [`triangles_intersect`] has them.
+pub fn fold_at_vertex(a: [DVec3; 3], i: usize, b: [DVec3; 3], j: usize) -> bool {
+    let corner = |t: [DVec3; 3], k: usize| {
+        let v = t[k];
+        (t[(k + 1) % 3] - v, t[(k + 2) % 3] - v)
     };
-    // Shewchuk's sign is the opposite (positive below a counter-clockwise
-    // `a b c`).
-    let v = robust::orient3d(at(a), at(b), at(c), at(d));
-    (v < 0.0) as i8 - (v > 0.0) as i8
-}
-
-/// True when the segment `p q` passes through the inside of triangle `t`,
-/// crossing its plane (touching it, or lying in it, does not count), by
-/// exact signs.
-fn segment_crosses(p: DVec3, q: DVec3, t: [DVec3; 3]) -> bool {
-    if orient(t[0], t[1], t[2], p) * orient(t[0], t[1], t[2], q) >= 0 {
+    let ((a1, a2), (b1, b2)) = (corner(a, i), corner(b, j));
+    let (na, nb) = (a1.cross(a2), b1.cross(b2));
+    let d = na.cross(nb);
+    if d.length_squared() <= 1e-24 * na.length_squared() * nb.length_squared() {
         return false;
     }
-    let s = [0, 1, 2].map(|k| orient(p, q, t[k], t[(k + 1) % 3]));
-    s.iter().all(|&v| v > 0) || s.iter().all(|&v| v < 0)
-}
-
-/// True when triangles `a` and `b`, which share the vertex at `a[i]` and
-/// `b[j]` and no other, cross beyond it: the edge of one opposite the shared
-/// vertex passes through the other. Their common part is then more than the
-/// vertex and not in a plane of either (a fold through the surface).
-pub fn fold_at_vertex(a: [DVec3; 3], i: usize, b: [DVec3; 3], j: usize) -> bool {
-    let opposite = |t: [DVec3; 3], k: usize| (t[(k + 1) % 3], t[(k + 2) % 3]);
-    let (a1, a2) = opposite(a, i);
-    let (b1, b2) = opposite(b, j);
-    segment_crosses(a1, a2, b) || segment_crosses(b1, b2, a)
+    // Whether `d` (+1) or `-d` (-1) points strictly into the corner between
+    // `e1` and `e2` of normal `n`, or neither (0).
+    let into = |e1: DVec3, e2: DVec3, n: DVec3| {
+        let scale = 1e-12 * e1.length().max(e2.length()) * d.length() * n.length();
+        let (s1, s2) = (e1.cross(d).dot(n), d.cross(e2).dot(n));
+        if s1 > scale && s2 > scale {
+            1
+        } else if s1 < -scale && s2 < -scale {
+            -1
+        } else {
+            0
+        }
+    };
+    let side = into(a1, a2, na);
+    side != 0 && side == into(b1, b2, nb)
 }
 
 /// What two triangles (vertex indices) share.
