@@ -358,3 +358,32 @@ impl Particles {
             .reduce(|| 0.0, f32::max)
     }
 }
+
+/// The longest move of a stretch's sub-step (voxels): the surface stays
+/// inside the band where the field is defined.
+const STEP: f32 = 2.0;
+
+/// How both stretches (the one pass and its sub-stepped twin) cut the lag
+/// of `particles` over `ls`'s voxels.
+struct Cut {
+    /// The largest lag displacement (mm).
+    max_lag: f32,
+    /// Sub-steps of at most [`STEP`] voxels, and the reach of a particle's
+    /// velocity (a band's width and a voxel, mm); `None` when the lag moves
+    /// nothing by a twentieth of a voxel.
+    steps: Option<(usize, f32)>,
+}
+
+impl Cut {
+    fn of(ls: &LevelSet, particles: &Particles, traj: &Trajectories) -> Self {
+        let voxel = ls.voxel_size() as f32;
+        let max_lag = particles.max_lag(traj);
+        let steps = if particles.lag.is_empty() || max_lag < 0.05 * voxel {
+            None
+        } else {
+            let steps = ((max_lag / (STEP * voxel)).ceil() as usize).clamp(1, 400);
+            Some((steps, (ls.half_width() + 1.0) * voxel))
+        };
+        Self { max_lag, steps }
+    }
+}

@@ -7,7 +7,7 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::points::{NearMotion, PointGrid};
-use super::{Particles, Trajectories};
+use super::{Cut, Particles, Trajectories};
 use crate::error::Result;
 use crate::progress::Progress;
 use crate::vdb::LevelSet;
@@ -25,19 +25,15 @@ pub(super) fn stretch(
     progress: &Progress,
 ) -> Result<(usize, f32)> {
     let voxel = ls.voxel_size() as f32;
-    let max_lag = particles.max_lag(traj);
-    if particles.lag.is_empty() || max_lag < 0.05 * voxel {
-        return Ok((0, max_lag));
-    }
-    // Each sub-step moves the surface at most two voxels: it stays inside the
-    // band where the field is defined.
-    let steps = ((max_lag / (2.0 * voxel)).ceil() as usize).clamp(1, 400);
-    // Voxels take the velocity of the nearest particle within a band's width
-    // and a voxel, zero farther: the surface and the stencils around it move
+    // Voxels take the velocity of the nearest particle within the cut's
+    // radius, zero farther: the surface and the stencils around it move
     // with the particles, the band's far edge is renormalised from them
     // (measured on CesiumMan: the volume within 0.05% of a reach to the
     // band's edge, 12% less advection time).
-    let radius = (ls.half_width() + 1.0) * voxel;
+    let Cut { max_lag, steps } = Cut::of(ls, particles, traj);
+    let Some((steps, radius)) = steps else {
+        return Ok((0, max_lag));
+    };
     for m in 0..steps {
         progress.checkpoint()?;
         progress.part(m, steps);

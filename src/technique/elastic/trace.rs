@@ -2,7 +2,7 @@
 //! through the lag's sub-steps, the start level set is sampled once where
 //! each trace ends, and the result is renormalised into a narrow band once.
 //!
-//! The lag is split into sub-steps of at most [`STEP`] voxels, as the
+//! The lag is split into sub-steps of at most `STEP` voxels, as the
 //! sub-stepped twin splits it (`substep.rs`). At each sub-step the
 //! velocity is a lattice of nodes (every two voxels; a coarser power of
 //! two when the motion's box would need more than [`MAX_NODES`] of them):
@@ -36,13 +36,10 @@ use glam::Vec3;
 use rayon::prelude::*;
 
 use super::points::{NearMotion, PointGrid};
-use super::{Particles, Trajectories};
+use super::{Cut, Particles, Trajectories};
 use crate::error::{Error, Result};
 use crate::progress::Progress;
 use crate::vdb::LevelSet;
-
-/// The longest move of a sub-step (voxels).
-const STEP: f32 = 2.0;
 
 /// Renormalisation passes after the one pass.
 const PASSES: i32 = 3;
@@ -221,12 +218,10 @@ pub(super) fn stretch(
     progress: &Progress,
 ) -> Result<(usize, f32)> {
     let voxel = ls.voxel_size() as f32;
-    let max_lag = particles.max_lag(traj);
-    if particles.lag.is_empty() || max_lag < 0.05 * voxel {
+    let Cut { max_lag, steps } = Cut::of(ls, particles, traj);
+    let Some((steps, radius)) = steps else {
         return Ok((0, max_lag));
-    }
-    let steps = ((max_lag / (STEP * voxel)).ceil() as usize).clamp(1, 400);
-    let radius = (ls.half_width() + 1.0) * voxel;
+    };
     let (lo, hi) = traj.samples.iter().flatten().fold(
         (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
         |(a, b), &p| (a.min(p), b.max(p)),
