@@ -379,4 +379,63 @@ mod tests {
         };
         assert_eq!(self_intersections(&mesh, 10), 1);
     }
+
+    /// The grid and the fans against every pair: a ball's mesh with its
+    /// vertices shaken by up to 0.6 voxel (so it crosses and folds) gives
+    /// the same crossing pairs both ways.
+    #[test]
+    fn the_grid_and_the_fans_find_what_every_pair_finds() {
+        let ball = crate::vdb::LevelSet::from_spheres(&[[0.0; 3]], &[5.0], 1.0, 3.0).expect("ball");
+        let raw = ball.to_raw_mesh(0.0).expect("mesh");
+        let mut seed = 12345u64;
+        let mut shake = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((seed >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 1.2
+        };
+        let mesh = TriMesh {
+            positions: raw
+                .points
+                .chunks(3)
+                .map(|p| [p[0] + shake(), p[1] + shake(), p[2] + shake()])
+                .collect(),
+            triangles: raw
+                .triangles
+                .chunks(3)
+                .map(|t| [t[0], t[1], t[2]])
+                .chain(
+                    raw.quads
+                        .chunks(4)
+                        .flat_map(|q| [[q[0], q[1], q[2]], [q[0], q[2], q[3]]]),
+                )
+                .collect(),
+        };
+        let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
+        let mut every = Vec::new();
+        for a in 0..mesh.triangles.len() {
+            for b in a + 1..mesh.triangles.len() {
+                let (x, y) = (&mesh.triangles[a], &mesh.triangles[b]);
+                let crosses = match shared(x, y) {
+                    Shared::Nothing => triangles_intersect(x.map(p), y.map(p)),
+                    Shared::Vertex(i, j) => fold_at_vertex(x.map(p), i, y.map(p), j),
+                    Shared::Edge => false,
+                };
+                if crosses {
+                    every.push([a as u32, b as u32]);
+                }
+            }
+        }
+        let mut found = crossing_pairs_within(&mesh, usize::MAX, u64::MAX).expect("tested");
+        found.sort_unstable();
+        assert!(every.len() > 10, "the shaken ball crosses: {}", every.len());
+        assert!(
+            every.iter().any(|&[a, b]| matches!(
+                shared(&mesh.triangles[a as usize], &mesh.triangles[b as usize]),
+                Shared::Vertex(..)
+            )),
+            "and folds"
+        );
+        assert_eq!(found, every);
+    }
 }
