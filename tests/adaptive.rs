@@ -86,6 +86,16 @@ fn a_walk_reduced_within_a_fifth_of_a_voxel_keeps_every_guarantee() {
         futurist::mesh::intersect::self_intersections(&red.mesh, 10),
         0
     );
+    // No contact either: no corner on another triangle, as MeshLab's
+    // self-intersection filter would select.
+    let contact = futurist::mesh::simplify::CONTACT_VOXELS * full.report.voxel_mm;
+    let touching = futurist::mesh::intersect::crossing_or_touching_pairs_within(
+        &red.mesh,
+        10,
+        u64::MAX,
+        contact,
+    );
+    assert_eq!(touching, Some(Vec::new()));
     let (v_full, v_red) = (full.report.mesh.volume, red.report.mesh.volume);
     assert!(
         (v_red - v_full).abs() < 0.005 * v_full,

@@ -202,7 +202,8 @@ pub struct Settings {
     /// Fillet radius (mm) of tubes and base; 0 is sharp.
     pub blend: f32,
     /// The reduced mesh's tolerance (mm), if given: then the mesh is
-    /// reduced whatever its size.
+    /// reduced whatever its size, or with 0 written whole (see
+    /// [`reduce::ask`]).
     pub tolerance: Option<f32>,
     /// Triangle budget: a full mesh over it is reduced to it, or refused.
     pub max_triangles: Option<usize>,

@@ -1,8 +1,8 @@
-//! The written mesh: the full mesh, or its reduction when one is asked for
-//! (`tolerance`, a `max_triangles` the full mesh is over); and its check.
-//! Without either the full mesh is written: at print resolution the
-//! reduction costs more than the rest of the job and can fail its
-//! crossing check, so it is not made unasked.
+//! The written mesh: the full mesh, or its reduction: when one is asked for
+//! (a `tolerance` over 0, a `max_triangles` the full mesh is over) and, by
+//! default, when the full mesh has more than [`REDUCE_ABOVE`] triangles
+//! (then within [`DEFAULT_TOLERANCE_VOXELS`]); and its check. A `tolerance`
+//! of 0 writes the full mesh unless a budget asks for less.
 //!
 //! Guarantees: a reduced mesh is written only when
 //! [`crate::mesh::simplify::reduce`] measured every guarantee on it (closed,
@@ -32,20 +32,31 @@ pub struct Written {
     pub warnings: Vec<String>,
 }
 
+/// Full meshes of more triangles than this are reduced when no
+/// `tolerance` is given: a slicer or a file host takes a few million.
+pub const REDUCE_ABOVE: usize = 4_000_000;
+
+/// The tolerance (voxels) of a reduction made by default: 0.01 mm at the
+/// 0.05 mm voxel of a resin printer's detail.
+pub const DEFAULT_TOLERANCE_VOXELS: f64 = 0.2;
+
 /// The tolerance (mm) and budget a reduction of a full mesh of `triangles`
-/// is asked for under `s`, or `None` when the full mesh is written as it is.
-pub fn ask(s: &Settings, triangles: usize, voxel: f64) -> Option<Ask> {
+/// is asked for under `s`, or `None` when the full mesh is written as it is;
+/// and whether it is the default's (nothing asked for).
+pub fn ask(s: &Settings, triangles: usize, voxel: f64) -> Option<(Ask, bool)> {
     let over_budget = s.max_triangles.is_some_and(|n| triangles > n);
-    if s.tolerance.is_none() && !over_budget {
-        return None;
-    }
-    Some(Ask {
-        tolerance: s
-            .tolerance
-            .map_or(super::BUDGET_TOLERANCE_VOXELS * voxel, f64::from),
+    let (tolerance, unasked) = match s.tolerance.map(f64::from) {
+        Some(t) if t > 0.0 => (t, false),
+        _ if over_budget => (super::BUDGET_TOLERANCE_VOXELS * voxel, false),
+        None if triangles > REDUCE_ABOVE => (DEFAULT_TOLERANCE_VOXELS * voxel, true),
+        _ => return None,
+    };
+    let ask = Ask {
+        tolerance,
         budget: s.max_triangles,
         voxel,
-    })
+    };
+    Some((ask, unasked))
 }
 
 /// The mesh to write from the full mesh `full` of `shape` (see the module
@@ -62,7 +73,7 @@ pub fn written(
     progress: &Progress,
     timings: &mut Timings,
 ) -> Result<Written> {
-    let Some(ask) = ask(s, full.triangles.len(), voxel) else {
+    let Some((ask, unasked)) = ask(s, full.triangles.len(), voxel) else {
         return Ok(Written {
             mesh: full,
             reduction: None,
@@ -77,7 +88,10 @@ pub fn written(
     match reduced {
         Ok(r) => Ok(Written {
             mesh: r.mesh,
-            reduction: Some(r.reduction),
+            reduction: Some(Reduction {
+                unasked,
+                ..r.reduction
+            }),
             warnings: Vec::new(),
         }),
         Err(f) => match ask.budget.filter(|&n| full.triangles.len() > n) {
@@ -126,4 +140,38 @@ pub fn check_written(
     progress.set(1.0);
     timings.check += t.elapsed().as_secs_f64();
     Ok(found)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn large_meshes_are_reduced_by_default_and_a_tolerance_of_0_keeps_them_whole() {
+        let voxel = 0.05;
+        let s = crate::sculpt::Settings::default().finish();
+        assert_eq!(ask(&s, REDUCE_ABOVE, voxel), None, "at the threshold");
+        let (a, unasked) = ask(&s, REDUCE_ABOVE + 1, voxel).expect("over it");
+        assert!(unasked);
+        assert!((a.tolerance - 0.01).abs() < 1e-12, "{}", a.tolerance);
+        let whole = Settings {
+            tolerance: Some(0.0),
+            ..s
+        };
+        assert_eq!(ask(&whole, 10 * REDUCE_ABOVE, voxel), None);
+        let budget = Settings {
+            max_triangles: Some(1000),
+            ..whole
+        };
+        let (a, unasked) = ask(&budget, 2000, voxel).expect("a budget still asks");
+        assert!(!unasked && a.budget == Some(1000));
+        let one_voxel = crate::finish::BUDGET_TOLERANCE_VOXELS * voxel;
+        assert!((a.tolerance - one_voxel).abs() < 1e-12);
+        let asked = Settings {
+            tolerance: Some(0.02),
+            ..s
+        };
+        let (a, unasked) = ask(&asked, 10, voxel).expect("asked");
+        assert!(!unasked && (a.tolerance - f64::from(0.02f32)).abs() < 1e-12);
+    }
 }

@@ -194,6 +194,39 @@ pub fn self_intersections_within(mesh: &TriMesh, limit: usize, budget: u64) -> O
 /// lower first), at most `limit` of them, in the grid's cell order; `None`
 /// as [`self_intersections_within`].
 pub fn crossing_pairs_within(mesh: &TriMesh, limit: usize, budget: u64) -> Option<Vec<[u32; 2]>> {
+    pairs_within(mesh, limit, budget, None)
+}
+
+/// As [`crossing_pairs_within`], and the pairs that touch: a corner of
+/// one within `contact` of the other, which shares no vertex with it or
+/// shares one other than that corner ([`touching`]). A reduction can
+/// leave a corner on another triangle's edge that no crossing test
+/// counts, and a slicer or MeshLab's self-intersection filter takes for
+/// one.
+pub fn crossing_or_touching_pairs_within(
+    mesh: &TriMesh,
+    limit: usize,
+    budget: u64,
+    contact: f64,
+) -> Option<Vec<[u32; 2]>> {
+    pairs_within(mesh, limit, budget, Some(contact))
+}
+
+/// Whether a corner of `a` other than its corner `skip.0`, or one of `b`
+/// other than `skip.1`, lies within `contact` of the other triangle.
+pub fn touching(a: [DVec3; 3], b: [DVec3; 3], skip: (usize, usize), contact: f64) -> bool {
+    let near =
+        |p: DVec3, t: [DVec3; 3]| super::simplify::point_triangle(p, t[0], t[1], t[2]) <= contact;
+    (0..3).any(|k| k != skip.0 && near(a[k], b)) || (0..3).any(|k| k != skip.1 && near(b[k], a))
+}
+
+/// The crossing pairs, and with `contact` the touching ones too.
+fn pairs_within(
+    mesh: &TriMesh,
+    limit: usize,
+    budget: u64,
+    contact: Option<f64>,
+) -> Option<Vec<[u32; 2]>> {
     let n = mesh.triangles.len();
     if n < 2 {
         return Some(Vec::new());
@@ -239,7 +272,9 @@ pub fn crossing_pairs_within(mesh: &TriMesh, limit: usize, budget: u64) -> Optio
                     if bins.key(bins.cell_of(ba.0.max(bb.0).as_dvec3())) != cell_key {
                         continue;
                     }
-                    if triangles_intersect(x.map(p), y.map(p)) {
+                    let (a, b) = (x.map(p), y.map(p));
+                    let touch = |c| touching(a, b, (3, 3), c);
+                    if triangles_intersect(a, b) || contact.is_some_and(touch) {
                         found.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
                         here.push([ta.min(tb) as u32, ta.max(tb) as u32]);
                     }
@@ -250,7 +285,7 @@ pub fn crossing_pairs_within(mesh: &TriMesh, limit: usize, budget: u64) -> Optio
         .collect();
     let mut crossing = crossing;
     if crossing.len() < limit {
-        crossing.extend(fans.folds(mesh, limit - crossing.len()));
+        crossing.extend(fans.folds(mesh, limit - crossing.len(), contact));
     }
     Some(crossing.into_iter().take(limit).collect())
 }
@@ -305,9 +340,10 @@ impl Fans {
             .fold(0, u64::saturating_add)
     }
 
-    /// The pairs that share one vertex and fold ([`fold_at_vertex`]), the
-    /// lower first, in vertex order, at most `limit`.
-    fn folds(&self, mesh: &TriMesh, limit: usize) -> Vec<[u32; 2]> {
+    /// The pairs that share one vertex and fold ([`fold_at_vertex`]), or
+    /// with `contact` touch beside it ([`touching`]), the lower first, in
+    /// vertex order, at most `limit`.
+    fn folds(&self, mesh: &TriMesh, limit: usize, contact: Option<f64>) -> Vec<[u32; 2]> {
         let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
         let corners = |t: u32| mesh.triangles[t as usize].map(p);
         let found: Vec<[u32; 2]> = (0..mesh.positions.len())
@@ -318,9 +354,12 @@ impl Fans {
                 for (k, &a) in fan.iter().enumerate() {
                     for &b in &fan[k + 1..] {
                         let (x, y) = (&mesh.triangles[a as usize], &mesh.triangles[b as usize]);
-                        if let Shared::Vertex(i, j) = shared(x, y)
-                            && fold_at_vertex(corners(a), i, corners(b), j)
-                        {
+                        let Shared::Vertex(i, j) = shared(x, y) else {
+                            continue;
+                        };
+                        let (ta, tb) = (corners(a), corners(b));
+                        let touch = |c| touching(ta, tb, (i, j), c);
+                        if fold_at_vertex(ta, i, tb, j) || contact.is_some_and(touch) {
                             here.push([a.min(b), a.max(b)]);
                         }
                     }
@@ -411,21 +450,7 @@ mod tests {
                 )
                 .collect(),
         };
-        let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
-        let mut every = Vec::new();
-        for a in 0..mesh.triangles.len() {
-            for b in a + 1..mesh.triangles.len() {
-                let (x, y) = (&mesh.triangles[a], &mesh.triangles[b]);
-                let crosses = match shared(x, y) {
-                    Shared::Nothing => triangles_intersect(x.map(p), y.map(p)),
-                    Shared::Vertex(i, j) => fold_at_vertex(x.map(p), i, y.map(p), j),
-                    Shared::Edge => false,
-                };
-                if crosses {
-                    every.push([a as u32, b as u32]);
-                }
-            }
-        }
+        let every = every_pair(&mesh, None);
         let mut found = crossing_pairs_within(&mesh, usize::MAX, u64::MAX).expect("tested");
         found.sort_unstable();
         assert!(every.len() > 10, "the shaken ball crosses: {}", every.len());
@@ -437,5 +462,43 @@ mod tests {
             "and folds"
         );
         assert_eq!(found, every);
+        let crossings = every.len();
+        let contact = 0.05;
+        let every = every_pair(&mesh, Some(contact));
+        let mut found = crossing_or_touching_pairs_within(&mesh, usize::MAX, u64::MAX, contact)
+            .expect("tested");
+        found.sort_unstable();
+        assert!(
+            every.len() > crossings + 10,
+            "and touches: {} against {crossings} crossing",
+            every.len()
+        );
+        assert_eq!(found, every);
+    }
+
+    /// Every pair of `mesh` that crosses, folds, or with `contact` touches
+    /// (a corner within it of the other, boxes overlapping when they share
+    /// no vertex), by brute force.
+    fn every_pair(mesh: &TriMesh, contact: Option<f64>) -> Vec<[u32; 2]> {
+        let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
+        let boxes = |t: [DVec3; 3]| (t[0].min(t[1]).min(t[2]), t[0].max(t[1]).max(t[2]));
+        let mut every = Vec::new();
+        for a in 0..mesh.triangles.len() {
+            for b in a + 1..mesh.triangles.len() {
+                let (x, y) = (mesh.triangles[a].map(p), mesh.triangles[b].map(p));
+                let ((xl, xh), (yl, yh)) = (boxes(x), boxes(y));
+                let apart = xl.cmpgt(yh).any() || yl.cmpgt(xh).any();
+                let touch = |skip| contact.is_some_and(|c| touching(x, y, skip, c));
+                let hit = match shared(&mesh.triangles[a], &mesh.triangles[b]) {
+                    Shared::Nothing => !apart && (triangles_intersect(x, y) || touch((3, 3))),
+                    Shared::Vertex(i, j) => fold_at_vertex(x, i, y, j) || touch((i, j)),
+                    Shared::Edge => false,
+                };
+                if hit {
+                    every.push([a as u32, b as u32]);
+                }
+            }
+        }
+        every
     }
 }

@@ -260,12 +260,12 @@ settings! {
     /// re-checked, never writes a failing mesh, refused when no reduction within the tolerance meets it).
     max_triangles: Option<usize> => Finish { value_name: Some("N"), default_text: Some("no limit") }
     /// Reduce the mesh so that every point is within MM of the full-resolution surface and the full
-    /// surface within MM of it (measured before writing); 0.2 voxel (0.01 mm at 0.05 mm voxels) keeps
-    /// print detail. Without it the full mesh is written (unless `max_triangles` asks for less).
+    /// surface within MM of it (measured before writing). By default a full mesh of over 4 million
+    /// triangles is reduced within 0.2 voxel (0.01 mm at 0.05 mm voxels); 0 writes the full mesh.
     tolerance: Option<f32> => Finish {
         value_name: Some("MM"),
-        rule: Some(Rule::Positive),
-        default_text: Some("the full mesh"),
+        rule: Some(Rule::NonNegative),
+        default_text: Some("0.2 voxel above 4 M triangles"),
     }
     /// Surface differentiation: each copy minus the one before it.
     differentiate: bool => Union {}

@@ -91,9 +91,10 @@ pub struct Settings {
     pub thicken: bool,
     /// Reduce the mesh to at most this many triangles.
     pub max_triangles: Option<usize>,
-    /// Reduce the mesh within this tolerance (mm), whatever its size;
-    /// `None` writes the full mesh (unless `max_triangles` asks for a
-    /// reduction).
+    /// Reduce the mesh within this tolerance (mm), whatever its size; 0
+    /// writes the full mesh (unless `max_triangles` asks for a reduction);
+    /// `None` reduces a full mesh over [`crate::finish::reduce::REDUCE_ABOVE`]
+    /// triangles within [`crate::finish::reduce::DEFAULT_TOLERANCE_VOXELS`].
     pub tolerance: Option<f32>,
     /// Time as colour: per-vertex colours, or the solid cut into bands.
     pub colour: Colouring,

@@ -181,7 +181,7 @@ fn within_caps(r: &mut Recipe, caps: Caps) -> Result<(), FieldError> {
 }
 
 /// The recipe a preview runs: at most `resolution` voxels along the longest
-/// side, no triangle reduction, one frame of a sequence; with what it left
+/// side, no triangle reduction (`tolerance` 0), one frame of a sequence; with what it left
 /// out, in words. Walls are thickened as the export thickens them; the
 /// wall probe is no finer than the preview's voxel ([`super::preview`]).
 ///
@@ -205,7 +205,8 @@ pub fn preview_recipe(r: &Recipe, resolution: u32) -> futurist::Result<(Recipe, 
                 .into(),
         );
     }
-    if p.max_triangles.take().is_some() | p.tolerance.take().is_some() {
+    let asked = p.tolerance.replace(0.0).is_some_and(|t| t > 0.0);
+    if p.max_triangles.take().is_some() | asked {
         skipped.push("triangle reduction".into());
     }
     if p.sequence {
