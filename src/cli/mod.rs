@@ -590,7 +590,7 @@ fn write_sculpture_in(
         if !quiet && !args.json {
             bar::above(|| println!("wrote {}: {}", o.display(), describe(&rep.mesh)));
             if let Some(r) = &rep.reduction {
-                bar::above(|| println!("  {}", r.summary()));
+                bar::above(|| println!("  {}", recipe::words(&r.summary())));
             }
             for (b, p) in sculpture.bands.iter().zip(sculpture.band_paths(o)) {
                 bar::above(|| println!("wrote {}: {}", p.display(), describe(&b.print.mesh)));

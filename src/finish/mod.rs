@@ -329,7 +329,14 @@ pub fn finish(
     state.mesh()?;
     let full = state.mesh.take().unwrap_or_default();
     let written = reduce::written(full, state.shape, s, state.voxel(), progress, timings)?;
-    let print = reduce::check_written(&written.mesh, walls, &s.print, progress, timings)?;
+    let print = reduce::check_written(
+        &written.mesh,
+        written.facts,
+        walls,
+        &s.print,
+        progress,
+        timings,
+    )?;
     if let Some(why) = nothing_left(&print.mesh, &state.cleaned, state.ls.voxel_size()) {
         return Err(Error::NotPrintable(why));
     }

@@ -16,6 +16,7 @@
 use super::Settings;
 use crate::error::{Error, Result};
 use crate::mesh::TriMesh;
+use crate::mesh::check::MeshReport;
 use crate::mesh::simplify::{self, Ask, Reduction, Shape};
 use crate::print::{
     Checked, PrintReport, PrintSettings, Schedule, Walls, check_mesh, print_report,
@@ -30,6 +31,9 @@ pub struct Written {
     pub reduction: Option<Reduction>,
     /// Why a reduction asked for was not kept.
     pub warnings: Vec<String>,
+    /// The reduced mesh's facts, as the reduction measured them (no pair
+    /// of its triangles crosses): its check need not run again.
+    pub facts: Option<MeshReport>,
 }
 
 /// Full meshes of more triangles than this are reduced when no
@@ -78,6 +82,7 @@ pub fn written(
             mesh: full,
             reduction: None,
             warnings: Vec::new(),
+            facts: None,
         });
     };
     progress.checkpoint()?;
@@ -93,6 +98,7 @@ pub fn written(
                 ..r.reduction
             }),
             warnings: Vec::new(),
+            facts: Some(r.facts),
         }),
         Err(f) => match ask.budget.filter(|&n| full.triangles.len() > n) {
             Some(limit) => Err(Error::Reduce {
@@ -108,18 +114,22 @@ pub fn written(
                 )],
                 mesh: full,
                 reduction: None,
+                facts: None,
             }),
         },
     }
 }
 
 /// The print report of the written `mesh`: its facts, crossings and bed,
-/// with the `walls` probed on the full mesh.
+/// with the `walls` probed on the full mesh; a reduced mesh's facts come
+/// from its reduction, which found no crossing (`measured`), and are not
+/// measured again.
 ///
 /// # Errors
 /// Cancellation.
 pub fn check_written(
     mesh: &TriMesh,
+    measured: Option<MeshReport>,
     walls: Walls,
     print: &PrintSettings,
     progress: &Progress,
@@ -135,7 +145,14 @@ pub fn check_written(
         crossings: true,
         walls_early: false,
     };
-    let checked = check_mesh(mesh, &facts_only, schedule, progress)?;
+    let checked = match measured {
+        Some(facts) => Checked {
+            facts,
+            walls: Walls::default(),
+            crossings: Some(Some(0)),
+        },
+        None => check_mesh(mesh, &facts_only, schedule, progress)?,
+    };
     let found = print_report(mesh, Checked { walls, ..checked }, print);
     progress.set(1.0);
     timings.check += t.elapsed().as_secs_f64();

@@ -212,6 +212,18 @@ pub fn crossing_or_touching_pairs_within(
     pairs_within(mesh, limit, budget, Some(contact))
 }
 
+/// Whether the triangles `pair` of `mesh` cross: a crossing when they
+/// share no vertex, a fold when they share one.
+pub fn crosses(mesh: &TriMesh, pair: [u32; 2]) -> bool {
+    let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
+    let [x, y] = pair.map(|t| mesh.triangles[t as usize]);
+    match shared(&x, &y) {
+        Shared::Nothing => triangles_intersect(x.map(p), y.map(p)),
+        Shared::Vertex(i, j) => fold_at_vertex(x.map(p), i, y.map(p), j),
+        Shared::Edge => false,
+    }
+}
+
 /// Whether a corner of `a` other than its corner `skip.0`, or one of `b`
 /// other than `skip.1`, lies within `contact` of the other triangle.
 pub fn touching(a: [DVec3; 3], b: [DVec3; 3], skip: (usize, usize), contact: f64) -> bool {

@@ -11,12 +11,12 @@
 //! full mesh and the cubes meet along the full mesh's own edges), at
 //! [`ERROR_SHARE`] of the tolerance. Caps (a corner all but on the
 //! opposite edge, left by collapses along a row of nearly straight
-//! vertices) are flipped away ([`flip_caps`]). A cube's result is kept
+//! vertices) are flipped away (`flip_caps`). A cube's result is kept
 //! only when:
 //! - every edge is wound once each way inside the cube, and its border
 //!   edges are the full mesh's there;
 //! - every vertex has as many fans as before (a closed fan inside the cube);
-//! - no triangle it changed is a sliver ([`slivers`]: a corner within
+//! - no triangle it changed is a sliver (`slivers`: a corner within
 //!   [`SLIVER_VOXELS`] of its opposite edge's line);
 //! - the two-sided bound, measured: every sample of the result within the
 //!   tolerance of the cube's full mesh (each triangle's centroid, its edges
@@ -272,7 +272,8 @@ fn blocks_to_mend(
 
 /// The pairs of triangles of `mesh` (of the blocks `done`, each
 /// triangle's in `owner`) that cross or touch, but for the full mesh's own
-/// (both in blocks kept full), which are not the reduction's to mend;
+/// contacts (both in blocks kept full), which are not the reduction's to
+/// mend (its own crossings are kept: a result with none has no crossing);
 /// `None` when too crowded to test.
 fn crossing_or_touching(
     mesh: &TriMesh,
@@ -284,7 +285,8 @@ fn crossing_or_touching(
     let contact = CONTACT_VOXELS * ask.voxel;
     let mut pairs =
         super::intersect::crossing_or_touching_pairs_within(mesh, 10_000, budget, contact)?;
-    pairs.retain(|p| p.iter().any(|&t| done[owner[t as usize] as usize].reduced));
+    let reduced = |t: u32| done[owner[t as usize] as usize].reduced;
+    pairs.retain(|p| p.iter().any(|&t| reduced(t)) || super::intersect::crosses(mesh, *p));
     Some(pairs)
 }
 
@@ -718,7 +720,7 @@ fn cap(mesh: &TriMesh, t: [u32; 3], height: f64) -> Option<[u32; 3]> {
 }
 
 /// Corners nearer than this many voxels to their opposite edge's line make
-/// a sliver (see [`slivers`]), which a block's reduction does not keep.
+/// a sliver (see `slivers`), which a block's reduction does not keep.
 pub const SLIVER_VOXELS: f64 = 1e-2;
 
 /// How far a reduced block is measured from its full mesh both ways, and
