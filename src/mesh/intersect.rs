@@ -501,9 +501,10 @@ mod tests {
                 let ((xl, xh), (yl, yh)) = (boxes(x), boxes(y));
                 let apart = xl.cmpgt(yh).any() || yl.cmpgt(xh).any();
                 let touch = |skip| contact.is_some_and(|c| touching(x, y, skip, c));
+                let pair = [a as u32, b as u32];
                 let hit = match shared(&mesh.triangles[a], &mesh.triangles[b]) {
-                    Shared::Nothing => !apart && (triangles_intersect(x, y) || touch((3, 3))),
-                    Shared::Vertex(i, j) => fold_at_vertex(x, i, y, j) || touch((i, j)),
+                    Shared::Nothing => !apart && (crosses(mesh, pair) || touch((3, 3))),
+                    Shared::Vertex(i, j) => crosses(mesh, pair) || touch((i, j)),
                     Shared::Edge => false,
                 };
                 if hit {

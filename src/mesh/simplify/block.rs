@@ -2,8 +2,6 @@
 //! and the misses' vertices locked, round after round, and the topology a
 //! result must keep ([`super`] has the guarantees).
 
-use glam::DVec3;
-
 use super::caps::{SLIVER_VOXELS, flip_caps};
 use super::distance::distances;
 use super::{Ask, Block, Region};
@@ -33,11 +31,10 @@ pub(super) fn reduce_block(
     };
     let bins = Bins::new(&before, 0.0, 1.5);
     let topology = Topology::of(&before);
-    let mut lock: Vec<bool> = before
-        .positions
-        .iter()
-        .map(|p| keep.iter().any(|r| r.holds(DVec3::from(p.map(f64::from)))))
-        .collect();
+    let mut lock = vec![false; before.positions.len()];
+    for r in keep {
+        r.each_vertex(&before, &bins, |v| lock[v as usize] = true);
+    }
     let mut error = ERROR_SHARE * ask.tolerance;
     for _ in 0..ROUNDS {
         let options =

@@ -3,9 +3,9 @@
 
 use glam::DVec3;
 
-use super::Ask;
 use super::block::{Topology, turned};
 use super::caps::{SLIVER_VOXELS, slivers};
+use super::{Ask, Region};
 use crate::mesh::TriMesh;
 use crate::mesh::bins::Bins;
 
@@ -83,19 +83,8 @@ impl Distances {
         for &v in &self.far_vertices {
             set(v);
         }
-        let p = |i: u32| DVec3::from(before.positions[i as usize].map(f64::from));
         for t in &self.far_triangles {
-            let v = t.map(p);
-            let lo = v[0].min(v[1]).min(v[2]) - DVec3::splat(margin);
-            let hi = v[0].max(v[1]).max(v[2]) + DVec3::splat(margin);
-            bins.for_each_near(lo, hi, |f| {
-                for i in before.triangles[f as usize] {
-                    let q = p(i);
-                    if q.cmpge(lo).all() && q.cmple(hi).all() {
-                        set(i);
-                    }
-                }
-            });
+            Region::of(before, t.iter().copied(), margin).each_vertex(before, bins, &mut set);
         }
         more
     }

@@ -74,6 +74,7 @@ pub use caps::SLIVER_VOXELS;
 pub use distance::{SPACING, point_triangle};
 
 use super::TriMesh;
+use super::bins::Bins;
 use super::check::{MeshReport, check};
 use block::reduce_block;
 
@@ -309,21 +310,39 @@ struct Region {
 impl Region {
     /// The box of the triangles `pair` of `mesh`, grown by `margin`.
     fn around(mesh: &TriMesh, pair: &[u32; 2], margin: f64) -> Self {
-        let corners = pair
-            .iter()
-            .flat_map(|&t| mesh.triangles[t as usize])
-            .map(|i| DVec3::from(mesh.positions[i as usize].map(f64::from)));
-        let (lo, hi) = corners.fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), q| {
-            (lo.min(q), hi.max(q))
-        });
+        Self::of(
+            mesh,
+            pair.iter().flat_map(|&t| mesh.triangles[t as usize]),
+            margin,
+        )
+    }
+
+    /// The box of the vertices `corners` of `mesh`, grown by `margin`.
+    pub(super) fn of(mesh: &TriMesh, corners: impl Iterator<Item = u32>, margin: f64) -> Self {
+        let at = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
+        let (lo, hi) = corners
+            .map(at)
+            .fold((DVec3::INFINITY, DVec3::NEG_INFINITY), |(lo, hi), q| {
+                (lo.min(q), hi.max(q))
+            });
         Self {
             lo: lo - DVec3::splat(margin),
             hi: hi + DVec3::splat(margin),
         }
     }
 
-    fn holds(&self, q: DVec3) -> bool {
-        q.cmpge(self.lo).all() && q.cmple(self.hi).all()
+    /// Calls `f` with every vertex of `mesh` (binned in `bins`) in the
+    /// box, once or more.
+    pub(super) fn each_vertex(&self, mesh: &TriMesh, bins: &Bins, mut f: impl FnMut(u32)) {
+        let at = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
+        bins.for_each_near(self.lo, self.hi, |t| {
+            for i in mesh.triangles[t as usize] {
+                let q = at(i);
+                if q.cmpge(self.lo).all() && q.cmple(self.hi).all() {
+                    f(i);
+                }
+            }
+        });
     }
 }
 
