@@ -236,7 +236,11 @@ pub fn reduce(full: &TriMesh, shape: Shape, ask: &Ask) -> Result<Reduced, Failed
         // The blocks of crossing or touching triangles are reduced again
         // with the full mesh kept there, then, late, go back to the full
         // mesh's.
-        let again = blocks_to_mend(&mesh, &owner, &pairs, &mut locked, 2.0 * ask.tolerance);
+        let again = blocks_to_mend(&mesh, &owner, &pairs, &done, &mut locked, ask);
+        if again.is_empty() {
+            // Only the full mesh's own crossings are left.
+            break;
+        }
         let redone: Vec<Block> = if attempt + 2 < TRIES {
             again.par_iter().map(|&k| redo(k, &locked[k])).collect()
         } else {
@@ -255,23 +259,28 @@ pub fn reduce(full: &TriMesh, shape: Shape, ask: &Ask) -> Result<Reduced, Failed
     })
 }
 
-/// The blocks (in order) of the triangles of `pairs` (`owner` has each
-/// triangle's), each with the region around its pair added to its
-/// `locked` ones: the pair's box grown by `margin`.
+/// The reduced blocks (in order) of the triangles of `pairs` (`owner` has
+/// each triangle's, `done` the blocks as they are), each with the region
+/// around its pair added to its `locked` ones: the pair's box grown by twice
+/// the tolerance. A block kept full (its reduction failed, or went back
+/// whole) is left as it is.
 fn blocks_to_mend(
     mesh: &TriMesh,
     owner: &[u32],
     pairs: &[[u32; 2]],
+    done: &[Block],
     locked: &mut [Vec<Region>],
-    margin: f64,
+    ask: &Ask,
 ) -> Vec<usize> {
     let mut again = Vec::new();
     for p in pairs {
-        let region = Region::around(mesh, p, margin);
+        let region = Region::around(mesh, p, 2.0 * ask.tolerance);
         for &t in p {
             let k = owner[t as usize] as usize;
-            locked[k].push(region);
-            again.push(k);
+            if done[k].reduced {
+                locked[k].push(region);
+                again.push(k);
+            }
         }
     }
     again.sort_unstable();

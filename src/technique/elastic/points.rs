@@ -3,6 +3,7 @@
 //! nearest particle within a radius.
 
 use glam::Vec3;
+use rayon::prelude::*;
 
 /// The cells (of side `radius`) within a cell of a moving particle: a point
 /// outside them has no moving particle within `radius`, so whatever its
@@ -90,18 +91,22 @@ impl PointGrid {
             order: vec![0; points.len()],
             sorted: Vec::new(),
         };
-        let ids: Vec<usize> = points.iter().map(|&p| g.index(g.cell_of(p))).collect();
+        let ids: Vec<usize> = points.par_iter().map(|&p| g.index(g.cell_of(p))).collect();
         for &c in &ids {
             g.starts[c + 1] += 1;
         }
         for c in 1..g.starts.len() {
             g.starts[c] += g.starts[c - 1];
         }
-        let mut fill = g.starts.clone();
+        // Each cell's start is its cursor while filling, which leaves it at
+        // the next cell's start; shifted back by one cell afterwards.
         for (i, &c) in ids.iter().enumerate() {
-            g.order[fill[c] as usize] = i as u32;
-            fill[c] += 1;
+            g.order[g.starts[c] as usize] = i as u32;
+            g.starts[c] += 1;
         }
+        let last = g.starts.len() - 1;
+        g.starts.copy_within(..last, 1);
+        g.starts[0] = 0;
         g.sorted = g.order.iter().map(|&i| points[i as usize]).collect();
         g
     }
@@ -118,15 +123,22 @@ impl PointGrid {
 
     /// Nearest point within `radius` of `q`: cells are visited in rings of
     /// growing Chebyshev distance, stopping once no closer point can be
-    /// further out (any cell of ring `k` is at least `(k - 1) * cell` away).
+    /// further out (any cell of ring `k > 0` is at least `(k - 1) * cell`
+    /// and `q`'s distance to the nearest face of its own cell away; the
+    /// bound is shrunk by a hundred-thousandth against rounding).
     pub(super) fn nearest(&self, q: Vec3, radius: f32) -> Option<u32> {
         let rings = (radius / self.cell).ceil() as isize + 1;
-        let c = [0, 1, 2].map(|k| ((q[k] - self.origin[k]) / self.cell).floor() as isize);
+        let g = (q - self.origin) / self.cell;
+        let c = [0, 1, 2].map(|k| g[k].floor() as isize);
+        let f = g - g.floor();
+        let face = f.min(Vec3::ONE - f).min_element().max(0.0) * self.cell;
         let mut best = (radius * radius, None);
         for ring in 0..=rings {
-            let reach = (ring - 1).max(0) as f32 * self.cell;
-            if reach * reach > best.0 {
-                break;
+            if ring > 0 {
+                let reach = ((ring - 1) as f32 * self.cell + face) * (1.0 - 1e-5);
+                if reach * reach >= best.0 {
+                    break;
+                }
             }
             self.visit_ring(c, ring, |k| {
                 let d = self.sorted[k].distance_squared(q);

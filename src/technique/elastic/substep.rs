@@ -198,4 +198,40 @@ mod tests {
             "surfaces {mean} (mean), {max} (max) voxels apart"
         );
     }
+
+    /// The one pass traces only near the stretched surface and blends the
+    /// rest from its cells' corners: against every voxel traced, no voxel
+    /// changes side (and the golden hashes of every model's elastic
+    /// sculpture are those of the every-voxel trace).
+    #[test]
+    fn tracing_near_the_surface_gives_every_voxel_its_side() {
+        for (model, at, resolution) in [("BoxAnimated", 3.7, 150), ("RecursiveSkeletons", 2.0, 150)]
+        {
+            let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join(format!("tests/data/{model}/{model}.glb"));
+            let scene = crate::scene::load_path(&path).unwrap();
+            let (a, ls) = composed(&scene, at, 0.2, resolution);
+            let (every, near) =
+                super::super::trace::values_both_ways(&ls, &a.particles, &a.trajectories).unwrap();
+            assert_eq!(every.len(), near.len());
+            let voxel = ls.voxel_size() as f32;
+            let sides = every
+                .iter()
+                .zip(&near)
+                .filter(|(e, n)| (**e < 0.0) != (**n < 0.0))
+                .count();
+            let differ = every.iter().zip(&near).filter(|(e, n)| e != n).count();
+            let close_differ = every
+                .iter()
+                .zip(&near)
+                .filter(|(e, n)| e != n && e.abs().min(n.abs()) < voxel)
+                .count();
+            eprintln!(
+                "{model}: {} voxels, {differ} blended to another value, {close_differ} of them within a voxel of the surface, {sides} on another side",
+                every.len()
+            );
+            assert_eq!(sides, 0, "{model}: voxels on another side");
+            assert!(differ > 0, "{model}: nothing blended");
+        }
+    }
 }

@@ -1,5 +1,6 @@
 //! The one-pass stretch: every voxel the motion can reach is traced back
-//! through the lag's sub-steps, the start level set is sampled once where
+//! through the lag's sub-steps (or blended from traced corners where the
+//! stretched surface cannot be), the start level set is sampled once where
 //! each trace ends, and the result is renormalised into a narrow band once.
 //!
 //! The lag is split into sub-steps of at most `STEP` voxels, as the
@@ -8,13 +9,25 @@
 //! two when the motion's box would need more than [`MAX_NODES`] of them):
 //! each node takes the step of its nearest particle within the band's
 //! width and a voxel, zero when that particle is at rest or there is none,
-//! and a point takes the trilinear blend of its cell's eight nodes. A
-//! voxel's trace goes back from the last sub-step to the first, each step
-//! moved by the velocity where the trace is (the particles at the step's
-//! end, so a trace that starts on a lagged particle ends on its start).
+//! and a point takes the trilinear blend of its cell's eight nodes. The
+//! lattices are computed once, kept as their moving nodes, and replayed by
+//! each trace. A trace goes back from the last sub-step to the first, each
+//! step moved by the velocity where the trace is (the particles at the
+//! step's end, so a trace that starts on a lagged particle ends on its
+//! start).
+//!
+//! Two levels: the lattice's nodes (the cells' corners) are traced first.
+//! A cell whose corners all came from one side of the start surface, with
+//! no edge of it stretched past [`SPREAD`] cells, is smooth: its voxels
+//! take the trilinear blend of its corners' values, which is on that side.
+//! Every other cell, and every cell within [`MARGIN`] cells of one, has
+//! each of its voxels traced. The brute-force twin traces every voxel
+//! (`Motion::values_every_voxel`); against it no voxel changes side, and
+//! the bundled models' elastic sculptures are the same bytes.
 //!
 //! Guarantees: the stretched level set is the start one composed with a
-//! continuous back-trace, so it is a valid solid whatever the motion (parts
+//! continuous back-trace (the blend of a continuous map's corner values
+//! where it is smooth), so it is a valid solid whatever the motion (parts
 //! that run into each other merge, nothing turns inside out), then made a
 //! signed distance again near its surface ([`PASSES`] passes of
 //! `LevelSet::renormalise`). Voxels no moving particle
@@ -24,10 +37,12 @@
 //! with the band, held to `max_voxels`. Deterministic: each trace is
 //! independent, and the lattice is filled in a fixed order.
 //!
-//! Limits: the cost is the traced voxels times the sub-steps, each a
-//! trilinear lookup, plus one nearest-particle lookup a node a sub-step; a
-//! lattice coarser than two voxels (motion boxes past about 400 voxels a
-//! side) blurs the velocity over its cell.
+//! Limits: the cost is the traced voxels (the corners, and the voxels near
+//! the stretched surface) times the sub-steps, each a trilinear lookup,
+//! plus one nearest-particle lookup a node near a moving particle a
+//! sub-step; the moving nodes of every sub-step are held at once (16 bytes
+//! each); a lattice coarser than two voxels (motion boxes past about 400
+//! voxels a side) blurs the velocity over its cell.
 
 use std::collections::HashMap;
 use std::collections::hash_map::Entry;
@@ -104,6 +119,23 @@ impl Lattice {
         [0, 1, 2].map(|k| (c[k] as i32 + self.lo[k]) * self.cell)
     }
 
+    /// The index offsets from cell `n`'s node to its eight corners'
+    /// (numbered x + 2y + 4z); `None` on the lattice's last layer.
+    fn corner_offsets(&self, n: usize) -> Option<[usize; 8]> {
+        let c = [
+            n % self.dims[0],
+            (n / self.dims[0]) % self.dims[1],
+            n / (self.dims[0] * self.dims[1]),
+        ];
+        if (0..3).any(|k| c[k] + 1 >= self.dims[k]) {
+            return None;
+        }
+        let (sy, sz) = (self.dims[0], self.dims[0] * self.dims[1]);
+        Some(std::array::from_fn(|k| {
+            (k & 1) + (k >> 1 & 1) * sy + (k >> 2) * sz
+        }))
+    }
+
     /// The voxels of cell `n`, x outermost.
     fn voxels_of(&self, n: usize) -> impl Iterator<Item = [i32; 3]> {
         let (o, c) = (self.corner(n), self.cell);
@@ -112,17 +144,33 @@ impl Lattice {
         })
     }
 
+    /// Calls `f` on each cell (index) with node `n` at one of its corners.
+    fn each_cell_at(&self, n: usize, mut f: impl FnMut(usize)) {
+        let (sy, sz) = (self.dims[0], self.dims[0] * self.dims[1]);
+        let c = [n % sy, (n / sy) % self.dims[1], n / sz];
+        for k in 0..8 {
+            let d = [k & 1, k >> 1 & 1, k >> 2];
+            if (0..3).all(|a| c[a] >= d[a]) {
+                f(n - d[0] - d[1] * sy - d[2] * sz);
+            }
+        }
+    }
+
     /// The trilinear blend of the nodes' `values` at `u` (voxel units):
-    /// zero outside the lattice.
-    fn sample(&self, values: &[Vec3], u: Vec3) -> Vec3 {
+    /// zero outside the lattice, and in a cell `moves` says none of whose
+    /// corners moves.
+    fn sample(&self, values: &[Vec3], moves: &[bool], u: Vec3) -> Vec3 {
         let g = u / self.cell as f32
             - Vec3::new(self.lo[0] as f32, self.lo[1] as f32, self.lo[2] as f32);
         let i = g.floor();
         if (0..3).any(|k| i[k] < 0.0 || i[k] + 1.0 >= self.dims[k] as f32) {
             return Vec3::ZERO;
         }
-        let f = g - i;
         let [x, y, z] = [i.x as usize, i.y as usize, i.z as usize];
+        if !moves[(z * self.dims[1] + y) * self.dims[0] + x] {
+            return Vec3::ZERO;
+        }
+        let f = g - i;
         let at = |dx: usize, dy: usize, dz: usize| {
             values[((z + dz) * self.dims[1] + y + dy) * self.dims[0] + x + dx]
         };
@@ -203,6 +251,18 @@ fn region(
     (0..bits.len()).filter(|&n| bits[n] != 0).collect()
 }
 
+/// The sub-stepped motion one stretch traces through: the lattice, the
+/// cells the motion can reach, and the lag cut into `steps`.
+struct Motion<'a> {
+    lat: Lattice,
+    cells: Vec<usize>,
+    particles: &'a Particles,
+    traj: &'a Trajectories,
+    steps: usize,
+    voxel: f32,
+    radius: f32,
+}
+
 /// Stretches `ls` (print mm) by the particles' lags along their
 /// trajectories, in one pass (see the module's doc). Returns the sub-steps
 /// traced (each a part of `progress`) and the largest lag displacement (mm).
@@ -217,66 +277,111 @@ pub(super) fn stretch(
     max_voxels: u64,
     progress: &Progress,
 ) -> Result<(usize, f32)> {
-    let voxel = ls.voxel_size() as f32;
     let Cut { max_lag, steps } = Cut::of(ls, particles, traj);
-    let Some((steps, radius)) = steps else {
+    let Some(motion) = Motion::new(ls, particles, traj, steps, max_voxels)? else {
         return Ok((0, max_lag));
     };
-    let (lo, hi) = traj.samples.iter().flatten().fold(
-        (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
-        |(a, b), &p| (a.min(p), b.max(p)),
-    );
-    let lat = Lattice::new(lo / voxel, hi / voxel, radius / voxel);
-    let cells = region(&lat, particles, traj, steps, voxel);
-    let traced = cells.len() as u64 * u64::from(lat.cell.unsigned_abs()).pow(3);
-    let estimated = traced.saturating_add(ls.active_voxel_count());
-    if estimated > max_voxels {
-        return Err(Error::TooManyVoxels {
-            estimated,
-            limit: max_voxels,
-        });
-    }
-    let ends = trace_back(
-        &lat,
-        &cells,
-        particles,
-        traj,
-        (steps, voxel, radius),
-        progress,
-    )?;
+    let values = motion.values_near_surface(ls, motion.room(ls), progress)?;
     progress.checkpoint()?;
-    progress.part(steps, steps + 1);
-    *ls = assemble(ls, &lat, &cells, &ends)?;
-    Ok((steps, max_lag))
+    progress.part(2 * motion.steps, 2 * motion.steps + 1);
+    *ls = assemble(ls, &motion.lat, &motion.cells, &values)?;
+    Ok((motion.steps, max_lag))
 }
 
-/// Where each voxel of `cells` (in order, x outermost within a cell) came
-/// from at the start of the lag (print mm): traced back from the last
-/// sub-step to the first, each a part of `progress`.
-fn trace_back(
-    lat: &Lattice,
-    cells: &[usize],
+/// The traced voxels' values both ways, for the tests: every voxel traced
+/// (the brute-force twin) and only near the surface (what `stretch` uses),
+/// in the same order; `None` when nothing moves. Asserts that the near
+/// values are the same with the lattices kept between the traces and with
+/// them made again.
+#[cfg(test)]
+pub(super) fn values_both_ways(
+    ls: &LevelSet,
     particles: &Particles,
     traj: &Trajectories,
-    (steps, voxel, radius): (usize, f32, f32),
-    progress: &Progress,
-) -> Result<Vec<[f32; 3]>> {
-    let mut ends: Vec<[f32; 3]> = cells
-        .par_iter()
-        .flat_map_iter(|&n| lat.voxels_of(n))
-        .map(|v| {
-            [
-                v[0] as f32 * voxel,
-                v[1] as f32 * voxel,
-                v[2] as f32 * voxel,
-            ]
-        })
-        .collect();
-    let mut velocity = vec![Vec3::ZERO; lat.len()];
-    let mut later = positions(particles, traj, 1.0);
-    for (k, m) in (0..steps).rev().enumerate() {
-        progress.checkpoint()?;
-        progress.part(k, steps + 1);
+) -> Option<(Vec<f32>, Vec<f32>)> {
+    let Cut { steps, .. } = Cut::of(ls, particles, traj);
+    let motion = Motion::new(ls, particles, traj, steps, u64::MAX).unwrap()?;
+    let p = Progress::new();
+    let every = motion.values_every_voxel(ls, &p).unwrap();
+    let near = motion.values_near_surface(ls, motion.room(ls), &p).unwrap();
+    let remade = motion.values_near_surface(ls, 0, &p).unwrap();
+    assert!(
+        near == remade,
+        "the kept lattices and the remade ones differ"
+    );
+    Some((every, near))
+}
+
+impl<'a> Motion<'a> {
+    /// The lattice and the cells the motion reaches; `None` when nothing
+    /// moves.
+    ///
+    /// # Errors
+    /// More voxels to trace, with the band, than `max_voxels`.
+    fn new(
+        ls: &LevelSet,
+        particles: &'a Particles,
+        traj: &'a Trajectories,
+        steps: Option<(usize, f32)>,
+        max_voxels: u64,
+    ) -> Result<Option<Self>> {
+        let Some((steps, radius)) = steps else {
+            return Ok(None);
+        };
+        let voxel = ls.voxel_size() as f32;
+        let (lo, hi) = traj.samples.iter().flatten().fold(
+            (Vec3::splat(f32::MAX), Vec3::splat(f32::MIN)),
+            |(a, b), &p| (a.min(p), b.max(p)),
+        );
+        let lat = Lattice::new(lo / voxel, hi / voxel, radius / voxel);
+        let cells = region(&lat, particles, traj, steps, voxel);
+        let traced = cells.len() as u64 * u64::from(lat.cell.unsigned_abs()).pow(3);
+        let estimated = traced.saturating_add(ls.active_voxel_count());
+        if estimated > max_voxels {
+            return Err(Error::TooManyVoxels {
+                estimated,
+                limit: max_voxels,
+            });
+        }
+        Ok(Some(Self {
+            lat,
+            cells,
+            particles,
+            traj,
+            steps,
+            voxel,
+            radius,
+        }))
+    }
+
+    /// The moving nodes kept between the two traces at most: twice the
+    /// voxels traced and `ls`'s band (16 bytes each), so keeping them at
+    /// most adds to what `max_voxels` already bounds in proportion.
+    fn room(&self, ls: &LevelSet) -> usize {
+        let traced = self.cells.len() * (self.lat.cell as usize).pow(3);
+        2 * (traced + ls.active_voxel_count() as usize)
+    }
+
+    /// The voxels of `cells` (in order, x outermost within a cell), print
+    /// mm.
+    fn voxels(&self, cells: &[usize]) -> Vec<[f32; 3]> {
+        let voxel = self.voxel;
+        cells
+            .par_iter()
+            .flat_map_iter(|&n| self.lat.voxels_of(n))
+            .map(|v| v.map(|c| c as f32 * voxel))
+            .collect()
+    }
+
+    /// The velocity lattice of sub-step `m` (counted from the start of the
+    /// lag) as the nodes that move (index, the step in mm), in the cells'
+    /// order: each node takes the step of its nearest particle within
+    /// `radius` at the step's end, zero when that particle is at rest or
+    /// there is none.
+    fn moving_nodes(&self, m: usize) -> Vec<(u32, Vec3)> {
+        let (lat, voxel, radius) = (&self.lat, self.voxel, self.radius);
+        let (particles, traj, steps) = (self.particles, self.traj, self.steps);
+        let later = positions(particles, traj, (m + 1) as f32 / steps as f32);
         let earlier = positions(particles, traj, m as f32 / steps as f32);
         let step: Vec<Vec3> = later
             .par_iter()
@@ -285,36 +390,273 @@ fn trace_back(
             .collect();
         let grid = PointGrid::new(&later, 2.0 * voxel);
         let near_motion = NearMotion::new(&later, |i| step[i] != Vec3::ZERO, radius);
-        let nodes: Vec<Vec3> = cells
+        self.cells
             .par_iter()
-            .map(|&n| {
+            .filter_map(|&n| {
                 let q = Vec3::from(lat.corner(n).map(|c| c as f32)) * voxel;
                 if !near_motion.near(q) {
-                    return Vec3::ZERO;
+                    return None;
                 }
-                grid.nearest(q, radius)
-                    .map_or(Vec3::ZERO, |i| step[i as usize])
+                let v = grid.nearest(q, radius).map(|i| step[i as usize])?;
+                (v != Vec3::ZERO).then_some((n as u32, v))
             })
-            .collect();
-        for (&n, v) in cells.iter().zip(nodes) {
-            velocity[n] = v;
-        }
-        ends.par_iter_mut().for_each(|e| {
-            let p = Vec3::from(*e);
-            *e = (p - lat.sample(&velocity, p / voxel)).to_array();
-        });
-        later = earlier;
+            .collect()
     }
-    Ok(ends)
+
+    /// Moves `points` (print mm) to where they came from at the start of
+    /// the lag: back from the last sub-step to the first (each a part
+    /// `first + k` of `progress`'s `2 * steps + 1`), each move the
+    /// trilinear blend of the sub-step's lattice where the point is. The
+    /// lattices come from `velocities` when it holds them all, and are kept
+    /// there when they fit.
+    fn trace_back(
+        &self,
+        points: &mut [[f32; 3]],
+        velocities: &mut Velocities,
+        (first, progress): (usize, &Progress),
+    ) -> Result<()> {
+        let (lat, voxel, steps) = (&self.lat, self.voxel, self.steps);
+        let mut velocity = vec![Vec3::ZERO; lat.len()];
+        let mut moves = vec![false; lat.len()];
+        let mut last: Vec<u32> = Vec::new();
+        let replay = velocities.kept.len() == steps;
+        for (k, m) in (0..steps).rev().enumerate() {
+            progress.checkpoint()?;
+            progress.part(first + k, 2 * steps + 1);
+            let mut made = None;
+            let moving: &[(u32, Vec3)] = if replay {
+                &velocities.kept[k]
+            } else {
+                made.insert(self.moving_nodes(m))
+            };
+            for &n in &last {
+                velocity[n as usize] = Vec3::ZERO;
+                lat.each_cell_at(n as usize, |c| moves[c] = false);
+            }
+            for &(n, v) in moving {
+                velocity[n as usize] = v;
+                lat.each_cell_at(n as usize, |c| moves[c] = true);
+            }
+            points.par_iter_mut().for_each(|e| {
+                let p = Vec3::from(*e);
+                *e = (p - lat.sample(&velocity, &moves, p / voxel)).to_array();
+            });
+            last = moving.iter().map(|&(n, _)| n).collect();
+            if let Some(made) = made {
+                velocities.keep(made);
+            }
+        }
+        Ok(())
+    }
+
+    /// The start level set's value where every voxel of the cells came
+    /// from (in order, x outermost within a cell): each voxel traced back.
+    /// The brute-force twin of [`Motion::values_near_surface`].
+    #[cfg(test)]
+    fn values_every_voxel(&self, ls: &LevelSet, progress: &Progress) -> Result<Vec<f32>> {
+        let mut ends = self.voxels(&self.cells);
+        self.trace_back(&mut ends, &mut Velocities::none(), (0, progress))?;
+        ls.sample(&ends)
+    }
+
+    /// As [`Motion::values_every_voxel`], tracing only near the stretched
+    /// surface: the cells' corners are traced first. A cell is smooth when
+    /// its eight corners came from one side of the start surface and no edge
+    /// of it was stretched past [`SPREAD`] cells; its voxels take the
+    /// trilinear blend of its corners' values, which keeps their side. The
+    /// voxels of every other cell, and of the cells within [`MARGIN`] of
+    /// one, are traced, so every voxel beside a crossing of the surface is.
+    fn values_near_surface(
+        &self,
+        ls: &LevelSet,
+        room: usize,
+        progress: &Progress,
+    ) -> Result<Vec<f32>> {
+        let nodes = corner_nodes(&self.lat, &self.cells);
+        let mut ends: Vec<[f32; 3]> = nodes
+            .par_iter()
+            .map(|&n| self.lat.corner(n).map(|c| c as f32 * self.voxel))
+            .collect();
+        let mut velocities = Velocities::with_room(room);
+        self.trace_back(&mut ends, &mut velocities, (0, progress))?;
+        let at_nodes = ls.sample(&ends)?;
+        let corners = Corners {
+            lat: &self.lat,
+            nodes: &nodes,
+            values: &at_nodes,
+            ends: &ends,
+        };
+        let smooth: Vec<Option<[f32; 8]>> = self
+            .cells
+            .par_iter()
+            .map(|&n| corners.smooth(n, self.voxel))
+            .collect();
+        let near = self.beside_near(&smooth);
+        let mut fine = self.voxels(&near);
+        self.trace_back(&mut fine, &mut velocities, (self.steps, progress))?;
+        let mut fine = ls.sample(&fine)?.into_iter();
+        let c = self.lat.cell;
+        let per_cell = (c as usize).pow(3);
+        let mut values = Vec::with_capacity(self.cells.len() * per_cell);
+        let mut near = near.iter().peekable();
+        for (&n, corner) in self.cells.iter().zip(&smooth) {
+            if near.next_if_eq(&&n).is_some() {
+                values.extend(fine.by_ref().take(per_cell));
+            } else {
+                let corner = corner.expect("a cell not traced is smooth");
+                values.extend(blend(&corner, c));
+            }
+        }
+        Ok(values)
+    }
+
+    /// The cells (in order) that are not smooth (`smooth[k]` is `None`)
+    /// or within [`MARGIN`] cells of one that is not.
+    fn beside_near(&self, smooth: &[Option<[f32; 8]>]) -> Vec<usize> {
+        let mut bits = vec![0u8; self.lat.len()];
+        for (&n, corners) in self.cells.iter().zip(smooth) {
+            if corners.is_none() {
+                bits[n] = 1;
+            }
+        }
+        dilate(&mut bits, self.lat.dims, MARGIN);
+        self.cells
+            .iter()
+            .copied()
+            .filter(|&n| bits[n] != 0)
+            .collect()
+    }
 }
 
-/// The stretched level set: `ls`'s leaves, the traced voxels' values (the
-/// start level set where their traces end) written over them, the cells'
+/// The cells beside a cell that is not smooth that are traced too: a
+/// margin wide enough that no blended voxel lands on another side than its
+/// trace would (`substep::tests::tracing_near_the_surface_gives_every_voxel_its_side`).
+const MARGIN: usize = 2;
+
+/// The sub-steps' velocity lattices as their moving nodes, last first,
+/// kept by the first trace for the second while they fit in `room` nodes
+/// (made again by each trace when they do not).
+struct Velocities {
+    kept: Vec<Vec<(u32, Vec3)>>,
+    room: usize,
+    held: usize,
+}
+
+impl Velocities {
+    fn with_room(room: usize) -> Self {
+        Self {
+            kept: Vec::new(),
+            room,
+            held: 0,
+        }
+    }
+
+    /// Keeps nothing.
+    #[cfg(test)]
+    fn none() -> Self {
+        Self::with_room(0)
+    }
+
+    /// Keeps the next sub-step's `moving` nodes, or, past the room, drops
+    /// every one kept (all or none are replayed).
+    fn keep(&mut self, moving: Vec<(u32, Vec3)>) {
+        self.held += moving.len();
+        if self.held <= self.room {
+            self.kept.push(moving);
+        } else {
+            self.kept = Vec::new();
+        }
+    }
+}
+
+/// How far (as a multiple of the cell) an edge of a far cell may have
+/// come from: past it the back-trace spreads the cell over more of the
+/// start level set than its corners sample.
+const SPREAD: f32 = 1.25;
+
+/// The lattice nodes (sorted) at the eight corners of `cells`.
+fn corner_nodes(lat: &Lattice, cells: &[usize]) -> Vec<usize> {
+    let mut bits = vec![0u8; lat.len()];
+    for &n in cells {
+        for o in lat.corner_offsets(n).into_iter().flatten() {
+            bits[n + o] = 1;
+        }
+    }
+    (0..bits.len()).filter(|&n| bits[n] != 0).collect()
+}
+
+/// The traced corners of the cells: where each node came from and the
+/// start level set's value there.
+struct Corners<'a> {
+    lat: &'a Lattice,
+    nodes: &'a [usize],
+    values: &'a [f32],
+    ends: &'a [[f32; 3]],
+}
+
+impl Corners<'_> {
+    /// The values at cell `n`'s corners (numbered x + 2y + 4z) when it is
+    /// smooth: all on one side of the start surface, and no edge of the
+    /// cell come from farther apart than [`SPREAD`] cells. `None`
+    /// otherwise, and on the lattice's last layer.
+    fn smooth(&self, n: usize, voxel: f32) -> Option<[f32; 8]> {
+        let offsets = self.lat.corner_offsets(n)?;
+        let slots = offsets.map(|o| self.nodes.binary_search(&(n + o)).ok());
+        let slots = slots.map(|s| s.expect("every corner of a cell is traced"));
+        let values = slots.map(|s| self.values[s]);
+        let inside = values[0] < 0.0;
+        if values.iter().any(|&v| (v < 0.0) != inside) {
+            return None;
+        }
+        let longest = SPREAD * self.lat.cell as f32 * voxel;
+        let end = |k: usize| Vec3::from(self.ends[slots[k]]);
+        let stretched = CUBE_EDGES
+            .iter()
+            .any(|&(a, b)| end(a).distance(end(b)) > longest);
+        (!stretched).then_some(values)
+    }
+}
+
+/// The twelve edges of a cube whose corners are numbered x + 2y + 4z.
+const CUBE_EDGES: [(usize, usize); 12] = [
+    (0, 1),
+    (2, 3),
+    (4, 5),
+    (6, 7),
+    (0, 2),
+    (1, 3),
+    (4, 6),
+    (5, 7),
+    (0, 4),
+    (1, 5),
+    (2, 6),
+    (3, 7),
+];
+
+/// The trilinear blend of a cell's corner values (numbered x + 2y + 4z)
+/// at each of its `cell`³ voxels, x outermost (as [`Lattice::voxels_of`]).
+fn blend(corners: &[f32; 8], cell: i32) -> impl Iterator<Item = f32> + '_ {
+    let f = move |i: i32| i as f32 / cell as f32;
+    (0..cell).flat_map(move |x| {
+        (0..cell).flat_map(move |y| {
+            (0..cell).map(move |z| {
+                let (u, v, w) = (f(x), f(y), f(z));
+                let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
+                let edge = |k: usize| lerp(corners[k], corners[k + 1], u);
+                let face = |k: usize| lerp(edge(k), edge(k + 2), v);
+                lerp(face(0), face(4), w)
+            })
+        })
+    })
+}
+
+/// The stretched level set: `ls`'s leaves, the traced voxels' `values` (the
+/// start level set where their traces end, in the order of
+/// [`Motion::voxels`]) written over them, the cells'
 /// leaves `ls` has none of filled by the side they are on; every voxel of
 /// those leaves active, then renormalised into a narrow band of `ls`'s
 /// width.
-fn assemble(ls: &LevelSet, lat: &Lattice, cells: &[usize], ends: &[[f32; 3]]) -> Result<LevelSet> {
-    let values = ls.sample(ends)?;
+fn assemble(ls: &LevelSet, lat: &Lattice, cells: &[usize], values: &[f32]) -> Result<LevelSet> {
     let mut out = ls.leaves()?;
     let mut index: HashMap<[i32; 3], usize> = out
         .origins
@@ -346,7 +688,7 @@ fn assemble(ls: &LevelSet, lat: &Lattice, cells: &[usize], ends: &[[f32; 3]]) ->
     }
     let mut last = ([i32::MAX; 3], 0);
     let voxels = cells.iter().flat_map(|&n| lat.voxels_of(n));
-    for (v, value) in voxels.zip(values) {
+    for (v, &value) in voxels.zip(values) {
         let o = leaf_of(v);
         if o != last.0 {
             last = (o, index[&o]);
