@@ -31,7 +31,7 @@ use super::field::{BLOCK, Field, mixed, sign_rows};
 pub const CLAMP: f64 = 0.02;
 
 /// The 12 edges of a cell as corner pairs (corner c = (c&1, c>>1&1, c>>2&1)).
-const EDGES: [(usize, usize); 12] = [
+pub(crate) const EDGES: [(usize, usize); 12] = [
     (0, 1),
     (2, 3),
     (4, 5),

@@ -53,6 +53,7 @@ use rayon::prelude::*;
 use super::points::{NearMotion, PointGrid};
 use super::{Cut, Particles, Trajectories};
 use crate::error::{Error, Result};
+use crate::mesh::nets::EDGES;
 use crate::progress::Progress;
 use crate::vdb::LevelSet;
 
@@ -610,28 +611,12 @@ impl Corners<'_> {
         }
         let longest = SPREAD * self.lat.cell as f32 * voxel;
         let end = |k: usize| Vec3::from(self.ends[slots[k]]);
-        let stretched = CUBE_EDGES
+        let stretched = EDGES
             .iter()
             .any(|&(a, b)| end(a).distance(end(b)) > longest);
         (!stretched).then_some(values)
     }
 }
-
-/// The twelve edges of a cube whose corners are numbered x + 2y + 4z.
-const CUBE_EDGES: [(usize, usize); 12] = [
-    (0, 1),
-    (2, 3),
-    (4, 5),
-    (6, 7),
-    (0, 2),
-    (1, 3),
-    (4, 6),
-    (5, 7),
-    (0, 4),
-    (1, 5),
-    (2, 6),
-    (3, 7),
-];
 
 /// The trilinear blend of a cell's corner values (numbered x + 2y + 4z)
 /// at each of its `cell`³ voxels, x outermost (as [`Lattice::voxels_of`]).
