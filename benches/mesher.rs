@@ -27,7 +27,7 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("cesium_walk_24_copies_res400_mesh");
     g.sample_size(20);
     g.bench_function("volume_to_mesh", |b| {
-        b.iter(|| TriMesh::from_level_set(&ls, 0.0).unwrap().triangles.len())
+        b.iter(|| TriMesh::from_level_set(&ls).unwrap().triangles.len())
     });
     g.bench_function("mesh_clean", |b| {
         b.iter_batched(

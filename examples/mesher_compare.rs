@@ -129,7 +129,7 @@ fn main() {
                 ls
             }
         };
-        let (t_vdb, vdb) = best_of(3, || TriMesh::from_level_set(&ls, 0.0).unwrap());
+        let (t_vdb, vdb) = best_of(3, || TriMesh::from_level_set(&ls).unwrap());
         let rv = check(&vdb);
         println!(
             "{name}: voxel {:.3} mm, {} active voxels",

@@ -26,7 +26,7 @@ fn main() {
         let m = futurist::mesh::nets::surface_nets(&f);
         println!("nets cpu {:.3} s, {} tris", cpu() - t, m.triangles.len());
         let t = cpu();
-        let _ = futurist::mesh::TriMesh::from_level_set(&ls, 0.0).unwrap();
+        let _ = futurist::mesh::TriMesh::from_level_set(&ls).unwrap();
         println!("volumeToMesh cpu {:.3} s", cpu() - t);
     }
 }

@@ -316,10 +316,9 @@ fn render_preview(outputs: &[PathBuf], path: &Path) -> Result<bool> {
             .unwrap_or_default();
         let mesh = match ext.as_str() {
             "stl" | "3mf" | "obj" | "ply" => futurist::mesh::formats::read_mesh(o)?,
-            "vdb" => futurist::mesh::TriMesh::from_level_set(
-                &futurist::vdb::LevelSet::read_vdb(o)?,
-                0.0,
-            )?,
+            "vdb" => {
+                futurist::mesh::TriMesh::from_level_set(&futurist::vdb::LevelSet::read_vdb(o)?)?
+            }
             _ => continue,
         };
         let view = futurist::render::View {

@@ -788,7 +788,7 @@ fn render_cmd(
         .is_some_and(|e| e.eq_ignore_ascii_case("vdb"));
     let (mesh, colours) = if is_vdb {
         let set = futurist::vdb::LevelSet::read_vdb(input)?;
-        (futurist::mesh::TriMesh::from_level_set(&set, 0.0)?, None)
+        (futurist::mesh::TriMesh::from_level_set(&set)?, None)
     } else {
         read_scaled(input, factor)?
     };

@@ -437,7 +437,7 @@ mod tests {
     #[test]
     fn the_grid_and_the_fans_find_what_every_pair_finds() {
         let ball = crate::vdb::LevelSet::from_spheres(&[[0.0; 3]], &[5.0], 1.0, 3.0).expect("ball");
-        let raw = ball.to_raw_mesh(0.0).expect("mesh");
+        let raw = ball.to_raw_mesh().expect("mesh");
         let mut seed = 12345u64;
         let mut shake = || {
             seed = seed

@@ -73,9 +73,9 @@ impl TriMesh {
     /// its shorter diagonal, which keeps slivers out of flat regions.
     ///
     /// # Errors
-    /// An OpenVDB exception, or `adaptivity` outside 0..=1.
-    pub fn from_level_set(ls: &LevelSet, adaptivity: f64) -> Result<Self> {
-        let raw = ls.to_raw_mesh(adaptivity)?;
+    /// An OpenVDB exception.
+    pub fn from_level_set(ls: &LevelSet) -> Result<Self> {
+        let raw = ls.to_raw_mesh()?;
         let positions: Vec<[f32; 3]> = raw
             .points
             .chunks_exact(3)

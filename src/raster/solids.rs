@@ -578,7 +578,7 @@ mod dilation_tests {
             );
             // Nothing but the dilated box: its bounds are the box's, r out.
             let (blo, bhi) = m.bounds();
-            let mesh = ls.to_raw_mesh(0.0).unwrap();
+            let mesh = ls.to_raw_mesh().unwrap();
             for q in mesh.points.chunks_exact(3) {
                 for k in 0..3 {
                     let slack = r as f32 + 0.05;

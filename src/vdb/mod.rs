@@ -570,24 +570,21 @@ impl LevelSet {
         Ok(bridge::level_set_area(&self.grid)?)
     }
 
-    /// Extracts the zero crossing (OpenVDB `volumeToMesh`).
+    /// Extracts the zero crossing (OpenVDB `volumeToMesh`, every voxel's
+    /// polygon kept: adaptivity 0; the one reduced-mesh path is
+    /// `mesh::simplify`).
     ///
     /// OpenVDB's polygons wind inward; this returns them as OpenVDB made them.
     /// Use [`crate::mesh::TriMesh::from_level_set`] for outward triangles.
     ///
     /// # Errors
-    /// `adaptivity` outside 0..=1, or an OpenVDB exception.
-    pub fn to_raw_mesh(&self, adaptivity: f64) -> Result<RawMesh> {
-        if !(0.0..=1.0).contains(&adaptivity) {
-            return Err(Error::Invalid(format!(
-                "adaptivity must be in 0..=1, got {adaptivity}"
-            )));
-        }
+    /// An OpenVDB exception.
+    pub fn to_raw_mesh(&self) -> Result<RawMesh> {
         let mut m = RawMesh::default();
         bridge::volume_to_mesh(
             &self.grid,
             0.0,
-            adaptivity,
+            0.0,
             &mut m.points,
             &mut m.triangles,
             &mut m.quads,

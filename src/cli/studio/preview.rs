@@ -88,7 +88,7 @@ mod tests {
         let mut grown = ball.try_clone().expect("clone");
         let bead = LevelSet::from_spheres(&[[0.0, 0.0, 11.0]], &[3.0], voxel, 3.0).expect("bead");
         grown.csg_union(bead).expect("union");
-        let raw = grown.to_raw_mesh(0.0).expect("mesh");
+        let raw = grown.to_raw_mesh().expect("mesh");
         let mesh = TriMesh {
             positions: raw.points.chunks(3).map(|p| [p[0], p[1], p[2]]).collect(),
             triangles: raw

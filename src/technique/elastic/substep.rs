@@ -120,7 +120,7 @@ mod tests {
         let voxel = a.voxel_size();
         let one_way = |from: &LevelSet, to: &LevelSet| {
             let pts: Vec<[f32; 3]> = from
-                .to_raw_mesh(0.0)
+                .to_raw_mesh()
                 .unwrap()
                 .points
                 .chunks_exact(3)
@@ -201,7 +201,8 @@ mod tests {
 
     /// The one pass traces only near the stretched surface and blends the
     /// rest from its cells' corners: against every voxel traced, no voxel
-    /// changes side (and the golden hashes of every model's elastic
+    /// changes side and none within a voxel of the surface changes value
+    /// (and the golden hashes of every model's elastic
     /// sculpture are those of the every-voxel trace).
     #[test]
     fn tracing_near_the_surface_gives_every_voxel_its_side() {
@@ -231,6 +232,7 @@ mod tests {
                 every.len()
             );
             assert_eq!(sides, 0, "{model}: voxels on another side");
+            assert_eq!(close_differ, 0, "{model}: blended voxels near the surface");
             assert!(differ > 0, "{model}: nothing blended");
         }
     }
