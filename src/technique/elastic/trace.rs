@@ -22,8 +22,11 @@
 //! take the trilinear blend of its corners' values, which is on that side.
 //! Every other cell, and every cell within [`MARGIN`] cells of one, has
 //! each of its voxels traced. The brute-force twin traces every voxel
-//! (`Motion::values_every_voxel`); against it no voxel changes side, and
-//! the bundled models' elastic sculptures are the same bytes.
+//! (`Motion::values_every_voxel`). This is measured, not proved: a
+//! feature smaller than a cell, more than [`MARGIN`] cells from any cell
+//! that is not smooth, would be blended away. On BoxAnimated and
+//! RecursiveSkeletons no voxel changes side against the twin, and the
+//! bundled models' elastic sculptures are the same bytes.
 //!
 //! Guarantees: the stretched level set is the start one composed with a
 //! continuous back-trace (the blend of a continuous map's corner values
