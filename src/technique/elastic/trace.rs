@@ -113,24 +113,25 @@ impl Lattice {
         Some((c[2] as usize * self.dims[1] + c[1] as usize) * self.dims[0] + c[0] as usize)
     }
 
-    /// The voxel index of cell `n`'s low corner (its node).
-    fn corner(&self, n: usize) -> [i32; 3] {
-        let c = [
+    /// Cell `n`'s position in the lattice (x, y, z).
+    fn coords(&self, n: usize) -> [usize; 3] {
+        [
             n % self.dims[0],
             (n / self.dims[0]) % self.dims[1],
             n / (self.dims[0] * self.dims[1]),
-        ];
+        ]
+    }
+
+    /// The voxel index of cell `n`'s low corner (its node).
+    fn corner(&self, n: usize) -> [i32; 3] {
+        let c = self.coords(n);
         [0, 1, 2].map(|k| (c[k] as i32 + self.lo[k]) * self.cell)
     }
 
     /// The index offsets from cell `n`'s node to its eight corners'
     /// (numbered x + 2y + 4z); `None` on the lattice's last layer.
     fn corner_offsets(&self, n: usize) -> Option<[usize; 8]> {
-        let c = [
-            n % self.dims[0],
-            (n / self.dims[0]) % self.dims[1],
-            n / (self.dims[0] * self.dims[1]),
-        ];
+        let c = self.coords(n);
         if (0..3).any(|k| c[k] + 1 >= self.dims[k]) {
             return None;
         }
@@ -151,7 +152,7 @@ impl Lattice {
     /// Calls `f` on each cell (index) with node `n` at one of its corners.
     fn each_cell_at(&self, n: usize, mut f: impl FnMut(usize)) {
         let (sy, sz) = (self.dims[0], self.dims[0] * self.dims[1]);
-        let c = [n % sy, (n / sy) % self.dims[1], n / sz];
+        let c = self.coords(n);
         for k in 0..8 {
             let d = [k & 1, k >> 1 & 1, k >> 2];
             if (0..3).all(|a| c[a] >= d[a]) {
