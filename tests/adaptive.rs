@@ -2,7 +2,7 @@
 //! within 0.2 voxel (the ratio of 0.01 mm at 0.05 mm voxels) is closed,
 //! 2-manifold, outward, free of crossings, as many bodies as the full mesh,
 //! of nearly its volume, and within the tolerance of it both ways, measured
-//! here by brute force; a recipe with the retired `adaptivity` is refused
+//! here by brute force (after both passes of the reduction); a recipe with the retired `adaptivity` is refused
 //! naming what replaces it.
 
 mod common;
@@ -78,6 +78,9 @@ fn a_walk_reduced_within_a_fifth_of_a_voxel_keeps_every_guarantee() {
     let (n_full, n_red) = (full.mesh.triangles.len(), red.mesh.triangles.len());
     assert_eq!(r.full_triangles, n_full);
     assert!(n_red < n_full * 9 / 10, "{n_red} of {n_full} triangles");
+    // The second pass (the seams along the first's cube faces) is measured
+    // here too.
+    assert!(r.seam_blocks_reduced > 0, "{r:?}");
     let shells = assert_sculpture(&red, "reduced");
     let full_shells = assert_sculpture(&full, "full");
     assert_eq!(shells.bodies.len(), full_shells.bodies.len());

@@ -3,75 +3,57 @@
 //! result must keep ([`super`] has the guarantees).
 
 use super::caps::{SLIVER_VOXELS, flip_caps};
-use super::distance::distances;
-use super::{Ask, Block, Region};
+use super::distance::{distances, seam_distances};
+use super::{Ask, Block, Pass, Region};
 use crate::mesh::TriMesh;
 use crate::mesh::bins::{Bins, BuildKeyHasher};
 
-/// Reduces the block `tris` of `full` with its border locked (to `target`
-/// indices, 0 for none) at [`ERROR_SHARE`] of the tolerance, keeping the
-/// result once its topology and two-sided distance pass. Where the distance
-/// fails, the full mesh's vertices there are locked and the block reduced
-/// again, up to [`ROUNDS`] times (a failed topology halves the error
-/// instead); the original block when no round passes or a round locks
-/// nothing new. The full mesh's vertices in the regions `keep` are locked
-/// from the start.
+/// Reduces the block `tris` of `source` with its border locked (to
+/// `target` indices, 0 for none) at [`ERROR_SHARE`] of the tolerance,
+/// keeping the result once its topology and two-sided distance (against
+/// what `pass` says) pass. Where the distance fails, the source's vertices
+/// there are locked and the block reduced again, up to [`ROUNDS`] times (a
+/// failed topology halves the error instead); the original block when no
+/// round passes or a round locks nothing new. The source's vertices in the
+/// regions `keep` are locked from the start, and in the second pass those
+/// inside the first pass's cubes (see [`SEAM_VOXELS`]).
 pub(super) fn reduce_block(
-    full: &TriMesh,
+    source: &TriMesh,
     tris: &[u32],
-    ask: &Ask,
+    (ask, pass): (&Ask, &Pass),
     target: usize,
     keep: &[Region],
 ) -> Block {
-    let (before, global) = local_mesh(full, tris);
-    let indices: Vec<u32> = before.triangles.iter().flatten().copied().collect();
-    let bytes = meshopt::utilities::typed_to_bytes(&before.positions);
-    let Ok(vertices) = meshopt::VertexDataAdapter::new(bytes, 12, 0) else {
-        return Block::original(full, tris);
-    };
+    let (before, global) = local_mesh(source, tris);
     let bins = Bins::new(&before, 0.0, 1.5);
     let topology = Topology::of(&before);
     let mut lock = vec![false; before.positions.len()];
     for r in keep {
         r.each_vertex(&before, &bins, |v| lock[v as usize] = true);
     }
+    let reference = match pass {
+        Pass::First => None,
+        Pass::Seams(cubes) => {
+            lock_inside(&before, cubes.edge, SEAM_VOXELS * ask.voxel, &mut lock);
+            Some(cubes.around(&before, 2.0 * ask.tolerance))
+        }
+    };
     let mut error = ERROR_SHARE * ask.tolerance;
     for _ in 0..ROUNDS {
-        let options =
-            meshopt::SimplifyOptions::ErrorAbsolute | meshopt::SimplifyOptions::LockBorder;
-        let out = meshopt::simplify_with_locks(
-            &indices,
-            &vertices,
-            &lock,
-            target,
-            error as f32,
-            options,
-            None,
-        );
-        if out.len() == indices.len() {
+        let Some(mut after) = collapse(&before, &lock, target, error) else {
             break;
-        }
-        let mut after = TriMesh {
-            positions: before.positions.clone(),
-            triangles: out.chunks_exact(3).map(|t| [t[0], t[1], t[2]]).collect(),
         };
         flip_caps(&mut after, SLIVER_VOXELS * ask.voxel);
         if !topology.kept_by(&after) {
             error *= 0.5;
             continue;
         }
-        let far = distances(&before, &after, &bins, &topology, ask);
+        let far = match &reference {
+            None => distances(&before, &after, &bins, &topology, ask),
+            Some(full) => seam_distances(&before, &after, full, &topology, ask),
+        };
         if far.passes() {
-            return Block {
-                triangles: after
-                    .triangles
-                    .iter()
-                    .map(|t| t.map(|i| global[i as usize]))
-                    .collect(),
-                reduced: true,
-                to_full: far.to_full,
-                from_full: far.from_full,
-            };
+            return Block::reduced(&before, &after, &global, &far);
         }
         // Wider, a voxel at a time, until something new is locked.
         let grown = (0..GROWTH).map(|k| 2.0 * ask.tolerance + k as f64 * ask.voxel);
@@ -82,7 +64,74 @@ pub(super) fn reduce_block(
             break;
         }
     }
-    Block::original(full, tris)
+    Block::original(source, tris)
+}
+
+/// meshoptimizer's edge collapse of `before` with the vertices `lock` and
+/// its border locked, to `target` indices (0 for none) at `error` (mm),
+/// each vertex left moved to its quadric's best place (one not locked, on
+/// no border); `None` when nothing collapses.
+fn collapse(before: &TriMesh, lock: &[bool], target: usize, error: f64) -> Option<TriMesh> {
+    let mut indices: Vec<u32> = before.triangles.iter().flatten().copied().collect();
+    let mut positions = before.positions.clone();
+    let flags: Vec<meshopt::SimplifyVertex> = lock
+        .iter()
+        .map(|&l| {
+            if l {
+                meshopt::SimplifyVertex::Lock
+            } else {
+                meshopt::SimplifyVertex::None
+            }
+        })
+        .collect();
+    let options = meshopt::SimplifyOptions::ErrorAbsolute | meshopt::SimplifyOptions::LockBorder;
+    let (count, target) = (indices.len(), target.min(indices.len()));
+    let n = meshopt::simplify_with_update(
+        &mut indices,
+        &mut positions,
+        &mut [],
+        &[],
+        0,
+        Some(&flags),
+        target,
+        error as f32,
+        options,
+        None,
+    );
+    if n == count {
+        return None;
+    }
+    indices.truncate(n);
+    Some(TriMesh {
+        positions,
+        triangles: indices
+            .chunks_exact(3)
+            .map(|t| [t[0], t[1], t[2]])
+            .collect(),
+    })
+}
+
+/// How far (voxels) from the first pass's cube faces the second pass may
+/// change the first's result: the first kept the full mesh's triangles
+/// along its cubes' borders, a voxel or two deep; farther in, its result
+/// is reduced already and stays (locked).
+pub const SEAM_VOXELS: f64 = 4.0;
+
+/// Locks the vertices of `mesh` farther than `band` from every face of the
+/// cubes of edge `edge` (mm) at the origin.
+fn lock_inside(mesh: &TriMesh, edge: f64, band: f64, lock: &mut [bool]) {
+    for (v, q) in mesh.positions.iter().enumerate() {
+        let face = q
+            .iter()
+            .map(|&x| {
+                let m = f64::from(x).rem_euclid(edge);
+                m.min(edge - m)
+            })
+            .fold(f64::INFINITY, f64::min);
+        if face > band {
+            lock[v] = true;
+        }
+    }
 }
 
 /// The share of the tolerance meshoptimizer is given as its error: its
@@ -102,7 +151,7 @@ pub const ROUNDS: usize = 6;
 
 /// The block `tris` of `full` as a mesh of its own vertices, and each
 /// vertex's index in `full`.
-fn local_mesh(full: &TriMesh, tris: &[u32]) -> (TriMesh, Vec<u32>) {
+pub(super) fn local_mesh(full: &TriMesh, tris: &[u32]) -> (TriMesh, Vec<u32>) {
     let mut local: std::collections::HashMap<u32, u32, BuildKeyHasher> =
         std::collections::HashMap::with_capacity_and_hasher(tris.len(), BuildKeyHasher::default());
     let mut global = Vec::new();

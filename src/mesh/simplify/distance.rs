@@ -5,12 +5,14 @@ use glam::DVec3;
 
 use super::block::{Topology, turned};
 use super::caps::{SLIVER_VOXELS, slivers};
+use super::cubes::Reference;
 use super::{Ask, Region};
 use crate::mesh::TriMesh;
 use crate::mesh::bins::Bins;
 
-/// The most samples a voxel apart on the result's triangles: at most this
-/// many voxels lie between two samples along an edge or across a face.
+/// The most samples a voxel apart across the result's triangles' faces:
+/// at most this many voxels lie between two samples there (along an edge,
+/// at most the tolerance).
 pub const SPACING: f64 = 1.0;
 
 /// How far a reduced block is measured from its full mesh both ways, and
@@ -26,6 +28,9 @@ pub(super) struct Distances {
     /// Vertices of the full mesh past the tolerance from the result (or
     /// with a triangle whose centroid is).
     far_vertices: Vec<u32>,
+    /// In the second pass, the full mesh's points (vertices and centroids)
+    /// past the tolerance from the result.
+    far_points: Vec<DVec3>,
 }
 
 /// The two-sided distance of the reduced block `after` from `before`
@@ -38,29 +43,148 @@ pub(super) fn distances(
     ask: &Ask,
 ) -> Distances {
     let tol = ask.tolerance;
-    let changed: Vec<[u32; 3]> = after
-        .triangles
-        .iter()
-        .copied()
-        .filter(|&t| !topology.has(t))
-        .collect();
-    let (to_full, mut far_triangles) =
-        farthest_of_result(&changed, before, bins, tol, SPACING * ask.voxel);
-    far_triangles.extend(slivers(&changed, before, SLIVER_VOXELS * ask.voxel));
-    let (from_full, far_vertices) = farthest_of_full(before, after, tol);
+    let moved = moved(before, after);
+    let changed = changed(after, topology, &moved);
+    let (to_full, mut far_triangles) = farthest_of_result(
+        &changed,
+        &after.positions,
+        before,
+        bins,
+        tol,
+        SPACING * ask.voxel,
+    );
+    far_triangles.extend(slivers(&changed, after, SLIVER_VOXELS * ask.voxel));
+    let (from_full, far_vertices) = farthest_of_full(before, after, &moved, tol);
     Distances {
         to_full,
         from_full,
         far_triangles,
         far_vertices,
+        far_points: Vec::new(),
     }
+}
+
+/// The second pass's two-sided distance of the reduced block `after` of
+/// the first's result `before` from the full mesh's triangles around it
+/// (`full`): each sample of the changed triangles against them, and each of
+/// their points (vertices and centroids) within the tolerance of a
+/// triangle of `before` that `after` removed against `after`. The first
+/// pass put every point of the full mesh within the tolerance of a
+/// triangle of its result; a kept one still has it, and a removed one's
+/// block measured it here.
+pub(super) fn seam_distances(
+    before: &TriMesh,
+    after: &TriMesh,
+    full: &Reference,
+    topology: &Topology,
+    ask: &Ask,
+) -> Distances {
+    let tol = ask.tolerance;
+    let moved = moved(before, after);
+    let changed = changed(after, topology, &moved);
+    let (to_full, mut far_triangles) = farthest_of_result(
+        &changed,
+        &after.positions,
+        &full.mesh,
+        &full.bins,
+        tol,
+        SPACING * ask.voxel,
+    );
+    far_triangles.extend(slivers(&changed, after, SLIVER_VOXELS * ask.voxel));
+    let removed = TriMesh {
+        positions: before.positions.clone(),
+        triangles: removed(before, after, &moved),
+    };
+    let (from_full, far_points) = farthest_covered(&full.mesh, &removed, after, tol);
+    Distances {
+        to_full,
+        from_full,
+        far_triangles,
+        far_vertices: Vec::new(),
+        far_points,
+    }
+}
+
+/// Which vertices of `before` the reduction `after` moved.
+fn moved(before: &TriMesh, after: &TriMesh) -> Vec<bool> {
+    before
+        .positions
+        .iter()
+        .zip(&after.positions)
+        .map(|(a, b)| a != b)
+        .collect()
+}
+
+/// The triangles of `after` that are not triangles of the block
+/// (`topology`) where they were: new, or with a moved corner.
+fn changed(after: &TriMesh, topology: &Topology, moved: &[bool]) -> Vec<[u32; 3]> {
+    after
+        .triangles
+        .iter()
+        .copied()
+        .filter(|&t| !topology.has(t) || t.iter().any(|&v| moved[v as usize]))
+        .collect()
+}
+
+/// The triangles of `before` that `after` does not keep where they were.
+fn removed(before: &TriMesh, after: &TriMesh, moved: &[bool]) -> Vec<[u32; 3]> {
+    let mut kept: Vec<[u32; 3]> = after
+        .triangles
+        .iter()
+        .filter(|t| t.iter().all(|&v| !moved[v as usize]))
+        .map(|&t| turned(t))
+        .collect();
+    kept.sort_unstable();
+    before
+        .triangles
+        .iter()
+        .copied()
+        .filter(|&t| kept.binary_search(&turned(t)).is_err())
+        .collect()
+}
+
+/// The farthest point (vertex or centroid) of `full` from `mesh` among
+/// those within `tol` of `removed`, counted as in [`farthest_of_result`],
+/// and those past `tol`.
+fn farthest_covered(
+    full: &TriMesh,
+    removed: &TriMesh,
+    mesh: &TriMesh,
+    tol: f64,
+) -> (f64, Vec<DVec3>) {
+    if removed.triangles.is_empty() {
+        return (0.0, Vec::new());
+    }
+    let (near_bins, bins) = (Bins::new(removed, 0.0, 1.0), Bins::new(mesh, 0.0, 1.0));
+    let (hint, near_hint) = (std::cell::Cell::new(0), std::cell::Cell::new(0));
+    let region = super::Region::of(removed, removed.triangles.iter().flatten().copied(), tol);
+    let inside = |q: DVec3| q.cmpge(region.lo).all() && q.cmple(region.hi).all();
+    let p = |i: u32| DVec3::from(full.positions[i as usize].map(f64::from));
+    let centroids = full.triangles.iter().map(|t| {
+        let [a, b, c] = t.map(p);
+        (a + b + c) / 3.0
+    });
+    let points = (0..full.positions.len() as u32).map(p).chain(centroids);
+    let mut worst = 0.0f64;
+    let mut misses = Vec::new();
+    for q in points.filter(|&q| inside(q)) {
+        if distance(q, removed, &near_bins, (tol, tol), &near_hint) > tol {
+            continue;
+        }
+        let d = distance(q, mesh, &bins, (2.0 * tol, tol), &hint).min(2.0 * tol);
+        if d > tol {
+            misses.push(q);
+        }
+        worst = worst.max(d);
+    }
+    (worst, misses)
 }
 
 impl Distances {
     /// Whether the result is within the tolerance both ways, with no
     /// sliver.
     pub(super) fn passes(&self) -> bool {
-        self.far_triangles.is_empty() && self.far_vertices.is_empty()
+        self.far_triangles.is_empty() && self.far_vertices.is_empty() && self.far_points.is_empty()
     }
 
     /// Locks the vertices of `before` (binned in `bins`) where the result
@@ -82,6 +206,14 @@ impl Distances {
         };
         for &v in &self.far_vertices {
             set(v);
+        }
+        let m = DVec3::splat(margin);
+        for &q in &self.far_points {
+            let region = Region {
+                lo: q - m,
+                hi: q + m,
+            };
+            region.each_vertex(before, bins, &mut set);
         }
         for t in &self.far_triangles {
             Region::of(before, t.iter().copied(), margin).each_vertex(before, bins, &mut set);
@@ -126,22 +258,25 @@ fn distance(
     best
 }
 
-/// The farthest sample of `triangles` (over the vertices of `full`, the
-/// result's triangles that are not `full`'s) from `full`, counted up to
-/// twice `tol` (a figure past that is twice `tol`), and the triangles with
-/// a sample past `tol`: each triangle's centroid, the inside points of its
-/// edges (each edge once) and of its face, at most `spacing` apart. A
+/// The farthest sample of `triangles` (the result's changed triangles,
+/// over the vertices `corners`) from `full`, counted up to twice `tol` (a
+/// figure past that is twice `tol`), and the triangles with a sample past
+/// `tol`: each triangle's centroid, the inside points of its edges (each
+/// edge once) at most `tol` apart (a long edge across a crease of the full
+/// mesh is farthest from it inside, where samples a voxel apart missed
+/// it by half the tolerance), and of its face at most `spacing` apart. A
 /// sample's search stops at the first triangle within `tol` (its own
 /// cell's first), so the figure is an upper bound of the farthest sample's
 /// distance: exact only past `tol`, where it fails.
 fn farthest_of_result(
     triangles: &[[u32; 3]],
+    corners: &[[f32; 3]],
     full: &TriMesh,
     bins: &Bins,
     tol: f64,
     spacing: f64,
 ) -> (f64, Vec<[u32; 3]>) {
-    let p = |i: u32| DVec3::from(full.positions[i as usize].map(f64::from));
+    let p = |i: u32| DVec3::from(corners[i as usize].map(f64::from));
     let hint = std::cell::Cell::new(0);
     let far = |q: DVec3| distance(q, full, bins, (2.0 * tol, tol), &hint).min(2.0 * tol);
     let mut worst_of_all = 0.0f64;
@@ -156,9 +291,10 @@ fn farthest_of_result(
         worst = worst.max(far((v[0] + v[1] + v[2]) / 3.0));
         for k in 0..3 {
             if t[k] < t[(k + 1) % 3] {
-                for i in 1..n {
-                    let s = i as f64 / n as f64;
-                    worst = worst.max(far(v[k].lerp(v[(k + 1) % 3], s)));
+                let (a, b) = (v[k], v[(k + 1) % 3]);
+                let m = ((a.distance(b) / tol).ceil() as usize).max(2);
+                for i in 1..m {
+                    worst = worst.max(far(a.lerp(b, i as f64 / m as f64)));
                 }
             }
         }
@@ -177,21 +313,19 @@ fn farthest_of_result(
 }
 
 /// The farthest vertex or triangle centroid of `full` from `mesh`, counted
-/// as in [`farthest_of_result`]; a vertex `mesh` keeps and the centroid of
-/// a triangle it keeps are on it, and are not searched.
+/// as in [`farthest_of_result`]; a vertex `mesh` keeps unmoved and the
+/// centroid of a triangle it keeps unmoved are on it, and are not searched.
 /// The far vertices come back too: those past `tol`, and the corners of
 /// the triangles whose centroid is.
-fn farthest_of_full(full: &TriMesh, mesh: &TriMesh, tol: f64) -> (f64, Vec<u32>) {
+fn farthest_of_full(full: &TriMesh, mesh: &TriMesh, moved: &[bool], tol: f64) -> (f64, Vec<u32>) {
     let bins = Bins::new(mesh, 0.0, 1.0);
     let hint = std::cell::Cell::new(0);
     let far = |q: DVec3| distance(q, mesh, &bins, (2.0 * tol, tol), &hint).min(2.0 * tol);
     let p = |i: u32| DVec3::from(full.positions[i as usize].map(f64::from));
     let mut kept_vertex = vec![false; full.positions.len()];
     for &v in mesh.triangles.iter().flatten() {
-        kept_vertex[v as usize] = true;
+        kept_vertex[v as usize] = !moved[v as usize];
     }
-    let mut kept: Vec<[u32; 3]> = mesh.triangles.iter().map(|&t| turned(t)).collect();
-    kept.sort_unstable();
     let mut worst = 0.0f64;
     let mut misses = Vec::new();
     for i in (0..full.positions.len() as u32).filter(|&i| !kept_vertex[i as usize]) {
@@ -201,11 +335,7 @@ fn farthest_of_full(full: &TriMesh, mesh: &TriMesh, tol: f64) -> (f64, Vec<u32>)
         }
         worst = worst.max(d);
     }
-    let removed = full
-        .triangles
-        .iter()
-        .filter(|&&t| kept.binary_search(&turned(t)).is_err());
-    for t in removed {
+    for t in removed(full, mesh, moved) {
         let [a, b, c] = t.map(p);
         let d = far((a + b + c) / 3.0);
         if d > tol {

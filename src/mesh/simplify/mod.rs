@@ -2,52 +2,65 @@
 //! simplified to a tolerance, and kept only when every guarantee of the full
 //! mesh is measured on the result.
 //!
-//! [`reduce`] cuts the mesh into cubes of [`BLOCK_VOXELS`] voxels (a
-//! triangle goes with its first vertex) and reduces each on its own, in
-//! parallel, with meshoptimizer's edge collapse
-//! (`meshopt::simplify_with_locks`, an absolute error, the cube's border
-//! locked, collapses onto
-//! existing vertices only, so every vertex of the result is a vertex of the
-//! full mesh and the cubes meet along the full mesh's own edges), at
-//! [`ERROR_SHARE`] of the tolerance. Caps (a corner all but on the
+//! [`reduce`] runs two passes. The first cuts the mesh into cubes of
+//! [`BLOCK_VOXELS`] voxels (a triangle goes with its first vertex) and
+//! reduces each on its own, in parallel, with meshoptimizer's edge
+//! collapse (`meshopt::simplify_with_update`: an absolute error, the
+//! cube's border locked so that the cubes meet along the full mesh's own
+//! edges, each vertex left inside the cube moved to its quadric's best
+//! place) at [`ERROR_SHARE`] of the tolerance. Its border keeps the full
+//! mesh's triangles along every cube face, a large share of its result, so
+//! the second pass reduces that result again in cubes shifted by half a
+//! cube, where the old faces run through the middle; only the first's
+//! vertices within [`SEAM_VOXELS`] of its cube faces may change, and every
+//! measurement is against the full mesh, not the first's result, so the
+//! tolerance does not add up. Caps (a corner all but on the
 //! opposite edge, left by collapses along a row of nearly straight
 //! vertices) are flipped away (`flip_caps`). A cube's result is kept
 //! only when:
 //! - every edge is wound once each way inside the cube, and its border
-//!   edges are the full mesh's there;
+//!   edges are the pass's source's there;
 //! - every vertex has as many fans as before (a closed fan inside the cube);
 //! - no triangle it changed is a sliver (`slivers`: a corner within
 //!   [`SLIVER_VOXELS`] of its opposite edge's line);
-//! - the two-sided bound, measured: every sample of the result within the
-//!   tolerance of the cube's full mesh (each triangle's centroid, its edges
-//!   and its inside sampled at most [`SPACING`] voxels apart), and every
-//!   vertex and triangle centroid of the cube's full mesh within the
-//!   tolerance of its result; exact point-to-triangle distances in `f64`,
-//!   each sample's search stopping at the first triangle within the
-//!   tolerance, so the figures reported are upper bounds.
-//!   The distance to a part of a mesh bounds the distance to the whole, so
-//!   the bound holds for the whole mesh.
+//! - the two-sided bound, measured: every sample of the triangles it
+//!   changed within the tolerance of the full mesh (each triangle's
+//!   centroid, its edges sampled at most the tolerance apart, its inside at
+//!   most [`SPACING`] voxels apart), and every vertex and triangle
+//!   centroid of the full mesh it could uncover within the tolerance of its
+//!   result (in the first pass, the cube's full mesh; in the second, every
+//!   such point within the tolerance of a triangle of the first's result it
+//!   removed: the first put each point within the tolerance of one of its
+//!   triangles, which is kept or was removed by exactly one cube); exact
+//!   point-to-triangle distances in `f64`, each sample's search stopping at
+//!   the first triangle within the tolerance, so the figures reported are
+//!   upper bounds. The distance to a part of a mesh bounds the distance to
+//!   the whole, so the bound holds for the whole mesh.
 //!
-//! Where the distance fails, the full mesh's vertices under the far
-//! triangles and the far vertices are locked and the cube reduced again, up
-//! to [`ROUNDS`] times (a failed topology halves the error instead); then
-//! the cube keeps its full mesh.
-//! The whole is then checked: closed, 2-manifold, outward, no degenerate
-//! triangle ([`super::check::check`]), as many bodies and cavities as the full mesh,
-//! no pair of triangles crossing or touching (a corner within
-//! [`CONTACT_VOXELS`] of another triangle, [`super::intersect`]). Cubes
-//! with triangles on a bad edge go back to the full mesh's; cubes with
-//! crossing or touching triangles are reduced again with the full mesh's
-//! vertices around those locked, and later go back to the full mesh's; the
-//! whole is checked again, up to [`TRIES`] times. A result that fails is
-//! never returned: [`reduce`] says why, and the caller keeps the full mesh.
+//! Where the distance fails, the source's vertices under the far triangles
+//! and near the far points are locked and the cube reduced again, up to
+//! [`ROUNDS`] times (a failed topology halves the error instead); then the
+//! cube keeps its source's triangles.
+//! The whole of each pass is then checked: closed, 2-manifold, outward, no
+//! degenerate triangle ([`super::check::check`]), as many bodies and
+//! cavities as the full mesh, no pair of triangles crossing or touching (a
+//! corner within [`CONTACT_VOXELS`] of another triangle,
+//! [`super::intersect`]). Cubes with triangles on a bad edge go back to
+//! the source's; cubes with crossing or touching triangles are reduced
+//! again with the source's vertices around those locked, and later go back
+//! to the source's; the whole is checked again, up to [`TRIES`] times. A
+//! result that fails is never returned: when the first pass fails,
+//! [`reduce`] says why and the caller keeps the full mesh; when the second
+//! fails, the first's result stands.
 //!
 //! # Limits
 //! - The bound is measured at the samples: between samples it can exceed
 //!   the measured figure by at most the distance to the nearest sample
-//!   (the distance to a surface changes no faster than the point moves):
-//!   half a voxel on the result's sampling, half a triangle of the full
-//!   mesh (well under a voxel) the other way.
+//!   (the distance to a surface changes no faster than the point moves).
+//!   Measured independently on CesiumMan's walk at 800 voxels within 0.2
+//!   voxel (MeshLab's Hausdorff filter, 4 M samples on vertices, edges and
+//!   faces, both ways), the farthest point is 1.06 times the tolerance
+//!   each way.
 //! - The crossing test counts a fold (two triangles sharing a corner, the
 //!   edge of one opposite it through the other), which meshoptimizer's
 //!   refusal of flipped triangles does not rule out, and here contact too:
@@ -58,18 +71,20 @@
 //! - Deterministic: meshoptimizer is sequential and the measurements
 //!   reduce to maxima, which do not depend on the order.
 //!
-//! Here the whole (cubes, their assembly, the check of the whole); in
-//! `block` one cube's rounds and the topology it keeps, in `caps` the caps
-//! and slivers, in `distance` the sampled two-sided distance.
+//! Here the two passes (their assembly, the check of the whole); in
+//! `cubes` the cubes and the full mesh around a block, in `block` one
+//! cube's rounds and the topology it keeps, in `caps` the caps and
+//! slivers, in `distance` the sampled two-sided distance.
 
 mod block;
 mod caps;
+mod cubes;
 mod distance;
 
 use glam::DVec3;
 use rayon::prelude::*;
 
-pub use block::{ERROR_SHARE, GROWTH, ROUNDS};
+pub use block::{ERROR_SHARE, GROWTH, ROUNDS, SEAM_VOXELS};
 pub use caps::SLIVER_VOXELS;
 pub use distance::{SPACING, point_triangle};
 
@@ -77,6 +92,7 @@ use super::TriMesh;
 use super::bins::Bins;
 use super::check::{MeshReport, check};
 use block::reduce_block;
+use cubes::{Cubes, Pass};
 
 /// The share of the budget (in percent) each block aims at.
 pub const BUDGET_AIM_PERCENT: usize = 85;
@@ -111,6 +127,12 @@ pub struct Reduction {
     /// Of those, the blocks written as the full mesh has them (their
     /// reduction failed a check).
     pub blocks_kept_full: usize,
+    /// Blocks of the second pass (over the first's result, in cubes
+    /// shifted by half a cube, see [`SEAM_VOXELS`]).
+    pub seam_blocks: usize,
+    /// Of those, the blocks its result kept reduced (0 when the second
+    /// pass failed a check of the whole and the first's result stands).
+    pub seam_blocks_reduced: usize,
     /// Made by default (a full mesh over the size that asks for one), not
     /// asked for.
     pub unasked: bool,
@@ -180,20 +202,48 @@ pub struct Reduced {
 }
 
 /// Reduces `full` (a closed, 2-manifold, outward mesh of `shape`) as `ask`
-/// says, verified (see the module documentation); `Err` with why when the
-/// whole fails or, with a budget, when the verified result is over it
-/// (then with its triangle count).
+/// says, verified (see the module documentation), in two passes: the
+/// second's result when it passes the checks of the whole, else the
+/// first's; `Err` with why when the first fails or, with a budget, when the
+/// verified result is over it (then with its triangle count).
 pub fn reduce(full: &TriMesh, shape: Shape, ask: &Ask) -> Result<Reduced, Failed> {
-    let blocks = blocks_of(full, BLOCK_VOXELS * ask.voxel);
+    let edge = BLOCK_VOXELS * ask.voxel;
+    let cubes = Cubes::of(full, edge, 0.0);
+    let first = verified(&cubes, shape, ask, &Pass::First)?;
+    let second = {
+        let shifted = Cubes::of(&first.mesh, edge, 0.5 * edge);
+        verified(&shifted, shape, ask, &Pass::Seams(&cubes)).ok()
+    };
+    finished(full, first, second, ask)
+}
+
+/// A verified result of one pass: its mesh, check and blocks.
+struct Checked {
+    mesh: TriMesh,
+    facts: MeshReport,
+    done: Vec<Block>,
+}
+
+/// One pass: the blocks of `cubes` reduced (measured as `pass` says),
+/// assembled and checked as the module documentation says; `Err` with why
+/// when the whole fails.
+fn verified(cubes: &Cubes, shape: Shape, ask: &Ask, pass: &Pass) -> Result<Checked, Failed> {
+    let (source, blocks) = (cubes.mesh, &cubes.blocks);
     // Each block aims at its share of the budget less a margin for the
     // blocks whose reduction fails a check and stay as they were.
     let share = |n: usize| {
         ask.budget.map_or(0, |b| {
-            (3 * n * b * BUDGET_AIM_PERCENT).div_ceil(100 * full.triangles.len().max(1))
+            (3 * n * b * BUDGET_AIM_PERCENT).div_ceil(100 * source.triangles.len().max(1))
         })
     };
     let redo = |k: usize, boxes: &[Region]| {
-        reduce_block(full, &blocks[k], ask, share(blocks[k].len()), boxes)
+        reduce_block(
+            source,
+            &blocks[k],
+            (ask, pass),
+            share(blocks[k].len()),
+            boxes,
+        )
     };
     let mut done: Vec<Block> = (0..blocks.len())
         .into_par_iter()
@@ -202,11 +252,11 @@ pub fn reduce(full: &TriMesh, shape: Shape, ask: &Ask) -> Result<Reduced, Failed
     let mut locked: Vec<Vec<Region>> = vec![Vec::new(); blocks.len()];
     let mut why = String::new();
     for attempt in 0..TRIES {
-        let (mesh, owner) = assemble(full, &done);
+        let (mesh, owner) = assemble(source, &done);
         let facts = check(&mesh);
         if let Some(f) = facts.failure() {
             // Blocks that joined badly along their borders go back to the
-            // full mesh's.
+            // source's.
             let bad = triangles_on_bad_edges(&mesh);
             why = f;
             if bad.is_empty() {
@@ -214,7 +264,7 @@ pub fn reduce(full: &TriMesh, shape: Shape, ask: &Ask) -> Result<Reduced, Failed
             }
             for t in bad {
                 let k = owner[t as usize] as usize;
-                done[k] = Block::original(full, &blocks[k]);
+                done[k] = Block::original(source, &blocks[k]);
             }
             continue;
         }
@@ -230,15 +280,14 @@ pub fn reduce(full: &TriMesh, shape: Shape, ask: &Ask) -> Result<Reduced, Failed
             break;
         };
         if pairs.is_empty() {
-            return finished(full, mesh, facts, &done, ask);
+            return Ok(Checked { mesh, facts, done });
         }
         why = format!("{} pairs of triangles cross or touch", pairs.len());
         // The blocks of crossing or touching triangles are reduced again
-        // with the full mesh kept there, then, late, go back to the full
-        // mesh's.
+        // with the source kept there, then, late, go back to the source's.
         let again = blocks_to_mend(&mesh, &owner, &pairs, &done, &mut locked, ask);
         if again.is_empty() {
-            // Only the full mesh's own crossings are left.
+            // Only the source's own crossings are left.
             break;
         }
         let redone: Vec<Block> = if attempt + 2 < TRIES {
@@ -246,7 +295,7 @@ pub fn reduce(full: &TriMesh, shape: Shape, ask: &Ask) -> Result<Reduced, Failed
         } else {
             again
                 .iter()
-                .map(|&k| Block::original(full, &blocks[k]))
+                .map(|&k| Block::original(source, &blocks[k]))
                 .collect()
         };
         for (&k, b) in again.iter().zip(redone) {
@@ -355,15 +404,36 @@ impl Region {
     }
 }
 
-/// The reduction of `full` to the verified `mesh` made of `done`, or
-/// `Err` when it is over the budget.
+/// The reduction of `full`: the second pass's result if there is one,
+/// else the first's, with the farthest distances measured in either; `Err`
+/// when it is over the budget.
 fn finished(
     full: &TriMesh,
-    mesh: TriMesh,
-    facts: MeshReport,
-    done: &[Block],
+    first: Checked,
+    second: Option<Checked>,
     ask: &Ask,
 ) -> Result<Reduced, Failed> {
+    let passes = || std::iter::once(&first).chain(second.as_ref());
+    let farthest = |f: fn(&Block) -> f64| {
+        passes()
+            .flat_map(|p| p.done.iter().map(f))
+            .fold(0.0, f64::max)
+    };
+    let reduced = |p: &Checked| p.done.iter().filter(|b| b.reduced).count();
+    let mut reduction = Reduction {
+        full_triangles: full.triangles.len(),
+        triangles: 0,
+        tolerance_mm: ask.tolerance,
+        to_full_mm: farthest(|b| b.to_full),
+        from_full_mm: farthest(|b| b.from_full),
+        full_volume_mm3: volume(full),
+        blocks_kept_full: first.done.len() - reduced(&first),
+        blocks: first.done.len(),
+        seam_blocks: second.as_ref().map_or(0, |s| s.done.len()),
+        seam_blocks_reduced: second.as_ref().map_or(0, reduced),
+        unasked: false,
+    };
+    let Checked { mesh, facts, .. } = second.unwrap_or(first);
     if let Some(n) = ask.budget.filter(|&n| mesh.triangles.len() > n) {
         return Err(Failed {
             why: format!(
@@ -374,17 +444,7 @@ fn finished(
             smallest: Some(mesh.triangles.len()),
         });
     }
-    let reduction = Reduction {
-        full_triangles: full.triangles.len(),
-        triangles: mesh.triangles.len(),
-        tolerance_mm: ask.tolerance,
-        to_full_mm: done.iter().map(|b| b.to_full).fold(0.0, f64::max),
-        from_full_mm: done.iter().map(|b| b.from_full).fold(0.0, f64::max),
-        full_volume_mm3: volume(full),
-        blocks_kept_full: done.iter().filter(|b| !b.reduced).count(),
-        blocks: done.len(),
-        unasked: false,
-    };
+    reduction.triangles = mesh.triangles.len();
     Ok(Reduced {
         mesh,
         facts,
@@ -396,31 +456,13 @@ fn finished(
 /// own with its border kept.
 pub const BLOCK_VOXELS: f64 = 24.0;
 
-/// The triangles of `full` by the cube of edge `edge` their first vertex is
-/// in, cubes in order of their coordinates.
-fn blocks_of(full: &TriMesh, edge: f64) -> Vec<Vec<u32>> {
-    let key = |t: &[u32; 3]| {
-        let p = full.positions[t[0] as usize];
-        let c = p.map(|x| ((f64::from(x) / edge).floor() as i64 + (1 << 20)) as u64);
-        (c[2] << 42) | (c[1] << 21) | c[0]
-    };
-    let mut keyed: Vec<(u64, u32)> = full
-        .triangles
-        .par_iter()
-        .enumerate()
-        .map(|(i, t)| (key(t), i as u32))
-        .collect();
-    keyed.par_sort_unstable();
-    keyed
-        .chunk_by(|a, b| a.0 == b.0)
-        .map(|run| run.iter().map(|e| e.1).collect())
-        .collect()
-}
-
 /// One block's triangles as written (in the full mesh's vertex indices)
 /// and how far they are measured from the full mesh's, both ways.
 struct Block {
     triangles: Vec<[u32; 3]>,
+    /// The block's vertices moved (its inside's, by meshoptimizer's solve),
+    /// where they went.
+    moved: Vec<(u32, [f32; 3])>,
     reduced: bool,
     to_full: f64,
     from_full: f64,
@@ -431,6 +473,7 @@ impl Block {
     fn original(full: &TriMesh, tris: &[u32]) -> Self {
         Self {
             triangles: tris.iter().map(|&t| full.triangles[t as usize]).collect(),
+            moved: Vec::new(),
             reduced: false,
             to_full: 0.0,
             from_full: 0.0,
@@ -438,8 +481,35 @@ impl Block {
     }
 }
 
-/// The blocks' triangles as one mesh over the vertices they use, and the
-/// block of each triangle.
+impl Block {
+    /// The block `before` reduced to `after` (both over the block's own
+    /// vertices, `global` their indices in the source), measured `far`.
+    fn reduced(
+        before: &TriMesh,
+        after: &TriMesh,
+        global: &[u32],
+        far: &distance::Distances,
+    ) -> Self {
+        let moved = (0..before.positions.len())
+            .filter(|&v| after.positions[v] != before.positions[v])
+            .map(|v| (global[v], after.positions[v]))
+            .collect();
+        Self {
+            triangles: after
+                .triangles
+                .iter()
+                .map(|t| t.map(|i| global[i as usize]))
+                .collect(),
+            moved,
+            reduced: true,
+            to_full: far.to_full,
+            from_full: far.from_full,
+        }
+    }
+}
+
+/// The blocks' triangles as one mesh over the vertices they use (where
+/// the blocks moved them), and the block of each triangle.
 fn assemble(full: &TriMesh, done: &[Block]) -> (TriMesh, Vec<u32>) {
     let indices: Vec<u32> = done
         .iter()
@@ -450,7 +520,7 @@ fn assemble(full: &TriMesh, done: &[Block]) -> (TriMesh, Vec<u32>) {
         .enumerate()
         .flat_map(|(k, b)| std::iter::repeat_n(k as u32, b.triangles.len()))
         .collect();
-    (compact(full, &indices), owner)
+    (compact(full, &indices, done), owner)
 }
 
 /// Why [`reduce`] kept no result.
@@ -508,8 +578,8 @@ fn volume(mesh: &TriMesh) -> f64 {
 }
 
 /// The triangles of `indices` over the vertices of `full` they use, in
-/// their first use's order.
-fn compact(full: &TriMesh, indices: &[u32]) -> TriMesh {
+/// their first use's order, where the blocks `done` moved them.
+fn compact(full: &TriMesh, indices: &[u32], done: &[Block]) -> TriMesh {
     let mut map = vec![u32::MAX; full.positions.len()];
     let mut positions = Vec::new();
     let triangles = indices
@@ -525,6 +595,11 @@ fn compact(full: &TriMesh, indices: &[u32]) -> TriMesh {
             })
         })
         .collect();
+    for &(v, q) in done.iter().flat_map(|b| &b.moved) {
+        if map[v as usize] != u32::MAX {
+            positions[map[v as usize] as usize] = q;
+        }
+    }
     TriMesh {
         positions,
         triangles,
