@@ -3,7 +3,7 @@
 //! result must keep ([`super`] has the guarantees).
 
 use super::caps::{SLIVER_VOXELS, flip_caps};
-use super::distance::{distances, seam_distances};
+use super::distance::distances;
 use super::{Ask, Block, Pass, Region};
 use crate::mesh::TriMesh;
 use crate::mesh::bins::{Bins, BuildKeyHasher};
@@ -48,10 +48,7 @@ pub(super) fn reduce_block(
             error *= 0.5;
             continue;
         }
-        let far = match &reference {
-            None => distances(&before, &after, &bins, &topology, ask),
-            Some(full) => seam_distances(&before, &after, full, &topology, ask),
-        };
+        let far = distances((&before, &bins), &after, reference.as_ref(), &topology, ask);
         if far.passes() {
             return Block::reduced(&before, &after, &global, &far);
         }

@@ -33,76 +33,49 @@ pub(super) struct Distances {
     far_points: Vec<DVec3>,
 }
 
-/// The two-sided distance of the reduced block `after` from `before`
-/// (binned in `bins`), sampled as the module documentation says.
+/// The two-sided distance of the reduced block `after` from the full
+/// mesh, sampled as the module documentation says. In the first pass
+/// (`full` is `None`) the full mesh is the block's own, `before` (binned in
+/// `bins`). In the second, `before` is the first's result and `full` the
+/// full mesh's triangles around it: each sample of the changed triangles
+/// is measured against them, and each of their points (vertices and
+/// centroids) within the tolerance of a triangle of `before` that `after`
+/// removed against `after`. The first pass put every point of the full
+/// mesh within the tolerance of a triangle of its result; a kept one still
+/// has it, and a removed one's block measured it here.
 pub(super) fn distances(
-    before: &TriMesh,
+    (before, bins): (&TriMesh, &Bins),
     after: &TriMesh,
-    bins: &Bins,
+    full: Option<&Reference>,
     topology: &Topology,
     ask: &Ask,
 ) -> Distances {
     let tol = ask.tolerance;
     let moved = moved(before, after);
     let changed = changed(after, topology, &moved);
-    let (to_full, mut far_triangles) = farthest_of_result(
-        &changed,
-        &after.positions,
-        before,
-        bins,
-        tol,
-        SPACING * ask.voxel,
-    );
+    let (mesh, mesh_bins) = full.map_or((before, bins), |r| (&r.mesh, &r.bins));
+    let spacing = SPACING * ask.voxel;
+    let (to_full, mut far_triangles) =
+        farthest_of_result(&changed, &after.positions, mesh, mesh_bins, tol, spacing);
     far_triangles.extend(slivers(&changed, after, SLIVER_VOXELS * ask.voxel));
-    let (from_full, far_vertices) = farthest_of_full(before, after, &moved, tol);
-    Distances {
+    let mut far = Distances {
         to_full,
-        from_full,
-        far_triangles,
-        far_vertices,
-        far_points: Vec::new(),
-    }
-}
-
-/// The second pass's two-sided distance of the reduced block `after` of
-/// the first's result `before` from the full mesh's triangles around it
-/// (`full`): each sample of the changed triangles against them, and each of
-/// their points (vertices and centroids) within the tolerance of a
-/// triangle of `before` that `after` removed against `after`. The first
-/// pass put every point of the full mesh within the tolerance of a
-/// triangle of its result; a kept one still has it, and a removed one's
-/// block measured it here.
-pub(super) fn seam_distances(
-    before: &TriMesh,
-    after: &TriMesh,
-    full: &Reference,
-    topology: &Topology,
-    ask: &Ask,
-) -> Distances {
-    let tol = ask.tolerance;
-    let moved = moved(before, after);
-    let changed = changed(after, topology, &moved);
-    let (to_full, mut far_triangles) = farthest_of_result(
-        &changed,
-        &after.positions,
-        &full.mesh,
-        &full.bins,
-        tol,
-        SPACING * ask.voxel,
-    );
-    far_triangles.extend(slivers(&changed, after, SLIVER_VOXELS * ask.voxel));
-    let removed = TriMesh {
-        positions: before.positions.clone(),
-        triangles: removed(before, after, &moved),
-    };
-    let (from_full, far_points) = farthest_covered(&full.mesh, &removed, after, tol);
-    Distances {
-        to_full,
-        from_full,
+        from_full: 0.0,
         far_triangles,
         far_vertices: Vec::new(),
-        far_points,
+        far_points: Vec::new(),
+    };
+    match full {
+        None => (far.from_full, far.far_vertices) = farthest_of_full(before, after, &moved, tol),
+        Some(r) => {
+            let removed = TriMesh {
+                positions: before.positions.clone(),
+                triangles: removed(before, after, &moved),
+            };
+            (far.from_full, far.far_points) = farthest_covered(&r.mesh, &removed, after, tol);
+        }
     }
+    far
 }
 
 /// Which vertices of `before` the reduction `after` moved.
