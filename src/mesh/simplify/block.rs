@@ -3,6 +3,7 @@
 //! result must keep ([`super`] has the guarantees).
 
 use super::caps::{SLIVER_VOXELS, flip_caps};
+use super::cubes::Cubes;
 use super::distance::distances;
 use super::{Ask, Block, Pass, Region};
 use crate::mesh::TriMesh;
@@ -34,7 +35,7 @@ pub(super) fn reduce_block(
     let reference = match pass {
         Pass::First => None,
         Pass::Seams(cubes) => {
-            lock_inside(&before, cubes.edge, SEAM_VOXELS * ask.voxel, &mut lock);
+            lock_inside(&before, cubes, SEAM_VOXELS * ask.voxel, &mut lock);
             Some(cubes.around(&before, 2.0 * ask.tolerance))
         }
     };
@@ -114,18 +115,11 @@ fn collapse(before: &TriMesh, lock: &[bool], target: usize, error: f64) -> Optio
 /// is reduced already and stays (locked).
 pub const SEAM_VOXELS: f64 = 4.0;
 
-/// Locks the vertices of `mesh` farther than `band` from every face of the
-/// cubes of edge `edge` (mm) at the origin.
-fn lock_inside(mesh: &TriMesh, edge: f64, band: f64, lock: &mut [bool]) {
+/// Locks the vertices of `mesh` farther than `band` (mm) from every face of
+/// the cubes `cubes`.
+fn lock_inside(mesh: &TriMesh, cubes: &Cubes, band: f64, lock: &mut [bool]) {
     for (v, q) in mesh.positions.iter().enumerate() {
-        let face = q
-            .iter()
-            .map(|&x| {
-                let m = f64::from(x).rem_euclid(edge);
-                m.min(edge - m)
-            })
-            .fold(f64::INFINITY, f64::min);
-        if face > band {
+        if cubes.to_face(*q) > band {
             lock[v] = true;
         }
     }

@@ -14,7 +14,7 @@ pub(super) struct Cubes<'a> {
     /// The mesh cut.
     pub(super) mesh: &'a TriMesh,
     /// The cubes' edge (mm).
-    pub(super) edge: f64,
+    edge: f64,
     /// The grid's offset (mm): a point `x` is in cube `floor((x + shift) /
     /// edge)`.
     shift: f64,
@@ -67,6 +67,16 @@ impl<'a> Cubes<'a> {
     fn cube(&self, q: DVec3) -> [i64; 3] {
         q.to_array()
             .map(|x| ((x + self.shift) / self.edge).floor() as i64)
+    }
+
+    /// The distance (mm) from `q` to the nearest face of the grid's cubes.
+    pub(super) fn to_face(&self, q: [f32; 3]) -> f64 {
+        q.iter()
+            .map(|&x| {
+                let m = (f64::from(x) + self.shift).rem_euclid(self.edge);
+                m.min(self.edge - m)
+            })
+            .fold(f64::INFINITY, f64::min)
     }
 
     /// A cube's key: its coordinates, 21 bits each, z most significant.
