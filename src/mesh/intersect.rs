@@ -212,6 +212,19 @@ pub fn crossing_or_touching_pairs_within(
     pairs_within(mesh, limit, budget, Some(contact))
 }
 
+/// As [`crossing_or_touching_pairs_within`], testing only the pairs with a
+/// triangle `changed` says changed (one flag a triangle): after a change
+/// to some triangles, a pair of unchanged ones is as it was. The budget is
+/// the whole grid's, as there.
+pub fn changed_crossing_or_touching_pairs_within(
+    mesh: &TriMesh,
+    changed: &[bool],
+    (limit, budget): (usize, u64),
+    contact: f64,
+) -> Option<Vec<[u32; 2]>> {
+    pairs_among(mesh, limit, budget, (Some(contact), Some(changed)))
+}
+
 /// Whether the triangles `pair` of `mesh` cross: a crossing when they
 /// share no vertex, a fold when they share one.
 pub fn crosses(mesh: &TriMesh, pair: [u32; 2]) -> bool {
@@ -239,6 +252,18 @@ fn pairs_within(
     budget: u64,
     contact: Option<f64>,
 ) -> Option<Vec<[u32; 2]>> {
+    pairs_among(mesh, limit, budget, (contact, None))
+}
+
+/// As [`pairs_within`], among the pairs with a triangle `changed` says
+/// changed when it is given.
+fn pairs_among(
+    mesh: &TriMesh,
+    limit: usize,
+    budget: u64,
+    (contact, changed): (Option<f64>, Option<&[bool]>),
+) -> Option<Vec<[u32; 2]>> {
+    let tested = |a: usize, b: usize| changed.is_none_or(|c| c[a] || c[b]);
     let n = mesh.triangles.len();
     if n < 2 {
         return Some(Vec::new());
@@ -271,6 +296,9 @@ fn pairs_within(
             for a in s..e {
                 for b in a + 1..e {
                     let (ta, tb) = (entries[a].1 as usize, entries[b].1 as usize);
+                    if !tested(ta, tb) {
+                        continue;
+                    }
                     let (x, y) = (&mesh.triangles[ta], &mesh.triangles[tb]);
                     // Neighbours are the fans' (`folds`).
                     if x.iter().any(|v| y.contains(v)) {
@@ -297,7 +325,7 @@ fn pairs_within(
         .collect();
     let mut crossing = crossing;
     if crossing.len() < limit {
-        crossing.extend(fans.folds(mesh, limit - crossing.len(), contact));
+        crossing.extend(fans.folds(mesh, limit - crossing.len(), (contact, &tested)));
     }
     Some(crossing.into_iter().take(limit).collect())
 }
@@ -355,7 +383,12 @@ impl Fans {
     /// The pairs that share one vertex and fold ([`fold_at_vertex`]), or
     /// with `contact` touch beside it ([`touching`]), the lower first, in
     /// vertex order, at most `limit`.
-    fn folds(&self, mesh: &TriMesh, limit: usize, contact: Option<f64>) -> Vec<[u32; 2]> {
+    fn folds(
+        &self,
+        mesh: &TriMesh,
+        limit: usize,
+        (contact, tested): (Option<f64>, &(dyn Fn(usize, usize) -> bool + Sync)),
+    ) -> Vec<[u32; 2]> {
         let p = |i: u32| DVec3::from(mesh.positions[i as usize].map(f64::from));
         let corners = |t: u32| mesh.triangles[t as usize].map(p);
         let found: Vec<[u32; 2]> = (0..mesh.positions.len())
@@ -365,6 +398,9 @@ impl Fans {
                 let mut here = Vec::new();
                 for (k, &a) in fan.iter().enumerate() {
                     for &b in &fan[k + 1..] {
+                        if !tested(a as usize, b as usize) {
+                            continue;
+                        }
                         let (x, y) = (&mesh.triangles[a as usize], &mesh.triangles[b as usize]);
                         let Shared::Vertex(i, j) = shared(x, y) else {
                             continue;

@@ -251,6 +251,7 @@ fn verified(cubes: &Cubes, shape: Shape, ask: &Ask, pass: &Pass) -> Result<Check
         .collect();
     let mut locked: Vec<Vec<Region>> = vec![Vec::new(); blocks.len()];
     let mut why = String::new();
+    let mut tested = Tested::none(blocks.len());
     for attempt in 0..TRIES {
         let (mesh, owner) = assemble(source, &done);
         let facts = check(&mesh);
@@ -265,6 +266,7 @@ fn verified(cubes: &Cubes, shape: Shape, ask: &Ask, pass: &Pass) -> Result<Check
             for t in bad {
                 let k = owner[t as usize] as usize;
                 done[k] = Block::original(source, &blocks[k]);
+                tested.changed[k] = true;
             }
             continue;
         }
@@ -275,7 +277,7 @@ fn verified(cubes: &Cubes, shape: Shape, ask: &Ask, pass: &Pass) -> Result<Check
             );
             break;
         }
-        let Some(pairs) = crossing_or_touching(&mesh, &owner, &done, ask) else {
+        let Some(pairs) = tested.again(&mesh, &owner, &done, ask) else {
             why = "triangles too crowded to test for crossings".into();
             break;
         };
@@ -300,6 +302,7 @@ fn verified(cubes: &Cubes, shape: Shape, ask: &Ask, pass: &Pass) -> Result<Check
         };
         for (&k, b) in again.iter().zip(redone) {
             done[k] = b;
+            tested.changed[k] = true;
         }
     }
     Err(Failed {
@@ -337,25 +340,88 @@ fn blocks_to_mend(
     again
 }
 
-/// The pairs of triangles of `mesh` (of the blocks `done`, each
-/// triangle's in `owner`) that cross or touch, but for the full mesh's own
-/// contacts (both in blocks kept full), which are not the reduction's to
-/// mend (its own crossings are kept: a result with none has no crossing);
-/// `None` when too crowded to test.
-fn crossing_or_touching(
-    mesh: &TriMesh,
-    owner: &[u32],
-    done: &[Block],
-    ask: &Ask,
-) -> Option<Vec<[u32; 2]>> {
-    let budget = super::intersect::pair_budget(mesh.triangles.len());
-    let contact = CONTACT_VOXELS * ask.voxel;
-    let mut pairs =
-        super::intersect::crossing_or_touching_pairs_within(mesh, 10_000, budget, contact)?;
-    let reduced = |t: u32| done[owner[t as usize] as usize].reduced;
-    pairs.retain(|p| p.iter().any(|&t| reduced(t)) || super::intersect::crosses(mesh, *p));
-    Some(pairs)
+/// The crossing or touching pairs a pass's check of the whole found last,
+/// and the blocks changed since: a pair of triangles of unchanged blocks
+/// is as it was, so only the pairs with a changed block's triangle are
+/// tested again (in tests, every pair is tested too and the two compared).
+struct Tested {
+    /// The pairs, as (block, triangle in the block); `None` before the
+    /// first test.
+    pairs: Option<Vec<[(u32, u32); 2]>>,
+    /// Blocks changed since the last test.
+    changed: Vec<bool>,
 }
+
+impl Tested {
+    fn none(blocks: usize) -> Self {
+        Self {
+            pairs: None,
+            changed: vec![false; blocks],
+        }
+    }
+
+    /// The pairs of triangles of `mesh` (of the blocks `done`, each
+    /// triangle's in `owner`) that cross or touch, but for the full mesh's
+    /// own contacts (both in blocks kept full), which are not the
+    /// reduction's to mend (its own crossings are kept: a result with none
+    /// has no crossing); `None` when too crowded to test. The first call
+    /// tests every pair; a later one the pairs with a triangle of a block
+    /// changed since, with the earlier pairs of unchanged blocks.
+    fn again(
+        &mut self,
+        mesh: &TriMesh,
+        owner: &[u32],
+        done: &[Block],
+        ask: &Ask,
+    ) -> Option<Vec<[u32; 2]>> {
+        use super::intersect::{
+            changed_crossing_or_touching_pairs_within as changed_pairs,
+            crossing_or_touching_pairs_within as all_pairs,
+        };
+        let budget = super::intersect::pair_budget(mesh.triangles.len());
+        let contact = CONTACT_VOXELS * ask.voxel;
+        let starts: Vec<u32> = std::iter::once(0)
+            .chain(done.iter().scan(0, |n, b| {
+                *n += b.triangles.len() as u32;
+                Some(*n)
+            }))
+            .collect();
+        let mut pairs = match &self.pairs {
+            None => all_pairs(mesh, LIMIT, budget, contact)?,
+            Some(last) => {
+                let changed: Vec<bool> = owner.iter().map(|&k| self.changed[k as usize]).collect();
+                let mut pairs = changed_pairs(mesh, &changed, (LIMIT, budget), contact)?;
+                let kept = last
+                    .iter()
+                    .filter(|p| p.iter().all(|e| !self.changed[e.0 as usize]));
+                pairs.extend(kept.map(|p| p.map(|(k, j)| starts[k as usize] + j)));
+                pairs.sort_unstable();
+                pairs.truncate(LIMIT);
+                pairs
+            }
+        };
+        #[cfg(test)]
+        if pairs.len() < LIMIT {
+            // The brute-force twin: every pair tested again.
+            let mut every = all_pairs(mesh, LIMIT, budget, contact)?;
+            every.sort_unstable();
+            pairs.sort_unstable();
+            assert_eq!(
+                pairs, every,
+                "the changed blocks' pairs and every pair differ"
+            );
+        }
+        let reduced = |t: u32| done[owner[t as usize] as usize].reduced;
+        pairs.retain(|p| p.iter().any(|&t| reduced(t)) || super::intersect::crosses(mesh, *p));
+        let local = |t: u32| (owner[t as usize], t - starts[owner[t as usize] as usize]);
+        self.pairs = Some(pairs.iter().map(|p| p.map(local)).collect());
+        self.changed.fill(false);
+        Some(pairs)
+    }
+}
+
+/// The most crossing or touching pairs a check of the whole lists.
+const LIMIT: usize = 10_000;
 
 /// A box (mm) where a block's reduction keeps the full mesh: its vertices
 /// there are locked.
@@ -682,6 +748,53 @@ mod tests {
         let kept = fine.triangles.clone();
         flip_caps(&mut fine, 1e-2);
         assert_eq!(fine.triangles, kept);
+    }
+
+    /// Blocks of one triangle each: a pair of triangles of unchanged blocks
+    /// is carried from the last test, a pair with a changed one tested
+    /// again (and, in tests, every pair too, compared inside `again`).
+    #[test]
+    fn a_check_again_tests_the_changed_blocks_and_keeps_the_rest() {
+        let flat = |x: f32| [[x, 0.0, 0.0], [x + 2.0, 0.0, 0.0], [x, 2.0, 0.0]];
+        let upright = |x: f32, z: f32| [[x, 0.5, z], [x, 0.5, z + 2.0], [x + 0.1, 0.4, z + 2.0]];
+        let corners = [
+            flat(0.0),           // 0: A
+            upright(0.5, -1.0),  // 1: B, through A
+            flat(10.0),          // 2: C
+            upright(10.5, -1.0), // 3: D, through C
+            upright(20.0, -1.0), // 4: far from all
+            upright(0.5, 0.5),   // 5: above A
+            upright(1.0, -1.0),  // 6: through A
+        ];
+        let source = TriMesh {
+            positions: corners.iter().flatten().copied().collect(),
+            triangles: (0..7).map(|t| [3 * t, 3 * t + 1, 3 * t + 2]).collect(),
+        };
+        let block = |t: usize| Block {
+            triangles: vec![source.triangles[t]],
+            moved: Vec::new(),
+            reduced: true,
+            to_full: 0.0,
+            from_full: 0.0,
+        };
+        let ask = Ask {
+            tolerance: 0.1,
+            budget: None,
+            voxel: 1.0,
+        };
+        let mut done: Vec<Block> = (0..5).map(block).collect();
+        let mut tested = Tested::none(done.len());
+        let (mesh, owner) = assemble(&source, &done);
+        let first = tested.again(&mesh, &owner, &done, &ask).unwrap();
+        assert_eq!(first, [[0, 1], [2, 3]]);
+        // B lifted off A, and the far one moved through A.
+        (done[1], done[4]) = (block(5), block(6));
+        (tested.changed[1], tested.changed[4]) = (true, true);
+        let (mesh, owner) = assemble(&source, &done);
+        let mut again = tested.again(&mesh, &owner, &done, &ask).unwrap();
+        again.sort_unstable();
+        assert_eq!(again, [[0, 4], [2, 3]]);
+        assert!(tested.changed.iter().all(|&c| !c));
     }
 
     #[test]
