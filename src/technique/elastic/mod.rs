@@ -31,6 +31,8 @@
 //! [`crate::scene::Scene::counterpart`]); elsewhere the plan is refused,
 //! naming the runs that differ.
 
+mod nearest;
+#[cfg(test)]
 mod points;
 #[cfg(test)]
 mod substep;

@@ -1,6 +1,7 @@
-//! Nearest-particle queries shared by the one-pass stretch and its
-//! sub-stepped twin: which places a moving particle is near, and the
-//! nearest particle within a radius.
+//! Nearest-particle queries of the sub-stepped twin (`substep.rs`): which
+//! places a moving particle is near, and the nearest particle within a
+//! radius; the query is also the twin of the one-pass stretch's splat
+//! (`nearest.rs`). Test builds only.
 
 use glam::Vec3;
 use rayon::prelude::*;

@@ -8,8 +8,10 @@
 //! velocity is a lattice of nodes (every two voxels; a coarser power of
 //! two when the motion's box would need more than [`MAX_NODES`] of them):
 //! each node takes the step of its nearest particle within the band's
-//! width and a voxel, zero when that particle is at rest or there is none,
-//! and a point takes the trilinear blend of its cell's eight nodes. The
+//! width and a voxel, zero when that particle is at rest or there is none
+//! (found by splatting each particle onto the nodes around it,
+//! `nearest.rs`), and a point takes the trilinear blend of its cell's
+//! eight nodes. The
 //! lattices are computed once, kept as their moving nodes, and replayed by
 //! each trace. A trace goes back from the last sub-step to the first, each
 //! step moved by the velocity where the trace is (the particles at the
@@ -38,13 +40,16 @@
 //! the lattice within the particles' reach at any sub-step (the band
 //! dilated along the lag paths), are counted before any is allocated and,
 //! with the band, held to `max_voxels`. Deterministic: each trace is
-//! independent, and the lattice is filled in a fixed order.
+//! independent, the lattice is filled in a fixed order, and each node
+//! keeps the least (distance, particle) pair offered, whatever the order.
 //!
 //! Limits: the cost is the traced voxels (the corners, and the voxels near
 //! the stretched surface) times the sub-steps, each a trilinear lookup,
-//! plus one nearest-particle lookup a node near a moving particle a
-//! sub-step; the moving nodes of every sub-step are held at once (16 bytes
-//! each); a lattice coarser than two voxels (motion boxes past about 400
+//! plus each particle's offer to the nodes within the radius of it a
+//! sub-step (the particles' positions computed once a sub-step); the
+//! moving nodes of every sub-step are held at once (16 bytes each), and
+//! the nodes' nearest particles a sub-step (a word a traced cell, and 4
+//! bytes a lattice node: at most 32 MB); a lattice coarser than two voxels (motion boxes past about 400
 //! voxels a side) blurs the velocity over its cell.
 
 use std::collections::HashMap;
@@ -53,7 +58,7 @@ use std::collections::hash_map::Entry;
 use glam::Vec3;
 use rayon::prelude::*;
 
-use super::points::{NearMotion, PointGrid};
+use super::nearest::{Nearest, Nodes};
 use super::{Cut, Particles, Trajectories};
 use crate::error::{Error, Result};
 use crate::mesh::nets::EDGES;
@@ -102,6 +107,16 @@ impl Lattice {
 
     fn len(&self) -> usize {
         self.dims.iter().product()
+    }
+
+    /// The nodes, at `voxel` (mm).
+    fn nodes(&self, voxel: f32) -> Nodes {
+        Nodes {
+            lo: self.lo,
+            dims: self.dims,
+            cell: self.cell,
+            voxel,
+        }
     }
 
     /// The cell holding `u` (voxel units), if inside.
@@ -378,31 +393,23 @@ impl<'a> Motion<'a> {
             .collect()
     }
 
-    /// The velocity lattice of sub-step `m` (counted from the start of the
-    /// lag) as the nodes that move (index, the step in mm), in the cells'
-    /// order: each node takes the step of its nearest particle within
-    /// `radius` at the step's end, zero when that particle is at rest or
-    /// there is none.
-    fn moving_nodes(&self, m: usize) -> Vec<(u32, Vec3)> {
-        let (lat, voxel, radius) = (&self.lat, self.voxel, self.radius);
-        let (particles, traj, steps) = (self.particles, self.traj, self.steps);
-        let later = positions(particles, traj, (m + 1) as f32 / steps as f32);
-        let earlier = positions(particles, traj, m as f32 / steps as f32);
-        let step: Vec<Vec3> = later
-            .par_iter()
-            .zip(&earlier)
-            .map(|(a, b)| *a - *b)
-            .collect();
-        let grid = PointGrid::new(&later, 2.0 * voxel);
-        let near_motion = NearMotion::new(&later, |i| step[i] != Vec3::ZERO, radius);
+    /// The velocity lattice of a sub-step as the nodes that move (index,
+    /// the step in mm), in the cells' order: each node takes the step of
+    /// its nearest particle within `radius` at the step's end (`later`,
+    /// the particles there; `earlier`, at its start; `nearest` found
+    /// here), zero when that particle is at rest or there is none.
+    fn moving_nodes(
+        &self,
+        (later, earlier): (&[Vec3], &[Vec3]),
+        nearest: &mut Nearest,
+    ) -> Vec<(u32, Vec3)> {
+        nearest.fill(&self.lat.nodes(self.voxel), later, self.radius);
         self.cells
             .par_iter()
-            .filter_map(|&n| {
-                let q = Vec3::from(lat.corner(n).map(|c| c as f32)) * voxel;
-                if !near_motion.near(q) {
-                    return None;
-                }
-                let v = grid.nearest(q, radius).map(|i| step[i as usize])?;
+            .enumerate()
+            .filter_map(|(k, &n)| {
+                let i = nearest.particle(k)? as usize;
+                let v = later[i] - earlier[i];
                 (v != Vec3::ZERO).then_some((n as u32, v))
             })
             .collect()
@@ -425,6 +432,7 @@ impl<'a> Motion<'a> {
         let mut moves = vec![false; lat.len()];
         let mut last: Vec<u32> = Vec::new();
         let replay = velocities.kept.len() == steps;
+        let mut making = Making::new(self);
         for (k, m) in (0..steps).rev().enumerate() {
             progress.checkpoint()?;
             progress.part(first + k, 2 * steps + 1);
@@ -432,7 +440,7 @@ impl<'a> Motion<'a> {
             let moving: &[(u32, Vec3)] = if replay {
                 &velocities.kept[k]
             } else {
-                made.insert(self.moving_nodes(m))
+                made.insert(making.step(m))
             };
             for &n in &last {
                 velocity[n as usize] = Vec3::ZERO;
@@ -530,6 +538,47 @@ impl<'a> Motion<'a> {
             .copied()
             .filter(|&n| bits[n] != 0)
             .collect()
+    }
+}
+
+/// The sub-steps' lattices made from the last back: each sub-step's end is
+/// the one before's start, so each particle position is computed once, and
+/// the nodes' nearest particles are kept in one [`Nearest`].
+struct Making<'m> {
+    motion: &'m Motion<'m>,
+    /// The particles at the next sub-step's end, and that sub-step.
+    later: Option<(usize, Vec<Vec3>)>,
+    nearest: Option<Nearest>,
+}
+
+impl<'m> Making<'m> {
+    /// Allocates nothing until the first [`Making::step`].
+    fn new(motion: &'m Motion<'m>) -> Self {
+        Self {
+            motion,
+            later: None,
+            nearest: None,
+        }
+    }
+
+    /// The moving nodes of sub-step `m` (see [`Motion::moving_nodes`]).
+    fn step(&mut self, m: usize) -> Vec<(u32, Vec3)> {
+        let motion = self.motion;
+        let at = |j: usize| {
+            let tau = j as f32 / motion.steps as f32;
+            positions(motion.particles, motion.traj, tau)
+        };
+        let later = match self.later.take() {
+            Some((next, p)) if next == m + 1 => p,
+            _ => at(m + 1),
+        };
+        let earlier = at(m);
+        let nearest = self
+            .nearest
+            .get_or_insert_with(|| Nearest::new(&motion.lat.nodes(motion.voxel), &motion.cells));
+        let moving = motion.moving_nodes((&later, &earlier), nearest);
+        self.later = Some((m, earlier));
+        moving
     }
 }
 
