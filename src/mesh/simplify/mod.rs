@@ -400,19 +400,23 @@ impl Tested {
                 pairs
             }
         };
+        let reduced = |t: u32| done[owner[t as usize] as usize].reduced;
+        let counts =
+            |p: &[u32; 2]| p.iter().any(|&t| reduced(t)) || super::intersect::crosses(mesh, *p);
+        pairs.retain(counts);
         #[cfg(test)]
         if pairs.len() < LIMIT {
             // The brute-force twin: every pair tested again.
             let mut every = all_pairs(mesh, LIMIT, budget, contact)?;
+            every.retain(counts);
             every.sort_unstable();
-            pairs.sort_unstable();
+            let mut sorted = pairs.clone();
+            sorted.sort_unstable();
             assert_eq!(
-                pairs, every,
+                sorted, every,
                 "the changed blocks' pairs and every pair differ"
             );
         }
-        let reduced = |t: u32| done[owner[t as usize] as usize].reduced;
-        pairs.retain(|p| p.iter().any(|&t| reduced(t)) || super::intersect::crosses(mesh, *p));
         let local = |t: u32| (owner[t as usize], t - starts[owner[t as usize] as usize]);
         self.pairs = Some(pairs.iter().map(|p| p.map(local)).collect());
         self.changed.fill(false);

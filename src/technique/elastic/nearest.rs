@@ -39,7 +39,7 @@ impl Nodes {
         let top = self.dims[axis] as i64 - 1;
         let a = ((x - radius) / spacing).floor() as i64 - lo;
         let b = ((x + radius) / spacing).ceil() as i64 - lo;
-        (a.clamp(0, top) as usize, b.clamp(-1, top).max(0) as usize)
+        (a.clamp(0, top) as usize, b.clamp(0, top) as usize)
     }
 }
 

@@ -546,7 +546,8 @@ impl<'a> Motion<'a> {
 /// the nodes' nearest particles are kept in one [`Nearest`].
 struct Making<'m> {
     motion: &'m Motion<'m>,
-    /// The particles at the next sub-step's end, and that sub-step.
+    /// The last sub-step made and the particles at its start: the end of
+    /// the sub-step before it, the next one made.
     later: Option<(usize, Vec<Vec3>)>,
     nearest: Option<Nearest>,
 }
