@@ -229,21 +229,9 @@ struct Checked {
 /// when the whole fails.
 fn verified(cubes: &Cubes, shape: Shape, ask: &Ask, pass: &Pass) -> Result<Checked, Failed> {
     let (source, blocks) = (cubes.mesh, &cubes.blocks);
-    // Each block aims at its share of the budget less a margin for the
-    // blocks whose reduction fails a check and stay as they were.
-    let share = |n: usize| {
-        ask.budget.map_or(0, |b| {
-            (3 * n * b * BUDGET_AIM_PERCENT).div_ceil(100 * source.triangles.len().max(1))
-        })
-    };
     let redo = |k: usize, boxes: &[Region]| {
-        reduce_block(
-            source,
-            &blocks[k],
-            (ask, pass),
-            share(blocks[k].len()),
-            boxes,
-        )
+        let share = share(ask, blocks[k].len(), source.triangles.len());
+        reduce_block(source, &blocks[k], (ask, pass), share, boxes)
     };
     let mut done: Vec<Block> = (0..blocks.len())
         .into_par_iter()
@@ -308,6 +296,15 @@ fn verified(cubes: &Cubes, shape: Shape, ask: &Ask, pass: &Pass) -> Result<Check
     Err(Failed {
         why,
         smallest: None,
+    })
+}
+
+/// The indices (3 a triangle, 0 for no budget) a block of `n` of the
+/// source's `of` triangles aims at: its share of the budget, less a margin
+/// for the blocks whose reduction fails a check and stay as they were.
+fn share(ask: &Ask, n: usize, of: usize) -> usize {
+    ask.budget.map_or(0, |b| {
+        (3 * n * b * BUDGET_AIM_PERCENT).div_ceil(100 * of.max(1))
     })
 }
 
