@@ -448,9 +448,19 @@ void inside_at(const Grid& grid, rust::Slice<const int32_t> ijk, rust::Vec<uint8
   }
 }
 
-void set_values(Grid& grid, rust::Slice<const int32_t> ijk, rust::Slice<const float> values,
-                rust::Slice<const uint8_t> active) {
+void set_values(Grid& grid, rust::Slice<const int32_t> tile_origins,
+                rust::Slice<const float> tile_values, rust::Slice<const int32_t> ijk,
+                rust::Slice<const float> values, rust::Slice<const uint8_t> active) {
   auto& g = *grid.impl->ptr;
+  if (tile_origins.size() != 3 * tile_values.size() || ijk.size() != 3 * values.size() ||
+      active.size() != values.size()) {
+    throw std::invalid_argument("write-back arrays of different lengths");
+  }
+  // Level 1: a tile of the lowest internal node, one leaf's 8^3 voxels.
+  for (size_t n = 0; n < tile_values.size(); ++n) {
+    const openvdb::Coord o(tile_origins[3 * n], tile_origins[3 * n + 1], tile_origins[3 * n + 2]);
+    g.tree().addTile(1, o, tile_values[n], false);
+  }
   {
     auto acc = g.getAccessor();
     for (size_t n = 0; n < values.size(); ++n) {

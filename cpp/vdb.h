@@ -61,14 +61,16 @@ void sample_world(const Grid& grid, rust::Slice<const float> points, rust::Vec<f
 // leaf node's origin, its 512 values (x-major: offset = x*64 + y*8 + z) and
 // its value mask's 8 words,
 // into slices of that many, copied in parallel; the sign of the tree
-// (value < 0) at voxels outside the leaves; and a write-back of voxel values
-// (active or not) followed by pruneLevelSet.
+// (value < 0) at voxels outside the leaves; and a write-back of 8^3 tiles
+// (inactive, replacing what was there), then of voxel values (active or
+// not), followed by pruneLevelSet.
 size_t leaf_count(const Grid& grid);
 void copy_leaves(const Grid& grid, rust::Slice<int32_t> origins, rust::Slice<float> values,
                  rust::Slice<uint64_t> active);
 void inside_at(const Grid& grid, rust::Slice<const int32_t> ijk, rust::Vec<uint8_t>& inside);
-void set_values(Grid& grid, rust::Slice<const int32_t> ijk, rust::Slice<const float> values,
-                rust::Slice<const uint8_t> active);
+void set_values(Grid& grid, rust::Slice<const int32_t> tile_origins,
+                rust::Slice<const float> tile_values, rust::Slice<const int32_t> ijk,
+                rust::Slice<const float> values, rust::Slice<const uint8_t> active);
 // A level set built from leaves (the rasteriser's band): an empty grid, its
 // leaves added (origin, 512 values, 8 words of active bits each; origins
 // distinct), then sealed by signedFloodFill and pruneLevelSet.

@@ -506,14 +506,60 @@ fn dust_is_removed_and_reported() {
     assert_eq!((report.bodies, report.dust_removed), (2, 0));
 }
 
+/// The sphere of radius 12 with a hollow of radius 8 (0.3 mm voxels).
+fn hollow_sphere() -> LevelSet {
+    let mut ls = LevelSet::from_spheres(&[[0.0; 3]], &[12.0], 0.3, 3.0).unwrap();
+    ls.csg_difference(LevelSet::from_spheres(&[[0.0; 3]], &[8.0], 0.3, 3.0).unwrap())
+        .unwrap();
+    ls
+}
+
+#[test]
+fn a_filled_cavity_written_back_as_tiles_is_the_same_grid_as_voxel_by_voxel() {
+    let mut ls = hollow_sphere();
+    let mut field = Field::from_level_set(&ls).unwrap();
+    let (_, report) = mesh_field(&mut field, &CleanSettings::default());
+    assert_eq!(report.cavities_filled, 1);
+    let changes = field.changes().clone();
+    assert!(
+        changes.tiles.len() > 20,
+        "the cavity's middle is whole tiles"
+    );
+    assert_eq!(report.voxels_written, changes.voxel_count());
+    changes.write_into(&mut ls).unwrap();
+    // The simple twin: each tile's 512 voxels written one by one, first.
+    let voxel = |o: [i32; 3], l: i32| [o[0] + (l >> 6), o[1] + (l >> 3 & 7), o[2] + (l & 7)];
+    let tiles = changes.tiles.iter();
+    let each: Vec<([i32; 3], f32, bool)> = tiles
+        .flat_map(|&(o, v)| (0..512).map(move |l| (voxel(o, l), v, false)))
+        .chain(changes.voxels.iter().copied())
+        .collect();
+    let mut twin = hollow_sphere();
+    twin.set_values(&[], &each).unwrap();
+    let (a, b) = (ls.leaves().unwrap(), twin.leaves().unwrap());
+    assert_eq!(a.origins, b.origins);
+    assert_eq!(a.active, b.active);
+    assert!(
+        a.values
+            .iter()
+            .zip(&b.values)
+            .all(|(x, y)| x.to_bits() == y.to_bits())
+    );
+    let probes: Vec<[i32; 3]> = (-30..=30).step_by(3).map(|x| [x, x / 2, 0]).collect();
+    assert_eq!(
+        ls.inside_at(&probes).unwrap(),
+        twin.inside_at(&probes).unwrap()
+    );
+    // 5 mm from the middle (17 voxels), in what was the cavity: inside now.
+    let cavity = [[0, 0, 0], [17, 0, 0], [0, -17, 0], [0, 0, 17], [10, 10, 10]];
+    assert!(ls.inside_at(&cavity).unwrap().iter().all(|&i| i));
+    let bad = [([1, 0, 0], -0.9f32)];
+    assert!(ls.set_values(&bad, &[]).is_err(), "a tile off the blocks");
+}
+
 #[test]
 fn a_hollow_sphere_is_filled_unless_cavities_are_kept() {
-    let hollow = || {
-        let mut ls = LevelSet::from_spheres(&[[0.0; 3]], &[12.0], 0.3, 3.0).unwrap();
-        ls.csg_difference(LevelSet::from_spheres(&[[0.0; 3]], &[8.0], 0.3, 3.0).unwrap())
-            .unwrap();
-        ls
-    };
+    let hollow = hollow_sphere;
     let (filled, report) = mesh_ls("hollow, filled", &mut hollow(), &CleanSettings::default());
     assert_eq!(
         (report.bodies, report.cavities_filled, report.cavities_kept),

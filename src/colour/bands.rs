@@ -295,14 +295,14 @@ fn merge_thin_pieces(sets: &mut [Option<LevelSet>], s: &BandSettings) -> Result<
             let mut pieces = field.clone();
             components::flip_components(&mut pieces, &labels, &stay);
             let mut moved = ls.try_clone()?;
-            moved.set_values(pieces.changes())?;
+            pieces.changes().write_into(&mut moved)?;
             if let Some(target) = sets[j].as_mut() {
                 target.csg_union(moved)?;
                 taken[j] += going.iter().filter(|&&g| g).count();
             }
         }
         let mut rest = ls.try_clone()?;
-        rest.set_values(keep.changes())?;
+        keep.changes().write_into(&mut rest)?;
         sets[k] = Some(rest);
     }
     Ok(taken)

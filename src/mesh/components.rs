@@ -305,10 +305,7 @@ pub fn flip_components(field: &mut Field, labels: &Labels, flip: &[bool]) -> u64
                 if flip[labels.component(field, b, 0) as usize] {
                     let (new, v) = if code == IN { (OUT, bg) } else { (IN, -bg) };
                     field.blocks[b] = new;
-                    for l in 0..512 {
-                        let ijk = voxel_at(o, l);
-                        field.changes.push((ijk, v, false));
-                    }
+                    field.changes.tiles.push((o, v));
                     changed += 512;
                 }
             }
@@ -319,7 +316,7 @@ pub fn flip_components(field: &mut Field, labels: &Labels, flip: &[bool]) -> u64
                         let v = if field.values[i] < 0.0 { bg } else { -bg };
                         field.values[i] = v;
                         let ijk = voxel_at(o, l);
-                        field.changes.push((ijk, v, false));
+                        field.changes.voxels.push((ijk, v, false));
                         changed += 1;
                     }
                 }

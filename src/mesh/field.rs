@@ -12,7 +12,8 @@
 //! the mesher. Infinities become ±background.
 //!
 //! Every change the mesher makes (repair flips, cleaning) is recorded, so that it can be
-//! written back into the level set ([`Field::changes`]).
+//! written back into the level set ([`Field::changes`]): a tile turned whole
+//! as one change, a voxel of a leaf as one.
 
 use crate::error::{Error, Result};
 use rayon::prelude::*;
@@ -55,7 +56,41 @@ pub struct Field {
     /// The level set's background (outside value), world units.
     pub(crate) background: f32,
     /// Changes made since construction, in order.
-    pub(crate) changes: Vec<([i32; 3], f32, bool)>,
+    pub(crate) changes: Changes,
+}
+
+/// The changes made to a field, to be written back into its level set
+/// ([`LevelSet::set_values`]). A block is a tile until a voxel of it is
+/// written (then a leaf for good), so every tile change of a block comes
+/// before its voxel changes, and writing the tiles first, then the voxels,
+/// gives the field's values.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Changes {
+    /// Tiles turned to the other sign, whole: (block origin, the value of
+    /// its 512 voxels, inactive), in order.
+    pub tiles: Vec<([i32; 3], f32)>,
+    /// Voxels written: (voxel, value, active), in order.
+    pub voxels: Vec<([i32; 3], f32, bool)>,
+}
+
+impl Changes {
+    /// Whether nothing changed.
+    pub fn is_empty(&self) -> bool {
+        self.tiles.is_empty() && self.voxels.is_empty()
+    }
+
+    /// The voxels the changes write (a tile's 512 each).
+    pub fn voxel_count(&self) -> usize {
+        self.voxels.len() + 512 * self.tiles.len()
+    }
+
+    /// Writes them into `ls`, then prunes it (see [`LevelSet::set_values`]).
+    ///
+    /// # Errors
+    /// A non-finite value, or an OpenVDB exception.
+    pub fn write_into(&self, ls: &mut LevelSet) -> Result<()> {
+        ls.set_values(&self.tiles, &self.voxels)
+    }
 }
 
 impl Field {
@@ -139,7 +174,7 @@ impl Field {
             values: Vec::new(),
             voxel,
             background,
-            changes: Vec::new(),
+            changes: Changes::default(),
         };
         // Leaves in block order, the first of any two at one origin kept.
         let mut order: Vec<(usize, usize)> = (leaves.origins.iter())
@@ -220,8 +255,8 @@ impl Field {
         self.background
     }
 
-    /// The changes made so far: (voxel, value, active), in order.
-    pub fn changes(&self) -> &[([i32; 3], f32, bool)] {
+    /// The changes made so far.
+    pub fn changes(&self) -> &Changes {
         &self.changes
     }
 
@@ -319,7 +354,7 @@ impl Field {
         let (b, l) = self.locate(ijk).expect("a voxel inside the field");
         let leaf = self.materialise(b);
         self.values[leaf * 512 + l] = value;
-        self.changes.push((ijk, value, active));
+        self.changes.voxels.push((ijk, value, active));
     }
 
     /// Makes block `b` a leaf (a tile becomes 512 equal values); returns its

@@ -474,13 +474,8 @@ mod tests {
     fn the_grid_and_the_fans_find_what_every_pair_finds() {
         let ball = crate::vdb::LevelSet::from_spheres(&[[0.0; 3]], &[5.0], 1.0, 3.0).expect("ball");
         let raw = ball.to_raw_mesh().expect("mesh");
-        let mut seed = 12345u64;
-        let mut shake = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 40) as f32 / (1u64 << 24) as f32 - 0.5) * 1.2
-        };
+        let mut rng = crate::technique::exploded::Rng::new(12345);
+        let mut shake = || (rng.unit() - 0.5) * 1.2;
         let mesh = TriMesh {
             positions: raw
                 .points

@@ -148,7 +148,7 @@ pub fn mesh_field(field: &mut Field, settings: &CleanSettings) -> (TriMesh, Clea
     let t = Instant::now();
     let mesh = nets::surface_nets(field);
     report.timings.nets = t.elapsed().as_secs_f64();
-    report.voxels_written = field.changes().len();
+    report.voxels_written = field.changes().voxel_count();
     (mesh, report)
 }
 
@@ -167,7 +167,7 @@ pub fn mesh_clean(ls: &mut LevelSet, settings: &CleanSettings) -> Result<(TriMes
     report.timings.export = export;
     let t = Instant::now();
     if !field.changes().is_empty() {
-        ls.set_values(field.changes())?;
+        field.changes().write_into(ls)?;
     }
     report.timings.write_back = t.elapsed().as_secs_f64();
     Ok((mesh, report))

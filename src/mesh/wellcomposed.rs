@@ -243,6 +243,7 @@ mod tests {
         let flips = repair(&mut f);
         assert!(flips > 0);
         assert!(critical_cells(&f).is_empty());
-        assert_eq!(f.changes().len(), flips);
+        assert_eq!(f.changes().voxels.len(), flips);
+        assert!(f.changes().tiles.is_empty());
     }
 }

@@ -603,13 +603,8 @@ mod dilation_tests {
     /// union is on its side in the level set.
     #[test]
     fn dilated_thin_plates_are_on_the_right_side_everywhere() {
-        let mut seed = 7u64;
-        let mut rnd = move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut rng = crate::technique::exploded::Rng::new(7);
+        let mut rnd = move || rng.unit();
         let (voxel, r) = (0.05f32, 0.08f32);
         let mut plates = Vec::new();
         let (mut points, mut tris) = (Vec::new(), Vec::new());

@@ -85,6 +85,8 @@ pub(crate) mod bridge {
         fn inside_at(grid: &Grid, ijk: &[i32], inside: &mut Vec<u8>) -> Result<()>;
         fn set_values(
             grid: Pin<&mut Grid>,
+            tile_origins: &[i32],
+            tile_values: &[f32],
             ijk: &[i32],
             values: &[f32],
             active: &[u8],

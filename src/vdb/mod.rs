@@ -628,22 +628,40 @@ impl LevelSet {
         Ok(out.into_iter().map(|b| b != 0).collect())
     }
 
-    /// Writes voxel values (in order: a later write to the same voxel wins),
-    /// each made active or inactive as asked, then prunes the tree
+    /// Writes `tiles` first, each an 8³ block (by its origin, a multiple of
+    /// 8) set whole to one inactive value (a tile where a leaf was), then
+    /// voxel values (in order: a later write to the same voxel wins), each
+    /// made active or inactive as asked, then prunes the tree
     /// (`pruneLevelSet`: leaves left with only inactive values become tiles).
     ///
     /// # Errors
-    /// A non-finite value, or an OpenVDB exception.
-    pub fn set_values(&mut self, voxels: &[([i32; 3], f32, bool)]) -> Result<()> {
-        if let Some((ijk, v, _)) = voxels.iter().find(|c| !c.1.is_finite()) {
+    /// A non-finite value, a tile origin not on a block, or an OpenVDB
+    /// exception.
+    pub fn set_values(
+        &mut self,
+        tiles: &[([i32; 3], f32)],
+        voxels: &[([i32; 3], f32, bool)],
+    ) -> Result<()> {
+        let tile = tiles.iter().map(|t| (t.0, t.1));
+        if let Some((ijk, v)) =
+            (voxels.iter().map(|c| (c.0, c.1)).chain(tile)).find(|c| !c.1.is_finite())
+        {
             return Err(Error::Invalid(format!(
                 "voxel {ijk:?}: value {v} is not finite"
+            )));
+        }
+        if let Some((o, _)) = tiles.iter().find(|t| t.0.iter().any(|c| c & 7 != 0)) {
+            return Err(Error::Invalid(format!(
+                "tile origin {o:?} is not on a block"
             )));
         }
         let ijk: Vec<i32> = voxels.iter().flat_map(|c| c.0).collect();
         let values: Vec<f32> = voxels.iter().map(|c| c.1).collect();
         let active: Vec<u8> = voxels.iter().map(|c| u8::from(c.2)).collect();
-        bridge::set_values(self.grid.pin_mut(), &ijk, &values, &active)?;
+        let origins: Vec<i32> = tiles.iter().flat_map(|t| t.0).collect();
+        let fills: Vec<f32> = tiles.iter().map(|t| t.1).collect();
+        let grid = self.grid.pin_mut();
+        bridge::set_values(grid, &origins, &fills, &ijk, &values, &active)?;
         Ok(())
     }
 

@@ -220,13 +220,8 @@ mod tests {
             cell: 2,
             voxel: 0.25,
         };
-        let mut seed = 12345u64;
-        let mut random = move || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (seed >> 40) as f32 / (1u64 << 24) as f32
-        };
+        let mut rng = crate::technique::exploded::Rng::new(12345);
+        let mut random = move || rng.unit();
         let mut points: Vec<Vec3> = (0..3000)
             .map(|k| {
                 let centre = Vec3::new(-2.0 + (k % 3) as f32 * 3.0, 3.0, -6.0 + (k % 5) as f32);
