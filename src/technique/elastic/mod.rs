@@ -16,9 +16,10 @@
 //! band's width; trilinear between nodes; only the voxels near the
 //! stretched surface are traced, the rest blended from their cells' traced
 //! corners), the start level set is sampled once where each trace ends, and
-//! the result is renormalised into a narrow band once. A level set composed with a back-trace is a valid solid, so where
-//! the motion reverses sharply and lagging parts run into each other they
-//! merge instead of turning inside out. On a translating sphere stretched to
+//! the result is renormalised into a narrow band once. A level set
+//! composed with a back-trace is a valid solid, so where the motion
+//! reverses sharply and lagging parts run into each other they merge
+//! instead of turning inside out. On a translating sphere stretched to
 //! twice its volume the result is within 1% of the exact volume and its back
 //! pole within 0.15 voxel of the exact lag (`tests/elastic.rs`). The voxels
 //! traced (the band dilated along the particles' lag paths) are counted

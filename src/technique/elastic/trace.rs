@@ -49,8 +49,9 @@
 //! sub-step (the particles' positions computed once a sub-step); the
 //! moving nodes of every sub-step are held at once (16 bytes each), and
 //! the nodes' nearest particles a sub-step (a word a traced cell, and 4
-//! bytes a lattice node: at most 32 MB); a lattice coarser than two voxels (motion boxes past about 400
-//! voxels a side) blurs the velocity over its cell.
+//! bytes a lattice node: at most 32 MB); a lattice coarser than two voxels
+//! (motion boxes past about 400 voxels a side) blurs the velocity over its
+//! cell.
 
 use std::collections::HashMap;
 use std::collections::hash_map::Entry;
