@@ -555,6 +555,8 @@ fn a_filled_cavity_written_back_as_tiles_is_the_same_grid_as_voxel_by_voxel() {
     assert!(ls.inside_at(&cavity).unwrap().iter().all(|&i| i));
     let bad = [([1, 0, 0], -0.9f32)];
     assert!(ls.set_values(&bad, &[]).is_err(), "a tile off the blocks");
+    let nan = [([8, 0, 0], f32::NAN)];
+    assert!(ls.set_values(&nan, &[]).is_err(), "a tile of no value");
 }
 
 #[test]

@@ -642,10 +642,11 @@ impl LevelSet {
         tiles: &[([i32; 3], f32)],
         voxels: &[([i32; 3], f32, bool)],
     ) -> Result<()> {
-        let tile = tiles.iter().map(|t| (t.0, t.1));
-        if let Some((ijk, v)) =
-            (voxels.iter().map(|c| (c.0, c.1)).chain(tile)).find(|c| !c.1.is_finite())
-        {
+        let mut given = voxels
+            .iter()
+            .map(|c| (c.0, c.1))
+            .chain(tiles.iter().copied());
+        if let Some((ijk, v)) = given.find(|c| !c.1.is_finite()) {
             return Err(Error::Invalid(format!(
                 "voxel {ijk:?}: value {v} is not finite"
             )));
