@@ -11,12 +11,11 @@
 //! width and a voxel, zero when that particle is at rest or there is none
 //! (found by splatting each particle onto the nodes around it,
 //! `nearest.rs`), and a point takes the trilinear blend of its cell's
-//! eight nodes. The
-//! lattices are computed once, kept as their moving nodes, and replayed by
-//! each trace. A trace goes back from the last sub-step to the first, each
-//! step moved by the velocity where the trace is (the particles at the
-//! step's end, so a trace that starts on a lagged particle ends on its
-//! start).
+//! eight nodes. The lattices are computed once, kept as their moving
+//! nodes, and replayed by each trace. A trace goes back from the last
+//! sub-step to the first, each step moved by the velocity where the trace
+//! is (the particles at the step's end, so a trace that starts on a lagged
+//! particle ends on its start).
 //!
 //! Two levels: the lattice's nodes (the cells' corners) are traced first.
 //! A cell whose corners all came from one side of the start surface, with
