@@ -315,15 +315,27 @@ void advect(Grid& grid, rust::Slice<const int32_t> ijk, rust::Slice<const float>
   grid.impl->ptr = out;
 }
 
-void renormalise(Grid& grid, int32_t passes) {
-  // Renormalisation passes of the level-set tracker (first-order upwind,
-  // forward Euler, as after an advection step), then the band trimmed to
-  // its width and pruned.
+void renormalise(Grid& grid, int32_t passes, rust::Slice<const int32_t> corners, int32_t cell) {
+  // The band trimmed to its width first (voxels past it inactive, with
+  // their side), then renormalisation passes of the level-set tracker
+  // (first-order upwind, forward Euler, as after an advection step) over
+  // the active voxels of the cubes of `cell` voxels at `corners` only, then
+  // the band trimmed again and pruned.
+  if (corners.size() % 3 != 0 || cell < 1) throw std::invalid_argument("bad cubes to renormalise");
+  auto& tree = grid.impl->ptr->tree();
   openvdb::tools::LevelSetTracker<openvdb::FloatGrid> tracker(*grid.impl->ptr);
   tracker.setSpatialScheme(openvdb::math::FIRST_BIAS);
   tracker.setTemporalScheme(openvdb::math::TVD_RK1);
   tracker.setNormCount(passes);
-  tracker.normalize();
+  tracker.prune();
+  using Mask = openvdb::FloatTree::ValueConverter<openvdb::ValueMask>::Type;
+  Mask mask(false);
+  for (size_t k = 0; k < corners.size(); k += 3) {
+    const openvdb::Coord lo(corners[k], corners[k + 1], corners[k + 2]);
+    mask.denseFill(openvdb::CoordBBox(lo, lo.offsetBy(cell - 1)), true, true);
+  }
+  mask.topologyIntersection(tree);
+  tracker.normalize(&mask);
   tracker.prune();
 }
 

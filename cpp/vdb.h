@@ -41,7 +41,7 @@ std::unique_ptr<Grid> spheres_to_level_set(rust::Slice<const float> centres, rus
 void offset_level_set(Grid& grid, float amount);
 void active_voxels(const Grid& grid, int32_t dilation, rust::Vec<int32_t>& ijk);
 void advect(Grid& grid, rust::Slice<const int32_t> ijk, rust::Slice<const float> velocity, double dt);
-void renormalise(Grid& grid, int32_t passes);
+void renormalise(Grid& grid, int32_t passes, rust::Slice<const int32_t> corners, int32_t cell);
 void csg_union(Grid& a, Grid& b);
 void csg_difference(Grid& a, Grid& b);
 void csg_intersection(Grid& a, Grid& b);

@@ -54,7 +54,8 @@ pub(crate) mod bridge {
         fn offset_level_set(grid: Pin<&mut Grid>, amount: f32) -> Result<()>;
         fn active_voxels(grid: &Grid, dilation: i32, ijk: &mut Vec<i32>) -> Result<()>;
         fn advect(grid: Pin<&mut Grid>, ijk: &[i32], velocity: &[f32], dt: f64) -> Result<()>;
-        fn renormalise(grid: Pin<&mut Grid>, passes: i32) -> Result<()>;
+        fn renormalise(grid: Pin<&mut Grid>, passes: i32, corners: &[i32], cell: i32)
+        -> Result<()>;
         fn csg_union(a: Pin<&mut Grid>, b: Pin<&mut Grid>) -> Result<()>;
         fn csg_difference(a: Pin<&mut Grid>, b: Pin<&mut Grid>) -> Result<()>;
         fn csg_intersection(a: Pin<&mut Grid>, b: Pin<&mut Grid>) -> Result<()>;

@@ -341,20 +341,25 @@ impl LevelSet {
     }
 
     /// Makes the values near the zero crossing a signed distance again
-    /// (OpenVDB's `LevelSetTracker`: `passes` first-order renormalisation
-    /// passes, each moving information about a voxel), then trims the band
-    /// to its width (voxels past it inactive, ± the background) and prunes.
-    /// The zero crossing stays where it is, within a fraction of a voxel.
+    /// where they were written: trims the band to its width (voxels past it
+    /// inactive, ± the background), runs `passes` first-order
+    /// renormalisation passes of OpenVDB's `LevelSetTracker` (each moving
+    /// information about a voxel) over the active voxels of the cubes of
+    /// `cell` voxels whose low corners are `corners` (every other voxel
+    /// keeps its value), then trims and prunes again. The zero crossing
+    /// stays where it is, within a fraction of a voxel.
     ///
     /// # Errors
-    /// `passes` outside 1..=16, or an OpenVDB exception.
-    pub fn renormalise(&mut self, passes: i32) -> Result<()> {
-        if !(1..=16).contains(&passes) {
+    /// `passes` outside 1..=16, a `cell` under one voxel, or an OpenVDB
+    /// exception.
+    pub fn renormalise(&mut self, passes: i32, corners: &[[i32; 3]], cell: i32) -> Result<()> {
+        if !(1..=16).contains(&passes) || cell < 1 {
             return Err(Error::Invalid(format!(
-                "renormalisation passes must be 1..=16, got {passes}"
+                "renormalisation needs 1..=16 passes and cubes of a voxel or more, got {passes} and {cell}"
             )));
         }
-        bridge::renormalise(self.grid.pin_mut(), passes)?;
+        let flat: Vec<i32> = corners.iter().flatten().copied().collect();
+        bridge::renormalise(self.grid.pin_mut(), passes, &flat, cell)?;
         Ok(())
     }
 
@@ -824,6 +829,53 @@ mod tests {
         // Deep inside is inside, far outside outside.
         let s = ls.sample(&[[5.0, 5.0, 5.0], [30.0, 5.0, 5.0]]).unwrap();
         assert!(s[0] < 0.0 && s[1] > 0.0, "{s:?}");
+    }
+
+    /// Renormalised in cubes only: a cube's band whose values are half its
+    /// distances, renormalised in the cubes over its low half (x under 10
+    /// voxels). There the values grow toward the distances; everywhere
+    /// else every active voxel keeps its value bit for bit.
+    #[test]
+    fn renormalising_in_cubes_leaves_every_other_voxel_as_it_was() {
+        let voxel = 0.5;
+        let mut band = cube_band(20, voxel);
+        for v in &mut band.values {
+            *v *= 0.5;
+        }
+        let mut ls = LevelSet::from_leaves(&[band], voxel, 3.0).unwrap();
+        let before = ls.leaves().unwrap();
+        let cubes: Vec<[i32; 3]> = (-4..10)
+            .step_by(2)
+            .flat_map(|x| (-4..24).step_by(2).map(move |y| [x, y]))
+            .flat_map(|[x, y]| (-4..24).step_by(2).map(move |z| [x, y, z]))
+            .collect();
+        ls.renormalise(3, &cubes, 2).unwrap();
+        let after = ls.leaves().unwrap();
+        let (mut grew, mut kept) = (0, 0);
+        for k in 0..before.len() {
+            let j = after
+                .origins
+                .iter()
+                .position(|o| *o == before.origins[k])
+                .unwrap();
+            for n in 0..512 {
+                if before.active[k * 8 + n / 64] >> (n % 64) & 1 == 0 {
+                    continue;
+                }
+                let x = before.origins[k][0] + (n >> 6) as i32;
+                let (a, b) = (before.values_of(k)[n], after.values_of(j)[n]);
+                if x >= 10 {
+                    assert_eq!(a.to_bits(), b.to_bits(), "{:?} {n}", before.origins[k]);
+                    kept += 1;
+                } else if a.abs() >= 0.5 * voxel as f32 {
+                    assert!(b.abs() > a.abs() && b * a > 0.0, "{a} became {b}");
+                    grew += 1;
+                }
+            }
+        }
+        assert!(grew > 1000 && kept > 1000, "{grew} grew, {kept} kept");
+        assert!(ls.renormalise(0, &cubes, 2).is_err());
+        assert!(ls.renormalise(3, &cubes, 0).is_err());
     }
 
     #[test]

@@ -14,9 +14,9 @@
 //! is traced back through the sub-steps along a velocity lattice (each
 //! node, every two voxels, takes the step of its nearest particle within the
 //! band's width; trilinear between nodes; only the voxels near the
-//! stretched surface are traced, the rest blended from their cells' traced
-//! corners), the start level set is sampled once where each trace ends, and
-//! the result is renormalised into a narrow band once. A level set
+//! stretched surface are traced, the rest given the side of their cells'
+//! traced corners), the start level set is sampled once where each trace
+//! ends, and the traced voxels are renormalised into a narrow band once. A level set
 //! composed with a back-trace is a valid solid, so where the motion
 //! reverses sharply and lagging parts run into each other they merge
 //! instead of turning inside out. On a translating sphere stretched to

@@ -199,11 +199,9 @@ mod tests {
         );
     }
 
-    /// The one pass traces only near the stretched surface and blends the
-    /// rest from its cells' corners: against every voxel traced, no voxel
-    /// changes side and none within a voxel of the surface changes value
-    /// (and the golden hashes of every model's elastic
-    /// sculpture are those of the every-voxel trace).
+    /// The one pass traces only near the stretched surface and gives the
+    /// rest its cells' corners' side: against every voxel traced, no voxel
+    /// changes side and none within a voxel of the surface changes value.
     #[test]
     fn tracing_near_the_surface_gives_every_voxel_its_side() {
         for (model, at, resolution) in [("BoxAnimated", 3.7, 150), ("RecursiveSkeletons", 2.0, 150)]
@@ -228,12 +226,15 @@ mod tests {
                 .filter(|(e, n)| e != n && e.abs().min(n.abs()) < voxel)
                 .count();
             eprintln!(
-                "{model}: {} voxels, {differ} blended to another value, {close_differ} of them within a voxel of the surface, {sides} on another side",
+                "{model}: {} voxels, {differ} given another value, {close_differ} of them within a voxel of the surface, {sides} on another side",
                 every.len()
             );
             assert_eq!(sides, 0, "{model}: voxels on another side");
-            assert_eq!(close_differ, 0, "{model}: blended voxels near the surface");
-            assert!(differ > 0, "{model}: nothing blended");
+            assert_eq!(
+                close_differ, 0,
+                "{model}: voxels near the surface not traced"
+            );
+            assert!(differ > 0, "{model}: every voxel traced");
         }
     }
 }

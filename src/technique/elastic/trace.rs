@@ -1,7 +1,8 @@
 //! The one-pass stretch: every voxel the motion can reach is traced back
-//! through the lag's sub-steps (or blended from traced corners where the
-//! stretched surface cannot be), the start level set is sampled once where
-//! each trace ends, and the result is renormalised into a narrow band once.
+//! through the lag's sub-steps (or given the side of its traced corners
+//! where the stretched surface cannot be), the start level set is sampled
+//! once where each trace ends, and the traced voxels are renormalised into
+//! a narrow band once.
 //!
 //! The lag is split into sub-steps of at most `STEP` voxels, as the
 //! sub-stepped twin splits it (`substep.rs`). At each sub-step the
@@ -20,25 +21,27 @@
 //! Two levels: the lattice's nodes (the cells' corners) are traced first.
 //! A cell whose corners all came from one side of the start surface, with
 //! no edge of it stretched past [`SPREAD`] cells, is smooth: its voxels
-//! take the trilinear blend of its corners' values, which is on that side.
-//! Every other cell, and every cell within [`MARGIN`] cells of one, has
-//! each of its voxels traced. The brute-force twin traces every voxel
-//! (`Motion::values_every_voxel`). This is measured, not proved: a
-//! feature smaller than a cell, more than [`MARGIN`] cells from any cell
-//! that is not smooth, would be blended away. On BoxAnimated and
-//! RecursiveSkeletons no voxel changes side against the twin, and the
-//! bundled models' elastic sculptures are the same bytes.
+//! are on that side, past the band (± the background, inactive). Every
+//! other cell, and every cell within [`MARGIN`] cells of one, has each of
+//! its voxels traced. So a cell left untraced is [`MARGIN`] cells (four
+//! voxels) or more from any that is not smooth, and the trilinear blend of
+//! its corners would only give it a value that is not a distance (the lag
+//! squeezes a long tail's values into the start band). The brute-force
+//! twin traces every voxel (`Motion::values_every_voxel`). This is
+//! measured, not proved: a feature smaller than a cell, more than
+//! [`MARGIN`] cells from any cell that is not smooth, would be lost. On
+//! BoxAnimated and RecursiveSkeletons no voxel changes side against the
+//! twin, and none within a voxel of the surface takes another value.
 //!
-//! Guarantees: the stretched level set is the start one composed with a
-//! continuous back-trace (the blend of a continuous map's corner values
-//! where it is smooth), so it is a valid solid whatever the motion (parts
-//! that run into each other merge, nothing turns inside out), then made a
-//! signed distance again near its surface ([`PASSES`] passes of
-//! `LevelSet::renormalise`). Voxels no moving particle
-//! comes near keep their values exactly. The voxels traced, the cells of
-//! the lattice within the particles' reach at any sub-step (the band
-//! dilated along the lag paths), are counted before any is allocated and,
-//! with the band, held to `max_voxels`. Deterministic: each trace is
+//! Guarantees: the stretched level set's sides are the start one's
+//! composed with a continuous back-trace, so it is a valid solid whatever
+//! the motion (parts that run into each other merge, nothing turns inside
+//! out); the traced voxels are made a signed distance again near the
+//! surface ([`PASSES`] passes of `LevelSet::renormalise` over those cells
+//! only). Voxels no moving particle comes near keep their values exactly.
+//! The voxels traced, the cells of the lattice within the particles' reach
+//! at any sub-step (the band dilated along the lag paths), are counted
+//! before any is allocated and, with the band, held to `max_voxels`. Deterministic: each trace is
 //! independent, the lattice is filled in a fixed order, and each node
 //! keeps the least (distance, particle) pair offered, whatever the order.
 //!
@@ -301,10 +304,10 @@ pub(super) fn stretch(
     let Some(motion) = Motion::new(ls, particles, traj, steps, max_voxels)? else {
         return Ok((0, max_lag));
     };
-    let values = motion.values_near_surface(ls, motion.room(ls), progress)?;
+    let traced = motion.values_near_surface(ls, motion.room(ls), progress)?;
     progress.checkpoint()?;
     progress.part(2 * motion.steps, 2 * motion.steps + 1);
-    *ls = assemble(ls, &motion.lat, &motion.cells, &values)?;
+    *ls = assemble(ls, &motion.lat, &motion.cells, &traced)?;
     Ok((motion.steps, max_lag))
 }
 
@@ -325,6 +328,7 @@ pub(super) fn values_both_ways(
     let every = motion.values_every_voxel(ls, &p).unwrap();
     let near = motion.values_near_surface(ls, motion.room(ls), &p).unwrap();
     let remade = motion.values_near_surface(ls, 0, &p).unwrap();
+    let (near, remade) = (near.values, remade.values);
     assert!(
         near == remade,
         "the kept lattices and the remade ones differ"
@@ -475,16 +479,17 @@ impl<'a> Motion<'a> {
     /// As [`Motion::values_every_voxel`], tracing only near the stretched
     /// surface: the cells' corners are traced first. A cell is smooth when
     /// its eight corners came from one side of the start surface and no edge
-    /// of it was stretched past [`SPREAD`] cells; its voxels take the
-    /// trilinear blend of its corners' values, which keeps their side. The
-    /// voxels of every other cell, and of the cells within [`MARGIN`] of
-    /// one, are traced, so every voxel beside a crossing of the surface is.
+    /// of it was stretched past [`SPREAD`] cells; its voxels take their
+    /// side, past the band (± the background). The voxels of every other
+    /// cell, and of the cells within [`MARGIN`] of one, are traced, so every
+    /// voxel beside a crossing of the surface is. Returns the values and the
+    /// cells traced voxel by voxel.
     fn values_near_surface(
         &self,
         ls: &LevelSet,
         room: usize,
         progress: &Progress,
-    ) -> Result<Vec<f32>> {
+    ) -> Result<Traced> {
         let nodes = corner_nodes(&self.lat, &self.cells);
         let mut ends: Vec<[f32; 3]> = nodes
             .par_iter()
@@ -508,19 +513,24 @@ impl<'a> Motion<'a> {
         let mut fine = self.voxels(&near);
         self.trace_back(&mut fine, &mut velocities, (self.steps, progress))?;
         let mut fine = ls.sample(&fine)?.into_iter();
-        let c = self.lat.cell;
-        let per_cell = (c as usize).pow(3);
+        let background = ls.half_width() * self.voxel;
+        let per_cell = (self.lat.cell as usize).pow(3);
         let mut values = Vec::with_capacity(self.cells.len() * per_cell);
-        let mut near = near.iter().peekable();
+        let mut next = near.iter().peekable();
         for (&n, corner) in self.cells.iter().zip(&smooth) {
-            if near.next_if_eq(&&n).is_some() {
+            if next.next_if_eq(&&n).is_some() {
                 values.extend(fine.by_ref().take(per_cell));
             } else {
                 let corner = corner.expect("a cell not traced is smooth");
-                values.extend(blend(&corner, c));
+                let side = if corner[0] < 0.0 {
+                    -background
+                } else {
+                    background
+                };
+                values.extend(std::iter::repeat_n(side, per_cell));
             }
         }
-        Ok(values)
+        Ok(Traced { values, near })
     }
 
     /// The cells (in order) that are not smooth (`smooth[k]` is `None`)
@@ -539,6 +549,13 @@ impl<'a> Motion<'a> {
             .filter(|&n| bits[n] != 0)
             .collect()
     }
+}
+
+/// The traced cells' values (see [`Motion::values_near_surface`]) and the
+/// cells whose voxels were traced one by one, in order.
+struct Traced {
+    values: Vec<f32>,
+    near: Vec<usize>,
 }
 
 /// The sub-steps' lattices made from the last back: each sub-step's end is
@@ -584,8 +601,9 @@ impl<'m> Making<'m> {
 }
 
 /// The cells beside a cell that is not smooth that are traced too: a
-/// margin wide enough that no blended voxel lands on another side than its
-/// trace would (`substep::tests::tracing_near_the_surface_gives_every_voxel_its_side`).
+/// margin wide enough that no voxel left untraced lands on another side
+/// than its trace would
+/// (`substep::tests::tracing_near_the_surface_gives_every_voxel_its_side`).
 const MARGIN: usize = 2;
 
 /// The sub-steps' velocity lattices as their moving nodes, last first,
@@ -672,30 +690,12 @@ impl Corners<'_> {
     }
 }
 
-/// The trilinear blend of a cell's corner values (numbered x + 2y + 4z)
-/// at each of its `cell`³ voxels, x outermost (as [`Lattice::voxels_of`]).
-fn blend(corners: &[f32; 8], cell: i32) -> impl Iterator<Item = f32> + '_ {
-    let f = move |i: i32| i as f32 / cell as f32;
-    (0..cell).flat_map(move |x| {
-        (0..cell).flat_map(move |y| {
-            (0..cell).map(move |z| {
-                let (u, v, w) = (f(x), f(y), f(z));
-                let lerp = |a: f32, b: f32, t: f32| a + (b - a) * t;
-                let edge = |k: usize| lerp(corners[k], corners[k + 1], u);
-                let face = |k: usize| lerp(edge(k), edge(k + 2), v);
-                lerp(face(0), face(4), w)
-            })
-        })
-    })
-}
-
-/// The stretched level set: `ls`'s leaves, the traced voxels' `values` (the
-/// start level set where their traces end, in the order of
-/// [`Motion::voxels`]) written over them, the cells'
-/// leaves `ls` has none of filled by the side they are on; every voxel of
-/// those leaves active, then renormalised into a narrow band of `ls`'s
-/// width.
-fn assemble(ls: &LevelSet, lat: &Lattice, cells: &[usize], values: &[f32]) -> Result<LevelSet> {
+/// The stretched level set: `ls`'s leaves, the `traced` values (the start
+/// level set where their traces end, in the order of [`Motion::voxels`])
+/// written over them, the cells' leaves `ls` has none of filled by the side
+/// they are on; the band trimmed to `ls`'s width and the cells traced voxel
+/// by voxel renormalised (every other voxel is `ls`'s, or past the band).
+fn assemble(ls: &LevelSet, lat: &Lattice, cells: &[usize], traced: &Traced) -> Result<LevelSet> {
     let mut out = ls.leaves()?;
     let mut index: HashMap<[i32; 3], usize> = out
         .origins
@@ -727,7 +727,7 @@ fn assemble(ls: &LevelSet, lat: &Lattice, cells: &[usize], values: &[f32]) -> Re
     }
     let mut last = ([i32::MAX; 3], 0);
     let voxels = cells.iter().flat_map(|&n| lat.voxels_of(n));
-    for (v, &value) in voxels.zip(values) {
+    for (v, &value) in voxels.zip(&traced.values) {
         let o = leaf_of(v);
         if o != last.0 {
             last = (o, index[&o]);
@@ -737,6 +737,7 @@ fn assemble(ls: &LevelSet, lat: &Lattice, cells: &[usize], values: &[f32]) -> Re
     }
     out.active.fill(u64::MAX);
     let mut stretched = LevelSet::from_leaves(&[out], ls.voxel_size(), ls.half_width())?;
-    stretched.renormalise(PASSES)?;
+    let near: Vec<[i32; 3]> = traced.near.iter().map(|&n| lat.corner(n)).collect();
+    stretched.renormalise(PASSES, &near, lat.cell)?;
     Ok(stretched)
 }
