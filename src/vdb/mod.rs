@@ -340,8 +340,8 @@ impl LevelSet {
         Ok(())
     }
 
-    /// Makes the values near the zero crossing a signed distance again
-    /// where they were written: trims the band to its width (voxels past it
+    /// Makes the values near the zero crossing a signed distance again in
+    /// the cubes given: trims the band to its width (voxels past it
     /// inactive, ± the background), runs `passes` first-order
     /// renormalisation passes of OpenVDB's `LevelSetTracker` (each moving
     /// information about a voxel) over the active voxels of the cubes of

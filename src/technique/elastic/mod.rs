@@ -12,13 +12,13 @@
 //! particles (about one per voxel face) carry the lag displacement, split
 //! into sub-steps of at most two voxels; every voxel the motion can reach
 //! is traced back through the sub-steps along a velocity lattice (each
-//! node, every two voxels, takes the step of its nearest particle within the
-//! band's width; trilinear between nodes; only the voxels near the
+//! node, every two voxels, takes the step of its nearest particle within
+//! the band's width; trilinear between nodes; only the voxels near the
 //! stretched surface are traced, the rest given the side of their cells'
 //! traced corners), the start level set is sampled once where each trace
-//! ends, and the traced voxels are renormalised into a narrow band once. A level set
-//! composed with a back-trace is a valid solid, so where the motion
-//! reverses sharply and lagging parts run into each other they merge
+//! ends, and the traced voxels are renormalised into a narrow band once. A
+//! level set composed with a back-trace is a valid solid, so where the
+//! motion reverses sharply and lagging parts run into each other they merge
 //! instead of turning inside out. On a translating sphere stretched to
 //! twice its volume the result is within 1% of the exact volume and its back
 //! pole within 0.15 voxel of the exact lag (`tests/elastic.rs`). The voxels

@@ -234,7 +234,7 @@ mod tests {
                 close_differ, 0,
                 "{model}: voxels near the surface not traced"
             );
-            assert!(differ > 0, "{model}: every voxel traced");
+            assert!(differ > 0, "{model}: no cell left untraced");
         }
     }
 }

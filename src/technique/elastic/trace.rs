@@ -33,17 +33,18 @@
 //! BoxAnimated and RecursiveSkeletons no voxel changes side against the
 //! twin, and none within a voxel of the surface takes another value.
 //!
-//! Guarantees: the stretched level set's sides are the start one's
-//! composed with a continuous back-trace, so it is a valid solid whatever
-//! the motion (parts that run into each other merge, nothing turns inside
-//! out); the traced voxels are made a signed distance again near the
-//! surface ([`PASSES`] passes of `LevelSet::renormalise` over those cells
-//! only). Voxels no moving particle comes near keep their values exactly.
-//! The voxels traced, the cells of the lattice within the particles' reach
-//! at any sub-step (the band dilated along the lag paths), are counted
-//! before any is allocated and, with the band, held to `max_voxels`. Deterministic: each trace is
-//! independent, the lattice is filled in a fixed order, and each node
-//! keeps the least (distance, particle) pair offered, whatever the order.
+//! Guarantees: the stretched level set's sides are the start one's composed
+//! with a continuous back-trace, so it is a valid solid whatever the motion
+//! (parts that run into each other merge, nothing turns inside out); the
+//! traced voxels are made a signed distance again near the surface
+//! ([`PASSES`] passes of `LevelSet::renormalise` over those cells only).
+//! Voxels no moving particle comes near keep their values exactly. The
+//! voxels traced, the cells of the lattice within the particles' reach at
+//! any sub-step (the band dilated along the lag paths), are counted before
+//! any is allocated and, with the band, held to `max_voxels`.
+//! Deterministic: each trace is independent, the lattice is filled in a
+//! fixed order, and each node keeps the least (distance, particle) pair
+//! offered, whatever the order.
 //!
 //! Limits: the cost is the traced voxels (the corners, and the voxels near
 //! the stretched surface) times the sub-steps, each a trilinear lookup,
