@@ -505,7 +505,7 @@ impl<'a> Motion<'a> {
             values: &at_nodes,
             ends: &ends,
         };
-        let smooth: Vec<Option<[f32; 8]>> = self
+        let smooth: Vec<Option<bool>> = self
             .cells
             .par_iter()
             .map(|&n| corners.smooth(n, self.voxel))
@@ -518,16 +518,12 @@ impl<'a> Motion<'a> {
         let per_cell = (self.lat.cell as usize).pow(3);
         let mut values = Vec::with_capacity(self.cells.len() * per_cell);
         let mut next = near.iter().peekable();
-        for (&n, corner) in self.cells.iter().zip(&smooth) {
+        for (&n, side) in self.cells.iter().zip(&smooth) {
             if next.next_if_eq(&&n).is_some() {
                 values.extend(fine.by_ref().take(per_cell));
             } else {
-                let corner = corner.expect("a cell not traced is smooth");
-                let side = if corner[0] < 0.0 {
-                    -background
-                } else {
-                    background
-                };
+                let inside = side.expect("a cell not traced is smooth");
+                let side = if inside { -background } else { background };
                 values.extend(std::iter::repeat_n(side, per_cell));
             }
         }
@@ -536,10 +532,10 @@ impl<'a> Motion<'a> {
 
     /// The cells (in order) that are not smooth (`smooth[k]` is `None`)
     /// or within [`MARGIN`] cells of one that is not.
-    fn beside_near(&self, smooth: &[Option<[f32; 8]>]) -> Vec<usize> {
+    fn beside_near(&self, smooth: &[Option<bool>]) -> Vec<usize> {
         let mut bits = vec![0u8; self.lat.len()];
-        for (&n, corners) in self.cells.iter().zip(smooth) {
-            if corners.is_none() {
+        for (&n, side) in self.cells.iter().zip(smooth) {
+            if side.is_none() {
                 bits[n] = 1;
             }
         }
@@ -669,11 +665,11 @@ struct Corners<'a> {
 }
 
 impl Corners<'_> {
-    /// The values at cell `n`'s corners (numbered x + 2y + 4z) when it is
-    /// smooth: all on one side of the start surface, and no edge of the
-    /// cell come from farther apart than [`SPREAD`] cells. `None`
-    /// otherwise, and on the lattice's last layer.
-    fn smooth(&self, n: usize, voxel: f32) -> Option<[f32; 8]> {
+    /// Whether cell `n`'s corners are inside the start surface when it is
+    /// smooth: all on one side of it, and no edge of the cell come from
+    /// farther apart than [`SPREAD`] cells. `None` otherwise, and on the
+    /// lattice's last layer.
+    fn smooth(&self, n: usize, voxel: f32) -> Option<bool> {
         let offsets = self.lat.corner_offsets(n)?;
         let slots = offsets.map(|o| self.nodes.binary_search(&(n + o)).ok());
         let slots = slots.map(|s| s.expect("every corner of a cell is traced"));
@@ -687,7 +683,7 @@ impl Corners<'_> {
         let stretched = EDGES
             .iter()
             .any(|&(a, b)| end(a).distance(end(b)) > longest);
-        (!stretched).then_some(values)
+        (!stretched).then_some(inside)
     }
 }
 
